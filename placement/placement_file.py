@@ -1,0 +1,196 @@
+"""A placement: the markers put on a site's walls, and how they were chosen.
+
+Placement YAML (the site path is relative to this file)::
+
+    site: ../sites/ecs/site.yaml
+    markers:
+      - {id: 17, x: 3.25, y: 1.05, theta: 1.5708}   # theta: facing direction, rad, map frame
+    provenance:
+      algorithm: cd          # up | hc | sa | cd | gh | manual | none | ...
+      params: {restarts: 8}
+      seed: 3
+      sample_fraction: 0.05
+      score: 5456.0
+      scorer: set
+
+A marker must sit on free space within ``WALL_TOLERANCE_M`` of a wall (non-free cell), face into
+free space, use a valid RCTag code and not repeat another marker's ID.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+from pydantic import BaseModel, ConfigDict, Field
+
+from codec.errors import InputError
+from placement.occupancy import read_yaml
+from placement.site import Site, load_site, wall_distance
+from placement.validation import validate
+
+MAX_MARKERS = 4096
+WALL_TOLERANCE_M = 0.20
+BUNDLED_DIR = Path(__file__).parent / "data" / "placements"
+
+
+class MarkerSpec(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    id: int = Field(ge=0, le=4095)
+    x: float = Field(allow_inf_nan=False)
+    y: float = Field(allow_inf_nan=False)
+    theta: float = Field(allow_inf_nan=False)
+
+
+class ProvenanceSpec(BaseModel):
+    model_config = ConfigDict(extra="allow")
+    algorithm: str = "manual"
+    params: dict[str, Any] = Field(default_factory=dict)
+    seed: int | None = None
+    sample_fraction: float | None = None
+    score: float | None = None
+    scorer: str | None = None
+
+
+class PlacementSpec(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    site: str
+    markers: list[MarkerSpec] = Field(default_factory=list, max_length=MAX_MARKERS)
+    provenance: ProvenanceSpec = ProvenanceSpec()
+
+
+@dataclass(frozen=True)
+class Marker:
+    id: int
+    x: float
+    y: float
+    theta: float
+
+
+@dataclass
+class Placement:
+    site: Site
+    markers: list[Marker]
+    provenance: dict = field(default_factory=dict)
+    path: Path | None = None
+
+    @property
+    def ids(self) -> np.ndarray:
+        return np.array([m.id for m in self.markers], dtype=np.int64)
+
+    def poses(self) -> np.ndarray:
+        """(M, 3) array of x, y, theta."""
+        if not self.markers:
+            return np.zeros((0, 3))
+        return np.array([[m.x, m.y, m.theta] for m in self.markers], dtype=np.float64)
+
+    def to_yaml_dict(self, site_ref: str) -> dict:
+        return {
+            "site": site_ref,
+            "markers": [
+                {
+                    "id": int(m.id),
+                    "x": round(float(m.x), 4),
+                    "y": round(float(m.y), 4),
+                    "theta": round(float(m.theta), 6),
+                }
+                for m in self.markers
+            ],
+            "provenance": _plain(self.provenance),
+        }
+
+    def save(self, path: str | Path) -> Path:
+        """Write atomically (temp file then rename) so a failure leaves no half file."""
+        path = Path(path)
+        if self.site.path is None:
+            raise ValueError("the site must be saved before a placement that refers to it")
+        site_ref = _relpath(self.site.path, path.parent.resolve())
+        text = yaml.safe_dump(self.to_yaml_dict(site_ref), sort_keys=False)
+        tmp = path.with_name(path.name + ".tmp")
+        tmp.write_text(text, encoding="utf-8")
+        tmp.replace(path)
+        return path
+
+
+def _relpath(target: Path, start: Path) -> str:
+    import os
+
+    return os.path.relpath(Path(target).resolve(), start)
+
+
+def _plain(obj):
+    """Convert numpy scalars/arrays so yaml.safe_dump can write them."""
+    if isinstance(obj, dict):
+        return {str(k): _plain(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_plain(v) for v in obj]
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    return obj
+
+
+def resolve_placement_path(name: str | Path) -> Path:
+    """A path if it exists, else a bundled placement of that name (``cd.yaml`` or ``cd``)."""
+    p = Path(name)
+    if p.is_file():
+        return p
+    for cand in (BUNDLED_DIR / p.name, BUNDLED_DIR / f"{p.name}.yaml"):
+        if p.parent == Path(".") and cand.is_file():
+            return cand
+    bundled = ", ".join(sorted(q.name for q in BUNDLED_DIR.glob("*.yaml"))) or "none"
+    raise InputError(name, f"placement not found (not a file, nor bundled: {bundled})")
+
+
+def load_placement(name: str | Path, check_walls: bool = True) -> Placement:
+    """Load and validate a placement YAML, by path or by bundled name."""
+    path = resolve_placement_path(name)
+    spec = validate(PlacementSpec, read_yaml(path, "placement"), path)
+    site_path = (path.parent / spec.site).resolve()
+    if not site_path.is_file():
+        raise InputError(path, f"site file {site_path} not found", "site")
+    site = load_site(site_path)
+    markers = [Marker(m.id, m.x, m.y, m.theta) for m in spec.markers]
+    check_markers(site, markers, path, check_walls=check_walls)
+    return Placement(site, markers, spec.provenance.model_dump(), path.resolve())
+
+
+def check_markers(site: Site, markers: list[Marker], source, check_walls: bool = True) -> None:
+    from codec import is_valid_id
+
+    seen: dict[int, int] = {}
+    occ = site.map
+    dist = wall_distance(occ) if check_walls and markers else None
+    for i, m in enumerate(markers):
+        f = f"markers.{i}"
+        if m.id in seen:
+            raise InputError(
+                source, f"duplicate tag ID {m.id} (also markers.{seen[m.id]})", f"{f}.id"
+            )
+        seen[m.id] = i
+        if not is_valid_id(m.id):
+            raise InputError(source, f"tag ID {m.id} is a bad RCTag code (never issued)", f"{f}.id")
+        row, col = occ.world_to_cell(m.x, m.y)
+        if not occ.in_bounds(row, col):
+            raise InputError(source, f"marker at ({m.x:.2f}, {m.y:.2f}) is off the map", f)
+        if dist is None:
+            continue
+        if not occ.free[row, col] or dist[row, col] > WALL_TOLERANCE_M + occ.resolution:
+            raise InputError(
+                source,
+                f"marker at ({m.x:.2f}, {m.y:.2f}) is not on a wall (must be on free space "
+                f"within {WALL_TOLERANCE_M} m of a wall)",
+                f,
+            )
+        # It must face into free space: a point 2 cells ahead is free.
+        step = 2.0 * occ.resolution + 0.05
+        ax, ay = m.x + step * math.cos(m.theta), m.y + step * math.sin(m.theta)
+        if not occ.is_free_xy(ax, ay):
+            raise InputError(
+                source, "marker faces into the wall, not into free space", f"{f}.theta"
+            )
