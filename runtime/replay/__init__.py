@@ -1,0 +1,1 @@
+"""Replaying recordings through alternative filters, and the metrics to compare them."""
