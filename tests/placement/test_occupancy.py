@@ -1,0 +1,75 @@
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from codec.errors import InputError
+from placement.occupancy import FREE, OCCUPIED, UNKNOWN, OccupancyMap
+
+MAPS = Path(__file__).resolve().parents[2].parent / "shared" / "maps"  # shared/ is beside the clone
+
+
+@pytest.mark.parametrize("name", ["intel", "aces", "csail", "depot", "warehouse"])
+def test_shared_maps_load_with_three_states(name):
+    occ = OccupancyMap.load(MAPS / f"{name}.yaml")
+    counts = {s: int((occ.state == s).sum()) for s in (FREE, OCCUPIED, UNKNOWN)}
+    assert counts[FREE] > 1000 and counts[OCCUPIED] > 100
+    assert sum(counts.values()) == occ.state.size
+
+
+def test_row_zero_is_the_bottom_of_the_image(tmp_path):
+    img = np.full((4, 3), 254, np.uint8)
+    img[0, 0] = 0  # top-left pixel of the image is occupied
+    import cv2
+
+    cv2.imwrite(str(tmp_path / "m.pgm"), img)
+    (tmp_path / "m.yaml").write_text(
+        "image: m.pgm\nresolution: 0.5\norigin: [1.0, 2.0, 0.0]\nnegate: 0\n"
+        "occupied_thresh: 0.65\nfree_thresh: 0.196\n"
+    )
+    occ = OccupancyMap.load(tmp_path / "m.yaml")
+    assert occ.state[3, 0] == OCCUPIED and occ.state[0, 0] == FREE
+    # The top-left cell's centre in world coordinates: x = 1 + 0.25, y = 2 + 3.5 * 0.5
+    assert occ.world_to_cell(1.25, 3.75) == (3, 0)
+    assert occ.cell_to_world(3, 0) == pytest.approx((1.25, 3.75))
+    assert not occ.is_free_xy(1.25, 3.75) and occ.is_free_xy(1.75, 3.75)
+
+
+def test_save_load_round_trip(tmp_path):
+    rng = np.random.default_rng(0)
+    free = rng.random((20, 30)) > 0.3
+    occ = OccupancyMap.from_free_mask(free, 0.1, (-1.0, 0.5))
+    occ.save(tmp_path / "r.yaml")
+    back = OccupancyMap.load(tmp_path / "r.yaml")
+    np.testing.assert_array_equal(back.state, occ.state)
+    assert back.origin == occ.origin and back.resolution == occ.resolution
+
+
+@pytest.mark.parametrize(
+    "body, field",
+    [
+        ("image: m.pgm\nresolution: -1\norigin: [0, 0, 0]\n", "resolution"),
+        ("image: m.pgm\nresolution: 0.1\norigin: [0, 0]\n", "origin"),
+        ("image: nope.pgm\nresolution: 0.1\norigin: [0, 0, 0]\n", "image"),
+        ("resolution: 0.1\norigin: [0, 0, 0]\n", "image"),
+        ("image: m.pgm\nresolution: 0.1\norigin: [0, 0, 0]\nmode: weird\n", "mode"),
+    ],
+)
+def test_bad_map_yaml_names_file_and_field(tmp_path, body, field):
+    import cv2
+
+    cv2.imwrite(str(tmp_path / "m.pgm"), np.full((4, 4), 254, np.uint8))
+    (tmp_path / "bad.yaml").write_text(body)
+    with pytest.raises(InputError) as err:
+        OccupancyMap.load(tmp_path / "bad.yaml")
+    assert "bad.yaml" in str(err.value) and field in str(err.value)
+
+
+def test_garbage_image_and_malformed_yaml_are_input_errors(tmp_path):
+    (tmp_path / "m.pgm").write_bytes(b"not an image at all")
+    (tmp_path / "g.yaml").write_text("image: m.pgm\nresolution: 0.1\norigin: [0, 0, 0]\n")
+    with pytest.raises(InputError, match="not a readable image"):
+        OccupancyMap.load(tmp_path / "g.yaml")
+    (tmp_path / "x.yaml").write_text("image: [unclosed\n")
+    with pytest.raises(InputError, match="malformed YAML"):
+        OccupancyMap.load(tmp_path / "x.yaml")
