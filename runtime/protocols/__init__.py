@@ -1,0 +1,1 @@
+"""Wire protocols shared by the emulators and the robot-side drivers."""
