@@ -1,0 +1,116 @@
+"""The family-independent detector interface: :class:`Detector` and :class:`Detection`.
+
+``corners`` are always 4x2 float32 in input-image pixels (x right, y down), in the tag's own
+orientation: **top-left, top-right, bottom-right, bottom-left** of the tag as rendered (row 0
+of the bit grid at the top).  This is also OpenCV ArUco's order, so both families agree.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+
+from codec.errors import InputError
+from codec.image_input import as_gray
+
+FAMILIES = ("rctag", "apriltag36h11")
+
+
+@dataclass
+class Detection:
+    tag_id: int
+    family: str
+    corners: np.ndarray  # (4, 2) float32: TL, TR, BR, BL in the tag's own frame
+    corrected_bytes: int  # Reed-Solomon corrected bytes (rctag); aruco: corrected bits
+    quality: float  # contrast: mean white-cell minus mean border gray level (0..255)
+    scale: float = 1.0  # image scale where the quad was found
+    rvec: np.ndarray | None = None  # pose of the tag in the camera frame (IPPE square)
+    tvec: np.ndarray | None = None
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def center(self) -> np.ndarray:
+        return self.corners.mean(axis=0)
+
+    def to_json(self) -> dict:
+        d = {
+            "tag_id": int(self.tag_id),
+            "family": self.family,
+            "corners": [[round(float(x), 3), round(float(y), 3)] for x, y in self.corners],
+            "corrected_bytes": int(self.corrected_bytes),
+            "quality": round(float(self.quality), 2),
+        }
+        if self.rvec is not None:
+            d["rvec"] = [float(v) for v in np.ravel(self.rvec)]
+            d["tvec"] = [float(v) for v in np.ravel(self.tvec)]
+        return d
+
+
+def tag_object_points(tag_size: float) -> np.ndarray:
+    """3-D corners of a tag of side ``tag_size`` in SOLVEPNP_IPPE_SQUARE's required order."""
+    s = tag_size / 2.0
+    return np.array([[-s, s, 0], [s, s, 0], [s, -s, 0], [-s, -s, 0]], dtype=np.float64)
+
+
+class Detector:
+    """Find tags of one family in images.
+
+    ``Detector("rctag", profile="LC310", strict=True, t_c=5).detect(img)``.
+    ``profile`` and ``**params`` apply to ``rctag`` (see :mod:`codec.profiles`); for
+    ``apriltag36h11`` ``params`` set attributes of ``cv2.aruco.DetectorParameters``.
+    ``strict`` accepts no corrected bytes (rctag) / bits (AprilTag).
+    """
+
+    def __init__(
+        self,
+        family: str = "rctag",
+        profile: str | None = None,
+        strict: bool = False,
+        **params: object,
+    ) -> None:
+        if family not in FAMILIES:
+            raise InputError(
+                "<arg>", f"unknown family {family!r} (known: {', '.join(FAMILIES)})", "family"
+            )
+        self.family = family
+        self.strict = strict
+        if family == "rctag":
+            from codec.profiles import make_params
+            from codec.rctag_detector import RCTagDetector
+
+            self.params = make_params(profile, strict=strict, **params)
+            self._impl = RCTagDetector(self.params)
+        else:
+            from codec.apriltag_detector import ArucoAprilTagDetector
+
+            self.params = params
+            self._impl = ArucoAprilTagDetector(strict=strict, **params)
+
+    def detect(
+        self,
+        image: np.ndarray,
+        camera_matrix: np.ndarray | None = None,
+        dist: np.ndarray | None = None,
+        tag_size: float | None = None,
+        source: str = "<image>",
+    ) -> list[Detection]:
+        """Detections in ``image`` (uint8 gray, BGR or BGRA).
+
+        With ``camera_matrix`` and ``tag_size`` (side of the black square, in your length unit)
+        each detection also gets ``rvec``/``tvec`` from ``cv2.solvePnP(SOLVEPNP_IPPE_SQUARE)``.
+        """
+        gray = as_gray(image, source)
+        dets = self._impl.detect(gray)
+        if camera_matrix is not None and tag_size is not None:
+            obj = tag_object_points(float(tag_size))
+            k = np.asarray(camera_matrix, dtype=np.float64)
+            dc = np.zeros(5) if dist is None else np.asarray(dist, dtype=np.float64)
+            for d in dets:
+                ok, rvec, tvec = cv2.solvePnP(
+                    obj, d.corners.astype(np.float64), k, dc, flags=cv2.SOLVEPNP_IPPE_SQUARE
+                )
+                if ok:
+                    d.rvec, d.tvec = rvec.reshape(3), tvec.reshape(3)
+        return dets

@@ -1,0 +1,70 @@
+"""Detector parameters and the camera profiles of thesis §3.3.3.
+
+The profiles hold the thesis's estimates for its two webcams (fig. 3.13):
+MLC3000 σ=0.5, t_w=0.9, t_c=21; LC310 σ=0.3, t_w=0.1, t_c=7 — with the thesis's 500 px²
+minimum quad area.  ``profile=None`` uses :data:`DEFAULTS`, chosen on this project's synthetic
+benchmark frames (``rctag tune`` / ``rctag bench``); every field can be overridden by keyword.
+
+Choices where the thesis is open (documented here because they change results):
+
+* ``t_w`` is "the threshold window size as a percentage of the total area size".  We read it as
+  the window *side* being ``t_w * min(height, width)`` (rounded to an odd number >= 3).  Fig.
+  3.12c's "401 size window" fits neither reading exactly, so the rule is not recoverable.
+* ``t_c`` follows OpenCV's ADAPTIVE_THRESH_MEAN_C: a sample is white (1) when it is brighter than
+  ``local_mean - t_c``.
+* Canny hysteresis thresholds are not given in the thesis; they are ``canny_low``/``canny_high``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, fields, replace
+
+from codec.errors import InputError
+
+
+@dataclass(frozen=True)
+class RCTagParams:
+    sigma: float = 0.5  # Gaussian blur σ in px (0 = no blur)
+    t_w: float = 0.1  # adaptive-threshold window side as a fraction of min(height, width)
+    t_c: float = 7.0  # adaptive-threshold constant (gray levels)
+    min_area: float = 200.0  # minimum quad area in full-resolution px² (thesis: 500)
+    scales: tuple[float, ...] = (1.0, 0.5, 0.25)
+    canny_low: float = 40.0
+    canny_high: float = 100.0
+    approx_eps: float = 0.06  # approxPolyDP tolerance as a fraction of the contour perimeter
+    min_contrast: float = 20.0  # gray levels between white data cells and the black border
+    max_border_errors: int = 0  # border cells (of 64) allowed to read white
+    max_corrected: int = 1  # Reed-Solomon corrected bytes accepted (strict mode: 0)
+    subpix: bool = True  # refine corners with cornerSubPix before sampling
+
+
+DEFAULTS = RCTagParams()
+
+PROFILES: dict[str, RCTagParams] = {
+    "MLC3000": replace(DEFAULTS, sigma=0.5, t_w=0.9, t_c=21.0, min_area=500.0),
+    "LC310": replace(DEFAULTS, sigma=0.3, t_w=0.1, t_c=7.0, min_area=500.0),
+}
+
+
+def make_params(
+    profile: str | None = None, strict: bool = False, **overrides: object
+) -> RCTagParams:
+    """Profile (or defaults) + keyword overrides; unknown names or bad values raise InputError."""
+    if profile is None:
+        base = DEFAULTS
+    elif profile in PROFILES:
+        base = PROFILES[profile]
+    else:
+        raise InputError(
+            "<arg>", f"unknown profile {profile!r} (known: {', '.join(PROFILES)})", "profile"
+        )
+    known = {f.name for f in fields(RCTagParams)}
+    bad = sorted(set(overrides) - known)
+    if bad:
+        raise InputError("<arg>", f"unknown detector parameter(s) {bad}", "params")
+    p = replace(base, **overrides)
+    if strict:
+        p = replace(p, max_corrected=0)
+    if p.sigma < 0 or not 0 < p.t_w <= 1 or p.min_area < 0 or not p.scales:
+        raise InputError("<arg>", f"invalid detector parameters {asdict(p)}", "params")
+    return p

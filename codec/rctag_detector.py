@@ -1,0 +1,300 @@
+"""The RCTag detection pipeline (thesis §3.3.2, fig. 3.12).
+
+1. grayscale (done by the caller), Gaussian blur σ;
+2. Canny, then contours, at scales 1, 1/2, 1/4 (contours scaled back up);
+3. keep 4-corner convex polygons with area > ``min_area`` px² (full-resolution pixels);
+4. a cheap pre-check on the unrefined quad (border darker than the data, contrast, see below),
+   then sub-pixel corners (``cv2.cornerSubPix``) and the homography;
+5. the local-mean-C adaptive threshold: ``white = sample > mean(window t_w) - t_c``, evaluated
+   only at the sample points from an integral image (same result as thresholding the frame);
+6. sample the 10x10 cell centres and check the 64 border cells are black;
+7. try the 4 rotations, decode with ``reedsolo.RSCodec(3)``, reject bad codes;
+8. merge the detections of one tag found several times (scales, inner/outer Canny contours).
+
+Beyond the thesis, and why: Reed-Solomon is linear, so ID 0 is the all-black square and a flat
+dark quad decodes to it.  ID 0 is a bad code, but we also demand a real contrast between the
+white data cells and the black border (``min_contrast``), so no flat or low-contrast quad is
+ever accepted, whatever the code table says.
+"""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+import reedsolo
+
+from codec.code_table import is_valid_id
+from codec.encoding import BORDER, CELLS, GRID, N_BITS, word_to_bytes
+from codec.profiles import RCTagParams
+
+_RS = reedsolo.RSCodec(3)
+
+# Unit-square coordinates (u right, v down) of the 10x10 cell centres, row-major.
+_c = (np.arange(CELLS) + 0.5) / CELLS
+_UV = np.stack(np.meshgrid(_c, _c), axis=-1).reshape(-1, 2)
+_BORDER_MASK = np.ones((CELLS, CELLS), bool)
+_BORDER_MASK[BORDER : BORDER + GRID, BORDER : BORDER + GRID] = False
+_BORDER_FLAT = _BORDER_MASK.reshape(-1)
+_DATA_FLAT = ~_BORDER_FLAT
+_SHIFTS = np.arange(N_BITS - 1, -1, -1, dtype=np.uint64)
+
+
+def square_to_quads(quads: np.ndarray) -> np.ndarray:
+    """Homographies (N, 3, 3) mapping the unit square (0,0),(1,0),(1,1),(0,1) onto each quad.
+
+    Closed form (Heckbert 1989), vectorised over quads so no per-candidate solve is needed.
+    """
+    x0, y0 = quads[:, 0, 0], quads[:, 0, 1]
+    x1, y1 = quads[:, 1, 0], quads[:, 1, 1]
+    x2, y2 = quads[:, 2, 0], quads[:, 2, 1]
+    x3, y3 = quads[:, 3, 0], quads[:, 3, 1]
+    sx = x0 - x1 + x2 - x3
+    sy = y0 - y1 + y2 - y3
+    dx1, dx2 = x1 - x2, x3 - x2
+    dy1, dy2 = y1 - y2, y3 - y2
+    den = dx1 * dy2 - dx2 * dy1
+    den = np.where(np.abs(den) < 1e-12, 1e-12, den)
+    g = (sx * dy2 - dx2 * sy) / den
+    h = (dx1 * sy - sx * dy1) / den
+    H = np.empty((len(quads), 3, 3))
+    H[:, 0, 0] = x1 - x0 + g * x1
+    H[:, 0, 1] = x3 - x0 + h * x3
+    H[:, 0, 2] = x0
+    H[:, 1, 0] = y1 - y0 + g * y1
+    H[:, 1, 1] = y3 - y0 + h * y3
+    H[:, 1, 2] = y0
+    H[:, 2, 0] = g
+    H[:, 2, 1] = h
+    H[:, 2, 2] = 1.0
+    return H
+
+
+def _fit_quad(contour: np.ndarray, approx: np.ndarray) -> np.ndarray | None:
+    """Corners as intersections of lines fitted to the contour's four sides.
+
+    Douglas-Peucker vertices on a closed contour depend on where the contour starts and can sit
+    a good fraction of a cell off the true corner; fitting each side (its middle 70 %, away from
+    the corners that blur rounds) and intersecting neighbours gives sub-pixel corners.
+    """
+    idx = []
+    for v in approx:
+        hit = np.flatnonzero((contour[:, 0] == v[0]) & (contour[:, 1] == v[1]))
+        if hit.size == 0:
+            return None
+        idx.append(int(hit[0]))
+    order = np.argsort(idx)
+    idx = [idx[i] for i in order]
+    pts = contour.astype(np.float64)
+    lines = []
+    for k in range(4):
+        a, b = idx[k], idx[(k + 1) % 4]
+        seg = pts[a:b] if b > a else np.concatenate([pts[a:], pts[:b]])
+        m = len(seg)
+        if m < 3:
+            return None
+        t = int(m * 0.15)
+        seg = seg[t : m - t] if m - 2 * t >= 3 else seg
+        c = seg.mean(axis=0)
+        d = seg - c
+        cov = d.T @ d
+        # normal = eigenvector of the smallest eigenvalue of the 2x2 scatter matrix
+        _, v = np.linalg.eigh(cov)
+        nrm = v[:, 0]
+        lines.append((nrm, float(nrm @ c)))
+    quad = np.empty((4, 2))
+    for k in range(4):
+        (n1, c1), (n2, c2) = lines[k - 1], lines[k]
+        A = np.array([n1, n2])
+        det = A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0]
+        if abs(det) < 1e-6:
+            return None
+        quad[k] = np.linalg.solve(A, [c1, c2])
+    # a corner far from its Douglas-Peucker vertex means a side was not straight: not a quad
+    side = np.sqrt(abs(cv2.contourArea(approx.astype(np.float32))))
+    if np.abs(quad - approx[order].astype(np.float64)).max() > 0.25 * side + 2:
+        return None
+    return quad
+
+
+def _project(H: np.ndarray, uv: np.ndarray) -> np.ndarray:
+    """(N,3,3) x (M,2) -> (N, M, 2) image points."""
+    p = H[:, :, :2] @ uv.T + H[:, :, 2:3]  # (N, 3, M)
+    return np.moveaxis(p[:, :2] / p[:, 2:3], 1, 2)
+
+
+class RCTagDetector:
+    def __init__(self, params: RCTagParams) -> None:
+        self.p = params
+
+    # -- stage 1-3: candidate quads -------------------------------------------------------
+    def candidates(self, blurred: np.ndarray) -> np.ndarray:
+        p = self.p
+        quads = []
+        min_peri = 4.0 * np.sqrt(max(p.min_area, 1.0))  # area <= (perimeter / 4)² for a quad
+        for s in p.scales:
+            if s == 1.0:
+                img = blurred
+            else:
+                img = cv2.resize(blurred, None, fx=s, fy=s, interpolation=cv2.INTER_AREA)
+                if min(img.shape) < 16:
+                    continue
+            edges = cv2.Canny(img, p.canny_low, p.canny_high, L2gradient=True)
+            contours, _ = cv2.findContours(edges, cv2.RETR_LIST, cv2.CHAIN_APPROX_NONE)
+            # A closed contour of N 8-connected points is at most N * sqrt(2) long: cheap size
+            # rejection before any per-contour OpenCV call (most contours are tiny).
+            lim = min_peri * s / np.sqrt(2.0)
+            for c in contours:
+                if len(c) < lim:
+                    continue
+                peri = cv2.arcLength(c, True)
+                approx = cv2.approxPolyDP(c, p.approx_eps * peri, True)
+                if len(approx) != 4 or not cv2.isContourConvex(approx):
+                    continue
+                if abs(cv2.contourArea(approx)) < p.min_area * s * s:
+                    continue
+                q = _fit_quad(c.reshape(-1, 2), approx.reshape(4, 2))
+                if q is None:
+                    continue
+                q = (q + 0.5) / s - 0.5
+                # Clockwise in image coordinates (y down): the view of the tag's front face.
+                e1, e2 = q[1] - q[0], q[2] - q[1]
+                if e1[0] * e2[1] - e1[1] * e2[0] < 0:
+                    q = q[::-1]
+                quads.append(q)
+        if not quads:
+            return np.empty((0, 4, 2))
+        return np.array(quads)
+
+    # -- stage 5-6: sampling and thresholds ---------------------------------------------
+    def _sample(self, img: np.ndarray, pts: np.ndarray) -> np.ndarray:
+        """Bilinear samples of ``img`` at (N, M, 2) points -> (N, M) float32."""
+        n, m = pts.shape[:2]
+        flat = pts.reshape(1, -1, 2).astype(np.float32)
+        vals = cv2.remap(
+            img, flat[..., 0], flat[..., 1], cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE
+        )
+        return vals.reshape(n, m).astype(np.float32)
+
+    def _local_mean(self, integ: np.ndarray, pts: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
+        h, w = shape
+        win = max(3, int(round(self.p.t_w * min(h, w))) | 1)
+        r = win // 2
+        x = np.clip(np.rint(pts[..., 0]).astype(np.int64), 0, w - 1)
+        y = np.clip(np.rint(pts[..., 1]).astype(np.int64), 0, h - 1)
+        xa, xb = np.clip(x - r, 0, w), np.clip(x + r + 1, 0, w)
+        ya, yb = np.clip(y - r, 0, h), np.clip(y + r + 1, 0, h)
+        s = integ[yb, xb] - integ[ya, xb] - integ[yb, xa] + integ[ya, xa]
+        return (s / ((xb - xa) * (yb - ya))).astype(np.float32)
+
+    def _precheck(self, vals: np.ndarray) -> np.ndarray:
+        """Cheap rejection: border mean clearly below the brightest data cells, and the
+        darkest quarter of data no darker than ... (only contrast here; the full border test
+        uses the adaptive threshold after refinement)."""
+        border = vals[:, _BORDER_FLAT]
+        data = vals[:, _DATA_FLAT]
+        bmax = np.percentile(border, 90, axis=1)
+        dmax = data.max(axis=1)
+        return (dmax - border.mean(axis=1) >= self.p.min_contrast) & (dmax > bmax)
+
+    # -- the whole pipeline ----------------------------------------------------------------
+    def detect(self, gray: np.ndarray) -> list:
+        from codec.detection import Detection
+
+        p = self.p
+        blurred = cv2.GaussianBlur(gray, (0, 0), p.sigma) if p.sigma > 0 else gray
+        quads = self.candidates(blurred)
+        if len(quads) == 0:
+            return []
+        H = square_to_quads(quads)
+        vals = self._sample(blurred, _project(H, _UV))
+        keep = self._precheck(vals)
+        quads = quads[keep]
+        if len(quads) == 0:
+            return []
+        if p.subpix:
+            quads = self._refine(gray, quads)
+            H = square_to_quads(quads)
+        else:
+            H = H[keep]
+        pts = _project(H, _UV)
+        vals = self._sample(blurred, pts)
+        integ = cv2.integral(blurred, sdepth=cv2.CV_64F)
+        thr = self._local_mean(integ, pts, gray.shape) - p.t_c
+        bits = vals > thr
+        dets = []
+        for i in range(len(quads)):
+            if int(bits[i, _BORDER_FLAT].sum()) > p.max_border_errors:
+                continue
+            white = vals[i, _DATA_FLAT][bits[i, _DATA_FLAT]]
+            if white.size == 0:
+                continue
+            quality = float(white.mean() - vals[i, _BORDER_FLAT].mean())
+            if quality < p.min_contrast:
+                continue
+            res = self._decode(bits[i].reshape(CELLS, CELLS)[BORDER:-BORDER, BORDER:-BORDER])
+            if res is None:
+                continue
+            tag_id, k, ncorr = res
+            corners = np.roll(quads[i], -k, axis=0).astype(np.float32)
+            dets.append(Detection(tag_id, "rctag", corners, ncorr, quality))
+        return _merge(dets)
+
+    def _refine(self, gray: np.ndarray, quads: np.ndarray) -> np.ndarray:
+        # Window ~ a third of a cell, clipped to 1..5 px: larger windows would reach the
+        # neighbouring data cells' edges on small tags and pull the corner off.
+        side = np.sqrt(np.abs(np.cross(quads[:, 2] - quads[:, 0], quads[:, 3] - quads[:, 1])) / 2)
+        out = quads.copy()
+        crit = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, 10, 0.05)
+        wins = np.clip(np.rint(side / CELLS / 3), 1, 5).astype(int)
+        for w in np.unique(wins):
+            sel = wins == w
+            pts = quads[sel].reshape(-1, 1, 2).astype(np.float32)
+            cv2.cornerSubPix(gray, pts, (int(w), int(w)), (-1, -1), crit)
+            ref = pts.reshape(-1, 4, 2).astype(np.float64)
+            # A refinement that moved a corner by more than a cell is a failure: keep the raw one.
+            moved = np.linalg.norm(ref - quads[sel], axis=2).max(axis=1) > side[sel] / CELLS
+            ref[moved] = quads[sel][moved]
+            out[sel] = ref
+        return out
+
+    def _decode(self, data_bits: np.ndarray) -> tuple[int, int, int] | None:
+        """Try the 4 rotations; return (id, k, corrected bytes) or None.
+
+        ``k`` is the number of clockwise quarter turns that took the tag to the observed grid,
+        so the tag's top-left corner is quad corner ``k``.
+        """
+        best = None
+        ambiguous = False
+        for k in range(4):
+            g = np.rot90(data_bits, k)  # undo k clockwise turns
+            word = int((g.reshape(-1).astype(np.uint64) << _SHIFTS).sum())
+            cw = word_to_bytes(word)
+            try:
+                msg, full, errata = _RS.decode(cw)
+            except reedsolo.ReedSolomonError:
+                continue
+            ncorr = len(errata)
+            if ncorr > self.p.max_corrected or msg[0] >> 4:
+                continue  # too many corrections, or the fix touched the 4 undrawn zero bits
+            tag_id = (msg[0] << 8) | msg[1]
+            if not is_valid_id(tag_id):
+                continue
+            if best is None or ncorr < best[2]:
+                best, ambiguous = (tag_id, k, ncorr), False
+            elif ncorr == best[2] and tag_id != best[0]:
+                ambiguous = True
+        return None if ambiguous else best
+
+
+def _merge(dets: list) -> list:
+    """One detection per physical tag: same ID and centres closer than 1/4 of the tag side."""
+    dets.sort(key=lambda d: (d.corrected_bytes, -d.quality))
+    out: list = []
+    for d in dets:
+        side = np.linalg.norm(d.corners[1] - d.corners[0])
+        if any(
+            o.tag_id == d.tag_id and np.linalg.norm(o.center - d.center) < 0.25 * side for o in out
+        ):
+            continue
+        out.append(d)
+    return out
