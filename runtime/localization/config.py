@@ -1,0 +1,180 @@
+"""Filter configuration: a small pydantic model, the named configs, and YAML/dict loading.
+
+A config is a flat mapping. A dict or YAML file may start from a named base and override fields::
+
+    base: thesis            # any name in NAMED_CONFIGS
+    resampler: stratified
+    resample_when: ess
+    ess_threshold: 0.5
+
+Every field, its meaning and the choice made where the thesis is open is documented on
+:class:`FilterConfig`. Bad values raise :class:`codec.errors.InputError` naming the field.
+"""
+
+from __future__ import annotations
+
+import copy
+from pathlib import Path
+from typing import Literal
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+from codec.errors import InputError
+from placement.occupancy import read_yaml
+from placement.validation import validate
+
+MAX_PARTICLES = 2_000_000
+
+
+class FilterConfig(BaseModel):
+    """All knobs of the localization filters (defaults = the thesis filter, §3.1).
+
+    Motion noise law (our choice; the thesis only asks that σ grow with the motion, §3.1.1).
+    Each predict(d_lin, d_ang) is an in-place turn then a straight move (eq. 3.3) with
+    independent zero-mean Gaussian errors whose *variances grow linearly* with the motion size:
+
+    * turn error         ψ ~ N(0, ang_var_per_rad·|d_ang| + ang_var_per_m·0)          [rad²]
+    * along-track error  φ ~ N(0, lin_var_per_m·|d_lin|)                              [m²]
+    * heading drift while driving straight: a random walk in heading with variance
+      drift_var_per_m per metre; its exact Gaussian discretization over one move of length
+      d gives a heading change ~N(0, k d) *and* the correlated lateral offset it causes
+      (Var k d³/3, Cov k d²/2).
+
+    Variances linear in the motion make the law partition-invariant: one predict over 2 m
+    gives the same first and second moments (to first order in the noise) as ten predicts
+    over 0.2 m, so the runtime may call predict at any granularity.
+
+    Defaults roughly reproduce the thesis robot (Create distance + ITG-3200 gyro yaw): with
+    no markers, ~0.1 m along-track and ~0.28 m cross-track 1σ after 8 m of straight travel,
+    i.e. ~0.3 m RMS, matching Table E.1 (errors ≈ 0.05–0.4 m at waypoint 3, ≈ 8 m).
+    ``angle_source='create'`` (the Create's own angle, "quite inaccurate", §5.2) multiplies the
+    turn and drift variances by ``create_angle_var_scale``.
+    """
+
+    model_config = ConfigDict(extra="forbid")
+
+    kind: Literal["particle", "histogram"] = "particle"
+    n_particles: int = Field(5000, ge=1, le=MAX_PARTICLES)
+
+    # --- start (§3.1.1: Gaussian around the start pose; uniform for global localization) ---
+    start: Literal["gaussian", "uniform"] = "gaussian"
+    start_sigma: tuple[float, float, float] = (0.1, 0.1, 0.05)  # σ of x, y (m), θ (rad)
+
+    # --- motion model, eq. 3.3 ----------------------------------------------------------
+    motion_order: Literal["turn-move", "move-turn"] = "turn-move"
+    lin_var_per_m: float = Field(1.25e-3, ge=0.0)  # m² per m driven
+    ang_var_per_rad: float = Field(2.5e-4, ge=0.0)  # rad² per rad turned
+    drift_var_per_m: float = Field(4.6e-4, ge=0.0)  # rad² of heading per m driven
+    create_angle_var_scale: float = Field(10.0, ge=1.0)
+
+    # --- observation model, §3.1.2 (values of the thesis table; they need not sum to 1) ---
+    p_z1_v1: float = Field(0.85, ge=0.0, le=1.0)
+    p_z1_v0: float = Field(0.15, ge=0.0, le=1.0)
+    p_z0_v1: float = Field(0.15, ge=0.0, le=1.0)
+    p_z0_v0: float = Field(0.85, ge=0.0, le=1.0)
+    use_markers: bool = True
+
+    # --- visibility model, §3.1.3 / App. A ---------------------------------------------
+    visibility: Literal["uniform", "binary", "gradient"] = "uniform"
+    gradient_beta_rmin: float = Field(10.0, gt=0.0, le=1e4)  # 1/m
+    gradient_beta_rmax: float = Field(5.0, gt=0.0, le=1e4)  # 1/m
+    gradient_beta_theta: float = Field(20.0, gt=0.0, le=1e4)  # 1/rad
+    gradient_normalize: bool = True  # A.6 as written (divide by ν_r ν_θ); False: peak ≈ 1
+    line_of_sight: bool = True
+
+    # --- which undetected markers count as z=0 (§5.2 blind spots) -------------------------
+    undetected_rule: Literal["fov", "always", "never"] = "fov"
+
+    # --- bump model ------------------------------------------------------------------------
+    use_bump: bool = True
+    robot_radius: float = Field(0.17, gt=0.0, le=5.0)  # bumper radius of the Create, m
+    bumper_angle_deg: float = Field(35.0, ge=0.0, le=90.0)  # bumper points at ±35° of heading
+    bump_sigma: float = Field(0.08, gt=0.0, le=10.0)  # m, spread of the wall distance
+    bump_floor: float = Field(0.01, ge=0.0, le=1.0)  # outlier floor of the bump likelihood
+
+    # --- map prior (not in the thesis: default 1.0 = off) -----------------------------------
+    occupied_weight: float = Field(1.0, ge=0.0, le=1.0)  # weight factor in non-free cells
+
+    # --- resampling, §3.1.4 -----------------------------------------------------------------
+    resampler: Literal["low-variance", "multinomial", "stratified", "residual"] = "low-variance"
+    resample_when: Literal["always", "ess"] = "always"
+    ess_threshold: float = Field(0.5, gt=0.0, le=1.0)  # fraction of N
+
+    # --- KLD-adaptive particle count (Fox 2003) ---------------------------------------------
+    kld: bool = False
+    kld_epsilon: float = Field(0.05, gt=0.0, lt=1.0)
+    kld_delta: float = Field(0.01, gt=0.0, lt=1.0)  # z_{1-δ} quantile
+    kld_bin_xy: float = Field(0.25, gt=0.0)  # m
+    kld_bin_theta_deg: float = Field(10.0, gt=0.0, le=360.0)
+    kld_n_min: int = Field(300, ge=1)
+    kld_n_max: int = Field(20000, ge=1, le=MAX_PARTICLES)
+
+    # --- augmented MCL recovery (Thrun et al. 2005, Table 8.3) ------------------------------
+    recovery: bool = False
+    recovery_alpha_slow: float = Field(0.05, gt=0.0, lt=1.0)
+    recovery_alpha_fast: float = Field(0.5, gt=0.0, le=1.0)
+    recovery_max_fraction: float = Field(0.25, ge=0.0, le=1.0)
+
+    # --- all weights zero -------------------------------------------------------------------
+    on_zero_weights: Literal["keep", "reinit"] = "keep"  # keep the prior, or uniform restart
+
+    # --- histogram filter (exact grid reference) --------------------------------------------
+    hist_n_theta: int = Field(36, ge=4, le=720)
+    hist_max_states: int = Field(3_000_000, ge=1)
+    hist_quadrature: int = Field(5, ge=1, le=15)  # Gauss–Hermite nodes per noise dimension
+
+    @model_validator(mode="after")
+    def _check(self):
+        if self.kld and self.kld_n_min > self.kld_n_max:
+            raise ValueError("kld_n_min must not exceed kld_n_max")
+        if self.p_z1_v1 < self.p_z1_v0:
+            raise ValueError("p_z1_v1 < p_z1_v0: a detection would be evidence of invisibility")
+        if any(not (s >= 0.0 and s < 1e3) for s in self.start_sigma):
+            raise ValueError("start_sigma must be three non-negative numbers")
+        return self
+
+
+_THESIS: dict = {}
+NAMED_CONFIGS: dict[str, dict] = {
+    # the thesis filter: uniform visibility 1/ν, low-variance resampling every update
+    "thesis": _THESIS,
+    "binary": {"visibility": "binary"},
+    "gradient": {"visibility": "gradient"},
+    "kld": {"visibility": "binary", "kld": True},
+    "amcl-recovery": {"visibility": "binary", "recovery": True},
+    "dead-reckoning": {"use_markers": False, "use_bump": False},
+    "histogram": {"kind": "histogram", "visibility": "binary"},
+}
+
+
+def _resolve(data: dict, source: str, depth: int = 0) -> dict:
+    data = dict(data)
+    base = data.pop("base", None)
+    if base is None:
+        return data
+    if not isinstance(base, str) or base not in NAMED_CONFIGS:
+        names = ", ".join(NAMED_CONFIGS)
+        raise InputError(source, f"unknown base config {base!r} (known: {names})", "base")
+    if depth > 0:
+        raise InputError(source, "a named base cannot itself have a base", "base")
+    merged = copy.deepcopy(NAMED_CONFIGS[base])
+    merged.update(data)
+    return merged
+
+
+def load_filter_config(config: str | dict | Path | FilterConfig) -> FilterConfig:
+    """A config by name (``'thesis'``), dict (optionally with ``base``) or YAML file path."""
+    if isinstance(config, FilterConfig):
+        return config
+    if isinstance(config, str) and config in NAMED_CONFIGS:
+        return FilterConfig.model_validate(NAMED_CONFIGS[config])
+    if isinstance(config, str | Path):
+        path = Path(config)
+        if not path.is_file():
+            names = ", ".join(NAMED_CONFIGS)
+            raise InputError(config, f"not a named filter config ({names}) nor a YAML file")
+        data = read_yaml(path, "filter config")
+        return validate(FilterConfig, _resolve(data, str(path)), path)
+    if isinstance(config, dict):
+        return validate(FilterConfig, _resolve(config, "<filter config>"), "<filter config>")
+    raise InputError("<filter config>", f"expected a name, dict or path, got {type(config)}")

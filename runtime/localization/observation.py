@@ -1,0 +1,145 @@
+"""Observation model, §3.1.2: one binary z per marker per snapshot, eq. 3.9.
+
+    p(z=1 | s) = a·p(v=1|s) + b·(1 − p(v=1|s))      a = p(z=1|v=1), b = p(z=1|v=0)
+    p(z=0 | s) = c·p(v=1|s) + d·(1 − p(v=1|s))      c = p(z=0|v=1), d = p(z=0|v=0)
+
+The thesis's values are a = 0.85, b = 0.15, c = 0.15, d = 0.85, and the values are what
+count. Its constraint line "a + b = 1, c + d = 1" is the wrong pair of sums: what probability
+requires is a + c = 1 and b + d = 1 (p(z=1|v) + p(z=0|v) = 1); a + b sums over *different*
+conditions and need not be 1. (The issue says the line contradicts the values; checked: with
+these symmetric values both pairs of sums happen to be 1, so the slip is conceptual and changes
+no number. The config accepts any four values and does not enforce either constraint.) The η of
+eq. 3.6–3.9 is not needed for a likelihood and is dropped.
+
+Which undetected markers count as z = 0 is ``undetected_rule``: ``always`` (the thesis's
+omnidirectional assumption), ``fov`` (only markers inside some camera's field of view and
+within range, §5.2), or ``never`` (only detections are evidence).
+
+The numba kernel :func:`marker_likelihood_kernel` and the plain numpy
+:func:`marker_likelihood_numpy` compute the same thing; the second is the benchmark baseline
+and the histogram filter's likelihood.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .visibility import MarkerRasters, wrap
+
+RULE_CODES = {"never": 0, "always": 1, "fov": 2}
+
+
+@njit(cache=True, fastmath=True)
+def marker_likelihood_kernel(
+    parts,
+    w,
+    ox,
+    oy,
+    inv_res,
+    mx,
+    my,
+    row0,
+    col0,
+    nrows,
+    ncols,
+    offset,
+    data,
+    z,
+    rule,
+    cam_yaw,
+    cam_cos_half,
+    range2,
+    a,
+    b,
+    c,
+    d,
+):
+    """Multiply weights ``w`` in place by p(z|s); return Σ w_prev·p(z|s) / Σ w_prev."""
+    n = parts.shape[0]
+    m = mx.shape[0]
+    k = cam_yaw.shape[0]
+    cc = np.empty(k)
+    cs = np.empty(k)
+    wsum = 0.0
+    acc = 0.0
+    for i in range(n):
+        x = parts[i, 0]
+        y = parts[i, 1]
+        col = int(math.floor((x - ox) * inv_res))
+        row = int(math.floor((y - oy) * inv_res))
+        if rule == 2:
+            th = parts[i, 2]
+            for q in range(k):
+                cc[q] = math.cos(th + cam_yaw[q])
+                cs[q] = math.sin(th + cam_yaw[q])
+        lik = 1.0
+        for j in range(m):
+            rr = row - row0[j]
+            ci = col - col0[j]
+            pv = 0.0
+            if rr >= 0 and rr < nrows[j] and ci >= 0 and ci < ncols[j]:
+                pv = data[offset[j] + rr * ncols[j] + ci]
+            if z[j] == 1:
+                lik *= a * pv + b * (1.0 - pv)
+            elif rule == 1:
+                lik *= c * pv + d * (1.0 - pv)
+            elif rule == 2:
+                dx = mx[j] - x
+                dy = my[j] - y
+                d2 = dx * dx + dy * dy
+                if d2 <= range2:
+                    dn = math.sqrt(d2)
+                    for q in range(k):
+                        if dx * cc[q] + dy * cs[q] >= dn * cam_cos_half[q]:
+                            lik *= c * pv + d * (1.0 - pv)
+                            break
+        wsum += w[i]
+        acc += w[i] * lik
+        w[i] *= lik
+    if wsum > 0.0:
+        return acc / wsum
+    return 0.0
+
+
+def marker_likelihood_numpy(
+    poses: np.ndarray,
+    rasters: MarkerRasters,
+    z: np.ndarray,
+    rule: str,
+    cam_yaw: np.ndarray,
+    cam_half: np.ndarray,
+    max_range: float,
+    table: tuple[float, float, float, float],
+) -> np.ndarray:
+    """p(z|s) for (n, 3) poses, vectorized over particles × markers (plain numpy)."""
+    a, b, c, d = table
+    inv = 1.0 / rasters.resolution
+    col = np.floor((poses[:, 0] - rasters.origin[0]) * inv).astype(np.int64)
+    row = np.floor((poses[:, 1] - rasters.origin[1]) * inv).astype(np.int64)
+    rr = row[:, None] - rasters.row0[None, :]
+    ci = col[:, None] - rasters.col0[None, :]
+    inside = (rr >= 0) & (rr < rasters.nrows[None, :]) & (ci >= 0) & (ci < rasters.ncols[None, :])
+    idx = rasters.offset[None, :] + rr * rasters.ncols[None, :] + ci
+    pv = np.where(inside, rasters.data[np.where(inside, idx, 0)] if rasters.data.size else 0, 0)
+    pv = pv.astype(np.float64)
+    det = np.asarray(z, dtype=bool)[None, :]
+    f_det = a * pv + b * (1.0 - pv)
+    f_miss = c * pv + d * (1.0 - pv)
+    if rule == "always":
+        counted = np.ones_like(pv, dtype=bool)
+    elif rule == "never":
+        counted = np.zeros_like(pv, dtype=bool)
+    else:
+        dx = rasters.mx[None, :] - poses[:, 0:1]
+        dy = rasters.my[None, :] - poses[:, 1:2]
+        in_range = dx * dx + dy * dy <= max_range * max_range
+        bearing = np.arctan2(dy, dx) - poses[:, 2:3]
+        in_fov = np.zeros_like(in_range)
+        for yaw, half in zip(cam_yaw, cam_half):
+            in_fov |= np.abs(wrap(bearing - yaw)) <= half
+        counted = in_range & in_fov
+    f = np.where(det, f_det, np.where(counted, f_miss, 1.0))
+    return np.prod(f, axis=1)

@@ -1,0 +1,237 @@
+"""The particle filter of thesis §3.1 (Algorithm 2) and its particle-based alternatives.
+
+One step is predict (eq. 3.3) → weight (eq. 3.9 per marker, or the bump model) → normalize →
+resample (Algorithm 1 by default, after every update, weights reset to 1/N). Options: other
+resamplers, resampling only when ESS < threshold·N, KLD-adaptive N, augmented-MCL recovery
+(random particles when the short-term likelihood average falls below the long-term one), and
+no updates at all (dead reckoning).
+
+All weights zero (every particle impossible, e.g. with a zero entry in the observation table):
+``on_zero_weights: keep`` drops that update and keeps the prior; ``reinit`` restarts uniformly
+over free space. Either way it is logged and reported in ``UpdateInfo.zero_weights``; the pose
+is never NaN.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from placement.site import Site
+
+from . import motion, resample
+from .bump import BumpModel
+from .config import FilterConfig
+from .estimate import Estimate, UpdateInfo, make_estimate
+from .fov import CameraFov
+from .inputs import check_markers, check_odometry, check_pose, log, parse_detections
+from .kld import KldSampler
+from .observation import RULE_CODES, marker_likelihood_kernel
+from .sampling import FreeSpaceSampler, gaussian_poses
+from .visibility import build_rasters
+
+
+def _ms(t0: float) -> float:
+    return (time.perf_counter() - t0) * 1e3
+
+
+def fov_arrays(fov: CameraFov | None, default_range: float) -> tuple[np.ndarray, np.ndarray, float]:
+    """(camera yaws, half FOVs, max range) with ``None`` = omnidirectional within R."""
+    if fov is None:
+        return np.zeros(1), np.full(1, math.pi), default_range
+    yaw, half = fov.arrays()
+    rng = default_range if fov.max_range is None else float(fov.max_range)
+    return yaw, half, rng
+
+
+class ParticleFilter:
+    """Monte Carlo localization over a site's map and markers (see the module docstring)."""
+
+    def __init__(self, cfg: FilterConfig, site: Site, markers, seed: int = 0):
+        self.cfg = cfg
+        self.site = site
+        self.markers = check_markers(markers)
+        self.rng = np.random.default_rng(seed)
+        self.id_index = {m.id: j for j, m in enumerate(self.markers)}
+        occ = site.map
+        self.rasters = build_rasters(occ, self.markers, site.marker_model, cfg)
+        self.bump = BumpModel(occ, cfg) if cfg.use_bump else None
+        self.free_sampler = FreeSpaceSampler(occ)
+        self.table = (cfg.p_z1_v1, cfg.p_z1_v0, cfg.p_z0_v1, cfg.p_z0_v0)
+        self.kld = None
+        if cfg.kld:
+            ox, oy = occ.origin
+            bounds = (ox, oy, ox + occ.width_m, oy + occ.height_m)
+            self.kld = KldSampler(
+                bounds,
+                cfg.kld_bin_xy,
+                math.radians(cfg.kld_bin_theta_deg),
+                cfg.kld_epsilon,
+                cfg.kld_delta,
+                cfg.kld_n_min,
+                cfg.kld_n_max,
+            )
+        self._free_u8 = occ.free.astype(np.uint8) if cfg.occupied_weight < 1.0 else None
+        self.w_slow = 0.0
+        self.w_fast = 0.0
+        self.timing: dict[str, float] = {}
+        self.reset()
+
+    # --- state -----------------------------------------------------------------------------
+    @property
+    def n(self) -> int:
+        return self.parts.shape[0]
+
+    @property
+    def particles(self) -> np.ndarray:
+        return self.parts
+
+    @property
+    def weights(self) -> np.ndarray:
+        return self.w
+
+    def reset(self, pose=None, cov=None) -> None:
+        """Start again: Gaussian around ``pose`` (default: the site's start), or uniform."""
+        n = self.cfg.n_particles
+        if self.cfg.start == "uniform":
+            self.parts = self.free_sampler.sample(n, self.rng)
+        else:
+            p, c = check_pose(self.site.start if pose is None else pose, cov, self.cfg.start_sigma)
+            self.parts = gaussian_poses(p, c, n, self.rng)
+        self.w = np.full(n, 1.0 / n)
+        self._ess = float(n)
+        self.w_slow = self.w_fast = 0.0
+
+    # --- predict ---------------------------------------------------------------------------
+    def predict(
+        self, d_lin: float, d_ang: float, angle_source: str = "gyro", noise_scale: float = 1.0
+    ) -> None:
+        """Move every particle by an odometry increment (m, rad) since the last predict."""
+        d_lin, d_ang, noise_scale = check_odometry(d_lin, d_ang, noise_scale)
+        scale = motion.angle_scale_for(self.cfg, angle_source, 1.0)
+        t0 = time.perf_counter()
+        motion.sample_motion(self.parts, d_lin, d_ang, self.cfg, self.rng, scale, noise_scale)
+        self.timing["predict"] = _ms(t0)
+
+    # --- updates ---------------------------------------------------------------------------
+    def update_markers(self, detected_ids, fov: CameraFov | None = None) -> UpdateInfo:
+        """Weight by one snapshot of all cameras: z=1 for detected IDs, z=0 per the rule."""
+        t0 = time.perf_counter()
+        z, unknown = parse_detections(detected_ids, self.id_index)
+        info = UpdateInfo("markers", int(z.sum()), unknown, n_particles=self.n)
+        if not self.cfg.use_markers or self.rasters.m == 0:
+            info.timing = {"update": _ms(t0)}
+            return info
+        yaw, half, max_range = fov_arrays(fov, self.site.marker_model.R)
+        ras = self.rasters
+        res = ras.resolution
+        w_prev = self.w.copy()
+        mean_lik = marker_likelihood_kernel(
+            self.parts,
+            self.w,
+            ras.origin[0],
+            ras.origin[1],
+            1.0 / res,
+            ras.mx,
+            ras.my,
+            ras.row0,
+            ras.col0,
+            ras.nrows,
+            ras.ncols,
+            ras.offset,
+            ras.data,
+            z,
+            RULE_CODES[self.cfg.undetected_rule],
+            yaw,
+            np.cos(half),
+            max_range * max_range,
+            *self.table,
+        )
+        return self._finish(info, w_prev, float(mean_lik), t0)
+
+    def update_bump(self, left: bool, right: bool) -> UpdateInfo:
+        """Weight by a bump of the left and/or right front bumper (no-op if neither)."""
+        t0 = time.perf_counter()
+        info = UpdateInfo("bump", n_particles=self.n)
+        if self.bump is None or not (left or right):
+            info.timing = {"update": _ms(t0)}
+            return info
+        lik = self.bump.likelihood(self.parts, bool(left), bool(right))
+        w_prev = self.w.copy()
+        mean_lik = float(np.dot(w_prev, lik) / w_prev.sum())
+        self.w *= lik
+        return self._finish(info, w_prev, mean_lik, t0)
+
+    def _finish(self, info: UpdateInfo, w_prev: np.ndarray, mean_lik: float, t0) -> UpdateInfo:
+        cfg = self.cfg
+        if self._free_u8 is not None:
+            self.w *= self._map_prior()
+        info.mean_likelihood = mean_lik
+        total = float(self.w.sum())
+        if not (total > 0.0 and math.isfinite(total)):
+            info.zero_weights = cfg.on_zero_weights
+            if cfg.on_zero_weights == "keep":
+                log.warning("localization: all particle weights zero; update dropped, prior kept")
+                self.w = w_prev
+            else:
+                log.warning("localization: all particle weights zero; re-initializing uniformly")
+                self.parts = self.free_sampler.sample(cfg.n_particles, self.rng)
+                self.w = np.full(cfg.n_particles, 1.0 / cfg.n_particles)
+            self._ess = resample.ess(self.w)
+            info.ess = self._ess
+            info.n_particles = self.n
+            self.timing["update"] = _ms(t0)
+            info.timing = {"update": self.timing["update"]}
+            return info
+        self.w /= total
+        self._ess = resample.ess(self.w)
+        info.ess = self._ess
+        if cfg.recovery:
+            self.w_slow += cfg.recovery_alpha_slow * (mean_lik - self.w_slow)
+            self.w_fast += cfg.recovery_alpha_fast * (mean_lik - self.w_fast)
+        self.timing["update"] = _ms(t0)
+        t1 = time.perf_counter()
+        if cfg.resample_when == "always" or self._ess < cfg.ess_threshold * self.n:
+            self._resample(info)
+        self.timing["resample"] = _ms(t1)
+        info.n_particles = self.n
+        info.timing = {"update": self.timing["update"], "resample": self.timing["resample"]}
+        return info
+
+    def _map_prior(self) -> np.ndarray:
+        occ = self.site.map
+        row, col = occ.world_to_cell(self.parts[:, 0], self.parts[:, 1])
+        ok = occ.in_bounds(row, col)
+        free = np.zeros(self.n, bool)
+        free[ok] = self._free_u8[row[ok], col[ok]] == 1
+        return np.where(free, 1.0, self.cfg.occupied_weight)
+
+    def _resample(self, info: UpdateInfo) -> None:
+        cfg = self.cfg
+        if self.kld is not None:
+            idx = self.kld.draw(self.parts, self.w, self.rng)
+        else:
+            idx = resample.resample(cfg.resampler, self.w, self.rng)
+        self.parts = self.parts[idx]
+        n = self.n
+        if cfg.recovery and self.w_slow > 0.0:
+            p_inj = min(cfg.recovery_max_fraction, max(0.0, 1.0 - self.w_fast / self.w_slow))
+            k = int(self.rng.binomial(n, p_inj)) if p_inj > 0.0 else 0
+            if k > 0:
+                where = self.rng.choice(n, size=k, replace=False)
+                self.parts[where] = self.free_sampler.sample(k, self.rng)
+                info.injected = k
+                log.info("localization: injected %d random particles (recovery)", k)
+                # as ROS amcl does: restart the averages so injection does not run away
+                self.w_slow = self.w_fast = 0.0
+        self.w = np.full(n, 1.0 / n)
+        info.resampled = True
+
+    # --- output ----------------------------------------------------------------------------
+    def estimate(self) -> Estimate:
+        t0 = time.perf_counter()
+        est = make_estimate(self.parts.copy(), self.w.copy(), self._ess, self.timing)
+        est.timing["estimate"] = _ms(t0)
+        return est
