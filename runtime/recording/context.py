@@ -1,0 +1,113 @@
+"""What a recording carries to be replayed and re-scored: its run context as MCAP attachments.
+
+Attachments (names are fixed so replay finds them):
+
+* ``placement.yaml`` — the placement, its ``site:`` pointing at ``site.yaml``;
+* ``site.yaml`` — the site (route, start, marker model), its ``map:`` pointing at ``map.yaml``;
+* ``map.yaml`` + ``map.pgm`` — the occupancy map (trinary PGM: the loaded map is trinary anyway,
+  so this reloads to the identical grid);
+* ``robot.yaml``, ``filter.yaml`` — the robot and filter configs as the runtime passes them
+  (any other attachments the caller gives are stored as they are).
+
+The placement and site YAMLs are the original files' data with only the cross-reference
+rewritten, so marker coordinates are kept to full precision rather than re-rounded.
+"""
+
+from __future__ import annotations
+
+import tempfile
+from pathlib import Path
+
+import yaml
+
+from codec.errors import InputError
+
+PLACEMENT, SITE, MAP_YAML, MAP_IMAGE = "placement.yaml", "site.yaml", "map.yaml", "map.pgm"
+ROBOT, FILTER = "robot.yaml", "filter.yaml"
+MEDIA_TYPES = {
+    ".yaml": "application/yaml",
+    ".yml": "application/yaml",
+    ".pgm": "image/x-portable-graymap",
+    ".json": "application/json",
+}
+
+
+def media_type(name: str) -> str:
+    return MEDIA_TYPES.get(Path(name).suffix.lower(), "application/octet-stream")
+
+
+def _raw_yaml(path: Path | None) -> dict | None:
+    if path is None or not Path(path).is_file():
+        return None
+    try:
+        data = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
+    except (OSError, yaml.YAMLError, UnicodeDecodeError):
+        return None
+    return data if isinstance(data, dict) else None
+
+
+def build_attachments(site, placement) -> dict[str, bytes]:
+    """The placement, site and map files for a recording (see the module doc)."""
+    out: dict[str, bytes] = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        site.map.save(Path(tmp) / MAP_YAML)
+        out[MAP_YAML] = (Path(tmp) / MAP_YAML).read_bytes()
+        out[MAP_IMAGE] = (Path(tmp) / MAP_IMAGE).read_bytes()
+    site_d = _raw_yaml(site.path)
+    if site_d is not None:
+        site_d["map"] = MAP_YAML
+    else:
+        site_d = site.to_yaml_dict(MAP_YAML)
+    out[SITE] = yaml.safe_dump(site_d, sort_keys=False).encode()
+    if placement is not None:
+        pl_d = _raw_yaml(placement.path)
+        if pl_d is not None:
+            pl_d["site"] = SITE
+        else:
+            pl_d = placement.to_yaml_dict(SITE)
+        out[PLACEMENT] = yaml.safe_dump(pl_d, sort_keys=False).encode()
+    return out
+
+
+def _safe_yaml(data: bytes, source: str, what: str) -> dict:
+    try:
+        d = yaml.safe_load(data.decode("utf-8"))
+    except (yaml.YAMLError, UnicodeDecodeError) as err:
+        raise InputError(source, f"malformed YAML: {str(err).splitlines()[0]}", what) from None
+    if d is None:
+        return {}
+    if not isinstance(d, dict):
+        raise InputError(source, "expected a YAML mapping", what)
+    return d
+
+
+def load_run_context(recording, tmpdir: str | Path):
+    """(site, placement, robot_cfg, filter_cfg) from a recording's attachments.
+
+    The files are written into ``tmpdir`` (the loaders take paths and resolve references); the
+    returned site and placement point there.  ``robot_cfg`` and ``filter_cfg`` are the parsed
+    YAML mappings (``{}`` when the recording has none).  Missing placement/site/map attachments
+    are an :class:`InputError` naming the recording.
+    """
+    from placement.placement_file import load_placement
+    from placement.site import load_site
+
+    src = str(recording.path)
+    att = recording.attachments
+    tmpdir = Path(tmpdir)
+    tmpdir.mkdir(parents=True, exist_ok=True)
+    for name in (SITE, MAP_YAML, MAP_IMAGE):
+        if name not in att:
+            raise InputError(src, f"the recording has no '{name}' attachment", "attachments")
+    for name in (SITE, MAP_YAML, MAP_IMAGE, PLACEMENT):
+        if name in att:
+            (tmpdir / name).write_bytes(att[name])
+    if PLACEMENT in att:
+        placement = load_placement(tmpdir / PLACEMENT, check_walls=False)
+        site = placement.site
+    else:
+        placement = None
+        site = load_site(tmpdir / SITE)
+    robot_cfg = _safe_yaml(att[ROBOT], src, f"attachments.{ROBOT}") if ROBOT in att else {}
+    filter_cfg = _safe_yaml(att[FILTER], src, f"attachments.{FILTER}") if FILTER in att else {}
+    return site, placement, robot_cfg, filter_cfg

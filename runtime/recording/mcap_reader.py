@@ -1,0 +1,500 @@
+"""Read a recording back into our bus messages — complete files and files cut by a crash.
+
+A complete file (it ends with the footer and magic) is read through ``mcap``'s indexed
+``SeekingReader``.  A file with no footer — the recorder was killed — cannot be read that way
+(the Python reader needs the summary), so we fall back to a linear scan of the data section:
+each record's opcode and length are checked against the bytes actually present, every complete
+chunk is decompressed and CRC-checked, and the scan stops at the first incomplete or damaged
+record.  Because the recorder closes a chunk at least once a second, that loses at most about
+the last second of the run.
+
+The reverse mapping (ROS 2 → :mod:`runtime.messages`) uses our exact companion topics where the
+standard message would lose information: ``/gyro/raw`` for :class:`GyroSample`, ``/odom/delta``
+for :class:`Odometry`, ``.../filter_state`` (+ ``.../particles``) for :class:`FilterEstimate`.
+Camera frames get width/height from the ``camera_info`` of the same frame and their snapshot
+index from that frame's tag detections.
+
+Untrusted input: the file size, each record's length, each attachment and the message count are
+bounded; every failure is an :class:`InputError` with one line naming the file.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import struct
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from mcap.data_stream import ReadDataStream
+from mcap.exceptions import McapError
+from mcap.opcode import Opcode
+from mcap.reader import make_reader
+from mcap.records import Attachment, Channel, Chunk, Header, Message, Metadata, Schema
+from mcap.stream_reader import breakup_chunk
+from mcap_ros2.decoder import DecoderFactory
+
+from codec.errors import InputError
+from runtime.messages import (
+    CameraFrame,
+    CreateSensors,
+    DriveCommand,
+    FilterEstimate,
+    GroundTruth,
+    GyroSample,
+    LogLine,
+    NavEvent,
+    Odometry,
+    TagDetection,
+    TagDetections,
+)
+from runtime.recording import topics
+from runtime.recording.geometry import quat_to_yaw
+from runtime.recording.mcap_writer import METADATA_NAME, PRODUCER
+from runtime.recording.to_ros import LEVEL_NAMES
+
+MAGIC = b"\x89MCAP0\r\n"
+MAX_FILE_BYTES = 64 * 2**30
+MAX_RECORD_BYTES = 512 * 2**20
+MAX_ATTACHMENT_BYTES = 64 * 2**20
+MAX_ATTACHMENTS = 256
+MAX_MESSAGES = 50_000_000
+
+# Topics decoded back into messages (the rest — /map, /tf, /imu, /odom, ... — are for tools).
+_DECODED_FIXED = {
+    topics.GYRO_RAW,
+    topics.ODOM_DELTA,
+    topics.CREATE_STATE,
+    topics.DRIVE,
+    topics.TAG_DETECTIONS,
+    topics.GROUND_TRUTH,
+    topics.NAV_EVENTS,
+    topics.ROSOUT,
+}
+
+
+@dataclass
+class Recording:
+    path: Path
+    messages: list  # our message dataclasses, in run-time order
+    attachments: dict[str, bytes]
+    metadata: dict[str, str]  # the recorder's 'rctag' metadata record
+    topic_counts: dict[str, int]  # messages per topic actually in the file (all topics)
+    truncated: bool  # the file had no footer, or was damaged, and was read by a linear scan
+    complete_chunks: int
+    time_origin_ns: int = 0
+    profile: str = ""
+    other_metadata: dict[str, dict[str, str]] = field(default_factory=dict)
+
+    def of_type(self, cls) -> list:
+        return [m for m in self.messages if isinstance(m, cls)]
+
+    def estimates(self) -> dict[str, list[FilterEstimate]]:
+        """Filter estimates grouped by filter name."""
+        out: dict[str, list[FilterEstimate]] = {}
+        for m in self.messages:
+            if isinstance(m, FilterEstimate):
+                out.setdefault(m.filter, []).append(m)
+        return out
+
+    @property
+    def end_t(self) -> float:
+        return max((m.t for m in self.messages), default=0.0)
+
+    @property
+    def seed(self) -> int | None:
+        s = self.metadata.get("seed", "")
+        return int(s) if s.lstrip("-").isdigit() else None
+
+
+# --- low-level record access ------------------------------------------------------------------
+@dataclass
+class _Raw:
+    header: Header | None = None
+    schemas: dict[int, Schema] = field(default_factory=dict)
+    channels: dict[int, Channel] = field(default_factory=dict)
+    messages: list[tuple[Channel, Message]] = field(default_factory=list)
+    attachments: dict[str, bytes] = field(default_factory=dict)
+    metadata: dict[str, dict[str, str]] = field(default_factory=dict)
+    topic_counts: dict[str, int] = field(default_factory=dict)
+    truncated: bool = False
+    complete_chunks: int = 0
+
+
+def _add_attachment(raw: _Raw, a: Attachment, src: str) -> None:
+    if len(a.data) > MAX_ATTACHMENT_BYTES:
+        raise InputError(
+            src, f"attachment '{a.name}' is {len(a.data)} bytes (limit {MAX_ATTACHMENT_BYTES})"
+        )
+    if len(raw.attachments) >= MAX_ATTACHMENTS:
+        raise InputError(src, f"more than {MAX_ATTACHMENTS} attachments")
+    raw.attachments[a.name] = bytes(a.data)
+
+
+def _add_message(raw: _Raw, msg: Message, src: str, wanted) -> None:
+    ch = raw.channels.get(msg.channel_id)
+    if ch is None:
+        return  # a message before its channel: not written by us; ignored
+    raw.topic_counts[ch.topic] = raw.topic_counts.get(ch.topic, 0) + 1
+    if sum(raw.topic_counts.values()) > MAX_MESSAGES:
+        raise InputError(src, f"more than {MAX_MESSAGES} messages")
+    if wanted(ch.topic):
+        raw.messages.append((ch, msg))
+
+
+def _read_indexed(f, src: str, wanted) -> _Raw | None:
+    """The indexed path; None when the file has no usable footer/summary."""
+    try:
+        f.seek(0, io.SEEK_END)
+        size = f.tell()
+        if size < 2 * len(MAGIC) + 29:
+            return None
+        f.seek(size - len(MAGIC))
+        if f.read(len(MAGIC)) != MAGIC:
+            return None
+        f.seek(0)
+        reader = make_reader(f)
+        summary = reader.get_summary()
+        if summary is None or summary.statistics is None:
+            return None
+        raw = _Raw(header=reader.get_header())
+        raw.schemas = dict(summary.schemas)
+        raw.channels = dict(summary.channels)
+        raw.complete_chunks = len(summary.chunk_indexes)
+        for ch_id, n in summary.statistics.channel_message_counts.items():
+            ch = raw.channels.get(ch_id)
+            if ch is not None:
+                raw.topic_counts[ch.topic] = n
+        if summary.statistics.message_count > MAX_MESSAGES:
+            raise InputError(src, f"more than {MAX_MESSAGES} messages")
+        for idx in summary.attachment_indexes:
+            if idx.data_size > MAX_ATTACHMENT_BYTES:
+                raise InputError(
+                    src, f"attachment '{idx.name}' is too large ({idx.data_size} bytes)"
+                )
+        for a in reader.iter_attachments():
+            _add_attachment(raw, a, src)
+        for md in reader.iter_metadata():
+            raw.metadata[md.name] = dict(md.metadata)
+        want = [c.topic for c in raw.channels.values() if wanted(c.topic)]
+        if want:
+            for _schema, ch, msg in reader.iter_messages(topics=want, log_time_order=True):
+                raw.messages.append((ch, msg))
+        return raw
+    except InputError:
+        raise
+    except (McapError, struct.error, ValueError, EOFError, OSError, KeyError, IndexError):
+        return None
+
+
+def _read_linear(f, src: str, size: int, wanted) -> _Raw:
+    """Scan the data section record by record, stopping at the first incomplete one."""
+    raw = _Raw(truncated=True)  # only reached without a usable footer/summary
+    pos = len(MAGIC)
+    f.seek(pos)
+    while True:
+        head = f.read(9)
+        if len(head) < 9:
+            raw.truncated = True
+            break
+        opcode, length = struct.unpack("<BQ", head)
+        end = pos + 9 + length
+        if end > size:
+            raw.truncated = True  # cut inside this record
+            break
+        if length > MAX_RECORD_BYTES:
+            raise InputError(
+                src, f"record at byte {pos} is {length} bytes (limit {MAX_RECORD_BYTES})"
+            )
+        body = f.read(length)
+        stream = ReadDataStream(io.BytesIO(body))
+        try:
+            if opcode == Opcode.HEADER:
+                raw.header = Header.read(stream)
+            elif opcode == Opcode.SCHEMA:
+                s = Schema.read(stream)
+                raw.schemas[s.id] = s
+            elif opcode == Opcode.CHANNEL:
+                c = Channel.read(stream)
+                raw.channels[c.id] = c
+            elif opcode == Opcode.MESSAGE:
+                _add_message(raw, Message.read(stream, length), src, wanted)
+            elif opcode == Opcode.CHUNK:
+                chunk = Chunk.read(stream)
+                if chunk.uncompressed_size > 4 * MAX_RECORD_BYTES:
+                    raise InputError(
+                        src, f"chunk at byte {pos} claims {chunk.uncompressed_size} bytes"
+                    )
+                records = breakup_chunk(chunk, validate_crc=True)
+                for r in records:
+                    if isinstance(r, Schema):
+                        raw.schemas[r.id] = r
+                    elif isinstance(r, Channel):
+                        raw.channels[r.id] = r
+                    elif isinstance(r, Message):
+                        _add_message(raw, r, src, wanted)
+                raw.complete_chunks += 1
+            elif opcode == Opcode.ATTACHMENT:
+                _add_attachment(raw, Attachment.read(stream), src)
+            elif opcode == Opcode.METADATA:
+                md = Metadata.read(stream)
+                raw.metadata[md.name] = dict(md.metadata)
+            elif opcode in (Opcode.DATA_END, Opcode.FOOTER):
+                break
+        except InputError:
+            raise
+        except Exception:  # noqa: BLE001 - a damaged record ends the readable part
+            raw.truncated = True
+            break
+        pos = end
+        f.seek(pos)
+    raw.messages.sort(key=lambda cm: cm[1].log_time)  # stable: file order within a timestamp
+    return raw
+
+
+# --- decoding ---------------------------------------------------------------------------------
+def _wanted(topic: str) -> bool:
+    if topic in _DECODED_FIXED or topics.camera_of(topic) is not None:
+        return True
+    f = topics.filter_prefix_of(topic)
+    return f is not None and f[1] in ("filter_state", "particles")
+
+
+class _Decoders:
+    def __init__(self, raw: _Raw, src: str) -> None:
+        self.raw = raw
+        self.src = src
+        self.factory = DecoderFactory()
+        self.cache: dict[int, object] = {}
+
+    def decode(self, ch: Channel, msg: Message):
+        dec = self.cache.get(ch.id)
+        if dec is None:
+            schema = self.raw.schemas.get(ch.schema_id)
+            try:
+                dec = self.factory.decoder_for(ch.message_encoding, schema)
+            except Exception as err:  # noqa: BLE001
+                raise InputError(self.src, f"bad schema: {err}", ch.topic) from None
+            if dec is None:
+                raise InputError(
+                    self.src, f"cannot decode encoding '{ch.message_encoding}'", ch.topic
+                )
+            self.cache[ch.id] = dec
+        try:
+            return dec(msg.data)
+        except Exception as err:  # noqa: BLE001 - truncated/garbled CDR
+            raise InputError(
+                self.src, f"undecodable message at log time {msg.log_time}: {err}", ch.topic
+            ) from None
+
+
+def _check_ours(raw: _Raw, src: str) -> dict[str, str]:
+    meta = raw.metadata.get(METADATA_NAME, {})
+    if meta.get("producer") != PRODUCER:
+        if raw.truncated and raw.header is not None and not raw.metadata:
+            raise InputError(src, "the recording is cut short before its metadata; nothing to read")
+        found = meta.get("producer") or next(
+            (m.get("producer") for m in raw.metadata.values() if "producer" in m), None
+        )
+        lib = raw.header.library if raw.header is not None else "?"
+        raise InputError(
+            src,
+            f"not an rctag-robot recording (no '{METADATA_NAME}' metadata with producer "
+            f"'{PRODUCER}'; producer: {found or 'none'}, library: {lib or 'none'})",
+        )
+    for ch in raw.channels.values():
+        exp = topics.expected_schema(ch.topic)
+        if exp is None:
+            continue
+        schema = raw.schemas.get(ch.schema_id)
+        name = schema.name if schema is not None else ""
+        if name != exp or ch.message_encoding != "cdr":
+            raise InputError(
+                src, f"topic has type '{name}' ({ch.message_encoding}), expected '{exp}'", ch.topic
+            )
+    return meta
+
+
+def read_recording(path: str | Path, include_images: bool = True) -> Recording:
+    """Read an rctag-robot MCAP (complete or crash-truncated) into our message dataclasses.
+
+    ``include_images=False`` skips the JPEG payloads (``CameraFrame`` messages are then not
+    returned), which is what a replay without ``--redetect`` wants.
+    """
+    path = Path(path)
+    src = str(path)
+    if not path.is_file():
+        raise InputError(src, "recording file not found")
+    size = path.stat().st_size
+    if size > MAX_FILE_BYTES:
+        raise InputError(src, f"file is {size} bytes (limit {MAX_FILE_BYTES})")
+
+    def wanted(topic: str) -> bool:
+        if not include_images and topics.camera_of(topic) is not None:
+            return False
+        return _wanted(topic)
+
+    with open(path, "rb") as f:
+        if f.read(len(MAGIC)) != MAGIC:
+            raise InputError(src, "not an MCAP file (bad magic bytes)")
+        f.seek(0)
+        raw = _read_indexed(f, src, wanted)
+        if raw is None:
+            raw = _read_linear(f, src, size, wanted)
+    if raw.header is None:
+        raise InputError(src, "not a readable MCAP file (no header record)")
+    meta = _check_ours(raw, src)
+    try:
+        origin = int(meta.get("time_origin_ns", "0"))
+    except ValueError:
+        raise InputError(src, "time_origin_ns is not an integer", "metadata.rctag") from None
+    messages = _convert(raw, _Decoders(raw, src), origin)
+    return Recording(
+        path=path,
+        messages=messages,
+        attachments=raw.attachments,
+        metadata=meta,
+        topic_counts=dict(sorted(raw.topic_counts.items())),
+        truncated=raw.truncated,
+        complete_chunks=raw.complete_chunks,
+        time_origin_ns=origin,
+        profile=raw.header.profile,
+        other_metadata={k: v for k, v in raw.metadata.items() if k != METADATA_NAME},
+    )
+
+
+def _convert(raw: _Raw, dec: _Decoders, origin: int) -> list:
+    def t_of(ns: int) -> float:
+        return (ns - origin) / 1e9
+
+    out: list[tuple[float, int, object]] = []  # (t, order, message)
+    infos: dict[tuple[int, int], tuple[int, int]] = {}  # (camera, seq) -> (width, height)
+    snapshots: dict[tuple[int, int], int] = {}
+    frames: list[tuple[int, Message, object]] = []
+    particles: dict[tuple[str, int], np.ndarray] = {}
+    states: list[tuple[str, Message, object]] = []
+    for order, (ch, msg) in enumerate(raw.messages):
+        topic = ch.topic
+        cam = topics.camera_of(topic)
+        if cam is not None:
+            ros = dec.decode(ch, msg)
+            if topic.endswith("camera_info"):
+                infos[(cam, msg.sequence)] = (int(ros.width), int(ros.height))
+            else:
+                frames.append((cam, msg, ros))
+            continue
+        f = topics.filter_prefix_of(topic)
+        if f is not None:
+            ros = dec.decode(ch, msg)
+            if f[1] == "particles":
+                p = [(p.position.x, p.position.y, quat_to_yaw(p.orientation)) for p in ros.poses]
+                particles[(f[0], msg.log_time)] = np.asarray(p, dtype=float).reshape(-1, 3)
+            else:
+                states.append((f[0], msg, ros))
+            continue
+        ros = dec.decode(ch, msg)
+        m = _simple(topic, msg, ros, t_of)
+        if m is not None:
+            out.append((m.t, order, m))
+            if isinstance(m, TagDetections):
+                snapshots[(m.camera, m.frame_seq)] = m.snapshot
+    for cam, msg, ros in frames:
+        w, h = infos.get((cam, msg.sequence), (0, 0))
+        m = CameraFrame(
+            t=t_of(msg.log_time),
+            camera=cam,
+            seq=msg.sequence,
+            jpeg=bytes(ros.data),
+            width=w,
+            height=h,
+            snapshot=snapshots.get((cam, msg.sequence), -1),
+        )
+        out.append((m.t, -1, m))
+    for prefix, msg, s in states:
+        try:
+            timing = json.loads(s.timing_ms_json) if s.timing_ms_json else {}
+        except json.JSONDecodeError:
+            timing = {}
+        p = particles.get((prefix, msg.log_time))
+        w = (
+            np.asarray(s.weights, dtype=float)
+            if p is not None and len(s.weights) == len(p)
+            else None
+        )
+        m = FilterEstimate(
+            t=float(s.t),
+            filter=str(s.filter),
+            mean=np.asarray(s.mean, dtype=float),
+            cov=np.asarray(s.cov, dtype=float).reshape(3, 3),
+            ess=float(s.ess),
+            spread=float(s.spread),
+            particles=p,
+            weights=w,
+            timing_ms=timing if isinstance(timing, dict) else {},
+        )
+        out.append((m.t, msg.log_time, m))
+    out.sort(key=lambda x: x[0])  # stable
+    return [m for _, _, m in out]
+
+
+def _simple(topic: str, msg: Message, r, t_of):
+    if topic == topics.GYRO_RAW:
+        return GyroSample(
+            float(r.t), int(r.seq), float(r.rate_z), int(r.raw_z), float(r.temperature_c)
+        )
+    if topic == topics.ODOM_DELTA:
+        return Odometry(float(r.t), r.x, r.y, r.theta, r.d_lin, r.d_ang, str(r.angle_source))
+    if topic == topics.CREATE_STATE:
+        return CreateSensors(
+            t=float(r.t),
+            bump_left=bool(r.bump_left),
+            bump_right=bool(r.bump_right),
+            wheel_drop=bool(r.wheel_drop),
+            distance_mm=int(r.distance_mm),
+            angle_deg=int(r.angle_deg),
+            oi_mode=int(r.oi_mode),
+            battery_charge_mah=int(r.battery_charge_mah),
+            battery_capacity_mah=int(r.battery_capacity_mah),
+            voltage_mv=int(r.voltage_mv),
+            current_ma=int(r.current_ma),
+            temperature_c=int(r.temperature_c),
+            corrupt_frames=int(r.corrupt_frames),
+        )
+    if topic == topics.DRIVE:
+        return DriveCommand(float(r.t), int(r.velocity_mm_s), int(r.radius_mm))
+    if topic == topics.TAG_DETECTIONS:
+        dets = tuple(
+            TagDetection(
+                tag_id=int(d.tag_id),
+                family=str(d.family),
+                corners=np.asarray(d.corners, dtype=np.float32).reshape(4, 2),
+                corrected_bytes=int(d.corrected_bytes),
+                quality=float(d.quality),
+            )
+            for d in r.detections
+        )
+        return TagDetections(
+            float(r.t), int(r.camera), int(r.frame_seq), dets, int(r.snapshot), float(r.latency_s)
+        )
+    if topic == topics.GROUND_TRUTH:
+        p = r.pose
+        return GroundTruth(
+            t_of(msg.log_time), p.position.x, p.position.y, quat_to_yaw(p.orientation)
+        )
+    if topic == topics.NAV_EVENTS:
+        try:
+            detail = json.loads(r.detail_json) if r.detail_json else {}
+        except json.JSONDecodeError:
+            detail = {}
+        return NavEvent(
+            float(r.t), str(r.kind), int(r.waypoint), detail if isinstance(detail, dict) else {}
+        )
+    if topic == topics.ROSOUT:
+        return LogLine(
+            t_of(msg.log_time), LEVEL_NAMES.get(int(r.level), "info"), str(r.name), str(r.msg)
+        )
+    return None
+
+
+__all__ = ["Recording", "read_recording"]
