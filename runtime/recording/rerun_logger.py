@@ -1,0 +1,394 @@
+"""The Rerun logger: a bus subscriber drawing the run live (rerun-sdk 0.41 API).
+
+Sinks: ``save:PATH`` (an ``.rrd`` file; the runtime's default is the ``.mcap`` path with the
+suffix ``.rrd``), ``spawn`` (start a viewer), ``connect:URL`` (a running viewer's gRPC URL,
+``connect`` alone for the default), ``off``.
+
+Timeline ``run_time``: the run clock as a duration in seconds (``rr.set_time(...,
+duration=t)``), the same in the simulator (simulated seconds) and on hardware.
+
+Map view coordinates: metres with y *negated* — Rerun's 2-D views put +y downwards, so drawing
+``(x, -y)`` shows the map the right way up; the occupancy image is placed on it with a
+translation + scale transform.  Hovering shows negated y; the map's own frame is unchanged in
+the MCAP.
+
+Entity paths::
+
+    map/grid, map/markers, map/markers/facing, map/markers/sectors, map/route, map/waypoints
+    map/truth, map/truth/heading, map/truth/trajectory
+    map/filters/<name>/{estimate, heading, covariance, particles, trajectory}
+    cameras/camera_<i>/image, cameras/camera_<i>/tags
+    plots/spread/<name>, plots/ess/<name>, plots/error/<name>, plots/gyro/rate_z,
+    plots/odom/{speed, theta}
+    events (navigation events and log lines)
+
+Cheap by design so it never slows the pipeline: particles at most every
+``particles_period_s`` of run time and subsampled to ``particles_max``; trajectories re-sent
+every ``trajectory_period_s`` with thinned points; JPEG frames are forwarded as they are
+(``EncodedImage``, no decode); a slow sink only makes the bus drop this subscriber's oldest
+messages (``Subscription.dropped``).
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from pathlib import Path
+
+import numpy as np
+import rerun as rr
+
+from runtime.messages import (
+    CameraFrame,
+    CreateSensors,
+    FilterEstimate,
+    GroundTruth,
+    GyroSample,
+    LogLine,
+    NavEvent,
+    Odometry,
+    TagDetections,
+)
+from runtime.recording.blueprint import CAMERAS, EVENTS, MAP, PLOTS, camera_path, make_blueprint
+from runtime.recording.geometry import sector_outline, subsample_indices
+from runtime.recording.rig import camera_geometry
+
+TIMELINE = "run_time"
+_NAME_RE = re.compile(r"[^A-Za-z0-9_\-]")
+FILTER_COLORS = [
+    (230, 80, 40),
+    (40, 160, 230),
+    (60, 200, 90),
+    (220, 60, 200),
+    (240, 200, 40),
+    (130, 100, 240),
+    (40, 220, 210),
+    (250, 140, 160),
+]
+TRUTH_COLOR = (255, 255, 255)
+LEVELS = {"debug": "DEBUG", "info": "INFO", "warn": "WARN", "warning": "WARN", "error": "ERROR"}
+
+
+def entity_name(name: str) -> str:
+    return _NAME_RE.sub("_", str(name)) or "filter"
+
+
+def xy(x, y) -> np.ndarray:
+    """World metres → map-view coordinates (y negated, see the module doc)."""
+    return np.stack([np.asarray(x, dtype=np.float32), -np.asarray(y, dtype=np.float32)], axis=-1)
+
+
+def weight_colors(w: np.ndarray) -> np.ndarray:
+    """Low weight dark blue → high weight yellow (relative to the largest weight)."""
+    w = np.asarray(w, dtype=float)
+    top = float(w.max()) if len(w) else 1.0
+    s = np.clip(w / top, 0.0, 1.0) if top > 0 else np.zeros_like(w)
+    lo, hi = np.array([40, 30, 120]), np.array([255, 230, 40])
+    return (lo + s[:, None] * (hi - lo)).astype(np.uint8)
+
+
+def parse_sink(sink: str) -> tuple[str, str | None]:
+    if sink == "off" or sink == "spawn":
+        return sink, None
+    if sink.startswith("save:") and len(sink) > 5:
+        return "save", sink[5:]
+    if sink == "connect":
+        return "connect", None
+    if sink.startswith("connect:") and len(sink) > 8:
+        return "connect", sink[8:]
+    raise ValueError(f"rerun sink must be save:PATH, spawn, connect[:URL] or off, got {sink!r}")
+
+
+class RerunLogger:
+    """Draw bus messages into a Rerun recording.  Use like :class:`McapRecorder`:
+    construct, ``asyncio.create_task(logger.run())``, then cancel and ``close()``.
+    Without a bus, call :meth:`handle` directly (replay)."""
+
+    def __init__(
+        self,
+        bus,
+        sink: str,
+        site,
+        placement=None,
+        rig=None,
+        application_id: str = "rctag-robot",
+        recording_id: str | None = None,
+        *,
+        particles_period_s: float = 0.5,
+        particles_max: int = 400,
+        trajectory_period_s: float = 2.0,
+        trajectory_step_m: float = 0.05,
+        queue_size: int = 2_000,
+    ) -> None:
+        self.kind, self.target = parse_sink(sink)
+        self.site = site
+        self.placement = placement
+        self.cameras = {c.index: c for c in camera_geometry(rig)}
+        self.particles_period_s = float(particles_period_s)
+        self.particles_max = int(particles_max)
+        self.trajectory_period_s = float(trajectory_period_s)
+        self.trajectory_step_m = float(trajectory_step_m)
+        self.sub = bus.subscribe("rerun", maxsize=queue_size) if bus is not None else None
+        self.closed = False
+        self.logged = 0
+        self._filters: dict[str, int] = {}
+        self._last_particles: dict[str, float] = {}
+        self._traj: dict[str, list[tuple[float, float]]] = {}
+        self._traj_sent: dict[str, float] = {}
+        self._truth: GroundTruth | None = None
+        self._last_odom: Odometry | None = None
+        self._contacts: dict[str, bool] = {}
+        self._last_t = 0.0
+        self.rec: rr.RecordingStream | None = None
+        if self.kind == "off":
+            return
+        self.rec = rr.RecordingStream(application_id, recording_id=recording_id)
+        blueprint = make_blueprint(sorted(self.cameras))
+        if self.kind == "save":
+            Path(self.target).parent.mkdir(parents=True, exist_ok=True)
+            self.rec.save(self.target)
+        elif self.kind == "spawn":
+            self.rec.spawn()
+        else:
+            self.rec.connect_grpc(self.target)
+        self.rec.send_blueprint(blueprint, make_active=True, make_default=True)
+        self._log_scene()
+
+    # --- helpers --------------------------------------------------------------------------------
+    def _log(self, path: str, arch, static: bool = False) -> None:
+        self.rec.log(path, arch, static=static)
+        self.logged += 1
+
+    def _filter_color(self, name: str):
+        if name not in self._filters:
+            self._filters[name] = len(self._filters)
+        return FILTER_COLORS[self._filters[name] % len(FILTER_COLORS)]
+
+    # --- the static scene -----------------------------------------------------------------------
+    def _log_scene(self) -> None:
+        from placement.occupancy import FREE, OCCUPIED
+
+        if self.site is not None:
+            occ = self.site.map
+            state = np.asarray(occ.state)[::-1]  # image row 0 = top = largest y
+            img = np.full(state.shape, 128, dtype=np.uint8)
+            img[state == FREE] = 235
+            img[state == OCCUPIED] = 20
+            rows = state.shape[0]
+            top = occ.origin[1] + rows * occ.resolution
+            self._log(
+                f"{MAP}/grid",
+                rr.Transform3D(translation=[occ.origin[0], -top, 0.0], scale=occ.resolution),
+                static=True,
+            )
+            self._log(f"{MAP}/grid", rr.Image(img, color_model="L", draw_order=-10.0), static=True)
+            w = np.asarray(self.site.waypoints, dtype=float)
+            self._log(
+                f"{MAP}/route",
+                rr.LineStrips2D([xy(w[:, 0], w[:, 1])], colors=[(120, 120, 255)], radii=0.01),
+                static=True,
+            )
+            self._log(
+                f"{MAP}/waypoints",
+                rr.Points2D(
+                    xy(w[:, 0], w[:, 1]),
+                    radii=0.08,
+                    colors=[(90, 90, 255)],
+                    labels=[f"W{i}" for i in range(len(w))],
+                ),
+                static=True,
+            )
+        if self.placement is not None and self.placement.markers:
+            mm = self.site.marker_model
+            ms = self.placement.markers
+            pos = xy([m.x for m in ms], [m.y for m in ms])
+            self._log(
+                f"{MAP}/markers",
+                rr.Points2D(
+                    pos, radii=0.06, colors=[(230, 40, 30)], labels=[str(m.id) for m in ms]
+                ),
+                static=True,
+            )
+            vec = np.array([[0.3 * math.cos(m.theta), -0.3 * math.sin(m.theta)] for m in ms])
+            self._log(
+                f"{MAP}/markers/facing",
+                rr.Arrows2D(vectors=vec, origins=pos, colors=[(230, 40, 30)]),
+                static=True,
+            )
+            strips = []
+            for m in ms:
+                o = sector_outline(m.x, m.y, m.theta, mm.alpha, mm.r, mm.R)
+                strips.append(xy(o[:, 0], o[:, 1]))
+            self._log(
+                f"{MAP}/markers/sectors",
+                rr.LineStrips2D(strips, colors=[(60, 150, 255, 120)], radii=0.01),
+                static=True,
+            )
+
+    # --- bus messages ---------------------------------------------------------------------------
+    def handle(self, m) -> None:
+        if self.rec is None:
+            return
+        t = float(m.t)
+        self._last_t = max(self._last_t, t)
+        self.rec.set_time(TIMELINE, duration=t)
+        if isinstance(m, CameraFrame):
+            self._log(
+                f"{camera_path(m.camera)}/image",
+                rr.EncodedImage(contents=bytes(m.jpeg), media_type="image/jpeg"),
+            )
+        elif isinstance(m, TagDetections):
+            strips = [
+                np.vstack([c, c[:1]])
+                for c in (np.asarray(d.corners, float).reshape(4, 2) for d in m.detections)
+            ]
+            labels = [f"{d.tag_id}" for d in m.detections]
+            self._log(
+                f"{camera_path(m.camera)}/tags",
+                rr.LineStrips2D(strips, labels=labels, colors=[(0, 255, 0)], radii=1.5),
+            )
+        elif isinstance(m, GyroSample):
+            self._log(f"{PLOTS}/gyro/rate_z", rr.Scalars(float(m.rate_z)))
+        elif isinstance(m, Odometry):
+            prev = self._last_odom
+            if prev is not None and t > prev.t:
+                self._log(f"{PLOTS}/odom/speed", rr.Scalars(float(m.d_lin) / (t - prev.t)))
+            self._log(f"{PLOTS}/odom/theta", rr.Scalars(float(m.theta)))
+            self._last_odom = m
+        elif isinstance(m, FilterEstimate):
+            self._estimate(m, t)
+        elif isinstance(m, GroundTruth):
+            self._truth = m
+            p = xy(m.x, m.y)
+            self._log(
+                f"{MAP}/truth", rr.Points2D([p], radii=0.07, colors=[TRUTH_COLOR], labels=["truth"])
+            )
+            self._log(
+                f"{MAP}/truth/heading",
+                rr.Arrows2D(
+                    vectors=[[0.3 * math.cos(m.theta), -0.3 * math.sin(m.theta)]],
+                    origins=[p],
+                    colors=[TRUTH_COLOR],
+                ),
+            )
+            self._append_traj(f"{MAP}/truth/trajectory", m.x, m.y)
+        elif isinstance(m, NavEvent):
+            detail = " ".join(f"{k}={v}" for k, v in sorted(m.detail.items()))
+            wp = f" waypoint {m.waypoint}" if m.waypoint >= 0 else ""
+            level = "ERROR" if m.kind == "failure" else "INFO"
+            self._log(EVENTS, rr.TextLog(f"[nav] {m.kind}{wp} {detail}".rstrip(), level=level))
+        elif isinstance(m, LogLine):
+            level = LEVELS.get(str(m.level).lower(), "INFO")
+            self._log(EVENTS, rr.TextLog(f"[{m.name}] {m.text}", level=level))
+        elif isinstance(m, CreateSensors):
+            self._create_state(m)
+        self._send_trajectories()
+
+    def _create_state(self, m: CreateSensors) -> None:
+        """Log bumps and wheel drops when they start (the Create streams every 15 ms)."""
+        now = {"bump_left": m.bump_left, "bump_right": m.bump_right, "wheel_drop": m.wheel_drop}
+        new = [k for k, v in now.items() if v and not self._contacts.get(k, False)]
+        self._contacts = now
+        if new:
+            self._log(EVENTS, rr.TextLog(f"[create] {' '.join(new)}", level="WARN"))
+
+    def _estimate(self, m: FilterEstimate, t: float) -> None:
+        name = entity_name(m.filter)
+        color = self._filter_color(name)
+        base = f"{MAP}/filters/{name}"
+        x, y, th = (float(v) for v in np.asarray(m.mean, dtype=float)[:3])
+        p = xy(x, y)
+        self._log(
+            f"{base}/estimate", rr.Points2D([p], radii=0.07, colors=[color], labels=[m.filter])
+        )
+        self._log(
+            f"{base}/heading",
+            rr.Arrows2D(
+                vectors=[[0.3 * math.cos(th), -0.3 * math.sin(th)]], origins=[p], colors=[color]
+            ),
+        )
+        cov = np.asarray(m.cov, dtype=float).reshape(3, 3)[:2, :2]
+        self._log(
+            f"{base}/covariance",
+            rr.LineStrips2D([self._ellipse(x, y, cov)], colors=[color], radii=0.01),
+        )
+        last = self._last_particles.get(name)
+        if (
+            m.particles is not None
+            and len(m.particles)
+            and (last is None or t - last >= self.particles_period_s)
+        ):
+            P = np.asarray(m.particles, dtype=float)
+            keep = subsample_indices(len(P), self.particles_max)
+            w = np.ones(len(P)) if m.weights is None else np.asarray(m.weights, dtype=float)
+            self._log(
+                f"{base}/particles",
+                rr.Points2D(xy(P[keep, 0], P[keep, 1]), radii=0.02, colors=weight_colors(w[keep])),
+            )
+            self._last_particles[name] = t
+        self._append_traj(f"{base}/trajectory", x, y)
+        self._log(f"{PLOTS}/spread/{name}", rr.Scalars(float(m.spread)))
+        self._log(f"{PLOTS}/ess/{name}", rr.Scalars(float(m.ess)))
+        if self._truth is not None:
+            err = math.hypot(x - self._truth.x, y - self._truth.y)
+            self._log(f"{PLOTS}/error/{name}", rr.Scalars(err))
+
+    @staticmethod
+    def _ellipse(x: float, y: float, cov: np.ndarray, n_sigma: float = 2.0) -> np.ndarray:
+        vals, vecs = np.linalg.eigh(0.5 * (cov + cov.T))
+        vals = np.sqrt(np.clip(vals, 0.0, None)) * n_sigma
+        a = np.linspace(0, 2 * math.pi, 25)
+        pts = (vecs @ (vals[:, None] * np.stack([np.cos(a), np.sin(a)]))).T
+        return xy(x + pts[:, 0], y + pts[:, 1])
+
+    def _append_traj(self, path: str, x: float, y: float) -> None:
+        pts = self._traj.setdefault(path, [])
+        if pts and math.hypot(x - pts[-1][0], y - pts[-1][1]) < self.trajectory_step_m:
+            return
+        pts.append((x, y))
+
+    def _send_trajectories(self, force: bool = False) -> None:
+        for path, pts in self._traj.items():
+            sent = self._traj_sent.get(path)
+            if len(pts) < 2 or (
+                not force and sent is not None and self._last_t - sent < self.trajectory_period_s
+            ):
+                continue
+            a = np.asarray(pts)
+            color = TRUTH_COLOR if "/truth/" in path else self._filter_color(path.split("/")[2])
+            self._log(path, rr.LineStrips2D([xy(a[:, 0], a[:, 1])], colors=[color], radii=0.015))
+            self._traj_sent[path] = self._last_t
+
+    # --- the bus loop ---------------------------------------------------------------------------
+    async def run(self) -> None:
+        if self.sub is None:
+            return
+        while True:
+            m = await self.sub.get()
+            try:
+                self.handle(m)
+            finally:
+                self.sub.done()
+
+    def close(self) -> dict:
+        """Draw what is still queued and the final trajectories, then flush and disconnect."""
+        if not self.closed:
+            if self.sub is not None:
+                while not self.sub.queue.empty():
+                    self.handle(self.sub.queue.get_nowait())
+                self.sub.done()
+            if self.rec is not None:
+                self.rec.set_time(TIMELINE, duration=self._last_t)
+                self._send_trajectories(force=True)
+                self.rec.flush(timeout_sec=30.0)
+                self.rec.disconnect()
+            self.closed = True
+        return {
+            "sink": self.kind,
+            "target": self.target,
+            "logged": self.logged,
+            "dropped": self.sub.dropped if self.sub is not None else 0,
+        }
+
+
+__all__ = ["CAMERAS", "RerunLogger", "TIMELINE", "parse_sink"]
