@@ -1,0 +1,242 @@
+"""The iRobot Create 1 driver: Open Interface bytes over pyserial (hardware or the emulator's pty).
+
+Start-up: Start (128), then Safe (131) or Full (132), then Stream (148) of the packets we need.
+If no valid stream frame arrives within ``stream_timeout_s`` the driver falls back to polling
+with Query List (149) every ``poll_period_s``.  Stream frames are checked by
+:class:`runtime.protocols.create_oi.StreamParser`: checksum (either convention, see that module),
+length and packet ids; after garbage it resynchronises on the next valid frame and counts the
+corrupt ones.
+
+Motion is Drive (137) only: straight (radius 0x8000) or turn in place (radius ±1), the two
+motions of the thesis's navigation.  ``stop()`` sends Drive 0 and is safe to call at any time
+(it swallows a dead port: there is nothing else to do then).
+
+Sensor values are totals kept by the driver (``distance_mm_total``, ``angle_deg_total``) plus the
+latest frame; each frame is also published on the bus as :class:`runtime.messages.CreateSensors`
+and handed to the registered listeners (odometry, watchdog) synchronously, in arrival order.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import logging
+from collections.abc import Callable
+
+from runtime.drivers.serial_port import CountingSerial
+from runtime.messages import CreateSensors, DriveCommand, LogLine
+from runtime.protocols import create_oi as oi
+
+log = logging.getLogger(__name__)
+
+# Bumps/wheel drops, distance, angle, battery (21-26) and the OI mode: 16 data bytes.
+SENSOR_IDS: tuple[int, ...] = (7, 19, 20, 21, 22, 23, 24, 25, 26, 35)
+QUERY_REPLY_LEN = sum(oi.packet_size(p) for p in SENSOR_IDS)
+
+
+class CreateLost(RuntimeError):
+    """The serial link to the Create is gone and the bounded reconnect gave up."""
+
+
+class CreateDriver:
+    def __init__(
+        self,
+        port: CountingSerial,
+        clock,
+        bus=None,
+        mode: str = "safe",
+        sensors: str = "stream",
+        stream_timeout_s: float = 0.5,
+        poll_period_s: float = 0.015,
+        reconnect_attempts: int = 20,
+        reconnect_period_s: float = 0.5,
+    ) -> None:
+        if mode not in ("safe", "full"):
+            raise ValueError(f"mode must be safe or full, not {mode!r}")
+        if sensors not in ("stream", "query"):
+            raise ValueError(f"sensors must be stream or query, not {sensors!r}")
+        self.port = port
+        self.clock = clock
+        self.bus = bus
+        self.mode = mode
+        self.sensors_mode = sensors
+        self.stream_timeout_s = stream_timeout_s
+        self.poll_period_s = poll_period_s
+        self.reconnect_attempts = reconnect_attempts
+        self.reconnect_period_s = reconnect_period_s
+        self.parser = oi.StreamParser(SENSOR_IDS)
+        self.listeners: list[Callable[[CreateSensors], None]] = []
+        self.frames = 0
+        self.last: CreateSensors | None = None
+        self.last_frame_t = -1.0
+        self.distance_mm_total = 0
+        self.angle_deg_total = 0
+        self.polling = sensors == "query"
+        self.query_timeouts = 0
+        self.query_corrupt = 0
+        self._query_buf = bytearray()
+        self._query_pending = False
+        self.velocity = 0
+        self.radius = oi.RADIUS_STRAIGHT
+        self.lost = False
+        self.reconnecting = False
+        self._tasks: list[asyncio.Task] = []
+
+    # -- life cycle ------------------------------------------------------------------------
+    async def start(self) -> None:
+        if not self.port.connected:
+            self.port.open()
+        self._init_sequence()
+        if not self.polling:
+            got = await self._wait_frames(self.stream_timeout_s)
+            if not got:
+                self._log("warn", "no stream frames: falling back to Query List polling")
+                self.polling = True
+                self.port.write(oi.pause_resume_stream(False))
+        self._tasks.append(asyncio.ensure_future(self._supervise()))
+
+    def _init_sequence(self) -> None:
+        self.port.write(oi.start())
+        self.port.write(oi.safe() if self.mode == "safe" else oi.full())
+        self.parser.buf.clear()
+        if not self.polling:
+            self.port.write(oi.stream(SENSOR_IDS))
+
+    async def _wait_frames(self, timeout: float) -> bool:
+        n0, t0 = self.frames, self.clock.now()
+        while self.clock.now() - t0 < timeout:
+            if self.frames > n0:
+                return True
+            await self.clock.sleep(0.005)
+        return self.frames > n0
+
+    async def close(self) -> None:
+        for t in self._tasks:
+            t.cancel()
+        self.stop()
+        if self.port.connected and not self.polling:
+            self.port.write(oi.stream([]))
+        self.port.close()
+
+    # -- incoming bytes --------------------------------------------------------------------
+    def poll(self) -> int:
+        """Read and parse whatever bytes are waiting; returns the number of complete frames."""
+        data = self.port.read_available()
+        if not data:
+            return 0
+        if self.polling:
+            return self._feed_query(data)
+        n = 0
+        for values in self.parser.feed(data):
+            self._handle(values)
+            n += 1
+        return n
+
+    def _feed_query(self, data: bytes) -> int:
+        if not self._query_pending:
+            return 0  # stray bytes (a late stream frame, garbage): nobody asked
+        self._query_buf += data
+        if len(self._query_buf) < QUERY_REPLY_LEN:
+            return 0
+        reply = bytes(self._query_buf[:QUERY_REPLY_LEN])
+        self._query_buf.clear()
+        self._query_pending = False
+        values = oi.decode_sensors(SENSOR_IDS, reply)
+        # Query replies carry no checksum: reject values no Create can report.
+        if values[7] > 0x1F or values[35] > 3:
+            self.query_corrupt += 1
+            return 0
+        self._handle(values)
+        return 1
+
+    @property
+    def corrupt_frames(self) -> int:
+        s = self.parser.stats
+        return s.bad_checksum + s.bad_body + self.query_corrupt
+
+    def _handle(self, v: dict[int, int]) -> None:
+        bits = v[7]
+        msg = CreateSensors(
+            t=self.clock.now(),
+            bump_left=bool(bits & oi.BUMP_LEFT),
+            bump_right=bool(bits & oi.BUMP_RIGHT),
+            wheel_drop=bool(bits & oi.WHEELDROP_ANY),
+            distance_mm=int(v[19]),
+            angle_deg=int(v[20]),
+            oi_mode=int(v[35]),
+            battery_charge_mah=int(v[25]),
+            battery_capacity_mah=int(v[26]),
+            voltage_mv=int(v[22]),
+            current_ma=int(v[23]),
+            temperature_c=int(v[24]),
+            corrupt_frames=self.corrupt_frames,
+        )
+        self.frames += 1
+        self.last = msg
+        self.last_frame_t = msg.t
+        self.distance_mm_total += msg.distance_mm
+        self.angle_deg_total += msg.angle_deg
+        if msg.wheel_drop and self.velocity:
+            self.stop()
+        if self.bus is not None:
+            self.bus.publish(msg)
+        for fn in self.listeners:
+            fn(msg)
+
+    # -- outgoing commands -----------------------------------------------------------------
+    def drive(self, velocity_mm_s: int, radius_mm: int) -> bool:
+        velocity_mm_s = int(max(-oi.MAX_VELOCITY_MM_S, min(oi.MAX_VELOCITY_MM_S, velocity_mm_s)))
+        self.velocity, self.radius = velocity_mm_s, radius_mm
+        ok = self.port.write(oi.drive(velocity_mm_s, radius_mm))
+        if self.bus is not None:
+            self.bus.publish(DriveCommand(self.clock.now(), velocity_mm_s, int(radius_mm)))
+        return ok
+
+    def straight(self, velocity_mm_s: int) -> bool:
+        return self.drive(velocity_mm_s, oi.RADIUS_STRAIGHT)
+
+    def turn(self, velocity_mm_s: int, ccw: bool) -> bool:
+        """Turn in place; ``velocity_mm_s`` is the wheel speed (positive)."""
+        return self.drive(abs(velocity_mm_s), oi.RADIUS_TURN_CCW if ccw else oi.RADIUS_TURN_CW)
+
+    def stop(self) -> bool:
+        """Drive 0.  Always safe to call."""
+        if not self.port.connected:
+            self.velocity = 0
+            return False
+        return self.drive(0, oi.RADIUS_STRAIGHT)
+
+    # -- supervision: query polling and bounded reconnect --------------------------------------
+    async def _supervise(self) -> None:
+        while True:
+            await self.clock.sleep(self.poll_period_s)
+            if not self.port.connected:
+                await self._reconnect()
+                continue
+            if self.polling:
+                if self._query_pending:
+                    self.query_timeouts += 1
+                    self._query_buf.clear()
+                self.port.read_available()  # flush stray bytes so the reply stays aligned
+                self._query_pending = True
+                self.port.write(oi.query_list(SENSOR_IDS))
+
+    async def _reconnect(self) -> None:
+        self.reconnecting = True
+        self._log("warn", f"serial link lost ({self.port.last_error}); reconnecting")
+        for attempt in range(1, self.reconnect_attempts + 1):
+            await self.clock.sleep(self.reconnect_period_s)
+            if self.port.reopen():
+                self._query_pending = False
+                self._init_sequence()
+                self._log("info", f"serial link back after {attempt} attempt(s)")
+                self.reconnecting = False
+                return
+        self.lost = True
+        self.reconnecting = False
+        self._log("error", f"gave up reconnecting after {self.reconnect_attempts} attempts")
+        raise CreateLost(f"{self.port.path}: Create link lost: {self.port.last_error}")
+
+    def _log(self, level: str, text: str) -> None:
+        getattr(log, "warning" if level == "warn" else level)("create: %s", text)
+        if self.bus is not None:
+            self.bus.publish(LogLine(self.clock.now(), level, "create", text))

@@ -1,0 +1,386 @@
+"""Carry out the :class:`~runtime.navigation.procedure.Navigator`'s actions on the robot.
+
+The same code drives hardware and the simulator: Drive (137) commands through the Create
+driver, closed on the odometry (the Create's distance, the gyro's yaw), all timing on the run's
+clock.  After every motion the odometry of that motion goes to ``filter.predict``; a bump goes to
+``filter.update_bump``; a snapshot's detections go to ``filter.update_markers`` with the field
+of view of the cameras that delivered a frame.  Every estimate is published on the bus.
+
+Motion control (our choice; the thesis does not say): a motion runs at its cruise speed, slows to
+``creep`` for its last ``slow_zone``, and stops ``lead`` early to allow for the command latency;
+then the robot settles for ``settle_s`` so the odometry includes the stop.  Forward drives stop
+at once on a bump; back-offs ignore the (still pressed) bumper.  While the watchdog reports
+stale sensor data the robot is stopped and the motion waits for data to come back.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from runtime.messages import FilterEstimate, GroundTruth, LogLine, NavEvent
+from runtime.navigation.procedure import (
+    Arrived,
+    Drive,
+    Finished,
+    MotionResult,
+    Navigator,
+    Snapshot,
+    Turn,
+)
+
+
+@dataclass(frozen=True)
+class MotionParams:
+    drive_mm_s: int = 300
+    creep_mm_s: int = 80
+    slow_zone_m: float = 0.10
+    turn_wheel_mm_s: int = 120  # wheel speed of an in-place turn: ω = 2v / 258 mm ≈ 53 °/s
+    turn_creep_mm_s: int = 40
+    turn_slow_zone_deg: float = 10.0
+    control_period_s: float = 0.015  # one Create stream period
+    settle_s: float = 0.15
+    timeout_factor: float = 3.0  # a motion taking this many times its nominal time is aborted
+    camera_settle_s: float = 0.1  # wait after stopping before grabbing frames (motion blur)
+
+
+class RunAborted(RuntimeError):
+    """The run cannot go on (wheel drop, the Create's link lost for good)."""
+
+
+@dataclass
+class WaypointRecord:
+    index: int
+    target: tuple[float, float]
+    error_m: float | None = None  # true (sim) or hand-measured (hardware) distance
+    bumps: int = 0
+    legs: int = 0
+    observations: int = 0
+    estimate: tuple[float, float, float] | None = None
+    truth: tuple[float, float, float] | None = None
+    t: float = 0.0
+
+
+@dataclass
+class RunOutcome:
+    ok: bool
+    reason: str
+    waypoints: list[WaypointRecord] = field(default_factory=list)
+    failed_at: int = -1
+    legs: int = 0
+    bumps: int = 0
+    observations: int = 0
+    sim_time_s: float = 0.0
+
+
+class Executor:
+    def __init__(
+        self,
+        navigator: Navigator,
+        create,
+        odom,
+        filt,
+        observer,
+        clock,
+        bus,
+        rig,
+        filter_name: str = "thesis",
+        motion: MotionParams | None = None,
+        truth=None,
+        measure=None,
+        watchdog=None,
+        publish_particles_every: int = 1,
+    ) -> None:
+        self.nav = navigator
+        self.create = create
+        self.odom = odom
+        self.filter = filt
+        self.observer = observer
+        self.clock = clock
+        self.bus = bus
+        self.rig = rig
+        self.filter_name = filter_name
+        self.motion = motion or MotionParams()
+        self.truth = truth  # () -> (x, y, theta) in simulation
+        self.measure = measure  # async (waypoint index) -> float | None on hardware
+        self.watchdog = watchdog
+        self.publish_particles_every = max(1, publish_particles_every)
+        self.records: list[WaypointRecord] = []
+        self.current_action = None
+        self._estimates = 0
+        self.estimate_log: list[tuple[float, float, float, float]] = []  # t, x, y, theta
+
+    # -- helpers -------------------------------------------------------------------------------
+    def _publish_estimate(self) -> np.ndarray:
+        e = self.filter.estimate()
+        self._estimates += 1
+        with_p = self._estimates % self.publish_particles_every == 0
+        t = self.clock.now()
+        self.bus.publish(
+            FilterEstimate(
+                t,
+                self.filter_name,
+                np.asarray(e.mean, dtype=float).copy(),
+                np.asarray(e.cov, dtype=float).copy(),
+                float(e.ess),
+                float(e.spread),
+                np.asarray(e.particles, dtype=np.float32).copy() if with_p else None,
+                np.asarray(e.weights, dtype=np.float32).copy() if with_p else None,
+                dict(e.timing),
+            )
+        )
+        m = np.asarray(e.mean, dtype=float)
+        self.estimate_log.append((t, float(m[0]), float(m[1]), float(m[2])))
+        if self.truth is not None:
+            x, y, th = self.truth()
+            self.bus.publish(GroundTruth(t, float(x), float(y), float(th)))
+        return m
+
+    def _event(self, kind: str, waypoint: int = -1, **detail) -> None:
+        self.bus.publish(NavEvent(self.clock.now(), kind, waypoint, detail))
+
+    def _predict(self) -> None:
+        d_lin, d_ang, create_angle = self.odom.take_delta()
+        if d_lin == 0.0 and d_ang == 0.0:
+            return
+        try:
+            self.filter.predict(d_lin, d_ang, create_angle=create_angle)
+        except TypeError:
+            self.filter.predict(d_lin, d_ang)
+
+    async def _wait_fresh(self) -> None:
+        """Hold still while the sensor watchdog reports stale data."""
+        if self.watchdog is None or not self.watchdog.stale:
+            return
+        self.create.stop()
+        while self.watchdog.stale:
+            if self.create.lost:
+                raise RunAborted("the Create's serial link is lost")
+            await self.clock.sleep(0.05)
+
+    def _check_abort(self) -> None:
+        last = self.create.last
+        if last is not None and last.wheel_drop:
+            self.create.stop()
+            raise RunAborted("wheel drop")
+        if self.create.lost:
+            raise RunAborted("the Create's serial link is lost")
+
+    async def _settle(self) -> None:
+        self.create.stop()
+        await self.clock.sleep(self.motion.settle_s)
+
+    # -- motions -------------------------------------------------------------------------------
+    async def turn(self, angle: float) -> MotionResult:
+        mp = self.motion
+        start = self.odom.ang_total
+        target = start + angle
+        ccw = angle > 0
+        omega = 2.0 * mp.turn_wheel_mm_s / 258.0
+        timeout = mp.timeout_factor * abs(angle) / omega + 2.0
+        t0 = self.clock.now()
+        bl = br = False
+        cmd = None
+        while True:
+            self._check_abort()
+            await self._wait_fresh()
+            remaining = (target - self.odom.ang_total) * (1 if ccw else -1)
+            last = self.create.last
+            if last is not None and (last.bump_left or last.bump_right) and self._moving(cmd):
+                bl, br = last.bump_left, last.bump_right
+                break
+            speed = mp.turn_wheel_mm_s
+            if remaining < math.radians(mp.turn_slow_zone_deg):
+                speed = mp.turn_creep_mm_s
+            lead = (2.0 * speed / 258.0) * mp.control_period_s * 0.5
+            if remaining <= lead:
+                break
+            if self.clock.now() - t0 > timeout:
+                self._log("warn", f"turn of {math.degrees(angle):.1f} deg timed out")
+                break
+            if cmd != (speed, ccw) or (self.watchdog is not None and self.watchdog.tripped):
+                self.create.turn(speed, ccw)
+                cmd = (speed, ccw)
+                if self.watchdog is not None:
+                    self.watchdog.tripped = False
+            await self.clock.sleep(mp.control_period_s)
+        await self._settle()
+        return MotionResult(self.odom.ang_total - start, bl, br)
+
+    @staticmethod
+    def _moving(cmd) -> bool:
+        return cmd is not None
+
+    async def drive(self, distance: float, stop_on_bump: bool = True) -> MotionResult:
+        mp = self.motion
+        start = self.odom.lin_total
+        sign = 1.0 if distance >= 0 else -1.0
+        timeout = mp.timeout_factor * abs(distance) / (mp.drive_mm_s / 1000.0) + 2.0
+        t0 = self.clock.now()
+        bl = br = False
+        cmd = None
+        while True:
+            self._check_abort()
+            await self._wait_fresh()
+            done = (self.odom.lin_total - start) * sign
+            remaining = abs(distance) - done
+            last = self.create.last
+            if stop_on_bump and last is not None and (last.bump_left or last.bump_right):
+                bl, br = last.bump_left, last.bump_right
+                break
+            speed = mp.drive_mm_s if remaining > mp.slow_zone_m else mp.creep_mm_s
+            lead = speed / 1000.0 * mp.control_period_s * 0.5
+            if remaining <= lead:
+                break
+            if self.clock.now() - t0 > timeout:
+                self._log("warn", f"drive of {distance:.2f} m timed out")
+                break
+            v = int(sign * speed)
+            if cmd != v or (self.watchdog is not None and self.watchdog.tripped):
+                self.create.straight(v)
+                cmd = v
+                if self.watchdog is not None:
+                    self.watchdog.tripped = False
+            await self.clock.sleep(mp.control_period_s)
+        await self._settle()
+        return MotionResult(self.odom.lin_total - start, bl, br)
+
+    async def snapshot(self, index: int) -> None:
+        await self.clock.sleep(self.motion.camera_settle_s)
+        res = await self.observer.snapshot(index)
+        fov = res.fov(self.rig)
+        self._predict()
+        info = self.filter.update_markers(res.ids, fov)
+        self._event(
+            "observe",
+            self.nav.state.waypoint,
+            snapshot=index,
+            ids=res.ids,
+            cameras=res.cameras_ok,
+            unknown=list(getattr(info, "unknown_ids", []) or []),
+        )
+        self._publish_estimate()
+
+    # -- the run ---------------------------------------------------------------------------------
+    async def run(self) -> RunOutcome:
+        waypoints = self.nav.waypoints
+        self._event("start", 0, waypoints=len(waypoints), filter=self.filter_name)
+        est = self._publish_estimate()
+        result = None
+        try:
+            while True:
+                action = self.nav.next(est, result)
+                self.current_action = action
+                result = None
+                if isinstance(action, Turn):
+                    self._event(
+                        "turn", self.nav.state.waypoint, angle=action.angle, purpose=action.purpose
+                    )
+                    result = await self.turn(action.angle)
+                    self._after_motion(result)
+                elif isinstance(action, Drive):
+                    if action.purpose == "leg":
+                        self._event("leg", self.nav.state.waypoint, distance=action.distance)
+                    result = await self.drive(action.distance, stop_on_bump=action.distance > 0)
+                    self._after_motion(result)
+                elif isinstance(action, Snapshot):
+                    await self.snapshot(action.index)
+                elif isinstance(action, Arrived):
+                    await self._arrived(action.waypoint)
+                elif isinstance(action, Finished):
+                    self.create.stop()
+                    st = self.nav.state
+                    self._event(
+                        "done" if action.ok else "failure",
+                        action.waypoint,
+                        reason=action.reason,
+                    )
+                    return self._outcome(
+                        action.ok, action.reason, -1 if action.ok else action.waypoint
+                    )
+                est = np.asarray(self.filter.estimate().mean, dtype=float)
+        except RunAborted as err:
+            self.create.stop()
+            self._event("failure", self.nav.state.waypoint, reason=str(err))
+            return self._outcome(False, str(err), self.nav.state.waypoint)
+        finally:
+            self.create.stop()
+        _ = st  # pragma: no cover
+
+    def _after_motion(self, r: MotionResult) -> None:
+        self._predict()
+        if r.bumped:
+            self.filter.update_bump(r.bump_left, r.bump_right)
+            self._event(
+                "bump",
+                self.nav.state.waypoint,
+                left=r.bump_left,
+                right=r.bump_right,
+                count=self.nav.state.stats[self.nav.state.waypoint].bumps + 1,
+            )
+        self._publish_estimate()
+
+    async def _arrived(self, i: int) -> None:
+        ws = self.nav.state.stats[i]
+        target = tuple(float(v) for v in self.nav.waypoints[i])
+        est = tuple(float(v) for v in np.asarray(self.filter.estimate().mean))
+        rec = WaypointRecord(
+            i,
+            target,
+            bumps=ws.bumps,
+            legs=ws.legs,
+            observations=ws.observations,
+            estimate=est,
+            t=self.clock.now(),
+        )
+        if self.truth is not None:
+            tx, ty, tth = (float(v) for v in self.truth())
+            rec.truth = (tx, ty, tth)
+            rec.error_m = 0.0 if i == 0 else math.hypot(tx - target[0], ty - target[1])
+        elif self.measure is not None and i > 0:
+            self.create.stop()
+            rec.error_m = await self.measure(i)
+        elif i == 0:
+            rec.error_m = 0.0
+        self.records.append(rec)
+        self._event(
+            "waypoint",
+            i,
+            error_m=rec.error_m,
+            bumps=rec.bumps,
+            legs=rec.legs,
+            estimate=list(est),
+            target=list(target),
+        )
+
+    def _outcome(self, ok: bool, reason: str, failed_at: int) -> RunOutcome:
+        st = self.nav.state
+        if not ok and 0 <= failed_at < len(st.stats):
+            # The failing leg's bumps count too (Tables E.4-E.6 list them on the failed row).
+            ws = st.stats[failed_at]
+            if not any(r.index == failed_at for r in self.records):
+                self.records.append(
+                    WaypointRecord(
+                        failed_at,
+                        tuple(float(v) for v in self.nav.waypoints[failed_at]),
+                        None,
+                        ws.bumps,
+                        ws.legs,
+                        ws.observations,
+                    )
+                )
+        return RunOutcome(
+            ok,
+            reason,
+            list(self.records),
+            failed_at,
+            st.legs,
+            st.bumps,
+            st.observations,
+            self.clock.now(),
+        )
+
+    def _log(self, level: str, text: str) -> None:
+        self.bus.publish(LogLine(self.clock.now(), level, "executor", text))

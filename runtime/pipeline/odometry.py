@@ -1,0 +1,61 @@
+"""Dead-reckoned odometry: the Create's distance plus the gyro's yaw (or the Create's angle).
+
+Updated on every Create sensor frame, in arrival order.  The heading change of a frame is the
+gyro's integrated yaw since the previous frame when the gyro is healthy, else the Create's
+reported angle (which the Create 1 gets badly wrong on slow turns -- why the thesis added a gyro).
+``create_angle_used`` tells the executor that part of a motion was measured without the gyro,
+so the filter can widen its heading noise.
+"""
+
+from __future__ import annotations
+
+import math
+
+from runtime.messages import CreateSensors, Odometry
+
+
+class OdometryFuser:
+    def __init__(self, gyro=None, bus=None) -> None:
+        self.gyro = gyro
+        self.bus = bus
+        self.x = self.y = self.theta = 0.0
+        self.lin_total = 0.0  # m, signed sum
+        self.ang_total = 0.0  # rad, signed sum
+        self.create_angle_used = False  # since the last take_delta()
+        self.source = "gyro" if gyro is not None else "create"
+        self._last_gyro_yaw = gyro.yaw if gyro is not None else 0.0
+        self._mark_lin = 0.0
+        self._mark_ang = 0.0
+        self.frames = 0
+
+    def on_create(self, s: CreateSensors) -> None:
+        d_lin = s.distance_mm / 1000.0
+        gyro_ok = self.gyro is not None and self.gyro.healthy
+        if gyro_ok:
+            d_ang = self.gyro.yaw - self._last_gyro_yaw
+            source = "gyro"
+        else:
+            d_ang = math.radians(s.angle_deg)
+            source = "create"
+            self.create_angle_used = True
+        if self.gyro is not None:
+            self._last_gyro_yaw = self.gyro.yaw
+        self.source = source
+        mid = self.theta + 0.5 * d_ang
+        self.x += d_lin * math.cos(mid)
+        self.y += d_lin * math.sin(mid)
+        self.theta = (self.theta + d_ang + math.pi) % (2.0 * math.pi) - math.pi
+        self.lin_total += d_lin
+        self.ang_total += d_ang
+        self.frames += 1
+        if self.bus is not None:
+            self.bus.publish(Odometry(s.t, self.x, self.y, self.theta, d_lin, d_ang, source))
+
+    def take_delta(self) -> tuple[float, float, bool]:
+        """(d_lin, d_ang, create_angle_used) since the previous call: one filter predict."""
+        d_lin = self.lin_total - self._mark_lin
+        d_ang = self.ang_total - self._mark_ang
+        used = self.create_angle_used
+        self._mark_lin, self._mark_ang = self.lin_total, self.ang_total
+        self.create_angle_used = False
+        return d_lin, d_ang, used

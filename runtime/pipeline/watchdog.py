@@ -1,0 +1,49 @@
+"""The sensor watchdog: no Create data for ``timeout_s`` of clock time -> motors stop (Drive 0).
+
+``stale`` stays true until data flows again; ``tripped`` tells the executor that the motors
+were stopped behind its back, so it re-sends its motion command once data is back.
+"""
+
+from __future__ import annotations
+
+from runtime.messages import LogLine
+
+
+class Watchdog:
+    def __init__(self, create, clock, bus=None, timeout_s: float = 0.5, period_s: float = 0.05):
+        self.create = create
+        self.clock = clock
+        self.bus = bus
+        self.timeout_s = timeout_s
+        self.period_s = period_s
+        self.stale = False
+        self.tripped = False
+        self.trips = 0
+
+    def check(self) -> bool:
+        age = self.clock.now() - self.create.last_frame_t
+        if self.create.last_frame_t < 0 or age > self.timeout_s:
+            if not self.stale:
+                self.stale = True
+                self.tripped = True
+                self.trips += 1
+                self.create.stop()
+                if self.bus is not None:
+                    self.bus.publish(
+                        LogLine(
+                            self.clock.now(),
+                            "warn",
+                            "watchdog",
+                            f"no sensor data for {age:.2f} s: motors stopped",
+                        )
+                    )
+        elif self.stale:
+            self.stale = False
+            if self.bus is not None:
+                self.bus.publish(LogLine(self.clock.now(), "info", "watchdog", "sensor data back"))
+        return self.stale
+
+    async def run(self) -> None:
+        while True:
+            await self.clock.sleep(self.period_s)
+            self.check()

@@ -1,0 +1,184 @@
+"""The robot file (``robot.yaml``): serial ports, cameras, gyro, detector, motion and navigation.
+
+``robot-run --robot robot.yaml`` drives real hardware with it; without ``--robot`` the run uses
+:func:`default_robot_config` (the thesis robot, §5.2) on the simulator, whose ports and cameras
+replace the device names.  See ``robot.example.yaml`` at the repository root.
+
+Validated with pydantic; a bad file raises :class:`codec.errors.InputError` naming the file, the
+field and the problem (``robot.yaml: cameras.2.model: unknown camera model 'C920' ...``).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Literal
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+
+from codec.errors import InputError
+from placement.validation import validate
+from runtime.camera_models import MODELS, RIG_MODEL_ORDER, CameraMount, CameraRig
+from runtime.navigation.executor import MotionParams
+from runtime.navigation.procedure import NavParams
+
+_STRICT = ConfigDict(extra="forbid")
+MAX_FILE_BYTES = 1 << 20
+
+
+class CreateSpec(BaseModel):
+    model_config = _STRICT
+    port: str = Field(min_length=1)
+    baud: int = Field(57600, gt=0)
+    mode: Literal["safe", "full"] = "safe"
+    sensors: Literal["stream", "query"] = "stream"
+    reconnect_attempts: int = Field(20, ge=0, le=10_000)
+
+
+class GyroSpec(BaseModel):
+    model_config = _STRICT
+    enabled: bool = True
+    port: str = Field("", description="empty: no gyro (the Create's angle only)")
+    baud: int = Field(115200, gt=0)
+    calibration_s: float = Field(2.0, gt=0.0, le=60.0)
+    reconnect_attempts: int = Field(20, ge=0, le=10_000)
+
+
+class CameraSpec(BaseModel):
+    model_config = _STRICT
+    device: str | int = Field(description="/dev/v4l/by-path/... or a V4L2 index")
+    model: str
+    mount_yaw_deg: float = Field(ge=-360.0, le=360.0)
+    offset_m: float = Field(0.12, ge=0.0, le=1.0)
+    width: int = Field(640, gt=0, le=4096)
+    height: int = Field(480, gt=0, le=4096)
+    fps: float = Field(30.0, gt=0.0, le=240.0)
+
+    @field_validator("model")
+    @classmethod
+    def _known_model(cls, v: str) -> str:
+        if v not in MODELS:
+            raise ValueError(f"unknown camera model {v!r} (known: {', '.join(MODELS)})")
+        return v
+
+
+class DetectorSpec(BaseModel):
+    model_config = _STRICT
+    family: str = "rctag"
+    profile: str = Field("camera", description="'camera': each camera's model profile")
+    strict: bool = False
+    params: dict = Field(default_factory=dict)
+    workers: int = Field(2, ge=1, le=64)
+    jpeg_quality: int = Field(80, ge=10, le=100)
+
+
+class MotionSpec(BaseModel):
+    model_config = _STRICT
+    drive_mm_s: int = Field(300, gt=0, le=500)
+    creep_mm_s: int = Field(80, gt=0, le=500)
+    slow_zone_m: float = Field(0.10, ge=0.0, le=2.0)
+    turn_wheel_mm_s: int = Field(120, gt=0, le=500)
+    turn_creep_mm_s: int = Field(40, gt=0, le=500)
+    turn_slow_zone_deg: float = Field(10.0, ge=0.0, le=180.0)
+    control_period_s: float = Field(0.015, gt=0.0, le=1.0)
+    settle_s: float = Field(0.15, ge=0.0, le=10.0)
+    camera_settle_s: float = Field(0.1, ge=0.0, le=10.0)
+
+    def params(self) -> MotionParams:
+        return MotionParams(**self.model_dump())
+
+
+class NavigationSpec(BaseModel):
+    model_config = _STRICT
+    observe_every_m: float = Field(1.0, gt=0.0, le=100.0)
+    observe_turn_deg: float = Field(36.0, ge=0.0, le=180.0)
+    max_bumps: int = Field(10, ge=1, le=10_000)
+    max_distance_m: float = Field(4.0, gt=0.0, le=1000.0)
+    reach_tolerance_m: float = Field(0.20, gt=0.0, le=10.0)
+    backoff_m: float = Field(0.10, ge=0.0, le=2.0)
+    max_legs: int = Field(12, ge=1, le=1000)
+    min_turn_deg: float = Field(1.0, ge=0.0, le=90.0)
+    observe_at_start: bool = False
+    observe_at_leg_end: bool = True
+
+    def params(self) -> NavParams:
+        return NavParams(**self.model_dump())
+
+
+class RobotConfig(BaseModel):
+    model_config = _STRICT
+    name: str = "robot"
+    create: CreateSpec
+    gyro: GyroSpec = GyroSpec(enabled=False)
+    cameras: list[CameraSpec] = Field(min_length=1, max_length=16)
+    detector: DetectorSpec = DetectorSpec()
+    motion: MotionSpec = MotionSpec()
+    navigation: NavigationSpec = NavigationSpec()
+    watchdog_s: float = Field(0.5, gt=0.0, le=60.0)
+
+    @model_validator(mode="after")
+    def _gyro_port(self):
+        if self.gyro.enabled and not self.gyro.port:
+            raise ValueError("gyro.port is required when the gyro is enabled")
+        return self
+
+    def rig(self) -> CameraRig:
+        return CameraRig(
+            tuple(
+                CameraMount(i, MODELS[c.model], math.radians(c.mount_yaw_deg), c.offset_m)
+                for i, c in enumerate(self.cameras)
+            )
+        )
+
+    def detector_profile(self, i: int) -> str | None:
+        p = self.detector.profile
+        if p == "camera":
+            return MODELS[self.cameras[i].model].profile
+        return p or None
+
+
+def default_robot_config() -> RobotConfig:
+    """The thesis robot (§5.2): Create 1, ITG-3200 gyro, five webcams at 72°."""
+    cams = [
+        CameraSpec(device=i, model=m, mount_yaw_deg=72.0 * i) for i, m in enumerate(RIG_MODEL_ORDER)
+    ]
+    return RobotConfig(
+        name="thesis-create-sim",
+        create=CreateSpec(port="sim"),
+        gyro=GyroSpec(enabled=True, port="sim"),
+        cameras=cams,
+    )
+
+
+def load_robot_config(path: str | Path) -> RobotConfig:
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(path, "robot file not found")
+    if path.stat().st_size > MAX_FILE_BYTES:
+        raise InputError(path, f"robot file larger than {MAX_FILE_BYTES} bytes")
+    try:
+        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except (yaml.YAMLError, UnicodeDecodeError) as err:
+        raise InputError(path, f"not valid YAML ({str(err).splitlines()[0]})") from None
+    if not isinstance(data, dict):
+        raise InputError(path, "expected a mapping at the top level")
+    cfg = validate(RobotConfig, data, path)
+    _check_detector(cfg, path)
+    return cfg
+
+
+def _check_detector(cfg: RobotConfig, source) -> None:
+    """Build the detectors once so a bad family/profile/param is reported before any motion."""
+    from codec import Detector
+
+    for i in range(len(cfg.cameras)):
+        try:
+            Detector(
+                cfg.detector.family,
+                cfg.detector_profile(i),
+                cfg.detector.strict,
+                **cfg.detector.params,
+            )
+        except InputError as err:
+            raise InputError(source, err.problem, f"detector.{err.field or 'params'}") from None
