@@ -1,0 +1,189 @@
+"""The five placement optimizers of thesis §4.1 (Algorithms 3–6 and uniform placement).
+
+Entry point :func:`optimize`.  Every optimizer **minimizes** the scorer (lower is better) and
+is seeded and reproducible: the same problem, ``k``, ``seed`` and parameters give the same
+result.  The budget is the thesis's ``k(N−k)`` evaluations (``N`` candidates) for HC, SA and
+CD; GH needs ``Σ_{t<k}(N−t)``; UP needs ``ceil(N/k)``.
+
+Thesis slips common to Algorithms 3–6 (implemented as intended, not as printed):
+
+* the pseudocode accepts a neighbour when ``u_i > u_c`` and keeps the global best when
+  ``u_c > u_g``, while the text minimizes the score — we accept strictly lower scores;
+* "Pick N random poses" (Alg. 3 line 11) must be k;
+* see each module for the algorithm-specific ones.
+
+Evaluations go through the scorer's incremental evaluator when it has one (the ``set`` scorer
+does): a *base* selection is prepared once and "base plus one candidate" is cheap, which is
+what a one-marker swap is (base = current selection without the swapped slot).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from codec.errors import InputError
+from placement.problem import PlacementProblem
+from placement.scoring import DEFAULT_SCORER, Scorer, evaluator_for, get_scorer
+
+ALGORITHMS = ("up", "hc", "sa", "cd", "gh")
+
+Progress = Callable[[int, int], None]
+
+
+@dataclass
+class OptimizeResult:
+    """What an optimizer found.  ``indices`` are candidate indices (sorted); ``score`` in the
+    scorer's unit (dm² for the built-ins); ``seconds`` wall time of the search."""
+
+    indices: list[int]
+    score: float
+    evaluations: int
+    seconds: float
+    algorithm: str
+    params: dict = field(default_factory=dict)
+    seed: int = 0
+    scorer: str = DEFAULT_SCORER
+
+    def poses(self, problem: PlacementProblem) -> np.ndarray:
+        return problem.candidates[self.indices]
+
+
+class Run:
+    """Evaluation bookkeeping shared by the optimizers (counts, progress, slot-base cache)."""
+
+    def __init__(self, problem: PlacementProblem, scorer: Scorer, budget: int, progress):
+        self.problem = problem
+        self.ev = evaluator_for(scorer, problem)
+        self.evaluations = 0
+        self.budget = max(1, int(budget))
+        self.progress = progress
+        self._tick = max(1, self.budget // 200)
+        self._bases: dict[int, Any] = {}
+        self._asked: set[int] = set()
+
+    def _count(self) -> None:
+        self.evaluations += 1
+        if self.progress is not None and self.evaluations % self._tick == 0:
+            self.progress(min(self.evaluations, self.budget), self.budget)
+
+    def full(self, sel) -> float:
+        self._count()
+        return self.ev.full([int(i) for i in sel])
+
+    def base(self, sel) -> Any:
+        return self.ev.make_base([int(i) for i in sel])
+
+    def add(self, base, j: int) -> float:
+        self._count()
+        return self.ev.add_to(base, int(j))
+
+    # One-marker swaps.  The base "current without slot r" pays off once a slot is tried
+    # twice without the placement changing (HC late on); until then a plain full evaluation
+    # is cheaper than building a base (SA accepts often and would rebuild it every time).
+    def swap(self, current: list[int], slot: int, j: int) -> float:
+        b = self._bases.get(slot)
+        if b is None:
+            if slot not in self._asked:
+                self._asked.add(slot)
+                trial = list(current)
+                trial[slot] = int(j)
+                return self.full(trial)
+            b = self.base(current[:slot] + current[slot + 1 :])
+            self._bases[slot] = b
+        return self.add(b, j)
+
+    def changed(self) -> None:
+        self._bases.clear()
+        self._asked.clear()
+
+    def done(self) -> None:
+        if self.progress is not None:
+            self.progress(self.budget, self.budget)
+
+
+def random_other(rng: np.random.Generator, n: int, taken: set[int]) -> int:
+    """A uniform random index in 0..n-1 not in ``taken`` (rejection; len(taken) < n)."""
+    while True:
+        y = int(rng.integers(n))
+        if y not in taken:
+            return y
+
+
+def budget(k: int, n: int) -> int:
+    """The thesis's evaluation budget k(N−k)."""
+    return k * (n - k)
+
+
+def optimize(
+    problem: PlacementProblem,
+    algorithm: str,
+    k: int,
+    seed: int = 0,
+    scorer: str | Scorer = DEFAULT_SCORER,
+    progress: Progress | None = None,
+    **params: Any,
+) -> OptimizeResult:
+    """Choose ``k`` of the problem's candidates with ``algorithm`` (up|hc|sa|cd|gh).
+
+    ``progress(done, total)`` is called now and then with evaluation counts.  ``params`` go to
+    the algorithm (see its module).  Raises :class:`InputError` for an unknown algorithm or
+    scorer, or ``k`` outside 1..N.
+    """
+    from placement.optimizers import cd, gh, hc, sa, up
+
+    algos = {"up": up.run, "hc": hc.run, "sa": sa.run, "cd": cd.run, "gh": gh.run}
+    if algorithm not in algos:
+        raise InputError(
+            "<arg>",
+            f"unknown algorithm {algorithm!r} (choose from {', '.join(ALGORITHMS)})",
+            "algorithm",
+        )
+    n = problem.n_candidates
+    if isinstance(k, bool) or not isinstance(k, int | np.integer):
+        raise InputError("<arg>", f"k must be an integer, got {k!r}", "k")
+    k = int(k)
+    if k <= 0:
+        raise InputError("<arg>", f"k must be at least 1, got {k}", "k")
+    if k > n:
+        raise InputError("<arg>", f"k = {k} is more than the {n} candidate poses", "k")
+    sc = get_scorer(scorer)
+    t0 = time.perf_counter()
+    sel, used, run = algos[algorithm](problem, k, int(seed), sc, progress, **params)
+    seconds = time.perf_counter() - t0
+    sel = sorted(int(i) for i in sel)
+    final = float(run.ev.full(sel))  # exact re-evaluation of the returned placement
+    return OptimizeResult(
+        indices=sel,
+        score=final,
+        evaluations=run.evaluations,
+        seconds=seconds,
+        algorithm=algorithm,
+        params=used,
+        seed=int(seed),
+        scorer=getattr(sc, "name", str(scorer)),
+    )
+
+
+def exhaustive(problem: PlacementProblem, k: int, scorer: str | Scorer = DEFAULT_SCORER):
+    """Brute force over all C(N, k) selections (tiny problems only). Returns (indices, score)."""
+    from itertools import combinations
+
+    n = problem.n_candidates
+    if math.comb(n, k) > 2_000_000:
+        raise ValueError(f"C({n}, {k}) is too many for exhaustive search")
+    ev = evaluator_for(get_scorer(scorer), problem)
+    best, best_s = None, math.inf
+    for comb in combinations(range(n), k):
+        s = ev.full(list(comb))
+        if s < best_s:
+            best, best_s = list(comb), s
+    return best, best_s
+
+
+__all__ = ["ALGORITHMS", "OptimizeResult", "budget", "exhaustive", "optimize"]

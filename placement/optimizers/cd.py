@@ -1,0 +1,40 @@
+"""CD: coordinate descent (thesis §4.1.3, Algorithm 5).
+
+From a random placement, for each slot ``i = 1..k`` in turn, every candidate not in the
+placement is tried in slot ``i`` with the others fixed, and the slot keeps the best
+(lowest-score) one — ``N−k`` evaluations per slot, ``k(N−k)`` per sweep.  ``sweeps`` (default
+1, the thesis's budget) repeats the pass.
+
+Slips fixed: ``>`` (lines 12, 15) → ``<``; lines 10–11 write the trial pose into ``C_c`` and
+evaluate ``C_c`` but line 14 copies ``C_i`` back — the intent is a trial copy ``C_i`` of
+``C_c`` with slot ``i`` replaced, kept only when better.  Scanning j in order and keeping a
+running best equals the text's "find the minimum score" for that slot.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from placement.optimizers import Run, budget
+
+
+def run(problem, k, seed, scorer, progress, sweeps: int = 1):
+    n = problem.n_candidates
+    rng = np.random.default_rng(seed)
+    r = Run(problem, scorer, budget(k, n) * sweeps + 1, progress)
+    cur = [int(i) for i in rng.choice(n, k, replace=False)]
+    u_c = r.full(cur)
+    for _ in range(sweeps):
+        for slot in range(k):
+            others = cur[:slot] + cur[slot + 1 :]
+            base = r.base(others)
+            taken = set(cur)
+            for j in range(n):
+                if j in taken:
+                    continue
+                u = r.add(base, j)
+                if u < u_c:
+                    u_c = u
+                    cur[slot] = j
+    r.done()
+    return cur, {"sweeps": sweeps}, r

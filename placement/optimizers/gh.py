@@ -1,0 +1,88 @@
+"""GH: the greedy heuristic (thesis §4.1.4, Algorithm 6).
+
+Start from the empty placement; k times, add the candidate whose addition gives the lowest
+score (ties: the lowest candidate index).  Deterministic: the seed is unused.
+
+Slips fixed: ``>`` (line 13) → ``<``; Alg. 6 line 11 writes ``C_c^i ← S^j`` (replace) where
+the text adds (``C_c ∪ {S^j}``); line 7 ``C_c ← C_g`` resets the trial per round.
+
+``lazy=True`` runs the lazy ("accelerated") greedy: stale gains ``g(C) − g(C ∪ {j})`` sit in a
+max-heap and only the top is refreshed.  That is exact only for submodular functions, and g' is
+not (two markers that each split a band in half gain little alone but a lot together: the gain
+of one *grows* once the other is there), so lazy greedy is a heuristic here;
+:func:`compare_lazy` reports where it departs from plain greedy.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+
+from placement.optimizers import Run
+
+
+def run(problem, k, seed, scorer, progress, lazy: bool = False):
+    n = problem.n_candidates
+    total = sum(n - t for t in range(k))
+    r = Run(problem, scorer, total, progress)
+    sel = _lazy(r, n, k) if lazy else _plain(r, n, k)
+    r.done()
+    return sel, {"lazy": lazy}, r
+
+
+def _plain(r: Run, n: int, k: int) -> list[int]:
+    cur: list[int] = []
+    for _ in range(k):
+        base = r.base(cur)
+        taken = set(cur)
+        best_j, best_u = -1, math.inf
+        for j in range(n):
+            if j in taken:
+                continue
+            u = r.add(base, j)
+            if u < best_u:
+                best_j, best_u = j, u
+        cur.append(best_j)
+    return cur
+
+
+def _lazy(r: Run, n: int, k: int) -> list[int]:
+    cur: list[int] = []
+    base = r.base(cur)
+    g0 = r.ev.full(cur)
+    heap = [(-(g0 - r.add(base, j)), j, 0) for j in range(n)]
+    heapq.heapify(heap)
+    g_cur = g0
+    for rnd in range(k):
+        while True:
+            neg_gain, j, stamp = heapq.heappop(heap)
+            if stamp == rnd:
+                cur.append(j)
+                g_cur = g_cur + neg_gain
+                break
+            gain = g_cur - r.add(base, j)
+            heapq.heappush(heap, (-gain, j, rnd))
+        base = r.base(cur)
+    return cur
+
+
+def compare_lazy(problem, k: int, scorer="set") -> dict:
+    """Plain vs lazy greedy on one problem: picks in order, scores, evaluations, and the first
+    round where the picks differ (None if they agree)."""
+    from placement.scoring import get_scorer
+
+    sc = get_scorer(scorer)
+    r1 = Run(problem, sc, 1, None)
+    plain = _plain(r1, problem.n_candidates, k)
+    r2 = Run(problem, sc, 1, None)
+    lazy = _lazy(r2, problem.n_candidates, k)
+    first = next((i for i, (a, b) in enumerate(zip(plain, lazy)) if a != b), None)
+    return {
+        "plain": plain,
+        "lazy": lazy,
+        "plain_score": r1.ev.full(plain),
+        "lazy_score": r2.ev.full(lazy),
+        "plain_evaluations": r1.evaluations,
+        "lazy_evaluations": r2.evaluations,
+        "first_difference": first,
+    }

@@ -1,0 +1,127 @@
+"""The default scorer: g' (eq. 3.15) with patches labelled by the set of markers seeing them.
+
+f'(w) = area of the 4-connected patch of free cells holding waypoint ``w`` whose cells all have
+the same marker set; g' = Σ_w f'(w), in dm² (see :mod:`placement.problem`).  Waypoints that share
+a patch each count its area (eq. 3.15 sums over waypoints).
+
+Evaluation floods from each waypoint only (never labels the whole map).  The
+:class:`SetEvaluator` adds the incremental path the optimizers use: a *base* (the waypoint
+patches of a selection) is computed once, then "base plus candidate j" costs about the size of
+j's visibility grid (:func:`placement.patches.add_eval`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from placement.patches import add_eval, build_signatures, flood_waypoints, full_mask
+from placement.problem import PlacementProblem
+
+
+@dataclass
+class Base:
+    """Waypoint patches of a selection: per-cell patch id (-1 outside), areas (cells)."""
+
+    indices: tuple[int, ...]
+    cell_patch: np.ndarray
+    patch_area: np.ndarray
+    wp_patch: np.ndarray
+
+    def score_cells(self) -> int:
+        return int(self.patch_area[self.wp_patch].sum())
+
+
+class SetEvaluator:
+    """Full and incremental evaluation of the ``set`` scorer on one problem."""
+
+    def __init__(self, problem: PlacementProblem) -> None:
+        self.p = problem
+        f = problem.n_cells
+        self._cell_patch = np.full(f, -1, np.int32)
+        self._stack = np.empty(max(1, f), np.int32)
+        self._work = np.zeros((max(1, f), 4), np.int32)
+        self._stamp = np.zeros(1, np.int64)
+        self._out = np.zeros(problem.n_waypoints, np.int64)
+
+    def _flood(self, indices: Sequence[int]):
+        p = self.p
+        sel = np.asarray(list(indices), dtype=np.int64)
+        words = max(1, -(-sel.size // 64))
+        sig = build_signatures(p.vis_indptr, p.vis_cells, sel, p.n_cells, words)
+        areas, wp_patch, n = flood_waypoints(
+            sig, full_mask(words), p.nbr, p.wp_cells, self._cell_patch, self._stack
+        )
+        return areas, wp_patch, n
+
+    def waypoint_cells(self, indices: Sequence[int]) -> np.ndarray:
+        """f'(w) per waypoint in cells."""
+        areas, wp_patch, n = self._flood(indices)
+        self._cell_patch[self._stack[:n]] = -1
+        return areas[wp_patch]
+
+    def full(self, indices: Sequence[int]) -> float:
+        return float(self.waypoint_cells(indices).sum()) * self.p.cell_area_dm2
+
+    def make_base(self, indices: Sequence[int]) -> Base:
+        areas, wp_patch, n = self._flood(indices)
+        cell_patch = self._cell_patch.copy()
+        self._cell_patch[self._stack[:n]] = -1
+        return Base(tuple(int(i) for i in indices), cell_patch, areas, wp_patch)
+
+    def add_cells(self, base: Base, j: int) -> int:
+        """g'(base ∪ {j}) in cells; per-waypoint areas are left in ``self.last_areas``."""
+        p = self.p
+        a, b = p.vis_indptr[j], p.vis_indptr[j + 1]
+        return int(
+            add_eval(
+                base.cell_patch,
+                base.patch_area,
+                base.wp_patch,
+                p.wp_cells,
+                p.nbr,
+                p.frow,
+                p.fcol,
+                p.vis_cells[a:b],
+                p.bbox[j],
+                self._work,
+                self._stamp,
+                self._out,
+            )
+        )
+
+    @property
+    def last_areas(self) -> np.ndarray:
+        return self._out.copy()
+
+    def add_to(self, base: Base, j: int) -> float:
+        return self.add_cells(base, j) * self.p.cell_area_dm2
+
+
+class SetScorer:
+    """g' with set-labelled patches (dm²); the default scorer."""
+
+    name = "set"
+
+    def __init__(self) -> None:
+        self._cache: dict[int, SetEvaluator] = {}
+
+    def evaluator(self, problem: PlacementProblem) -> SetEvaluator:
+        ev = self._cache.get(id(problem))
+        if ev is None or ev.p is not problem:
+            ev = SetEvaluator(problem)
+            self._cache = {id(problem): ev}
+        return ev
+
+    def score(self, problem: PlacementProblem, indices: Sequence[int]) -> float:
+        problem.check_selection(indices)
+        return self.evaluator(problem).full(indices)
+
+
+def waypoint_areas(problem: PlacementProblem, indices: Sequence[int]) -> np.ndarray:
+    """f'(w) for every waypoint, in dm² (set-labelled patches)."""
+    problem.check_selection(indices)
+    cells = SetEvaluator(problem).waypoint_cells(indices)
+    return cells.astype(np.float64) * problem.cell_area_dm2
