@@ -27,6 +27,7 @@ from numba import njit
 from .config import FilterConfig
 
 INV_2SQRT3 = 1.0 / (2.0 * math.sqrt(3.0))
+TWO_PI = 2.0 * math.pi
 
 
 @njit(cache=True, fastmath=True)
@@ -49,8 +50,9 @@ def _apply_motion(parts, d_lin, d_ang, s_ang, s_lin, s_drift, turn_first, noise)
         th += s_drift * g1
         if not turn_first:
             th += turn
-        # wrap to [-π, π)
-        th = (th + math.pi) % (2.0 * math.pi) - math.pi
+        # wrap to [-π, π); a branch is cheaper than fmod for the usual small overshoot
+        if th >= math.pi or th < -math.pi:
+            th -= TWO_PI * math.floor((th + math.pi) / TWO_PI)
         parts[i, 2] = th
 
 

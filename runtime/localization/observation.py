@@ -63,6 +63,9 @@ def marker_likelihood_kernel(
     k = cam_yaw.shape[0]
     cc = np.empty(k)
     cs = np.empty(k)
+    # camera axes in the world = heading rotated by each mount yaw: one sin/cos per particle
+    ky = np.cos(cam_yaw)
+    sy = np.sin(cam_yaw)
     wsum = 0.0
     acc = 0.0
     for i in range(n):
@@ -71,10 +74,11 @@ def marker_likelihood_kernel(
         col = int(math.floor((x - ox) * inv_res))
         row = int(math.floor((y - oy) * inv_res))
         if rule == 2:
-            th = parts[i, 2]
+            ct = math.cos(parts[i, 2])
+            st = math.sin(parts[i, 2])
             for q in range(k):
-                cc[q] = math.cos(th + cam_yaw[q])
-                cs[q] = math.sin(th + cam_yaw[q])
+                cc[q] = ct * ky[q] - st * sy[q]
+                cs[q] = st * ky[q] + ct * sy[q]
         lik = 1.0
         for j in range(m):
             rr = row - row0[j]
@@ -143,3 +147,100 @@ def marker_likelihood_numpy(
         counted = in_range & in_fov
     f = np.where(det, f_det, np.where(counted, f_miss, 1.0))
     return np.prod(f, axis=1)
+
+
+@njit(cache=True, fastmath=True)
+def marker_likelihood_csr(
+    parts,
+    w,
+    ox,
+    oy,
+    inv_res,
+    n_rows,
+    n_cols,
+    indptr,
+    ent_j,
+    ent_pv,
+    mx,
+    my,
+    z,
+    n_det,
+    rule,
+    cam_yaw,
+    cam_cos_half,
+    range2,
+    a,
+    b,
+    c,
+    d,
+):
+    """Same result as :func:`marker_likelihood_kernel`, reading a per-cell list of nearby markers.
+
+    ``indptr``/``ent_j``/``ent_pv`` (CSR over map cells) list, for each cell, every marker whose
+    raster reaches it, with p(v=1) there. Markers not listed have p = 0 at that cell and lie
+    beyond ``range2`` (the caller guarantees it), so they contribute b (detected), d (undetected,
+    rule 'always') or nothing; these factors are applied as powers, without division.
+    """
+    n = parts.shape[0]
+    m = mx.shape[0]
+    k = cam_yaw.shape[0]
+    cc = np.empty(k)
+    cs = np.empty(k)
+    ky = np.cos(cam_yaw)
+    sy = np.sin(cam_yaw)
+    n_und = m - n_det
+    pow_b = np.empty(m + 1)
+    pow_d = np.empty(m + 1)
+    pow_b[0] = 1.0
+    pow_d[0] = 1.0
+    for q in range(1, m + 1):
+        pow_b[q] = pow_b[q - 1] * b
+        pow_d[q] = pow_d[q - 1] * d
+    wsum = 0.0
+    acc = 0.0
+    for i in range(n):
+        x = parts[i, 0]
+        y = parts[i, 1]
+        col = int(math.floor((x - ox) * inv_res))
+        row = int(math.floor((y - oy) * inv_res))
+        lik = 1.0
+        hit_det = 0
+        hit_und = 0
+        if row >= 0 and row < n_rows and col >= 0 and col < n_cols:
+            cell = row * n_cols + col
+            e0 = indptr[cell]
+            e1 = indptr[cell + 1]
+            if rule == 2 and e1 > e0:
+                ct = math.cos(parts[i, 2])
+                st = math.sin(parts[i, 2])
+                for q in range(k):
+                    cc[q] = ct * ky[q] - st * sy[q]
+                    cs[q] = st * ky[q] + ct * sy[q]
+            for e in range(e0, e1):
+                j = ent_j[e]
+                pv = ent_pv[e]
+                if z[j] == 1:
+                    lik *= a * pv + b * (1.0 - pv)
+                    hit_det += 1
+                elif rule == 1:
+                    lik *= c * pv + d * (1.0 - pv)
+                    hit_und += 1
+                elif rule == 2:
+                    dx = mx[j] - x
+                    dy = my[j] - y
+                    d2 = dx * dx + dy * dy
+                    if d2 <= range2:
+                        dn = math.sqrt(d2)
+                        for q in range(k):
+                            if dx * cc[q] + dy * cs[q] >= dn * cam_cos_half[q]:
+                                lik *= c * pv + d * (1.0 - pv)
+                                break
+        lik *= pow_b[n_det - hit_det]
+        if rule == 1:
+            lik *= pow_d[n_und - hit_und]
+        wsum += w[i]
+        acc += w[i] * lik
+        w[i] *= lik
+    if wsum > 0.0:
+        return acc / wsum
+    return 0.0

@@ -28,9 +28,9 @@ from .estimate import Estimate, UpdateInfo, make_estimate
 from .fov import CameraFov
 from .inputs import check_markers, check_odometry, check_pose, log, parse_detections
 from .kld import KldSampler
-from .observation import RULE_CODES, marker_likelihood_kernel
+from .observation import RULE_CODES, marker_likelihood_csr, marker_likelihood_kernel
 from .sampling import FreeSpaceSampler, gaussian_poses
-from .visibility import build_rasters
+from .visibility import build_cell_index, build_rasters
 
 
 def _ms(t0: float) -> float:
@@ -57,6 +57,7 @@ class ParticleFilter:
         self.id_index = {m.id: j for j, m in enumerate(self.markers)}
         occ = site.map
         self.rasters = build_rasters(occ, self.markers, site.marker_model, cfg)
+        self.cells = build_cell_index(self.rasters, occ.shape)
         self.bump = BumpModel(occ, cfg) if cfg.use_bump else None
         self.free_sampler = FreeSpaceSampler(occ)
         self.table = (cfg.p_z1_v1, cfg.p_z1_v0, cfg.p_z0_v1, cfg.p_z0_v0)
@@ -128,27 +129,53 @@ class ParticleFilter:
         ras = self.rasters
         res = ras.resolution
         w_prev = self.w.copy()
-        mean_lik = marker_likelihood_kernel(
-            self.parts,
-            self.w,
-            ras.origin[0],
-            ras.origin[1],
-            1.0 / res,
-            ras.mx,
-            ras.my,
-            ras.row0,
-            ras.col0,
-            ras.nrows,
-            ras.ncols,
-            ras.offset,
-            ras.data,
-            z,
-            RULE_CODES[self.cfg.undetected_rule],
-            yaw,
-            np.cos(half),
-            max_range * max_range,
-            *self.table,
-        )
+        rule = RULE_CODES[self.cfg.undetected_rule]
+        cos_half = np.cos(half)
+        if rule != 2 or max_range <= self.cells.radius:
+            cix = self.cells
+            mean_lik = marker_likelihood_csr(
+                self.parts,
+                self.w,
+                ras.origin[0],
+                ras.origin[1],
+                1.0 / res,
+                cix.shape[0],
+                cix.shape[1],
+                cix.indptr,
+                cix.ent_j,
+                cix.ent_pv,
+                ras.mx,
+                ras.my,
+                z,
+                int(z.sum()),
+                rule,
+                yaw,
+                cos_half,
+                max_range * max_range,
+                *self.table,
+            )
+        else:  # cameras that see farther than the rasters reach: test every marker
+            mean_lik = marker_likelihood_kernel(
+                self.parts,
+                self.w,
+                ras.origin[0],
+                ras.origin[1],
+                1.0 / res,
+                ras.mx,
+                ras.my,
+                ras.row0,
+                ras.col0,
+                ras.nrows,
+                ras.ncols,
+                ras.offset,
+                ras.data,
+                z,
+                rule,
+                yaw,
+                cos_half,
+                max_range * max_range,
+                *self.table,
+            )
         return self._finish(info, w_prev, float(mean_lik), t0)
 
     def update_bump(self, left: bool, right: bool) -> UpdateInfo:

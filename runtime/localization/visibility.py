@@ -234,3 +234,53 @@ def build_rasters(occ: OccupancyMap, markers, model: MarkerModel, cfg: FilterCon
         resolution=float(res),
         reach=float(reach),
     )
+
+
+@dataclass
+class CellIndex:
+    """CSR over map cells: for each cell, the markers whose raster box reaches it (within
+    ``radius`` of the marker) and p(v=1) there. Built from :class:`MarkerRasters`."""
+
+    indptr: np.ndarray  # (rows*cols + 1,) int64
+    ent_j: np.ndarray  # int32 marker index
+    ent_pv: np.ndarray  # float32
+    shape: tuple[int, int]
+    radius: float  # every marker within this distance of a cell's points is listed there
+
+
+def build_cell_index(rasters: MarkerRasters, shape: tuple[int, int]) -> CellIndex:
+    rows, cols = shape
+    res = rasters.resolution
+    # a marker is listed at a cell if its distance to the cell centre is within reach + half
+    # a cell diagonal, so every *point* of the cell within ``reach`` of the marker is covered
+    lim = rasters.reach + res * math.sqrt(0.5)
+    cells, js, pvs = [], [], []
+    for j in range(rasters.m):
+        nr, nc = int(rasters.nrows[j]), int(rasters.ncols[j])
+        if nr == 0 or nc == 0:
+            continue
+        rr = np.arange(rasters.row0[j], rasters.row0[j] + nr)
+        cc = np.arange(rasters.col0[j], rasters.col0[j] + nc)
+        cx = rasters.origin[0] + (cc + 0.5) * res
+        cy = rasters.origin[1] + (rr + 0.5) * res
+        dist = np.hypot(cx[None, :] - rasters.mx[j], cy[:, None] - rasters.my[j])
+        pv = rasters.data[rasters.offset[j] : rasters.offset[j] + nr * nc].reshape(nr, nc)
+        keep = (dist <= lim) | (pv > 0)
+        r_i, c_i = np.nonzero(keep)
+        cells.append((rr[r_i] * cols + cc[c_i]).astype(np.int64))
+        js.append(np.full(r_i.size, j, np.int32))
+        pvs.append(pv[r_i, c_i].astype(np.float32))
+    if cells:
+        cell = np.concatenate(cells)
+        order = np.argsort(cell, kind="stable")
+        cell = cell[order]
+        ent_j = np.concatenate(js)[order]
+        ent_pv = np.concatenate(pvs)[order]
+    else:
+        cell = np.zeros(0, np.int64)
+        ent_j = np.zeros(0, np.int32)
+        ent_pv = np.zeros(0, np.float32)
+    counts = np.bincount(cell, minlength=rows * cols)
+    indptr = np.zeros(rows * cols + 1, np.int64)
+    np.cumsum(counts, out=indptr[1:])
+    return CellIndex(indptr, ent_j, ent_pv, (rows, cols), float(rasters.reach))
