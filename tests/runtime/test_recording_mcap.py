@@ -1,0 +1,414 @@
+"""The MCAP recorder and reader: round trip, ROS 2 validity, crash truncation, rejection."""
+
+from __future__ import annotations
+
+import asyncio
+import os
+import signal
+import subprocess
+import sys
+import time
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+from mcap_ros2.writer import Writer as Ros2Writer
+
+from codec.errors import InputError
+from runtime.bus import Bus
+from runtime.messages import (
+    CameraFrame,
+    CreateSensors,
+    FilterEstimate,
+    GroundTruth,
+    GyroSample,
+    LogLine,
+    NavEvent,
+    Odometry,
+    TagDetections,
+)
+from runtime.recording import McapRecorder, load_run_context, read_recording, synthetic
+from runtime.recording.ros2_msgs import schema_text
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+@pytest.fixture(scope="module")
+def world(tmp_path_factory):
+    return synthetic.make_site(tmp_path_factory.mktemp("site"))
+
+
+def record(path, world, msgs, **kw) -> McapRecorder:
+    """Publish ``msgs`` on a bus with the recorder running as a task, then close it."""
+    site, placement = world
+
+    async def main():
+        bus = Bus()
+        rec = McapRecorder(
+            path,
+            bus,
+            site,
+            placement,
+            attachments={
+                "robot.yaml": b"ports: {create: /dev/ttyUSB0}\n",
+                "filter.yaml": b"n: 500\n",
+            },
+            metadata={"run_id": "test-1", "seed": 7},
+            **kw,
+        )
+        task = asyncio.create_task(rec.run())
+        for i, m in enumerate(msgs):
+            bus.publish(m)
+            if i % 50 == 0:
+                await asyncio.sleep(0)
+        while not bus.idle():
+            await asyncio.sleep(0)
+        task.cancel()
+        rec.close()
+        return rec
+
+    return asyncio.run(main())
+
+
+@pytest.fixture(scope="module")
+def recorded(tmp_path_factory, world):
+    path = tmp_path_factory.mktemp("rec") / "run.mcap"
+    msgs = list(synthetic.messages(6.0))
+    rec = record(path, world, msgs, time_origin_ns=1_700_000_000_000_000_000)
+    return path, msgs, rec
+
+
+def test_round_trip_values_and_counts(recorded):
+    path, sent, rec = recorded
+    r = read_recording(path)
+    assert not r.truncated and r.complete_chunks >= 1
+    assert rec.sub.dropped == 0
+    got = Counter(type(m).__name__ for m in r.messages)
+    assert got == Counter(type(m).__name__ for m in sent)
+    assert r.metadata["producer"] == "rctag-robot" and r.metadata["seed"] == "7"
+    assert r.seed == 7 and r.metadata["run_id"] == "test-1"
+    # exact round trip of what replay consumes
+    for cls in (GyroSample, Odometry, CreateSensors, NavEvent, LogLine):
+        a = [m for m in sent if isinstance(m, cls)]
+        b = r.of_type(cls)
+        if cls is LogLine:  # t comes from the ns stamp
+            assert [(m.level, m.name, m.text) for m in a] == [(m.level, m.name, m.text) for m in b]
+            assert np.allclose([m.t for m in a], [m.t for m in b], atol=1e-9)
+        else:
+            assert a == b, cls.__name__
+    sd = [m for m in sent if isinstance(m, TagDetections)]
+    rd = r.of_type(TagDetections)
+    assert [(m.t, m.camera, m.frame_seq, m.snapshot, m.latency_s) for m in sd] == [
+        (m.t, m.camera, m.frame_seq, m.snapshot, m.latency_s) for m in rd
+    ]
+    for a, b in zip(sd, rd):
+        assert len(a.detections) == len(b.detections)
+        for da, db in zip(a.detections, b.detections):
+            assert (da.tag_id, da.family, da.corrected_bytes, da.quality) == (
+                db.tag_id,
+                db.family,
+                db.corrected_bytes,
+                db.quality,
+            )
+            assert np.array_equal(da.corners, db.corners)
+    sf = [m for m in sent if isinstance(m, CameraFrame)]
+    rf = r.of_type(CameraFrame)
+    key = lambda m: (m.camera, m.seq)  # noqa: E731
+    assert sorted(map(key, sf)) == sorted(map(key, rf))
+    by = {key(m): m for m in rf}
+    for m in sf:
+        g = by[key(m)]
+        assert g.jpeg == m.jpeg and (g.width, g.height, g.snapshot) == (
+            m.width,
+            m.height,
+            m.snapshot,
+        )
+        assert abs(g.t - m.t) < 1e-9
+    se = [m for m in sent if isinstance(m, FilterEstimate)]
+    re_ = r.of_type(FilterEstimate)
+    assert len(se) == len(re_)
+    for a, b in zip(se, re_):
+        assert a.t == b.t and a.filter == b.filter and a.ess == b.ess and a.spread == b.spread
+        assert np.array_equal(a.mean, b.mean) and np.array_equal(a.cov, b.cov)
+        assert b.timing_ms == a.timing_ms
+    with_p = [m for m in re_ if m.particles is not None]
+    assert with_p, "particles are recorded (rate-limited)"
+    assert all(len(m.particles) == 300 and len(m.weights) == 300 for m in with_p)
+    st = [m for m in sent if isinstance(m, GroundTruth)]
+    gt = r.of_type(GroundTruth)
+    assert np.allclose(
+        [(m.x, m.y, m.theta) for m in st], [(m.x, m.y, m.theta) for m in gt], atol=1e-12
+    )
+    assert all(b.t >= a.t for a, b in zip(r.messages, r.messages[1:])), "run-time order"
+
+
+def test_topics_and_counts(recorded):
+    path, sent, rec = recorded
+    r = read_recording(path)
+    n_frames = sum(isinstance(m, CameraFrame) for m in sent)
+    n_est = sum(isinstance(m, FilterEstimate) for m in sent)
+    n_odom = sum(isinstance(m, Odometry) for m in sent)
+    c = r.topic_counts
+    for i in range(5):
+        assert c[f"/camera_{i}/image_raw/compressed"] == n_frames // 5
+        assert c[f"/camera_{i}/camera_info"] == n_frames // 5
+    assert c["/imu"] == c["/gyro/raw"] == sum(isinstance(m, GyroSample) for m in sent)
+    assert c["/odom"] == c["/odom/delta"] == n_odom
+    assert c["/tf"] == n_odom + n_est  # odom→base_link per odometry, map→odom per estimate
+    assert c["/estimate"] == c["/filter_state"] == n_est
+    assert 1 <= c["/particles"] < n_est
+    for topic in ("/tf_static", "/map", "/markers", "/route"):
+        assert c[topic] == 1
+    for topic in ("/trajectory", "/ground_truth/trajectory", "/tag_detections", "/create/state"):
+        assert c[topic] >= 1
+    assert c["/nav_events"] == sum(isinstance(m, NavEvent) for m in sent)
+    assert c["/rosout"] == sum(isinstance(m, LogLine) for m in sent)
+    assert c == rec.stats()["topics"]
+
+
+def test_independent_reader_sees_valid_ros2_mcap(recorded):
+    path, _, rec = recorded
+    with open(path, "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        assert reader.get_header().profile == "ros2"
+        summary = reader.get_summary()
+        types = {}
+        for ch in summary.channels.values():
+            s = summary.schemas[ch.schema_id]
+            assert ch.message_encoding == "cdr" and s.encoding == "ros2msg"
+            types[ch.topic] = s.name
+            text = s.data.decode()
+            assert text == schema_text(s.name)
+            if "Header header" in text.split("\n=")[0]:
+                assert "MSG: std_msgs/Header" in text and "MSG: builtin_interfaces/Time" in text
+        assert types["/camera_0/image_raw/compressed"] == "sensor_msgs/msg/CompressedImage"
+        assert types["/camera_0/camera_info"] == "sensor_msgs/msg/CameraInfo"
+        assert types["/imu"] == "sensor_msgs/msg/Imu"
+        assert types["/odom"] == "nav_msgs/msg/Odometry"
+        assert types["/particles"] == "geometry_msgs/msg/PoseArray"
+        assert types["/estimate"] == "geometry_msgs/msg/PoseWithCovarianceStamped"
+        assert types["/tf"] == types["/tf_static"] == "tf2_msgs/msg/TFMessage"
+        assert types["/map"] == "nav_msgs/msg/OccupancyGrid"
+        assert types["/markers"] == "visualization_msgs/msg/MarkerArray"
+        assert types["/route"] == types["/trajectory"] == "nav_msgs/msg/Path"
+        assert types["/rosout"] == "rcl_interfaces/msg/Log"
+        assert types["/ground_truth"] == "geometry_msgs/msg/PoseStamped"
+        assert types["/create/state"] == "rctag_msgs/msg/CreateState"
+        n = Counter()
+        tf_frames = set()
+        for _schema, ch, _msg, ros in reader.iter_decoded_messages():
+            n[ch.topic] += 1
+            if ch.topic in ("/tf", "/tf_static"):
+                tf_frames |= {(t.header.frame_id, t.child_frame_id) for t in ros.transforms}
+            if ch.topic == "/map":
+                assert (ros.info.width, ros.info.height) == (120, 100)
+                assert set(ros.data) <= {-1, 0, 100} and ros.data[0] == 100
+            if ch.topic == "/markers":
+                kinds = Counter(m.ns for m in ros.markers)
+                assert kinds == {"markers": 2, "marker_ids": 2, "visibility_sectors": 2}
+                assert all(
+                    m.type == 4 and len(m.points) > 10
+                    for m in ros.markers
+                    if m.ns == "visibility_sectors"
+                )
+            if ch.topic == "/camera_0/image_raw/compressed":
+                assert ros.format == "jpeg" and ros.data[:2] == b"\xff\xd8"
+        assert dict(n) == rec.stats()["topics"]
+        for i in range(5):
+            assert ("base_link", f"camera_{i}") in tf_frames
+        assert {("map", "odom"), ("odom", "base_link")} <= tf_frames
+        names = {a.name for a in reader.iter_attachments()}
+        assert {
+            "placement.yaml",
+            "site.yaml",
+            "map.yaml",
+            "map.pgm",
+            "robot.yaml",
+            "filter.yaml",
+        } <= names
+        meta = {m.name: m.metadata for m in reader.iter_metadata()}
+        assert meta["rctag"]["producer"] == "rctag-robot"
+
+
+def test_run_context_from_attachments(recorded, world, tmp_path):
+    path, _, _ = recorded
+    site, placement = world
+    r = read_recording(path, include_images=False)
+    assert not r.of_type(CameraFrame) and r.of_type(TagDetections)
+    s2, p2, robot, filt = load_run_context(r, tmp_path)
+    assert np.array_equal(s2.map.state, site.map.state)
+    assert np.array_equal(s2.waypoints, site.waypoints) and s2.start == site.start
+    assert s2.marker_model == site.marker_model
+    assert [(m.id, m.x, m.y, m.theta) for m in p2.markers] == [
+        (m.id, m.x, m.y, m.theta) for m in placement.markers
+    ]
+    assert robot == {"ports": {"create": "/dev/ttyUSB0"}} and filt == {"n": 500}
+
+
+def test_several_filters_under_their_own_topics(tmp_path, world):
+    msgs = list(synthetic.messages(2.0, filters=("thesis", "kld"), cameras=1))
+    record(tmp_path / "multi.mcap", world, msgs, estimate_prefix="/filters/{filter}")
+    r = read_recording(tmp_path / "multi.mcap")
+    for name in ("thesis", "kld"):
+        assert (
+            r.topic_counts[f"/filters/{name}/estimate"]
+            == r.topic_counts[f"/filters/{name}/filter_state"]
+        )
+    assert "/estimate" not in r.topic_counts and "/tf" in r.topic_counts
+    est = r.estimates()
+    assert set(est) == {"thesis", "kld"} and len(est["thesis"]) == len(est["kld"]) > 2
+
+
+def _chunk_ends(path: Path) -> list[int]:
+    with open(path, "rb") as f:
+        s = make_reader(f).get_summary()
+    return sorted(
+        c.chunk_start_offset + c.chunk_length + c.message_index_length for c in s.chunk_indexes
+    )
+
+
+def test_truncated_files_keep_every_complete_chunk(tmp_path, world):
+    """Cut the bytes at several points: everything in the chunks before the cut is read."""
+    site, placement = world
+    path = tmp_path / "full.mcap"
+    rec = McapRecorder(path, Bus(), site, placement, time_origin_ns=0)
+    sent = list(synthetic.messages(5.0))
+    second = 0
+    for m in sent:  # flush once per simulated second, as the wall-clock timer would
+        if m.t >= second + 1:
+            rec.flush()
+            second += 1
+        rec.handle(m)
+    rec.close()
+    full = read_recording(path)
+    ends = _chunk_ends(path)
+    assert len(ends) >= 6  # the scene chunk plus one per second
+    data = path.read_bytes()
+    for k, end in enumerate(ends[:-1]):
+        for extra in (0, 1, 9, (ends[k + 1] - end) // 2):
+            cut = tmp_path / "cut.mcap"
+            cut.write_bytes(data[: end + extra])
+            r = read_recording(cut)
+            assert r.truncated and r.complete_chunks == k + 1
+            assert r.metadata["producer"] == "rctag-robot" and "site.yaml" in r.attachments
+            # exactly the full recording's messages before second k (chunk k+1 holds second k)
+            expect = Counter((type(m).__name__, m.t) for m in full.messages if m.t < k)
+            assert Counter((type(m).__name__, m.t) for m in r.messages) == expect
+    cut.write_bytes(data[:-1])  # only the final magic byte missing: everything readable
+    r = read_recording(cut)
+    assert r.truncated and len(r.messages) == len(full.messages)
+
+
+def test_recorder_flushes_on_wall_clock_timer(tmp_path, world):
+    """An open file holds what was published more than ~1 s ago, without close()."""
+    site, placement = world
+    path = tmp_path / "live.mcap"
+
+    async def main():
+        bus = Bus()
+        rec = McapRecorder(path, bus, site, placement, flush_period_s=0.3)
+        task = asyncio.create_task(rec.run())
+        bus.publish(GyroSample(0.5, 1, 0.25, 10, 30.0))
+        await asyncio.sleep(0.8)
+        r = read_recording(path)  # no footer yet
+        task.cancel()
+        rec.close()
+        return r
+
+    r = asyncio.run(main())
+    assert r.truncated and r.of_type(GyroSample) == [GyroSample(0.5, 1, 0.25, 10, 30.0)]
+
+
+KILL_SCRIPT = """
+import asyncio, sys, time
+from runtime.bus import Bus
+from runtime.messages import GyroSample, CameraFrame
+from runtime.recording import McapRecorder, synthetic
+site, placement = synthetic.make_site(sys.argv[2])
+frame = synthetic.jpeg(320, 240)
+async def main():
+    bus = Bus()
+    rec = McapRecorder(sys.argv[1], bus, site, placement)
+    asyncio.create_task(rec.run())
+    t0 = time.monotonic()
+    k = 0
+    while True:
+        t = time.monotonic() - t0
+        bus.publish(GyroSample(t, k, 0.1, 5, 30.0))
+        if k % 5 == 0:
+            bus.publish(CameraFrame(t, 0, k, frame, 320, 240))
+        if k % 10 == 0:
+            print(f"t={t:.3f}", flush=True)
+        k += 1
+        await asyncio.sleep(0.01)
+asyncio.run(main())
+"""
+
+
+def test_kill_9_loses_at_most_about_a_second(tmp_path):
+    path = tmp_path / "killed.mcap"
+    proc = subprocess.Popen(
+        [sys.executable, "-c", KILL_SCRIPT, str(path), str(tmp_path / "site")],
+        stdout=subprocess.PIPE,
+        text=True,
+        cwd=ROOT,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+    )
+    last = 0.0
+    deadline = time.monotonic() + 40
+    try:
+        for line in proc.stdout:
+            last = float(line.strip()[2:])
+            if last >= 3.0 or time.monotonic() > deadline:
+                break
+    finally:
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
+    assert last >= 3.0, "the writer subprocess did not run"
+    r = read_recording(path)
+    assert r.truncated
+    gyro = r.of_type(GyroSample)
+    assert gyro and [g.seq for g in gyro] == list(range(len(gyro))), "no gaps"
+    assert r.end_t >= last - 1.5, f"lost {last - r.end_t:.2f} s"
+    assert r.of_type(CameraFrame)
+
+
+def test_rejects_non_mcap_and_foreign_mcap(tmp_path):
+    bad = tmp_path / "notes.mcap"
+    bad.write_bytes(b"this is not an mcap file at all" * 4)
+    with pytest.raises(InputError) as e:
+        read_recording(bad)
+    assert str(e.value) == f"{bad}: not an MCAP file (bad magic bytes)"
+    empty = tmp_path / "empty.mcap"
+    empty.write_bytes(b"")
+    with pytest.raises(InputError, match="not an MCAP file"):
+        read_recording(empty)
+    with pytest.raises(InputError, match="not found"):
+        read_recording(tmp_path / "missing.mcap")
+
+    foreign = tmp_path / "foreign.mcap"
+    with open(foreign, "wb") as f:
+        w = Ros2Writer(f)
+        s = w.register_msgdef("std_msgs/msg/String", "string data")
+        for i in range(3):
+            w.write_message("/chatter", s, {"data": f"hi {i}"}, log_time=i)
+        w.finish()
+    with pytest.raises(InputError) as e:
+        read_recording(foreign)
+    msg = str(e.value)
+    assert msg.startswith(f"{foreign}: not an rctag-robot recording") and "\n" not in msg
+
+
+def test_rejects_our_topic_with_a_foreign_type(tmp_path):
+    path = tmp_path / "impostor.mcap"
+    with open(path, "wb") as f:
+        w = Ros2Writer(f)
+        w.add_metadata("rctag", {"producer": "rctag-robot", "time_origin_ns": "0"})
+        s = w.register_msgdef("std_msgs/msg/String", "string data")
+        w.write_message("/odom", s, {"data": "x"}, log_time=1)
+        w.finish()
+    with pytest.raises(InputError, match=r"/odom: topic has type 'std_msgs/msg/String'"):
+        read_recording(path)
