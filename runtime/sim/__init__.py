@@ -1,0 +1,1 @@
+"""The simulated robot: world physics, device emulators on pseudo-terminals, cameras."""
