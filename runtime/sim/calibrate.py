@@ -1,0 +1,344 @@
+"""Calibration against the thesis (§3.3.3–3.3.4, fig. 3.16): where can a camera read an RCTag?
+
+The thesis photographed a printed tag at several distances and angles, fifty images in
+artificial and fifty in natural light per point, and read off the annulus sector
+α = 30°, r = 0.7 m, R = 4.5 m.  We do the same with rendered frames:
+
+1. an empty 16 m × 16 m room (no clutter, no doors or windows, so nothing else is in view); the
+   camera at its model's mounting height looks along +x; a printed tag (``tag_size``, centre at
+   ``tag_height``) stands on the optical axis at distance ``d``, turned by the view angle ``a``
+   about its vertical axis;
+2. per grid point ``frames`` noisy frames, alternating the two lighting conditions of the
+   thesis: *artificial* (light gain 1) and *natural* (a log-uniform gain in [0.3, 1.7] for the
+   whole scene, the camera's auto-exposure then amplifies the noise in the dark ones), with a
+   small random jitter of the camera pose (±1 cm, ±0.5°) so aliasing differs frame to frame;
+3. the real detector (``codec.Detector('rctag', profile=<model>)``) on each full frame; a frame
+   counts when it contains the tag's ID;
+4. the rate maps (per model and their mean: the thesis "encapsulates both cameras into a single
+   sector") and the sector estimate, see :func:`estimate_sector`.
+
+Where the thesis is open we chose (and made configurable):
+
+* ``r`` and ``R``: where the on-axis (0°) detection rate crosses ``p`` (default 0.5) going up and
+  coming down — fig. 3.16a's "significant drop-offs before 0.7 and after 4.5 meters".  Linear
+  interpolation between grid distances.
+* ``α``: the thesis says recognition "begins to fail at around 30° … at certain distances".  We
+  take, for each distance in [r, R], the largest angle up to which the rate stays ≥ ``p`` on both
+  sides, and α is the ``alpha_quantile`` (default 0.25) of these over the distances in [r, R]:
+  the angle that holds at three quarters of the range, i.e. where recognition *begins* to fail.
+  ``alpha_quantile=0.5`` gives the median distance's half-width instead.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from runtime.camera_models import MODELS, CameraModel
+from runtime.sim.detection_table import DetectionTable
+
+FULL_DISTANCES = tuple(
+    [round(0.3 + 0.1 * i, 2) for i in range(8)] + [round(1.25 + 0.25 * i, 2) for i in range(20)]
+)  # 0.3 .. 1.0 by 0.1, then 1.25 .. 6.0 by 0.25
+FULL_ANGLES = tuple(range(-80, 81, 10))
+THESIS = {"alpha_deg": 30.0, "r": 0.7, "R": 4.5}
+
+
+@dataclass(frozen=True)
+class CalibrationConfig:
+    distances: tuple[float, ...] = FULL_DISTANCES
+    angles_deg: tuple[float, ...] = FULL_ANGLES
+    frames: int = 6  # per grid point and model (half artificial, half natural light)
+    models: tuple[str, ...] = ("MLC3000", "LC310")
+    tag_size: float = 0.155
+    tag_height: float = 0.30
+    seed: int = 0
+    p: float = 0.5  # detection rate that bounds the sector
+    alpha_quantile: float = 0.25
+    natural_gain: tuple[float, float] = (0.3, 1.7)
+    jitter_xy: float = 0.01
+    jitter_yaw_deg: float = 0.5
+    model_overrides: dict = field(default_factory=dict)  # name -> CameraModel
+
+    def model(self, name: str) -> CameraModel:
+        return self.model_overrides.get(name) or MODELS[name]
+
+
+@dataclass
+class SectorEstimate:
+    alpha_deg: float
+    r: float
+    R: float
+
+    def to_dict(self) -> dict:
+        return {"alpha_deg": round(self.alpha_deg, 2), "r": round(self.r, 3), "R": round(self.R, 3)}
+
+    def relative_errors(self) -> dict:
+        d = {"alpha_deg": self.alpha_deg, "r": self.r, "R": self.R}
+        return {k: round((d[k] - THESIS[k]) / THESIS[k], 4) for k in THESIS}
+
+
+@dataclass
+class CalibrationResult:
+    cfg: CalibrationConfig
+    rates: dict[str, np.ndarray]  # model -> (nd, na)
+    tag_id: int
+
+    @property
+    def combined(self) -> np.ndarray:
+        return np.mean([self.rates[m] for m in self.cfg.models], axis=0)
+
+    def estimate(self, model: str | None = None) -> SectorEstimate:
+        rate = self.combined if model is None else self.rates[model]
+        return estimate_sector(
+            np.array(self.cfg.distances),
+            np.array(self.cfg.angles_deg, float),
+            rate,
+            self.cfg.p,
+            self.cfg.alpha_quantile,
+        )
+
+    def table(self) -> DetectionTable:
+        c = self.cfg
+        meta = {
+            "tag_size": c.tag_size,
+            "tag_height": c.tag_height,
+            "frames": c.frames,
+            "seed": c.seed,
+            "tag_id": self.tag_id,
+            "cameras": {m: c.model(m).to_dict() for m in c.models},
+            "estimate": self.estimate().to_dict(),
+        }
+        prob = np.stack([self.rates[m] for m in c.models])
+        return DetectionTable(c.models, np.array(c.distances), np.array(c.angles_deg), prob, meta)
+
+    def to_json(self) -> dict:
+        est = self.estimate()
+        return {
+            "thesis": THESIS,
+            "estimate": est.to_dict(),
+            "relative_error": est.relative_errors(),
+            "per_model": {m: self.estimate(m).to_dict() for m in self.cfg.models},
+            "p": self.cfg.p,
+            "alpha_quantile": self.cfg.alpha_quantile,
+            "tag_size": self.cfg.tag_size,
+            "tag_height": self.cfg.tag_height,
+            "camera_heights": {m: self.cfg.model(m).mount_height for m in self.cfg.models},
+            "frames_per_point": self.cfg.frames,
+            "distances": list(self.cfg.distances),
+            "angles_deg": list(self.cfg.angles_deg),
+            "rates": {m: np.round(self.rates[m], 4).tolist() for m in self.cfg.models},
+        }
+
+
+def _crossings(x: np.ndarray, y: np.ndarray, p: float) -> tuple[float, float]:
+    """First up-crossing and last down-crossing of level p (linear interpolation)."""
+    above = y >= p
+    if not above.any():
+        return math.nan, math.nan
+    i0 = int(np.argmax(above))
+    i1 = len(y) - 1 - int(np.argmax(above[::-1]))
+    if i0 == 0:
+        lo = float(x[0])
+    else:
+        lo = float(np.interp(p, [y[i0 - 1], y[i0]], [x[i0 - 1], x[i0]]))
+    if i1 == len(y) - 1:
+        hi = float(x[-1])
+    else:
+        hi = float(np.interp(p, [y[i1 + 1], y[i1]], [x[i1 + 1], x[i1]]))
+    return lo, hi
+
+
+def half_width(angles_deg: np.ndarray, row: np.ndarray, p: float) -> float:
+    """Largest |angle| up to which the rate stays >= p on both sides of 0 (interpolated)."""
+    i0 = int(np.argmin(np.abs(angles_deg)))
+    if row[i0] < p:
+        return 0.0
+    widths = []
+    for step in (1, -1):
+        i = i0
+        while 0 <= i + step < len(row) and row[i + step] >= p:
+            i += step
+        j = i + step
+        if not 0 <= j < len(row):
+            widths.append(abs(float(angles_deg[i])))
+        else:
+            widths.append(
+                abs(float(np.interp(p, [row[j], row[i]], [angles_deg[j], angles_deg[i]])))
+            )
+    return min(widths)
+
+
+def estimate_sector(
+    distances: np.ndarray,
+    angles_deg: np.ndarray,
+    rate: np.ndarray,
+    p: float = 0.5,
+    alpha_quantile: float = 0.25,
+) -> SectorEstimate:
+    """α, r, R of the annulus sector from a (distance × angle) detection-rate map."""
+    i0 = int(np.argmin(np.abs(angles_deg)))
+    r, R = _crossings(distances, rate[:, i0], p)
+    if not math.isfinite(r):
+        return SectorEstimate(0.0, math.nan, math.nan)
+    inside = (distances >= r) & (distances <= R)
+    widths = [half_width(angles_deg, rate[k], p) for k in np.flatnonzero(inside)]
+    alpha = float(np.quantile(widths, alpha_quantile)) if widths else 0.0
+    return SectorEstimate(alpha, r, R)
+
+
+def _calibration_scene(cfg: CalibrationConfig, tag_id: int):
+    from placement.occupancy import OccupancyMap
+    from placement.placement_file import Marker
+    from runtime.sim.camera_render import SceneConfig, build_scene
+    from runtime.sim.lighting import LightingConfig
+
+    res = 0.05
+    n = int(16.0 / res)
+    free = np.zeros((n, n), bool)
+    free[2:-2, 2:-2] = True
+    occ = OccupancyMap.from_free_mask(free, res)
+    scfg = SceneConfig(
+        clutter=False,
+        doors=False,
+        windows=False,
+        snap_to_wall=0.0,
+        lighting=LightingConfig(uniform=True),
+    )
+    scene = build_scene(
+        occ,
+        [Marker(tag_id, 8.0, 8.0, math.pi)],
+        tag_size=cfg.tag_size,
+        tag_height=cfg.tag_height,
+        cfg=scfg,
+        seed=12345,
+    )
+    return scene
+
+
+def calibrate(cfg: CalibrationConfig = CalibrationConfig(), progress=None) -> CalibrationResult:
+    """Render and detect over the grid; returns the rate maps."""
+    import codec
+    from runtime.sim.camera_render import CameraRenderer
+
+    tag_id = int(codec.valid_ids()[7])
+    scene = _calibration_scene(cfg, tag_id)
+    base_tag = scene.tags[0]
+    base_light = scene.light.copy()
+    x0, y0 = 1.5, 8.0
+    dists, angs = cfg.distances, cfg.angles_deg
+    total = len(cfg.models) * len(dists) * len(angs)
+    done = 0
+    rates: dict[str, np.ndarray] = {}
+    for mi, name in enumerate(cfg.models):
+        model = cfg.model(name)
+        det = codec.Detector("rctag", profile=model.profile)
+        ren = CameraRenderer(scene, model, seed=cfg.seed * 1000 + mi)
+        rng = np.random.default_rng([cfg.seed, mi, 99])
+        rate = np.zeros((len(dists), len(angs)))
+        for i, d in enumerate(dists):
+            for j, a in enumerate(angs):
+                th = math.pi + math.radians(a)
+                normal = np.array([math.cos(th), math.sin(th)])
+                hits = 0
+                for k in range(cfg.frames):
+                    g = 1.0
+                    if k % 2 == 1:  # natural light: log-uniform overall level
+                        lo, hi = cfg.natural_gain
+                        g = float(math.exp(rng.uniform(math.log(lo), math.log(hi))))
+                    scene.light[...] = base_light * g
+                    scene.tags = [
+                        replace(
+                            base_tag,
+                            center=np.array([x0 + d, y0, cfg.tag_height]),
+                            normal=normal,
+                            right=np.array([-normal[1], normal[0]]),
+                            gain=g,
+                        )
+                    ]
+                    jx, jy = rng.uniform(-cfg.jitter_xy, cfg.jitter_xy, 2)
+                    jyaw = math.radians(rng.uniform(-cfg.jitter_yaw_deg, cfg.jitter_yaw_deg))
+                    frame = ren.render(x0 + jx, y0 + jy, jyaw)
+                    hits += any(dd.tag_id == tag_id for dd in det.detect(frame))
+                rate[i, j] = hits / cfg.frames
+                done += 1
+                if progress:
+                    progress(done, total, name, d, a)
+        rates[name] = rate
+    scene.light[...] = base_light
+    return CalibrationResult(cfg, rates, tag_id)
+
+
+def stderr_progress(done: int, total: int, name: str, d: float, a: float) -> None:
+    if done == total or done % 10 == 0:
+        sys.stderr.write(f"\rcalibrate: {done}/{total}  {name} d={d:.2f} m a={a:+.0f}°   ")
+        if done == total:
+            sys.stderr.write("\n")
+        sys.stderr.flush()
+
+
+def format_maps(res: CalibrationResult) -> str:
+    """Text detection-rate maps (rows: distance, columns: angle), like fig. 3.16."""
+    c = res.cfg
+    lines = []
+    maps = [(m, res.rates[m]) for m in c.models] + [("combined", res.combined)]
+    for name, rate in maps:
+        lines.append(f"{name}: detection rate (%) — rows distance m, columns view angle °")
+        lines.append("   d \\ a " + "".join(f"{a:>5.0f}" for a in c.angles_deg))
+        for i, d in enumerate(c.distances):
+            lines.append(f"{d:8.2f} " + "".join(f"{100 * v:5.0f}" for v in rate[i]))
+        lines.append("")
+    for m in c.models:
+        e = res.estimate(m)
+        lines.append(f"{m:>9}: alpha={e.alpha_deg:5.1f}°  r={e.r:.2f} m  R={e.R:.2f} m")
+    e = res.estimate()
+    rel = e.relative_errors()
+    lines.append(
+        f" combined: alpha={e.alpha_deg:5.1f}°  r={e.r:.2f} m  R={e.R:.2f} m   "
+        f"(thesis 30°, 0.7 m, 4.5 m; errors {100 * rel['alpha_deg']:+.0f}%, "
+        f"{100 * rel['r']:+.0f}%, {100 * rel['R']:+.0f}%)"
+    )
+    return "\n".join(lines)
+
+
+def plot_maps(res: CalibrationResult, path) -> None:
+    """Save a PNG: on-axis rate vs distance (fig. 3.16a) and the rate maps per model."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    c = res.cfg
+    d = np.array(c.distances)
+    a = np.array(c.angles_deg, float)
+    i0 = int(np.argmin(np.abs(a)))
+    fig, axes = plt.subplots(1, 1 + len(c.models), figsize=(5 * (1 + len(c.models)), 4))
+    ax = axes[0]
+    for m in c.models:
+        ax.plot(d, 100 * res.rates[m][:, i0], marker="o", ms=3, label=m)
+    ax.axhline(100 * c.p, color="grey", lw=0.8, ls="--")
+    e = res.estimate()
+    for x in (e.r, e.R):
+        ax.axvline(x, color="k", lw=0.8)
+    ax.set_xlabel("distance (m)")
+    ax.set_ylabel("detected (%)")
+    ax.set_title("marker at 0° (cf. thesis fig. 3.16a)")
+    ax.legend()
+    for k, m in enumerate(c.models):
+        ax = axes[k + 1]
+        im = ax.pcolormesh(a, d, 100 * res.rates[m], shading="nearest", vmin=0, vmax=100)
+        em = res.estimate(m)
+        ax.plot([-em.alpha_deg, -em.alpha_deg], [em.r, em.R], "w-")
+        ax.plot([em.alpha_deg, em.alpha_deg], [em.r, em.R], "w-")
+        ax.axhline(em.r, color="w", lw=0.8)
+        ax.axhline(em.R, color="w", lw=0.8)
+        ax.set_xlabel("view angle (°)")
+        ax.set_ylabel("distance (m)")
+        ax.set_title(f"{m} (cf. fig. 3.16b–c)")
+        fig.colorbar(im, ax=ax, label="detected (%)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)

@@ -1,0 +1,820 @@
+"""The camera frame renderer: what one webcam on the simulated robot sees, as BGR pixels.
+
+A 2.5-D ray caster (Wolfenstein-style, fast enough for ≤5 ms per 640×480 frame):
+
+1. One ray per image column is cast through the occupancy grid (DDA, numba).  Every non-free
+   cell (occupied or unknown) is a wall ``wall_height`` tall.  For each pixel of the column the
+   vertical angle decides whether it sees that wall, the floor or the ceiling, and the texture and
+   the light-field gain at the world point seen give its radiance.
+2. Walls carry procedural features, keyed by a hash of the wall line and a 1.2 m bin along it:
+   doors, windows (only in window-lit stretches), and — when ``clutter`` is on — posters, notice
+   boards and stacked boxes full of rectangles (the false-positive trap of thesis fig. 3.17).
+3. Each marker is a printed sheet (``codec.render`` tag, ``tag_size`` wide, centred at
+   ``mount_height`` on US-letter paper) stuck to the wall behind its placement pose.  Its texture
+   (a mip level near the on-screen size) is warped into the frame with ``cv2.warpPerspective``;
+   a per-column depth test against the ray-cast wall depth hides it where a wall is nearer.
+4. Window glare veil, auto-exposure, motion blur from the robot's velocity, vignetting, sensor
+   noise (read + shot noise, amplified by the exposure gain) and a JPEG (MJPG) round trip.
+
+Choices the thesis leaves open (configurable on :class:`SceneConfig`): wall height 2.6 m, paper
+size, feature frequencies, the tag snapped to the wall face within 0.3 m behind its pose (the
+placement pose is a free cell next to the wall; a sheet taped to the wall is where it really
+hangs).  Motion blur is a horizontal box blur of the image shift during the exposure
+(yaw rate plus the camera's sideways velocity over the median wall depth); the zoom blur of
+forward motion is neglected.
+
+Deterministic: the scene depends on the site (its seed comes from the map contents), the noise
+on the ``seed`` given to :class:`CameraRenderer`.
+"""
+
+from __future__ import annotations
+
+import math
+import zlib
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+from numba import njit
+
+from runtime.camera_models import CameraModel
+from runtime.sim import render_textures as tex
+from runtime.sim.lighting import LightingConfig, auto_exposure, glare_veil, light_field
+
+# Feature kinds stored per wall bin.
+PLAIN, DOOR, WINDOW, POSTER, BOARD, BOXES = 0, 1, 2, 3, 4, 5
+_POSTER0, _BOARD0, _BOX0 = tex.POSTER0, tex.BOARD0, tex.BOX0
+_NP, _NB, _NX = tex.N_POSTERS, tex.N_BOARDS, tex.N_BOXES
+# Tint indices (per pixel, applied at the end as chroma): BGR multipliers.
+TINTS = np.array(
+    [
+        [1.00, 1.00, 1.00],  # 0 neutral (paper, posters)
+        [0.93, 0.99, 1.03],  # 1 wall paint (warm)
+        [1.08, 0.97, 0.92],  # 2 carpet (blue-grey)
+        [0.75, 0.92, 1.15],  # 3 wood door
+        [0.70, 0.90, 1.12],  # 4 cardboard
+        [1.10, 1.02, 0.95],  # 5 window (sky)
+        [1.00, 1.00, 0.98],  # 6 ceiling
+        [0.85, 0.95, 1.10],  # 7 cork board
+    ],
+    np.float32,
+)
+
+
+def _chroma_luts() -> tuple[np.ndarray, np.ndarray]:
+    """Cr and Cb of each tint (as 256-entry LUTs over the tint index)."""
+    b, g, r = TINTS[:, 0], TINTS[:, 1], TINTS[:, 2]
+    y = 0.299 * r + 0.587 * g + 0.114 * b
+    cr = 128.0 + 0.713 * (r - y) / y * 128.0
+    cb = 128.0 + 0.564 * (b - y) / y * 128.0
+    lcr = np.full(256, 128, np.uint8)
+    lcb = np.full(256, 128, np.uint8)
+    lcr[: len(TINTS)] = np.clip(np.round(cr), 0, 255)
+    lcb[: len(TINTS)] = np.clip(np.round(cb), 0, 255)
+    return lcr, lcb
+
+
+_LUT_CR, _LUT_CB = _chroma_luts()
+
+
+@dataclass(frozen=True)
+class SceneConfig:
+    wall_height: float = 2.6
+    clutter: bool = True  # posters, notice boards, boxes (false-positive trap)
+    doors: bool = True
+    windows: bool = True
+    bin_len: float = 1.2  # m of wall per feature slot
+    line_quantum: float = 0.5  # wall lines closer than this share features (ragged SLAM walls)
+    p_door: float = 0.10
+    p_window: float = 0.35  # of the bins in window-lit stretches
+    p_poster: float = 0.14
+    p_board: float = 0.08
+    p_boxes: float = 0.08
+    snap_to_wall: float = 0.30  # m behind the marker pose searched for the wall face
+    lighting: LightingConfig = field(default_factory=LightingConfig)
+    max_depth: float = 60.0
+
+
+@dataclass
+class TagSprite:
+    tag_id: int
+    center: np.ndarray  # (3,) world x, y, z of the tag centre (on the wall face)
+    right: np.ndarray  # (2,) unit vector of the tag's +u (image right when facing it)
+    normal: np.ndarray  # (2,) unit vector out of the wall
+    levels: list[np.ndarray]  # paper texture mip pyramid
+    texel: float  # metres per level-0 texel
+    gain: float  # light-field gain at the tag
+
+
+@dataclass
+class Scene:
+    """Everything the renderer needs about one site + placement, built once."""
+
+    solid: np.ndarray  # uint8 (rows, cols), 1 = wall
+    resolution: float
+    origin: tuple[float, float]
+    seed: int
+    cfg: SceneConfig
+    light: np.ndarray
+    light_origin: tuple[float, float]
+    light_cell: float
+    wall_tex: np.ndarray
+    floor_tex: np.ndarray
+    atlas: np.ndarray
+    tags: list[TagSprite]
+    tag_size: float
+    tag_height: float
+
+
+def site_seed(occ) -> int:
+    """A seed from the map itself, so lighting and decor are a property of the site."""
+    h = zlib.crc32(np.ascontiguousarray(occ.state).tobytes())
+    h = zlib.crc32(np.float64(occ.resolution).tobytes(), h)
+    return int(h)
+
+
+def default_tag_image(tag_id: int) -> np.ndarray:
+    from codec import render  # the codec's printed RCTag (600 px, 2-cell black border)
+
+    # quiet_zone=0: the paper sheet around it is the white margin
+    return np.asarray(render(tag_id, size_px=600, quiet_zone=0))
+
+
+def build_scene(
+    occ,
+    markers=(),
+    *,
+    tag_size: float = 0.155,
+    tag_height: float = 0.30,
+    cfg: SceneConfig | None = None,
+    tag_image=default_tag_image,
+    seed: int | None = None,
+) -> Scene:
+    """Build a scene from an :class:`OccupancyMap` and markers (objects with id, x, y, theta)."""
+    cfg = cfg or SceneConfig()
+    seed = site_seed(occ) if seed is None else int(seed)
+    solid = np.ascontiguousarray((occ.state != 0).astype(np.uint8))
+    light, lorg, lcell = light_field(occ.width_m, occ.height_m, occ.origin, seed, cfg.lighting)
+    scene = Scene(
+        solid=solid,
+        resolution=float(occ.resolution),
+        origin=(float(occ.origin[0]), float(occ.origin[1])),
+        seed=seed,
+        cfg=cfg,
+        light=light,
+        light_origin=(float(lorg[0]), float(lorg[1])),
+        light_cell=float(lcell),
+        wall_tex=tex.wall_texture(seed),
+        floor_tex=tex.floor_texture(seed),
+        atlas=tex.clutter_atlas(seed),
+        tags=[],
+        tag_size=float(tag_size),
+        tag_height=float(tag_height),
+    )
+    cache: dict[int, tuple[list[np.ndarray], float]] = {}
+    for m in markers:
+        if m.id not in cache:
+            cache[m.id] = tex.paper_texture(tag_image(int(m.id)), tag_size)
+        levels, texel = cache[m.id]
+        scene.tags.append(_place_tag(scene, m, levels, texel))
+    return scene
+
+
+def scene_from_placement(placement, cfg: SceneConfig | None = None, **kw) -> Scene:
+    site = placement.site
+    mm = site.marker_model
+    return build_scene(
+        site.map,
+        placement.markers,
+        tag_size=mm.tag_size,
+        tag_height=mm.mount_height,
+        cfg=cfg,
+        **kw,
+    )
+
+
+def _place_tag(scene: Scene, m, levels, texel) -> TagSprite:
+    n = np.array([math.cos(m.theta), math.sin(m.theta)])
+    x, y = float(m.x), float(m.y)
+    snap = scene.cfg.snap_to_wall
+    if snap > 0:
+        t, _, _, _, _ = _cast(
+            scene.solid,
+            scene.resolution,
+            scene.origin[0],
+            scene.origin[1],
+            x,
+            y,
+            -n[0],
+            -n[1],
+            snap,
+        )
+        if t < snap:
+            t = max(0.0, t - 0.002)
+            x, y = x - n[0] * t, y - n[1] * t
+    right = np.array([-n[1], n[0]])  # facing the sheet (looking along -n), +u is to the right
+    gain = _light_at(scene, x + 0.1 * n[0], y + 0.1 * n[1])
+    return TagSprite(
+        int(m.id), np.array([x, y, scene.tag_height]), right, n, levels, texel, float(gain)
+    )
+
+
+def _light_at(scene: Scene, x: float, y: float) -> float:
+    c = int((x - scene.light_origin[0]) / scene.light_cell)
+    r = int((y - scene.light_origin[1]) / scene.light_cell)
+    r = min(max(r, 0), scene.light.shape[0] - 1)
+    c = min(max(c, 0), scene.light.shape[1] - 1)
+    return float(scene.light[r, c])
+
+
+# ----------------------------------------------------------------------------------------------
+# numba kernels
+
+
+@njit(cache=True)
+def _hash(a, b, c, d, seed):
+    h = np.uint64(seed) * np.uint64(0x9E3779B97F4A7C15)
+    for v in (a, b, c, d):
+        h ^= np.uint64(v & 0xFFFFFFFF) + np.uint64(0x9E3779B97F4A7C15) + (h << np.uint64(6))
+        h ^= h >> np.uint64(31)
+        h *= np.uint64(0xBF58476D1CE4E5B9)
+        h ^= h >> np.uint64(29)
+    return float(h >> np.uint64(11)) / 9007199254740992.0
+
+
+@njit(cache=True)
+def _cast(solid, res, ox, oy, px, py, dx, dy, tmax):
+    """DDA through the grid. Returns (t, side, step, row, col); t in units of (dx, dy)."""
+    rows, cols = solid.shape
+    gx = (px - ox) / res
+    gy = (py - oy) / res
+    c = int(math.floor(gx))
+    r = int(math.floor(gy))
+    if r < 0 or r >= rows or c < 0 or c >= cols or solid[r, c]:
+        return 0.0, 0, 1, r, c
+    inf = 1e30
+    if dx > 0:
+        stepx = 1
+        tdx = res / dx
+        tx = (c + 1 - gx) * res / dx
+    elif dx < 0:
+        stepx = -1
+        tdx = -res / dx
+        tx = (gx - c) * res / (-dx)
+    else:
+        stepx = 1
+        tdx = inf
+        tx = inf
+    if dy > 0:
+        stepy = 1
+        tdy = res / dy
+        ty = (r + 1 - gy) * res / dy
+    elif dy < 0:
+        stepy = -1
+        tdy = -res / dy
+        ty = (gy - r) * res / (-dy)
+    else:
+        stepy = 1
+        tdy = inf
+        ty = inf
+    while True:
+        if tx < ty:
+            t = tx
+            c += stepx
+            tx += tdx
+            side = 0
+            step = stepx
+        else:
+            t = ty
+            r += stepy
+            ty += tdy
+            side = 1
+            step = stepy
+        if t > tmax:
+            return tmax, side, step, -1, -1
+        if r < 0 or r >= rows or c < 0 or c >= cols:
+            return t, side, step, r, c
+        if solid[r, c]:
+            return t, side, step, r, c
+
+
+@njit(cache=True)
+def _bin_feature(side, step, lq, b, seed, p, clutter, doors, windows, gain):
+    """Feature kind and atlas index of one wall bin."""
+    u = _hash(side * 2 + (step > 0), lq, b, 7, seed)
+    k = _hash(side, lq, b, 13, seed)
+    idx = int(k * 1e6)
+    acc = 0.0
+    if windows and gain >= 1.3:
+        if u < p[1]:
+            return WINDOW, 0
+        u = (u - p[1]) / (1.0 - p[1])
+    if doors:
+        acc += p[0]
+        if u < acc:
+            return DOOR, 0
+    if clutter:
+        acc += p[2]
+        if u < acc:
+            return POSTER, _POSTER0 + idx % _NP
+        acc += p[3]
+        if u < acc:
+            return BOARD, _BOARD0 + idx % _NB
+        acc += p[4]
+        if u < acc:
+            return BOXES, _BOX0 + idx % _NX
+    return PLAIN, 0
+
+
+@njit(cache=True)
+def _atlas_sample(atlas, level, idx, fu, fv):
+    n = atlas.shape[2] >> level
+    iu = int(fu * n)
+    iv = int(fv * n)
+    if iu < 0:
+        iu = 0
+    if iu >= n:
+        iu = n - 1
+    if iv < 0:
+        iv = 0
+    if iv >= n:
+        iv = n - 1
+    return atlas[level, idx, iv, iu]
+
+
+@njit(cache=True, fastmath=True)
+def _render_background(
+    solid,
+    res,
+    ox,
+    oy,
+    cam_x,
+    cam_y,
+    cam_z,
+    yaw,
+    fx,
+    fy,
+    cx,
+    cy,
+    wall_h,
+    light,
+    lox,
+    loy,
+    lcell,
+    wall_tex,
+    floor_tex,
+    atlas,
+    seed,
+    bin_len,
+    lquant,
+    probs,
+    clutter,
+    doors,
+    windows,
+    max_depth,
+    rad,
+    tint,
+    depth,
+    wincount,
+):
+    H, W = rad.shape
+    fxw, fyw = math.cos(yaw), math.sin(yaw)  # forward
+    lxw, lyw = -fyw, fxw  # left
+    lrows, lcols = light.shape
+    tmask = wall_tex.shape[0] - 1  # textures are power-of-two squares
+    fmask = floor_tex.shape[0] - 1
+    # Pass 1, per column: cast the ray, find the wall feature.
+    cdx = np.empty(W)
+    cdy = np.empty(W)
+    ckind = np.empty(W, np.int64)
+    caidx = np.empty(W, np.int64)
+    csl = np.empty(W)
+    cgain = np.empty(W)
+    clevel = np.empty(W, np.int64)
+    cwu = np.empty(W, np.int64)
+    for u in range(W):
+        a = (u - cx) / fx
+        dx = fxw - a * lxw
+        dy = fyw - a * lyw
+        cdx[u] = dx
+        cdy[u] = dy
+        t, side, step, r, c = _cast(solid, res, ox, oy, cam_x, cam_y, dx, dy, max_depth)
+        depth[u] = t
+        hx = cam_x + t * dx
+        hy = cam_y + t * dy
+        if side == 0:
+            s = hy
+            line = hx
+        else:
+            s = hx
+            line = hy
+        lq = int(math.floor(line / lquant + 0.5))
+        b = int(math.floor(s / bin_len))
+        sl = s - b * bin_len  # 0..bin_len along the bin
+        lx = cam_x + max(t - 0.1, 0.0) * dx  # light a little in front of the wall
+        ly = cam_y + max(t - 0.1, 0.0) * dy
+        li = min(max(int((lx - lox) / lcell), 0), lcols - 1)
+        lj = min(max(int((ly - loy) / lcell), 0), lrows - 1)
+        g = light[lj, li]
+        kind, aidx = _bin_feature(side, step, lq, b, seed, probs, clutter, doors, windows, g)
+        if side == 1:
+            g *= 0.92  # a little shading by face orientation helps depth perception
+        if r < 0:  # past max depth: a distant dark wall
+            kind = -1
+        foot = t / fx  # metres per pixel at the wall: pick the atlas mip level
+        level = 0
+        tx_m = 0.7 / 256.0
+        while level < 3 and foot > tx_m * 1.5:
+            tx_m *= 2.0
+            level += 1
+        ckind[u] = kind
+        caidx[u] = aidx
+        csl[u] = sl
+        cgain[u] = g
+        clevel[u] = level
+        cwu[u] = int(sl * 100.0) & tmask
+        wincount[u] = 0
+    # Pass 2, row-major: wall, floor or ceiling for every pixel.
+    for v in range(H):
+        bv = (v - cy) / fy  # >0: below the optical axis
+        if bv > 1e-9:
+            tf = cam_z / bv
+        else:
+            tf = 0.0
+        if bv < -1e-9:
+            tc = (wall_h - cam_z) / (-bv)
+        else:
+            tc = 0.0
+        for u in range(W):
+            t = depth[u]
+            z = cam_z - bv * t
+            if z >= 0.0 and z <= wall_h:
+                kind = ckind[u]
+                sl = csl[u]
+                val = wall_tex[int(z * 100.0) & tmask, cwu[u]]
+                ti = 1
+                g = cgain[u]
+                if z < 0.08:
+                    val = 70.0
+                if kind == DOOR:
+                    if 0.15 <= sl <= 1.05 and z <= 2.05:
+                        ti = 3
+                        val = 95.0
+                        if sl < 0.2 or sl > 1.0 or z > 2.0:
+                            val = 45.0
+                        elif 0.9 <= sl <= 0.97 and 0.95 <= z <= 1.02:
+                            val = 190.0
+                elif kind == WINDOW:
+                    if 0.1 <= sl <= 1.1 and 0.8 <= z <= 2.2:
+                        ti = 5
+                        g = 1.0  # daylight does not care about the corridor's lamps
+                        if sl < 0.14 or sl > 1.06 or z < 0.84 or z > 2.16 or abs(sl - 0.6) < 0.02:
+                            val = 150.0
+                        else:
+                            val = 700.0
+                            wincount[u] += 1
+                elif kind == POSTER:
+                    if 0.3 <= sl <= 0.9 and 0.95 <= z <= 1.8:
+                        ti = 0
+                        val = _atlas_sample(
+                            atlas, clevel[u], caidx[u], (sl - 0.3) / 0.6, (1.8 - z) / 0.85
+                        )
+                elif kind == BOARD:
+                    if 0.1 <= sl <= 1.1 and 0.85 <= z <= 1.6:
+                        ti = 7
+                        val = _atlas_sample(
+                            atlas, clevel[u], caidx[u], (sl - 0.1) / 1.0, (1.6 - z) / 0.75
+                        )
+                elif kind == BOXES:
+                    if 0.05 <= sl <= 1.15 and z <= 0.55:
+                        ti = 4
+                        val = _atlas_sample(
+                            atlas, clevel[u], caidx[u], (sl - 0.05) / 1.1, (0.55 - z) / 0.55
+                        )
+                elif kind == -1:
+                    val = 40.0
+                rad[v, u] = val * g
+                tint[v, u] = ti
+            elif z < 0.0:
+                px = cam_x + tf * cdx[u] + 4096.0  # offset keeps texture indices positive
+                py = cam_y + tf * cdy[u] + 4096.0
+                li = min(max(int((px - 4096.0 - lox) / lcell), 0), lcols - 1)
+                lj = min(max(int((py - 4096.0 - loy) / lcell), 0), lrows - 1)
+                rad[v, u] = (
+                    floor_tex[int(py * 200.0) & fmask, int(px * 200.0) & fmask] * light[lj, li]
+                )
+                tint[v, u] = 2
+            else:
+                px = cam_x + tc * cdx[u] + 4096.0
+                py = cam_y + tc * cdy[u] + 4096.0
+                iu = int(px / 0.6)
+                iv = int(py / 0.6)
+                gu = px / 0.6 - iu
+                gv = py / 0.6 - iv
+                val = 185.0
+                if gu < 0.03 or gv < 0.03:
+                    val = 120.0
+                elif (iu & 3) == 0 and (iv & 3) == 0:
+                    val = 450.0  # light panel
+                rad[v, u] = val
+                tint[v, u] = 6
+
+
+@njit(cache=True, fastmath=True)
+def _finish(rad, veil, vign, gain, noise, off, read2, shot, out):
+    """Exposure, glare veil, vignetting and sensor noise -> luma plane (uint8)."""
+    H, W = rad.shape
+    n = noise.shape[0]
+    ra = np.float32(read2 * gain)
+    sh = np.float32(shot)
+    gn = np.float32(gain)
+    k = off
+    for v in range(H):
+        if k + W >= n:
+            k = 0
+        for u in range(W):
+            val = (rad[v, u] + veil[u]) * gn * vign[v, u]
+            val = min(val, np.float32(300.0))
+            e = noise[k + u] * math.sqrt(ra + sh * val)
+            out[v, u] = np.uint8(min(max(val + e, np.float32(0.0)), np.float32(255.0)) + 0.5)
+        k += W
+
+
+# ----------------------------------------------------------------------------------------------
+
+
+@dataclass
+class VisibleTag:
+    """Ground truth about a marker in a rendered frame."""
+
+    tag_id: int
+    corners: np.ndarray  # (4, 2) pixel corners of the black tag square (TL, TR, BR, BL)
+    distance: float  # m, camera to tag centre (horizontal)
+    view_angle: float  # rad, angle between the tag normal and the direction to the camera
+    bearing: float  # rad, tag centre bearing in the camera frame (left positive)
+    in_frame: bool  # whole tag square inside the image
+    visible_fraction: float  # fraction of the tag's columns that passed the depth test
+    width_px: float  # apparent width of the tag square, pixels
+
+
+@dataclass
+class RenderInfo:
+    tags: list[VisibleTag]
+    exposure: float
+    blur_px: float
+
+
+class CameraRenderer:
+    """Renders one camera model's view of a :class:`Scene`. Deterministic given ``seed``."""
+
+    NOISE_POOL = 1 << 19
+
+    def __init__(self, scene: Scene, model: CameraModel, seed: int = 0, jpeg: bool = True):
+        self.scene = scene
+        self.model = model
+        self.jpeg = jpeg
+        self.rng = np.random.default_rng(seed)
+        self.noise = self.rng.standard_normal(self.NOISE_POOL).astype(np.float32)
+        H, W = model.height, model.width
+        self._rad = np.empty((H, W), np.float32)
+        self._tint = np.empty((H, W), np.uint8)
+        self._depth = np.empty(W, np.float64)
+        self._win = np.empty(W, np.int64)
+        self._out = np.empty((H, W), np.uint8)
+        yy, xx = np.mgrid[0:H, 0:W].astype(np.float32)
+        r2 = ((xx - model.cx) ** 2 + (yy - model.cy) ** 2) / (model.cx**2 + model.cy**2)
+        self._vign = (1.0 - 0.18 * r2).astype(np.float32)  # mild cos^4-like fall-off
+        c = scene.cfg
+        self._probs = np.array([c.p_door, c.p_window, c.p_poster, c.p_board, c.p_boxes])
+        self.last_exposure: float | None = None
+
+    def render(
+        self,
+        cam_x: float,
+        cam_y: float,
+        cam_yaw: float,
+        *,
+        velocity: tuple[float, float] = (0.0, 0.0),
+        mount_yaw: float = 0.0,
+        cam_z: float | None = None,
+        with_info: bool = False,
+    ):
+        """BGR uint8 frame from camera pose (x, y, yaw); ``velocity`` is the robot's (v, ω).
+
+        ``mount_yaw`` is the camera's yaw on the robot (for the sideways part of the motion).
+        With ``with_info`` returns ``(frame, RenderInfo)``.
+        """
+        s, m = self.scene, self.model
+        cz = m.mount_height if cam_z is None else float(cam_z)
+        c = s.cfg
+        _render_background(
+            s.solid,
+            s.resolution,
+            s.origin[0],
+            s.origin[1],
+            float(cam_x),
+            float(cam_y),
+            cz,
+            float(cam_yaw),
+            m.fx,
+            m.fy,
+            m.cx,
+            m.cy,
+            c.wall_height,
+            s.light,
+            s.light_origin[0],
+            s.light_origin[1],
+            s.light_cell,
+            s.wall_tex,
+            s.floor_tex,
+            s.atlas,
+            s.seed,
+            c.bin_len,
+            c.line_quantum,
+            self._probs,
+            c.clutter,
+            c.doors,
+            c.windows,
+            c.max_depth,
+            self._rad,
+            self._tint,
+            self._depth,
+            self._win,
+        )
+        rad = self._rad
+        infos = self._draw_tags(float(cam_x), float(cam_y), cz, float(cam_yaw))
+        # Motion blur: horizontal image shift during the exposure.
+        v, w = velocity
+        d_med = float(np.median(np.minimum(self._depth, 20.0))) or 1.0
+        v_left = -float(v) * math.sin(mount_yaw)
+        blur = abs(m.fx * (float(w) + v_left / max(d_med, 0.3))) * m.exposure_s
+        if blur >= 1.5:
+            k = int(round(blur)) | 1
+            rad = cv2.blur(rad, (k, 1))
+        veil = glare_veil(self._win, m.height, c.lighting.glare_strength)
+        gain = auto_exposure(rad + veil[None, :] if veil.any() else rad, c.lighting)
+        self.last_exposure = gain
+        off = int(self.rng.integers(0, self.NOISE_POOL))
+        _finish(
+            rad,
+            veil,
+            self._vign,
+            gain,
+            self.noise,
+            off,
+            m.read_noise**2,
+            m.shot_gain,
+            self._out,
+        )
+        # Colour: tint chroma per surface, at a fraction of the cost of three noisy planes
+        ycc = cv2.merge((self._out, cv2.LUT(self._tint, _LUT_CR), cv2.LUT(self._tint, _LUT_CB)))
+        frame = cv2.cvtColor(ycc, cv2.COLOR_YCrCb2BGR)
+        if self.jpeg:
+            ok, buf = cv2.imencode(".jpg", frame, [cv2.IMWRITE_JPEG_QUALITY, m.jpeg_quality])
+            frame = cv2.imdecode(buf, cv2.IMREAD_COLOR)
+        if with_info:
+            return frame, RenderInfo(infos, gain, blur)
+        return frame
+
+    def encode_jpeg(self, frame: np.ndarray) -> bytes:
+        ok, buf = cv2.imencode(".jpg", frame, [cv2.IMWRITE_JPEG_QUALITY, self.model.jpeg_quality])
+        return buf.tobytes()
+
+    # ------------------------------------------------------------------------------------------
+    def _project(self, pts: np.ndarray, cam_x, cam_y, cam_z, yaw):
+        """World (N, 3) -> pixel (N, 2), forward depth (N,)."""
+        m = self.model
+        f = np.array([math.cos(yaw), math.sin(yaw)])
+        left = np.array([-f[1], f[0]])
+        rel = pts[:, :2] - np.array([cam_x, cam_y])
+        zc = rel @ f
+        xc = -(rel @ left)
+        yc = -(pts[:, 2] - cam_z)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            u = m.cx + m.fx * xc / zc
+            v = m.cy + m.fy * yc / zc
+        return np.stack([u, v], axis=1), zc
+
+    def _draw_tags(self, cam_x, cam_y, cam_z, yaw) -> list[VisibleTag]:
+        s, m = self.scene, self.model
+        W, H = m.width, m.height
+        out: list[VisibleTag] = []
+        f = np.array([math.cos(yaw), math.sin(yaw)])
+        left = np.array([-f[1], f[0]])
+        for tg in s.tags:
+            to_cam = np.array([cam_x, cam_y]) - tg.center[:2]
+            dist = float(np.hypot(*to_cam))
+            if dist < 1e-6 or float(to_cam @ tg.normal) <= 0.0:
+                continue  # behind the wall it is stuck on
+            rel = -to_cam
+            if float(rel @ f) < 0.05:
+                continue  # behind the camera
+            base = tg.levels[0]
+            ph, pw = base.shape
+            hw, hh = pw * tg.texel / 2.0, ph * tg.texel / 2.0
+            half = s.tag_size / 2.0
+
+            paper = _sheet_corners(tg, hw, hh)
+            tagc = _sheet_corners(tg, half, half)
+            puv, pz = self._project(paper, cam_x, cam_y, cam_z, yaw)
+            tuv, tz = self._project(tagc, cam_x, cam_y, cam_z, yaw)
+            if (pz < 0.05).any():
+                continue
+            x0, y0 = np.floor(puv.min(axis=0)).astype(int)
+            x1, y1 = np.ceil(puv.max(axis=0)).astype(int) + 1
+            x0, y0 = max(x0, 0), max(y0, 0)
+            x1, y1 = min(x1, W), min(y1, H)
+            if x0 >= x1 or y0 >= y1:
+                continue
+            # depth test per column: ray of column u meets the sheet's line at depth t
+            us = np.arange(x0, x1, dtype=np.float64)
+            a = (us - m.cx) / m.fx
+            d = f[None, :] - a[:, None] * left[None, :]  # (n, 2) ray directions, unit depth
+            # solve cam + t d = c + q right
+            rx, ry = tg.right
+            det = d[:, 0] * (-ry) - d[:, 1] * (-rx)
+            bx, by = tg.center[0] - cam_x, tg.center[1] - cam_y
+            with np.errstate(divide="ignore", invalid="ignore"):
+                t = (bx * (-ry) - by * (-rx)) / det
+            colvis = np.isfinite(t) & (t <= self._depth[x0:x1] + 0.03)
+            # visible fraction over the tag square's own columns
+            tx0, tx1 = tuv[:, 0].min(), tuv[:, 0].max()
+            tcols = (us >= tx0) & (us <= tx1)
+            vis_frac = float(colvis[tcols].mean()) if tcols.any() else 0.0
+            tag_in = bool(
+                (tuv[:, 0] >= 0).all()
+                and (tuv[:, 0] <= W - 1).all()
+                and (tuv[:, 1] >= 0).all()
+                and (tuv[:, 1] <= H - 1).all()
+            )
+            width_px = float(np.hypot(*(tuv[1] - tuv[0])) + np.hypot(*(tuv[2] - tuv[3]))) / 2.0
+            bearing = math.atan2(float(rel @ left), float(rel @ f))
+            view = math.acos(max(-1.0, min(1.0, float(to_cam @ tg.normal) / dist)))
+            out.append(
+                VisibleTag(
+                    tg.tag_id,
+                    tuv.astype(np.float32),
+                    dist,
+                    view,
+                    bearing,
+                    tag_in,
+                    vis_frac,
+                    width_px,
+                )
+            )
+            if not colvis.any():
+                continue
+            # pick the mip level whose texel is just finer than a screen pixel
+            paper_w_px = max(np.hypot(*(puv[1] - puv[0])), np.hypot(*(puv[2] - puv[3])), 1.0)
+            level = 0
+            while level + 1 < len(tg.levels) and tg.levels[level + 1].shape[1] >= paper_w_px:
+                level += 1
+            img = tg.levels[level]
+            lh, lw = img.shape
+            src = np.array([[0, 0], [lw, 0], [lw, lh], [0, lh]], np.float32) - 0.5
+            dst = (puv - np.array([x0, y0])).astype(np.float32)
+            Hm = cv2.getPerspectiveTransform(src, dst)
+            warped = cv2.warpPerspective(
+                img,
+                Hm,
+                (x1 - x0, y1 - y0),
+                flags=cv2.INTER_LINEAR,
+                borderMode=cv2.BORDER_CONSTANT,
+                borderValue=-1.0,
+            )
+            mask = (warped >= 0.0) & colvis[None, :]
+            roi = self._rad[y0:y1, x0:x1]
+            roi[mask] = warped[mask] * tg.gain
+            self._tint[y0:y1, x0:x1][mask] = 0
+        return out
+
+
+def _sheet_corners(tg: TagSprite, a: float, b: float) -> np.ndarray:
+    """World corners TL, TR, BR, BL (as seen facing the sheet) of a 2a × 2b rectangle."""
+    c, r = tg.center, tg.right
+    return np.array(
+        [
+            [c[0] - a * r[0], c[1] - a * r[1], c[2] + b],
+            [c[0] + a * r[0], c[1] + a * r[1], c[2] + b],
+            [c[0] + a * r[0], c[1] + a * r[1], c[2] - b],
+            [c[0] - a * r[0], c[1] - a * r[1], c[2] - b],
+        ]
+    )
+
+
+def render_view(
+    scene: Scene,
+    rig,
+    robot_pose,
+    camera_index: int,
+    *,
+    velocity=(0.0, 0.0),
+    seed: int = 0,
+    jpeg: bool = True,
+    with_info: bool = False,
+):
+    """One-shot helper: render camera ``camera_index`` of ``rig`` at robot pose (x, y, θ)."""
+    mount = rig[camera_index]
+    x, y, z, yaw = rig.camera_pose(robot_pose, camera_index)
+    r = CameraRenderer(scene, mount.model, seed=seed, jpeg=jpeg)
+    return r.render(x, y, yaw, velocity=velocity, mount_yaw=mount.yaw, cam_z=z, with_info=with_info)
