@@ -40,6 +40,15 @@ SEGMENTS = (  # (direction unit vector, gaps along it)
 )
 
 BUNDLED_DIR = Path(__file__).parent / "data" / "sites" / "ecs"
+PLACEMENTS_DIR = Path(__file__).parent / "data" / "placements"
+
+# Bundled placements (§5.4): 5 % candidate sampling as in the thesis.  The thesis does not say
+# how many markers it put on the ECS floor; K = 20 is its simulation study's mean (19.2, Table
+# 4.1) rounded, about 1.4 markers per waypoint.  cd.yaml is the best of CD_RUNS seeded runs
+# ("the highest scoring placement ... came from a coordinate descent placement").
+K = 20
+SAMPLE = 0.05
+CD_RUNS = 10
 
 
 def route() -> np.ndarray:
@@ -153,13 +162,47 @@ def write(out_dir: str | Path = BUNDLED_DIR) -> Path:
     return build_site().save(out_dir / "site.yaml")
 
 
+def write_placements(
+    site_yaml: str | Path = BUNDLED_DIR / "site.yaml", out_dir: str | Path = PLACEMENTS_DIR
+) -> list[Path]:
+    """Regenerate cd/gh/uniform/none.yaml with ``robot-place optimize`` (deterministic seeds)."""
+    from placement.cli import main as robot_place
+    from placement.placement_file import Placement
+    from placement.site import load_site
+
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    common = [str(site_yaml), "-k", str(K), "--sample", str(SAMPLE), "--quiet"]
+    jobs = {
+        "cd.yaml": ["--algorithm", "cd", "--seed", "0", "--runs", str(CD_RUNS)],
+        "gh.yaml": ["--algorithm", "gh"],
+        "uniform.yaml": ["--algorithm", "up"],
+    }
+    out = []
+    for name, extra in jobs.items():
+        rc = robot_place(["optimize", *common, *extra, "-o", str(out_dir / name)])
+        if rc != 0:
+            raise RuntimeError(f"robot-place optimize failed for {name}")
+        out.append(out_dir / name)
+    none = Placement(
+        load_site(site_yaml),
+        [],
+        {"algorithm": "none", "params": {}, "sample_fraction": None, "note": "control: no markers"},
+    )
+    out.append(none.save(out_dir / "none.yaml"))
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(
         prog="python -m placement.ecs",
-        description="Regenerate the bundled ECS site (deterministic).",
-        epilog="example: python -m placement.ecs -o /tmp/ecs",
+        description="Regenerate the bundled ECS site (deterministic), and with --placements "
+        "its bundled placements cd/gh/uniform/none.yaml.",
+        epilog="example: python -m placement.ecs --placements",
     )
     ap.add_argument("-o", "--out-dir", default=str(BUNDLED_DIR))
+    ap.add_argument("--placements", action="store_true", help="also rewrite the placements")
+    ap.add_argument("--placements-dir", default=str(PLACEMENTS_DIR))
     args = ap.parse_args(argv)
     path = write(args.out_dir)
     wps = route()
@@ -169,6 +212,9 @@ def main(argv: list[str] | None = None) -> int:
         f"gaps {gaps.min():.1f}-{gaps.max():.1f} m, "
         f"{math.ceil(WIDTH_M / RESOLUTION)}x{math.ceil(HEIGHT_M / RESOLUTION)} cells"
     )
+    if args.placements:
+        for p in write_placements(path, args.placements_dir):
+            print(f"wrote {p}")
     return 0
 
 

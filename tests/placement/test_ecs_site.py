@@ -3,6 +3,7 @@
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from placement import ecs
 from placement.site import load_site
@@ -59,3 +60,32 @@ def test_builder_is_deterministic_and_matches_the_bundled_files(tmp_path):
     # Nothing free on the map border: the hallway is closed.
     s = a.map.free
     assert not (s[0].any() or s[-1].any() or s[:, 0].any() or s[:, -1].any())
+
+
+# --- the bundled placements (§5.4) ---------------------------------------------------------------
+def test_bundled_placements_load_by_name_and_keep_their_provenance(tmp_path, monkeypatch):
+    import codec
+    from placement.commands.score import score_placement
+    from placement.placement_file import load_placement
+
+    monkeypatch.chdir(tmp_path)  # by name, from any folder
+    scores = {}
+    for name, alg in (("cd.yaml", "cd"), ("gh.yaml", "gh"), ("uniform.yaml", "up")):
+        pl = load_placement(name)
+        prov = pl.provenance
+        assert prov["algorithm"] == alg and prov["sample_fraction"] == 0.05
+        assert prov["scorer"] == "set" and prov["k"] == ecs.K == len(pl.markers)
+        ids = [m.id for m in pl.markers]
+        assert len(set(ids)) == len(ids) and all(codec.is_valid_id(i) for i in ids)
+        assert pl.site.name == "ecs"
+        rescored = score_placement(pl, ["set"])["set"]
+        assert rescored == pytest.approx(prov["score"], abs=1e-9)
+        scores[alg] = rescored
+    cd = load_placement("cd").provenance
+    assert cd["runs"] == ecs.CD_RUNS and cd["score"] == min(cd["run_scores"])
+    none = load_placement("none.yaml")
+    assert none.markers == [] and none.provenance["algorithm"] == "none"
+    # the thesis's ordering on its floor: CD best, UP far behind, no markers worst
+    nothing = score_placement(none, ["set"])["set"]
+    assert scores["cd"] < scores["up"] < nothing
+    assert scores["up"] > 2 * scores["cd"]

@@ -1,0 +1,79 @@
+"""``robot-place``: the offline placement tool (sites, candidates, optimizers, scores, sweeps).
+
+Each subcommand lives in its own module under :mod:`placement.commands` and exposes
+``register(subparsers)``; this module only discovers them, so a later subcommand (``compare``,
+``experiment``) is one new file.  Bad input of any kind ends in ONE line on stderr and exit 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import pkgutil
+import sys
+
+from codec.errors import InputError
+from placement import commands
+
+# Shown in this order in --help; any other module in placement.commands follows, sorted.
+ORDER = ("generate", "candidates", "optimize", "score", "render", "sweep", "bench", "reuleaux")
+
+EPILOG = """examples:
+  robot-place generate --seed 7 -o site.yaml
+  robot-place candidates site.yaml --sample 0.15
+  robot-place optimize site.yaml --algorithm gh -k 19 -o gh.yaml
+  robot-place score gh.yaml --scorer all
+  robot-place render cd.yaml -o cd.png          # bundled ECS placements: cd, gh, uniform, none
+  robot-place sweep --maps 0-29 --runs 30 -o sweep/
+  robot-place bench --json
+"""
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """argparse, but a usage error is one line (``robot-place optimize: error: ...``), exit 2."""
+
+    def error(self, message: str):  # noqa: D401 - argparse API
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def command_modules() -> list[str]:
+    found = [m.name for m in pkgutil.iter_modules(commands.__path__) if not m.name.startswith("_")]
+    known = [n for n in ORDER if n in found]
+    return known + sorted(n for n in found if n not in ORDER)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = OneLineParser(
+        prog="robot-place",
+        description="Place RCTag markers on a site's walls so a robot can localize along its "
+        "route (thesis ch. 3-4): candidates, patch scores, the UP/HC/SA/CD/GH optimizers, "
+        "renders, the simulation sweep and the speed benchmark.",
+        epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    for name in command_modules():
+        importlib.import_module(f"placement.commands.{name}").register(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as stop:  # --help, or a usage error already printed as one line
+        return int(stop.code or 0) if not isinstance(stop.code, str) else 2
+    try:
+        return int(args.func(args) or 0)
+    except InputError as err:
+        print(str(err).splitlines()[0] if str(err) else repr(err), file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("robot-place: interrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:
+        return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

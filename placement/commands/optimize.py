@@ -1,0 +1,141 @@
+"""``robot-place optimize``: choose k marker poses with one of the thesis's optimizers (§4.1)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from placement.commands._common import ALGORITHMS, add_subparser
+
+EPILOG = """algorithms (thesis §4.1): up = uniform placement with modulo shifts, hc = first-choice
+hill climbing with restarts, sa = simulated annealing, cd = coordinate descent, gh = greedy.
+The budget is k(N-k) score evaluations (N = candidates).
+
+examples:
+  robot-place optimize site.yaml --algorithm gh -k 19 -o gh.yaml
+  robot-place optimize placement/data/sites/ecs/site.yaml --algorithm cd -k 20 --sample 0.05 \\
+      --runs 8 -o cd.yaml                         # best of 8 seeded CD runs
+  robot-place optimize site.yaml --algorithm sa -k 10 --scorer max-patch --seed 3 -o sa.yaml
+"""
+
+
+def register(subparsers) -> None:
+    p = add_subparser(subparsers, "optimize", "choose k marker poses on a site", EPILOG)
+    p.add_argument("site", type=Path, help="site YAML")
+    p.add_argument("--algorithm", "-a", required=True, metavar="|".join(ALGORITHMS))
+    p.add_argument("-k", type=int, required=True, help="number of markers")
+    p.add_argument("--seed", type=int, default=0, help="seed of the (first) run (default 0)")
+    p.add_argument("--runs", type=int, default=1, help="keep the best of this many seeded runs")
+    p.add_argument("--sample", type=float, default=0.15, help="candidate fraction (default 0.15)")
+    p.add_argument("--sample-seed", type=int, default=None, help="phase of the uniform sample")
+    p.add_argument("--scorer", default="set", help="scorer name (default: set)")
+    p.add_argument(
+        "--param", action="append", metavar="NAME=VALUE", help="optimizer parameter (repeatable)"
+    )
+    p.add_argument("-o", "--output", type=Path, required=True, help="placement YAML to write")
+    p.add_argument("--quiet", "-q", action="store_true", help="no progress on stderr")
+    p.add_argument("--json", action="store_true", help="print a JSON summary")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from codec.errors import InputError
+    from placement.commands import _common as c
+
+    alg = c.check_algorithm(args.algorithm)
+    scorer = c.check_scorer(args.scorer)[0]
+    frac = c.check_fraction(args.sample)
+    params = c.parse_params(args.param)
+    c.check_output_dir(args.output)
+    if args.k <= 0:
+        c.check_k(args.k, 0)
+    if args.runs <= 0:
+        raise InputError("<arg>", f"must be at least 1, got {args.runs}", "--runs")
+
+    from placement.candidates import candidate_poses
+    from placement.site import load_site
+
+    site = load_site(args.site)
+    poses = candidate_poses(site.map, frac, seed=args.sample_seed)
+    c.check_k(args.k, len(poses), str(args.site))
+    problem = c.make_problem(site, poses)
+    placement, summary = optimize_to_placement(
+        problem,
+        site,
+        poses,
+        alg,
+        args.k,
+        args.seed,
+        args.runs,
+        scorer,
+        params,
+        frac,
+        args.sample_seed,
+        progress=not args.quiet,
+    )
+    placement.save(args.output)
+    summary["output"] = str(args.output)
+    if args.json:
+        c.print_json(summary)
+    else:
+        print(
+            f"wrote {args.output}: {alg.upper()} k={args.k} on {site.name} ({len(poses)} "
+            f"candidates), {scorer} score {summary['score']:.6g}, {summary['seconds']:.2f} s"
+            + (f", best of {args.runs} runs (seed {summary['seed']})" if args.runs > 1 else "")
+        )
+    return 0
+
+
+def optimize_to_placement(
+    problem, site, poses, alg, k, seed, runs, scorer, params, frac, sample_seed, progress=True
+):
+    """Run ``runs`` seeded optimizations, keep the best, and build the :class:`Placement`."""
+    from placement.commands import _common as c
+    from placement.optimizers import optimize
+    from placement.placement_file import Marker, Placement, check_markers
+
+    best = None
+    run_scores = []
+    total_s = 0.0
+    for r in range(runs):
+        label = f"{alg} k={k}" + (f" run {r + 1}/{runs}" if runs > 1 else "")
+        bar = c.Progress(label, enabled=progress)
+        try:
+            res = optimize(problem, alg, k, seed=seed + r, scorer=scorer, progress=bar, **params)
+        except TypeError as err:  # an unknown --param
+            from codec.errors import InputError
+
+            raise InputError("<arg>", f"{alg}: {err}", "--param") from None
+        finally:
+            bar.close()
+        run_scores.append(float(res.score))
+        total_s += float(res.seconds)
+        if best is None or res.score < best.score:
+            best = res
+    idx = sorted(int(i) for i in best.indices)
+    ids = c.assign_tag_ids(len(idx))
+    markers = [
+        Marker(tag, float(poses[i, 0]), float(poses[i, 1]), float(poses[i, 2]))
+        for tag, i in zip(ids, idx)
+    ]
+    # Never write a file that the loader would refuse.
+    check_markers(site, markers, "<optimizer output>")
+    prov = {
+        "algorithm": alg,
+        "params": dict(best.params or {}),
+        "seed": int(best.seed),
+        "sample_fraction": frac,
+        "sample_seed": sample_seed,
+        "score": float(best.score),
+        "scorer": scorer,
+        "k": len(idx),
+        "candidates": len(poses),
+        "candidate_indices": idx,
+        "evaluations": int(best.evaluations),
+        "seconds": round(float(best.seconds), 4),
+    }
+    if runs > 1:
+        prov["runs"] = runs
+        prov["run_seeds"] = list(range(seed, seed + runs))
+        prov["run_scores"] = run_scores
+    summary = dict(prov, site=site.name, total_seconds=round(total_s, 4))
+    return Placement(site, markers, prov), summary

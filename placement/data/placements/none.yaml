@@ -1,0 +1,7 @@
+site: ../sites/ecs/site.yaml
+markers: []
+provenance:
+  algorithm: none
+  params: {}
+  sample_fraction: null
+  note: 'control: no markers'
