@@ -49,9 +49,10 @@ from runtime.messages import (
     TagDetection,
     TagDetections,
 )
-from runtime.recording import topics
+from runtime.recording import cdr, topics
 from runtime.recording.geometry import quat_to_yaw
 from runtime.recording.mcap_writer import METADATA_NAME, PRODUCER
+from runtime.recording.ros2_msgs import DEFINITIONS, schema_text, short_type
 from runtime.recording.to_ros import LEVEL_NAMES
 
 MAGIC = b"\x89MCAP0\r\n"
@@ -268,12 +269,25 @@ class _Decoders:
         self.factory = DecoderFactory()
         self.cache: dict[int, object] = {}
 
+    @staticmethod
+    def _fast(ch: Channel, schema: Schema | None):
+        """Our compiled decoder when the file's schema is exactly our current definition."""
+        if schema is None or ch.message_encoding != "cdr" or schema.encoding != "ros2msg":
+            return None
+        if short_type(schema.name) not in DEFINITIONS:
+            return None
+        if schema.data != schema_text(schema.name).encode():
+            return None  # another format version: mcap_ros2's generic decoder reads it
+        return cdr.decoder(schema.name)
+
     def decode(self, ch: Channel, msg: Message):
         dec = self.cache.get(ch.id)
         if dec is None:
             schema = self.raw.schemas.get(ch.schema_id)
             try:
-                dec = self.factory.decoder_for(ch.message_encoding, schema)
+                dec = self._fast(ch, schema) or self.factory.decoder_for(
+                    ch.message_encoding, schema
+                )
             except Exception as err:  # noqa: BLE001
                 raise InputError(self.src, f"bad schema: {err}", ch.topic) from None
             if dec is None:

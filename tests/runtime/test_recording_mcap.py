@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from mcap.reader import make_reader
+from mcap_ros2._dynamic import serialize_dynamic
 from mcap_ros2.decoder import DecoderFactory
 from mcap_ros2.writer import Writer as Ros2Writer
 
@@ -199,8 +200,15 @@ def test_independent_reader_sees_valid_ros2_mcap(recorded):
         assert types["/create/state"] == "rctag_msgs/msg/CreateState"
         n = Counter()
         tf_frames = set()
-        for _schema, ch, _msg, ros in reader.iter_decoded_messages():
+        encoders = {}
+        for schema, ch, msg, ros in reader.iter_decoded_messages():
             n[ch.topic] += 1
+            # our CDR bytes are exactly what mcap_ros2's own encoder makes of the decoded message
+            if schema.name not in encoders:
+                encoders[schema.name] = serialize_dynamic(schema.name, schema.data.decode())[
+                    schema.name
+                ]
+            assert encoders[schema.name](ros) == msg.data, ch.topic
             if ch.topic in ("/tf", "/tf_static"):
                 tf_frames |= {(t.header.frame_id, t.child_frame_id) for t in ros.transforms}
             if ch.topic == "/map":

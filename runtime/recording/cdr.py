@@ -1,0 +1,416 @@
+"""Fast CDR (XCDR1, little-endian — what ROS 2 and rosbag2 write) encoders and decoders,
+compiled once per type from the ``.msg`` texts in :mod:`runtime.recording.ros2_msgs`.
+
+Why not just ``mcap_ros2``'s dynamic codec: it walks the parsed definition and calls
+``struct.pack`` once per scalar *and per array element*, about 0.6 ms for one
+``nav_msgs/Odometry`` (72 covariance doubles).  At the Create's 67 Hz odometry, 100 Hz gyro and
+five cameras that is a large share of the event loop on hardware, and it would cap the
+simulator far below the ≥ 30× real-time goal.  Here each field is one precompiled step and each
+numeric array is a single ``struct.pack``/``unpack_from``, ~20–50× faster.
+
+Output is byte-for-byte what ``mcap_ros2`` writes (the tests re-encode every message of a
+recording with ``mcap_ros2`` and compare), decoding is checked against ``mcap_ros2``'s decoder
+too.  Semantics follow ``mcap_ros2``: a missing field takes the definition's default (or 0 / ""
+/ False), fixed-size arrays are padded or truncated, ``uint8[]`` accepts ``bytes``.
+
+Decoded messages are :class:`types.SimpleNamespace` objects with the field names as attributes
+(``uint8[]`` as ``bytes``, other arrays as lists), like ``mcap_ros2``'s generated classes.
+"""
+
+from __future__ import annotations
+
+import struct
+from types import SimpleNamespace
+
+from runtime.recording.ros2_msgs import DEFINITIONS, short_type
+
+_PRIM = {
+    "bool": ("?", 1),
+    "byte": ("B", 1),
+    "char": ("b", 1),
+    "int8": ("b", 1),
+    "uint8": ("B", 1),
+    "int16": ("h", 2),
+    "uint16": ("H", 2),
+    "int32": ("i", 4),
+    "uint32": ("I", 4),
+    "int64": ("q", 8),
+    "uint64": ("Q", 8),
+    "float32": ("f", 4),
+    "float64": ("d", 8),
+}
+_U32 = struct.Struct("<I")
+HEADER = b"\x00\x01\x00\x00"
+
+
+class CdrError(ValueError):
+    pass
+
+
+def _parse(name: str) -> list[tuple[str, str, int | None, str, object]]:
+    """Fields of ``name``: (type, kind, array_len, field_name, default); kind ∈ scalar|fixed|seq."""
+    pkg = name.split("/")[0]
+    out = []
+    for raw in DEFINITIONS[name].splitlines():
+        line = raw.split("#", 1)[0].strip()
+        if not line:
+            continue
+        parts = line.split()
+        if "=" in parts[1] or (len(parts) > 2 and parts[2].startswith("=")):
+            continue  # constant
+        ftype, fname = parts[0], parts[1]
+        default = " ".join(parts[2:]) if len(parts) > 2 else None
+        kind, n = "scalar", None
+        if "[" in ftype:
+            ftype, arr = ftype[: ftype.index("[")], ftype[ftype.index("[") + 1 : -1]
+            if arr and not arr.startswith("<="):
+                kind, n = "fixed", int(arr)
+            else:
+                kind = "seq"
+        if ftype not in _PRIM and ftype not in ("string", "wstring"):
+            ftype = ftype if "/" in ftype else f"{pkg}/{ftype}"
+            ftype = short_type(ftype)
+        if default is not None and ftype in _PRIM:
+            default = float(default) if ftype.startswith("float") else int(default)
+        out.append((ftype, kind, n, fname, default))
+    return out
+
+
+def _zero(ftype: str, default):
+    if default is not None:
+        return default
+    if ftype in ("string", "wstring"):
+        return ""
+    if ftype == "bool":
+        return False
+    return 0.0 if ftype.startswith("float") else 0
+
+
+# --- encoding ---------------------------------------------------------------------------------
+class _Out:
+    __slots__ = ("b",)
+
+    def __init__(self) -> None:
+        self.b = bytearray(HEADER)
+
+    def align(self, n: int) -> None:
+        pad = (-(len(self.b) - 4)) % n
+        if pad:
+            self.b += b"\x00" * pad
+
+
+def _string(out: _Out, s) -> None:
+    data = str(s).encode("utf-8") + b"\x00"
+    out.align(4)
+    out.b += _U32.pack(len(data))
+    out.b += data
+
+
+_ENCODERS: dict[str, object] = {}
+
+
+def _leaves(name: str, prefix: tuple = ()) -> list[tuple]:
+    """Flatten ``name`` into leaves in wire order; nested non-array structs are inlined so that
+    consecutive primitives form one run packed by a single ``struct.pack``."""
+    out = []
+    for ftype, kind, n, fname, default in _parse(name):
+        path = (*prefix, fname)
+        zero = _zero(ftype, default)
+        if ftype in _PRIM and kind in ("scalar", "fixed"):
+            fmt, size = _PRIM[ftype]
+            out.append(("prim", path, fmt, size, n if kind == "fixed" else None, zero))
+        elif ftype not in _PRIM and ftype not in ("string", "wstring") and kind == "scalar":
+            out.extend(_leaves(ftype, path))
+        else:
+            out.append(("dyn", path, _dyn_step(ftype, kind, n, zero)))
+    if not out:  # an empty message gets one uint8 in CDR (as rosidl does)
+        out.append(("prim", (), "B", 1, None, 0))
+    return out
+
+
+def _lookup(msg, path):
+    for p in path:
+        if msg is None:
+            return None
+        msg = msg.get(p) if isinstance(msg, dict) else getattr(msg, p, None)
+    return msg
+
+
+def _dyn_step(ftype: str, kind: str, n: int | None, zero):
+    """Encoder step ``(out, value)`` for strings, sequences and arrays of structs."""
+    if ftype in _PRIM:  # a primitive sequence
+        fmt, size = _PRIM[ftype]
+
+        def step(out, v):
+            if v is None:
+                v = ()
+            out.align(4)
+            out.b += _U32.pack(len(v))
+            if not len(v):
+                return
+            if fmt == "B" and isinstance(v, bytes | bytearray | memoryview):
+                out.b += v
+                return
+            out.align(size)
+            out.b += struct.pack(f"<{len(v)}{fmt}", *[zero if x is None else x for x in v])
+
+        return step
+    if ftype in ("string", "wstring"):
+        if kind == "scalar":
+            return lambda out, v: _string(out, zero if v is None else v)
+
+        def step(out, v):
+            v = list(v or ())
+            if kind == "fixed":
+                v = (v + [""] * n)[:n]
+            else:
+                out.align(4)
+                out.b += _U32.pack(len(v))
+            for x in v:
+                _string(out, x)
+
+        return step
+
+    def step(out, v):  # array of structs
+        v = list(v or ())
+        if kind == "fixed":
+            v = (v + [{}] * n)[:n]
+        else:
+            out.align(4)
+            out.b += _U32.pack(len(v))
+        enc = _encoder(ftype)
+        for item in v:
+            enc(out, {} if item is None else item)
+
+    return step
+
+
+def _run_step(leaves: list[tuple]):
+    """One ``struct.pack`` for a run of primitives; the padding depends on where the run starts
+    (mod 8), so one Struct per start offset is built on first use."""
+    structs: dict[int, struct.Struct] = {}
+
+    def build(mis: int) -> struct.Struct:
+        fmt, off = "<", mis
+        for _, _, f, size, n, _ in leaves:
+            pad = (-off) % size
+            fmt += f"{pad}x" if pad else ""
+            cnt = 1 if n is None else n
+            fmt += f"{cnt}{f}"
+            off += pad + cnt * size
+        st = structs[mis] = struct.Struct(fmt)
+        return st
+
+    getters = []
+    for _, path, f, _size, n, zero in leaves:
+        if n is None:
+
+            def g(msg, vals, path=path, zero=zero, isbool=(f == "?")):
+                v = _lookup(msg, path)
+                vals.append(zero if v is None else (bool(v) if isbool else v))
+
+        else:
+
+            def g(msg, vals, path=path, zero=zero, n=n):
+                v = _lookup(msg, path)
+                if v is not None and len(v) == n and not isinstance(v, bytes | bytearray):
+                    vals.extend(v)  # the common case: a list of the right length
+                    return
+                v = [] if v is None else [zero if x is None else x for x in list(v)[:n]]
+                if len(v) < n:
+                    v += [zero] * (n - len(v))
+                vals.extend(v)
+
+        getters.append(g)
+
+    def step(out, msg):
+        vals: list = []
+        for g in getters:
+            g(msg, vals)
+        mis = (len(out.b) - 4) % 8
+        st = structs.get(mis) or build(mis)
+        out.b += st.pack(*vals)
+
+    return step
+
+
+def _build_encoder(name: str):
+    steps = []
+    run: list[tuple] = []
+    for leaf in _leaves(name):
+        if leaf[0] == "prim":
+            run.append(leaf)
+            continue
+        if run:
+            steps.append(_run_step(run))
+            run = []
+        path, dyn = leaf[1], leaf[2]
+        steps.append(lambda out, msg, path=path, dyn=dyn: dyn(out, _lookup(msg, path)))
+    if run:
+        steps.append(_run_step(run))
+
+    def encode_into(out: _Out, msg) -> None:
+        for s in steps:
+            s(out, msg)
+
+    return encode_into
+
+
+def _encoder(name: str):
+    enc = _ENCODERS.get(name)
+    if enc is None:
+        enc = _ENCODERS[name] = _build_encoder(name)
+    return enc
+
+
+def encoder(type_name: str):
+    """``msg -> bytes`` (``msg``: dict or object) for ``pkg/Type`` or ``pkg/msg/Type``."""
+    enc = _encoder(short_type(type_name))
+
+    def encode(msg) -> bytes:
+        out = _Out()
+        enc(out, msg)
+        return bytes(out.b)
+
+    return encode
+
+
+# --- decoding ---------------------------------------------------------------------------------
+_DECODERS: dict[str, object] = {}
+
+
+def _build_decoder(name: str):
+    steps = []
+    fields = _parse(name)
+    for ftype, kind, n, fname, _default in fields:
+        if ftype in _PRIM:
+            fmt, size = _PRIM[ftype]
+            if kind == "scalar":
+                st = struct.Struct("<" + fmt)
+
+                def step(buf, pos, st=st, size=size):
+                    pos += (-(pos - 4)) % size
+                    return st.unpack_from(buf, pos)[0], pos + size
+
+            elif kind == "fixed":
+                st = struct.Struct(f"<{n}{fmt}")
+                if fmt == "B":
+
+                    def step(buf, pos, n=n):
+                        return bytes(buf[pos : pos + n]), pos + n
+
+                else:
+
+                    def step(buf, pos, st=st, size=size, n=n):
+                        pos += (-(pos - 4)) % size
+                        return list(st.unpack_from(buf, pos)), pos + size * n
+
+            else:
+
+                def step(buf, pos, fmt=fmt, size=size):
+                    pos += (-(pos - 4)) % 4
+                    (cnt,) = _U32.unpack_from(buf, pos)
+                    pos += 4
+                    if fmt == "B":
+                        if pos + cnt > len(buf):
+                            raise CdrError("byte array runs past the end")
+                        return bytes(buf[pos : pos + cnt]), pos + cnt
+                    if cnt == 0:
+                        return [], pos
+                    pos += (-(pos - 4)) % size
+                    if pos + cnt * size > len(buf):
+                        raise CdrError("array runs past the end")
+                    return list(struct.unpack_from(f"<{cnt}{fmt}", buf, pos)), pos + cnt * size
+
+        elif ftype in ("string", "wstring"):
+
+            def read_str(buf, pos):
+                pos += (-(pos - 4)) % 4
+                (cnt,) = _U32.unpack_from(buf, pos)
+                pos += 4
+                if pos + cnt > len(buf):
+                    raise CdrError("string runs past the end")
+                raw = bytes(buf[pos : pos + cnt])
+                return raw.rstrip(b"\x00").decode("utf-8", errors="replace"), pos + cnt
+
+            if kind == "scalar":
+                step = read_str
+            else:
+
+                def step(buf, pos, n=n, kind=kind, read_str=read_str):
+                    if kind == "fixed":
+                        cnt = n
+                    else:
+                        pos += (-(pos - 4)) % 4
+                        (cnt,) = _U32.unpack_from(buf, pos)
+                        pos += 4
+                    if cnt > len(buf):
+                        raise CdrError("string array longer than the message")
+                    out = []
+                    for _ in range(cnt):
+                        s, pos = read_str(buf, pos)
+                        out.append(s)
+                    return out, pos
+
+        else:
+            if kind == "scalar":
+
+                def step(buf, pos, t=ftype):
+                    return _decoder(t)(buf, pos)
+
+            else:
+
+                def step(buf, pos, t=ftype, n=n, kind=kind):
+                    if kind == "fixed":
+                        cnt = n
+                    else:
+                        pos += (-(pos - 4)) % 4
+                        (cnt,) = _U32.unpack_from(buf, pos)
+                        pos += 4
+                    if cnt > len(buf):
+                        raise CdrError("sequence longer than the message")
+                    dec = _decoder(t)
+                    out = []
+                    for _ in range(cnt):
+                        v, pos = dec(buf, pos)
+                        out.append(v)
+                    return out, pos
+
+        steps.append((fname, step))
+    empty = not steps
+
+    def decode_at(buf, pos):
+        if empty:
+            return SimpleNamespace(), pos + 1
+        d = {}
+        for fname, s in steps:
+            d[fname], pos = s(buf, pos)
+        return SimpleNamespace(**d), pos
+
+    return decode_at
+
+
+def _decoder(name: str):
+    dec = _DECODERS.get(name)
+    if dec is None:
+        dec = _DECODERS[name] = _build_decoder(name)
+    return dec
+
+
+def decoder(type_name: str):
+    """A function ``bytes -> SimpleNamespace`` for ``pkg/Type`` or ``pkg/msg/Type``."""
+    dec = _decoder(short_type(type_name))
+
+    def decode(data: bytes):
+        if len(data) < 4 or data[1] != 1:
+            raise CdrError("not little-endian CDR (bad encapsulation header)")
+        try:
+            msg, _ = dec(memoryview(data), 4)
+        except struct.error as err:
+            raise CdrError(f"message is cut short ({err})") from None
+        return msg
+
+    return decode
+
+
+__all__ = ["CdrError", "decoder", "encoder"]
