@@ -1,0 +1,135 @@
+"""The Rerun logger: a real .rrd, verified by the rerun CLI and read back with RrdReader."""
+
+from __future__ import annotations
+
+import asyncio
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import rerun.chunk as rc
+
+from runtime.bus import Bus
+from runtime.messages import FilterEstimate
+from runtime.recording import McapRecorder, read_recording, synthetic
+from runtime.recording.rerun_logger import RerunLogger, parse_sink, weight_colors
+
+RERUN = Path(sys.executable).with_name("rerun")
+
+
+@pytest.fixture(scope="module")
+def world(tmp_path_factory):
+    return synthetic.make_site(tmp_path_factory.mktemp("site"))
+
+
+def _entity_paths(rrd: Path) -> set[str]:
+    reader = rc.RrdReader(rrd)
+    assert len(reader.recordings()) == 1 and len(reader.blueprints()) == 1
+    return set(reader.store().schema().entity_paths())
+
+
+def _verify(rrd: Path) -> None:
+    res = subprocess.run(
+        [str(RERUN), "rrd", "verify", str(rrd)], capture_output=True, text=True, timeout=60
+    )
+    assert res.returncode == 0, res.stderr
+    assert "verified without error" in res.stdout + res.stderr
+
+
+def test_live_logger_on_the_bus_writes_a_valid_rrd(tmp_path, world):
+    site, placement = world
+    rrd = tmp_path / "run.rrd"
+
+    async def main():
+        bus = Bus()
+        logger = RerunLogger(bus, f"save:{rrd}", site, placement, recording_id="test-run")
+        task = asyncio.create_task(logger.run())
+        for i, m in enumerate(synthetic.messages(3.0)):
+            bus.publish(m)
+            if i % 20 == 0:
+                await asyncio.sleep(0)
+        while not bus.idle():
+            await asyncio.sleep(0)
+        task.cancel()
+        return logger.close()
+
+    stats = asyncio.run(main())
+    assert stats["dropped"] == 0 and stats["logged"] > 100
+    _verify(rrd)
+    reader = rc.RrdReader(rrd)
+    assert reader.recordings()[0].recording_id == "test-run"
+    assert reader.recordings()[0].application_id == "rctag-robot"
+    paths = _entity_paths(rrd)
+    expected = {
+        "/map/grid",
+        "/map/route",
+        "/map/waypoints",
+        "/map/markers",
+        "/map/markers/facing",
+        "/map/markers/sectors",
+        "/map/truth",
+        "/map/truth/trajectory",
+        "/map/filters/thesis/estimate",
+        "/map/filters/thesis/particles",
+        "/map/filters/thesis/covariance",
+        "/map/filters/thesis/trajectory",
+        "/plots/spread/thesis",
+        "/plots/ess/thesis",
+        "/plots/error/thesis",
+        "/plots/gyro/rate_z",
+        "/plots/odom/speed",
+        "/plots/odom/theta",
+        "/events",
+    }
+    expected |= {f"/cameras/camera_{i}/{k}" for i in range(5) for k in ("image", "tags")}
+    assert expected <= paths, sorted(expected - paths)
+    summary = reader.store().summary()
+    assert "run_time" in summary  # our timeline
+    assert "EncodedImage:blob" in summary and "Scalars:scalars" in summary
+
+
+def test_replay_feeds_several_filters_from_a_recording(tmp_path, world):
+    """Replay's path: messages read back from an MCAP, two filters side by side in one .rrd."""
+    site, placement = world
+    mcap = tmp_path / "run.mcap"
+    rec = McapRecorder(mcap, Bus(), site, placement)
+    for m in synthetic.messages(2.0, cameras=2):
+        rec.handle(m)
+    rec.close()
+    recording = read_recording(mcap)
+    rrd = tmp_path / "replay.rrd"
+    logger = RerunLogger(None, f"save:{rrd}", site, placement)
+    for m in recording.messages:
+        logger.handle(m)
+        if isinstance(m, FilterEstimate):  # a second filter, as replay would produce
+            alt = FilterEstimate(m.t, "amcl-recovery", m.mean + 0.1, m.cov, m.ess, m.spread)
+            logger.handle(alt)
+    logger.close()
+    _verify(rrd)
+    paths = _entity_paths(rrd)
+    for name in ("thesis", "amcl-recovery"):
+        assert f"/map/filters/{name}/estimate" in paths and f"/plots/error/{name}" in paths
+    assert "/map/filters/amcl-recovery/particles" not in paths  # it had none
+
+
+def test_off_sink_writes_nothing_and_bad_sinks_are_rejected(tmp_path, world):
+    site, placement = world
+    logger = RerunLogger(Bus(), "off", site, placement)
+    for m in synthetic.messages(0.5, cameras=1):
+        logger.handle(m)
+    assert logger.close()["logged"] == 0
+    assert parse_sink("save:/x/y.rrd") == ("save", "/x/y.rrd")
+    assert parse_sink("connect") == ("connect", None)
+    assert parse_sink("connect:rerun+http://127.0.0.1:9876/proxy")[1].startswith("rerun+http")
+    for bad in ("save:", "file.rrd", "", "spawn:now"):
+        with pytest.raises(ValueError, match="rerun sink"):
+            parse_sink(bad)
+    assert not list(tmp_path.iterdir())
+
+
+def test_particle_colours_follow_weight():
+    c = weight_colors(np.array([0.0, 0.5, 1.0]))
+    assert c.dtype == np.uint8 and c.shape == (3, 3)
+    assert (np.diff(c[:, 0].astype(int)) > 0).all()  # brighter red/green with weight
