@@ -34,8 +34,10 @@ pinned to one convention for strict tests.
 Distance and angle (packets 19 and 20)
 --------------------------------------
 Both are "since the last time it was requested", truncated toward zero and saturated to
-``[-32768, 32767]``.  Angle is in degrees, counter-clockwise positive; the Create 1 computes it
-from the wheel encoders as ``(right_mm - left_mm) * 360 / (pi * 258)`` (258 mm wheel base).  See
+``[-32768, 32767]``.  Angle is in degrees, counter-clockwise positive, from the wheel encoders:
+``(right_mm - left_mm) * 180 / (pi * 258)`` (258 mm wheel base).  Slip in the manual: its
+"(360 * difference) / (258 * pi)" carries over the Roomba SCI's "difference" (which was half the
+wheel-distance difference); taken literally it doubles the angle, so we use the geometry.  See
 :mod:`runtime.sim.create_emulator` for how the emulator models the Create 1's poor angle reports.
 """
 

@@ -97,7 +97,7 @@ class GyroConfig(BaseModel):
     temp_start_c: float = Field(24.0, ge=-40.0, le=85.0)
     temp_rise_c: float = Field(8.0, ge=-50.0, le=50.0)
     temp_tau_s: float = Field(400.0, gt=0.0, le=1e6)
-    temp_coeff_dps_per_c: float = Field(0.02, ge=-10.0, le=10.0)
+    temp_coeff_dps_per_c: float = Field(0.015, ge=-10.0, le=10.0)
     temp_noise_c: float = Field(0.05, ge=0.0, le=10.0)
 
 

@@ -24,7 +24,7 @@ Behaviour, following the Create Open Interface manual (v2)
 * Distance (19) and angle (20) are "since the last request": the emulator integrates encoder
   travel as floats and a request (a Sensors/Query List reply or a stream frame containing the
   packet) reports the value truncated toward zero and saturated to +-32767 (the packet's
-  range: -32768..32767).  Angle = (right - left) mm * 360 / (pi * 258), from the encoders,
+  range: -32768..32767).  Angle = (right - left) mm * 180 / (pi * 258), from the encoders,
   so wheel-base error and slip make it wrong; and like the Create 1 firmware the fractional
   remainder of the angle is lost on every request (``angle_keep_remainder: false``), so a slow
   turn polled often reads too small, even 0.  Distance keeps its remainder by default.
@@ -60,7 +60,7 @@ _ACTUATOR_OPS = {
     Opcode.DIGITAL_OUTPUTS,
     Opcode.SEND_IR,
 }
-_DEG_PER_MM = 360.0 / (math.pi * oi.WHEEL_BASE_MM)
+_DEG_PER_MM = 180.0 / (math.pi * oi.WHEEL_BASE_MM)  # rad = (right - left) / 258 mm
 _CLIFF_SIGNALS = {28: 1210, 29: 1365, 30: 1342, 31: 1188}  # carpet seen by the cliff sensors
 MAX_INPUT_BYTES = 1 << 16
 
@@ -91,7 +91,7 @@ class CreateEmulator:
         # stream
         self.stream_ids: tuple[int, ...] = ()
         self.stream_paused = False
-        self._next_stream = 0.0
+        self._next_stream: float | None = None
         # actuators
         self.req_velocity = 0
         self.req_radius = 0
@@ -139,14 +139,18 @@ class CreateEmulator:
         self.now = now + dt
         self._safety()
         streaming = self.stream_ids and not self.stream_paused and self.mode != Mode.OFF
-        if streaming and self.now + 1e-9 >= self._next_stream:
+        nxt = self._next_stream
+        if streaming and (nxt is None or self.now + 1e-9 >= nxt):
             frame = self._stream_frame()
             if self.frame_filter is not None:
                 frame = self.frame_filter(frame)
             out += frame
-            self._next_stream += self.config.stream_period_s
-            if self._next_stream < self.now:  # never burst to catch up
-                self._next_stream = self.now + self.config.stream_period_s
+            # First frame at the end of the tick that started the stream, then every period.
+            period = self.config.stream_period_s
+            nxt = self.now + period if nxt is None else nxt + period
+            if nxt < self.now:  # never burst to catch up
+                nxt = self.now + period
+            self._next_stream = nxt
         return bytes(out)
 
     def _apply_wheels(self) -> None:
@@ -247,11 +251,11 @@ class CreateEmulator:
                     ids.append(p)
             self.stream_ids = tuple(ids)
             self.stream_paused = False
-            self._next_stream = self.now  # first frame at the end of this tick
+            self._next_stream = None  # first frame at the end of this tick
         elif op == Opcode.PAUSE_RESUME_STREAM:
             self.stream_paused = cmd[1] == 0
             if not self.stream_paused:
-                self._next_stream = self.now
+                self._next_stream = None
         elif op == Opcode.SCRIPT:
             self.script = cmd[2:]
         elif op == Opcode.PLAY_SCRIPT:

@@ -164,7 +164,11 @@ def measure_drift(site=None, config: SimConfig | None = None, seeds=range(5), **
         from runtime.sim.default_world import default_site_and_placement
 
         site, _, _ = default_site_and_placement()
-    runs = [drift_run(site, config, s, **kw) for s in seeds]
+    return summarize([drift_run(site, config, s, **kw) for s in seeds])
+
+
+def summarize(runs: list[dict]) -> dict:
+    """Per-waypoint median / min / max error over runs of :func:`drift_run`."""
     n = len(runs[0]["errors_m"])
     med = [statistics.median(r["errors_m"][i] for r in runs) for i in range(n)]
     return {
@@ -182,4 +186,4 @@ def measure_drift(site=None, config: SimConfig | None = None, seeds=range(5), **
 # Table E.1, run 1 (the only no-marker run that reached waypoint 14).
 THESIS_E1_RUN1 = [0.0, 0.27, 0.37, 0.31, 0.35, 0.4, 0.58, 0.66, 1.0, 0.93, 1.54, 1.83, 2.28, 2.72]
 
-__all__ = ["THESIS_E1_RUN1", "drift_run", "measure_drift"]
+__all__ = ["THESIS_E1_RUN1", "drift_run", "measure_drift", "summarize"]

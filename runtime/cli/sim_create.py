@@ -1,0 +1,84 @@
+"""``robot-sim create``: serve the emulated iRobot Create 1 on a pseudo-terminal in real time."""
+
+from __future__ import annotations
+
+import argparse
+import signal
+import sys
+import threading
+
+EPILOG = """examples:
+  robot-sim create                         # bundled placement (cd.yaml) or the ECS site
+  robot-sim create --placement cd.yaml --seed 3
+  robot-sim create --site my_site.yaml --config sim.yaml --speed 2
+
+The first line of output is the device path (a stable symlink; open it with any Create 1
+client at 57600 8N1, e.g. pyserial).  Runs until SIGINT/SIGTERM.
+"""
+
+
+def add_common(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--placement", help="placement YAML or bundled name (default: cd.yaml)")
+    p.add_argument("--site", help="site YAML to use without markers (instead of --placement)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the simulated world")
+    p.add_argument("--config", help="simulator YAML (SimConfig: error model, faults)")
+    p.add_argument("--speed", type=float, default=1.0, help="sim seconds per wall second")
+    p.add_argument("--port-dir", help="folder for the device symlinks (default: a temp dir)")
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "create",
+        help="serve the emulated Create 1 (Open Interface) on a pty",
+        description="Serve the emulated iRobot Create 1 on a pseudo-terminal, in real time.",
+        epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    add_common(p)
+    p.set_defaults(func=lambda args: serve(args, "create"))
+
+
+def serve(args, which: str) -> int:
+    """Build the SimRobot, print the device path, pace it to the wall clock until a signal."""
+    from codec.errors import InputError
+    from runtime.sim.config import load_sim_config
+    from runtime.sim.default_world import default_site_and_placement
+    from runtime.sim.realtime import run_realtime
+    from runtime.sim.robot import SimRobot
+
+    if not (0.01 <= args.speed <= 1000.0):
+        raise InputError("--speed", f"must be in [0.01, 1000], got {args.speed}")
+    config = load_sim_config(args.config)
+    site, placement, desc = default_site_and_placement(args.placement, args.site)
+    robot = SimRobot(site, placement, config, seed=args.seed, port_dir=args.port_dir)
+    path = robot.create_port_path if which == "create" else robot.gyro_port_path
+    print(path, flush=True)
+    other = robot.gyro_port_path if which == "create" else robot.create_port_path
+    device = robot.create_port.device if which == "create" else robot.gyro_port.device
+    print(
+        f"robot-sim {which}: serving {path} -> {device} ({desc}, seed {args.seed}); "
+        f"the {'gyro' if which == 'create' else 'Create'} is at {other}.  Stop with Ctrl-C.",
+        file=sys.stderr,
+        flush=True,
+    )
+    stop = threading.Event()
+
+    def on_signal(signum, frame):
+        stop.set()
+
+    old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+    worker = threading.Thread(
+        target=run_realtime, args=(robot, stop, args.speed), name="robot-sim", daemon=True
+    )
+    worker.start()
+    try:
+        while not stop.is_set() and worker.is_alive():
+            stop.wait(0.25)
+    finally:
+        stop.set()
+        worker.join(timeout=5.0)
+        robot.close()
+        for s, h in old.items():
+            signal.signal(s, h)
+    print(f"robot-sim {which}: stopped at sim time {robot.now:.3f} s", file=sys.stderr)
+    return 0
