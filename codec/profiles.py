@@ -12,6 +12,14 @@ Choices where the thesis is open (documented here because they change results):
   3.12c's "401 size window" fits neither reading exactly, so the rule is not recoverable.
 * ``t_c`` follows OpenCV's ADAPTIVE_THRESH_MEAN_C: a sample is white (1) when it is brighter than
   ``local_mean - t_c``.
+* ``threshold="image"`` is the thesis's local-mean-C threshold, window side ``t_w`` of the image.
+  With a window much larger than the tag, a tag on a dark background reads black cells as white
+  (the window mean is close to the black level and ``- t_c`` pushes the threshold below it); with a
+  window much smaller than the tag the inside of the 2-cell border is itself "background".
+  The default ``threshold="tag"`` replaces the window mean by the midpoint of a two-cluster split
+  (1-D k-means, Otsu-like) of the tag's own 100 samples, minus ``t_c``: it measured better on the
+  benchmark frames (``rctag bench``) and has no window to tune.  ``rctag tune`` sweeps the
+  thesis's parameters in "image" mode, as the thesis did.
 * Canny hysteresis thresholds are not given in the thesis; they are ``canny_low``/``canny_high``.
 """
 
@@ -25,12 +33,14 @@ from codec.errors import InputError
 @dataclass(frozen=True)
 class RCTagParams:
     sigma: float = 0.5  # Gaussian blur σ in px (0 = no blur)
-    t_w: float = 0.1  # adaptive-threshold window side as a fraction of min(height, width)
-    t_c: float = 7.0  # adaptive-threshold constant (gray levels)
+    threshold: str = "tag"  # "image": thesis local mean over a t_w window; "tag": see below
+    t_w: float = 0.3  # adaptive-threshold window side as a fraction of min(height, width)
+    t_c: float = 0.0  # adaptive-threshold constant (gray levels): white = v > mean - t_c
     min_area: float = 200.0  # minimum quad area in full-resolution px² (thesis: 500)
     scales: tuple[float, ...] = (1.0, 0.5, 0.25)
     canny_low: float = 40.0
     canny_high: float = 100.0
+    dilate_below: float = 1.0  # dilate Canny edges (closing corner gaps) at scales below this
     approx_eps: float = 0.06  # approxPolyDP tolerance as a fraction of the contour perimeter
     min_contrast: float = 20.0  # gray levels between white data cells and the black border
     max_border_errors: int = 0  # border cells (of 64) allowed to read white
@@ -41,8 +51,8 @@ class RCTagParams:
 DEFAULTS = RCTagParams()
 
 PROFILES: dict[str, RCTagParams] = {
-    "MLC3000": replace(DEFAULTS, sigma=0.5, t_w=0.9, t_c=21.0, min_area=500.0),
-    "LC310": replace(DEFAULTS, sigma=0.3, t_w=0.1, t_c=7.0, min_area=500.0),
+    "MLC3000": replace(DEFAULTS, threshold="image", sigma=0.5, t_w=0.9, t_c=21.0, min_area=500.0),
+    "LC310": replace(DEFAULTS, threshold="image", sigma=0.3, t_w=0.1, t_c=7.0, min_area=500.0),
 }
 
 
@@ -65,6 +75,10 @@ def make_params(
     p = replace(base, **overrides)
     if strict:
         p = replace(p, max_corrected=0)
+    if p.threshold not in ("image", "tag"):
+        raise InputError(
+            "<arg>", f"threshold must be 'image' or 'tag', got {p.threshold!r}", "threshold"
+        )
     if p.sigma < 0 or not 0 < p.t_w <= 1 or p.min_area < 0 or not p.scales:
         raise InputError("<arg>", f"invalid detector parameters {asdict(p)}", "params")
     return p

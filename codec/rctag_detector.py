@@ -36,6 +36,11 @@ _BORDER_MASK = np.ones((CELLS, CELLS), bool)
 _BORDER_MASK[BORDER : BORDER + GRID, BORDER : BORDER + GRID] = False
 _BORDER_FLAT = _BORDER_MASK.reshape(-1)
 _DATA_FLAT = ~_BORDER_FLAT
+_KERNEL = np.ones((3, 3), np.uint8)
+# The hole side of a dilated Canny loop lies this far (px, at the contour's scale) inside the
+# edge: fitted sides are moved out by it.  Measured on rendered squares (see tests).
+HOLE_OFFSET = 1.5
+HOLE_OFFSET_UNDILATED = 0.0
 _SHIFTS = np.arange(N_BITS - 1, -1, -1, dtype=np.uint64)
 
 
@@ -69,49 +74,55 @@ def square_to_quads(quads: np.ndarray) -> np.ndarray:
     return H
 
 
-def _fit_quad(contour: np.ndarray, approx: np.ndarray) -> np.ndarray | None:
+def _fit_quad(
+    contour: np.ndarray, approx: np.ndarray, offset: float = HOLE_OFFSET
+) -> np.ndarray | None:
     """Corners as intersections of lines fitted to the contour's four sides.
 
     Douglas-Peucker vertices on a closed contour depend on where the contour starts and can sit
     a good fraction of a cell off the true corner; fitting each side (its middle 70 %, away from
-    the corners that blur rounds) and intersecting neighbours gives sub-pixel corners.
+    the corners that blur rounds) with ``cv2.fitLine`` and intersecting neighbours gives
+    sub-pixel corners.  Each side is then pushed ``offset`` px outward: the hole side of an edge
+    loop lies inside the edge itself.
     """
+    keys = contour[:, 0].astype(np.int64) * 65536 + contour[:, 1]
+    vk = approx[:, 0].astype(np.int64) * 65536 + approx[:, 1]
     idx = []
-    for v in approx:
-        hit = np.flatnonzero((contour[:, 0] == v[0]) & (contour[:, 1] == v[1]))
+    for v in vk:
+        hit = np.flatnonzero(keys == v)
         if hit.size == 0:
             return None
         idx.append(int(hit[0]))
-    order = np.argsort(idx)
-    idx = [idx[i] for i in order]
-    pts = contour.astype(np.float64)
-    lines = []
+    idx.sort()
+    n = len(contour)
+    pts = contour.astype(np.float32)
+    centre = approx.mean(axis=0)
+    lines = np.empty((4, 3))
     for k in range(4):
         a, b = idx[k], idx[(k + 1) % 4]
-        seg = pts[a:b] if b > a else np.concatenate([pts[a:], pts[:b]])
-        m = len(seg)
+        m = (b - a) % n
         if m < 3:
             return None
-        t = int(m * 0.15)
-        seg = seg[t : m - t] if m - 2 * t >= 3 else seg
-        c = seg.mean(axis=0)
-        d = seg - c
-        cov = d.T @ d
-        # normal = eigenvector of the smallest eigenvalue of the 2x2 scatter matrix
-        _, v = np.linalg.eigh(cov)
-        nrm = v[:, 0]
-        lines.append((nrm, float(nrm @ c)))
+        t = int(m * 0.15) if m >= 10 else 0
+        sl = (np.arange(a + t, a + m - t) % n) if b <= a else slice(a + t, b - t)
+        vx, vy, x0, y0 = cv2.fitLine(pts[sl], cv2.DIST_L2, 0, 0.01, 0.01).reshape(4)
+        nx, ny = -vy, vx
+        c = nx * x0 + ny * y0
+        if nx * centre[0] + ny * centre[1] > c:  # make the normal point outward
+            nx, ny, c = -nx, -ny, -c
+        lines[k] = nx, ny, c + offset
     quad = np.empty((4, 2))
     for k in range(4):
-        (n1, c1), (n2, c2) = lines[k - 1], lines[k]
-        A = np.array([n1, n2])
-        det = A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0]
+        a1, b1, c1 = lines[k - 1]
+        a2, b2, c2 = lines[k]
+        det = a1 * b2 - a2 * b1
         if abs(det) < 1e-6:
             return None
-        quad[k] = np.linalg.solve(A, [c1, c2])
-    # a corner far from its Douglas-Peucker vertex means a side was not straight: not a quad
+        quad[k] = (c1 * b2 - c2 * b1) / det, (a1 * c2 - a2 * c1) / det
+    # A corner far from every Douglas-Peucker vertex means a side was not straight: not a quad.
     side = np.sqrt(abs(cv2.contourArea(approx.astype(np.float32))))
-    if np.abs(quad - approx[order].astype(np.float64)).max() > 0.25 * side + 2:
+    d = np.linalg.norm(quad[:, None, :] - approx[None, :, :].astype(np.float64), axis=2).min(axis=1)
+    if d.max() > 0.25 * side + 2:
         return None
     return quad
 
@@ -122,14 +133,31 @@ def _project(H: np.ndarray, uv: np.ndarray) -> np.ndarray:
     return np.moveaxis(p[:, :2] / p[:, 2:3], 1, 2)
 
 
+def _two_means(vals: np.ndarray, iters: int = 4) -> np.ndarray:
+    """Per row, the midpoint of a 2-cluster 1-D k-means (Otsu-like) of the tag's own samples."""
+    lo = vals.min(axis=1)
+    hi = vals.max(axis=1)
+    t = (lo + hi) / 2
+    for _ in range(iters):
+        below = vals <= t[:, None]
+        nb = below.sum(axis=1)
+        na = vals.shape[1] - nb
+        mb = np.where(nb > 0, (vals * below).sum(axis=1) / np.maximum(nb, 1), lo)
+        ma = np.where(na > 0, (vals * ~below).sum(axis=1) / np.maximum(na, 1), hi)
+        t = (mb + ma) / 2
+    return t
+
+
 class RCTagDetector:
     def __init__(self, params: RCTagParams) -> None:
         self.p = params
 
     # -- stage 1-3: candidate quads -------------------------------------------------------
-    def candidates(self, blurred: np.ndarray) -> np.ndarray:
+    def candidates(self, blurred: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Candidate quads (N, 4, 2) clockwise in full-resolution pixels, and their scales."""
         p = self.p
-        quads = []
+        raw = []
+        full_h, full_w = blurred.shape
         min_peri = 4.0 * np.sqrt(max(p.min_area, 1.0))  # area <= (perimeter / 4)² for a quad
         for s in p.scales:
             if s == 1.0:
@@ -139,31 +167,66 @@ class RCTagDetector:
                 if min(img.shape) < 16:
                     continue
             edges = cv2.Canny(img, p.canny_low, p.canny_high, L2gradient=True)
-            contours, _ = cv2.findContours(edges, cv2.RETR_LIST, cv2.CHAIN_APPROX_NONE)
-            # A closed contour of N 8-connected points is at most N * sqrt(2) long: cheap size
-            # rejection before any per-contour OpenCV call (most contours are tiny).
+            # Canny loops often break at corners (non-maximum suppression); a 3x3 dilation
+            # closes such 1-2 px gaps so the tag outline becomes a closed loop with a hole.
+            if s < p.dilate_below:
+                edges = cv2.dilate(edges, _KERNEL)
+            contours, hier = cv2.findContours(edges, cv2.RETR_CCOMP, cv2.CHAIN_APPROX_NONE)
+            if not contours:
+                continue
+            # Only the *hole* side of closed edge loops: a tag's outline is a closed Canny loop,
+            # while most texture edges are open curves, which have no hole.  This also drops
+            # the duplicate outer side of each loop.  Then a cheap size test: a closed contour
+            # of N 8-connected points is at most N * sqrt(2) long, and area <= (perimeter/4)².
             lim = min_peri * s / np.sqrt(2.0)
-            for c in contours:
-                if len(c) < lim:
-                    continue
+            lens = np.array(list(map(len, contours)))
+            sel = np.flatnonzero((hier[0, :, 3] >= 0) & (lens >= lim))
+            for i in sel:
+                c = contours[i]
                 peri = cv2.arcLength(c, True)
                 approx = cv2.approxPolyDP(c, p.approx_eps * peri, True)
+                # A tolerance relative to the perimeter collapses a quad seen steeply edge-on
+                # (long and thin) to 2-3 vertices: retry finer before giving up.
+                eps = p.approx_eps
+                while len(approx) < 4 and eps > p.approx_eps / 5:
+                    eps /= 2
+                    approx = cv2.approxPolyDP(c, eps * peri, True)
                 if len(approx) != 4 or not cv2.isContourConvex(approx):
                     continue
                 if abs(cv2.contourArea(approx)) < p.min_area * s * s:
                     continue
-                q = _fit_quad(c.reshape(-1, 2), approx.reshape(4, 2))
-                if q is None:
-                    continue
-                q = (q + 0.5) / s - 0.5
-                # Clockwise in image coordinates (y down): the view of the tag's front face.
-                e1, e2 = q[1] - q[0], q[2] - q[1]
-                if e1[0] * e2[1] - e1[1] * e2[0] < 0:
-                    q = q[::-1]
-                quads.append(q)
+                raw.append((c, approx.reshape(4, 2), s))
+        if not raw:
+            return np.empty((0, 4, 2)), np.empty(0)
+        # Cheap gate on the rough Douglas-Peucker corners, vectorised over all candidates: just
+        # inside each corner (in the black border) must be darker than just outside it (in the
+        # white quiet zone).  Only the survivors get the more costly side fitting.
+        dp = np.array([(r[1] + 0.5) / r[2] - 0.5 for r in raw], dtype=np.float64)
+        cen = dp.mean(axis=1, keepdims=True)
+        inside = self._sample(blurred, dp + 0.2 * (cen - dp))
+        outside = self._sample(blurred, dp - 0.1 * (cen - dp))
+        gate = (outside - inside).mean(axis=1) >= 0.5 * p.min_contrast
+        quads, scales = [], []
+        for (c, ap, s), ok in zip(raw, gate):
+            if not ok:
+                continue
+            off = HOLE_OFFSET if s < p.dilate_below else HOLE_OFFSET_UNDILATED
+            q = _fit_quad(c.reshape(-1, 2), ap, off)
+            if q is None:
+                continue
+            q = (q + 0.5) / s - 0.5
+            # The whole tag must be in view (also keeps cornerSubPix inside the image).
+            if q.min() < 1 or (q[:, 0] > full_w - 2).any() or (q[:, 1] > full_h - 2).any():
+                continue
+            # Clockwise in image coordinates (y down): the view of the tag's front face.
+            e1, e2 = q[1] - q[0], q[2] - q[1]
+            if e1[0] * e2[1] - e1[1] * e2[0] < 0:
+                q = q[::-1]
+            quads.append(q)
+            scales.append(s)
         if not quads:
-            return np.empty((0, 4, 2))
-        return np.array(quads)
+            return np.empty((0, 4, 2)), np.empty(0)
+        return np.array(quads), np.array(scales)
 
     # -- stage 5-6: sampling and thresholds ---------------------------------------------
     def _sample(self, img: np.ndarray, pts: np.ndarray) -> np.ndarray:
@@ -202,24 +265,29 @@ class RCTagDetector:
 
         p = self.p
         blurred = cv2.GaussianBlur(gray, (0, 0), p.sigma) if p.sigma > 0 else gray
-        quads = self.candidates(blurred)
+        quads, scales = self.candidates(blurred)
         if len(quads) == 0:
             return []
         H = square_to_quads(quads)
         vals = self._sample(blurred, _project(H, _UV))
         keep = self._precheck(vals)
-        quads = quads[keep]
+        quads, scales, H = quads[keep], scales[keep], H[keep]
         if len(quads) == 0:
             return []
-        if p.subpix:
-            quads = self._refine(gray, quads)
+        # Sub-pixel refinement only where it helps: quads from the down-sampled scales.  At
+        # scale 1 the fitted sides are already ~0.2-0.4 px accurate and cornerSubPix, whose
+        # window must stay under a cell on small tags, measured worse (tests/codec).
+        coarse = scales < 1.0
+        if p.subpix and coarse.any():
+            quads[coarse] = self._refine(gray, quads[coarse])
             H = square_to_quads(quads)
-        else:
-            H = H[keep]
         pts = _project(H, _UV)
         vals = self._sample(blurred, pts)
-        integ = cv2.integral(blurred, sdepth=cv2.CV_64F)
-        thr = self._local_mean(integ, pts, gray.shape) - p.t_c
+        if p.threshold == "image":
+            integ = cv2.integral(blurred, sdepth=cv2.CV_64F)
+            thr = self._local_mean(integ, pts, gray.shape) - p.t_c
+        else:
+            thr = _two_means(vals)[:, None] - p.t_c
         bits = vals > thr
         dets = []
         for i in range(len(quads)):

@@ -1,0 +1,197 @@
+"""``rctag bench``: rctag vs cv2.aruco AprilTag 36h11 on the same synthetic 640x480 frames.
+
+Each frame of the fixed set (seeded) is made twice from the same background, pose and
+degradations: once with an RCTag, once with an AprilTag 36h11 of the same black-square size.
+Tag *width* is the side of the black square in pixels seen face-on at that distance (yaw does
+not shorten the vertical sides, so it is also the tag's apparent height).  Both detectors run on
+one core (``cv2.setNumThreads(1)``), on the same frames, in the same run.
+
+A detection counts for recall when its ID is right and its centre is within half a tag width of
+the truth; anything else (wrong ID, or any detection on a tag-free frame) is a false positive.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+
+from codec.code_table import valid_ids
+from codec.detection import Detector
+from codec.synth import Effects, background_frame, scene, width_to_distance
+
+WIDTHS = (16, 20, 24, 32, 48, 64, 96, 128, 200)
+ANGLES = (0, 15, 30, 45, 60, 75)
+
+
+@dataclass
+class Frame:
+    image: np.ndarray
+    tag_id: int | None
+    corners: np.ndarray | None
+    width: int | None
+    angle: int | None
+
+
+@dataclass
+class FamilyResult:
+    times_ms: list[float] = field(default_factory=list)
+    wall_ms: list[float] = field(default_factory=list)
+    hits: dict[tuple[int, int], list[bool]] = field(default_factory=dict)
+    false_positives: int = 0
+    fp_frames: int = 0
+
+
+def make_frames(family: str, reps: int = 2, n_empty: int = 40, seed: int = 7) -> list[Frame]:
+    """The fixed frame set for one family (same seeds give the same scenes for both)."""
+    ids = valid_ids()
+    frames = []
+    for wi, width in enumerate(WIDTHS):
+        for ai, angle in enumerate(ANGLES):
+            for r in range(reps):
+                rng = np.random.default_rng([seed, wi, ai, r])
+                tag_id = (
+                    int(ids[rng.integers(len(ids))])
+                    if family == "rctag"
+                    else int(rng.integers(587))
+                )
+                eff = Effects.random(rng, harsh=0.7)
+                sign = 1 if r % 2 == 0 else -1
+                img, corners = scene(
+                    rng, family, tag_id, width_to_distance(width), sign * angle, eff
+                )
+                frames.append(Frame(img, tag_id, corners, width, angle))
+    for e in range(n_empty):
+        rng = np.random.default_rng([seed, 999, e])
+        eff = Effects.random(rng, harsh=0.7)
+        img, _ = scene(rng, None, 0, 1.0, 0.0, eff, background=background_frame(rng))
+        frames.append(Frame(img, None, None, None, None))
+    return frames
+
+
+def evaluate(detector: Detector, frames: list[Frame], repeat: int = 1) -> FamilyResult:
+    res = FamilyResult()
+    for fr in frames:
+        best, best_wall = np.inf, np.inf
+        for _ in range(repeat):
+            # CPU time of this thread: on a shared machine wall time mostly measures the load.
+            t0, w0 = time.thread_time(), time.perf_counter()
+            dets = detector.detect(fr.image)
+            best = min(best, time.thread_time() - t0)
+            best_wall = min(best_wall, time.perf_counter() - w0)
+        res.times_ms.append(best * 1e3)
+        res.wall_ms.append(best_wall * 1e3)
+        if fr.tag_id is None:
+            res.false_positives += len(dets)
+            res.fp_frames += bool(dets)
+            continue
+        center = fr.corners.mean(axis=0)
+        ok = False
+        for d in dets:
+            close = np.linalg.norm(d.center - center) < 0.5 * fr.width
+            if d.tag_id == fr.tag_id and close:
+                ok = True
+            else:
+                res.false_positives += 1
+        res.hits.setdefault((fr.width, fr.angle), []).append(ok)
+    return res
+
+
+def _rate(hits: dict, pred) -> float:
+    vals = [v for k, lst in hits.items() if pred(*k) for v in lst]
+    return float(np.mean(vals)) if vals else float("nan")
+
+
+def run(
+    reps: int = 2,
+    n_empty: int = 40,
+    seed: int = 7,
+    progress: bool = True,
+    params: dict | None = None,
+) -> dict:
+    cv2.setNumThreads(1)
+    out: dict = {"frame_size": [640, 480], "widths_px": list(WIDTHS), "angles_deg": list(ANGLES)}
+    results = {}
+    for family in ("rctag", "apriltag36h11"):
+        if progress:
+            print(f"bench: making frames for {family} ...", file=sys.stderr)
+        frames = make_frames(family, reps, n_empty, seed)
+        det = Detector(family, **(params or {}) if family == "rctag" else {})
+        det.detect(frames[0].image)  # warm-up (lazy tables, OpenCV init)
+        if progress:
+            print(f"bench: detecting {len(frames)} frames with {family} ...", file=sys.stderr)
+        results[family] = r = evaluate(det, frames)
+        out[family] = {
+            "median_ms": float(np.median(r.times_ms)),
+            "median_wall_ms": float(np.median(r.wall_ms)),
+            "p90_ms": float(np.percentile(r.times_ms, 90)),
+            "recall_by_width": {w: _rate(r.hits, lambda ww, aa, w=w: ww == w) for w in WIDTHS},
+            "recall_by_angle": {a: _rate(r.hits, lambda ww, aa, a=a: aa == a) for a in ANGLES},
+            "recall_goal_region": _rate(r.hits, lambda ww, aa: ww >= 24 and aa <= 60),
+            "recall_grid": {
+                f"{w}x{a}": _rate(r.hits, lambda ww, aa, w=w, a=a: ww == w and aa == a)
+                for w in WIDTHS
+                for a in ANGLES
+            },
+            "false_positives": r.false_positives,
+            "false_positive_frames": r.fp_frames,
+            "empty_frames": n_empty,
+            "frames": len(frames),
+        }
+    a, b = out["rctag"], out["apriltag36h11"]
+    out["speed_ratio_rctag_over_aruco"] = a["median_ms"] / b["median_ms"]
+    cells = [(w, g) for w in WIDTHS for g in ANGLES if w >= 24 and g <= 60]
+    out["goal_cells_rctag_below_aruco"] = [
+        f"{w}x{g}" for w, g in cells if a["recall_grid"][f"{w}x{g}"] < b["recall_grid"][f"{w}x{g}"]
+    ]
+    return out
+
+
+def format_report(out: dict) -> str:
+    a, b = out["rctag"], out["apriltag36h11"]
+
+    def row(name: str, x: str, y: str, note: str = "") -> str:
+        return f"{name:26}{x:>10}{y:>12}  {note}".rstrip()
+
+    ratio = out["speed_ratio_rctag_over_aruco"]
+    lines = [
+        "rctag bench: 640x480 synthetic frames, one core (cv2.setNumThreads(1))",
+        row("", "rctag", "aruco36h11"),
+        row(
+            "median CPU ms/frame",
+            f"{a['median_ms']:.2f}",
+            f"{b['median_ms']:.2f}",
+            f"ratio {ratio:.2f}",
+        ),
+        row("median wall ms/frame", f"{a['median_wall_ms']:.2f}", f"{b['median_wall_ms']:.2f}"),
+        row("p90 CPU ms/frame", f"{a['p90_ms']:.2f}", f"{b['p90_ms']:.2f}"),
+        row(
+            "false positives",
+            str(a["false_positives"]),
+            str(b["false_positives"]),
+            f"({a['empty_frames']} tag-free frames + wrong IDs)",
+        ),
+        row(
+            "recall >=24px, <=60deg",
+            f"{a['recall_goal_region']:.3f}",
+            f"{b['recall_goal_region']:.3f}",
+        ),
+        "recall by width (px):",
+    ]
+    for w in out["widths_px"]:
+        lines.append(
+            row(f"  {w}", f"{a['recall_by_width'][w]:.3f}", f"{b['recall_by_width'][w]:.3f}")
+        )
+    lines.append("recall by angle (deg):")
+    for g in out["angles_deg"]:
+        lines.append(
+            row(f"  {g}", f"{a['recall_by_angle'][g]:.3f}", f"{b['recall_by_angle'][g]:.3f}")
+        )
+    below = out["goal_cells_rctag_below_aruco"]
+    lines.append(
+        "goal cells (width x angle) where rctag recall < aruco: " + (", ".join(below) or "none")
+    )
+    return "\n".join(lines)
