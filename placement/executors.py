@@ -38,7 +38,9 @@ def default_workers() -> int:
 
 
 @contextlib.contextmanager
-def make_executor(workers: int | None = None, dask: str | None = None) -> Iterator[cf.Executor]:
+def make_executor(
+    workers: int | None = None, dask: str | None = None, dask_timeout: float = 10.0
+) -> Iterator[cf.Executor]:
     """Context manager yielding the executor; shuts it (and a Dask client) down on exit."""
     if dask:
         try:
@@ -48,7 +50,7 @@ def make_executor(workers: int | None = None, dask: str | None = None) -> Iterat
                 "<arg>", "the 'distributed' package is not installed", "--dask"
             ) from None
         try:
-            client = Client(dask, timeout="10s")
+            client = Client(dask, timeout=f"{dask_timeout}s")
         except (OSError, TimeoutError) as err:
             raise InputError(dask, f"cannot reach the Dask scheduler ({err})", "--dask") from None
         try:

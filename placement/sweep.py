@@ -96,17 +96,7 @@ def _map_problem(map_id: int, sample_fraction: float):
 
     site = generate_site(map_id)
     problem = PlacementProblem.from_site(site, sample_fraction=sample_fraction)
-    return problem, int(_call_suggested_k(suggested_k, site, problem))
-
-
-def _call_suggested_k(fn, site, problem) -> int:
-    import inspect
-
-    params = list(inspect.signature(fn).parameters)
-    first = params[0] if params else ""
-    if "problem" in first:
-        return fn(problem)
-    return fn(site)
+    return problem, int(suggested_k(site))
 
 
 def run_task(task: Task, config: SweepConfig) -> dict:

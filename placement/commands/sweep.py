@@ -55,6 +55,9 @@ def register(subparsers) -> None:
     p.add_argument("-o", "--output", type=Path, default=Path("sweep"), help="output folder")
     p.add_argument("--workers", type=int, default=None, help="local processes (0 = in-process)")
     p.add_argument("--dask", metavar="ADDRESS", default=None, help="run on this Dask scheduler")
+    p.add_argument(
+        "--dask-timeout", type=float, default=10.0, help="seconds to reach the scheduler"
+    )
     p.add_argument("--quiet", "-q", action="store_true", help="no progress on stderr")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.set_defaults(func=run)
@@ -88,7 +91,7 @@ def run(args) -> int:
         k_override=args.k,
     )
     bar = c.Progress("sweep", enabled=not args.quiet)
-    with make_executor(args.workers, args.dask) as ex:
+    with make_executor(args.workers, args.dask, args.dask_timeout) as ex:
         result = run_sweep(config, args.output, ex, progress=bar)
     bar.close()
     summary = summarize(result.results, algs)
