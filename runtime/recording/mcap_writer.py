@@ -177,7 +177,7 @@ class McapRecorder:
         for name, data in files.items():
             self._w.add_attachment(now, now, name, media_type(name), bytes(data))
         self._write_scene()
-        self.flush()
+        self.flush(force=True)  # header, metadata and attachments reach the disk first
 
     # --- low-level writing --------------------------------------------------------------------
     def ns(self, t: float) -> int:
@@ -207,9 +207,11 @@ class McapRecorder:
         self.counts[topic] = self.counts.get(topic, 0) + 1
         self._dirty = True
 
-    def flush(self) -> None:
-        """Close the open chunk and flush the file (see the module doc: crash safety)."""
-        if self.closed:
+    def flush(self, force: bool = False) -> None:
+        """Close the open chunk and flush the file (see the module doc: crash safety).
+
+        A no-op when nothing was written since the last flush, unless ``force``."""
+        if self.closed or not (self._dirty or force):
             return
         self._w.flush()
         if self.fsync:
