@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import math
 import select
 import time
 from collections.abc import Callable
@@ -49,6 +50,7 @@ class PumpedPort:
 @dataclass
 class PumpStats:
     ticks: int = 0
+    steps: int = 0
     wall_s: float = 0.0
     settle_iterations: int = 0
     drain_waits: int = 0
@@ -58,24 +60,32 @@ class PumpStats:
     by_stage: dict = field(default_factory=dict)
 
 
-def _sim_counter(sim, attr: str, name: str) -> int:
-    v = getattr(sim, attr)
-    if callable(v):
-        return int(v(name))
-    if isinstance(v, dict):
-        return int(v[name])
-    return int(getattr(v, name))
+class _SimSide:
+    """Fast access to one simulator port's counters (``sim.<name>_port`` when it exists, else
+    the ``bytes_emitted`` / ``bytes_consumed`` / ``connected`` dicts of the contract)."""
 
+    def __init__(self, sim, name: str) -> None:
+        self.sim, self.name = sim, name
+        self.port = getattr(sim, f"{name}_port", None)
 
-def _sim_connected(sim, name: str) -> bool:
-    c = getattr(sim, "connected", None)
-    if c is None:
-        return True
-    if callable(c):
-        return bool(c(name))
-    if isinstance(c, dict):
-        return bool(c.get(name, True))
-    return bool(getattr(c, name, True))
+    @property
+    def emitted(self) -> int:
+        if self.port is not None:
+            return self.port.bytes_emitted
+        return int(self.sim.bytes_emitted[self.name])
+
+    @property
+    def consumed(self) -> int:
+        if self.port is not None:
+            return self.port.bytes_consumed
+        return int(self.sim.bytes_consumed[self.name])
+
+    @property
+    def connected(self) -> bool:
+        if self.port is not None:
+            return bool(self.port.connected)
+        c = getattr(self.sim, "connected", None)
+        return True if c is None else bool(c.get(self.name, True))
 
 
 class LockstepPump:
@@ -89,6 +99,7 @@ class LockstepPump:
         tick: float = 0.005,
         realtime: bool = False,
         stall_timeout_s: float = 20.0,
+        max_batch: int = 10,
     ) -> None:
         self.sim = sim
         self.clock = clock
@@ -98,39 +109,38 @@ class LockstepPump:
         self.tick = float(tick)
         self.realtime = realtime
         self.stall_timeout_s = stall_timeout_s
+        self.max_batch = max(1, int(max_batch))
         self.stats = PumpStats()
         self.extra_busy: list[Callable[[], bool]] = []  # more "not quiescent yet" predicates
         self._wall0 = time.monotonic()
         self._sim0 = clock.now()
         self._connected = {p.name: True for p in ports}
+        self._side = {p.name: _SimSide(sim, p.name) for p in ports}
 
     # -- counters -------------------------------------------------------------------------------
     def _rebase(self, p: PumpedPort) -> None:
         """After a (re)connect on either side, bytes sent into a dead pty were never readable."""
-        sim_up = _sim_connected(self.sim, p.name)
+        side = self._side[p.name]
+        sim_up = side.connected
         if p.generation != p.serial.generation or sim_up != self._connected[p.name]:
-            p.base_emitted = _sim_counter(self.sim, "bytes_emitted", p.name) - p.serial.bytes_read
-            p.base_consumed = (
-                _sim_counter(self.sim, "bytes_consumed", p.name) - p.serial.bytes_written
-            )
+            p.base_emitted = side.emitted - p.serial.bytes_read
+            p.base_consumed = side.consumed - p.serial.bytes_written
             p.generation = p.serial.generation
             self._connected[p.name] = sim_up
+        return sim_up
 
     def _live(self, p: PumpedPort) -> bool:
-        self._rebase(p)
-        return p.serial.connected and _sim_connected(self.sim, p.name)
+        return self._rebase(p) and p.serial.ser is not None
 
     def _unread(self, p: PumpedPort) -> int:
         if not self._live(p):
             return 0
-        emitted = _sim_counter(self.sim, "bytes_emitted", p.name) - p.base_emitted
-        return emitted - p.serial.bytes_read
+        return self._side[p.name].emitted - p.base_emitted - p.serial.bytes_read
 
     def _unconsumed(self, p: PumpedPort) -> int:
         if not self._live(p):
             return 0
-        consumed = _sim_counter(self.sim, "bytes_consumed", p.name) - p.base_consumed
-        return p.serial.bytes_written - consumed
+        return p.serial.bytes_written - (self._side[p.name].consumed - p.base_consumed)
 
     # -- phases ---------------------------------------------------------------------------------
     def drain(self) -> bool:
@@ -218,18 +228,32 @@ class LockstepPump:
         await self._advance()
 
     async def _advance(self) -> None:
+        """Step the simulator up to the next sleeper's wake time (at most ``max_batch`` ticks).
+
+        Nothing in the runtime can act before a sleeper wakes (everything else is blocked on
+        data, and data is only read at the end of a step), so stepping several 5 ms ticks at
+        once changes no decision; the sim still integrates and emits in its own 5 ms ticks.
+        Sensor messages get the batch's end time as their timestamp.
+        """
         t_b = time.perf_counter()
+        now = self.clock.now()
+        nxt = self.clock.next_wake()
+        n = self.max_batch
+        if nxt is not None:
+            n = max(1, min(self.max_batch, math.ceil((nxt - now) / self.tick - 1e-6)))
+        dt = n * self.tick
         if self.realtime:
-            ahead = (self.clock.now() - self._sim0) - (time.monotonic() - self._wall0)
+            ahead = (now + dt - self._sim0) - (time.monotonic() - self._wall0)
             if ahead > 0:
                 await asyncio.sleep(ahead)
-        self.sim.step(self.tick)
+        self.sim.step(dt)
         t_c = time.perf_counter()
-        self.clock.set_time(self.clock.now() + self.tick)
+        self.clock.set_time(now + dt)
         self.drain()
         t_d = time.perf_counter()
         self.clock.wake_due()
-        self.stats.ticks += 1
+        self.stats.ticks += n
+        self.stats.steps += 1
         self.stats.step_s += t_c - t_b
         self.stats.drain_s += t_d - t_c
 

@@ -208,7 +208,8 @@ class CreateDriver:
     # -- supervision: query polling and bounded reconnect --------------------------------------
     async def _supervise(self) -> None:
         while True:
-            await self.clock.sleep(self.poll_period_s)
+            # Streaming needs no timer here but the link check; polling asks every period.
+            await self.clock.sleep(self.poll_period_s if self.polling else 0.1)
             if not self.port.connected:
                 await self._reconnect()
                 continue

@@ -85,11 +85,11 @@ class GyroDriver:
                 raise TimeoutError(
                     f"{self.port.path}: no gyro samples within {self.boot_timeout_s} s"
                 )
-            await self.clock.sleep(0.01)
+            await self.clock.sleep(0.05)
         self._calib = []
         t1 = self.clock.now()
         while self.clock.now() - t1 < self.calibration_s:
-            await self.clock.sleep(0.01)
+            await self.clock.sleep(0.05)
         raw = self._calib
         self._calib = None
         if not raw:

@@ -33,12 +33,13 @@ from runtime.drivers.create import CreateDriver
 from runtime.drivers.gyro import GyroDriver
 from runtime.drivers.serial_port import CountingSerial
 from runtime.lockstep import LockstepPump, PumpedPort
-from runtime.messages import LogLine
+from runtime.messages import GroundTruth, LogLine
 from runtime.navigation.executor import Executor, RunOutcome
 from runtime.navigation.procedure import Navigator
 from runtime.pipeline.jobs import JobPool
 from runtime.pipeline.observer import Observer
 from runtime.pipeline.odometry import OdometryFuser
+from runtime.pipeline.sinks import ThreadedSink
 from runtime.pipeline.watchdog import Watchdog
 from runtime.robot_config import RobotConfig
 
@@ -93,25 +94,23 @@ def _median_ms(xs) -> float | None:
 
 
 class _Sinks:
-    """The recorder and the Rerun logger (either may be missing)."""
+    """The recorder and the Rerun logger (either may be missing), each on its own thread."""
 
     def __init__(self) -> None:
         self.mcap = None
         self.rerun = None
-        self.tasks: list[asyncio.Task] = []
+        self.threads: list[ThreadedSink] = []
+        self.stats: dict = {}
 
-    async def close(self) -> None:
-        for t in self.tasks:
-            t.cancel()
-        for t in self.tasks:
-            with contextlib.suppress(asyncio.CancelledError, Exception):
-                await t
-        for s in (self.mcap, self.rerun):
-            if s is not None:
-                try:
-                    s.close()
-                except Exception as err:  # noqa: BLE001 -- a sink failing must not hide the run
-                    log.error("closing %s failed: %s", type(s).__name__, err)
+    def close(self) -> None:
+        for t in self.threads:
+            try:
+                self.stats[t.name] = t.close()
+            except Exception as err:  # noqa: BLE001 -- a sink failing must not hide the run
+                log.error("closing the %s sink failed: %s", t.name, err)
+
+    def dropped(self) -> dict:
+        return {t.name: t.dropped for t in self.threads if t.dropped}
 
 
 def _start_sinks(opts: RunOptions, bus: Bus, site, rig) -> _Sinks:
@@ -122,41 +121,79 @@ def _start_sinks(opts: RunOptions, bus: Bus, site, rig) -> _Sinks:
         "mode": "sim" if opts.sim else "hardware",
         "robot": opts.robot.name,
     }
+    private = Bus()  # the sinks' own subscriptions stay empty: the threads feed them
     if opts.mcap_path is not None:
         from runtime.recording import McapRecorder
 
         sinks.mcap = McapRecorder(
             opts.mcap_path,
-            bus,
+            private,
             site,
             opts.placement,
             rig,
             attachments=dict(opts.attachments),
             metadata=meta,
         )
-        sinks.tasks.append(asyncio.ensure_future(sinks.mcap.run()))
+        t = ThreadedSink(sinks.mcap, "mcap", flush_period_s=sinks.mcap.flush_period_s)
+        bus.taps.append(t.tap)
+        sinks.threads.append(t)
     if opts.rerun != "off":
-        try:
-            from runtime.recording import RerunLogger  # type: ignore[attr-defined]
-        except ImportError:
-            RerunLogger = None  # noqa: N806 -- the recording helper has not shipped it yet
-        if RerunLogger is not None:
-            sinks.rerun = RerunLogger(
-                bus,
-                site,
-                opts.placement,
-                rig,
-                sink=opts.rerun,
-                path=opts.rrd_path,
-                url=opts.rerun_url,
-                metadata=meta,
-            )
-            sinks.tasks.append(asyncio.ensure_future(sinks.rerun.run()))
+        from runtime.recording.rerun_logger import RerunLogger
+
+        if opts.rerun == "file":
+            sink = f"save:{opts.rrd_path}" if opts.rrd_path is not None else "off"
+        elif opts.rerun == "connect":
+            sink = f"connect:{opts.rerun_url}" if opts.rerun_url else "connect"
+        else:
+            sink = opts.rerun
+        if sink != "off":
+            sinks.rerun = RerunLogger(private, sink, site, opts.placement, rig)
+            t = ThreadedSink(sinks.rerun, "rerun")
+            bus.taps.append(t.tap)
+            sinks.threads.append(t)
     return sinks
 
 
+class _RendererCamera:
+    """Fallback for ``runtime.sim.camera_device.SimCamera``: the renderer at the true pose."""
+
+    _scenes: dict = {}
+
+    def __init__(self, sim, rig, index: int, seed: int = 0, unplug_at=None, replug_at=None):
+        from runtime.sim.camera_render import CameraRenderer, scene_from_placement
+
+        key = id(sim)
+        if key not in self._scenes:
+            self._scenes.clear()
+            self._scenes[key] = scene_from_placement(sim.placement)
+        self.sim, self.rig, self.index = sim, rig, index
+        self.unplug_at, self.replug_at = unplug_at, replug_at
+        self.renderer = CameraRenderer(self._scenes[key], rig[index].model, seed=seed * 7 + index)
+
+    def isOpened(self) -> bool:
+        return not self._unplugged()
+
+    def _unplugged(self) -> bool:
+        t = self.sim.now
+        if self.unplug_at is None or t < self.unplug_at:
+            return False
+        return self.replug_at is None or t < self.replug_at
+
+    def read(self):
+        if self._unplugged():
+            return False, None
+        x, y, _z, yaw = self.rig.camera_pose(self.sim.truth_pose(), self.index)
+        return True, self.renderer.render(x, y, yaw, mount_yaw=self.rig[self.index].yaw)
+
+    def release(self) -> None:
+        pass
+
+
 def _sim_cameras(opts: RunOptions, sim, rig, clock, on_log) -> list[SimCameraDevice]:
-    from runtime.sim.camera_device import SimCamera
+    try:
+        from runtime.sim.camera_device import SimCamera
+    except ImportError:
+        SimCamera = _RendererCamera  # noqa: N806
 
     devs = []
     for mount in rig:
@@ -296,7 +333,16 @@ async def run_session(opts: RunOptions) -> RunReport:
     background: list[asyncio.Task] = []
     interrupted: list[str] = []
 
+    async def publish_truth() -> None:
+        # Simulation only: the true pose at 10 Hz for the recording (never read by the robot).
+        while True:
+            x, y, th = sim.truth_pose()
+            bus.publish(GroundTruth(clock.now(), float(x), float(y), float(th)))
+            await clock.sleep(0.1)
+
     async def main() -> RunOutcome:
+        if sim is not None:
+            background.append(asyncio.ensure_future(publish_truth()))
         await create.start()
         background.append(asyncio.ensure_future(watchdog.run()))
         if gyro is not None:
@@ -418,7 +464,7 @@ async def run_session(opts: RunOptions) -> RunReport:
                 if drv is not None and drv.port.connected:
                     with contextlib.suppress(Exception):
                         loop.remove_reader(drv.port.fileno())
-        await sinks.close()
+        await asyncio.get_running_loop().run_in_executor(None, sinks.close)
         for cam in cameras:
             cam.close()
         jobs.shutdown()
@@ -449,6 +495,7 @@ async def run_session(opts: RunOptions) -> RunReport:
     }
     if sinks.mcap is not None:
         counters["mcap_messages"] = dict(getattr(sinks.mcap, "counts", {}))
+    counters["sinks"] = sinks.stats
     timings = {
         "detect_ms_median": _median_ms(observer.detect_s),
         "encode_ms_median": _median_ms(observer.encode_s),
@@ -459,6 +506,8 @@ async def run_session(opts: RunOptions) -> RunReport:
         timings.update(
             {
                 "pump_ticks": ps.ticks,
+                "pump_steps": ps.steps,
+                "pump_drain_waits": ps.drain_waits,
                 "pump_step_s": round(ps.step_s, 3),
                 "pump_drain_s": round(ps.drain_s, 3),
                 "pump_settle_s": round(ps.settle_s, 3),
@@ -475,7 +524,7 @@ async def run_session(opts: RunOptions) -> RunReport:
         realtime_factor=sim_s / wall if wall > 0 else float("nan"),
         mcap_path=str(opts.mcap_path) if sinks.mcap is not None else None,
         rrd_path=str(opts.rrd_path) if sinks.rerun is not None and opts.rrd_path else None,
-        drops=bus.drops(),
+        drops={**bus.drops(), **sinks.dropped()},
         counters=counters,
         timings=timings,
         estimates=list(executor.estimate_log),

@@ -1,0 +1,346 @@
+"""``robot-run``: the thesis's waypoint experiment (§5.4), on the simulated robot or on hardware.
+
+Without ``--robot`` the run uses the simulated thesis robot on the placement's site; with
+``--robot robot.yaml`` the same code drives the real Create, gyro and webcams named in the file.
+Every run writes ``<out>/<name>.mcap`` (ROS 2 messages) and, by default, ``<out>/<name>.rrd``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import json
+import math
+import os
+import signal
+import sys
+import time
+from pathlib import Path
+
+from codec.errors import InputError
+
+EPILOG = """examples:
+  robot-run --placement cd.yaml                      # simulated run on the bundled ECS site
+  robot-run --placement uniform.yaml --seed 3 --filter binary --out /tmp/runs
+  robot-run --placement cd.yaml --waypoints 3 --rerun off --summary-json s.json
+  robot-run --placement my.yaml --robot robot.yaml --measure   # real robot, hand measurements
+
+exit status: 0 the run finished (reaching every waypoint or failing as the thesis defines it),
+1 a runtime error, 2 bad input (nothing moved, nothing written), 130/143 interrupted.
+"""
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="robot-run",
+        description="Run the thesis's waypoint procedure with the particle filter, recording "
+        "MCAP and Rerun.",
+        epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("--placement", default="cd.yaml", help="placement YAML or bundled name")
+    p.add_argument("--robot", help="robot YAML: run on this hardware (see robot.example.yaml)")
+    p.add_argument("--sim", action="store_true", help="with --robot: simulate that robot")
+    p.add_argument("--filter", default="thesis", help="localization config name or YAML file")
+    p.add_argument("--seed", type=int, default=0, help="seed of the simulated world and filter")
+    p.add_argument("--out", default="recordings", help="output folder (default: recordings/)")
+    p.add_argument("--name", help="run name (default: <placement>-<filter>-s<seed>-<time>)")
+    p.add_argument("--realtime", action="store_true", help="pace the simulator to wall time")
+    p.add_argument(
+        "--rerun",
+        nargs="+",
+        metavar="SINK",
+        default=None,
+        help="spawn | connect [URL] | off (default: save <name>.rrd beside the .mcap)",
+    )
+    p.add_argument("--summary-json", help="write the run summary as JSON to this file")
+    p.add_argument("--measure", action="store_true", help="hardware: ask for hand measurements")
+    p.add_argument("--waypoints", type=int, help="use only the first N waypoints of the route")
+    p.add_argument("--sim-config", help="simulator YAML (physics, error model, fault injection)")
+    p.add_argument(
+        "--unplug-camera",
+        action="append",
+        default=[],
+        metavar="I:T[:T2]",
+        help="simulation: unplug camera I at sim time T (re-plug at T2)",
+    )
+    p.add_argument("--max-sim-s", type=float, default=3600.0, help="bound on simulated time")
+    p.add_argument("--no-frames", action="store_true", help="do not record camera images")
+    p.add_argument("--quiet", action="store_true", help="no status line")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
+    p.add_argument("--bench", action="store_true", help="run the pipeline benchmark instead")
+    return p
+
+
+def _parse_unplug(items: list[str], n_cameras: int) -> dict:
+    out = {}
+    for s in items:
+        parts = s.split(":")
+        try:
+            if len(parts) not in (2, 3):
+                raise ValueError
+            i = int(parts[0])
+            t = float(parts[1])
+            t2 = float(parts[2]) if len(parts) == 3 else None
+        except ValueError:
+            raise InputError("<arg>", f"expected I:T[:T2], got {s!r}", "--unplug-camera") from None
+        if not 0 <= i < n_cameras or t < 0 or (t2 is not None and t2 <= t):
+            raise InputError("<arg>", f"bad camera or times in {s!r}", "--unplug-camera")
+        out[i] = (t, t2)
+    return out
+
+
+def _rerun_choice(args, default_rrd: Path):
+    if args.rerun is None:
+        return "file", default_rrd, None
+    kind = args.rerun[0]
+    if kind == "off" and len(args.rerun) == 1:
+        return "off", None, None
+    if kind == "spawn" and len(args.rerun) == 1:
+        return "spawn", None, None
+    if kind == "connect" and len(args.rerun) <= 2:
+        return "connect", None, args.rerun[1] if len(args.rerun) == 2 else None
+    raise InputError("<arg>", f"expected spawn, connect [URL] or off, got {args.rerun}", "--rerun")
+
+
+def _filter_name(spec: str) -> str:
+    from runtime.localization import NAMED_CONFIGS
+
+    return spec if spec in NAMED_CONFIGS else Path(spec).stem
+
+
+def _yaml_bytes(obj) -> bytes:
+    import yaml
+
+    return yaml.safe_dump(obj, sort_keys=False).encode()
+
+
+def prepare(args):
+    """Load and check every input; raises InputError before anything moves or is written."""
+    from placement.placement_file import load_placement
+    from runtime.localization import load_filter_config
+    from runtime.pipeline.session import RunOptions
+    from runtime.robot_config import default_robot_config, load_robot_config
+
+    placement = load_placement(args.placement)
+    robot = load_robot_config(args.robot) if args.robot else default_robot_config()
+    sim = args.robot is None or args.sim
+    fcfg = load_filter_config(args.filter)
+    sim_cfg = None
+    if args.sim_config:
+        if not sim:
+            raise InputError("<arg>", "--sim-config needs the simulator (no --robot, or --sim)")
+        from runtime.sim.config import load_sim_config
+
+        sim_cfg = load_sim_config(args.sim_config)
+    if args.waypoints is not None and args.waypoints < 2:
+        raise InputError("<arg>", "must be at least 2", "--waypoints")
+    if args.measure and sim:
+        raise InputError("<arg>", "--measure is for hardware runs (the simulator knows the truth)")
+    if not (args.max_sim_s > 0 and math.isfinite(args.max_sim_s)):
+        raise InputError("<arg>", "must be a positive number", "--max-sim-s")
+    unplug = _parse_unplug(args.unplug_camera, len(robot.cameras))
+    if unplug and not sim:
+        raise InputError("<arg>", "--unplug-camera is a simulator fault", "--unplug-camera")
+    fname = _filter_name(args.filter)
+    stem = Path(str(placement.path)).stem if placement.path else "placement"
+    name = args.name or f"{stem}-{fname}-s{args.seed}-{time.strftime('%Y%m%dT%H%M%S')}"
+    if not name or "/" in name or name.startswith("."):
+        raise InputError("<arg>", f"bad run name {name!r}", "--name")
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise InputError(out, "not a directory", "--out")
+    mcap = out / f"{name}.mcap"
+    rerun, rrd, url = _rerun_choice(args, out / f"{name}.rrd")
+    attachments = {
+        "robot.yaml": _yaml_bytes(robot.model_dump(mode="json")),
+        "filter.yaml": _yaml_bytes(fcfg.model_dump(mode="json")),
+    }
+    from runtime.recording.context import build_attachments
+
+    attachments.update(build_attachments(placement.site, placement))
+    if sim_cfg is not None:
+        attachments["sim.yaml"] = _yaml_bytes(sim_cfg.model_dump(mode="json"))
+    opts = RunOptions(
+        placement=placement,
+        robot=robot,
+        filter_config=fcfg,
+        filter_name=fname,
+        seed=args.seed,
+        sim=sim,
+        sim_config=sim_cfg,
+        camera_unplug=unplug,
+        realtime=args.realtime,
+        mcap_path=mcap,
+        rrd_path=rrd,
+        rerun=rerun,
+        rerun_url=url,
+        attachments=attachments,
+        measure=args.measure,
+        max_sim_s=args.max_sim_s,
+        route_limit=args.waypoints,
+        record_frames=not args.no_frames,
+    )
+    return opts, name
+
+
+class StatusLine:
+    def __init__(self, stream=sys.stderr) -> None:
+        self.stream = stream
+        self.width = 0
+
+    def __call__(self, s: dict) -> None:
+        speed = s["sim_s"] / s["wall_s"] if s["wall_s"] > 0 else 0.0
+        text = (
+            f"waypoint {s['waypoint']}/{s['waypoints'] - 1}  legs {s['legs']}  bumps {s['bumps']}"
+            f"  observations {s['observations']}  {s['action']:<8}  sim {s['sim_s']:7.1f} s"
+            f"  ({speed:4.1f}x real time)"
+        )
+        pad = max(0, self.width - len(text))
+        self.width = len(text)
+        self.stream.write("\r" + text + " " * pad)
+        self.stream.flush()
+
+    def end(self) -> None:
+        if self.width:
+            self.stream.write("\n")
+            self.stream.flush()
+
+
+def summary_dict(rep, name: str) -> dict:
+    o = rep.outcome
+    return {
+        "run": name,
+        "ok": bool(o.ok),
+        "reason": o.reason,
+        "failed_at": o.failed_at,
+        "filter": rep.filter_name,
+        "seed": rep.seed,
+        "mode": "sim" if rep.sim else "hardware",
+        "waypoints": [
+            {
+                "waypoint": w.index,
+                "target": list(w.target),
+                "error_m": None if w.error_m is None else round(float(w.error_m), 4),
+                "bumps": w.bumps,
+                "legs": w.legs,
+                "observations": w.observations,
+                "estimate": None if w.estimate is None else [round(v, 4) for v in w.estimate],
+                "truth": None if w.truth is None else [round(v, 4) for v in w.truth],
+                "t": round(w.t, 3),
+            }
+            for w in o.waypoints
+        ],
+        "reached": len([w for w in o.waypoints if w.index != o.failed_at]),
+        "legs": o.legs,
+        "bumps": o.bumps,
+        "observations": o.observations,
+        "sim_time_s": round(rep.sim_s, 3),
+        "wall_time_s": round(rep.wall_s, 3),
+        "realtime_factor": round(rep.realtime_factor, 2),
+        "files": {"mcap": rep.mcap_path, "rrd": rep.rrd_path},
+        "dropped_messages": rep.drops,
+        "counters": rep.counters,
+        "timings": rep.timings,
+        "interrupted": rep.interrupted,
+    }
+
+
+def format_table(summary: dict) -> str:
+    """Per-waypoint error and bumps, like the thesis's Tables E.1-E.6."""
+    rows = ["waypoint  error (m)  bumps  legs", "--------  ---------  -----  ----"]
+    for w in summary["waypoints"]:
+        err = "-" if w["error_m"] is None else f"{w['error_m']:.2f}"
+        if not summary["ok"] and w["waypoint"] == summary["failed_at"]:
+            err = "Err" if "distance" in summary["reason"] else "-"
+        rows.append(f"{w['waypoint'] + 1:>8}  {err:>9}  {w['bumps']:>5}  {w['legs']:>4}")
+    verdict = "completed" if summary["ok"] else f"FAILED: {summary['reason']}"
+    rows.append("")
+    rows.append(
+        f"run {summary['run']}: {verdict}; {summary['legs']} legs, {summary['bumps']} bumps, "
+        f"{summary['observations']} observations, {summary['sim_time_s']:.1f} s "
+        f"({summary['realtime_factor']:.1f}x real time)"
+    )
+    if summary["dropped_messages"]:
+        rows.append(f"dropped bus messages: {summary['dropped_messages']}")
+    for kind, path in summary["files"].items():
+        if path:
+            rows.append(f"{kind}: {path}")
+    return "\n".join(rows)
+
+
+def _write_json_atomic(path: Path, data: dict) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(data, indent=2, default=_json_default) + "\n", encoding="utf-8")
+    tmp.replace(path)
+
+
+def _json_default(o):
+    try:
+        import numpy as np
+
+        if isinstance(o, np.generic):
+            return o.item()
+        if isinstance(o, np.ndarray):
+            return o.tolist()
+    except ImportError:  # pragma: no cover
+        pass
+    return str(o)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    if args.bench:
+        from runtime.bench import main as bench_main
+
+        return bench_main(["--json"] if args.json else [])
+    try:
+        opts, name = prepare(args)
+    except InputError as err:
+        print(str(err), file=sys.stderr)
+        return 2
+    status = None if args.quiet else StatusLine()
+    opts.status = status
+    Path(args.out).mkdir(parents=True, exist_ok=True)
+    from runtime.pipeline.session import run_session
+
+    try:
+        rep = asyncio.run(run_session(opts))
+    except KeyboardInterrupt:
+        if status:
+            status.end()
+        print("robot-run: interrupted", file=sys.stderr)
+        return 130
+    except InputError as err:
+        if status:
+            status.end()
+        print(str(err), file=sys.stderr)
+        return 2
+    except Exception as err:  # noqa: BLE001 -- report runtime failures in one line
+        if status:
+            status.end()
+        print(f"robot-run: {type(err).__name__}: {err}", file=sys.stderr)
+        if os.environ.get("ROBOT_RUN_DEBUG"):
+            raise
+        return 1
+    if status:
+        status.end()
+    summary = summary_dict(rep, name)
+    if args.summary_json:
+        _write_json_atomic(Path(args.summary_json), summary)
+        summary["files"]["summary"] = args.summary_json
+    if args.json:
+        print(json.dumps(summary, indent=2, default=_json_default))
+    else:
+        print(format_table(summary))
+    if rep.interrupted:
+        if "SIGTERM" in rep.interrupted:
+            return 128 + signal.SIGTERM
+        if "SIGINT" in rep.interrupted:
+            return 128 + signal.SIGINT
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
