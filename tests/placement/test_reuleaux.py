@@ -75,3 +75,23 @@ def test_thesis_marker_sector_clips_the_patch():
     assert c.numeric_area < 0.25 * disk_overlap_area(R, 2.0)
     assert c.numeric_max_deviation < 0.5 * vertex_distance(R, 2.0)
     assert derived_area(R, 2.0) > printed_area(R, 2.0)
+
+
+def test_the_library_visibility_grids_of_the_generated_trio_give_the_same_patch():
+    # Open space (no walls in range): the AND of the three discretized visibility grids
+    # (placement.visibility, line of sight and all) is the numerical Reuleaux patch.
+    from placement.occupancy import OccupancyMap
+    from placement.visibility import visibility_grid
+
+    res = 0.05
+    occ = OccupancyMap.from_free_mask(np.ones((400, 400), bool), res, origin=(-10.0, -10.0))
+    model = MarkerModel()
+    wp = (0.0125, 0.0125)  # off the cell lattice, so no sample sits exactly on a sector edge
+    both = np.ones(occ.shape, bool)
+    for x, y, t in reuleaux_poses([wp], r_w=2.0):
+        both &= visibility_grid(occ, x, y, t, model)
+    c = check(model, 2.0, step=0.01)
+    area = both.sum() * res * res
+    assert area == pytest.approx(c.numeric_area, rel=0.05)
+    r, col = occ.world_to_cell(*wp)
+    assert both[r, col]  # the waypoint is inside its patch
