@@ -202,3 +202,24 @@ def test_parser_structure_leaves_room_for_more_commands():
     p = build_parser()
     sub = next(a for a in p._actions if a.dest == "command")
     assert set(command_modules()) == set(sub.choices)
+
+
+def test_bench_command_prints_the_library_figures(monkeypatch, capsys):
+    # The benchmark itself is placement.bench's (slow by nature); here only the command's wiring.
+    from placement import bench
+
+    fake = {"greedy": {"median_s": 0.2, "goal_s": 0.35}}
+    seen = {}
+
+    def run_bench(json=False, progress=None):
+        seen["json"] = json
+        progress("warming up")
+        return fake
+
+    monkeypatch.setattr(bench, "run_bench", run_bench)
+    monkeypatch.setattr(bench, "format_bench", lambda res: f"greedy {res['greedy']['median_s']}")
+    rc, out, err = run(capsys, "bench", "--json")
+    assert rc == 0 and json.loads(out) == fake and seen["json"] is True
+    assert "bench: warming up" in err
+    rc, out, _ = run(capsys, "bench", "-q")
+    assert rc == 0 and out.strip() == "greedy 0.2"
