@@ -223,3 +223,21 @@ def test_bench_command_prints_the_library_figures(monkeypatch, capsys):
     assert "bench: warming up" in err
     rc, out, _ = run(capsys, "bench", "-q")
     assert rc == 0 and out.strip() == "greedy 0.2"
+
+
+def test_generate_writes_a_site_that_loads_and_is_reproducible(tmp_path, capsys):
+    a, b = tmp_path / "a" / "m.yaml", tmp_path / "b" / "m.yaml"
+    a.parent.mkdir()
+    b.parent.mkdir()
+    assert run(capsys, "generate", "--seed", 5, "-o", a)[0] == 0
+    assert run(capsys, "generate", "--seed", 5, "-o", b, "--json")[0] == 0
+    for name in ("m.yaml", "m_map.yaml", "m_map.pgm"):
+        assert (a.parent / name).read_bytes() == (b.parent / name).read_bytes()
+    assert sorted(p.name for p in a.parent.iterdir()) == ["m.yaml", "m_map.pgm", "m_map.yaml"]
+    site = load_site(a)
+    assert site.map.resolution == pytest.approx(0.1) and len(site.waypoints) >= 2
+    assert "--seed" in one_line_error(capsys, "generate", "--seed", -1, "-o", tmp_path / "x.yaml")
+    assert "does not exist" in one_line_error(
+        capsys, "generate", "--seed", 1, "-o", tmp_path / "nowhere" / "x.yaml"
+    )
+    assert not (tmp_path / "x.yaml").exists()
