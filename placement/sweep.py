@@ -422,6 +422,7 @@ def plot(summary: dict) -> bytes:
             fontsize=9,
         )
     ax2.set_yscale("log")
+    ax2.legend(ncol=len(algs), fontsize=8)
     ax2.set_ylabel("seconds per run")
     ax2.set_xticks(x, [f"{m:03d}" for m in maps], fontsize=7, rotation=90)
     ax2.set_xlabel("map ID")
