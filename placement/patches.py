@@ -144,38 +144,41 @@ def add_eval(
 
     The base is given by ``cell_patch`` (patch id of every cell in a waypoint patch, else -1),
     ``patch_area`` and ``wp_patch``.  Adding a marker only splits patches: a waypoint patch P
-    becomes the pieces of ``P ∩ V`` and ``P \\ V``.  Pieces of ``P ∩ V`` are found by a flood
-    bounded by |V|.  For ``P \\ V`` the flood is confined to the marker's bounding box
-    ``bbox = (r0, r1, c0, c1)`` (V and the marker cell plus a margin): pieces that never step
-    out of the box are whole components; if at most one piece is open, its area is the rest of
-    P.  Only when two or more open pieces remain (V may really cut P in two) do we flood the
-    whole of ``P \\ V`` from the waypoint.  The result is exact in every case.
+    becomes the pieces of ``P ∩ V`` and of ``P \\ V``.
 
-    ``work`` is an ``(F, 4)`` int32 scratch array (stamps, piece ids, stack, flood stamps) and
-    ``stamp_state`` a 1-element int64 epoch counter.  Returns the summed area (cells).
+    1. Pieces of ``P ∩ V`` and the pieces of ``P \\ V`` that touch V ("rim" pieces) are
+       flooded inside the marker's bounding box ``bbox = (r0, r1, c0, c1)`` (V and the marker
+       cell plus a margin).  A piece that never steps out of the box is a whole component.
+    2. If a patch has at most one *open* rim piece, that piece's component is all the rest of
+       P (every component of ``P \\ V`` touches V, so it has a rim piece).
+    3. Otherwise the open pieces grow outward together, breadth-first from their exits, merging
+       when they meet (union-find), until at most one group is still growing: finished groups
+       have exact sizes and the last one is the rest.  The work is about the size of the
+       smaller sides, not of P.
+
+    Exact in every case.  ``work`` is an ``(F, 4)`` int32 scratch array, ``stamp_state`` a
+    1-element int64 epoch counter.  Returns the summed area (cells); ``out_area`` gets the
+    per-waypoint areas.
     """
     epoch = np.int32(stamp_state[0] + 1)
     stamp_state[0] = epoch
     in_v = work[:, 0]
     visit = work[:, 1]
     piece_of = work[:, 2]
-    stack = work[:, 3]
+    queue = work[:, 3]
     n_patches = patch_area.shape[0]
     touched = np.zeros(n_patches, np.int64)  # |P ∩ V|
-    # mark V
+    n_touched = 0
     for t in range(vcells.shape[0]):
         c = vcells[t]
         in_v[c] = epoch
         p = cell_patch[c]
         if p >= 0:
+            if touched[p] == 0:
+                n_touched += 1
             touched[p] += 1
-    any_touched = False
-    for p in range(n_patches):
-        if touched[p] > 0:
-            any_touched = True
-            break
     total = 0
-    if not any_touched:
+    if n_touched == 0:
         for i in range(wp.shape[0]):
             a = patch_area[wp_patch[i]]
             out_area[i] = a
@@ -186,10 +189,15 @@ def add_eval(
     piece_size = np.zeros(cap, np.int64)
     piece_open = np.zeros(cap, np.bool_)
     piece_in = np.zeros(cap, np.bool_)
+    piece_patch = np.zeros(cap, np.int32)
+    ecap = 4 * ((r1 - r0 + 1) + (c1 - c0 + 1)) + 16
+    exit_cell = np.empty(ecap, np.int32)
+    exit_piece = np.empty(ecap, np.int32)
+    n_exit = 0
     n_pieces = 0
     n_open_out = np.zeros(n_patches, np.int64)
     closed_out = np.zeros(n_patches, np.int64)
-    # seeds: V ∩ P cells and their rim neighbours in P \ V
+    # 1. pieces inside the box, seeded from V ∩ P and its rim in P \ V
     for t in range(vcells.shape[0]):
         v = vcells[t]
         p = cell_patch[v]
@@ -210,13 +218,13 @@ def add_eval(
             visit[s] = epoch
             piece_of[s] = pid
             top = 0
-            stack[top] = s
+            queue[top] = s
             top += 1
             size = 0
             is_open = False
             while top > 0:
                 top -= 1
-                c = stack[top]
+                c = queue[top]
                 size += 1
                 for d in range(4):
                     n = nbr[c, d]
@@ -226,65 +234,124 @@ def add_eval(
                         continue
                     if frow[n] < r0 or frow[n] > r1 or fcol[n] < c0 or fcol[n] > c1:
                         is_open = True
+                        if n_exit < ecap:
+                            exit_cell[n_exit] = n
+                            exit_piece[n_exit] = pid
+                            n_exit += 1
                         continue
                     visit[n] = epoch
                     piece_of[n] = pid
-                    stack[top] = n
+                    queue[top] = n
                     top += 1
             piece_size[pid] = size
             piece_open[pid] = is_open
             piece_in[pid] = s_in
+            piece_patch[pid] = p
             if not s_in:
                 if is_open:
                     n_open_out[p] += 1
                 else:
                     closed_out[p] += size
+    # 3. patches with several open pieces: grow them together (union-find over piece ids)
+    parent = np.arange(cap).astype(np.int32)
+    pending = np.zeros(cap, np.int64)
+    finished = np.zeros(cap, np.bool_)
+    rest = np.zeros(n_patches, np.int64)  # area of the single still-growing group
+    for p in range(n_patches):
+        if touched[p] == 0 or n_open_out[p] <= 1:
+            rest[p] = patch_area[p] - touched[p] - closed_out[p]
+            continue
+        head = 0
+        tail = 0
+        for e in range(n_exit):
+            pid = exit_piece[e]
+            if piece_patch[pid] != p:
+                continue
+            n = exit_cell[e]
+            g = _find(parent, pid)
+            if visit[n] == epoch:
+                h = _find(parent, piece_of[n])
+                if h != g:
+                    _union(parent, piece_size, pending, g, h)
+                continue
+            visit[n] = epoch
+            piece_of[n] = g
+            piece_size[g] += 1
+            pending[g] += 1
+            queue[tail] = n
+            tail += 1
+        active = 0
+        for pid in range(n_pieces):
+            ok = piece_patch[pid] == p and piece_open[pid] and not piece_in[pid]
+            if ok and parent[pid] == pid and pending[pid] > 0:
+                active += 1
+        while head < tail and active > 1:
+            c = queue[head]
+            head += 1
+            g = _find(parent, piece_of[c])
+            pending[g] -= 1
+            for d in range(4):
+                n = nbr[c, d]
+                if n < 0 or cell_patch[n] != p or in_v[n] == epoch:
+                    continue
+                if visit[n] == epoch:
+                    h = _find(parent, piece_of[n])
+                    if h != g:
+                        g = _union(parent, piece_size, pending, g, h)
+                        active -= 1
+                    continue
+                visit[n] = epoch
+                piece_of[n] = g
+                piece_size[g] += 1
+                pending[g] += 1
+                queue[tail] = n
+                tail += 1
+            if pending[g] == 0:
+                finished[g] = True
+                active -= 1
+        done_sum = 0
+        for pid in range(n_pieces):
+            ok = piece_patch[pid] == p and not piece_in[pid] and piece_open[pid]
+            if ok and parent[pid] == pid and finished[pid]:
+                done_sum += piece_size[pid]
+        rest[p] = patch_area[p] - touched[p] - closed_out[p] - done_sum
     # per waypoint
     for i in range(wp.shape[0]):
         p = wp_patch[i]
         w = wp[i]
         if touched[p] == 0:
             a = patch_area[p]
-        elif visit[w] == epoch and (piece_in[piece_of[w]] or not piece_open[piece_of[w]]):
-            a = piece_size[piece_of[w]]
-        elif n_open_out[p] <= 1:
-            a = patch_area[p] - touched[p] - closed_out[p]
+        elif visit[w] == epoch:
+            g = piece_of[w]
+            if piece_in[g] or not piece_open[g]:
+                a = piece_size[g]
+            else:
+                g = _find(parent, g)
+                a = piece_size[g] if finished[g] else rest[p]
         else:
-            # exact fallback: flood P \ V from w (stamp with -epoch so it never collides)
-            a = _fallback(w, p, cell_patch, in_v, epoch, nbr, work)
+            a = rest[p]
         out_area[i] = a
         total += a
     return total
 
 
-@nb.njit(cache=True)
-def _fallback(w, p, cell_patch, in_v, epoch, nbr, work):
-    # column 1 (visit) holds +epoch for bbox pieces; we mark fallback floods with -epoch in
-    # column 2 (piece ids are >= 0) and keep the area of the flood that reached w.
-    fb = work[:, 2]
-    stack = work[:, 3]
-    visit = work[:, 1]
-    # reuse: a previous fallback in this epoch already covered w
-    if visit[w] == -epoch:
-        return np.int64(fb[w])
-    top = 0
-    stack[top] = w
-    top += 1
-    visit[w] = -epoch
-    head = 0
-    while head < top:
-        c = stack[head]
-        head += 1
-        for d in range(4):
-            n = nbr[c, d]
-            if n < 0 or visit[n] == -epoch or cell_patch[n] != p or in_v[n] == epoch:
-                continue
-            visit[n] = -epoch
-            stack[top] = n
-            top += 1
-    for t in range(top):
-        fb[stack[t]] = top
-    return np.int64(top)
+@nb.njit(cache=True, inline="always")
+def _find(parent, a):
+    while parent[a] != a:
+        parent[a] = parent[parent[a]]
+        a = parent[a]
+    return a
+
+
+@nb.njit(cache=True, inline="always")
+def _union(parent, size, pending, a, b):
+    """Merge roots a and b; returns the new root (sizes and pending counts add up)."""
+    if size[a] < size[b]:
+        a, b = b, a
+    parent[b] = a
+    size[a] += size[b]
+    pending[a] += pending[b]
+    return a
 
 
 def full_mask(words: int) -> np.ndarray:
@@ -298,8 +365,49 @@ def slot_mask(words: int, slot: int) -> np.ndarray:
     return m
 
 
+@nb.njit(cache=True)
+def add_eval_many(
+    cell_patch,
+    patch_area,
+    wp_patch,
+    wp,
+    nbr,
+    frow,
+    fcol,
+    vis_indptr,
+    vis_cells,
+    bboxes,
+    cands,
+    work,
+    stamp_state,
+    out_area,
+):
+    """:func:`add_eval` for every candidate in ``cands`` (one call, no Python per candidate).
+
+    Returns the summed areas (cells) per candidate."""
+    res = np.empty(cands.shape[0], np.int64)
+    for t in range(cands.shape[0]):
+        j = cands[t]
+        res[t] = add_eval(
+            cell_patch,
+            patch_area,
+            wp_patch,
+            wp,
+            nbr,
+            frow,
+            fcol,
+            vis_cells[vis_indptr[j] : vis_indptr[j + 1]],
+            bboxes[j],
+            work,
+            stamp_state,
+            out_area,
+        )
+    return res
+
+
 __all__ = [
     "add_eval",
+    "add_eval_many",
     "build_signatures",
     "flood_waypoints",
     "full_mask",

@@ -57,7 +57,14 @@ class OptimizeResult:
 class Run:
     """Evaluation bookkeeping shared by the optimizers (counts, progress, slot-base cache)."""
 
-    def __init__(self, problem: PlacementProblem, scorer: Scorer, budget: int, progress):
+    def __init__(
+        self,
+        problem: PlacementProblem,
+        scorer: Scorer,
+        budget: int,
+        progress,
+        eager_base: bool = True,
+    ):
         self.problem = problem
         self.ev = evaluator_for(scorer, problem)
         self.evaluations = 0
@@ -66,6 +73,7 @@ class Run:
         self._tick = max(1, self.budget // 200)
         self._bases: dict[int, Any] = {}
         self._asked: set[int] = set()
+        self.eager_base = eager_base
 
     def _count(self) -> None:
         self.evaluations += 1
@@ -83,13 +91,24 @@ class Run:
         self._count()
         return self.ev.add_to(base, int(j))
 
-    # One-marker swaps.  The base "current without slot r" pays off once a slot is tried
-    # twice without the placement changing (HC late on); until then a plain full evaluation
-    # is cheaper than building a base (SA accepts often and would rebuild it every time).
+    def add_many(self, base, js) -> np.ndarray:
+        """Scores of base ∪ {j} for every j (batched when the evaluator can)."""
+        js = [int(j) for j in js]
+        many = getattr(self.ev, "add_many", None)
+        if many is None:
+            return np.array([self.add(base, j) for j in js], dtype=np.float64)
+        out = many(base, js)
+        for _ in js:
+            self._count()
+        return out
+
+    # One-marker swaps.  The base "current without slot r" is cached until the placement
+    # changes.  With ``eager_base=False`` it is built only the second time a slot is tried
+    # (a plain full evaluation is cheaper the first time): right for SA, which accepts often.
     def swap(self, current: list[int], slot: int, j: int) -> float:
         b = self._bases.get(slot)
         if b is None:
-            if slot not in self._asked:
+            if not self.eager_base and slot not in self._asked:
                 self._asked.add(slot)
                 trial = list(current)
                 trial[slot] = int(j)

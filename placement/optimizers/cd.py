@@ -29,12 +29,11 @@ def run(problem, k, seed, scorer, progress, sweeps: int = 1):
             others = cur[:slot] + cur[slot + 1 :]
             base = r.base(others)
             taken = set(cur)
-            for j in range(n):
-                if j in taken:
-                    continue
-                u = r.add(base, j)
-                if u < u_c:
-                    u_c = u
-                    cur[slot] = j
+            js = [j for j in range(n) if j not in taken]
+            scores = r.add_many(base, js)
+            best = int(np.argmin(scores)) if js else 0
+            if js and scores[best] < u_c:  # strictly better only; first index on ties
+                u_c = float(scores[best])
+                cur[slot] = js[best]
     r.done()
     return cur, {"sweeps": sweeps}, r

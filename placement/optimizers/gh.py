@@ -16,7 +16,8 @@ of one *grows* once the other is there), so lazy greedy is a heuristic here;
 from __future__ import annotations
 
 import heapq
-import math
+
+import numpy as np
 
 from placement.optimizers import Run
 
@@ -35,14 +36,9 @@ def _plain(r: Run, n: int, k: int) -> list[int]:
     for _ in range(k):
         base = r.base(cur)
         taken = set(cur)
-        best_j, best_u = -1, math.inf
-        for j in range(n):
-            if j in taken:
-                continue
-            u = r.add(base, j)
-            if u < best_u:
-                best_j, best_u = j, u
-        cur.append(best_j)
+        js = [j for j in range(n) if j not in taken]
+        scores = r.add_many(base, js)
+        cur.append(js[int(np.argmin(scores))])  # argmin: first (lowest index) on ties
     return cur
 
 

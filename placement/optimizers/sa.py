@@ -44,7 +44,7 @@ def run(
     n = problem.n_candidates
     m = budget(k, n)
     rng = np.random.default_rng(seed)
-    r = Run(problem, scorer, m + 1, progress)
+    r = Run(problem, scorer, m + 1, progress, eager_base=False)
     cur = [int(i) for i in rng.choice(n, k, replace=False)]
     u_c = r.full(cur)
     scale = max(abs(u_c), 1e-9)

@@ -17,7 +17,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from placement.patches import add_eval, build_signatures, flood_waypoints, full_mask
+from placement.patches import (
+    add_eval,
+    add_eval_many,
+    build_signatures,
+    flood_waypoints,
+    full_mask,
+)
 from placement.problem import PlacementProblem
 
 
@@ -91,6 +97,27 @@ class SetEvaluator:
                 self._out,
             )
         )
+
+    def add_many(self, base: Base, js) -> np.ndarray:
+        """g'(base ∪ {j}) in dm² for every j in ``js`` (one numba call)."""
+        p = self.p
+        cells = add_eval_many(
+            base.cell_patch,
+            base.patch_area,
+            base.wp_patch,
+            p.wp_cells,
+            p.nbr,
+            p.frow,
+            p.fcol,
+            p.vis_indptr,
+            p.vis_cells,
+            p.bbox,
+            np.asarray(js, dtype=np.int64),
+            self._work,
+            self._stamp,
+            self._out,
+        )
+        return cells.astype(np.float64) * p.cell_area_dm2
 
     @property
     def last_areas(self) -> np.ndarray:
