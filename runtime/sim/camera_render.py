@@ -93,6 +93,7 @@ class SceneConfig:
     snap_to_wall: float = 0.30  # m behind the marker pose searched for the wall face
     lighting: LightingConfig = field(default_factory=LightingConfig)
     max_depth: float = 60.0
+    max_tag_distance: float = 20.0  # farther sheets are < 5 px wide: not drawn
 
 
 @dataclass
@@ -479,11 +480,11 @@ def _render_background(
                         val = _atlas_sample(
                             atlas, clevel[u], caidx[u], (sl - 0.3) / 0.6, (1.8 - z) / 0.85
                         )
-                elif kind == BOARD:
-                    if 0.1 <= sl <= 1.1 and 0.85 <= z <= 1.6:
+                elif kind == BOARD:  # a low notice board (0.6-1.35 m): in the cameras' view
+                    if 0.1 <= sl <= 1.1 and 0.6 <= z <= 1.35:
                         ti = 7
                         val = _atlas_sample(
-                            atlas, clevel[u], caidx[u], (sl - 0.1) / 1.0, (1.6 - z) / 0.75
+                            atlas, clevel[u], caidx[u], (sl - 0.1) / 1.0, (1.35 - z) / 0.75
                         )
                 elif kind == BOXES:
                     if 0.05 <= sl <= 1.15 and z <= 0.55:
@@ -701,7 +702,21 @@ class CameraRenderer:
         out: list[VisibleTag] = []
         f = np.array([math.cos(yaw), math.sin(yaw)])
         left = np.array([-f[1], f[0]])
-        for tg in s.tags:
+        if not s.tags:
+            return out
+        # Cheap vectorised culling first: facing the camera, in front, near the view cone.
+        cen = np.array([t.center[:2] for t in s.tags])
+        nrm = np.array([t.normal for t in s.tags])
+        rel_all = cen - np.array([cam_x, cam_y])
+        dist_all = np.hypot(rel_all[:, 0], rel_all[:, 1])
+        fwd = rel_all @ f
+        lat = rel_all @ left
+        facing = -(rel_all * nrm).sum(axis=1) > 0.0
+        reach = np.arctan2(0.2, np.maximum(dist_all, 1e-6))  # half the sheet's angular size
+        in_cone = np.abs(np.arctan2(lat, fwd)) <= m.hfov / 2.0 + reach + 0.02
+        keep = facing & (fwd > 0.05) & in_cone & (dist_all < s.cfg.max_tag_distance)
+        for k in np.flatnonzero(keep):
+            tg = s.tags[k]
             to_cam = np.array([cam_x, cam_y]) - tg.center[:2]
             dist = float(np.hypot(*to_cam))
             if dist < 1e-6 or float(to_cam @ tg.normal) <= 0.0:
