@@ -136,6 +136,22 @@ def _lookup(msg, path):
     return msg
 
 
+def _getter(path: tuple):
+    """``msg -> value at path``: direct nested indexing for dicts, else :func:`_lookup`."""
+    namespace: dict = {}
+    acc = "m" + "".join(f"[{p!r}]" for p in path)
+    exec(f"def direct(m):\n    return {acc}\n", namespace)  # noqa: S102
+    direct = namespace["direct"]
+
+    def get(msg):
+        try:
+            return direct(msg)
+        except (KeyError, TypeError, IndexError):
+            return _lookup(msg, path)
+
+    return get
+
+
 def _dyn_step(ftype: str, kind: str, n: int | None, zero):
     """Encoder step ``(out, value)`` for strings, sequences and arrays of structs."""
     if ftype in _PRIM:  # a primitive sequence
@@ -203,32 +219,47 @@ def _run_step(leaves: list[tuple]):
 
     getters = []
     for _, path, f, _size, n, zero in leaves:
+        conv = bool if f == "?" else (float if f in "fd" else int)
         if n is None:
 
-            def g(msg, vals, path=path, zero=zero, isbool=(f == "?")):
-                v = _lookup(msg, path)
-                vals.append(zero if v is None else (bool(v) if isbool else v))
+            def g(msg, vals, path=path, zero=zero, conv=conv):
+                v = _lookup(msg, path) if path else None
+                vals.append(zero if v is None else conv(v))
 
         else:
 
-            def g(msg, vals, path=path, zero=zero, n=n):
+            def g(msg, vals, path=path, zero=zero, n=n, conv=conv):
                 v = _lookup(msg, path)
-                if v is not None and len(v) == n and not isinstance(v, bytes | bytearray):
-                    vals.extend(v)  # the common case: a list of the right length
-                    return
-                v = [] if v is None else [zero if x is None else x for x in list(v)[:n]]
+                v = [] if v is None else [zero if x is None else conv(x) for x in list(v)[:n]]
                 if len(v) < n:
                     v += [zero] * (n - len(v))
                 vals.extend(v)
 
         getters.append(g)
 
+    # The fast path: one generated expression gathering every value of the run from nested
+    # dicts, e.g. ``(m["pose"]["position"]["x"], ..., *m["covariance"])``.  Anything unusual (a
+    # missing key, an object instead of a dict, a None, an array of the wrong length, a value
+    # of the wrong type) raises, and the general per-leaf path above handles it.
+    parts = []
+    for _, path, _f, _size, n, _zero in leaves:
+        acc = "m" + "".join(f"[{p!r}]" for p in path) if path else "0"
+        parts.append(f"*{acc}" if n is not None else acc)
+    namespace: dict = {}
+    exec(f"def gather(m):\n    return ({', '.join(parts)},)\n", namespace)  # noqa: S102
+    gather = namespace["gather"]
+
     def step(out, msg):
+        mis = (len(out.b) - 4) % 8
+        st = structs.get(mis) or build(mis)
+        try:
+            out.b += st.pack(*gather(msg))
+            return
+        except (KeyError, TypeError, IndexError, struct.error):
+            pass
         vals: list = []
         for g in getters:
             g(msg, vals)
-        mis = (len(out.b) - 4) % 8
-        st = structs.get(mis) or build(mis)
         out.b += st.pack(*vals)
 
     return step
@@ -244,8 +275,8 @@ def _build_encoder(name: str):
         if run:
             steps.append(_run_step(run))
             run = []
-        path, dyn = leaf[1], leaf[2]
-        steps.append(lambda out, msg, path=path, dyn=dyn: dyn(out, _lookup(msg, path)))
+        get, dyn = _getter(leaf[1]), leaf[2]
+        steps.append(lambda out, msg, get=get, dyn=dyn: dyn(out, get(msg)))
     if run:
         steps.append(_run_step(run))
 

@@ -118,6 +118,7 @@ class RerunLogger:
         particles_max: int = 400,
         trajectory_period_s: float = 2.0,
         trajectory_step_m: float = 0.05,
+        draw_period_s: float = 0.05,
         queue_size: int = 2_000,
     ) -> None:
         self.kind, self.target = parse_sink(sink)
@@ -128,6 +129,8 @@ class RerunLogger:
         self.particles_max = int(particles_max)
         self.trajectory_period_s = float(trajectory_period_s)
         self.trajectory_step_m = float(trajectory_step_m)
+        self.draw_period_s = float(draw_period_s)
+        self._drawn: dict[str, float] = {}
         self.sub = bus.subscribe("rerun", maxsize=queue_size) if bus is not None else None
         self.closed = False
         self.logged = 0
@@ -158,6 +161,16 @@ class RerunLogger:
     def _log(self, path: str, arch, static: bool = False) -> None:
         self.rec.log(path, arch, static=static)
         self.logged += 1
+
+    def _due(self, key: str, t: float, force: bool = False) -> bool:
+        """Rate limit for high-rate streams (gyro, odometry, poses): one draw per
+        ``draw_period_s`` of run time per ``key`` — plots need no more, and it keeps the
+        logger cheap at the Create's 67 Hz."""
+        last = self._drawn.get(key)
+        if force or last is None or t - last >= self.draw_period_s or t < last:
+            self._drawn[key] = t
+            return True
+        return False
 
     def _filter_color(self, name: str):
         if name not in self._filters:
@@ -248,30 +261,25 @@ class RerunLogger:
                 rr.LineStrips2D(strips, labels=labels, colors=[(0, 255, 0)], radii=1.5),
             )
         elif isinstance(m, GyroSample):
-            self._log(f"{PLOTS}/gyro/rate_z", rr.Scalars(float(m.rate_z)))
+            if self._due("gyro", t):
+                self._log(f"{PLOTS}/gyro/rate_z", rr.Scalars(float(m.rate_z)))
         elif isinstance(m, Odometry):
             prev = self._last_odom
-            if prev is not None and t > prev.t:
-                self._log(f"{PLOTS}/odom/speed", rr.Scalars(float(m.d_lin) / (t - prev.t)))
-            self._log(f"{PLOTS}/odom/theta", rr.Scalars(float(m.theta)))
-            self._last_odom = m
+            if prev is None:
+                self._last_odom = m
+            elif self._due("odom", t):
+                if t > prev.t:  # mean speed since the last drawn sample
+                    speed = math.hypot(m.x - prev.x, m.y - prev.y) / (t - prev.t)
+                    self._log(f"{PLOTS}/odom/speed", rr.Scalars(speed))
+                self._log(f"{PLOTS}/odom/theta", rr.Scalars(float(m.theta)))
+                self._last_odom = m
         elif isinstance(m, FilterEstimate):
             self._estimate(m, t)
         elif isinstance(m, GroundTruth):
             self._truth = m
-            p = xy(m.x, m.y)
-            self._log(
-                f"{MAP}/truth", rr.Points2D([p], radii=0.07, colors=[TRUTH_COLOR], labels=["truth"])
-            )
-            self._log(
-                f"{MAP}/truth/heading",
-                rr.Arrows2D(
-                    vectors=[[0.3 * math.cos(m.theta), -0.3 * math.sin(m.theta)]],
-                    origins=[p],
-                    colors=[TRUTH_COLOR],
-                ),
-            )
             self._append_traj(f"{MAP}/truth/trajectory", m.x, m.y)
+            if self._due("truth", t):
+                self._draw_truth(m)
         elif isinstance(m, NavEvent):
             detail = " ".join(f"{k}={v}" for k, v in sorted(m.detail.items()))
             wp = f" waypoint {m.waypoint}" if m.waypoint >= 0 else ""
@@ -283,6 +291,16 @@ class RerunLogger:
         elif isinstance(m, CreateSensors):
             self._create_state(m)
         self._send_trajectories()
+
+    def _draw_truth(self, m: GroundTruth) -> None:
+        p = xy(m.x, m.y)
+        self._log(
+            f"{MAP}/truth", rr.Points2D([p], radii=0.07, colors=[TRUTH_COLOR], labels=["truth"])
+        )
+        heading = [[0.3 * math.cos(m.theta), -0.3 * math.sin(m.theta)]]
+        self._log(
+            f"{MAP}/truth/heading", rr.Arrows2D(vectors=heading, origins=[p], colors=[TRUTH_COLOR])
+        )
 
     def _create_state(self, m: CreateSensors) -> None:
         """Log bumps and wheel drops when they start (the Create streams every 15 ms)."""
@@ -297,6 +315,9 @@ class RerunLogger:
         color = self._filter_color(name)
         base = f"{MAP}/filters/{name}"
         x, y, th = (float(v) for v in np.asarray(m.mean, dtype=float)[:3])
+        self._append_traj(f"{base}/trajectory", x, y)
+        if not self._due(base, t, force=m.particles is not None):
+            return
         p = xy(x, y)
         self._log(
             f"{base}/estimate", rr.Points2D([p], radii=0.07, colors=[color], labels=[m.filter])
@@ -326,7 +347,6 @@ class RerunLogger:
                 rr.Points2D(xy(P[keep, 0], P[keep, 1]), radii=0.02, colors=weight_colors(w[keep])),
             )
             self._last_particles[name] = t
-        self._append_traj(f"{base}/trajectory", x, y)
         self._log(f"{PLOTS}/spread/{name}", rr.Scalars(float(m.spread)))
         self._log(f"{PLOTS}/ess/{name}", rr.Scalars(float(m.ess)))
         if self._truth is not None:

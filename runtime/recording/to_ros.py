@@ -100,6 +100,9 @@ def camera_info(cam: CameraGeometry | None, m: CameraFrame, ns: int) -> dict:
         "k": K,
         "r": [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
         "p": P,
+        "binning_x": 0,
+        "binning_y": 0,
+        "roi": {"x_offset": 0, "y_offset": 0, "height": 0, "width": 0, "do_rectify": False},
     }
 
 
@@ -107,9 +110,11 @@ def imu(m: GyroSample, ns: int) -> dict:
     unknown = [-1.0] + [0.0] * 8  # REP 145: covariance[0] = -1 means "not provided"
     return {
         "header": header(ns, BASE_FRAME),
+        "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0},
         "orientation_covariance": unknown,
         "angular_velocity": {"x": 0.0, "y": 0.0, "z": float(m.rate_z)},
         "angular_velocity_covariance": [0.0] * 9,
+        "linear_acceleration": {"x": 0.0, "y": 0.0, "z": 0.0},
         "linear_acceleration_covariance": unknown,
     }
 

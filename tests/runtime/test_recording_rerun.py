@@ -133,3 +133,16 @@ def test_particle_colours_follow_weight():
     c = weight_colors(np.array([0.0, 0.5, 1.0]))
     assert c.dtype == np.uint8 and c.shape == (3, 3)
     assert (np.diff(c[:, 0].astype(int)) > 0).all()  # brighter red/green with weight
+
+
+def test_high_rate_streams_are_thinned(tmp_path, world):
+    """100 Hz gyro is drawn at most every draw_period_s (0.05 s) of run time."""
+    from runtime.messages import GyroSample
+
+    site, placement = world
+    logger = RerunLogger(None, f"save:{tmp_path / 'gyro.rrd'}", site, placement)
+    before = logger.logged
+    for k in range(100):
+        logger.handle(GyroSample(k * 0.01, k, 0.1, 0, 30.0))
+    logger.close()
+    assert 15 <= logger.logged - before <= 20
