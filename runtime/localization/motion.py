@@ -30,9 +30,26 @@ INV_2SQRT3 = 1.0 / (2.0 * math.sqrt(3.0))
 TWO_PI = 2.0 * math.pi
 
 
+@njit(cache=True, inline="always")
+def _rotate_small(c, s, e):
+    """(cos, sin) of θ + e from (cos θ, sin θ): Taylor series for small e, trig otherwise."""
+    if abs(e) < 0.4:
+        e2 = e * e
+        ce = 1.0 - e2 * (0.5 - e2 * (1.0 / 24.0 - e2 / 720.0))  # error < 1e-8 for |e| < 0.4
+        se = e * (1.0 - e2 * (1.0 / 6.0 - e2 * (1.0 / 120.0 - e2 / 5040.0)))
+    else:
+        ce = math.cos(e)
+        se = math.sin(e)
+    return c * ce - s * se, s * ce + c * se
+
+
 @njit(cache=True, fastmath=True)
-def _apply_motion(parts, d_lin, d_ang, s_ang, s_lin, s_drift, turn_first, noise):
-    """Move (n, 3) particles in place; ``noise`` is (n, 4) standard normals."""
+def _apply_motion(parts, cs, d_lin, d_ang, s_ang, s_lin, s_drift, turn_first, noise):
+    """Move (n, 3) particles in place; ``noise`` is (n, 4) standard normals.
+
+    ``cs`` (n, 2) receives cos and sin of each particle's new heading, so that the
+    observation kernel needs no trigonometry of its own.
+    """
     n = parts.shape[0]
     ad = abs(d_lin)
     for i in range(n):
@@ -47,13 +64,25 @@ def _apply_motion(parts, d_lin, d_ang, s_ang, s_lin, s_drift, turn_first, noise)
         s = math.sin(th)
         parts[i, 0] += dist * c - lat * s
         parts[i, 1] += dist * s + lat * c
-        th += s_drift * g1
-        if not turn_first:
+        e = s_drift * g1
+        th += e
+        if turn_first:
+            c, s = _rotate_small(c, s, e)
+        else:
             th += turn
+            c = math.cos(th)
+            s = math.sin(th)
         # wrap to [-π, π); a branch is cheaper than fmod for the usual small overshoot
         if th >= math.pi or th < -math.pi:
             th -= TWO_PI * math.floor((th + math.pi) / TWO_PI)
         parts[i, 2] = th
+        cs[i, 0] = c
+        cs[i, 1] = s
+
+
+def heading_cs(parts: np.ndarray) -> np.ndarray:
+    """(n, 2) cos and sin of the headings."""
+    return np.column_stack([np.cos(parts[:, 2]), np.sin(parts[:, 2])])
 
 
 def noise_sigmas(
@@ -78,6 +107,7 @@ def angle_scale_for(cfg: FilterConfig, angle_source: str, noise_scale: float) ->
 
 def sample_motion(
     parts: np.ndarray,
+    cs: np.ndarray,
     d_lin: float,
     d_ang: float,
     cfg: FilterConfig,
@@ -85,12 +115,13 @@ def sample_motion(
     angle_scale: float = 1.0,
     noise_scale: float = 1.0,
 ) -> None:
-    """Apply eq. 3.3 with noise to ``parts`` in place (numba kernel)."""
+    """Apply eq. 3.3 with noise to ``parts`` in place (numba kernel); refresh ``cs``."""
     s_ang, s_lin, s_drift = noise_sigmas(cfg, d_lin, d_ang, angle_scale)
     k = math.sqrt(noise_scale)
     noise = rng.standard_normal((parts.shape[0], 4))
     _apply_motion(
         parts,
+        cs,
         float(d_lin),
         float(d_ang),
         s_ang * k,

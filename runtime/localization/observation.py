@@ -27,6 +27,7 @@ import math
 import numpy as np
 from numba import njit
 
+from .fov_table import in_fov, in_fov_f
 from .visibility import MarkerRasters, wrap
 
 RULE_CODES = {"never": 0, "always": 1, "fov": 2}
@@ -35,6 +36,7 @@ RULE_CODES = {"never": 0, "always": 1, "fov": 2}
 @njit(cache=True, fastmath=True)
 def marker_likelihood_kernel(
     parts,
+    hcs,
     w,
     ox,
     oy,
@@ -49,6 +51,7 @@ def marker_likelihood_kernel(
     data,
     z,
     rule,
+    fov_table,
     cam_yaw,
     cam_cos_half,
     range2,
@@ -57,13 +60,14 @@ def marker_likelihood_kernel(
     c,
     d,
 ):
-    """Multiply weights ``w`` in place by p(z|s); return Σ w_prev·p(z|s) / Σ w_prev."""
+    """Multiply weights ``w`` in place by p(z|s); return Σ w_prev·p(z|s) / Σ w_prev.
+
+    Tests every marker for every particle (used when the cameras see farther than the
+    per-cell index reaches). ``hcs``: cos, sin of each heading; ``fov_table``: see
+    :mod:`.fov_table`.
+    """
     n = parts.shape[0]
     m = mx.shape[0]
-    k = cam_yaw.shape[0]
-    cc = np.empty(k)
-    cs = np.empty(k)
-    # camera axes in the world = heading rotated by each mount yaw: one sin/cos per particle
     ky = np.cos(cam_yaw)
     sy = np.sin(cam_yaw)
     wsum = 0.0
@@ -73,12 +77,8 @@ def marker_likelihood_kernel(
         y = parts[i, 1]
         col = int(math.floor((x - ox) * inv_res))
         row = int(math.floor((y - oy) * inv_res))
-        if rule == 2:
-            ct = math.cos(parts[i, 2])
-            st = math.sin(parts[i, 2])
-            for q in range(k):
-                cc[q] = ct * ky[q] - st * sy[q]
-                cs[q] = st * ky[q] + ct * sy[q]
+        ct = hcs[i, 0]
+        st = hcs[i, 1]
         lik = 1.0
         for j in range(m):
             rr = row - row0[j]
@@ -94,12 +94,8 @@ def marker_likelihood_kernel(
                 dx = mx[j] - x
                 dy = my[j] - y
                 d2 = dx * dx + dy * dy
-                if d2 <= range2:
-                    dn = math.sqrt(d2)
-                    for q in range(k):
-                        if dx * cc[q] + dy * cs[q] >= dn * cam_cos_half[q]:
-                            lik *= c * pv + d * (1.0 - pv)
-                            break
+                if d2 <= range2 and in_fov(dx, dy, d2, ct, st, fov_table, ky, sy, cam_cos_half):
+                    lik *= c * pv + d * (1.0 - pv)
         wsum += w[i]
         acc += w[i] * lik
         w[i] *= lik
@@ -152,6 +148,7 @@ def marker_likelihood_numpy(
 @njit(cache=True, fastmath=True)
 def marker_likelihood_csr(
     parts,
+    hcs,
     w,
     ox,
     oy,
@@ -166,6 +163,7 @@ def marker_likelihood_csr(
     z,
     n_det,
     rule,
+    fov_table,
     cam_yaw,
     cam_cos_half,
     range2,
@@ -176,6 +174,7 @@ def marker_likelihood_csr(
 ):
     """Same result as :func:`marker_likelihood_kernel`, reading a per-cell list of nearby markers.
 
+    ``hcs`` holds cos and sin of each particle's heading (kept by the motion kernel).
     ``indptr``/``ent_j``/``ent_pv`` (CSR over map cells) list, for each cell, every marker whose
     raster reaches it, with p(v=1) there. Markers not listed have p = 0 at that cell and lie
     beyond ``range2`` (the caller guarantees it), so they contribute b (detected), d (undetected,
@@ -183,9 +182,6 @@ def marker_likelihood_csr(
     """
     n = parts.shape[0]
     m = mx.shape[0]
-    k = cam_yaw.shape[0]
-    cc = np.empty(k)
-    cs = np.empty(k)
     ky = np.cos(cam_yaw)
     sy = np.sin(cam_yaw)
     n_und = m - n_det
@@ -210,31 +206,32 @@ def marker_likelihood_csr(
             cell = row * n_cols + col
             e0 = indptr[cell]
             e1 = indptr[cell + 1]
-            if rule == 2 and e1 > e0:
-                ct = math.cos(parts[i, 2])
-                st = math.sin(parts[i, 2])
-                for q in range(k):
-                    cc[q] = ct * ky[q] - st * sy[q]
-                    cs[q] = st * ky[q] + ct * sy[q]
-            for e in range(e0, e1):
-                j = ent_j[e]
-                pv = ent_pv[e]
-                if z[j] == 1:
-                    lik *= a * pv + b * (1.0 - pv)
-                    hit_det += 1
-                elif rule == 1:
-                    lik *= c * pv + d * (1.0 - pv)
-                    hit_und += 1
-                elif rule == 2:
-                    dx = mx[j] - x
-                    dy = my[j] - y
-                    d2 = dx * dx + dy * dy
-                    if d2 <= range2:
-                        dn = math.sqrt(d2)
-                        for q in range(k):
-                            if dx * cc[q] + dy * cs[q] >= dn * cam_cos_half[q]:
-                                lik *= c * pv + d * (1.0 - pv)
-                                break
+            ct = hcs[i, 0]
+            st = hcs[i, 1]
+            if rule == 2:
+                # branch-light loop: whether a marker is in view is random per particle
+                for e in range(e0, e1):
+                    j = ent_j[e]
+                    pv = ent_pv[e]
+                    if z[j] == 1:
+                        lik *= a * pv + b * (1.0 - pv)
+                        hit_det += 1
+                    else:
+                        dx = mx[j] - x
+                        dy = my[j] - y
+                        d2 = dx * dx + dy * dy
+                        seen = in_fov_f(dx, dy, d2, range2, ct, st, fov_table, ky, sy, cam_cos_half)
+                        lik *= 1.0 + seen * (c * pv + d * (1.0 - pv) - 1.0)
+            else:
+                for e in range(e0, e1):
+                    j = ent_j[e]
+                    pv = ent_pv[e]
+                    if z[j] == 1:
+                        lik *= a * pv + b * (1.0 - pv)
+                        hit_det += 1
+                    elif rule == 1:
+                        lik *= c * pv + d * (1.0 - pv)
+                        hit_und += 1
         lik *= pow_b[n_det - hit_det]
         if rule == 1:
             lik *= pow_d[n_und - hit_und]

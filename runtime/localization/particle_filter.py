@@ -26,6 +26,7 @@ from .bump import BumpModel
 from .config import FilterConfig
 from .estimate import Estimate, UpdateInfo, make_estimate
 from .fov import CameraFov
+from .fov_table import build_fov_table
 from .inputs import check_markers, check_odometry, check_pose, log, parse_detections
 from .kld import KldSampler
 from .observation import RULE_CODES, marker_likelihood_csr, marker_likelihood_kernel
@@ -78,6 +79,8 @@ class ParticleFilter:
         self.w_slow = 0.0
         self.w_fast = 0.0
         self.timing: dict[str, float] = {}
+        self._fov_key = None
+        self._fov_tab = None
         self.reset()
 
     # --- state -----------------------------------------------------------------------------
@@ -101,6 +104,7 @@ class ParticleFilter:
         else:
             p, c = check_pose(self.site.start if pose is None else pose, cov, self.cfg.start_sigma)
             self.parts = gaussian_poses(p, c, n, self.rng)
+        self.cs = motion.heading_cs(self.parts)
         self.w = np.full(n, 1.0 / n)
         self._ess = float(n)
         self.w_slow = self.w_fast = 0.0
@@ -113,7 +117,9 @@ class ParticleFilter:
         d_lin, d_ang, noise_scale = check_odometry(d_lin, d_ang, noise_scale)
         scale = motion.angle_scale_for(self.cfg, angle_source, 1.0)
         t0 = time.perf_counter()
-        motion.sample_motion(self.parts, d_lin, d_ang, self.cfg, self.rng, scale, noise_scale)
+        motion.sample_motion(
+            self.parts, self.cs, d_lin, d_ang, self.cfg, self.rng, scale, noise_scale
+        )
         self.timing["predict"] = _ms(t0)
 
     # --- updates ---------------------------------------------------------------------------
@@ -135,6 +141,7 @@ class ParticleFilter:
             cix = self.cells
             mean_lik = marker_likelihood_csr(
                 self.parts,
+                self.cs,
                 self.w,
                 ras.origin[0],
                 ras.origin[1],
@@ -149,6 +156,7 @@ class ParticleFilter:
                 z,
                 int(z.sum()),
                 rule,
+                self._fov_table(yaw, half),
                 yaw,
                 cos_half,
                 max_range * max_range,
@@ -157,6 +165,7 @@ class ParticleFilter:
         else:  # cameras that see farther than the rasters reach: test every marker
             mean_lik = marker_likelihood_kernel(
                 self.parts,
+                self.cs,
                 self.w,
                 ras.origin[0],
                 ras.origin[1],
@@ -171,12 +180,19 @@ class ParticleFilter:
                 ras.data,
                 z,
                 rule,
+                self._fov_table(yaw, half),
                 yaw,
                 cos_half,
                 max_range * max_range,
                 *self.table,
             )
         return self._finish(info, w_prev, float(mean_lik), t0)
+
+    def _fov_table(self, yaw: np.ndarray, half: np.ndarray) -> np.ndarray:
+        key = (yaw.tobytes(), half.tobytes())
+        if self._fov_key != key:
+            self._fov_key, self._fov_tab = key, build_fov_table(yaw, half)
+        return self._fov_tab
 
     def update_bump(self, left: bool, right: bool) -> UpdateInfo:
         """Weight by a bump of the left and/or right front bumper (no-op if neither)."""
@@ -205,6 +221,7 @@ class ParticleFilter:
             else:
                 log.warning("localization: all particle weights zero; re-initializing uniformly")
                 self.parts = self.free_sampler.sample(cfg.n_particles, self.rng)
+                self.cs = motion.heading_cs(self.parts)
                 self.w = np.full(cfg.n_particles, 1.0 / cfg.n_particles)
             self._ess = resample.ess(self.w)
             info.ess = self._ess
@@ -241,7 +258,7 @@ class ParticleFilter:
             idx = self.kld.draw(self.parts, self.w, self.rng)
         else:
             idx = resample.resample(cfg.resampler, self.w, self.rng)
-        self.parts = self.parts[idx]
+        self.parts, self.cs = resample.gather(self.parts, self.cs, idx)
         n = self.n
         if cfg.recovery and self.w_slow > 0.0:
             p_inj = min(cfg.recovery_max_fraction, max(0.0, 1.0 - self.w_fast / self.w_slow))
@@ -249,6 +266,7 @@ class ParticleFilter:
             if k > 0:
                 where = self.rng.choice(n, size=k, replace=False)
                 self.parts[where] = self.free_sampler.sample(k, self.rng)
+                self.cs[where] = motion.heading_cs(self.parts[where])
                 info.injected = k
                 log.info("localization: injected %d random particles (recovery)", k)
                 # as ROS amcl does: restart the averages so injection does not run away

@@ -95,6 +95,22 @@ def resample(name: str, w: np.ndarray, rng: np.random.Generator, n_out: int | No
     return _FUNCS[name](w, rng, n_out)
 
 
+@njit(cache=True)
+def gather(parts, cs, idx):
+    """parts[idx], cs[idx] (a plain loop: faster than numpy fancy indexing of (n, 3))."""
+    n = idx.shape[0]
+    p2 = np.empty((n, 3))
+    c2 = np.empty((n, 2))
+    for m in range(n):
+        i = idx[m]
+        p2[m, 0] = parts[i, 0]
+        p2[m, 1] = parts[i, 1]
+        p2[m, 2] = parts[i, 2]
+        c2[m, 0] = cs[i, 0]
+        c2[m, 1] = cs[i, 1]
+    return p2, c2
+
+
 def ess(w: np.ndarray) -> float:
     """Effective sample size 1/Σw² of normalized weights."""
     return float(1.0 / np.dot(w, w))

@@ -241,7 +241,7 @@ class CellIndex:
     """CSR over map cells: for each cell, the markers whose raster box reaches it (within
     ``radius`` of the marker) and p(v=1) there. Built from :class:`MarkerRasters`."""
 
-    indptr: np.ndarray  # (rows*cols + 1,) int64
+    indptr: np.ndarray  # (rows*cols + 1,) int32 (int64 if huge)
     ent_j: np.ndarray  # int32 marker index
     ent_pv: np.ndarray  # float32
     shape: tuple[int, int]
@@ -281,6 +281,8 @@ def build_cell_index(rasters: MarkerRasters, shape: tuple[int, int]) -> CellInde
         ent_j = np.zeros(0, np.int32)
         ent_pv = np.zeros(0, np.float32)
     counts = np.bincount(cell, minlength=rows * cols)
-    indptr = np.zeros(rows * cols + 1, np.int64)
+    # int32 offsets halve the cache footprint of this per-cell table (rows*cols+1 entries)
+    dtype = np.int32 if cell.size < 2**31 - 1 else np.int64
+    indptr = np.zeros(rows * cols + 1, dtype)
     np.cumsum(counts, out=indptr[1:])
     return CellIndex(indptr, ent_j, ent_pv, (rows, cols), float(rasters.reach))

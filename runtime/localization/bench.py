@@ -1,0 +1,225 @@
+"""Benchmark: one predict + marker update + resample, numba filter vs plain vectorized numpy.
+
+    python -m runtime.localization.bench            # table
+    python -m runtime.localization.bench --json     # machine-readable
+
+Scenario: the real Intel Research Lab map (../shared/maps/intel.yaml, 0.05 m cells) or a
+synthetic office when it is absent; M markers on wall cells within 8 m of a free pose, facing
+into the room; the thesis config (uniform visibility, five 57° cameras, 'fov' rule,
+low-variance resampling every update) with N particles in a Gaussian cloud (σ 0.3 m, 0.1 rad)
+around that pose; each step is predict(±0.1 m, ±0.05 rad) alternating in sign (so the cloud
+stays put), an update with the markers seen from the true pose, and a resample.
+Both versions run in the same process, one after the other, single-threaded; numba is warmed
+up first and its compile/cache-load time is reported separately.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from placement.occupancy import OccupancyMap
+from placement.placement_file import Marker
+from placement.site import MarkerModel, Site, wall_distance
+
+from .config import load_filter_config
+from .fov import CameraFov
+from .motion import sample_motion_numpy
+from .observation import marker_likelihood_numpy
+from .particle_filter import ParticleFilter, fov_arrays
+
+_DISK = MarkerModel(math.pi, 0.0, 6.0)
+INTEL = Path(__file__).resolve().parents[3] / "shared" / "maps" / "intel.yaml"
+
+
+def _synthetic_map() -> OccupancyMap:
+    free = np.zeros((400, 400), bool)
+    free[5:-5, 5:-5] = True
+    for k in range(50, 400, 80):  # interior walls with doors
+        free[k : k + 3, 5:-5] = False
+        free[k : k + 3, 100:120] = True
+        free[k : k + 3, 300:320] = True
+    return OccupancyMap.from_free_mask(free, 0.05, source="<synthetic office>")
+
+
+def scenario(m: int, seed: int = 0):
+    occ = OccupancyMap.load(INTEL) if INTEL.is_file() else _synthetic_map()
+    rng = np.random.default_rng(seed)
+    dist = wall_distance(occ)
+    # robot pose: a free cell well away from walls, near the middle of the map
+    rr, cc = np.nonzero(dist > 0.8)
+    mid = np.array(occ.shape) / 2
+    k = np.argmin((rr - mid[0]) ** 2 + (cc - mid[1]) ** 2)
+    x0, y0 = occ.cell_to_world(rr[k], cc[k])
+    # wall cells (free, touching a wall) within 6 m that the pose can see, facing the pose
+    from placement.visibility import visible_mask_for_points
+
+    wr, wc = np.nonzero(occ.free & (dist <= occ.resolution * 1.01))
+    wx, wy = occ.cell_to_world(wr, wc)
+    near = np.flatnonzero(np.hypot(wx - x0, wy - y0) < 6.0)
+    free = occ.free
+    seen = np.array(
+        [
+            visible_mask_for_points(
+                occ, wx[p], wy[p], 0.0, _DISK, np.array([x0]), np.array([y0]), free
+            )[0]
+            for p in near
+        ],
+        dtype=bool,
+    )
+    cand = near[seen] if seen.sum() >= m else near
+    pick = rng.choice(cand, size=m, replace=cand.size < m)
+    markers = [
+        Marker(i, float(wx[p]), float(wy[p]), float(math.atan2(y0 - wy[p], x0 - wx[p])))
+        for i, p in enumerate(pick)
+    ]
+    site = Site("bench", occ, np.array([[x0, y0]]), (float(x0), float(y0), 0.0))
+    return site, markers
+
+
+def _seen(flt: ParticleFilter, pose, fov) -> list[int]:
+    ras = flt.rasters
+    occ = flt.site.map
+    row, col = occ.world_to_cell(pose[0], pose[1])
+    yaw, half, rng_ = fov_arrays(fov, flt.site.marker_model.R)
+    out = []
+    for j in range(ras.m):
+        if ras.lookup(j, np.array([row]), np.array([col]))[0] <= 0:
+            continue
+        b = math.atan2(ras.my[j] - pose[1], ras.mx[j] - pose[0]) - pose[2]
+        if any(abs((b - y + math.pi) % (2 * math.pi) - math.pi) <= h for y, h in zip(yaw, half)):
+            out.append(int(ras.ids[j]))
+    return out
+
+
+def _numpy_step(parts, w, cfg, rng, sign, ras, z, yaw, half, max_range, table):
+    sample_motion_numpy(parts, 0.1 * sign, 0.05 * sign, cfg, rng)
+    w = w * marker_likelihood_numpy(parts, ras, z, cfg.undetected_rule, yaw, half, max_range, table)
+    w /= w.sum()
+    pos = (rng.random() + np.arange(len(w))) / len(w)
+    idx = np.minimum(np.searchsorted(np.cumsum(w), pos), len(w) - 1)
+    return parts[idx], np.full(len(w), 1.0 / len(w))
+
+
+def run(ns=(1000, 5000, 20000), ms=(10, 25, 50), reps=40, progress=True) -> dict:
+    fov = CameraFov.ring(5, 28.5)
+    rows = []
+    t0 = time.perf_counter()
+    cfg0 = load_filter_config({"base": "thesis", "n_particles": 100})
+    site0, mk0 = scenario(10)
+    warm = ParticleFilter(cfg0, site0, mk0, seed=0)
+    warm.predict(0.1, 0.05)
+    warm.update_markers([0], fov=fov)
+    warm.estimate()
+    compile_s = time.perf_counter() - t0
+    for m in ms:
+        site, markers = scenario(m)
+        for n in ns:
+            if progress:
+                print(f"  N={n} markers={m} ...", file=sys.stderr, flush=True)
+            cfg = load_filter_config(
+                {"base": "thesis", "n_particles": n, "start_sigma": [0.3, 0.3, 0.1]}
+            )
+            flt = ParticleFilter(cfg, site, markers, seed=1)
+            det = _seen(flt, site.start, fov)
+            flt.update_markers(det, fov=fov)  # warm
+            ours, ours_cpu = [], []
+            for r in range(reps):
+                s = 1.0 if r % 2 == 0 else -1.0
+                a, c = time.perf_counter(), time.thread_time()
+                flt.predict(0.1 * s, 0.05 * s)
+                flt.update_markers(det, fov=fov)
+                ours_cpu.append((time.thread_time() - c) * 1e3)
+                ours.append((time.perf_counter() - a) * 1e3)
+            # plain numpy, same scenario and start
+            rng = np.random.default_rng(1)
+            flt.reset()
+            parts, w = flt.parts.copy(), flt.w.copy()
+            z = np.zeros(len(markers), np.int8)
+            for i in det:
+                z[flt.id_index[i]] = 1
+            yaw, half, max_range = fov_arrays(fov, site.marker_model.R)
+            table = flt.table
+            base, base_cpu = [], []
+            for r in range(max(5, reps // 4) if n >= 20000 else reps):
+                s = 1.0 if r % 2 == 0 else -1.0
+                a, c = time.perf_counter(), time.thread_time()
+                parts, w = _numpy_step(
+                    parts, w, cfg, rng, s, flt.rasters, z, yaw, half, max_range, table
+                )
+                base_cpu.append((time.thread_time() - c) * 1e3)
+                base.append((time.perf_counter() - a) * 1e3)
+            mo, mb = statistics.median(ours), statistics.median(base)
+            co, cb = statistics.median(ours_cpu), statistics.median(base_cpu)
+            rows.append(
+                {
+                    "n": n,
+                    "markers": m,
+                    "detected": len(det),
+                    "ours_cpu_ms_median": round(co, 4),
+                    "numpy_cpu_ms_median": round(cb, 4),
+                    "speedup_cpu": round(cb / co, 2),
+                    "ours_wall_ms_median": round(mo, 4),
+                    "numpy_wall_ms_median": round(mb, 4),
+                    "speedup_wall": round(mb / mo, 2),
+                    "ours_reps": len(ours),
+                    "numpy_reps": len(base),
+                }
+            )
+    return {
+        "map": str(INTEL if INTEL.is_file() else "<synthetic office>"),
+        "config": "thesis (uniform visibility, fov rule with 5 cameras, low-variance resampling)",
+        "threads": 1,
+        "numba_warmup_s": round(compile_s, 3),
+        "goal": "N=5000, 25 markers: <= 1 ms median",
+        "rows": rows,
+    }
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(
+        prog="python -m runtime.localization.bench",
+        description=__doc__.split("\n")[0],
+        epilog="example: python -m runtime.localization.bench --reps 20 --json",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    ap.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    ap.add_argument("--reps", type=int, default=40, help="timed steps per cell (default 40)")
+    args = ap.parse_args(argv)
+    if args.reps < 3:
+        ap.error("--reps must be at least 3")
+    out = run(reps=args.reps)
+    if args.json:
+        print(json.dumps(out, indent=2))
+        return 0
+    print(f"map: {out['map']}\nconfig: {out['config']}")
+    print(f"numba warm-up (compile or cache load): {out['numba_warmup_s']:.2f} s; single thread")
+    print(
+        "medians in ms; cpu = this thread's CPU time (robust on a shared machine), wall = elapsed"
+    )
+    print(
+        f"{'N':>6} {'markers':>7} {'seen':>4} | {'numba cpu':>9} {'numpy cpu':>9} {'ratio':>6} | "
+        f"{'numba wall':>10} {'numpy wall':>10} {'ratio':>6}"
+    )
+    for r in out["rows"]:
+        print(
+            f"{r['n']:>6} {r['markers']:>7} {r['detected']:>4} | {r['ours_cpu_ms_median']:>9.3f} "
+            f"{r['numpy_cpu_ms_median']:>9.3f} {r['speedup_cpu']:>6.1f} | "
+            f"{r['ours_wall_ms_median']:>10.3f} {r['numpy_wall_ms_median']:>10.3f} "
+            f"{r['speedup_wall']:>6.1f}"
+        )
+    print(out["goal"])
+    return 0
+
+
+if __name__ == "__main__":
+    os.environ.setdefault("NUMBA_NUM_THREADS", "1")
+    sys.exit(main())
