@@ -16,10 +16,12 @@ resolution):
    ``wall_gap_m`` (so edges against unknown space — frontiers — are not walls) and at least
    ``min_support_m / res`` real-wall cells lie within ``support_radius_m`` (a wall of some
    length, not the tip of a stray line).
-5. **Facing.**  ``theta`` is the direction of the gradient of the Gaussian-smoothed distance to
-   the nearest non-free cell (``sigma = normal_sigma_m``): the wall's outward normal, pointing
-   into free space.  A candidate whose cell two-and-a-half cells ahead is not free is dropped
-   (it would face into a wall, e.g. in a one-cell gap).
+5. **Facing.**  ``theta`` points away from the non-free cells within ``normal_radius_m``
+   (each weighted by 1/distance): the wall's outward normal, into free space — exactly
+   perpendicular on a straight wall, diagonal in a corner, averaged over the ragged pixels
+   of a SLAM wall.  A candidate whose point ``2·res + 0.05 m`` (plus half a cell) ahead is not
+   free is dropped (it would face into a wall, e.g. in a one-cell gap); that is the same test
+   :func:`placement.placement_file.check_markers` applies.
 6. **Order and sampling.**  Edge cells are ordered along the free-space contours
    (``cv2.findContours``, ``CHAIN_APPROX_NONE``; cells that only touch a wall diagonally, i.e.
    not on any traced contour, are left out).  Uniform sampling at fraction ``f`` takes
@@ -55,7 +57,7 @@ class CandidateParams:
     wall_gap_m: float = 0.12
     support_radius_m: float = 0.30
     min_support_m: float = 0.30
-    normal_sigma_m: float = 0.15
+    normal_radius_m: float = 0.25
 
 
 def navigable_mask(occ: OccupancyMap, params: CandidateParams | None = None) -> np.ndarray:
@@ -142,16 +144,24 @@ def edge_poses(occ: OccupancyMap, params: CandidateParams | None = None) -> np.n
     valid = edges & near & supported
     if not valid.any():
         return np.zeros((0, 3))
-    # outward normal from the smoothed distance-to-non-free field
-    dfree = ndi.distance_transform_edt(np.pad(free, 1))[1:-1, 1:-1]
-    sm = ndi.gaussian_filter(dfree, sigma=max(0.7, p.normal_sigma_m / res))
-    gy, gx = np.gradient(sm)  # axis 0 = rows = +y, axis 1 = cols = +x
+    # outward normal: away from the non-free cells in a disk around the cell, each weighted
+    # by 1/distance (a straight wall gives exactly its perpendicular; corners the diagonal)
+    rad = max(1, int(round(p.normal_radius_m / res)))
+    yy, xx = np.mgrid[-rad : rad + 1, -rad : rad + 1].astype(np.float64)
+    d2 = xx * xx + yy * yy
+    inside = (d2 <= rad * rad) & (d2 > 0)
+    kx = np.where(inside, -xx / np.where(d2 > 0, d2, 1.0), 0.0)
+    ky = np.where(inside, -yy / np.where(d2 > 0, d2, 1.0), 0.0)
+    blocked = (~free).astype(np.float64)
+    gx = ndi.correlate(blocked, kx, mode="constant", cval=1.0)
+    gy = ndi.correlate(blocked, ky, mode="constant", cval=1.0)
     order = _contour_order(free, valid)
     rows, cols = np.divmod(order, free.shape[1])
     theta = np.arctan2(gy[rows, cols], gx[rows, cols])
-    # face into free space: the cell 2.5 cells ahead must be navigable
-    ar = np.floor(rows + 0.5 + 2.5 * np.sin(theta)).astype(np.int64)
-    ac = np.floor(cols + 0.5 + 2.5 * np.cos(theta)).astype(np.int64)
+    # face into free space: the point 2*res + 0.05 m (+ half a cell) ahead must be navigable
+    ahead = 2.0 + 0.05 / res + 0.5
+    ar = np.floor(rows + 0.5 + ahead * np.sin(theta)).astype(np.int64)
+    ac = np.floor(cols + 0.5 + ahead * np.cos(theta)).astype(np.int64)
     ok = (ar >= 0) & (ac >= 0) & (ar < free.shape[0]) & (ac < free.shape[1])
     ok[ok] = free[ar[ok], ac[ok]]
     ok &= np.hypot(gx[rows, cols], gy[rows, cols]) > 1e-9

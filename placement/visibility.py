@@ -67,8 +67,9 @@ def _los(free, x0, y0, x1, y1):
     else:
         tdy = 1e30
         tmy = 1e30
-    n = abs(ex - cx) + abs(ey - cy)
-    for _ in range(n):
+    guard = abs(ex - cx) + abs(ey - cy) + 2
+    while (cx != ex or cy != ey) and guard > 0:
+        guard -= 1
         if tmx < tmy:
             cx += stepx
             tmx += tdx
@@ -114,7 +115,7 @@ def _sector_cells(free, mx, my, theta, alpha, rmin, rmax, out_r, out_c):
             ddx = px - mx
             ddy = py - my
             d2 = ddx * ddx + ddy * ddy
-            if d2 < rmin2 or d2 > rmax2 or d2 == 0.0:
+            if d2 < rmin2 * (1 - 1e-12) or d2 > rmax2 * (1 + 1e-12) or d2 == 0.0:
                 continue
             if not full and abs(_wrap(math.atan2(ddy, ddx) - theta)) > alpha + 1e-12:
                 continue
@@ -248,7 +249,7 @@ def _points_visible(free, mx, my, theta, alpha, rmin, rmax, px, py):
         dx = px[i] - mx
         dy = py[i] - my
         d2 = dx * dx + dy * dy
-        if d2 < rmin * rmin or d2 > rmax * rmax or d2 == 0.0:
+        if d2 < rmin * rmin * (1 - 1e-12) or d2 > rmax * rmax * (1 + 1e-12) or d2 == 0.0:
             continue
         if not full and abs(_wrap(math.atan2(dy, dx) - theta)) > alpha + 1e-12:
             continue
