@@ -45,7 +45,9 @@ class FamilyResult:
     fp_frames: int = 0
 
 
-def make_frames(family: str, reps: int = 2, n_empty: int = 40, seed: int = 7) -> list[Frame]:
+def make_frames(
+    family: str, reps: int = 2, n_empty: int = 40, seed: int = 7, harsh: float = 0.7
+) -> list[Frame]:
     """The fixed frame set for one family (same seeds give the same scenes for both)."""
     ids = valid_ids()
     frames = []
@@ -58,7 +60,7 @@ def make_frames(family: str, reps: int = 2, n_empty: int = 40, seed: int = 7) ->
                     if family == "rctag"
                     else int(rng.integers(587))
                 )
-                eff = Effects.random(rng, harsh=0.7)
+                eff = Effects.random(rng, harsh=harsh)
                 sign = 1 if r % 2 == 0 else -1
                 img, corners = scene(
                     rng, family, tag_id, width_to_distance(width), sign * angle, eff
@@ -66,7 +68,7 @@ def make_frames(family: str, reps: int = 2, n_empty: int = 40, seed: int = 7) ->
                 frames.append(Frame(img, tag_id, corners, width, angle))
     for e in range(n_empty):
         rng = np.random.default_rng([seed, 999, e])
-        eff = Effects.random(rng, harsh=0.7)
+        eff = Effects.random(rng, harsh=harsh)
         img, _ = scene(rng, None, 0, 1.0, 0.0, eff, background=background_frame(rng))
         frames.append(Frame(img, None, None, None, None))
     return frames

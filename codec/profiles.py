@@ -38,9 +38,10 @@ class RCTagParams:
     t_c: float = 0.0  # adaptive-threshold constant (gray levels): white = v > mean - t_c
     min_area: float = 200.0  # minimum quad area in full-resolution px² (thesis: 500)
     scales: tuple[float, ...] = (1.0, 0.5, 0.25)
-    canny_low: float = 40.0
-    canny_high: float = 100.0
-    dilate_below: float = 1.0  # dilate Canny edges (closing corner gaps) at scales below this
+    canny_low: float = 60.0
+    canny_high: float = 180.0
+    dilate_below: float = 1.0  # 3x3-dilate Canny edges (closing corner gaps) at scales below this
+    close_full_res: bool = False  # 2x2-dilate the edges at the scales not 3x3-dilated
     approx_eps: float = 0.06  # approxPolyDP tolerance as a fraction of the contour perimeter
     min_contrast: float = 20.0  # gray levels between white data cells and the black border
     max_border_errors: int = 0  # border cells (of 64) allowed to read white

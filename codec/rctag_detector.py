@@ -37,6 +37,7 @@ _BORDER_MASK[BORDER : BORDER + GRID, BORDER : BORDER + GRID] = False
 _BORDER_FLAT = _BORDER_MASK.reshape(-1)
 _DATA_FLAT = ~_BORDER_FLAT
 _KERNEL = np.ones((3, 3), np.uint8)
+_KERNEL2 = np.ones((2, 2), np.uint8)
 # The hole side of a dilated Canny loop lies this far (px, at the contour's scale) inside the
 # edge: fitted sides are moved out by it.  Measured on rendered squares (see tests).
 HOLE_OFFSET = 1.5
@@ -133,6 +134,45 @@ def _project(H: np.ndarray, uv: np.ndarray) -> np.ndarray:
     return np.moveaxis(p[:, :2] / p[:, 2:3], 1, 2)
 
 
+# Least-squares fit of a plane a + b u + c v to the 64 border samples, as one (3, 64) matrix.
+_BORDER_UV1 = np.column_stack([_UV[_BORDER_FLAT], np.ones(int(_BORDER_FLAT.sum()))])
+_ALL_UV1 = np.column_stack([_UV, np.ones(len(_UV))])
+_BORDER_PINV = np.linalg.pinv(_BORDER_UV1)
+
+
+def _flatten_light(vals: np.ndarray) -> np.ndarray:
+    """Divide out the illumination: samples over a plane fitted to the black border.
+
+    Light falls off across a tag (gradients, glare), so one threshold per tag fails on large
+    tags.  The border is known black: a plane through its samples is the local black level, and
+    the ratio sample / black level makes black ~1 and white ~paper/ink everywhere on the tag.
+    """
+    coef = vals[:, _BORDER_FLAT] @ _BORDER_PINV.T  # (N, 3)
+    black = coef @ _ALL_UV1.T  # (N, 100)
+    return (vals + 8.0) / (np.maximum(black, 0.0) + 8.0)
+
+
+def _drop_minor_vertices(approx: np.ndarray, max_loss: float = 0.04) -> np.ndarray:
+    """Remove vertices that cut a corner (blur clips acute corners into a short 5th side).
+
+    Repeatedly drops the vertex whose triangle with its neighbours is smallest, while the
+    polygon's area changes by less than ``max_loss`` overall.
+    """
+    pts = approx.reshape(-1, 2).astype(np.float64)
+    area0 = abs(cv2.contourArea(pts.astype(np.float32)))
+    if area0 <= 0:
+        return approx
+    while len(pts) > 4:
+        prv, nxt = np.roll(pts, 1, axis=0), np.roll(pts, -1, axis=0)
+        tri = 0.5 * np.abs(np.cross(pts - prv, nxt - prv))
+        k = int(np.argmin(tri))
+        cand = np.delete(pts, k, axis=0)
+        if abs(abs(cv2.contourArea(cand.astype(np.float32))) - area0) > max_loss * area0:
+            break
+        pts = cand
+    return np.round(pts).astype(np.int32).reshape(-1, 1, 2)
+
+
 def _two_means(vals: np.ndarray, iters: int = 4) -> np.ndarray:
     """Per row, the midpoint of a 2-cluster 1-D k-means (Otsu-like) of the tag's own samples."""
     lo = vals.min(axis=1)
@@ -159,11 +199,16 @@ class RCTagDetector:
         raw = []
         full_h, full_w = blurred.shape
         min_peri = 4.0 * np.sqrt(max(p.min_area, 1.0))  # area <= (perimeter / 4)² for a quad
+        prev, prev_s = blurred, 1.0
         for s in p.scales:
             if s == 1.0:
                 img = blurred
             else:
-                img = cv2.resize(blurred, None, fx=s, fy=s, interpolation=cv2.INTER_AREA)
+                # Down-sample from the previous (larger) level: same result for halvings, and
+                # a quarter of the work for the 1/4 level.
+                src, f = (prev, s / prev_s) if s < prev_s else (blurred, s)
+                img = cv2.resize(src, None, fx=f, fy=f, interpolation=cv2.INTER_AREA)
+                prev, prev_s = img, s
                 if min(img.shape) < 16:
                     continue
             edges = cv2.Canny(img, p.canny_low, p.canny_high, L2gradient=True)
@@ -171,6 +216,10 @@ class RCTagDetector:
             # closes such 1-2 px gaps so the tag outline becomes a closed loop with a hole.
             if s < p.dilate_below:
                 edges = cv2.dilate(edges, _KERNEL)
+            elif p.close_full_res:
+                # At full resolution a 3x3 dilation would merge the outline with the inner
+                # border edge of small tags; a 2x2 one still closes 1 px diagonal gaps.
+                edges = cv2.dilate(edges, _KERNEL2)
             contours, hier = cv2.findContours(edges, cv2.RETR_CCOMP, cv2.CHAIN_APPROX_NONE)
             if not contours:
                 continue
@@ -191,6 +240,8 @@ class RCTagDetector:
                 while len(approx) < 4 and eps > p.approx_eps / 5:
                     eps /= 2
                     approx = cv2.approxPolyDP(c, eps * peri, True)
+                if len(approx) in (5, 6):
+                    approx = _drop_minor_vertices(approx)
                 if len(approx) != 4 or not cv2.isContourConvex(approx):
                     continue
                 if abs(cv2.contourArea(approx)) < p.min_area * s * s:
@@ -286,9 +337,11 @@ class RCTagDetector:
         if p.threshold == "image":
             integ = cv2.integral(blurred, sdepth=cv2.CV_64F)
             thr = self._local_mean(integ, pts, gray.shape) - p.t_c
+            bits = vals > thr
         else:
-            thr = _two_means(vals)[:, None] - p.t_c
-        bits = vals > thr
+            vals_t = _flatten_light(vals)
+            thr = _two_means(vals_t)[:, None] - p.t_c / 100.0
+            bits = vals_t > thr
         dets = []
         for i in range(len(quads)):
             if int(bits[i, _BORDER_FLAT].sum()) > p.max_border_errors:

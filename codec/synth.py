@@ -82,6 +82,7 @@ class Effects:
     gradient: float = 0.0  # lighting falls off by this fraction across the frame
     glare: float = 0.0  # peak brightness added by a soft highlight blob (gray levels)
     jpeg_quality: int | None = None
+    exposure: float = 1.0  # overall brightness factor (dim rooms < 1)
     ink: float = 25.0  # gray level of printed black under full light
     paper: float = 225.0  # gray level of the paper under full light
 
@@ -93,6 +94,7 @@ class Effects:
             gradient=float(rng.uniform(0.0, 0.5 * harsh)),
             glare=float(rng.choice([0.0, rng.uniform(20, 80 * harsh)])),
             jpeg_quality=int(rng.integers(50, 95)),
+            exposure=float(rng.uniform(1.0 - 0.6 * min(harsh, 1.0), 1.0)),
             ink=float(rng.uniform(10, 50)),
             paper=float(rng.uniform(170, 245)),
         )
@@ -160,7 +162,7 @@ def paste_tag(
 def degrade(img: np.ndarray, effects: Effects, rng: np.random.Generator) -> np.ndarray:
     """Lighting gradient, glare, blur, noise, JPEG; returns uint8."""
     h, w = img.shape
-    img = img.astype(np.float32)
+    img = img.astype(np.float32) * effects.exposure
     if effects.gradient:
         ang = rng.uniform(0, 2 * np.pi)
         yy, xx = np.mgrid[0:h, 0:w].astype(np.float32)
