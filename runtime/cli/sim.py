@@ -60,8 +60,7 @@ def build_parser() -> argparse.ArgumentParser:
                 raise  # the module exists but is broken: show that, don't hide it
             name = module.rsplit(".", 1)[1].removeprefix("sim_")
             q = sub.add_parser(name, help=f"(not available: {module} is missing)")
-            q.add_argument("rest", nargs=argparse.REMAINDER)
-            q.set_defaults(func=_missing(module, err))
+            q.set_defaults(func=_missing(module, err), placeholder=True)
             continue
         mod.register(sub)
     return p
@@ -69,7 +68,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args, extra = parser.parse_known_args(argv)
+    if extra and not getattr(args, "placeholder", False):
+        parser.error(f"unrecognized arguments: {' '.join(extra)}")
     if not getattr(args, "func", None):
         parser.print_help(sys.stderr)
         return 2

@@ -218,8 +218,14 @@ class SimRobot:
     def _bad_checksum(self, frame: bytes) -> bytes:
         if self._fault_rng.random() < self.config.faults.create.bad_checksum_prob:
             self.bad_checksums_sent += 1
-            flip = int(self._fault_rng.integers(1, 256))
-            return frame[:-1] + bytes([frame[-1] ^ flip])
+            # A wrong byte that is wrong under BOTH checksum conventions (header in or out),
+            # so a reader that accepts either still rejects every injected fault.
+            good = frame[-1]
+            alt = (good + frame[0]) & 0xFF
+            bad = good
+            while bad in (good, alt):
+                bad = int(self._fault_rng.integers(0, 256))
+            return frame[:-1] + bytes([bad])
         return frame
 
     def _corrupt_line(self, line: bytes) -> bytes:

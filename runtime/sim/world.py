@@ -247,12 +247,15 @@ class World:
     def _free_fraction(self, nx: float, ny: float) -> float:
         """Largest fraction of the move (x, y) -> (nx, ny) that keeps the disk out of walls."""
         x0, y0 = self.x, self.y
-        d0 = self.nearest_solid(x0, y0).distance
+        c0 = self.nearest_solid(x0, y0)
+        d0 = c0.distance
         if d0 < self.radius:
             # Already overlapping (a bad start pose): allow only moves that get out.
             return 1.0 if self.nearest_solid(nx, ny).distance > d0 else 0.0
+        if d0 - self.radius < 1e-4 and (nx - x0) * (c0.x - x0) + (ny - y0) * (c0.y - y0) > 0:
+            return 0.0  # already touching and pushing on: the common "pressed" case, cheaply
         lo, hi = 0.0, 1.0
-        for _ in range(12):
+        for _ in range(10):  # 2.5 mm / 2**10: sub-0.01 mm contact
             mid = 0.5 * (lo + hi)
             if (
                 self.nearest_solid(x0 + mid * (nx - x0), y0 + mid * (ny - y0)).distance
