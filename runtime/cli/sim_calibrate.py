@@ -41,10 +41,10 @@ def register(subparsers) -> None:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--p", type=float, default=0.5, help="detection rate bounding the sector")
     p.add_argument(
-        "--alpha-quantile",
+        "--alpha-coverage",
         type=float,
         default=None,
-        help="quantile of per-distance half-widths taken as alpha (default 0.1)",
+        help="share of [r, R] over which alpha must hold (default 0.9)",
     )
     p.add_argument("--tag-height", type=float, default=None, help="tag centre height, m")
     p.add_argument("--table", default=None, help="where to save the table (.npz)")
@@ -73,12 +73,12 @@ def run(args) -> int:
     if not 0.0 < args.p < 1.0:
         raise InputError("<arg>", f"must be in (0, 1), got {args.p}", "p")
     kw["p"] = args.p
-    if args.alpha_quantile is not None:
-        if not 0.0 <= args.alpha_quantile <= 1.0:
+    if args.alpha_coverage is not None:
+        if not 0.0 < args.alpha_coverage <= 1.0:
             raise InputError(
-                "<arg>", f"must be in [0, 1], got {args.alpha_quantile}", "alpha-quantile"
+                "<arg>", f"must be in (0, 1], got {args.alpha_coverage}", "alpha-coverage"
             )
-        kw["alpha_quantile"] = args.alpha_quantile
+        kw["alpha_coverage"] = args.alpha_coverage
     if args.tag_height is not None:
         if not (math.isfinite(args.tag_height) and 0.0 <= args.tag_height <= 3.0):
             raise InputError("<arg>", f"must be 0..3 m, got {args.tag_height}", "tag-height")

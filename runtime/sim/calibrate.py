@@ -22,11 +22,15 @@ Where the thesis is open we chose (and made configurable):
 * ``r`` and ``R``: where the on-axis (0°) detection rate crosses ``p`` (default 0.5) going up and
   coming down — fig. 3.16a's "significant drop-offs before 0.7 and after 4.5 meters".  Linear
   interpolation between grid distances.
-* ``α``: the thesis says recognition "begins to fail at around 30° … at certain distances".  We
-  take, for each distance in [r, R], the largest angle up to which the rate stays ≥ ``p`` on both
-  sides, and α is the ``alpha_quantile`` (default 0.25) of these over the distances in [r, R]:
-  the angle that holds at three quarters of the range, i.e. where recognition *begins* to fail.
-  ``alpha_quantile=0.5`` gives the median distance's half-width instead.
+* ``α``: the thesis says recognition "begins to fail at around 30° … at certain distances", and
+  the sector is where the tag is "consistently recognized".  The rendered detection region is
+  not a sector: its half-width shrinks from ~70° at 2 m to ~20° near R (a tag turned away
+  leaves fewer pixels, and closer than 0.9 m its near edge grows out of the vertical field of
+  view).  We take, for each distance in [r, R], the largest angle up to which the rate stays
+  ≥ ``p`` on both sides of 0°, and α is the largest angle that holds over at least
+  ``alpha_coverage`` (default 0.9) of the distance range [r, R] (weighted by distance, so the
+  finer grid steps below 1 m do not count extra).  The per-model estimates and the median
+  half-width are reported too, so the choice is visible.
 """
 
 from __future__ import annotations
@@ -57,7 +61,7 @@ class CalibrationConfig:
     tag_height: float = 0.30
     seed: int = 0
     p: float = 0.5  # detection rate that bounds the sector
-    alpha_quantile: float = 0.25
+    alpha_coverage: float = 0.9  # share of [r, R] over which the angle must hold
     natural_gain: tuple[float, float] = (0.3, 1.7)
     jitter_xy: float = 0.01
     jitter_yaw_deg: float = 0.5
@@ -72,6 +76,7 @@ class SectorEstimate:
     alpha_deg: float
     r: float
     R: float
+    median_half_width: float = math.nan  # median over [r, R] of the per-distance half-width
 
     def to_dict(self) -> dict:
         return {"alpha_deg": round(self.alpha_deg, 2), "r": round(self.r, 3), "R": round(self.R, 3)}
@@ -98,7 +103,7 @@ class CalibrationResult:
             np.array(self.cfg.angles_deg, float),
             rate,
             self.cfg.p,
-            self.cfg.alpha_quantile,
+            self.cfg.alpha_coverage,
         )
 
     def table(self) -> DetectionTable:
@@ -123,7 +128,10 @@ class CalibrationResult:
             "relative_error": est.relative_errors(),
             "per_model": {m: self.estimate(m).to_dict() for m in self.cfg.models},
             "p": self.cfg.p,
-            "alpha_quantile": self.cfg.alpha_quantile,
+            "alpha_coverage": self.cfg.alpha_coverage,
+            "median_half_width_deg": {
+                m: round(self.estimate(m).median_half_width, 2) for m in self.cfg.models
+            },
             "tag_size": self.cfg.tag_size,
             "tag_height": self.cfg.tag_height,
             "camera_heights": {m: self.cfg.model(m).mount_height for m in self.cfg.models},
@@ -177,17 +185,29 @@ def estimate_sector(
     angles_deg: np.ndarray,
     rate: np.ndarray,
     p: float = 0.5,
-    alpha_quantile: float = 0.25,
+    alpha_coverage: float = 0.9,
 ) -> SectorEstimate:
-    """α, r, R of the annulus sector from a (distance × angle) detection-rate map."""
+    """α, r, R of the annulus sector from a (distance × angle) detection-rate map.
+
+    See the module docstring: r, R where the 0° rate crosses ``p``; α the largest angle read at
+    rate ≥ ``p`` over at least ``alpha_coverage`` of [r, R] (distance-weighted).
+    """
+    distances = np.asarray(distances, float)
+    angles_deg = np.asarray(angles_deg, float)
     i0 = int(np.argmin(np.abs(angles_deg)))
     r, R = _crossings(distances, rate[:, i0], p)
     if not math.isfinite(r):
         return SectorEstimate(0.0, math.nan, math.nan)
-    inside = (distances >= r) & (distances <= R)
-    widths = [half_width(angles_deg, rate[k], p) for k in np.flatnonzero(inside)]
-    alpha = float(np.quantile(widths, alpha_quantile)) if widths else 0.0
-    return SectorEstimate(alpha, r, R)
+    idx = np.flatnonzero((distances >= r) & (distances <= R))
+    if len(idx) == 0:
+        return SectorEstimate(0.0, r, R)
+    widths = np.array([half_width(angles_deg, rate[k], p) for k in idx])
+    weights = np.gradient(distances)[idx] if len(distances) > 1 else np.ones(len(idx))
+    order = np.argsort(widths)[::-1]  # widest first
+    covered = np.cumsum(weights[order]) / weights.sum()
+    k = int(np.searchsorted(covered, alpha_coverage - 1e-9))
+    alpha = float(widths[order][min(k, len(order) - 1)])
+    return SectorEstimate(alpha, r, R, float(np.median(widths)))
 
 
 def _calibration_scene(cfg: CalibrationConfig, tag_id: int):
