@@ -110,10 +110,15 @@ class FilterConfig(BaseModel):
     kld_n_max: int = Field(20000, ge=1, le=MAX_PARTICLES)
 
     # --- augmented MCL recovery (Thrun et al. 2005, Table 8.3) ------------------------------
+    # Our robot updates about once a metre (thesis §5.4), not at laser rates, so the averages
+    # must react within a few updates: α_slow = 0.05, α_fast = 0.5 (Thrun's examples use
+    # 0.001 / 0.1 at tens of updates a second). Each resampled particle is replaced by a
+    # uniform free-space pose with probability min(max_fraction, max(0, 1 − w_fast/w_slow)).
     recovery: bool = False
     recovery_alpha_slow: float = Field(0.05, gt=0.0, lt=1.0)
     recovery_alpha_fast: float = Field(0.5, gt=0.0, le=1.0)
     recovery_max_fraction: float = Field(0.25, ge=0.0, le=1.0)
+    recovery_reset: bool = False  # ROS amcl zeroes w_slow, w_fast after injecting; Thrun doesn't
 
     # --- all weights zero -------------------------------------------------------------------
     on_zero_weights: Literal["keep", "reinit"] = "keep"  # keep the prior, or uniform restart

@@ -269,8 +269,8 @@ class ParticleFilter:
                 self.cs[where] = motion.heading_cs(self.parts[where])
                 info.injected = k
                 log.info("localization: injected %d random particles (recovery)", k)
-                # as ROS amcl does: restart the averages so injection does not run away
-                self.w_slow = self.w_fast = 0.0
+                if cfg.recovery_reset:  # as ROS amcl does, so injection cannot run away
+                    self.w_slow = self.w_fast = 0.0
         self.w = np.full(n, 1.0 / n)
         info.resampled = True
 
