@@ -99,6 +99,8 @@ class SimCameraDevice(CameraHealth):
             if hasattr(cap, "isOpened") and not cap.isOpened():
                 raise OSError("device did not open")
         except Exception as err:  # noqa: BLE001 -- any device error: log and retry later
+            self.failures += 1
+            self.up = False
             self._next_open = self.clock.now() + self.reopen_period_s
             self._log("warn", f"open failed ({err}); retrying in {self.reopen_period_s} s")
             return False

@@ -94,6 +94,27 @@ class CreateDriver:
                 self.port.write(oi.pause_resume_stream(False))
         self._tasks.append(asyncio.ensure_future(self._supervise()))
 
+    def set_polling(self, on: bool, period_s: float | None = None) -> None:
+        """Switch between Stream (148) and Query List (149) polling every ``period_s``.
+
+        Used when the gyro is lost: the Create 1 truncates the angle on every report, so at the
+        stream's 15 ms a slow turn reads as 0 degrees; polling every 0.1 s loses at most 1 degree
+        per report instead (the fallback's extra heading noise goes to the filter).
+        """
+        if period_s is not None:
+            self.poll_period_s = float(period_s)
+        if on == self.polling:
+            return
+        self.polling = on
+        self._query_pending = False
+        self._query_buf.clear()
+        if on:
+            self.port.write(oi.stream([]))
+        else:
+            self.parser.buf.clear()
+            self.port.write(oi.stream(SENSOR_IDS))
+        self._log("info", "polling with Query List" if on else "back to Stream")
+
     def _init_sequence(self) -> None:
         self.port.write(oi.start())
         self.port.write(oi.safe() if self.mode == "safe" else oi.full())

@@ -145,10 +145,12 @@ class Executor:
         d_lin, d_ang, create_angle = self.odom.take_delta()
         if d_lin == 0.0 and d_ang == 0.0:
             return
+        source = "create" if create_angle else "gyro"
         try:
-            self.filter.predict(d_lin, d_ang, create_angle=create_angle)
-        except TypeError:
+            self.filter.predict(d_lin, d_ang, angle_source=source)
+        except TypeError:  # a filter without a heading-noise switch
             self.filter.predict(d_lin, d_ang)
+        self._event("predict", self.nav.state.waypoint, d_lin=d_lin, d_ang=d_ang, source=source)
 
     async def _wait_fresh(self) -> None:
         """Hold still while the sensor watchdog reports stale data."""

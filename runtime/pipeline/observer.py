@@ -19,7 +19,7 @@ import cv2
 import numpy as np
 
 from runtime.drivers.camera import Grab
-from runtime.messages import CameraFrame, TagDetection, TagDetections
+from runtime.messages import CameraFrame, LogLine, TagDetection, TagDetections
 
 
 @dataclass
@@ -73,6 +73,7 @@ class Observer:
         self.jpeg_quality = jpeg_quality
         self.record_frames = record_frames
         self.snapshots = 0
+        self.errors = 0
         self.frame_seq = [0] * len(cameras)
         self.detect_s: list[float] = []
         self.encode_s: list[float] = []
@@ -91,9 +92,18 @@ class Observer:
             res.cameras_ok.append(g.camera)
             tasks.append(self._process(g, index))
         if tasks:
-            done = await asyncio.gather(*tasks)
+            done = await asyncio.gather(*tasks, return_exceptions=True)
             # Published in camera order, not completion order, so a recording is reproducible.
-            res.detections = [self._publish(*d, index) for d in done]
+            for d in done:
+                if isinstance(d, BaseException):
+                    # A detector error loses that frame, not the run; the camera then counts as
+                    # blind for this snapshot.
+                    self.errors += 1
+                    self.bus.publish(LogLine(t, "error", "detector", f"{type(d).__name__}: {d}"))
+                    continue
+                res.detections.append(self._publish(*d, index))
+            ok = {td.camera for td in res.detections}
+            res.cameras_ok = [c for c in res.cameras_ok if c in ok]
         self.snapshots += 1
         return res
 

@@ -59,3 +59,21 @@ class OdometryFuser:
         self._mark_lin, self._mark_ang = self.lin_total, self.ang_total
         self.create_angle_used = False
         return d_lin, d_ang, used
+
+
+async def angle_fallback(gyro, create, clock, poll_s: float = 0.1, period_s: float = 0.1) -> None:
+    """While the gyro is unhealthy, make the Create report less often (see
+    :meth:`runtime.drivers.create.CreateDriver.set_polling`); back to streaming when it returns.
+    """
+    stream_period = create.poll_period_s
+    fell_back = False
+    while True:
+        await clock.sleep(period_s)
+        if not gyro.calibrated:
+            continue
+        if not gyro.healthy and not fell_back and not create.polling:
+            create.set_polling(True, poll_s)
+            fell_back = True
+        elif gyro.healthy and fell_back:
+            create.set_polling(False, stream_period)
+            fell_back = False

@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from serial import SerialException
 
 from runtime.bus import Bus
 from runtime.clock import SimClock, WallClock
@@ -38,7 +39,7 @@ from runtime.navigation.executor import Executor, RunOutcome
 from runtime.navigation.procedure import Navigator
 from runtime.pipeline.jobs import JobPool
 from runtime.pipeline.observer import Observer
-from runtime.pipeline.odometry import OdometryFuser
+from runtime.pipeline.odometry import OdometryFuser, angle_fallback
 from runtime.pipeline.sinks import ThreadedSink
 from runtime.pipeline.watchdog import Watchdog
 from runtime.robot_config import RobotConfig
@@ -154,46 +155,8 @@ def _start_sinks(opts: RunOptions, bus: Bus, site, rig) -> _Sinks:
     return sinks
 
 
-class _RendererCamera:
-    """Fallback for ``runtime.sim.camera_device.SimCamera``: the renderer at the true pose."""
-
-    _scenes: dict = {}
-
-    def __init__(self, sim, rig, index: int, seed: int = 0, unplug_at=None, replug_at=None):
-        from runtime.sim.camera_render import CameraRenderer, scene_from_placement
-
-        key = id(sim)
-        if key not in self._scenes:
-            self._scenes.clear()
-            self._scenes[key] = scene_from_placement(sim.placement)
-        self.sim, self.rig, self.index = sim, rig, index
-        self.unplug_at, self.replug_at = unplug_at, replug_at
-        self.renderer = CameraRenderer(self._scenes[key], rig[index].model, seed=seed * 7 + index)
-
-    def isOpened(self) -> bool:
-        return not self._unplugged()
-
-    def _unplugged(self) -> bool:
-        t = self.sim.now
-        if self.unplug_at is None or t < self.unplug_at:
-            return False
-        return self.replug_at is None or t < self.replug_at
-
-    def read(self):
-        if self._unplugged():
-            return False, None
-        x, y, _z, yaw = self.rig.camera_pose(self.sim.truth_pose(), self.index)
-        return True, self.renderer.render(x, y, yaw, mount_yaw=self.rig[self.index].yaw)
-
-    def release(self) -> None:
-        pass
-
-
 def _sim_cameras(opts: RunOptions, sim, rig, clock, on_log) -> list[SimCameraDevice]:
-    try:
-        from runtime.sim.camera_device import SimCamera
-    except ImportError:
-        SimCamera = _RendererCamera  # noqa: N806
+    from runtime.sim.camera_device import SimCamera
 
     devs = []
     for mount in rig:
@@ -346,7 +309,18 @@ async def run_session(opts: RunOptions) -> RunReport:
         await create.start()
         background.append(asyncio.ensure_future(watchdog.run()))
         if gyro is not None:
-            await gyro.start()
+            try:
+                await gyro.start()
+            except (TimeoutError, OSError, SerialException) as err:
+                bus.publish(
+                    LogLine(
+                        clock.now(), "warn", "gyro", f"no gyro ({err}); using the Create's angle"
+                    )
+                )
+                gyro.calibrated = True  # nothing to calibrate: the fallback below takes over
+            background.append(asyncio.ensure_future(angle_fallback(gyro, create, clock)))
+        else:
+            create.set_polling(True, 0.1)  # no gyro at all: the Create's angle, reported slowly
         return await executor.run()
 
     pump = None
@@ -391,6 +365,8 @@ async def run_session(opts: RunOptions) -> RunReport:
         )
 
     outcome: RunOutcome | None = None
+    t_loop0 = time.perf_counter()
+    t_loop1 = None
     try:
         if sim is not None:
             ports = [PumpedPort("create", create_port, create.poll)]
@@ -435,6 +411,7 @@ async def run_session(opts: RunOptions) -> RunReport:
             background.append(asyncio.ensure_future(status_loop()))
             with contextlib.suppress(asyncio.CancelledError):
                 await asyncio.wait({main_task})
+        t_loop1 = time.perf_counter()
         try:
             outcome = main_task.result()
         except asyncio.CancelledError:
@@ -477,6 +454,7 @@ async def run_session(opts: RunOptions) -> RunReport:
             sim.close()
 
     wall = time.perf_counter() - wall0
+    loop_wall = (t_loop1 or time.perf_counter()) - t_loop0
     counters = {
         "create_frames": create.frames,
         "create_corrupt_frames": create.corrupt_frames,
@@ -497,6 +475,8 @@ async def run_session(opts: RunOptions) -> RunReport:
         counters["mcap_messages"] = dict(getattr(sinks.mcap, "counts", {}))
     counters["sinks"] = sinks.stats
     timings = {
+        "startup_s": round(t_loop0 - wall0, 3),
+        "run_wall_s": round(loop_wall, 3),
         "detect_ms_median": _median_ms(observer.detect_s),
         "encode_ms_median": _median_ms(observer.encode_s),
         "frame_to_detection_ms_median": _median_ms(observer.latency_s),
@@ -521,7 +501,7 @@ async def run_session(opts: RunOptions) -> RunReport:
         sim=opts.sim,
         wall_s=wall,
         sim_s=sim_s,
-        realtime_factor=sim_s / wall if wall > 0 else float("nan"),
+        realtime_factor=sim_s / loop_wall if loop_wall > 0 else float("nan"),
         mcap_path=str(opts.mcap_path) if sinks.mcap is not None else None,
         rrd_path=str(opts.rrd_path) if sinks.rerun is not None and opts.rrd_path else None,
         drops={**bus.drops(), **sinks.dropped()},

@@ -1,0 +1,151 @@
+"""The Create 1 driver against the emulator, over real pyserial on pseudo-terminals, driven by
+the lock-step pump: stream parsing, corrupt frames and resync, Query List fallback, a
+disconnect with reconnect, the wheel-drop stop and the watchdog."""
+
+import asyncio
+
+from runtime.bus import Bus
+from runtime.clock import SimClock
+from runtime.drivers.create import CreateDriver
+from runtime.drivers.serial_port import CountingSerial
+from runtime.lockstep import LockstepPump, PumpedPort
+from runtime.messages import CreateSensors, DriveCommand
+from runtime.pipeline.watchdog import Watchdog
+from runtime.sim.config import SimConfig
+from runtime.sim.default_world import corridor_site
+from runtime.sim.robot import SimRobot
+
+
+def sim_config(**faults) -> SimConfig:
+    cfg = SimConfig().model_copy(deep=True)
+    for k, v in faults.items():
+        setattr(cfg.faults.create, k, v)
+    return cfg
+
+
+def run_with_create(cfg, body, seed=0, sensors="stream", max_s=30.0):
+    """Run ``body(create, clock, sim, bus)`` with a Create driver on a fresh SimRobot."""
+
+    async def go():
+        sim = SimRobot(corridor_site(), config=cfg, seed=seed)
+        clock = SimClock()
+        bus = Bus()
+        port = CountingSerial(sim.create_port_path, 57600, "create")
+        create = CreateDriver(port, clock, bus, sensors=sensors, reconnect_period_s=0.25)
+        pump = LockstepPump(sim, clock, [PumpedPort("create", port, create.poll)], bus)
+
+        async def main():
+            await create.start()
+            return await body(create, clock, sim, bus)
+
+        task = asyncio.ensure_future(main())
+        try:
+            await pump.run(task.done, max_sim_s=max_s)
+            return task.result()
+        finally:
+            if not task.done():
+                task.cancel()
+            await create.close()
+            sim.close()
+
+    return asyncio.run(go())
+
+
+def test_stream_frames_arrive_every_15ms_and_drive_moves_the_robot():
+    async def body(create, clock, sim, bus):
+        n0, t0 = create.frames, clock.now()
+        create.straight(200)
+        await clock.sleep(2.0)
+        create.stop()
+        await clock.sleep(0.3)
+        return create.frames - n0, clock.now() - t0, create.distance_mm_total, sim.truth_pose()
+
+    frames, dt, dist_mm, pose = run_with_create(SimConfig(), body)
+    assert abs(frames - dt / 0.015) <= 3
+    assert 380 <= dist_mm <= 420  # 2 s at 200 mm/s, give or take acceleration and wheel error
+    assert abs(pose[0] - 1.0 - dist_mm / 1000.0) < 0.05
+
+
+def test_garbage_and_bad_checksums_are_counted_and_the_driver_resyncs():
+    cfg = sim_config(garbage_prob=0.2, garbage_max_bytes=12, bad_checksum_prob=0.1)
+
+    async def body(create, clock, sim, bus):
+        await clock.sleep(5.0)
+        return create.frames, create.corrupt_frames, sim.bad_checksums_sent, create.parser.stats
+
+    frames, corrupt, sent_bad, stats = run_with_create(cfg, body, seed=3)
+    assert sent_bad > 10
+    assert corrupt >= sent_bad  # every bad checksum caught (garbage may add more)
+    assert stats.skipped_bytes > 0
+    # Frames keep coming between the corrupt ones: most of the 5.5 s worth survive.
+    assert frames > 0.6 * 5.5 / 0.015
+
+
+def test_query_list_polling_when_asked():
+    async def body(create, clock, sim, bus):
+        create.straight(100)
+        await clock.sleep(1.0)
+        create.stop()
+        await clock.sleep(0.3)
+        return create.polling, create.frames, create.distance_mm_total
+
+    polling, frames, dist = run_with_create(SimConfig(), body, sensors="query")
+    assert polling is True
+    assert frames > 50
+    assert 80 <= dist <= 120
+
+
+def test_disconnect_is_survived_by_a_bounded_reconnect():
+    cfg = sim_config(disconnect_at_s=1.0, reconnect_after_s=1.0)
+
+    async def body(create, clock, sim, bus):
+        wd = Watchdog(create, clock, bus, timeout_s=0.5)
+        wd_task = asyncio.ensure_future(wd.run())
+        await clock.sleep(1.0)
+        create.straight(150)
+        seen_stale = False
+        while clock.now() < 4.5:
+            await clock.sleep(0.05)
+            seen_stale = seen_stale or wd.stale
+        wd_task.cancel()
+        n = create.frames
+        await clock.sleep(0.5)
+        return seen_stale, wd.trips, create.port.reconnects, create.frames - n
+
+    seen_stale, trips, reconnects, later_frames = run_with_create(cfg, body)
+    assert seen_stale and trips == 1
+    assert reconnects == 1
+    assert later_frames > 25  # the stream is back after the re-plug
+
+
+def test_reconnect_gives_up_after_its_bound():
+    cfg = sim_config(disconnect_at_s=0.8)  # never re-plugged
+
+    async def body(create, clock, sim, bus):
+        while not create.lost and clock.now() < 20:
+            await clock.sleep(0.1)
+        return create.lost, clock.now()
+
+    lost, t = run_with_create(cfg, body)
+    assert lost
+    assert t < 0.8 + 20 * 0.25 + 1.0  # 20 attempts 0.25 s apart
+
+
+def test_wheel_drop_stops_the_motors():
+    cfg = SimConfig.model_validate({"events": [{"t": 1.5, "wheel_drop": ["left"]}]})
+
+    async def body(create, clock, sim, bus):
+        sent = []
+        bus.taps.append(lambda m: sent.append(m) if isinstance(m, DriveCommand) else None)
+        drops = []
+        bus.taps.append(
+            lambda m: drops.append(m.t) if isinstance(m, CreateSensors) and m.wheel_drop else None
+        )
+        create.straight(200)
+        await clock.sleep(2.0)
+        return sent, drops
+
+    sent, drops = run_with_create(cfg, body)
+    assert drops and drops[0] >= 1.5
+    stops = [m for m in sent if m.velocity_mm_s == 0 and m.t >= drops[0]]
+    assert stops and stops[0].t == drops[0]  # stopped on the very frame reporting the drop
