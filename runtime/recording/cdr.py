@@ -109,7 +109,10 @@ def _string(out: _Out, s) -> None:
 _ENCODERS: dict[str, object] = {}
 
 
-def _leaves(name: str, prefix: tuple = ()) -> list[tuple]:
+_leaf_types: dict[tuple[str, tuple], tuple[str, str, int | None]] = {}
+
+
+def _leaves(name: str, prefix: tuple = (), root: str | None = None) -> list[tuple]:
     """Flatten ``name`` into leaves in wire order; nested non-array structs are inlined so that
     consecutive primitives form one run packed by a single ``struct.pack``."""
     out = []
@@ -120,9 +123,10 @@ def _leaves(name: str, prefix: tuple = ()) -> list[tuple]:
             fmt, size = _PRIM[ftype]
             out.append(("prim", path, fmt, size, n if kind == "fixed" else None, zero))
         elif ftype not in _PRIM and ftype not in ("string", "wstring") and kind == "scalar":
-            out.extend(_leaves(ftype, path))
+            out.extend(_leaves(ftype, path, root or name))
         else:
             out.append(("dyn", path, _dyn_step(ftype, kind, n, zero)))
+            _leaf_types[(root or name, path)] = (ftype, kind, n)
     if not out:  # an empty message gets one uint8 in CDR (as rosidl does)
         out.append(("prim", (), "B", 1, None, 0))
     return out
@@ -310,115 +314,153 @@ def encoder(type_name: str):
 _DECODERS: dict[str, object] = {}
 
 
-def _build_decoder(name: str):
-    steps = []
-    fields = _parse(name)
-    for ftype, kind, n, fname, _default in fields:
-        if ftype in _PRIM:
-            fmt, size = _PRIM[ftype]
-            if kind == "scalar":
-                st = struct.Struct("<" + fmt)
+def _read_str(buf, pos):
+    pos += (-(pos - 4)) % 4
+    (cnt,) = _U32.unpack_from(buf, pos)
+    pos += 4
+    if pos + cnt > len(buf):
+        raise CdrError("string runs past the end")
+    return bytes(buf[pos : pos + cnt]).rstrip(b"\x00").decode("utf-8", errors="replace"), pos + cnt
 
-                def step(buf, pos, st=st, size=size):
-                    pos += (-(pos - 4)) % size
-                    return st.unpack_from(buf, pos)[0], pos + size
 
-            elif kind == "fixed":
-                st = struct.Struct(f"<{n}{fmt}")
-                if fmt == "B":
+def _count(buf, pos):
+    pos += (-(pos - 4)) % 4
+    (cnt,) = _U32.unpack_from(buf, pos)
+    if cnt > len(buf):
+        raise CdrError("sequence longer than the message")
+    return cnt, pos + 4
 
-                    def step(buf, pos, n=n):
-                        return bytes(buf[pos : pos + n]), pos + n
 
-                else:
+def _dyn_decoder(ftype: str, kind: str, n: int | None):
+    """Decoder step ``(buf, pos) -> (value, pos)`` for strings, sequences, arrays of structs."""
+    if ftype in _PRIM:  # a primitive sequence
+        fmt, size = _PRIM[ftype]
 
-                    def step(buf, pos, st=st, size=size, n=n):
-                        pos += (-(pos - 4)) % size
-                        return list(st.unpack_from(buf, pos)), pos + size * n
-
-            else:
-
-                def step(buf, pos, fmt=fmt, size=size):
-                    pos += (-(pos - 4)) % 4
-                    (cnt,) = _U32.unpack_from(buf, pos)
-                    pos += 4
-                    if fmt == "B":
-                        if pos + cnt > len(buf):
-                            raise CdrError("byte array runs past the end")
-                        return bytes(buf[pos : pos + cnt]), pos + cnt
-                    if cnt == 0:
-                        return [], pos
-                    pos += (-(pos - 4)) % size
-                    if pos + cnt * size > len(buf):
-                        raise CdrError("array runs past the end")
-                    return list(struct.unpack_from(f"<{cnt}{fmt}", buf, pos)), pos + cnt * size
-
-        elif ftype in ("string", "wstring"):
-
-            def read_str(buf, pos):
-                pos += (-(pos - 4)) % 4
-                (cnt,) = _U32.unpack_from(buf, pos)
-                pos += 4
+        def step(buf, pos):
+            cnt, pos = _count(buf, pos)
+            if fmt == "B":
                 if pos + cnt > len(buf):
-                    raise CdrError("string runs past the end")
-                raw = bytes(buf[pos : pos + cnt])
-                return raw.rstrip(b"\x00").decode("utf-8", errors="replace"), pos + cnt
+                    raise CdrError("byte array runs past the end")
+                return bytes(buf[pos : pos + cnt]), pos + cnt
+            if cnt == 0:
+                return [], pos
+            pos += (-(pos - 4)) % size
+            if pos + cnt * size > len(buf):
+                raise CdrError("array runs past the end")
+            return list(struct.unpack_from(f"<{cnt}{fmt}", buf, pos)), pos + cnt * size
 
-            if kind == "scalar":
-                step = read_str
-            else:
+        return step
+    if ftype in ("string", "wstring"):
+        if kind == "scalar":
+            return _read_str
 
-                def step(buf, pos, n=n, kind=kind, read_str=read_str):
-                    if kind == "fixed":
-                        cnt = n
-                    else:
-                        pos += (-(pos - 4)) % 4
-                        (cnt,) = _U32.unpack_from(buf, pos)
-                        pos += 4
-                    if cnt > len(buf):
-                        raise CdrError("string array longer than the message")
-                    out = []
-                    for _ in range(cnt):
-                        s, pos = read_str(buf, pos)
-                        out.append(s)
-                    return out, pos
+        def step(buf, pos):
+            cnt, pos = (n, pos) if kind == "fixed" else _count(buf, pos)
+            out = []
+            for _ in range(cnt):
+                v, pos = _read_str(buf, pos)
+                out.append(v)
+            return out, pos
 
-        else:
-            if kind == "scalar":
+        return step
 
-                def step(buf, pos, t=ftype):
-                    return _decoder(t)(buf, pos)
+    def step(buf, pos):  # array of structs
+        cnt, pos = (n, pos) if kind == "fixed" else _count(buf, pos)
+        dec = _decoder(ftype)
+        out = []
+        for _ in range(cnt):
+            v, pos = dec(buf, pos)
+            out.append(v)
+        return out, pos
 
-            else:
+    return step
 
-                def step(buf, pos, t=ftype, n=n, kind=kind):
-                    if kind == "fixed":
-                        cnt = n
-                    else:
-                        pos += (-(pos - 4)) % 4
-                        (cnt,) = _U32.unpack_from(buf, pos)
-                        pos += 4
-                    if cnt > len(buf):
-                        raise CdrError("sequence longer than the message")
-                    dec = _decoder(t)
-                    out = []
-                    for _ in range(cnt):
-                        v, pos = dec(buf, pos)
-                        out.append(v)
-                    return out, pos
 
-        steps.append((fname, step))
-    empty = not steps
+def _run_structs(leaves: list[tuple]):
+    """``mis -> Struct`` for a run of primitives starting at offset ``mis`` (mod 8)."""
+    cache: dict[int, struct.Struct] = {}
 
-    def decode_at(buf, pos):
-        if empty:
+    def get(mis: int) -> struct.Struct:
+        st = cache.get(mis)
+        if st is None:
+            fmt, off = "<", mis
+            for _, _, f, size, n, _ in leaves:
+                pad = (-off) % size
+                cnt = 1 if n is None else n
+                fmt += (f"{pad}x" if pad else "") + f"{cnt}{f}"
+                off += pad + cnt * size
+            st = cache[mis] = struct.Struct(fmt)
+        return st
+
+    return get
+
+
+def _build_decoder(name: str):
+    """Generate ``decode_at(buf, pos) -> (SimpleNamespace, pos)`` for ``name``: one
+    ``unpack_from`` per run of primitives, then the nested namespaces built in one expression."""
+    leaves = _leaves(name)
+    if leaves == [("prim", (), "B", 1, None, 0)]:  # an empty message
+
+        def empty(buf, pos):
+            if pos + 1 > len(buf):
+                raise CdrError("message is cut short")
             return SimpleNamespace(), pos + 1
-        d = {}
-        for fname, s in steps:
-            d[fname], pos = s(buf, pos)
-        return SimpleNamespace(**d), pos
 
-    return decode_at
+        return empty
+    env: dict = {"NS": SimpleNamespace}
+    lines = ["def decode_at(buf, pos):"]
+    tree: dict = {}  # nested field name -> expression, in wire order
+
+    def put(path, expr):
+        node = tree
+        for p in path[:-1]:
+            node = node.setdefault(p, {})
+        node[path[-1]] = expr
+
+    run: list[tuple] = []
+    k = 0
+
+    def flush_run():
+        nonlocal k
+        if not run:
+            return
+        env[f"S{k}"] = _run_structs(list(run))
+        lines.append(f"    st = S{k}((pos - 4) % 8)")
+        lines.append(f"    r{k} = st.unpack_from(buf, pos)")
+        lines.append("    pos += st.size")
+        i = 0
+        for _, path, f, _size, n, _ in run:
+            if n is None:
+                put(path, f"r{k}[{i}]")
+                i += 1
+            else:
+                conv = "bytes" if f == "B" else "list"
+                put(path, f"{conv}(r{k}[{i}:{i + n}])")
+                i += n
+        run.clear()
+        k += 1
+
+    for leaf in leaves:
+        if leaf[0] == "prim":
+            run.append(leaf)
+            continue
+        flush_run()
+        path = leaf[1]
+        ftype, kind, n = _leaf_types[(name, path)]
+        env[f"D{k}"] = _dyn_decoder(ftype, kind, n)
+        lines.append(f"    d{k}, pos = D{k}(buf, pos)")
+        put(path, f"d{k}")
+        k += 1
+    flush_run()
+
+    def render(node) -> str:
+        if isinstance(node, str):
+            return node
+        return "NS(" + ", ".join(f"{f}={render(v)}" for f, v in node.items()) + ")"
+
+    lines.append(f"    return {render(tree)}, pos")
+    exec("\n".join(lines) + "\n", env)  # noqa: S102
+    return env["decode_at"]
 
 
 def _decoder(name: str):

@@ -1,12 +1,14 @@
 """Read a recording back into our bus messages — complete files and files cut by a crash.
 
-A complete file (it ends with the footer and magic) is read through ``mcap``'s indexed
-``SeekingReader``.  A file with no footer — the recorder was killed — cannot be read that way
-(the Python reader needs the summary), so we fall back to a linear scan of the data section:
-each record's opcode and length are checked against the bytes actually present, every complete
-chunk is decompressed and CRC-checked, and the scan stops at the first incomplete or damaged
-record.  Because the recorder closes a chunk at least once a second, that loses at most about
-the last second of the run.
+A complete file (it ends with the footer and magic) is read through its index: ``mcap``'s
+``SeekingReader`` gives the summary (schemas, channels, chunk index, attachments, metadata) and
+we read the indexed chunks.  A file with no footer — the recorder was killed — cannot be read
+that way (the Python reader needs the summary), so we fall back to a linear scan of the data
+section: each record's opcode and length are checked against the bytes actually present, every
+complete chunk is decompressed and CRC-checked, and the scan stops at the first incomplete or
+damaged record.  Because the recorder closes a chunk at least once a second, that loses at most
+about the last second of the run.  Both paths parse chunks with our own record loop, which
+counts the messages of topics we do not decode (``/imu``, ``/tf``, ...) without copying them.
 
 The reverse mapping (ROS 2 → :mod:`runtime.messages`) uses our exact companion topics where the
 standard message would lose information: ``/gyro/raw`` for :class:`GyroSample`, ``/odom/delta``
@@ -23,6 +25,7 @@ from __future__ import annotations
 import io
 import json
 import struct
+import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -32,7 +35,6 @@ from mcap.exceptions import McapError
 from mcap.opcode import Opcode
 from mcap.reader import make_reader
 from mcap.records import Attachment, Channel, Chunk, Header, Message, Metadata, Schema
-from mcap.stream_reader import breakup_chunk
 from mcap_ros2.decoder import DecoderFactory
 
 from codec.errors import InputError
@@ -115,12 +117,26 @@ class _Raw:
     header: Header | None = None
     schemas: dict[int, Schema] = field(default_factory=dict)
     channels: dict[int, Channel] = field(default_factory=dict)
+    wanted: dict[int, bool] = field(default_factory=dict)  # channel id -> decode it?
     messages: list[tuple[Channel, Message]] = field(default_factory=list)
     attachments: dict[str, bytes] = field(default_factory=dict)
     metadata: dict[str, dict[str, str]] = field(default_factory=dict)
     topic_counts: dict[str, int] = field(default_factory=dict)
+    n_messages: int = 0
     truncated: bool = False
     complete_chunks: int = 0
+
+
+class _Damaged(Exception):
+    """A chunk that does not decompress or fails its CRC: the readable part ends before it."""
+
+
+_RECORD_HEAD = struct.Struct("<BQ")
+_MESSAGE_HEAD = struct.Struct("<HIQQ")  # channel id, sequence, log time, publish time
+
+
+def _body_stream(body: bytes) -> ReadDataStream:
+    return ReadDataStream(io.BytesIO(body))
 
 
 def _add_attachment(raw: _Raw, a: Attachment, src: str) -> None:
@@ -133,22 +149,84 @@ def _add_attachment(raw: _Raw, a: Attachment, src: str) -> None:
     raw.attachments[a.name] = bytes(a.data)
 
 
-def _add_message(raw: _Raw, msg: Message, src: str, wanted) -> None:
-    ch = raw.channels.get(msg.channel_id)
+def _add_channel(raw: _Raw, ch: Channel, wanted) -> None:
+    raw.channels[ch.id] = ch
+    raw.wanted[ch.id] = wanted(ch.topic)
+
+
+def _add_message(raw: _Raw, cid: int, seq: int, log_time: int, pub: int, data) -> None:
+    ch = raw.channels.get(cid)
     if ch is None:
         return  # a message before its channel: not written by us; ignored
     raw.topic_counts[ch.topic] = raw.topic_counts.get(ch.topic, 0) + 1
-    if sum(raw.topic_counts.values()) > MAX_MESSAGES:
-        raise InputError(src, f"more than {MAX_MESSAGES} messages")
-    if wanted(ch.topic):
+    raw.n_messages += 1
+    if raw.wanted.get(cid):
+        msg = Message(
+            channel_id=cid, sequence=seq, log_time=log_time, publish_time=pub, data=bytes(data)
+        )
         raw.messages.append((ch, msg))
 
 
-def _read_indexed(f, src: str, wanted) -> _Raw | None:
+def _decompress(chunk: Chunk, src: str) -> bytes:
+    if chunk.uncompressed_size > 4 * MAX_RECORD_BYTES:
+        raise InputError(src, f"a chunk claims {chunk.uncompressed_size} bytes uncompressed")
+    try:
+        if chunk.compression == "lz4":
+            import lz4.frame
+
+            data = lz4.frame.decompress(chunk.data)
+        elif chunk.compression == "zstd":
+            import zstandard
+
+            data = zstandard.ZstdDecompressor().decompress(
+                chunk.data, max_output_size=chunk.uncompressed_size
+            )
+        elif chunk.compression == "":
+            data = bytes(chunk.data)
+        else:
+            raise InputError(src, f"unsupported chunk compression '{chunk.compression}'")
+    except InputError:
+        raise
+    except Exception as err:  # noqa: BLE001 - a damaged chunk
+        raise _Damaged(str(err)) from None
+    if len(data) != chunk.uncompressed_size:
+        raise _Damaged("uncompressed size mismatch")
+    if chunk.uncompressed_crc and zlib.crc32(data) != chunk.uncompressed_crc:
+        raise _Damaged("chunk CRC mismatch")
+    return data
+
+
+def _read_chunk(raw: _Raw, chunk: Chunk, src: str, wanted) -> None:
+    """Parse a chunk's records; messages of unwanted channels are counted, never copied."""
+    data = _decompress(chunk, src)
+    view = memoryview(data)
+    pos, n = 0, len(data)
+    while pos < n:
+        if pos + 9 > n:
+            raise _Damaged("record header past the chunk end")
+        op, length = _RECORD_HEAD.unpack_from(data, pos)
+        body, end = pos + 9, pos + 9 + length
+        if end > n:
+            raise _Damaged("record past the chunk end")
+        if op == Opcode.MESSAGE:
+            if length < _MESSAGE_HEAD.size:
+                raise _Damaged("short message record")
+            cid, seq, lt, pt = _MESSAGE_HEAD.unpack_from(data, body)
+            _add_message(raw, cid, seq, lt, pt, view[body + _MESSAGE_HEAD.size : end])
+        elif op == Opcode.SCHEMA:
+            sch = Schema.read(_body_stream(data[body:end]))
+            raw.schemas[sch.id] = sch
+        elif op == Opcode.CHANNEL:
+            _add_channel(raw, Channel.read(_body_stream(data[body:end])), wanted)
+        pos = end
+    if raw.n_messages > MAX_MESSAGES:
+        raise InputError(src, f"more than {MAX_MESSAGES} messages")
+    raw.complete_chunks += 1
+
+
+def _read_indexed(f, src: str, size: int, wanted) -> _Raw | None:
     """The indexed path; None when the file has no usable footer/summary."""
     try:
-        f.seek(0, io.SEEK_END)
-        size = f.tell()
         if size < 2 * len(MAGIC) + 29:
             return None
         f.seek(size - len(MAGIC))
@@ -161,12 +239,8 @@ def _read_indexed(f, src: str, wanted) -> _Raw | None:
             return None
         raw = _Raw(header=reader.get_header())
         raw.schemas = dict(summary.schemas)
-        raw.channels = dict(summary.channels)
-        raw.complete_chunks = len(summary.chunk_indexes)
-        for ch_id, n in summary.statistics.channel_message_counts.items():
-            ch = raw.channels.get(ch_id)
-            if ch is not None:
-                raw.topic_counts[ch.topic] = n
+        for ch in summary.channels.values():
+            _add_channel(raw, ch, wanted)
         if summary.statistics.message_count > MAX_MESSAGES:
             raise InputError(src, f"more than {MAX_MESSAGES} messages")
         for idx in summary.attachment_indexes:
@@ -178,15 +252,27 @@ def _read_indexed(f, src: str, wanted) -> _Raw | None:
             _add_attachment(raw, a, src)
         for md in reader.iter_metadata():
             raw.metadata[md.name] = dict(md.metadata)
-        want = [c.topic for c in raw.channels.values() if wanted(c.topic)]
-        if want:
-            for _schema, ch, msg in reader.iter_messages(topics=want, log_time_order=True):
-                raw.messages.append((ch, msg))
-        return raw
+        chunks = sorted(summary.chunk_indexes, key=lambda c: c.chunk_start_offset)
     except InputError:
         raise
     except (McapError, struct.error, ValueError, EOFError, OSError, KeyError, IndexError):
         return None
+    for idx in chunks:
+        if not 0 < idx.chunk_start_offset < size or idx.chunk_length > MAX_RECORD_BYTES + 9:
+            raw.truncated = True  # a lying index: the readable part ends here
+            break
+        f.seek(idx.chunk_start_offset)
+        rec = f.read(idx.chunk_length)
+        if len(rec) != idx.chunk_length or rec[0] != Opcode.CHUNK:
+            raw.truncated = True
+            break
+        try:
+            _read_chunk(raw, Chunk.read(_body_stream(rec[9:])), src, wanted)
+        except _Damaged:
+            raw.truncated = True
+            break
+    raw.messages.sort(key=lambda cm: cm[1].log_time)  # stable: file order within a timestamp
+    return raw
 
 
 def _read_linear(f, src: str, size: int, wanted) -> _Raw:
@@ -197,59 +283,41 @@ def _read_linear(f, src: str, size: int, wanted) -> _Raw:
     while True:
         head = f.read(9)
         if len(head) < 9:
-            raw.truncated = True
             break
-        opcode, length = struct.unpack("<BQ", head)
+        opcode, length = _RECORD_HEAD.unpack(head)
         end = pos + 9 + length
         if end > size:
-            raw.truncated = True  # cut inside this record
-            break
+            break  # cut inside this record
         if length > MAX_RECORD_BYTES:
             raise InputError(
                 src, f"record at byte {pos} is {length} bytes (limit {MAX_RECORD_BYTES})"
             )
         body = f.read(length)
-        stream = ReadDataStream(io.BytesIO(body))
         try:
             if opcode == Opcode.HEADER:
-                raw.header = Header.read(stream)
+                raw.header = Header.read(_body_stream(body))
             elif opcode == Opcode.SCHEMA:
-                s = Schema.read(stream)
-                raw.schemas[s.id] = s
+                sch = Schema.read(_body_stream(body))
+                raw.schemas[sch.id] = sch
             elif opcode == Opcode.CHANNEL:
-                c = Channel.read(stream)
-                raw.channels[c.id] = c
+                _add_channel(raw, Channel.read(_body_stream(body)), wanted)
             elif opcode == Opcode.MESSAGE:
-                _add_message(raw, Message.read(stream, length), src, wanted)
+                cid, seq, lt, pt = _MESSAGE_HEAD.unpack_from(body, 0)
+                _add_message(raw, cid, seq, lt, pt, body[_MESSAGE_HEAD.size :])
             elif opcode == Opcode.CHUNK:
-                chunk = Chunk.read(stream)
-                if chunk.uncompressed_size > 4 * MAX_RECORD_BYTES:
-                    raise InputError(
-                        src, f"chunk at byte {pos} claims {chunk.uncompressed_size} bytes"
-                    )
-                records = breakup_chunk(chunk, validate_crc=True)
-                for r in records:
-                    if isinstance(r, Schema):
-                        raw.schemas[r.id] = r
-                    elif isinstance(r, Channel):
-                        raw.channels[r.id] = r
-                    elif isinstance(r, Message):
-                        _add_message(raw, r, src, wanted)
-                raw.complete_chunks += 1
+                _read_chunk(raw, Chunk.read(_body_stream(body)), src, wanted)
             elif opcode == Opcode.ATTACHMENT:
-                _add_attachment(raw, Attachment.read(stream), src)
+                _add_attachment(raw, Attachment.read(_body_stream(body)), src)
             elif opcode == Opcode.METADATA:
-                md = Metadata.read(stream)
+                md = Metadata.read(_body_stream(body))
                 raw.metadata[md.name] = dict(md.metadata)
             elif opcode in (Opcode.DATA_END, Opcode.FOOTER):
                 break
         except InputError:
             raise
         except Exception:  # noqa: BLE001 - a damaged record ends the readable part
-            raw.truncated = True
             break
         pos = end
-        f.seek(pos)
     raw.messages.sort(key=lambda cm: cm[1].log_time)  # stable: file order within a timestamp
     return raw
 
@@ -353,7 +421,7 @@ def read_recording(path: str | Path, include_images: bool = True) -> Recording:
         if f.read(len(MAGIC)) != MAGIC:
             raise InputError(src, "not an MCAP file (bad magic bytes)")
         f.seek(0)
-        raw = _read_indexed(f, src, wanted)
+        raw = _read_indexed(f, src, size, wanted)
         if raw is None:
             raw = _read_linear(f, src, size, wanted)
     if raw.header is None:
