@@ -420,3 +420,31 @@ def test_rejects_our_topic_with_a_foreign_type(tmp_path):
         w.finish()
     with pytest.raises(InputError, match=r"/odom: topic has type 'std_msgs/msg/String'"):
         read_recording(path)
+
+
+def test_rerun_imports_the_recording_as_ros2(recorded, tmp_path):
+    """`rerun rec.mcap` decodes our ROS 2 messages (images, camera info) with its importer."""
+    import rerun.chunk as rc
+
+    path, _, _ = recorded
+    rrd = tmp_path / "imported.rrd"
+    rerun_cli = Path(sys.executable).with_name("rerun")
+    res = subprocess.run(
+        [str(rerun_cli), "mcap", "convert", str(path), "-o", str(rrd)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert res.returncode == 0, res.stderr
+    summary = rc.RrdReader(rrd).store().summary()
+    lines = {ln.split()[0]: ln for ln in summary.splitlines() if ln.startswith("/")}
+    assert "EncodedImage:blob" in lines["/camera_0/image_raw/compressed"]
+    assert "Pinhole:image_from_camera" in summary
+
+
+def test_run_context_needs_the_site_attachments(recorded, tmp_path):
+    path, _, _ = recorded
+    r = read_recording(path, include_images=False)
+    del r.attachments["map.pgm"]
+    with pytest.raises(InputError, match="no 'map.pgm' attachment"):
+        load_run_context(r, tmp_path)
