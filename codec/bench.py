@@ -46,13 +46,20 @@ class FamilyResult:
 
 
 def make_frames(
-    family: str, reps: int = 2, n_empty: int = 40, seed: int = 7, harsh: float = 0.7
+    family: str,
+    reps: int = 2,
+    n_empty: int = 40,
+    seed: int = 7,
+    harsh: float = 0.7,
+    widths: tuple[int, ...] = WIDTHS,
+    angles: tuple[int, ...] = ANGLES,
 ) -> list[Frame]:
     """The fixed frame set for one family (same seeds give the same scenes for both)."""
     ids = valid_ids()
     frames = []
-    for wi, width in enumerate(WIDTHS):
-        for ai, angle in enumerate(ANGLES):
+    for width in widths:
+        for angle in angles:
+            wi, ai = width, angle  # seeds from the values: a subset reproduces the full set
             for r in range(reps):
                 rng = np.random.default_rng([seed, wi, ai, r])
                 tag_id = (
@@ -113,30 +120,39 @@ def run(
     seed: int = 7,
     progress: bool = True,
     params: dict | None = None,
+    harsh: float = 0.7,
+    widths: tuple[int, ...] = WIDTHS,
+    angles: tuple[int, ...] = ANGLES,
 ) -> dict:
     cv2.setNumThreads(1)
-    out: dict = {"frame_size": [640, 480], "widths_px": list(WIDTHS), "angles_deg": list(ANGLES)}
-    results = {}
+    out: dict = {
+        "frame_size": [640, 480],
+        "widths_px": list(widths),
+        "angles_deg": list(angles),
+        "reps": reps,
+        "harsh": harsh,
+        "timing": "thread CPU time per frame, cv2.setNumThreads(1)",
+    }
     for family in ("rctag", "apriltag36h11"):
         if progress:
             print(f"bench: making frames for {family} ...", file=sys.stderr)
-        frames = make_frames(family, reps, n_empty, seed)
-        det = Detector(family, **(params or {}) if family == "rctag" else {})
+        frames = make_frames(family, reps, n_empty, seed, harsh, widths, angles)
+        det = Detector(family, **(params or {})) if family == "rctag" else Detector(family)
         det.detect(frames[0].image)  # warm-up (lazy tables, OpenCV init)
         if progress:
             print(f"bench: detecting {len(frames)} frames with {family} ...", file=sys.stderr)
-        results[family] = r = evaluate(det, frames)
+        r = evaluate(det, frames)
         out[family] = {
             "median_ms": float(np.median(r.times_ms)),
             "median_wall_ms": float(np.median(r.wall_ms)),
             "p90_ms": float(np.percentile(r.times_ms, 90)),
-            "recall_by_width": {w: _rate(r.hits, lambda ww, aa, w=w: ww == w) for w in WIDTHS},
-            "recall_by_angle": {a: _rate(r.hits, lambda ww, aa, a=a: aa == a) for a in ANGLES},
+            "recall_by_width": {w: _rate(r.hits, lambda ww, aa, w=w: ww == w) for w in widths},
+            "recall_by_angle": {a: _rate(r.hits, lambda ww, aa, a=a: aa == a) for a in angles},
             "recall_goal_region": _rate(r.hits, lambda ww, aa: ww >= 24 and aa <= 60),
             "recall_grid": {
                 f"{w}x{a}": _rate(r.hits, lambda ww, aa, w=w, a=a: ww == w and aa == a)
-                for w in WIDTHS
-                for a in ANGLES
+                for w in widths
+                for a in angles
             },
             "false_positives": r.false_positives,
             "false_positive_frames": r.fp_frames,
@@ -145,10 +161,16 @@ def run(
         }
     a, b = out["rctag"], out["apriltag36h11"]
     out["speed_ratio_rctag_over_aruco"] = a["median_ms"] / b["median_ms"]
-    cells = [(w, g) for w in WIDTHS for g in ANGLES if w >= 24 and g <= 60]
+    cells = [(w, g) for w in widths for g in angles if w >= 24 and g <= 60]
     out["goal_cells_rctag_below_aruco"] = [
         f"{w}x{g}" for w, g in cells if a["recall_grid"][f"{w}x{g}"] < b["recall_grid"][f"{w}x{g}"]
     ]
+    out["goals"] = {
+        "median_ms_le_6": a["median_ms"] <= 6.0,
+        "not_slower_than_aruco": a["median_ms"] <= b["median_ms"],
+        "recall_ge_aruco_in_goal_cells": not out["goal_cells_rctag_below_aruco"],
+        "zero_false_positives": a["false_positives"] == 0,
+    }
     return out
 
 
@@ -196,4 +218,6 @@ def format_report(out: dict) -> str:
     lines.append(
         "goal cells (width x angle) where rctag recall < aruco: " + (", ".join(below) or "none")
     )
+    goals = ", ".join(f"{k}={'yes' if v else 'NO'}" for k, v in out["goals"].items())
+    lines.append(f"goals: {goals}")
     return "\n".join(lines)

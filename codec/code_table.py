@@ -15,7 +15,9 @@ from functools import lru_cache
 
 import numpy as np
 
-from codec.encoding import N_IDS, all_rotated_words
+from codec.encoding import N_BITS, N_IDS, all_rotated_words
+
+N_BITS_PLUS_ONE = N_BITS + 1
 
 BAD_DISTANCE = 4
 
@@ -67,3 +69,20 @@ def distance_histogram() -> dict[int, int]:
     """{minimum distance: number of IDs} over all 4096 IDs (fig. 3.10)."""
     vals, counts = np.unique(min_distances(), return_counts=True)
     return {int(v): int(c) for v, c in zip(vals, counts)}
+
+
+@lru_cache(maxsize=1)
+def pairwise_histogram() -> dict[int, int]:
+    """{distance: count} over every ordered pair of distinct valid codes, each in its 4 rotations,
+    plus every valid code against its own 3 rotations (our reading of fig. 3.10)."""
+    rot = all_rotated_words()
+    ids = valid_ids()
+    base = rot[ids, 0]
+    flat = rot[ids].reshape(-1)
+    counts = np.zeros(N_BITS_PLUS_ONE, dtype=np.int64)
+    for s in range(0, len(ids), 256):
+        d = np.bitwise_count(base[s : s + 256, None] ^ flat[None, :])
+        own = np.arange(s, min(s + 256, len(ids)))
+        d[np.arange(len(own)), own * 4] = 255  # a code against itself unturned
+        counts += np.bincount(d.reshape(-1), minlength=256)[:N_BITS_PLUS_ONE]
+    return {int(k): int(v) for k, v in enumerate(counts) if v}
