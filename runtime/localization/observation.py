@@ -232,6 +232,18 @@ def marker_likelihood_csr(
                     elif rule == 1:
                         lik *= c * pv + d * (1.0 - pv)
                         hit_und += 1
+        elif rule == 2:
+            # off the map: no cell list; every marker is invisible there (p = 0) but may
+            # still be in range and in view of a camera
+            ct = hcs[i, 0]
+            st = hcs[i, 1]
+            for j in range(m):
+                if z[j] == 0:
+                    dx = mx[j] - x
+                    dy = my[j] - y
+                    d2 = dx * dx + dy * dy
+                    seen = in_fov_f(dx, dy, d2, range2, ct, st, fov_table, ky, sy, cam_cos_half)
+                    lik *= 1.0 + seen * (d - 1.0)
         lik *= pow_b[n_det - hit_det]
         if rule == 1:
             lik *= pow_d[n_und - hit_und]
