@@ -270,15 +270,17 @@ def calibrate(cfg: CalibrationConfig = CalibrationConfig(), progress=None) -> Ca
                         lo, hi = cfg.natural_gain
                         g = float(math.exp(rng.uniform(math.log(lo), math.log(hi))))
                     scene.light[...] = base_light * g
-                    scene.tags = [
-                        replace(
-                            base_tag,
-                            center=np.array([x0 + d, y0, cfg.tag_height]),
-                            normal=normal,
-                            right=np.array([-normal[1], normal[0]]),
-                            gain=g,
-                        )
-                    ]
+                    scene.set_tags(
+                        [
+                            replace(
+                                base_tag,
+                                center=np.array([x0 + d, y0, cfg.tag_height]),
+                                normal=normal,
+                                right=np.array([-normal[1], normal[0]]),
+                                gain=g,
+                            )
+                        ]
+                    )
                     jx, jy = rng.uniform(-cfg.jitter_xy, cfg.jitter_xy, 2)
                     jyaw = math.radians(rng.uniform(-cfg.jitter_yaw_deg, cfg.jitter_yaw_deg))
                     frame = ren.render(x0 + jx, y0 + jy, jyaw)

@@ -39,7 +39,7 @@ from numba import njit
 
 from runtime.camera_models import CameraModel
 from runtime.sim import render_textures as tex
-from runtime.sim.lighting import LightingConfig, auto_exposure, glare_veil, light_field
+from runtime.sim.lighting import LightingConfig, exposure_from_mean, glare_veil, light_field
 
 # Feature kinds stored per wall bin.
 PLAIN, DOOR, WINDOW, POSTER, BOARD, BOXES = 0, 1, 2, 3, 4, 5
@@ -94,6 +94,7 @@ class SceneConfig:
     lighting: LightingConfig = field(default_factory=LightingConfig)
     max_depth: float = 60.0
     max_tag_distance: float = 20.0  # farther sheets are < 5 px wide: not drawn
+    color: bool = False  # colour frames (surface tints); grey is faster and all the detector uses
 
 
 @dataclass
@@ -125,6 +126,26 @@ class Scene:
     tags: list[TagSprite]
     tag_size: float
     tag_height: float
+    _arrays: tuple | None = None
+
+    def set_tags(self, tags: list[TagSprite]) -> None:
+        """Replace the markers (use this, not ``scene.tags = ...``: it resets the cache)."""
+        self.tags = list(tags)
+        self._arrays = None
+
+    def tag_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(centres (N, 2), normals (N, 2), corners (N, 8, 3): paper TL TR BR BL, tag TL..BL)."""
+        if self._arrays is None or len(self._arrays[0]) != len(self.tags):  # built lazily
+            cen = np.array([t.center[:2] for t in self.tags]).reshape(-1, 2)
+            nrm = np.array([t.normal for t in self.tags]).reshape(-1, 2)
+            cor = np.zeros((len(self.tags), 8, 3))
+            half = self.tag_size / 2.0
+            for i, t in enumerate(self.tags):
+                ph, pw = t.levels[0].shape
+                cor[i, :4] = _sheet_corners(t, pw * t.texel / 2.0, ph * t.texel / 2.0)
+                cor[i, 4:] = _sheet_corners(t, half, half)
+            self._arrays = (cen, nrm, cor)
+        return self._arrays
 
 
 def site_seed(occ) -> int:
@@ -522,19 +543,35 @@ def _render_background(
 
 
 @njit(cache=True, fastmath=True)
-def _finish(rad, veil, vign, gain, noise, off, read2, shot, out):
-    """Exposure, glare veil, vignetting and sensor noise -> luma plane (uint8)."""
+def _finish(rad, veil, vign, gain, noise, off, read2, shot, blur_k, row, out):
+    """Motion blur, exposure, glare veil, vignetting and sensor noise -> luma plane (uint8).
+
+    ``blur_k`` > 1: horizontal box blur of that many pixels (edge pixels replicated), done with
+    a running sum per row before the noise (the sensor's noise is not smeared by motion).
+    """
     H, W = rad.shape
     n = noise.shape[0]
     ra = np.float32(read2 * gain)
     sh = np.float32(shot)
     gn = np.float32(gain)
+    h = blur_k // 2
+    inv_k = np.float32(1.0 / blur_k)
     k = off
     for v in range(H):
         if k + W >= n:
             k = 0
+        if blur_k > 1:
+            acc = np.float32(0.0)
+            for i in range(-h, h + 1):
+                acc += rad[v, min(max(i, 0), W - 1)]
+            for u in range(W):
+                row[u] = acc * inv_k
+                acc += rad[v, min(u + h + 1, W - 1)] - rad[v, max(u - h, 0)]
+        else:
+            for u in range(W):
+                row[u] = rad[v, u]
         for u in range(W):
-            val = (rad[v, u] + veil[u]) * gn * vign[v, u]
+            val = (row[u] + veil[u]) * gn * vign[v, u]
             val = min(val, np.float32(300.0))
             e = noise[k + u] * math.sqrt(ra + sh * val)
             out[v, u] = np.uint8(min(max(val + e, np.float32(0.0)), np.float32(255.0)) + 0.5)
@@ -570,10 +607,19 @@ class CameraRenderer:
 
     NOISE_POOL = 1 << 19
 
-    def __init__(self, scene: Scene, model: CameraModel, seed: int = 0, jpeg: bool = True):
+    def __init__(
+        self,
+        scene: Scene,
+        model: CameraModel,
+        seed: int = 0,
+        jpeg: bool = True,
+        color: bool | None = None,
+    ):
         self.scene = scene
         self.model = model
         self.jpeg = jpeg
+        # Colour costs ~2-3 ms a frame (three-channel JPEG); the detector only uses luma.
+        self.color = scene.cfg.color if color is None else bool(color)
         self.rng = np.random.default_rng(seed)
         self.noise = self.rng.standard_normal(self.NOISE_POOL).astype(np.float32)
         H, W = model.height, model.width
@@ -582,6 +628,7 @@ class CameraRenderer:
         self._depth = np.empty(W, np.float64)
         self._win = np.empty(W, np.int64)
         self._out = np.empty((H, W), np.uint8)
+        self._row = np.empty(W, np.float32)
         yy, xx = np.mgrid[0:H, 0:W].astype(np.float32)
         r2 = ((xx - model.cx) ** 2 + (yy - model.cy) ** 2) / (model.cx**2 + model.cy**2)
         self._vign = (1.0 - 0.18 * r2).astype(np.float32)  # mild cos^4-like fall-off
@@ -649,11 +696,11 @@ class CameraRenderer:
         d_med = float(np.median(np.minimum(self._depth, 20.0))) or 1.0
         v_left = -float(v) * math.sin(mount_yaw)
         blur = abs(m.fx * (float(w) + v_left / max(d_med, 0.3))) * m.exposure_s
-        if blur >= 1.5:
-            k = int(round(blur)) | 1
-            rad = cv2.blur(rad, (k, 1))
+        blur_k = (int(round(blur)) | 1) if blur >= 1.5 else 1
+        blur_k = min(blur_k, m.width // 2 - 1)
         veil = glare_veil(self._win, m.height, c.lighting.glare_strength)
-        gain = auto_exposure(rad + veil[None, :] if veil.any() else rad, c.lighting)
+        # auto-exposure meters the mean (blur does not change it); the veil adds its mean
+        gain = exposure_from_mean(float(rad[::8, ::8].mean()) + float(veil.mean()), c.lighting)
         self.last_exposure = gain
         off = int(self.rng.integers(0, self.NOISE_POOL))
         _finish(
@@ -665,113 +712,103 @@ class CameraRenderer:
             off,
             m.read_noise**2,
             m.shot_gain,
+            blur_k,
+            self._row,
             self._out,
         )
-        # Colour: tint chroma per surface, at a fraction of the cost of three noisy planes
-        ycc = cv2.merge((self._out, cv2.LUT(self._tint, _LUT_CR), cv2.LUT(self._tint, _LUT_CB)))
-        frame = cv2.cvtColor(ycc, cv2.COLOR_YCrCb2BGR)
-        if self.jpeg:
-            ok, buf = cv2.imencode(".jpg", frame, [cv2.IMWRITE_JPEG_QUALITY, m.jpeg_quality])
-            frame = cv2.imdecode(buf, cv2.IMREAD_COLOR)
+        frame = self._encode_decode()
         if with_info:
             return frame, RenderInfo(infos, gain, blur)
         return frame
+
+    def _encode_decode(self) -> np.ndarray:
+        """Luma (+ surface chroma when ``color``) -> BGR, through the webcam's MJPG."""
+        q = [cv2.IMWRITE_JPEG_QUALITY, self.model.jpeg_quality]
+        if self.color:
+            # chroma per surface tint, at a fraction of the cost of three noisy planes
+            lut_cr, lut_cb = cv2.LUT(self._tint, _LUT_CR), cv2.LUT(self._tint, _LUT_CB)
+            bgr = cv2.cvtColor(cv2.merge((self._out, lut_cr, lut_cb)), cv2.COLOR_YCrCb2BGR)
+            if not self.jpeg:
+                return bgr
+            ok, buf = cv2.imencode(".jpg", bgr, q)
+            return cv2.imdecode(buf, cv2.IMREAD_COLOR)
+        if not self.jpeg:
+            return cv2.cvtColor(self._out, cv2.COLOR_GRAY2BGR)
+        ok, buf = cv2.imencode(".jpg", self._out, q)
+        return cv2.cvtColor(cv2.imdecode(buf, cv2.IMREAD_GRAYSCALE), cv2.COLOR_GRAY2BGR)
 
     def encode_jpeg(self, frame: np.ndarray) -> bytes:
         ok, buf = cv2.imencode(".jpg", frame, [cv2.IMWRITE_JPEG_QUALITY, self.model.jpeg_quality])
         return buf.tobytes()
 
     # ------------------------------------------------------------------------------------------
-    def _project(self, pts: np.ndarray, cam_x, cam_y, cam_z, yaw):
-        """World (N, 3) -> pixel (N, 2), forward depth (N,)."""
-        m = self.model
-        f = np.array([math.cos(yaw), math.sin(yaw)])
-        left = np.array([-f[1], f[0]])
-        rel = pts[:, :2] - np.array([cam_x, cam_y])
-        zc = rel @ f
-        xc = -(rel @ left)
-        yc = -(pts[:, 2] - cam_z)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            u = m.cx + m.fx * xc / zc
-            v = m.cy + m.fy * yc / zc
-        return np.stack([u, v], axis=1), zc
-
     def _draw_tags(self, cam_x, cam_y, cam_z, yaw) -> list[VisibleTag]:
         s, m = self.scene, self.model
         W, H = m.width, m.height
         out: list[VisibleTag] = []
-        f = np.array([math.cos(yaw), math.sin(yaw)])
-        left = np.array([-f[1], f[0]])
         if not s.tags:
             return out
+        cyaw, syaw = math.cos(yaw), math.sin(yaw)
+        cen, nrm, corners = s.tag_arrays()
         # Cheap vectorised culling first: facing the camera, in front, near the view cone.
-        cen = np.array([t.center[:2] for t in s.tags])
-        nrm = np.array([t.normal for t in s.tags])
-        rel_all = cen - np.array([cam_x, cam_y])
-        dist_all = np.hypot(rel_all[:, 0], rel_all[:, 1])
-        fwd = rel_all @ f
-        lat = rel_all @ left
-        facing = -(rel_all * nrm).sum(axis=1) > 0.0
+        rx_all = cen[:, 0] - cam_x
+        ry_all = cen[:, 1] - cam_y
+        dist_all = np.hypot(rx_all, ry_all)
+        fwd = rx_all * cyaw + ry_all * syaw
+        lat = -rx_all * syaw + ry_all * cyaw
+        facing = (rx_all * nrm[:, 0] + ry_all * nrm[:, 1]) < 0.0
         reach = np.arctan2(0.2, np.maximum(dist_all, 1e-6))  # half the sheet's angular size
         in_cone = np.abs(np.arctan2(lat, fwd)) <= m.hfov / 2.0 + reach + 0.02
         keep = facing & (fwd > 0.05) & in_cone & (dist_all < s.cfg.max_tag_distance)
         for k in np.flatnonzero(keep):
             tg = s.tags[k]
-            to_cam = np.array([cam_x, cam_y]) - tg.center[:2]
-            dist = float(np.hypot(*to_cam))
-            if dist < 1e-6 or float(to_cam @ tg.normal) <= 0.0:
-                continue  # behind the wall it is stuck on
-            rel = -to_cam
-            if float(rel @ f) < 0.05:
-                continue  # behind the camera
-            base = tg.levels[0]
-            ph, pw = base.shape
-            hw, hh = pw * tg.texel / 2.0, ph * tg.texel / 2.0
-            half = s.tag_size / 2.0
-
-            paper = _sheet_corners(tg, hw, hh)
-            tagc = _sheet_corners(tg, half, half)
-            puv, pz = self._project(paper, cam_x, cam_y, cam_z, yaw)
-            tuv, tz = self._project(tagc, cam_x, cam_y, cam_z, yaw)
-            if (pz < 0.05).any():
-                continue
-            x0, y0 = np.floor(puv.min(axis=0)).astype(int)
-            x1, y1 = np.ceil(puv.max(axis=0)).astype(int) + 1
-            x0, y0 = max(x0, 0), max(y0, 0)
-            x1, y1 = min(x1, W), min(y1, H)
+            # project the 4 paper corners and the 4 tag corners at once
+            pts = corners[k]
+            dx = pts[:, 0] - cam_x
+            dy = pts[:, 1] - cam_y
+            zc = dx * cyaw + dy * syaw
+            if zc.min() < 0.05:
+                continue  # part of the sheet is behind the lens: skip it
+            xc = dx * syaw - dy * cyaw
+            uv = np.empty((8, 2))
+            uv[:, 0] = m.cx + m.fx * xc / zc
+            uv[:, 1] = m.cy + m.fy * (cam_z - pts[:, 2]) / zc
+            puv, tuv = uv[:4], uv[4:]
+            x0 = max(int(math.floor(puv[:, 0].min())), 0)
+            y0 = max(int(math.floor(puv[:, 1].min())), 0)
+            x1 = min(int(math.ceil(puv[:, 0].max())) + 1, W)
+            y1 = min(int(math.ceil(puv[:, 1].max())) + 1, H)
             if x0 >= x1 or y0 >= y1:
                 continue
-            # depth test per column: ray of column u meets the sheet's line at depth t
-            us = np.arange(x0, x1, dtype=np.float64)
-            a = (us - m.cx) / m.fx
-            d = f[None, :] - a[:, None] * left[None, :]  # (n, 2) ray directions, unit depth
-            # solve cam + t d = c + q right
+            # depth test per column: the ray of column u meets the sheet's line at depth t
+            a = (np.arange(x0, x1, dtype=np.float64) - m.cx) / m.fx
+            ddx = cyaw + a * syaw  # ray direction (unit forward depth)
+            ddy = syaw - a * cyaw
             rx, ry = tg.right
-            det = d[:, 0] * (-ry) - d[:, 1] * (-rx)
-            bx, by = tg.center[0] - cam_x, tg.center[1] - cam_y
-            with np.errstate(divide="ignore", invalid="ignore"):
-                t = (bx * (-ry) - by * (-rx)) / det
-            colvis = np.isfinite(t) & (t <= self._depth[x0:x1] + 0.03)
+            det = ddy * rx - ddx * ry
+            det = np.where(np.abs(det) < 1e-12, 1e-12, det)
+            t = (ry_all[k] * rx - rx_all[k] * ry) / det
+            colvis = (t > 0.0) & (t <= self._depth[x0:x1] + 0.03)
             # visible fraction over the tag square's own columns
-            tx0, tx1 = tuv[:, 0].min(), tuv[:, 0].max()
-            tcols = (us >= tx0) & (us <= tx1)
-            vis_frac = float(colvis[tcols].mean()) if tcols.any() else 0.0
+            tx0, tx1 = tuv[:, 0].min() - x0, tuv[:, 0].max() - x0
+            c0, c1 = max(int(math.ceil(tx0)), 0), min(int(math.floor(tx1)) + 1, x1 - x0)
+            vis_frac = float(colvis[c0:c1].mean()) if c1 > c0 else 0.0
             tag_in = bool(
-                (tuv[:, 0] >= 0).all()
-                and (tuv[:, 0] <= W - 1).all()
-                and (tuv[:, 1] >= 0).all()
-                and (tuv[:, 1] <= H - 1).all()
+                tuv[:, 0].min() >= 0
+                and tuv[:, 0].max() <= W - 1
+                and tuv[:, 1].min() >= 0
+                and tuv[:, 1].max() <= H - 1
             )
-            width_px = float(np.hypot(*(tuv[1] - tuv[0])) + np.hypot(*(tuv[2] - tuv[3]))) / 2.0
-            bearing = math.atan2(float(rel @ left), float(rel @ f))
-            view = math.acos(max(-1.0, min(1.0, float(to_cam @ tg.normal) / dist)))
+            width_px = 0.5 * (math.hypot(*(tuv[1] - tuv[0])) + math.hypot(*(tuv[2] - tuv[3])))
+            dist = float(dist_all[k])
+            cosv = -(rx_all[k] * tg.normal[0] + ry_all[k] * tg.normal[1]) / max(dist, 1e-9)
             out.append(
                 VisibleTag(
                     tg.tag_id,
                     tuv.astype(np.float32),
                     dist,
-                    view,
-                    bearing,
+                    math.acos(max(-1.0, min(1.0, cosv))),
+                    math.atan2(float(lat[k]), float(fwd[k])),
                     tag_in,
                     vis_frac,
                     width_px,
@@ -780,7 +817,7 @@ class CameraRenderer:
             if not colvis.any():
                 continue
             # pick the mip level whose texel is just finer than a screen pixel
-            paper_w_px = max(np.hypot(*(puv[1] - puv[0])), np.hypot(*(puv[2] - puv[3])), 1.0)
+            paper_w_px = max(math.hypot(*(puv[1] - puv[0])), math.hypot(*(puv[2] - puv[3])), 1.0)
             level = 0
             while level + 1 < len(tg.levels) and tg.levels[level + 1].shape[1] >= paper_w_px:
                 level += 1
@@ -797,10 +834,10 @@ class CameraRenderer:
                 borderMode=cv2.BORDER_CONSTANT,
                 borderValue=-1.0,
             )
-            mask = (warped >= 0.0) & colvis[None, :]
-            roi = self._rad[y0:y1, x0:x1]
-            roi[mask] = warped[mask] * tg.gain
-            self._tint[y0:y1, x0:x1][mask] = 0
+            mask = warped >= 0.0
+            mask &= colvis[None, :]
+            np.copyto(self._rad[y0:y1, x0:x1], warped * np.float32(tg.gain), where=mask)
+            np.copyto(self._tint[y0:y1, x0:x1], np.uint8(0), where=mask)
         return out
 
 

@@ -77,7 +77,10 @@ def glare_veil(win_count: np.ndarray, height: int, strength: float) -> np.ndarra
 
 def auto_exposure(radiance: np.ndarray, cfg: LightingConfig) -> float:
     """Gain that brings the (subsampled) mean radiance to the target, within the limits."""
-    m = float(np.mean(radiance[::8, ::8]))
+    return exposure_from_mean(float(np.mean(radiance[::8, ::8])), cfg)
+
+
+def exposure_from_mean(m: float, cfg: LightingConfig) -> float:
     lo, hi = cfg.exposure_limits
     if m <= 1e-3:
         return hi
