@@ -448,3 +448,44 @@ def test_run_context_needs_the_site_attachments(recorded, tmp_path):
     del r.attachments["map.pgm"]
     with pytest.raises(InputError, match="no 'map.pgm' attachment"):
         load_run_context(r, tmp_path)
+
+
+def test_damaged_bytes_never_crash_the_reader(tmp_path, world):
+    """Untrusted input: flipped bytes, absurd record lengths and cuts give a (possibly
+    truncated) recording or one InputError — never another exception."""
+    import random
+    import struct
+
+    site, placement = world
+    path = tmp_path / "ok.mcap"
+    rec = McapRecorder(path, Bus(), site, placement)
+    second = 0
+    for m in synthetic.messages(3.0, cameras=2, n_particles=50):
+        if m.t >= second + 1:
+            rec.flush()
+            second += 1
+        rec.handle(m)
+    rec.close()
+    data = path.read_bytes()
+    n_full = len(read_recording(path).messages)
+    rng = random.Random(3)
+    outcomes = Counter()
+    for trial in range(120):
+        b = bytearray(data)
+        for _ in range(rng.choice([1, 3, 10])):
+            b[rng.randrange(len(b))] = rng.randrange(256)
+        if trial % 4 == 0:
+            i = rng.randrange(8, len(b) - 9)
+            b[i + 1 : i + 9] = struct.pack("<Q", rng.choice([2**63, 2**40, 10**9]))
+        if trial % 3 == 0:
+            b = b[: rng.randrange(len(b))]
+        bad = tmp_path / "bad.mcap"
+        bad.write_bytes(bytes(b))
+        try:
+            r = read_recording(bad)
+            outcomes["read"] += 1
+            assert len(r.messages) <= n_full
+        except InputError as err:
+            outcomes["InputError"] += 1
+            assert "\n" not in str(err) and str(err).startswith(str(bad))
+    assert outcomes["read"] > 0
