@@ -193,7 +193,8 @@ class McapRecorder:
                 sid = self._w.register_schema(full, "ros2msg", text.encode())
                 self._schemas[full] = sid
                 self._encoders[full] = cdr.encoder(full)
-            cid = self._w.register_channel(topic, "cdr", sid)
+            qos = {"offered_qos_profiles": topics.offered_qos_profiles(topic)}
+            cid = self._w.register_channel(topic, "cdr", sid, qos)
             ch = (cid, self._encoders[full])
             self._channels[topic] = ch
         return ch

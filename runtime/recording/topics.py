@@ -90,3 +90,26 @@ def expected_schema(topic: str) -> str | None:
 
 def filter_topic(template: str, prefix: str) -> str:
     return template.format(prefix=prefix)
+
+
+# Topics a late subscriber must still get (ROS 2 "latched": transient_local durability).
+LATCHED = {TF_STATIC, MAP, MARKERS, ROUTE}
+_INF = "    sec: 2147483647\n    nsec: 4294967295\n"
+
+
+def offered_qos_profiles(topic: str) -> str:
+    """The ``offered_qos_profiles`` channel metadata rosbag2 writes (YAML list of one profile):
+    reliable, keep-last; transient_local for latched topics so ``ros2 bag play`` re-latches
+    ``/tf_static`` and ``/map``, volatile otherwise."""
+    durability = 1 if topic in LATCHED else 2  # rmw: 1 transient_local, 2 volatile
+    return (
+        "- history: 1\n"
+        "  depth: 1\n"
+        "  reliability: 1\n"
+        f"  durability: {durability}\n"
+        f"  deadline:\n{_INF}"
+        f"  lifespan:\n{_INF}"
+        "  liveliness: 1\n"
+        f"  liveliness_lease_duration:\n{_INF}"
+        "  avoid_ros_namespace_conventions: false\n"
+    )

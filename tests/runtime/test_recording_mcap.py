@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 from mcap.reader import make_reader
 from mcap_ros2._dynamic import serialize_dynamic
 from mcap_ros2.decoder import DecoderFactory
@@ -181,6 +182,10 @@ def test_independent_reader_sees_valid_ros2_mcap(recorded):
             s = summary.schemas[ch.schema_id]
             assert ch.message_encoding == "cdr" and s.encoding == "ros2msg"
             types[ch.topic] = s.name
+            qos = yaml.safe_load(ch.metadata["offered_qos_profiles"])  # as rosbag2 writes it
+            assert qos[0]["durability"] == (1 if ch.topic in ("/tf_static", "/map") else 2) or (
+                ch.topic in ("/markers", "/route")
+            )
             text = s.data.decode()
             assert text == schema_text(s.name)
             if "Header header" in text.split("\n=")[0]:
