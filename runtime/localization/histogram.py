@@ -19,6 +19,7 @@ import math
 import time
 
 import numpy as np
+from numba import njit
 from numpy.polynomial.hermite_e import hermegauss
 
 from codec.errors import InputError
@@ -41,14 +42,47 @@ def _nodes(n: int, sigma: float) -> tuple[np.ndarray, np.ndarray]:
     return x * sigma, w / w.sum()
 
 
-def _shift_add(dst: np.ndarray, src: np.ndarray, dr: int, dc: int, weight: float) -> None:
-    """dst[r + dr, c + dc] += weight * src[r, c], dropping what falls off the grid."""
-    rows, cols = src.shape
-    if abs(dr) >= rows or abs(dc) >= cols or weight == 0.0:
-        return
-    r0s, r1s = max(0, -dr), min(rows, rows - dr)
-    c0s, c1s = max(0, -dc), min(cols, cols - dc)
-    dst[r0s + dr : r1s + dr, c0s + dc : c1s + dc] += weight * src[r0s:r1s, c0s:c1s]
+@njit(cache=True)
+def _move_kernel(b, out, thetas, xp, qp, xg, qg, d_lin, s_drift, res, dtheta, k23):
+    """Straight-move step: each node's mass split over 4 cells × 2 heading bins."""
+    nt, rows, cols = b.shape
+    ad = abs(d_lin)
+    for kt in range(nt):
+        c = math.cos(thetas[kt])
+        s = math.sin(thetas[kt])
+        for ip in range(xp.shape[0]):
+            dist = d_lin + xp[ip]
+            for i1 in range(xg.shape[0]):
+                g1 = xg[i1]
+                for i2 in range(xg.shape[0]):
+                    q = qp[ip] * qg[i1] * qg[i2]
+                    lat = ad * s_drift * (0.5 * g1 + k23 * xg[i2])
+                    fc = (dist * c - lat * s) / res
+                    fr = (dist * s + lat * c) / res
+                    ft = kt + s_drift * g1 / dtheta
+                    c0 = int(math.floor(fc))
+                    r0 = int(math.floor(fr))
+                    t0 = int(math.floor(ft))
+                    ac = fc - c0
+                    ar = fr - r0
+                    at = ft - t0
+                    for dt_ in range(2):
+                        wt = (1.0 - at) if dt_ == 0 else at
+                        if wt == 0.0:
+                            continue
+                        kd = (t0 + dt_) % nt
+                        for dr in range(2):
+                            wr = (1.0 - ar) if dr == 0 else ar
+                            for dc in range(2):
+                                wc = (1.0 - ac) if dc == 0 else ac
+                                wgt = q * wt * wr * wc
+                                if wgt == 0.0:
+                                    continue
+                                sr = r0 + dr
+                                sc = c0 + dc
+                                for r in range(max(0, -sr), min(rows, rows - sr)):
+                                    for cc in range(max(0, -sc), min(cols, cols - sc)):
+                                        out[kd, r + sr, cc + sc] += wgt * b[kt, r, cc]
 
 
 class HistogramFilter:
@@ -144,35 +178,13 @@ class HistogramFilter:
 
     def _move(self, b: np.ndarray, d_lin: float, s_lin: float, s_drift: float) -> np.ndarray:
         out = np.zeros_like(b)
-        res = self.site.map.resolution
         nq = self.cfg.hist_quadrature
-        phi = _nodes(nq, s_lin)
-        g = _nodes(min(nq, 3), 1.0 if s_drift > 0.0 else 0.0)
-        ad = abs(d_lin)
-        for kt, th in enumerate(self.thetas):
-            slab = b[kt]
-            if not slab.any():
-                continue
-            c, s = math.cos(th), math.sin(th)
-            for xp, qp in zip(*phi):
-                dist = d_lin + xp
-                for g1, q1 in zip(*g):
-                    for g2, q2 in zip(*g):
-                        q = qp * q1 * q2
-                        lat = ad * s_drift * (0.5 * g1 + motion.INV_2SQRT3 * g2)
-                        fc = (dist * c - lat * s) / res
-                        fr = (dist * s + lat * c) / res
-                        ft = kt + s_drift * g1 / self.dtheta
-                        c0, r0, t0 = math.floor(fc), math.floor(fr), math.floor(ft)
-                        ac, ar, at = fc - c0, fr - r0, ft - t0
-                        for dt_, wt in ((0, 1.0 - at), (1, at)):
-                            if wt == 0.0:
-                                continue
-                            dst = out[(t0 + dt_) % self.nt]
-                            _shift_add(dst, slab, r0, c0, q * wt * (1 - ar) * (1 - ac))
-                            _shift_add(dst, slab, r0, c0 + 1, q * wt * (1 - ar) * ac)
-                            _shift_add(dst, slab, r0 + 1, c0, q * wt * ar * (1 - ac))
-                            _shift_add(dst, slab, r0 + 1, c0 + 1, q * wt * ar * ac)
+        xp, qp = _nodes(nq, s_lin)
+        xg, qg = _nodes(min(nq, 3), 1.0 if s_drift > 0.0 else 0.0)
+        _move_kernel(
+            b, out, self.thetas, xp, qp, xg, qg, d_lin, s_drift, self.site.map.resolution,
+            self.dtheta, motion.INV_2SQRT3,
+        )  # fmt: skip
         return out
 
     # --- updates -----------------------------------------------------------------------------
