@@ -16,7 +16,8 @@ EPILOG = """examples:
 Render: one 640x480 frame of the bundled ECS placement (cd.yaml, or the built-in corridor when
 it is missing), every camera of the rig, at poses along the route (goal: <= 5 ms median).  The
 figure includes the MJPG encode and decode.  Printed beside it, as baselines on the same frames:
-the JPEG round trip alone (the floor any renderer pays) and the RCTag detector.
+the JPEG round trip alone (the floor any renderer pays), the RCTag detector, and the optional
+colour frames.  Wall-clock medians; on a shared machine the CPU-time median is printed too.
 Physics: runtime.sim.bench.physics_speed() (world + Create + gyro on ptys, goal >= 100x).
 """
 
@@ -72,6 +73,7 @@ def render_bench(frames: int = 100) -> dict:
     scene, wps, name = _scene()
     rig = thesis_rig()
     rens = [CameraRenderer(scene, m.model, seed=m.index) for m in rig]
+    rens_color = [CameraRenderer(scene, m.model, seed=m.index, color=True) for m in rig]
     # poses along the route (interpolated), headings along it
     pts = []
     for a, b in zip(wps[:-1], wps[1:]):
@@ -83,16 +85,21 @@ def render_bench(frames: int = 100) -> dict:
     # warm-up (numba compile / cache load)
     x, y, _, yaw = rig.camera_pose(pts[0], 0)
     rens[0].render(x, y, yaw)
-    render_ms, jpeg_ms, detect_ms = [], [], []
+    rens_color[0].render(x, y, yaw)
+    render_ms, cpu_ms, color_ms, jpeg_ms, detect_ms = [], [], [], [], []
     dets = {n: codec.Detector("rctag", profile=n) for n in ("MLC3000", "LC310")}
     for k in range(frames):
         pose = pts[k % len(pts)]
         i = k % len(rig)
         x, y, _, yaw = rig.camera_pose(pose, i)
-        t0 = time.perf_counter()
+        c0, t0 = time.process_time(), time.perf_counter()
         f = rens[i].render(x, y, yaw, velocity=(0.3, 0.0), mount_yaw=rig[i].yaw)
         render_ms.append(1e3 * (time.perf_counter() - t0))
+        cpu_ms.append(1e3 * (time.process_time() - c0))
         if k % 5 == 0:  # baselines on every fifth frame (the detector is slow)
+            t0 = time.perf_counter()
+            rens_color[i].render(x, y, yaw, velocity=(0.3, 0.0), mount_yaw=rig[i].yaw)
+            color_ms.append(1e3 * (time.perf_counter() - t0))
             t0 = time.perf_counter()
             ok, buf = cv2.imencode(".jpg", f, [cv2.IMWRITE_JPEG_QUALITY, rig[i].model.jpeg_quality])
             cv2.imdecode(buf, cv2.IMREAD_COLOR)
@@ -101,6 +108,7 @@ def render_bench(frames: int = 100) -> dict:
             dets[rig[i].model.name].detect(f)
             detect_ms.append(1e3 * (time.perf_counter() - t0))
     med = statistics.median(render_ms)
+    cmed = statistics.median(color_ms)
     jmed = statistics.median(jpeg_ms)
     dmed = statistics.median(detect_ms)
     return {
@@ -111,9 +119,12 @@ def render_bench(frames: int = 100) -> dict:
         "render_ms_median": round(med, 3),
         "render_ms_p90": round(float(np.percentile(render_ms, 90)), 3),
         "render_ms_min": round(min(render_ms), 3),
+        "render_cpu_ms_median": round(statistics.median(cpu_ms), 3),
+        "render_color_ms_median": round(cmed, 3),
         "jpeg_roundtrip_ms_median": round(jmed, 3),
         "detector_ms_median": round(dmed, 3),
         "render_over_jpeg_ratio": round(med / jmed, 2),
+        "color_over_grey_ratio": round(cmed / med, 2),
         "render_over_detector_ratio": round(med / dmed, 3),
         "goal_ms": GOAL_RENDER_MS,
         "meets_goal": med <= GOAL_RENDER_MS,
@@ -146,8 +157,12 @@ def run(args) -> int:
     print(
         f"render ({r['scene']}, {r['width']}x{r['height']}, {r['frames']} frames): median "
         f"{r['render_ms_median']:.2f} ms (p90 {r['render_ms_p90']:.2f}, min "
-        f"{r['render_ms_min']:.2f}); goal <= {GOAL_RENDER_MS:.0f} ms: "
-        f"{'met' if r['meets_goal'] else 'NOT met'}"
+        f"{r['render_ms_min']:.2f}; CPU time {r['render_cpu_ms_median']:.2f}); goal <= "
+        f"{GOAL_RENDER_MS:.0f} ms: {'met' if r['meets_goal'] else 'NOT met'}"
+    )
+    print(
+        f"  colour frames (optional): median {r['render_color_ms_median']:.2f} ms "
+        f"({r['color_over_grey_ratio']:.2f}x the grey default)"
     )
     print(
         f"  baselines on the same frames: JPEG encode+decode alone "

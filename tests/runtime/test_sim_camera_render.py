@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 
 import cv2
@@ -279,3 +280,21 @@ def test_scene_from_placement_uses_the_site_marker_model(tmp_path):
         assert abs(tg.center[1] - m.y) <= RES
         wall_y = WALL if m.theta > 0 else WALL + WIDTH
         assert abs(tg.center[1] - wall_y) < 0.01
+
+
+def test_bench_command_reports_render_figures(capsys):
+    from runtime.cli.sim import main
+
+    assert main(["bench", "--frames", "5", "--no-physics", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    r = out["render"]
+    for key in (
+        "render_ms_median",
+        "render_cpu_ms_median",
+        "jpeg_roundtrip_ms_median",
+        "detector_ms_median",
+        "render_over_jpeg_ratio",
+        "goal_ms",
+    ):
+        assert r[key] > 0
+    assert out["physics"] is None
