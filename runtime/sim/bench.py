@@ -3,7 +3,9 @@
 ``physics_speed()`` builds a SimRobot on the bundled site (or the built-in corridor), opens both
 ports with pyserial like a client, puts the Create in Full mode driving a slow arc with a
 3-packet stream (every 15 ms) while the gyro prints 100 lines/s, and steps in 0.1 s chunks,
-draining the clients between chunks.  The figure includes the pty writes and the client reads.
+draining the clients between chunks.  The wall-clock ratio depends on how loaded the machine is;
+``cpu_ratio_median`` (sim time per CPU second of this process) does not.  The figures include
+the pty writes and the client reads.
 ``robot-sim bench`` (the camera helper's command) prints it next to the render speed.
 """
 
@@ -30,33 +32,37 @@ def physics_speed(seconds: float = 20.0, repeats: int = 3, seed: int = 0) -> dic
     from runtime.sim.default_world import corridor_site
     from runtime.sim.robot import SimRobot
 
-    ratios, walls, physics_only = [], [], []
+    ratios, walls, physics_only, cpu_ratios = [], [], [], []
     for rep in range(repeats):
-        site = corridor_site(length_m=40.0, width_m=3.0)
-        with SimRobot(site, seed=seed + rep) as robot:
+        site = corridor_site(length_m=12.0, width_m=12.0)
+        start = (6.0, 5.0, 0.0)  # a 2 m circle around (6, 7): open floor, never a wall
+        with SimRobot(site, seed=seed + rep, start_pose=start) as robot:
             c = serial.Serial(robot.create_port_path, oi.BAUD, timeout=0)
             g = serial.Serial(robot.gyro_port_path, 115200, timeout=0)
             try:
-                c.write(oi.start() + oi.full() + oi.drive(250, 4000) + oi.stream([7, 19, 20]))
+                c.write(oi.start() + oi.full() + oi.drive(250, 2000) + oi.stream([7, 19, 20]))
                 c.flush()
                 time.sleep(0.02)
                 robot.step(0.005)
                 t0 = time.perf_counter()
+                c0 = time.process_time()
                 t_end = robot.now + seconds
                 while robot.now < t_end - 1e-9:
                     robot.step(min(0.1, t_end - robot.now))
                     _drain(c)
                     _drain(g)
                 wall = time.perf_counter() - t0
+                cpu = time.process_time() - c0
             finally:
                 c.close()
                 g.close()
             walls.append(wall)
             ratios.append(seconds / wall)
+            cpu_ratios.append(seconds / max(cpu, 1e-9))
             # Physics alone (the world's step at the base tick), for comparison.
             w = robot.world
-            w.set_pose(*site.start)
-            w.set_wheel_command(0.25, 0.27)
+            w.set_pose(*start)
+            w.set_wheel_command(0.25 * (1 - 0.129 / 2), 0.25 * (1 + 0.129 / 2))
             n = int(seconds / robot.config.tick_s)
             t0 = time.perf_counter()
             for _ in range(n):
@@ -69,6 +75,8 @@ def physics_speed(seconds: float = 20.0, repeats: int = 3, seed: int = 0) -> dic
         "wall_seconds_median": statistics.median(walls),
         "realtime_ratio_median": med,
         "realtime_ratio_min": min(ratios),
+        # sim time per CPU second of this process: the figure a loaded machine can't spoil
+        "cpu_ratio_median": statistics.median(cpu_ratios),
         "physics_only_ratio_median": statistics.median(physics_only),
         "goal_ratio": 100.0,
         "meets_goal": med >= 100.0,

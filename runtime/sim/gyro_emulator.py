@@ -48,6 +48,8 @@ class GyroEmulator:
         self._int_time = 0.0
         self.line_filter = None  # fault injection hook: bytes -> bytes
         self.lines_sent = 0
+        self._walk_dt = -1.0
+        self._walk_step = 0.0
 
     def reset(self, now: float) -> None:
         """DTR reset: reboot the Nano (the ITG-3200 keeps its state -- it is not reset)."""
@@ -82,7 +84,10 @@ class GyroEmulator:
         """Advance ``dt`` ending at ``now + dt``; return the bytes printed meanwhile."""
         c = self.config
         if c.bias_walk_dps_per_sqrt_s:
-            self.bias_dps += c.bias_walk_dps_per_sqrt_s * math.sqrt(dt) * self._noise()
+            if dt != self._walk_dt:
+                self._walk_dt = dt
+                self._walk_step = c.bias_walk_dps_per_sqrt_s * math.sqrt(dt)
+            self.bias_dps += self._walk_step * self._noise()
         end = now + dt
         if self.reset_at is None:
             return b""

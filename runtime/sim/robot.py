@@ -10,8 +10,9 @@ Stepping contract (what the runtime's lockstep pump relies on)
   emulators' input queues, and notice clients opening the ports (a gyro open resets the Nano).
   Never advances time; never blocks.  Returns the number of bytes read.
 * ``robot.step(dt)`` -- advance sim time by ``dt`` seconds, in base ticks of ``config.tick_s``
-  (5 ms; a remainder becomes one shorter tick).  Each tick: apply scripted events and port
-  faults due at its start, ``poll_input()``, execute the queued commands, integrate physics,
+  (5 ms; a remainder becomes one shorter tick).  ``poll_input()`` runs once at the start of the
+  call (and after a scheduled event).  Each tick: apply scripted events and port faults due at
+  its start, execute the queued commands, integrate physics,
   then queue the stream frames (every 15 ms) and gyro lines (every 10 ms) that fell due; all
   queued bytes are written to the masters when ``step`` returns (one write per port per call,
   so a pump that steps 5 ms at a time sees them tick by tick).  Time is kept in integer
@@ -106,6 +107,7 @@ class SimRobot:
         self._events = sorted(self.config.events, key=lambda e: e.t)
         self._next_event = 0
         self._now_us = 0
+        self._next_due = self._due_time()
         self._tick_us = max(1, int(round(self.config.tick_s * 1e6)))
         self._closed = False
 
@@ -155,9 +157,13 @@ class SimRobot:
         if self._closed:
             raise RuntimeError("SimRobot is closed")
         remaining = int(round(dt * 1e6))
+        # Input is read once per call, before its first tick: a lock-step client is blocked
+        # while step() runs, so nothing can arrive mid-call that a per-tick read would catch.
+        first = True
         while remaining > 0:
             h = min(self._tick_us, remaining)
-            self._tick(h)
+            self._tick(h, first)
+            first = False
             remaining -= h
         self.create_port.flush()
         self.gyro_port.flush()
@@ -167,12 +173,16 @@ class SimRobot:
         self.step(max(0.0, t - self.now))
 
     # --- internals --------------------------------------------------------------------------
-    def _tick(self, h_us: int) -> None:
+    def _tick(self, h_us: int, poll: bool = True) -> None:
         t = self._now_us / 1e6
         h = h_us / 1e6
-        self._apply_events(t)
-        self._apply_port_schedule(t)
-        self.poll_input()
+        if t >= self._next_due:
+            self._apply_events(t)
+            self._apply_port_schedule(t)
+            self._next_due = self._due_time()
+            poll = True  # a port may have come back
+        if poll:
+            self.poll_input()
         out_c = self.create.tick(t, h)
         out_g = self.gyro.tick(t, h, self.world.yaw_rate)
         if out_c:
@@ -201,6 +211,18 @@ class SimRobot:
                 port.connect()
                 if name == "gyro":
                     self.gyro.power_cycle(t)
+
+    def _due_time(self) -> float:
+        """Earliest sim time at which a scripted event or port fault is pending."""
+        due = [math.inf]
+        if self._next_event < len(self._events):
+            due.append(self._events[self._next_event].t)
+        for s in self._sched.values():
+            if s.disconnect_at is not None and not s.done_disconnect:
+                due.append(s.disconnect_at)
+            if s.reconnect_at is not None and not s.done_reconnect:
+                due.append(s.reconnect_at)
+        return min(due)
 
     def unplug(self, which: str) -> None:
         """Disconnect a port now (tests; the config's ``disconnect_at_s`` does it on schedule)."""

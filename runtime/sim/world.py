@@ -30,12 +30,38 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 from scipy.ndimage import distance_transform_edt
 
 from placement.occupancy import FREE, OccupancyMap
 from runtime.sim.config import SimConfig
 
 PAD_CELLS = 8  # solid border around the map so the disk can never leave it
+
+
+@njit(cache=True)
+def _nearest_in_window(solid, r0, r1, c0, c1, x, y, ox, oy, res):
+    """Squared distance and nearest point of the solid cell squares in a window (-1: none)."""
+    best = -1.0
+    bx = x
+    by = y
+    for r in range(r0, r1):
+        ymin = oy + r * res
+        qy = min(max(y, ymin), ymin + res)
+        dy2 = (qy - y) * (qy - y)
+        if best >= 0.0 and dy2 >= best:
+            continue
+        for c in range(c0, c1):
+            if not solid[r, c]:
+                continue
+            xmin = ox + c * res
+            qx = min(max(x, xmin), xmin + res)
+            d2 = (qx - x) * (qx - x) + dy2
+            if best < 0.0 or d2 < best:
+                best = d2
+                bx = qx
+                by = qy
+    return best, bx, by
 
 
 class NormalStream:
@@ -111,6 +137,7 @@ class World:
         self.v_left = 0.0  # m/s, hub speed
         self.v_right = 0.0
         self.wheel_drop = {"left": False, "right": False, "caster": False}
+        self._lifted = False
         self.bump_left = False
         self.bump_right = False
         self.blocked = False
@@ -138,6 +165,9 @@ class World:
         self._win = int(math.ceil((self.radius + self.config.bumper.contact_m) / self._res)) + 2
         # Lower bound slack: centre-to-centre distance minus this bounds point-to-square.
         self._slack = 1.5 * self._res
+        self._touch = self.radius + self.config.bumper.contact_m
+        self._nearest_key: tuple[float, float] | None = None
+        self._nearest_val = (0.0, 0.0, 0.0)
 
     def _cell(self, x: float, y: float) -> tuple[int, int]:
         return int((y - self._oy) // self._res), int((x - self._ox) // self._res)
@@ -149,26 +179,30 @@ class World:
         return self._clear[r][c] - self._slack
 
     def nearest_solid(self, x: float, y: float) -> Contact:
-        """Exact distance from (x, y) to the nearest solid cell square, and the point on it."""
-        r, c = self._cell(x, y)
-        k = self._win
-        r0, r1 = max(0, r - k), min(self._rows, r + k + 1)
-        c0, c1 = max(0, c - k), min(self._cols, c + k + 1)
-        if r0 >= r1 or c0 >= c1:
-            return Contact(0.0, x, y, 0.0)
-        rr, cc = np.nonzero(self._solid[r0:r1, c0:c1])
-        if rr.size == 0:
+        """Exact distance from (x, y) to the nearest solid cell square, and the point on it.
+
+        Only the window of cells that can touch the disk (plus bumper travel) is searched;
+        beyond it the distance is reported as infinite.
+        """
+        if (x, y) == self._nearest_key:  # pressed against a wall, the robot stays put
+            d2, px, py = self._nearest_val
+        else:
+            r, c = self._cell(x, y)
+            k = self._win
+            r0, r1 = max(0, r - k), min(self._rows, r + k + 1)
+            c0, c1 = max(0, c - k), min(self._cols, c + k + 1)
+            if r0 >= r1 or c0 >= c1:
+                return Contact(0.0, x, y, 0.0)
+            d2, px, py = _nearest_in_window(
+                self._solid, r0, r1, c0, c1, x, y, self._ox, self._oy, self._res
+            )
+            self._nearest_key = (x, y)
+            self._nearest_val = (d2, px, py)
+        if d2 < 0.0:
             return Contact(math.inf, x, y, 0.0)
-        xmin = self._ox + (cc + c0) * self._res
-        ymin = self._oy + (rr + r0) * self._res
-        qx = np.clip(x, xmin, xmin + self._res)
-        qy = np.clip(y, ymin, ymin + self._res)
-        d2 = (qx - x) ** 2 + (qy - y) ** 2
-        i = int(np.argmin(d2))
-        px, py = float(qx[i]), float(qy[i])
         bearing = math.atan2(py - y, px - x) - self.theta
         bearing = math.atan2(math.sin(bearing), math.cos(bearing))
-        return Contact(math.sqrt(float(d2[i])), px, py, bearing)
+        return Contact(math.sqrt(d2), px, py, bearing)
 
     def collides(self, x: float, y: float) -> bool:
         if self.clearance_lower_bound(x, y) > self.radius:
@@ -183,10 +217,11 @@ class World:
 
     def set_wheel_drop(self, left: bool = False, right: bool = False, caster: bool = False):
         self.wheel_drop = {"left": bool(left), "right": bool(right), "caster": bool(caster)}
+        self._lifted = any(self.wheel_drop.values())
 
     @property
     def lifted(self) -> bool:
-        return any(self.wheel_drop.values())
+        return self._lifted
 
     def truth_pose(self) -> tuple[float, float, float]:
         return (self.x, self.y, math.atan2(math.sin(self.theta), math.cos(self.theta)))
@@ -222,15 +257,18 @@ class World:
         gl = hub_l * (b.left_scale + self._slip_l)
         gr = hub_r * (b.right_scale + self._slip_r)
         frac = 1.0
-        if self.lifted:
+        if self._lifted:
             gl = gr = 0.0
         ds = 0.5 * (gl + gr)
         dth = (gr - gl) / b.wheel_base_true
+        far = False
         if ds != 0.0:
             mid = self.theta + 0.5 * dth
             nx = self.x + ds * math.cos(mid)
             ny = self.y + ds * math.sin(mid)
-            if self.collides(nx, ny):
+            lb = self.clearance_lower_bound(nx, ny)
+            far = lb > self._touch  # the common case: open floor, no bumper, no collision
+            if not far and lb <= self.radius and self.collides(nx, ny):
                 frac = self._free_fraction(nx, ny)
                 nx = self.x + frac * (nx - self.x)
                 ny = self.y + frac * (ny - self.y)
@@ -242,7 +280,10 @@ class World:
         self.enc_left = hub_l * spin
         self.enc_right = hub_r * spin
         self.yaw_rate = dth / dt
-        self._update_bumpers()
+        if far:
+            self.bump_left = self.bump_right = False
+        else:
+            self._update_bumpers()
 
     def _free_fraction(self, nx: float, ny: float) -> float:
         """Largest fraction of the move (x, y) -> (nx, ny) that keeps the disk out of walls."""
