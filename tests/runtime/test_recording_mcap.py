@@ -494,3 +494,19 @@ def test_damaged_bytes_never_crash_the_reader(tmp_path, world):
             outcomes["InputError"] += 1
             assert "\n" not in str(err) and str(err).startswith(str(bad))
     assert outcomes["read"] > 0
+
+
+def test_summary_command(recorded, tmp_path, capsys):
+    import json
+
+    from runtime.recording.summary import main
+
+    path, _, rec = recorded
+    assert main([str(path), "--json"]) == 0
+    s = json.loads(capsys.readouterr().out)
+    assert s["complete"] and s["topics"] == rec.stats()["topics"] and s["filters"] == {"thesis": 12}
+    bad = tmp_path / "x.mcap"
+    bad.write_text("hello")
+    assert main([str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert err.strip() == f"{bad}: not an MCAP file (bad magic bytes)"
