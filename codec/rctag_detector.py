@@ -164,7 +164,8 @@ def _drop_minor_vertices(approx: np.ndarray, max_loss: float = 0.04) -> np.ndarr
         return approx
     while len(pts) > 4:
         prv, nxt = np.roll(pts, 1, axis=0), np.roll(pts, -1, axis=0)
-        tri = 0.5 * np.abs(np.cross(pts - prv, nxt - prv))
+        u, v = pts - prv, nxt - prv
+        tri = 0.5 * np.abs(u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0])
         k = int(np.argmin(tri))
         cand = np.delete(pts, k, axis=0)
         if abs(abs(cv2.contourArea(cand.astype(np.float32))) - area0) > max_loss * area0:
@@ -357,13 +358,14 @@ class RCTagDetector:
                 continue
             tag_id, k, ncorr = res
             corners = np.roll(quads[i], -k, axis=0).astype(np.float32)
-            dets.append(Detection(tag_id, "rctag", corners, ncorr, quality))
+            dets.append(Detection(tag_id, "rctag", corners, ncorr, quality, float(scales[i])))
         return _merge(dets)
 
     def _refine(self, gray: np.ndarray, quads: np.ndarray) -> np.ndarray:
         # Window ~ a third of a cell, clipped to 1..5 px: larger windows would reach the
         # neighbouring data cells' edges on small tags and pull the corner off.
-        side = np.sqrt(np.abs(np.cross(quads[:, 2] - quads[:, 0], quads[:, 3] - quads[:, 1])) / 2)
+        d1, d2 = quads[:, 2] - quads[:, 0], quads[:, 3] - quads[:, 1]
+        side = np.sqrt(np.abs(d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]) / 2)
         out = quads.copy()
         crit = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, 10, 0.05)
         wins = np.clip(np.rint(side / CELLS / 3), 1, 5).astype(int)
@@ -409,7 +411,8 @@ class RCTagDetector:
 
 def _merge(dets: list) -> list:
     """One detection per physical tag: same ID and centres closer than 1/4 of the tag side."""
-    dets.sort(key=lambda d: (d.corrected_bytes, -d.quality))
+    # fewest corrections first, then the finest scale (its corners are the most accurate)
+    dets.sort(key=lambda d: (d.corrected_bytes, -d.scale, -d.quality))
     out: list = []
     for d in dets:
         side = np.linalg.norm(d.corners[1] - d.corners[0])

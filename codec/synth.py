@@ -229,3 +229,35 @@ def scene(
         tag = tag_image_for(family, tag_id, width, quiet)
         img = paste_tag(img, tag, quiet, corners, effects)
     return degrade(img, effects, rng), corners
+
+
+def tiled_sheet(ids: list[int], tag_px: int = 60, cols: int = 10, quiet_cells: float = 2.0):
+    """Many tags on one white sheet: (image, {id: corners TL,TR,BR,BL}) — for bulk round trips."""
+    pitch = int(round(tag_px * (10 + 2 * quiet_cells) / 10))
+    rows = (len(ids) + cols - 1) // cols
+    sheet = np.full((rows * pitch, cols * pitch), 255, np.uint8)
+    truth = {}
+    q = (pitch - tag_px) // 2
+    for n, tag_id in enumerate(ids):
+        r, c = divmod(n, cols)
+        y0, x0 = r * pitch, c * pitch
+        sheet[y0 : y0 + pitch, x0 : x0 + pitch] = render(
+            tag_id, tag_px, quiet_zone=q * 10 / tag_px
+        )[:pitch, :pitch]
+        x, y = x0 + q - 0.5, y0 + q - 0.5
+        truth[tag_id] = np.array(
+            [[x, y], [x + tag_px, y], [x + tag_px, y + tag_px], [x, y + tag_px]]
+        )
+    return sheet, truth
+
+
+def warp_sheet(
+    sheet: np.ndarray, truth: dict, H: np.ndarray, size: tuple[int, int], fill: int = 128
+):
+    """Warp a sheet by homography ``H`` into a ``size`` (w, h) frame; corners follow."""
+    out = cv2.warpPerspective(sheet, H, size, flags=cv2.INTER_AREA, borderValue=fill)
+    moved = {}
+    for k, c in truth.items():
+        p = cv2.perspectiveTransform(c.reshape(-1, 1, 2).astype(np.float64), H).reshape(4, 2)
+        moved[k] = p
+    return out, moved

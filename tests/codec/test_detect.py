@@ -1,0 +1,143 @@
+import cv2
+import numpy as np
+import pytest
+
+import codec
+from codec.synth import BACKGROUNDS, Effects, background_frame, scene, width_to_distance
+
+
+def _corner_err(det, truth):
+    return float(np.abs(det.corners - truth).max())
+
+
+@pytest.mark.parametrize("roll", range(0, 360, 30))
+def test_rotation_invariance_and_corner_order(roll):
+    rng = np.random.default_rng(roll)
+    img, truth = scene(
+        rng, "rctag", 42, width_to_distance(90), 0.0, Effects(), roll_deg=float(roll)
+    )
+    dets = codec.Detector().detect(img)
+    assert [d.tag_id for d in dets] == [42]
+    # corners are TL, TR, BR, BL of the tag itself, whatever its roll in the image
+    assert _corner_err(dets[0], truth) < 1.0
+
+
+@pytest.mark.parametrize("angle", [-60, -45, -30, 0, 20, 40, 60])
+def test_perspective_invariance(angle):
+    rng = np.random.default_rng(100 + angle)
+    eff = Effects(blur_sigma=0.5, noise_std=2.0, jpeg_quality=90)
+    img, truth = scene(rng, "rctag", 1237, width_to_distance(100), float(angle), eff, roll_deg=10.0)
+    dets = codec.Detector().detect(img)
+    assert [d.tag_id for d in dets] == [1237]
+    assert _corner_err(dets[0], truth) < 1.5
+
+
+def test_flat_and_low_contrast_quads_are_never_tags():
+    img = np.full((480, 640), 230, np.uint8)
+    cv2.rectangle(img, (40, 40), (160, 160), 0, -1)  # solid black square: "ID 0"
+    cv2.rectangle(img, (220, 40), (340, 160), 120, -1)  # flat gray square
+    cv2.rectangle(img, (400, 40), (520, 160), 0, -1)  # black frame, white inside
+    cv2.rectangle(img, (424, 64), (496, 136), 255, -1)
+    tag = codec.render(42, 120, quiet_zone=0)
+    low = (200 + tag.astype(np.float32) * (12 / 255)).astype(np.uint8)  # 12 gray levels contrast
+    img[260:380, 60:180] = low
+    cb = (np.indices((120, 120)).sum(axis=0) // 12 % 2 * 255).astype(np.uint8)  # checkerboard
+    img[260:380, 300:420] = cb
+    for det in (codec.Detector(), codec.Detector(strict=True), codec.Detector(profile="MLC3000")):
+        assert det.detect(img) == []
+
+
+def test_no_false_positives_on_background_photos():
+    det = codec.Detector()
+    strict = codec.Detector(strict=True)
+    n = 0
+    for name in BACKGROUNDS:
+        for seed in range(3):
+            rng = np.random.default_rng([seed, 5])
+            bg = background_frame(rng, name=name)
+            img, _ = scene(rng, None, 0, 1.0, 0.0, Effects.random(rng), background=bg)
+            assert det.detect(img) == [], name
+            assert strict.detect(img) == [], name
+            n += 1
+    assert n == 3 * len(BACKGROUNDS)
+
+
+def test_strict_mode_accepts_no_corrected_bytes():
+    tag = codec.render(42, 200, quiet_zone=2)
+    # blacken one white data cell (20 px cells): one RS byte is wrong
+    g = codec.encode(42)
+    r, c = np.argwhere(g == 1)[0]
+    y, x = 40 + 20 * (2 + r), 40 + 20 * (2 + c)
+    tag[y : y + 20, x : x + 20] = 0
+    img = np.full((480, 640), 128, np.uint8)
+    img[100:380, 100:380] = tag
+    dets = codec.Detector().detect(img)
+    assert [(d.tag_id, d.corrected_bytes) for d in dets] == [(42, 1)]
+    assert codec.Detector(strict=True).detect(img) == []
+
+
+def test_profiles_and_overrides():
+    rng = np.random.default_rng(1)
+    img, _ = scene(rng, "rctag", 7, width_to_distance(80), 10.0, Effects(noise_std=2.0))
+    for prof in ("MLC3000", "LC310"):
+        det = codec.Detector(profile=prof)
+        assert det.params.threshold == "image"
+        assert [d.tag_id for d in det.detect(img)] == [7]
+    assert codec.PROFILES["MLC3000"].sigma == 0.5 and codec.PROFILES["MLC3000"].t_c == 21
+    assert codec.PROFILES["LC310"].t_w == 0.1 and codec.PROFILES["LC310"].t_c == 7
+    assert codec.Detector(profile="LC310", t_c=3).params.t_c == 3
+    with pytest.raises(codec.InputError, match="profile"):
+        codec.Detector(profile="nope")
+    with pytest.raises(codec.InputError, match="parameter"):
+        codec.Detector(bogus=1)
+    with pytest.raises(codec.InputError, match="family"):
+        codec.Detector(family="qr")
+
+
+def test_pose_from_ippe_square():
+    rng = np.random.default_rng(2)
+    d_true = 1.5
+    img, _ = scene(rng, "rctag", 42, d_true, 25.0, Effects(), roll_deg=0.0)
+    k = np.array([[470.0, 0, 320], [0, 470.0, 240], [0, 0, 1]])
+    (det,) = codec.Detector().detect(img, camera_matrix=k, tag_size=0.155)
+    assert det.tvec is not None
+    assert abs(det.tvec[2] - d_true) / d_true < 0.05  # scene distance is the depth
+    rot, _ = cv2.Rodrigues(det.rvec)
+    # the tag's normal is turned ~25 degrees about the vertical axis
+    normal = rot[:, 2]
+    yaw = np.degrees(np.arctan2(abs(normal[0]), abs(normal[2])))
+    assert abs(yaw - 25.0) < 6.0
+
+
+def test_apriltag_family_same_interface_and_corner_order():
+    rng = np.random.default_rng(4)
+    img, truth = scene(
+        rng, "apriltag36h11", 17, width_to_distance(90), 20.0, Effects(), roll_deg=70.0
+    )
+    dets = codec.Detector("apriltag36h11").detect(img)
+    assert [(d.tag_id, d.family) for d in dets] == [(17, "apriltag36h11")]
+    assert _corner_err(dets[0], truth) < 1.5
+    assert codec.Detector().detect(img) == []  # an AprilTag is not an RCTag
+
+
+@pytest.mark.parametrize(
+    "image, match",
+    [
+        (np.zeros((0, 10), np.uint8), "empty"),
+        (np.zeros((100, 100), np.float32), "dtype"),
+        (np.zeros((100,), np.uint8), "shape"),
+        (np.zeros((100, 100, 2), np.uint8), "shape"),
+        (np.zeros((7000, 7000), np.uint8), "too large"),
+        ([[0, 1], [1, 0]], "numpy array"),
+    ],
+)
+def test_bad_images_raise_input_error(image, match):
+    with pytest.raises(codec.InputError, match=match):
+        codec.Detector().detect(image)
+
+
+def test_bgr_input_is_accepted():
+    rng = np.random.default_rng(5)
+    img, _ = scene(rng, "rctag", 42, width_to_distance(80), 0.0, Effects())
+    bgr = cv2.cvtColor(img, cv2.COLOR_GRAY2BGR)
+    assert [d.tag_id for d in codec.Detector().detect(bgr)] == [42]
