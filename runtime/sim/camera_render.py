@@ -15,6 +15,9 @@ A 2.5-D ray caster (Wolfenstein-style, fast enough for ≤5 ms per 640×480 fram
    a per-column depth test against the ray-cast wall depth hides it where a wall is nearer.
 4. Window glare veil, auto-exposure, motion blur from the robot's velocity, vignetting, sensor
    noise (read + shot noise, amplified by the exposure gain) and a JPEG (MJPG) round trip.
+   Frames are 3-channel BGR.  By default they are grey (B = G = R): the detector only reads
+   luma, and a colour JPEG costs ~2 ms more per frame.  ``SceneConfig(color=True)`` (or
+   ``CameraRenderer(color=True)``) tints each surface (carpet, wood, cardboard, ...) instead.
 
 Choices the thesis leaves open (configurable on :class:`SceneConfig`): wall height 2.6 m, paper
 size, feature frequencies, the tag snapped to the wall face within 0.3 m behind its pose (the

@@ -71,6 +71,27 @@ class DetectionTable:
         p = np.asarray(self.probability(model_name, distance, angle))
         return rng.random(p.shape) < p
 
+    def rig_probability(self, rig, robot_pose, markers: np.ndarray) -> np.ndarray:
+        """P(at least one camera of ``rig`` reads each marker) from robot pose (x, y, θ).
+
+        ``markers``: (M, 3) x, y, θ (facing direction).  Each camera counts only markers whose
+        centre bearing is inside its horizontal field of view, and the cameras are taken as
+        independent.  Line of sight (walls in between) is the caller's business.
+        """
+        mk = np.atleast_2d(np.asarray(markers, np.float64))
+        miss = np.ones(len(mk))
+        for i, mount in enumerate(rig):
+            cx, cy, _, yaw = rig.camera_pose(robot_pose, i)
+            dx, dy = mk[:, 0] - cx, mk[:, 1] - cy
+            dist = np.hypot(dx, dy)
+            bearing = np.angle(np.exp(1j * (np.arctan2(dy, dx) - yaw)))
+            # view angle: between the marker's facing direction and the direction to the lens
+            view = np.angle(np.exp(1j * (np.arctan2(-dy, -dx) - mk[:, 2])))
+            p = np.asarray(self.probability(mount.model.name, dist, view), np.float64)
+            p = np.where(np.abs(bearing) <= mount.model.hfov / 2.0, p, 0.0)
+            miss *= 1.0 - p
+        return 1.0 - miss
+
     # --- files ---------------------------------------------------------------------------
     def save(self, path: str | Path = DEFAULT_PATH) -> Path:
         path = Path(path)

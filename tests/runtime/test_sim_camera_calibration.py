@@ -169,3 +169,22 @@ def test_calibrate_cli_json_plot_and_bad_input(tmp_path, capsys):
         assert rc == 2
         err = capsys.readouterr().err.strip()
         assert len(err.splitlines()) == 1
+
+
+def test_rig_probability_needs_the_marker_in_a_field_of_view():
+    from runtime.camera_models import thesis_rig
+
+    t = DetectionTable.load()
+    rig = thesis_rig()
+    # marker 2 m straight ahead of the robot, facing it: camera 0 sees it head-on
+    ahead = np.array([[2.0, 0.0, math.pi]])
+    assert t.rig_probability(rig, (0.0, 0.0, 0.0), ahead)[0] > 0.9
+    # 36° to the left: in the blind spot between cameras 0 and 1 (fields of view <= 60°)
+    b = math.radians(36.0)
+    blind = np.array([[2.0 * math.cos(b), 2.0 * math.sin(b), math.pi + b]])
+    assert t.rig_probability(rig, (0.0, 0.0, 0.0), blind)[0] == 0.0
+    # the thesis's observation turn of 36° brings it into camera 0's view
+    assert t.rig_probability(rig, (0.0, 0.0, b), blind)[0] > 0.9
+    # facing away from the robot: never read
+    away = np.array([[2.0, 0.0, 0.0]])
+    assert t.rig_probability(rig, (0.0, 0.0, 0.0), away)[0] == 0.0
