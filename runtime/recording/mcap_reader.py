@@ -80,7 +80,7 @@ _DECODED_FIXED = {
 @dataclass
 class Recording:
     path: Path
-    messages: list  # our message dataclasses, in run-time order
+    messages: list  # our message dataclasses, in the order they were published (see below)
     attachments: dict[str, bytes]
     metadata: dict[str, str]  # the recorder's 'rctag' metadata record
     topic_counts: dict[str, int]  # messages per topic actually in the file (all topics)
@@ -89,6 +89,12 @@ class Recording:
     time_origin_ns: int = 0
     profile: str = ""
     other_metadata: dict[str, dict[str, str]] = field(default_factory=dict)
+
+    def by_time(self) -> list:
+        """The messages in run-time order (stable).  ``messages`` itself keeps the order they
+        were published on the bus, which is what the live filter saw — detections arrive
+        after later odometry (detection latency), so replay must not re-sort them."""
+        return sorted(self.messages, key=lambda m: m.t)
 
     def of_type(self, cls) -> list:
         return [m for m in self.messages if isinstance(m, cls)]
@@ -271,7 +277,6 @@ def _read_indexed(f, src: str, size: int, wanted) -> _Raw | None:
         except _Damaged:
             raw.truncated = True
             break
-    raw.messages.sort(key=lambda cm: cm[1].log_time)  # stable: file order within a timestamp
     return raw
 
 
@@ -318,7 +323,6 @@ def _read_linear(f, src: str, size: int, wanted) -> _Raw:
         except Exception:  # noqa: BLE001 - a damaged record ends the readable part
             break
         pos = end
-    raw.messages.sort(key=lambda cm: cm[1].log_time)  # stable: file order within a timestamp
     return raw
 
 
@@ -399,7 +403,8 @@ def _check_ours(raw: _Raw, src: str) -> dict[str, str]:
 
 
 def read_recording(path: str | Path, include_images: bool = True) -> Recording:
-    """Read an rctag-robot MCAP (complete or crash-truncated) into our message dataclasses.
+    """Read an rctag-robot MCAP (complete or crash-truncated) into our message dataclasses,
+    in the order they were published (:meth:`Recording.by_time` sorts them by run time).
 
     ``include_images=False`` skips the JPEG payloads (``CameraFrame`` messages are then not
     returned), which is what a replay without ``--redetect`` wants.
@@ -450,12 +455,12 @@ def _convert(raw: _Raw, dec: _Decoders, origin: int) -> list:
     def t_of(ns: int) -> float:
         return (ns - origin) / 1e9
 
-    out: list[tuple[float, int, object]] = []  # (t, order, message)
+    out: list[tuple[int, object]] = []  # (position in the file, message)
     infos: dict[tuple[int, int], tuple[int, int]] = {}  # (camera, seq) -> (width, height)
     snapshots: dict[tuple[int, int], int] = {}
-    frames: list[tuple[int, Message, object]] = []
+    frames: list[tuple[int, int, Message, object]] = []
     particles: dict[tuple[str, int], np.ndarray] = {}
-    states: list[tuple[str, Message, object]] = []
+    states: list[tuple[int, str, Message, object]] = []
     for order, (ch, msg) in enumerate(raw.messages):
         topic = ch.topic
         cam = topics.camera_of(topic)
@@ -464,7 +469,7 @@ def _convert(raw: _Raw, dec: _Decoders, origin: int) -> list:
             if topic.endswith("camera_info"):
                 infos[(cam, msg.sequence)] = (int(ros.width), int(ros.height))
             else:
-                frames.append((cam, msg, ros))
+                frames.append((order, cam, msg, ros))
             continue
         f = topics.filter_prefix_of(topic)
         if f is not None:
@@ -473,15 +478,15 @@ def _convert(raw: _Raw, dec: _Decoders, origin: int) -> list:
                 p = [(p.position.x, p.position.y, quat_to_yaw(p.orientation)) for p in ros.poses]
                 particles[(f[0], msg.log_time)] = np.asarray(p, dtype=float).reshape(-1, 3)
             else:
-                states.append((f[0], msg, ros))
+                states.append((order, f[0], msg, ros))
             continue
         ros = dec.decode(ch, msg)
         m = _simple(topic, msg, ros, t_of)
         if m is not None:
-            out.append((m.t, order, m))
+            out.append((order, m))
             if isinstance(m, TagDetections):
                 snapshots[(m.camera, m.frame_seq)] = m.snapshot
-    for cam, msg, ros in frames:
+    for order, cam, msg, ros in frames:
         w, h = infos.get((cam, msg.sequence), (0, 0))
         m = CameraFrame(
             t=t_of(msg.log_time),
@@ -492,8 +497,8 @@ def _convert(raw: _Raw, dec: _Decoders, origin: int) -> list:
             height=h,
             snapshot=snapshots.get((cam, msg.sequence), -1),
         )
-        out.append((m.t, -1, m))
-    for prefix, msg, s in states:
+        out.append((order, m))
+    for order, prefix, msg, s in states:
         try:
             timing = json.loads(s.timing_ms_json) if s.timing_ms_json else {}
         except json.JSONDecodeError:
@@ -515,9 +520,9 @@ def _convert(raw: _Raw, dec: _Decoders, origin: int) -> list:
             weights=w,
             timing_ms=timing if isinstance(timing, dict) else {},
         )
-        out.append((m.t, msg.log_time, m))
-    out.sort(key=lambda x: x[0])  # stable
-    return [m for _, _, m in out]
+        out.append((order, m))
+    out.sort(key=lambda x: x[0])
+    return [m for _, m in out]
 
 
 def _simple(topic: str, msg: Message, r, t_of):

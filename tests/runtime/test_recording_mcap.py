@@ -144,7 +144,12 @@ def test_round_trip_values_and_counts(recorded):
     assert np.allclose(
         [(m.x, m.y, m.theta) for m in st], [(m.x, m.y, m.theta) for m in gt], atol=1e-12
     )
-    assert all(b.t >= a.t for a, b in zip(r.messages, r.messages[1:])), "run-time order"
+    # the order they were published (what the live filter saw), not re-sorted by time
+    assert [(type(m).__name__, round(m.t, 6)) for m in r.messages] == [
+        (type(m).__name__, round(m.t, 6)) for m in sent
+    ]
+    bt = r.by_time()
+    assert all(b.t >= a.t for a, b in zip(bt, bt[1:]))
 
 
 def test_topics_and_counts(recorded):
