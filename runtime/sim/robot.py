@@ -23,8 +23,9 @@ Stepping contract (what the runtime's lockstep pump relies on)
   bytes and sees ``bytes_consumed`` equal to what it wrote knows nothing is in flight (pty flip
   buffers deliver with a small delay, so counters decide, not ``select()``).
 * ``robot.connected`` -- ``{"create": bool, "gyro": bool}`` (False between unplug and re-plug).
-* ``robot.now`` (s), ``robot.truth_pose()`` -> (x, y, theta), ``robot.world`` (map, markers,
-  pose; what the camera renderer reads), ``robot.site``, ``robot.markers``.
+* ``robot.now`` (s), ``robot.truth_pose()`` -> (x, y, theta), ``robot.truth_velocity()`` ->
+  (v, omega), ``robot.world`` (map, markers, pose, bumpers; what the camera renderer reads),
+  ``robot.site``, ``robot.markers``.
 * ``robot.close()`` (or use it as a context manager).
 
 Determinism: one ``SeedSequence(seed)`` is split into independent streams for the world, the gyro
@@ -138,6 +139,10 @@ class SimRobot:
 
     def truth_pose(self) -> tuple[float, float, float]:
         return self.world.truth_pose()
+
+    def truth_velocity(self) -> tuple[float, float]:
+        """True (forward speed m/s, yaw rate rad/s) over the last tick (camera motion blur)."""
+        return self.world.speed, self.world.yaw_rate
 
     def poll_input(self) -> int:
         n = 0

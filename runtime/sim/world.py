@@ -144,6 +144,7 @@ class World:
         self.enc_left = 0.0  # encoder travel during the last step, m
         self.enc_right = 0.0
         self.yaw_rate = 0.0  # true yaw rate over the last step, rad/s
+        self.speed = 0.0  # true forward speed over the last step, m/s
         self.odometer = 0.0  # true path length, m
         self.bump_count = 0  # rising edges of "any bumper pressed"
         self._build_collision_grid()
@@ -242,6 +243,7 @@ class World:
         if hub_l == 0.0 and hub_r == 0.0:
             self.enc_left = self.enc_right = 0.0
             self.yaw_rate = 0.0
+            self.speed = 0.0
             self._update_bumpers()
             return
         b = self.bias
@@ -273,7 +275,10 @@ class World:
                 nx = self.x + frac * (nx - self.x)
                 ny = self.y + frac * (ny - self.y)
             self.odometer += abs(ds) * frac
+            self.speed = ds * frac / dt
             self.x, self.y = nx, ny
+        else:
+            self.speed = 0.0
         self.theta += dth
         self.blocked = frac < 1.0
         spin = frac + (1.0 - frac) * cfg.wall_spin_fraction

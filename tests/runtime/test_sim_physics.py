@@ -127,3 +127,18 @@ def test_same_seed_same_bytes_different_seed_different_bytes():
     assert len(a[0]) > 1000 and len(a[1]) > 2000
     assert a == b
     assert a[1] != c[1]
+
+
+def test_bytes_do_not_depend_on_the_step_size():
+    logs = []
+    for chunk in (0.005, 0.1):
+        with SimRobot(corridor_site(), config=SimConfig(), seed=11) as robot:
+            ls = Lockstep(robot)
+            c = ls.open("create")
+            g = ls.open("gyro")
+            c.write(bytes([128, 132, 148, 1, 6, 145, 0, 150, 0, 100]))  # stream group 6
+            ls.step(2.4, chunk=chunk)
+            logs.append((c.take(), g.take(), robot.truth_pose(), robot.truth_velocity()))
+            ls.close()
+    assert logs[0] == logs[1]
+    assert len(logs[0][0]) == 160 * 56 and logs[0][3][1] > 0  # 15 ms frames; turning left
