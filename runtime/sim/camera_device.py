@@ -14,7 +14,10 @@ Fault injection (a USB webcam pulled out and put back):
 * from ``unplug_at`` (simulated seconds) until ``replug_at`` the device is gone:
   ``isOpened()`` is False and ``read()`` returns ``(False, None)`` — or raises ``OSError``
   when ``raise_on_unplug`` is set, as some V4L2 backends do (``select() timeout``/``ENODEV``);
-* a reader that releases and reopens the camera after ``replug_at`` gets frames again.
+* a reader that releases and reopens the camera after ``replug_at`` gets frames again;
+* ``drop_prob``: each read fails on its own with this probability (a flaky USB link; seeded);
+* ``faults``: the same settings as one object or dict — ``unplug_at``/``replug_at``/
+  ``drop_prob``/``raise_on_unplug``, or a port-style ``disconnect_at_s``/``reconnect_after_s``.
 
 Scenes are built once per simulated robot and shared by its cameras (building one renders every
 marker's paper texture; the five cameras must not pay that five times).
@@ -79,7 +82,13 @@ class SimCamera:
         scene: Scene | None = None,
         scene_cfg: SceneConfig | None = None,
         jpeg: bool = True,
+        drop_prob: float = 0.0,
+        faults=None,
     ) -> None:
+        if faults is not None:
+            unplug_at, replug_at, drop_prob, raise_on_unplug = _fault_settings(
+                faults, unplug_at, replug_at, drop_prob, raise_on_unplug
+            )
         if isinstance(rig, int):  # SimCamera(sim, index, rig) also accepted
             rig, index = (index if isinstance(index, CameraRig) else None), rig
         self.sim = sim
@@ -97,6 +106,11 @@ class SimCamera:
         self.unplug_at = unplug_at
         self.replug_at = replug_at
         self.raise_on_unplug = raise_on_unplug
+        if not 0.0 <= float(drop_prob) <= 1.0:
+            raise ValueError(f"drop_prob must be in [0, 1], got {drop_prob}")
+        self.drop_prob = float(drop_prob)
+        self._fault_rng = np.random.default_rng([int(seed), self.index, 0xD209])
+        self.dropped = 0
         self.frames = 0
         self._released = False
         self.last_info = None
@@ -121,6 +135,9 @@ class SimCamera:
         if self.unplugged():
             if self.raise_on_unplug:
                 raise OSError(19, f"camera {self.index}: No such device (unplugged)")
+            return False, None
+        if self.drop_prob and self._fault_rng.random() < self.drop_prob:
+            self.dropped += 1
             return False, None
         pose = self._truth_pose()
         x, y, z, yaw = self.rig.camera_pose(pose, self.index)
@@ -161,6 +178,21 @@ class SimCamera:
         if not (math.isfinite(v) and math.isfinite(om)):
             return 0.0, 0.0
         return v, om
+
+
+def _fault_settings(faults, unplug_at, replug_at, drop_prob, raise_on_unplug):
+    get = faults.get if isinstance(faults, dict) else lambda k, d=None: getattr(faults, k, d)
+    unplug_at = get("unplug_at", get("disconnect_at_s", unplug_at))
+    replug_at = get("replug_at", replug_at)
+    after = get("reconnect_after_s", None)
+    if replug_at is None and after is not None and unplug_at is not None:
+        replug_at = unplug_at + after
+    return (
+        unplug_at,
+        replug_at,
+        get("drop_prob", drop_prob),
+        bool(get("raise_on_unplug", raise_on_unplug)),
+    )
 
 
 __all__ = ["SimCamera", "scene_for"]

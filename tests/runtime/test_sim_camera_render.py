@@ -238,6 +238,12 @@ def test_sim_camera_reads_like_a_webcam_and_unplugs(tmp_path):
         assert ok
         cam.release()
         assert cam.read() == (False, None)
+        # port-style fault settings and a flaky link
+        c3 = SimCamera(robot, rig, 2, faults={"disconnect_at_s": 0.0, "reconnect_after_s": 10.0})
+        assert (c3.unplug_at, c3.replug_at) == (0.0, 10.0) and not c3.isOpened()
+        flaky = SimCamera(robot, rig, 4, seed=1, drop_prob=0.5, jpeg=False)
+        oks = [flaky.read()[0] for _ in range(16)]
+        assert 2 <= sum(oks) <= 14 and flaky.dropped == 16 - sum(oks)
 
 
 def test_render_cli_writes_a_frame_and_rejects_bad_input(tmp_path, capsys):
