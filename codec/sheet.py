@@ -1,9 +1,9 @@
 """Printable sheets: one tag per letter page, the ID printed small below it.
 
 PDF pages are drawn with matplotlib (``PdfPages``); the tag is placed at its exact physical
-width (default 15.5 cm, the thesis's 600 px tag on letter paper, §3.3.3) with its white quiet
-zone.  PNG pages are 2550 x 3300 px (letter at 300 dpi); with several IDs each page is its own
-file, ``STEM_IIII.png``.
+width (default 15.5 cm, the thesis's 600 px tag on letter paper, §3.3.3); its white quiet
+zone is the paper around it (at least 3 cm each side at 15.5 cm).  PNG pages are 2550 x 3300 px
+(letter at 300 dpi); with several IDs each page is its own file, ``STEM_IIII.png``.
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ import numpy as np
 
 from codec.atomic import write_atomic, write_image
 from codec.errors import InputError
-from codec.render import DEFAULT_QUIET_ZONE, render
+from codec.render import render
 
 LETTER_IN = (8.5, 11.0)
 DPI = 300
@@ -29,7 +29,9 @@ def _check(ids: list[int], width_cm: float) -> list[np.ndarray]:
         raise InputError(
             "<arg>", f"tag width must be 1..20 cm on letter paper, got {width_cm}", "width_cm"
         )
-    return [render(i, 600, quiet_zone=DEFAULT_QUIET_ZONE) for i in ids]  # validates every ID first
+    # No drawn quiet zone: the white paper around the tag is the quiet zone (a 2-cell drawn one
+    # would not fit a 15.5 cm tag across letter paper).
+    return [render(i, 600, quiet_zone=0) for i in ids]  # validates every ID before any output
 
 
 def page_png(tag: np.ndarray, tag_id: int, width_cm: float) -> np.ndarray:
