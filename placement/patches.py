@@ -405,6 +405,135 @@ def add_eval_many(
     return res
 
 
+@nb.njit(cache=True)
+def swap_eval(
+    sig, nbr, wp, cell_patch, wp_area, wp_patch, vis_old, vis_new, slot, work, stamp_state, out_area
+):
+    """Per-waypoint patch areas after moving the marker of ``slot`` (cells ``vis_old`` ->
+    ``vis_new``), given the current placement's waypoint patches.
+
+    ``sig`` is updated in place (the caller undoes it with the reverse swap on rejection).
+    Only cells in ``vis_old ∪ vis_new`` change signature, so a current waypoint patch that
+    neither contains nor touches such a cell keeps its area (it can neither split nor merge);
+    the waypoints of the other patches are flooded afresh.  Returns the summed area (cells).
+    """
+    epoch = np.int32(stamp_state[0] + 1)
+    stamp_state[0] = epoch
+    visit = work[:, 1]
+    comp = work[:, 2]
+    queue = work[:, 3]
+    w = slot // 64
+    bit = np.uint64(1) << np.uint64(slot % 64)
+    for t in range(vis_old.shape[0]):
+        sig[vis_old[t], w] &= ~bit
+    for t in range(vis_new.shape[0]):
+        sig[vis_new[t], w] |= bit
+    n_patches = 0
+    for i in range(wp_patch.shape[0]):
+        if wp_patch[i] + 1 > n_patches:
+            n_patches = wp_patch[i] + 1
+    affected = np.zeros(n_patches, np.bool_)
+    for which in range(2):
+        vv = vis_old if which == 0 else vis_new
+        for t in range(vv.shape[0]):
+            c = vv[t]
+            if cell_patch[c] >= 0:
+                affected[cell_patch[c]] = True
+            for d in range(4):
+                n = nbr[c, d]
+                if n >= 0 and cell_patch[n] >= 0:
+                    affected[cell_patch[n]] = True
+    mask = np.full(sig.shape[1], np.uint64(0xFFFFFFFFFFFFFFFF), np.uint64)
+    sizes = np.zeros(wp.shape[0], np.int64)
+    n_comp = 0
+    total = 0
+    tail = 0  # the new patches lie one after the other in queue[:tail] (for swap_accept)
+    for i in range(wp.shape[0]):
+        if not affected[wp_patch[i]]:
+            a = wp_area[i]
+        else:
+            s = wp[i]
+            if visit[s] == epoch:
+                a = sizes[comp[s]]
+            else:
+                cid = n_comp
+                n_comp += 1
+                visit[s] = epoch
+                comp[s] = cid
+                head = tail
+                start = tail
+                queue[tail] = s
+                tail += 1
+                while head < tail:
+                    c = queue[head]
+                    head += 1
+                    for d in range(4):
+                        n = nbr[c, d]
+                        if n >= 0 and visit[n] != epoch and _same(sig, c, n, mask):
+                            visit[n] = epoch
+                            comp[n] = cid
+                            queue[tail] = n
+                            tail += 1
+                sizes[cid] = tail - start
+                a = tail - start
+        out_area[i] = a
+        total += a
+    stamp_state[1] = tail
+    return total
+
+
+@nb.njit(cache=True)
+def swap_accept(cell_patch, patch_area, wp_patch, wp, nbr, work, stamp_state):
+    """Commit the swap last evaluated by :func:`swap_eval` to the waypoint patches.
+
+    The affected waypoints are those :func:`swap_eval` flooded (stamped this epoch): their old
+    patches are cleared and the new ones (laid out in the queue) written with fresh ids, so
+    the cost is about the size of the changed patches.  ``wp_patch`` is updated in place;
+    returns the new ``patch_area`` (old ids of cleared patches stay as unused entries).
+    """
+    epoch = np.int32(stamp_state[0])
+    n_total = stamp_state[1]
+    visit = work[:, 1]
+    comp = work[:, 2]
+    queue = work[:, 3]
+    stack = np.empty(cell_patch.shape[0], np.int32)
+    for i in range(wp.shape[0]):
+        s = wp[i]
+        if visit[s] != epoch:
+            continue
+        p = wp_patch[i]
+        if cell_patch[s] != p:
+            continue  # already cleared through another waypoint of the same patch
+        cell_patch[s] = -1
+        top = 0
+        stack[top] = s
+        top += 1
+        while top > 0:
+            top -= 1
+            c = stack[top]
+            for d in range(4):
+                n = nbr[c, d]
+                if n >= 0 and cell_patch[n] == p:
+                    cell_patch[n] = -1
+                    stack[top] = n
+                    top += 1
+    n_comp = 0
+    for t in range(n_total):
+        if comp[queue[t]] + 1 > n_comp:
+            n_comp = comp[queue[t]] + 1
+    base_id = patch_area.shape[0]
+    new_area = np.zeros(base_id + n_comp, np.int64)
+    new_area[:base_id] = patch_area
+    for t in range(n_total):
+        c = queue[t]
+        cell_patch[c] = base_id + comp[c]
+        new_area[base_id + comp[c]] += 1
+    for i in range(wp.shape[0]):
+        if visit[wp[i]] == epoch:
+            wp_patch[i] = base_id + comp[wp[i]]
+    return new_area
+
+
 __all__ = [
     "add_eval",
     "add_eval_many",
@@ -414,4 +543,6 @@ __all__ = [
     "label_all",
     "set_slot",
     "slot_mask",
+    "swap_accept",
+    "swap_eval",
 ]

@@ -13,8 +13,9 @@ Thesis slips common to Algorithms 3–6 (implemented as intended, not as printed
 * see each module for the algorithm-specific ones.
 
 Evaluations go through the scorer's incremental evaluator when it has one (the ``set`` scorer
-does): a *base* selection is prepared once and "base plus one candidate" is cheap, which is
-what a one-marker swap is (base = current selection without the swapped slot).
+does): GH and CD prepare a *base* selection once and evaluate "base plus one candidate"
+cheaply (batched in one numba call per round); HC and SA evaluate one-marker swaps of the
+current placement by re-flooding only the waypoint patches the moved marker touches.
 """
 
 from __future__ import annotations
@@ -63,7 +64,6 @@ class Run:
         scorer: Scorer,
         budget: int,
         progress,
-        eager_base: bool = True,
     ):
         self.problem = problem
         self.ev = evaluator_for(scorer, problem)
@@ -71,9 +71,8 @@ class Run:
         self.budget = max(1, int(budget))
         self.progress = progress
         self._tick = max(1, self.budget // 200)
-        self._bases: dict[int, Any] = {}
-        self._asked: set[int] = set()
-        self.eager_base = eager_base
+        self._cur: list[int] = []
+        self._native = False
 
     def _count(self) -> None:
         self.evaluations += 1
@@ -102,24 +101,31 @@ class Run:
             self._count()
         return out
 
-    # One-marker swaps.  The base "current without slot r" is cached until the placement
-    # changes.  With ``eager_base=False`` it is built only the second time a slot is tried
-    # (a plain full evaluation is cheaper the first time): right for SA, which accepts often.
-    def swap(self, current: list[int], slot: int, j: int) -> float:
-        b = self._bases.get(slot)
-        if b is None:
-            if not self.eager_base and slot not in self._asked:
-                self._asked.add(slot)
-                trial = list(current)
-                trial[slot] = int(j)
-                return self.full(trial)
-            b = self.base(current[:slot] + current[slot + 1 :])
-            self._bases[slot] = b
-        return self.add(b, j)
+    # One-marker swaps of a current placement (HC, SA).  With the ``set`` scorer only the
+    # waypoint patches that the moved marker's old or new grid touches are re-flooded.
+    def swap_begin(self, current: list[int]) -> float:
+        """Make ``current`` the placement to swap from; evaluates it (one evaluation)."""
+        self._count()
+        self._cur = [int(i) for i in current]
+        begin = getattr(self.ev, "swap_begin", None)
+        self._native = callable(begin)
+        if self._native:
+            return float(begin(self._cur))
+        return self.ev.full(self._cur)
 
-    def changed(self) -> None:
-        self._bases.clear()
-        self._asked.clear()
+    def swap_try(self, slot: int, j: int) -> float:
+        self._count()
+        if self._native:
+            return float(self.ev.swap_try(slot, int(j)))
+        trial = list(self._cur)
+        trial[slot] = int(j)
+        return self.ev.full(trial)
+
+    def swap_commit(self, accept: bool, slot: int, j: int) -> None:
+        if self._native:
+            self.ev.swap_commit(accept)
+        if accept:
+            self._cur[slot] = int(j)
 
     def done(self) -> None:
         if self.progress is not None:

@@ -24,7 +24,7 @@ def run(problem, k, seed, scorer, progress, restart_fraction: float = 0.10):
     rng = np.random.default_rng(seed)
     r = Run(problem, scorer, m + 1, progress)
     cur = [int(i) for i in rng.choice(n, k, replace=False)]
-    u_c = r.full(cur)
+    u_c = r.swap_begin(cur)
     best, u_g = list(cur), u_c
     no_change = 0
     restarts = 0
@@ -34,18 +34,17 @@ def run(problem, k, seed, scorer, progress, restart_fraction: float = 0.10):
             no_change = 0
             restarts += 1
             cur = [int(i) for i in rng.choice(n, k, replace=False)]
-            r.changed()
-            u_c = r.full(cur)
+            u_c = r.swap_begin(cur)
             if u_c < u_g:
                 best, u_g = list(cur), u_c
             continue
         slot = int(rng.integers(k))
         y = random_other(rng, n, set(cur))
-        u_i = r.swap(cur, slot, y)
+        u_i = r.swap_try(slot, y)
+        r.swap_commit(u_i < u_c, slot, y)
         if u_i < u_c:
             no_change = 0
             cur[slot] = y
-            r.changed()
             u_c = u_i
             if u_c < u_g:
                 best, u_g = list(cur), u_c

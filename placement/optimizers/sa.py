@@ -44,31 +44,30 @@ def run(
     n = problem.n_candidates
     m = budget(k, n)
     rng = np.random.default_rng(seed)
-    r = Run(problem, scorer, m + 1, progress, eager_base=False)
+    r = Run(problem, scorer, m + 1, progress)
     cur = [int(i) for i in rng.choice(n, k, replace=False)]
-    u_c = r.full(cur)
+    u_c = r.swap_begin(cur)
     scale = max(abs(u_c), 1e-9)
     best, u_g = list(cur), u_c
     accepted_worse = 0
     for i in range(1, m + 1):
         slot = int(rng.integers(k))
         y = random_other(rng, n, set(cur))
-        u_i = r.swap(cur, slot, y)
+        u_i = r.swap_try(slot, y)
         if u_i < u_c:
-            cur[slot] = y
-            r.changed()
-            u_c = u_i
-            if u_c < u_g:
-                best, u_g = list(cur), u_c
+            accept = True
         else:
             x = rng.random()
             t = temperature(i, m, t0, decay)
             thr = t if acceptance == "thesis" else math.exp(-(u_i - u_c) / (t * scale))
-            if x < thr:
-                accepted_worse += 1
-                cur[slot] = y
-                r.changed()
-                u_c = u_i
+            accept = x < thr
+            accepted_worse += int(accept)
+        r.swap_commit(accept, slot, y)
+        if accept:
+            cur[slot] = y
+            u_c = u_i
+            if u_c < u_g:
+                best, u_g = list(cur), u_c
     r.done()
     params = {"t0": t0, "decay": decay, "acceptance": acceptance, "accepted_worse": accepted_worse}
     return best, params, r

@@ -23,6 +23,9 @@ from placement.patches import (
     build_signatures,
     flood_waypoints,
     full_mask,
+    set_slot,
+    swap_accept,
+    swap_eval,
 )
 from placement.problem import PlacementProblem
 
@@ -49,7 +52,7 @@ class SetEvaluator:
         self._cell_patch = np.full(f, -1, np.int32)
         self._stack = np.empty(max(1, f), np.int32)
         self._work = np.zeros((max(1, f), 4), np.int32)
-        self._stamp = np.zeros(1, np.int64)
+        self._stamp = np.zeros(2, np.int64)  # epoch, cells of the last swap's new patches
         self._out = np.zeros(problem.n_waypoints, np.int64)
 
     def _flood(self, indices: Sequence[int]):
@@ -118,6 +121,81 @@ class SetEvaluator:
             self._out,
         )
         return cells.astype(np.float64) * p.cell_area_dm2
+
+    # --- one-marker swaps of a current placement (HC, SA) ---------------------------------
+    def swap_begin(self, indices: Sequence[int]) -> float:
+        """Make ``indices`` the current placement; returns its score (dm²)."""
+        p = self.p
+        self._cur = [int(i) for i in indices]
+        words = max(1, -(-len(self._cur) // 64))
+        self._sig = build_signatures(
+            p.vis_indptr, p.vis_cells, np.asarray(self._cur, np.int64), p.n_cells, words
+        )
+        self._cur_base = self._base_from_sig()
+        self._pending = None
+        return self._cur_base.score_cells() * p.cell_area_dm2
+
+    def _base_from_sig(self) -> Base:
+        p = self.p
+        areas, wp_patch, n = flood_waypoints(
+            self._sig,
+            full_mask(self._sig.shape[1]),
+            p.nbr,
+            p.wp_cells,
+            self._cell_patch,
+            self._stack,
+        )
+        cell_patch = self._cell_patch.copy()
+        self._cell_patch[self._stack[:n]] = -1
+        return Base(tuple(self._cur), cell_patch, areas, wp_patch)
+
+    def swap_try(self, slot: int, j: int) -> float:
+        """Score (dm²) with the marker in ``slot`` moved to candidate ``j``; then call
+        :meth:`swap_commit`."""
+        p = self.p
+        old = self._cur[slot]
+        b = self._cur_base
+        wp_area = b.patch_area[b.wp_patch]
+        total = swap_eval(
+            self._sig,
+            p.nbr,
+            p.wp_cells,
+            b.cell_patch,
+            wp_area,
+            b.wp_patch,
+            p.visible_cells(old),
+            p.visible_cells(j),
+            slot,
+            self._work,
+            self._stamp,
+            self._out,
+        )
+        self._pending = (slot, old, int(j))
+        return float(total) * p.cell_area_dm2
+
+    def swap_commit(self, accept: bool) -> None:
+        slot, old, new = self._pending
+        self._pending = None
+        if accept:
+            self._cur[slot] = new
+            b = self._cur_base
+            if len(b.patch_area) > 4 * self.p.n_waypoints + 64:
+                self._cur_base = self._base_from_sig()  # compact the patch ids now and then
+            else:
+                b.patch_area = swap_accept(
+                    b.cell_patch,
+                    b.patch_area,
+                    b.wp_patch,
+                    self.p.wp_cells,
+                    self.p.nbr,
+                    self._work,
+                    self._stamp,
+                )
+                b.indices = tuple(self._cur)
+        else:
+            p = self.p
+            set_slot(self._sig, p.vis_indptr, p.vis_cells, new, slot, False)
+            set_slot(self._sig, p.vis_indptr, p.vis_cells, old, slot, True)
 
     @property
     def last_areas(self) -> np.ndarray:

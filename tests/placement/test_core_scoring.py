@@ -152,3 +152,27 @@ def test_registry_unknown_name_and_entry_point_plugins(monkeypatch):
     monkeypatch.setattr(scoring, "_REGISTRY", dict(scoring._REGISTRY))
     assert "plugin-max" in available_scorers() and "broken" not in available_scorers()
     assert get_scorer("plugin-max").name == "max-patch"
+
+
+def test_swap_evaluation_equals_full_evaluation_on_random_swaps(hall):
+    """HC/SA's one-marker swap path (re-flood only touched patches, commit or undo)."""
+    rng = np.random.default_rng(11)
+    ev, ref = SetEvaluator(hall), SetEvaluator(hall)
+    k = 12
+    cur = [int(i) for i in rng.choice(hall.n_candidates, k, replace=False)]
+    assert ev.swap_begin(cur) == ref.full(cur)
+    tried = 0
+    for _ in range(600):
+        slot, j = int(rng.integers(k)), int(rng.integers(hall.n_candidates))
+        if j in cur:
+            continue
+        trial = list(cur)
+        trial[slot] = j
+        assert ev.swap_try(slot, j) == ref.full(trial)
+        accept = bool(rng.random() < 0.5)
+        ev.swap_commit(accept)
+        if accept:
+            cur = trial
+        tried += 1
+    assert tried > 500
+    assert ev.swap_begin(cur) == ref.full(cur)
