@@ -37,6 +37,8 @@ Behaviour, following the Create Open Interface manual (v2)
   packets 19 and 20 (as the manual notes).  Negative events wait for the inverse.
 * Battery (21-26): charge drains at idle current plus a term proportional to wheel speed;
   voltage falls linearly with charge; current is negative while discharging.
+* Wall (8) and wall signal (27): a ray along the right-side IR sensor (75 deg right of ahead);
+  "wall" within 5 cm, signal 4095 * exp(-d / 4 cm).  Cliff sensors always see carpet.
 * Bytes that are not an opcode are ignored, as the Create does.  Baud (129) is accepted and
   ignored (the pty has no line rate).  Demo/Spot/Cover/Cover-and-Dock are accepted and ignored.
 """
@@ -111,6 +113,7 @@ class CreateEmulator:
         self.frame_filter = None
         self.commands_seen = 0
         self._applied = (0, 0)
+        self._singles_cache: dict[tuple[int, ...], frozenset[int]] = {}
 
     # --- input ------------------------------------------------------------------------------
     def feed(self, data: bytes) -> None:
@@ -309,8 +312,13 @@ class CreateEmulator:
         return bool(table.get(ev, False))
 
     # --- sensor values ------------------------------------------------------------------------
-    def sensor_values(self, consume: tuple[int, ...] = ()) -> dict[int, int]:
-        """Values of every single packet 7..42; 19/20 are reset if listed in ``consume``."""
+    def sensor_values(
+        self, consume: tuple[int, ...] = (), want: frozenset[int] | set[int] = frozenset(oi.PACKETS)
+    ) -> dict[int, int]:
+        """Values of the single packets 7..42; 19/20 are reset if listed in ``consume``.
+
+        ``want`` lists the packets that will be sent, so costly ones (the wall sensor's ray)
+        are only computed when asked for."""
         w = self.world
         c = self.config
         bits = 0
@@ -330,6 +338,12 @@ class CreateEmulator:
         v = {i: 0 for i in oi.PACKETS}
         v.update(_CLIFF_SIGNALS)
         v[7] = bits
+        if 8 in want or 27 in want:
+            # Right-side IR wall sensor: "wall seen" within ~5 cm; the analog signal falls off
+            # with distance (0..4095).
+            d = w.wall_sensor_range()
+            v[8] = 1 if d <= 0.05 else 0
+            v[27] = 0 if d == math.inf else int(4095 * math.exp(-d / 0.04))
         v[17] = 255  # no IR character received
         v[19] = self._report("distance", 19 in consume)
         v[20] = self._report("angle", 20 in consume)
@@ -365,18 +379,22 @@ class CreateEmulator:
                 self.angle_acc = rest
         return val
 
-    def _consumed(self, ids) -> tuple[int, ...]:
-        singles: set[int] = set()
-        for p in ids:
-            singles.update(oi.members(p))
-        return tuple(s for s in (19, 20) if s in singles)
+    def _singles(self, ids) -> frozenset[int]:
+        key = tuple(ids)
+        got = self._singles_cache.get(key)
+        if got is None:
+            got = frozenset(s for p in key for s in oi.members(p))
+            self._singles_cache[key] = got
+        return got
 
     def _read_packets(self, ids) -> bytes:
-        vals = self.sensor_values(self._consumed(ids))
+        want = self._singles(ids)
+        vals = self.sensor_values(tuple(s for s in (19, 20) if s in want), want)
         return b"".join(oi.encode_packet(p, vals) for p in ids)
 
     def _stream_frame(self) -> bytes:
-        vals = self.sensor_values(self._consumed(self.stream_ids))
+        want = self._singles(self.stream_ids)
+        vals = self.sensor_values(tuple(s for s in (19, 20) if s in want), want)
         return oi.stream_frame(self.stream_ids, vals, oi.CHECKSUM_INCLUDES_HEADER)
 
 

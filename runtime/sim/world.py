@@ -333,6 +333,23 @@ class World:
         if not was:
             self.bump_count += 1
 
+    def wall_sensor_range(self, bearing_deg: float = -75.0, max_range: float = 0.15) -> float:
+        """Distance from the body edge to a wall along the Create's right-side wall sensor
+        (an IR beam at ``bearing_deg`` from the heading), or ``inf`` beyond ``max_range``."""
+        if self.clearance_lower_bound(self.x, self.y) > self.radius + max_range:
+            return math.inf
+        a = self.theta + math.radians(bearing_deg)
+        ca, sa = math.cos(a), math.sin(a)
+        step = 0.005
+        d = 0.0
+        while d <= max_range:
+            r = self.radius + d
+            row, col = self._cell(self.x + r * ca, self.y + r * sa)
+            if not (0 <= row < self._rows and 0 <= col < self._cols) or self._solid[row, col]:
+                return d
+            d += step
+        return math.inf
+
     def contact(self) -> Contact | None:
         """The current wall contact, if the body is within bumper travel of a wall."""
         c = self.nearest_solid(self.x, self.y)

@@ -269,3 +269,20 @@ def test_safe_mode_wheel_drop_stops_and_goes_passive():
             assert d[1] == expect_mode
             assert (s16(d, 2) != 0) == expect_moving
             ls.close()
+
+
+def test_wall_sensor_sees_a_wall_on_the_right_only():
+    site = corridor_site(length_m=12.0, width_m=3.0)  # lower wall face at y = 0.10
+    for y, expect in ((0.29, 1), (1.6, 0)):
+        with SimRobot(site, config=quiet_config(), seed=0, start_pose=(5.0, y, 0.0)) as robot:
+            ls = Lockstep(robot)
+            link = ls.open("create")
+            d = ask(ls, link, bytes([128, 149, 2, 8, 27]))
+            assert d[0] == expect and (struct.unpack(">H", d[1:])[0] > 1000) == bool(expect)
+            ls.close()
+    # the wall on the LEFT is not seen (the sensor is on the right side)
+    with SimRobot(site, config=quiet_config(), seed=0, start_pose=(5.0, 0.29, math.pi)) as robot:
+        ls = Lockstep(robot)
+        link = ls.open("create")
+        assert ask(ls, link, bytes([128, 142, 8])) == bytes([0])
+        ls.close()
