@@ -31,6 +31,7 @@ messages (``Subscription.dropped``).
 
 from __future__ import annotations
 
+import logging
 import math
 import re
 from pathlib import Path
@@ -53,6 +54,7 @@ from runtime.recording.blueprint import CAMERAS, EVENTS, MAP, PLOTS, camera_path
 from runtime.recording.geometry import sector_outline, subsample_indices
 from runtime.recording.rig import camera_geometry
 
+log = logging.getLogger(__name__)
 TIMELINE = "run_time"
 _NAME_RE = re.compile(r"[^A-Za-z0-9_\-]")
 FILTER_COLORS = [
@@ -133,6 +135,7 @@ class RerunLogger:
         self._drawn: dict[str, float] = {}
         self.sub = bus.subscribe("rerun", maxsize=queue_size) if bus is not None else None
         self.closed = False
+        self.error: str | None = None
         self.logged = 0
         self._filters: dict[str, int] = {}
         self._last_particles: dict[str, float] = {}
@@ -400,7 +403,12 @@ class RerunLogger:
             if self.rec is not None:
                 self.rec.set_time(TIMELINE, duration=self._last_t)
                 self._send_trajectories(force=True)
-                self.rec.flush(timeout_sec=30.0)
+                # A viewer that went away (or never came) must not fail the run's shutdown.
+                try:
+                    self.rec.flush(timeout_sec=30.0 if self.kind == "save" else 5.0)
+                except RuntimeError as err:
+                    self.error = str(err).splitlines()[0]
+                    log.warning("rerun sink %s: %s", self.kind, self.error)
                 self.rec.disconnect()
             self.closed = True
         return {
@@ -408,6 +416,7 @@ class RerunLogger:
             "target": self.target,
             "logged": self.logged,
             "dropped": self.sub.dropped if self.sub is not None else 0,
+            "error": self.error,
         }
 
 
