@@ -109,3 +109,25 @@ def test_corrupt_lines_are_caught_by_the_checksum():
         assert 0.12 * sent < reader.errors < 0.28 * sent
         assert len(got) == sent - reader.errors
         ls.close()
+
+
+def test_unplug_and_replug_reboots_the_nano():
+    cfg = SimConfig()
+    cfg.faults.gyro.disconnect_at_s = 3.0
+    cfg.faults.gyro.reconnect_after_s = 1.0
+    with SimRobot(corridor_site(), config=cfg, seed=5) as robot:
+        ls = Lockstep(robot)
+        g = ls.open("gyro")
+        ls.step(3.1, chunk=0.1)
+        before, _, _ = samples(g.take())
+        assert before and not robot.connected["gyro"]
+        g.close()
+        ls.step(1.0, chunk=0.1)
+        assert robot.connected["gyro"]
+        g.open()
+        robot.poll_input()
+        ls.step(2.0, chunk=0.1)
+        got, items, _ = samples(g.take())
+        assert items[0][0] == "banner" and got[0].seq == 0
+        assert got[0].t_us == pytest.approx(1.5e6, abs=20000)  # micros() restarts at reset
+        ls.close()
