@@ -118,7 +118,16 @@ def sample_motion(
     """Apply eq. 3.3 with noise to ``parts`` in place (numba kernel); refresh ``cs``."""
     s_ang, s_lin, s_drift = noise_sigmas(cfg, d_lin, d_ang, angle_scale)
     k = math.sqrt(noise_scale)
-    noise = rng.standard_normal((parts.shape[0], 4))
+    n = parts.shape[0]
+    # draw only the noise a motion needs (normal draws are most of predict's cost): a pure
+    # turn needs one column, a pure straight move three
+    cols = [q for q, on in enumerate((s_ang > 0, s_lin > 0, s_drift > 0, s_drift > 0)) if on]
+    if len(cols) == 4:
+        noise = rng.standard_normal((n, 4))
+    else:
+        noise = np.zeros((n, 4))
+        if cols:
+            noise[:, cols] = rng.standard_normal((n, len(cols)))
     _apply_motion(
         parts,
         cs,

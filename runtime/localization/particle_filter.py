@@ -54,7 +54,8 @@ class ParticleFilter:
         self.cfg = cfg
         self.site = site
         self.markers = check_markers(markers)
-        self.rng = np.random.default_rng(seed)
+        # SFC64: ~20% faster normal draws than the default PCG64, and statistically sound
+        self.rng = np.random.Generator(np.random.SFC64(seed))
         self.id_index = {m.id: j for j, m in enumerate(self.markers)}
         occ = site.map
         self.rasters = build_rasters(occ, self.markers, site.marker_model, cfg)
