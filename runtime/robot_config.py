@@ -81,7 +81,7 @@ class MotionSpec(BaseModel):
     turn_wheel_mm_s: int = Field(120, gt=0, le=500)
     turn_creep_mm_s: int = Field(40, gt=0, le=500)
     turn_slow_zone_deg: float = Field(10.0, ge=0.0, le=180.0)
-    control_period_s: float = Field(0.015, gt=0.0, le=1.0)
+    control_period_s: float = Field(0.03, gt=0.0, le=1.0)
     settle_s: float = Field(0.15, ge=0.0, le=10.0)
     camera_settle_s: float = Field(0.1, ge=0.0, le=10.0)
 

@@ -40,7 +40,7 @@ class MotionParams:
     turn_wheel_mm_s: int = 120  # wheel speed of an in-place turn: ω = 2v / 258 mm ≈ 53 °/s
     turn_creep_mm_s: int = 40
     turn_slow_zone_deg: float = 10.0
-    control_period_s: float = 0.015  # one Create stream period
+    control_period_s: float = 0.03  # two Create stream periods
     settle_s: float = 0.15
     timeout_factor: float = 3.0  # a motion taking this many times its nominal time is aborted
     camera_settle_s: float = 0.1  # wait after stopping before grabbing frames (motion blur)

@@ -10,7 +10,7 @@ from runtime.messages import LogLine
 
 
 class Watchdog:
-    def __init__(self, create, clock, bus=None, timeout_s: float = 0.5, period_s: float = 0.05):
+    def __init__(self, create, clock, bus=None, timeout_s: float = 0.5, period_s: float = 0.1):
         self.create = create
         self.clock = clock
         self.bus = bus
