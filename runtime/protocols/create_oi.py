@@ -505,6 +505,50 @@ def stream_frame(
     return head + bytes([stream_checksum(head, include_header)])
 
 
+class FrameEncoder:
+    """Precompiled encoder for one fixed list of packet ids (what a Stream or Query List asks
+    for): one ``struct`` call per frame instead of one per packet.  Same bytes as
+    :func:`stream_frame` / :func:`encode_packet` (values saturated, missing ones 0).
+    """
+
+    def __init__(self, packet_ids: Sequence[int], include_header: bool = True):
+        self.ids = tuple(packet_ids)
+        self.singles = tuple(s for p in self.ids for s in members(p))
+        self._limits = tuple(PACKETS[s].limits for s in self.singles)
+        self._data = struct.Struct(">" + "".join(PACKETS[s].fmt[1:] for s in self.singles))
+        # stream body: the id byte before each packet's data
+        fmt = ">"
+        for p in self.ids:
+            fmt += "B" + "".join(PACKETS[s].fmt[1:] for s in members(p))
+        self._body = struct.Struct(fmt)
+        if self._body.size > 255:
+            raise ValueError("stream body longer than 255 bytes")
+        self._head = bytes([STREAM_HEADER, self._body.size])
+        self._head_sum = sum(self._head) if include_header else self._body.size
+
+    def _values(self, values: dict[int, int]) -> list[int]:
+        out = []
+        for s, (lo, hi) in zip(self.singles, self._limits):
+            v = int(values.get(s, 0))
+            out.append(lo if v < lo else hi if v > hi else v)
+        return out
+
+    def data(self, values: dict[int, int]) -> bytes:
+        """Concatenated packet data without ids (the reply to Sensors / Query List)."""
+        return self._data.pack(*self._values(values))
+
+    def frame(self, values: dict[int, int]) -> bytes:
+        """A whole stream frame ``[19][n][id][data]...[checksum]``."""
+        vals = iter(self._values(values))
+        args = []
+        for p in self.ids:
+            args.append(p)
+            for _ in members(p):
+                args.append(next(vals))
+        body = self._body.pack(*args)
+        return self._head + body + bytes([(-(self._head_sum + sum(body))) & 0xFF])
+
+
 def verify_stream_frame(frame: bytes | bytearray, include_header: bool | None = None) -> bool:
     """True if the frame's checksum is right.
 
@@ -622,6 +666,7 @@ __all__ = [
     "BAUD",
     "CHECKSUM_INCLUDES_HEADER",
     "GROUPS",
+    "FrameEncoder",
     "PACKETS",
     "STREAM_HEADER",
     "STREAM_PERIOD_S",

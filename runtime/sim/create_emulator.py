@@ -65,6 +65,7 @@ _ACTUATOR_OPS = {
 _DEG_PER_MM = 180.0 / (math.pi * oi.WHEEL_BASE_MM)  # rad = (right - left) / 258 mm
 _CLIFF_SIGNALS = {28: 1210, 29: 1365, 30: 1342, 31: 1188}  # carpet seen by the cliff sensors
 MAX_INPUT_BYTES = 1 << 16
+_BASE_VALUES = {**{i: 0 for i in oi.PACKETS}, **_CLIFF_SIGNALS}
 
 
 def _trunc(v: float) -> int:
@@ -113,7 +114,7 @@ class CreateEmulator:
         self.frame_filter = None
         self.commands_seen = 0
         self._applied = (0, 0)
-        self._singles_cache: dict[tuple[int, ...], frozenset[int]] = {}
+        self._encoders: dict[tuple, tuple] = {}
 
     # --- input ------------------------------------------------------------------------------
     def feed(self, data: bytes) -> None:
@@ -335,8 +336,7 @@ class CreateEmulator:
         frac = self.charge_mah / c.battery_capacity_mah
         voltage = c.voltage_empty_mv + frac * (c.voltage_full_mv - c.voltage_empty_mv)
         voltage += 0.25 * self.current_ma  # internal resistance ~0.25 ohm
-        v = {i: 0 for i in oi.PACKETS}
-        v.update(_CLIFF_SIGNALS)
+        v = dict(_BASE_VALUES)
         v[7] = bits
         if 8 in want or 27 in want:
             # Right-side IR wall sensor: "wall seen" within ~5 cm; the analog signal falls off
@@ -379,23 +379,24 @@ class CreateEmulator:
                 self.angle_acc = rest
         return val
 
-    def _singles(self, ids) -> frozenset[int]:
+    def _encoder(self, ids) -> tuple[oi.FrameEncoder, frozenset[int], tuple[int, ...]]:
         key = tuple(ids)
-        got = self._singles_cache.get(key)
+        got = self._encoders.get(key)
         if got is None:
-            got = frozenset(s for p in key for s in oi.members(p))
-            self._singles_cache[key] = got
+            enc = oi.FrameEncoder(key, oi.CHECKSUM_INCLUDES_HEADER)
+            want = frozenset(enc.singles)
+            got = (enc, want, tuple(s for s in (19, 20) if s in want))
+            if len(self._encoders) < 256:
+                self._encoders[key] = got
         return got
 
     def _read_packets(self, ids) -> bytes:
-        want = self._singles(ids)
-        vals = self.sensor_values(tuple(s for s in (19, 20) if s in want), want)
-        return b"".join(oi.encode_packet(p, vals) for p in ids)
+        enc, want, consume = self._encoder(ids)
+        return enc.data(self.sensor_values(consume, want))
 
     def _stream_frame(self) -> bytes:
-        want = self._singles(self.stream_ids)
-        vals = self.sensor_values(tuple(s for s in (19, 20) if s in want), want)
-        return oi.stream_frame(self.stream_ids, vals, oi.CHECKSUM_INCLUDES_HEADER)
+        enc, want, consume = self._encoder(self.stream_ids)
+        return enc.frame(self.sensor_values(consume, want))
 
 
 __all__ = ["CreateEmulator"]

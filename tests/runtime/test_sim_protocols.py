@@ -97,3 +97,12 @@ def test_gyro_reader_banner_and_samples():
     assert kinds[:3] == ["banner", "info", "sample"] and kinds[-1] == "error"
     assert gl.parse_banner(gl.banner_lines(50)[0]).rate_hz == 50
     assert gl.seq_gap(65535, 1) == 1
+
+
+def test_frame_encoder_matches_the_reference_functions():
+    vals = {7: 3, 19: -40000, 20: 17, 22: 15000, 35: 2, 29: 525, 13: 0}
+    for ids in ([7, 19, 20], [6], [29, 13], [0, 35, 2]):
+        enc = oi.FrameEncoder(ids)
+        assert enc.frame(vals) == oi.stream_frame(ids, vals)
+        assert enc.data(vals) == b"".join(oi.encode_packet(p, vals) for p in ids)
+    assert oi.FrameEncoder([29, 13]).frame({29: 525}) == bytes([19, 5, 29, 2, 13, 13, 0, 0xAF])
