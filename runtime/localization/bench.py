@@ -50,7 +50,14 @@ def _synthetic_map() -> OccupancyMap:
     return OccupancyMap.from_free_mask(free, 0.05, source="<synthetic office>")
 
 
-def scenario(m: int, seed: int = 0):
+SCENARIOS = ("dense", "spread")
+
+
+def scenario(m: int, seed: int = 0, kind: str = "dense"):
+    """``dense``: all M markers within 6 m of the pose, in its line of sight and facing it (the
+    worst case: every particle has every marker in range). ``spread``: M markers on wall cells
+    within 15 m, facing into the room (along the wall-distance gradient), as a placement along
+    a route would put them."""
     occ = OccupancyMap.load(INTEL) if INTEL.is_file() else _synthetic_map()
     rng = np.random.default_rng(seed)
     dist = wall_distance(occ)
@@ -64,6 +71,17 @@ def scenario(m: int, seed: int = 0):
 
     wr, wc = np.nonzero(occ.free & (dist <= occ.resolution * 1.01))
     wx, wy = occ.cell_to_world(wr, wc)
+    if kind == "spread":
+        gy, gx = np.gradient(dist)
+        near = np.flatnonzero(np.hypot(wx - x0, wy - y0) < 15.0)
+        pick = rng.choice(near, size=m, replace=False)
+        markers = [
+            Marker(
+                i, float(wx[p]), float(wy[p]), float(math.atan2(gy[wr[p], wc[p]], gx[wr[p], wc[p]]))
+            )
+            for i, p in enumerate(pick)
+        ]
+        return Site("bench", occ, np.array([[x0, y0]]), (float(x0), float(y0), 0.0)), markers
     near = np.flatnonzero(np.hypot(wx - x0, wy - y0) < 6.0)
     free = occ.free
     seen = np.array(
@@ -109,7 +127,7 @@ def _numpy_step(parts, w, cfg, rng, sign, ras, z, yaw, half, max_range, table):
     return parts[idx], np.full(len(w), 1.0 / len(w))
 
 
-def run(ns=(1000, 5000, 20000), ms=(10, 25, 50), reps=40, progress=True) -> dict:
+def run(ns=(1000, 5000, 20000), ms=(10, 25, 50), reps=40, progress=True, kinds=SCENARIOS) -> dict:
     fov = CameraFov.ring(5, 28.5)
     rows = []
     t0 = time.perf_counter()
@@ -120,16 +138,21 @@ def run(ns=(1000, 5000, 20000), ms=(10, 25, 50), reps=40, progress=True) -> dict
     warm.update_markers([0], fov=fov)
     warm.estimate()
     compile_s = time.perf_counter() - t0
-    for m in ms:
-        site, markers = scenario(m)
+    for kind, m in [(k, m) for k in kinds for m in ms]:
+        site, markers = scenario(m, kind=kind)
         for n in ns:
             if progress:
-                print(f"  N={n} markers={m} ...", file=sys.stderr, flush=True)
+                print(f"  {kind}: N={n} markers={m} ...", file=sys.stderr, flush=True)
             cfg = load_filter_config(
                 {"base": "thesis", "n_particles": n, "start_sigma": [0.3, 0.3, 0.1]}
             )
             flt = ParticleFilter(cfg, site, markers, seed=1)
             det = _seen(flt, site.start, fov)
+            cix = flt.cells
+            row, col = site.map.world_to_cell(flt.parts[:, 0], flt.parts[:, 1])
+            ok = site.map.in_bounds(row, col)
+            cell = row[ok] * site.map.shape[1] + col[ok]
+            in_range = float(np.mean(cix.indptr[cell + 1] - cix.indptr[cell]))
             flt.update_markers(det, fov=fov)  # warm
             ours, ours_cpu = [], []
             for r in range(reps):
@@ -161,9 +184,11 @@ def run(ns=(1000, 5000, 20000), ms=(10, 25, 50), reps=40, progress=True) -> dict
             co, cb = statistics.median(ours_cpu), statistics.median(base_cpu)
             rows.append(
                 {
+                    "scenario": kind,
                     "n": n,
                     "markers": m,
                     "detected": len(det),
+                    "markers_in_reach_per_particle": round(in_range, 1),
                     "ours_cpu_ms_median": round(co, 4),
                     "numpy_cpu_ms_median": round(cb, 4),
                     "speedup_cpu": round(cb / co, 2),
@@ -193,10 +218,14 @@ def main(argv=None) -> int:
     )
     ap.add_argument("--json", action="store_true", help="print JSON instead of a table")
     ap.add_argument("--reps", type=int, default=40, help="timed steps per cell (default 40)")
+    ap.add_argument(
+        "--scenario", choices=(*SCENARIOS, "both"), default="both", help="marker layout"
+    )
     args = ap.parse_args(argv)
     if args.reps < 3:
         ap.error("--reps must be at least 3")
-    out = run(reps=args.reps)
+    kinds = SCENARIOS if args.scenario == "both" else (args.scenario,)
+    out = run(reps=args.reps, kinds=kinds)
     if args.json:
         print(json.dumps(out, indent=2))
         return 0
@@ -205,13 +234,17 @@ def main(argv=None) -> int:
     print(
         "medians in ms; cpu = this thread's CPU time (robust on a shared machine), wall = elapsed"
     )
+    print("reach = markers within R of a particle's cell (mean); seen = detected from the pose")
     print(
-        f"{'N':>6} {'markers':>7} {'seen':>4} | {'numba cpu':>9} {'numpy cpu':>9} {'ratio':>6} | "
+        f"{'scenario':>8} {'N':>6} {'markers':>7} {'reach':>5} {'seen':>4} | "
+        f"{'numba cpu':>9} {'numpy cpu':>9} {'ratio':>6} | "
         f"{'numba wall':>10} {'numpy wall':>10} {'ratio':>6}"
     )
     for r in out["rows"]:
         print(
-            f"{r['n']:>6} {r['markers']:>7} {r['detected']:>4} | {r['ours_cpu_ms_median']:>9.3f} "
+            f"{r['scenario']:>8} {r['n']:>6} {r['markers']:>7} "
+            f"{r['markers_in_reach_per_particle']:>5.1f} {r['detected']:>4} | "
+            f"{r['ours_cpu_ms_median']:>9.3f} "
             f"{r['numpy_cpu_ms_median']:>9.3f} {r['speedup_cpu']:>6.1f} | "
             f"{r['ours_wall_ms_median']:>10.3f} {r['numpy_wall_ms_median']:>10.3f} "
             f"{r['speedup_wall']:>6.1f}"
