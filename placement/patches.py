@@ -534,6 +534,51 @@ def swap_accept(cell_patch, patch_area, wp_patch, wp, nbr, work, stamp_state):
     return new_area
 
 
+@nb.njit(cache=True)
+def patch_keys(cell_patch, n_patches):
+    """A stable key per waypoint patch: its smallest compact cell index.
+
+    A patch that survives from one greedy round to the next unchanged keeps its cells, so its
+    key (with its area) identifies it across rounds."""
+    keys = np.full(n_patches, np.int64(1) << 62, np.int64)
+    for c in range(cell_patch.shape[0]):
+        p = cell_patch[c]
+        if p >= 0 and c < keys[p]:
+            keys[p] = c
+    return keys
+
+
+@nb.njit(cache=True)
+def touched_keys(cell_patch, keys, areas, vis_indptr, vis_cells, cands, scratch, stamp_state):
+    """For each candidate, the (key, area) pairs of the waypoint patches its grid touches.
+
+    Returns CSR ``(indptr, key_area (nnz, 2))``; ``scratch`` is an (F,) int32 array, never
+    shared with other kernels' stamps."""
+    n = cands.shape[0]
+    indptr = np.zeros(n + 1, np.int64)
+    out = np.empty((0, 2), np.int64)
+    buf = np.empty((max(1, areas.shape[0]), 2), np.int64)
+    tmp = []
+    for t in range(n):
+        epoch = np.int32(stamp_state[0] + 1)
+        stamp_state[0] = epoch
+        j = cands[t]
+        m = 0
+        for q in range(vis_indptr[j], vis_indptr[j + 1]):
+            p = cell_patch[vis_cells[q]]
+            if p >= 0 and scratch[p] != epoch:
+                scratch[p] = epoch
+                buf[m, 0] = keys[p]
+                buf[m, 1] = areas[p]
+                m += 1
+        tmp.append(buf[:m].copy())
+        indptr[t + 1] = indptr[t] + m
+    out = np.empty((indptr[n], 2), np.int64)
+    for t in range(n):
+        out[indptr[t] : indptr[t + 1]] = tmp[t]
+    return indptr, out
+
+
 __all__ = [
     "add_eval",
     "add_eval_many",
@@ -541,8 +586,10 @@ __all__ = [
     "flood_waypoints",
     "full_mask",
     "label_all",
+    "patch_keys",
     "set_slot",
     "slot_mask",
     "swap_accept",
     "swap_eval",
+    "touched_keys",
 ]

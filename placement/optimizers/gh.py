@@ -22,22 +22,42 @@ import numpy as np
 from placement.optimizers import Run
 
 
-def run(problem, k, seed, scorer, progress, lazy: bool = False):
+def run(problem, k, seed, scorer, progress, lazy: bool = False, reuse: bool = True):
     n = problem.n_candidates
     total = sum(n - t for t in range(k))
     r = Run(problem, scorer, total, progress)
-    sel = _lazy(r, n, k) if lazy else _plain(r, n, k)
+    sel = _lazy(r, n, k) if lazy else _plain(r, n, k, reuse)
     r.done()
-    return sel, {"lazy": lazy}, r
+    return sel, {"lazy": lazy, "reuse": reuse}, r
 
 
-def _plain(r: Run, n: int, k: int) -> list[int]:
+def _plain(r: Run, n: int, k: int, reuse: bool = True) -> list[int]:
+    """Plain greedy.  With ``reuse`` (and an evaluator that offers ``touch_keys``) a
+    candidate whose grid touches exactly the same waypoint patches as in the previous round
+    keeps its score change from then — exact, since adding a marker only changes the patches
+    its grid touches — and is not re-evaluated (``evaluations`` counts real evaluations)."""
     cur: list[int] = []
+    can_reuse = reuse and hasattr(r.ev, "touch_keys")
+    cache: dict[int, tuple[float, frozenset]] = {}
     for _ in range(k):
         base = r.base(cur)
         taken = set(cur)
         js = [j for j in range(n) if j not in taken]
-        scores = r.add_many(base, js)
+        if not can_reuse:
+            scores = r.add_many(base, js)
+        else:
+            g_base = r.ev.base_score(base)
+            touched = r.ev.touch_keys(base, js)
+            fresh = [t for t, j in enumerate(js) if j not in cache or cache[j][1] != touched[t]]
+            scores = np.empty(len(js))
+            for t, j in enumerate(js):
+                if j in cache and cache[j][1] == touched[t]:
+                    scores[t] = g_base + cache[j][0]
+            if fresh:
+                got = r.add_many(base, [js[t] for t in fresh])
+                for t, u in zip(fresh, got):
+                    scores[t] = u
+                    cache[js[t]] = (float(u) - g_base, touched[t])
         cur.append(js[int(np.argmin(scores))])  # argmin: first (lowest index) on ties
     return cur
 

@@ -23,9 +23,11 @@ from placement.patches import (
     build_signatures,
     flood_waypoints,
     full_mask,
+    patch_keys,
     set_slot,
     swap_accept,
     swap_eval,
+    touched_keys,
 )
 from placement.problem import PlacementProblem
 
@@ -121,6 +123,30 @@ class SetEvaluator:
             self._out,
         )
         return cells.astype(np.float64) * p.cell_area_dm2
+
+    def base_score(self, base: Base) -> float:
+        return base.score_cells() * self.p.cell_area_dm2
+
+    def touch_keys(self, base: Base, js) -> list[frozenset]:
+        """Per candidate, the waypoint patches of ``base`` its grid touches, as (key, area)
+        pairs (key = smallest cell index).  Equal sets in two greedy rounds mean the same
+        patches, so the candidate's score change carries over (see ``optimizers.gh``)."""
+        keys = patch_keys(base.cell_patch, len(base.patch_area))
+        if not hasattr(self, "_kscratch"):
+            self._kscratch = np.zeros(max(1, self.p.n_cells), np.int32)
+            self._kstamp = np.zeros(1, np.int64)
+        indptr, ka = touched_keys(
+            base.cell_patch,
+            keys,
+            base.patch_area,
+            self.p.vis_indptr,
+            self.p.vis_cells,
+            np.asarray(js, dtype=np.int64),
+            self._kscratch,
+            self._kstamp,
+        )
+        pairs = list(map(tuple, ka.tolist()))
+        return [frozenset(pairs[indptr[t] : indptr[t + 1]]) for t in range(len(js))]
 
     # --- one-marker swaps of a current placement (HC, SA) ---------------------------------
     def swap_begin(self, indices: Sequence[int]) -> float:

@@ -118,3 +118,17 @@ def test_lazy_greedy_is_reported_against_plain(tiny):
         assert c["plain"][: c["first_difference"]] == c["lazy"][: c["first_difference"]]
     lazy = optimize(tiny, "gh", 4, lazy=True)
     assert sorted(c["lazy"]) == lazy.indices
+
+
+def test_greedy_score_reuse_is_exact():
+    """GH reuses a candidate's score change when it touches the same patches as last round;
+    that must give exactly plain greedy's picks, with fewer real evaluations."""
+    from placement.hallway import generate_site, suggested_k
+
+    site = generate_site(0)
+    prob = PlacementProblem.from_site(site, 0.15, seed=0)
+    k = suggested_k(site)
+    plain = optimize(prob, "gh", k, reuse=False)
+    fast = optimize(prob, "gh", k)
+    assert fast.indices == plain.indices and fast.score == plain.score
+    assert fast.evaluations < plain.evaluations
