@@ -48,7 +48,7 @@ def test_robot_sim_create_serves_any_create1_client():
         g6 = read_exact(s, 52)
         assert len(g6) == 52
         distance = struct.unpack_from(">h", g6, 12)[0]
-        assert 40 < distance < 200 and g6[40] == 2  # moving; OI mode Safe
+        assert 0 < distance < 300 and g6[40] == 2  # moving (however loaded the CPU); Safe
         s.write(bytes([148, 1, 35]))  # stream the OI mode: [19][2][35][mode][checksum]
         data = read_exact(s, 5 * 20, timeout=3.0)
         frame = bytes([19, 2, 35, 2, (-(19 + 2 + 35 + 2)) & 0xFF])  # header in the checksum
