@@ -76,8 +76,9 @@ def test_budgets_determinism_and_result_fields(tiny):
         assert r.score == get_scorer("set").score(tiny, r.indices)
         assert r.algorithm == algo and r.seed == 4 and r.scorer == "set"
     assert calls and calls[-1][0] == calls[-1][1]
-    gh = optimize(tiny, "gh", k)
+    gh = optimize(tiny, "gh", k, reuse=False)
     assert gh.evaluations == sum(n - t for t in range(k))
+    assert optimize(tiny, "gh", k).evaluations <= gh.evaluations
     up = optimize(tiny, "up", k)
     assert up.evaluations == math.ceil(n / k)
 
