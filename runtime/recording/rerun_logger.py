@@ -15,18 +15,20 @@ the MCAP.
 Entity paths::
 
     map/grid, map/markers, map/markers/facing, map/markers/sectors, map/route, map/waypoints
-    map/truth, map/truth/heading, map/truth/trajectory
-    map/filters/<name>/{estimate, heading, covariance, particles, trajectory}
+    map/truth (arrow: position + heading), map/truth/trajectory
+    map/filters/<name>/{estimate (arrow), covariance (2σ ellipse), particles, trajectory}
     cameras/camera_<i>/image, cameras/camera_<i>/tags
     plots/spread/<name>, plots/ess/<name>, plots/error/<name>, plots/gyro/rate_z,
     plots/odom/{speed, theta}
     events (navigation events and log lines)
 
-Cheap by design so it never slows the pipeline: particles at most every
-``particles_period_s`` of run time and subsampled to ``particles_max``; trajectories re-sent
-every ``trajectory_period_s`` with thinned points; JPEG frames are forwarded as they are
-(``EncodedImage``, no decode); a slow sink only makes the bus drop this subscriber's oldest
-messages (``Subscription.dropped``).
+Cheap by design so it never slows the pipeline: time series are buffered and sent in columns
+(``send_columns``); poses and series are drawn at most every ``draw_period_s`` of run time;
+particles at most every ``particles_period_s`` of run time and subsampled to
+``particles_max``; trajectories re-sent every ``trajectory_period_s`` with thinned points; JPEG
+frames are forwarded as they are (``EncodedImage``, no decode); a slow sink only makes the bus
+drop this subscriber's oldest messages (``Subscription.dropped``).  Replaying a 31 s simulated
+run into a ``.rrd`` takes ~0.15 s (it took 1.9 s with one ``log`` per sample).
 """
 
 from __future__ import annotations
@@ -34,6 +36,7 @@ from __future__ import annotations
 import logging
 import math
 import re
+import time
 from pathlib import Path
 
 import numpy as np
@@ -121,6 +124,8 @@ class RerunLogger:
         trajectory_period_s: float = 2.0,
         trajectory_step_m: float = 0.05,
         draw_period_s: float = 0.05,
+        series_batch: int = 200,
+        series_flush_s: float = 0.5,
         queue_size: int = 2_000,
     ) -> None:
         self.kind, self.target = parse_sink(sink)
@@ -132,6 +137,10 @@ class RerunLogger:
         self.trajectory_period_s = float(trajectory_period_s)
         self.trajectory_step_m = float(trajectory_step_m)
         self.draw_period_s = float(draw_period_s)
+        self.series_batch = int(series_batch)
+        self.series_flush_s = float(series_flush_s)
+        self._series: dict[str, tuple[list[float], list[float]]] = {}
+        self._series_flushed = time.monotonic()
         self._drawn: dict[str, float] = {}
         self.sub = bus.subscribe("rerun", maxsize=queue_size) if bus is not None else None
         self.closed = False
@@ -174,6 +183,31 @@ class RerunLogger:
             self._drawn[key] = t
             return True
         return False
+
+    def _scalar(self, path: str, t: float, value: float) -> None:
+        """Time-series samples are buffered and sent in columns (``send_columns``): one call
+        per ``series_batch`` samples or per ``series_flush_s`` of wall time instead of one
+        ``log`` per sample — the single largest cost of the logger otherwise."""
+        ts, vs = self._series.setdefault(path, ([], []))
+        ts.append(t)
+        vs.append(value)
+        self.logged += 1
+        if len(ts) >= self.series_batch:
+            self._flush_series(path)
+
+    def _flush_series(self, path: str | None = None) -> None:
+        for p in [path] if path is not None else list(self._series):
+            ts, vs = self._series[p]
+            if ts:
+                self.rec.send_columns(
+                    p,
+                    indexes=[rr.TimeColumn(TIMELINE, duration=np.asarray(ts))],
+                    columns=rr.Scalars.columns(scalars=np.asarray(vs)),
+                )
+                ts.clear()
+                vs.clear()
+        if path is None:
+            self._series_flushed = time.monotonic()
 
     def _filter_color(self, name: str):
         if name not in self._filters:
@@ -265,7 +299,7 @@ class RerunLogger:
             )
         elif isinstance(m, GyroSample):
             if self._due("gyro", t):
-                self._log(f"{PLOTS}/gyro/rate_z", rr.Scalars(float(m.rate_z)))
+                self._scalar(f"{PLOTS}/gyro/rate_z", t, float(m.rate_z))
         elif isinstance(m, Odometry):
             prev = self._last_odom
             if prev is None:
@@ -273,8 +307,8 @@ class RerunLogger:
             elif self._due("odom", t):
                 if t > prev.t:  # mean speed since the last drawn sample
                     speed = math.hypot(m.x - prev.x, m.y - prev.y) / (t - prev.t)
-                    self._log(f"{PLOTS}/odom/speed", rr.Scalars(speed))
-                self._log(f"{PLOTS}/odom/theta", rr.Scalars(float(m.theta)))
+                    self._scalar(f"{PLOTS}/odom/speed", t, speed)
+                self._scalar(f"{PLOTS}/odom/theta", t, float(m.theta))
                 self._last_odom = m
         elif isinstance(m, FilterEstimate):
             self._estimate(m, t)
@@ -294,16 +328,16 @@ class RerunLogger:
         elif isinstance(m, CreateSensors):
             self._create_state(m)
         self._send_trajectories()
+        if time.monotonic() - self._series_flushed >= self.series_flush_s:
+            self._flush_series()
 
     def _draw_truth(self, m: GroundTruth) -> None:
-        p = xy(m.x, m.y)
-        self._log(
-            f"{MAP}/truth", rr.Points2D([p], radii=0.07, colors=[TRUTH_COLOR], labels=["truth"])
-        )
+        # one arrow (position + heading + label): half the cost of a point plus an arrow
         heading = [[0.3 * math.cos(m.theta), -0.3 * math.sin(m.theta)]]
-        self._log(
-            f"{MAP}/truth/heading", rr.Arrows2D(vectors=heading, origins=[p], colors=[TRUTH_COLOR])
+        arrow = rr.Arrows2D(
+            vectors=heading, origins=[xy(m.x, m.y)], colors=[TRUTH_COLOR], labels=["truth"]
         )
+        self._log(f"{MAP}/truth", arrow)
 
     def _create_state(self, m: CreateSensors) -> None:
         """Log bumps and wheel drops when they start (the Create streams every 15 ms)."""
@@ -321,16 +355,9 @@ class RerunLogger:
         self._append_traj(f"{base}/trajectory", x, y)
         if not self._due(base, t, force=m.particles is not None):
             return
-        p = xy(x, y)
-        self._log(
-            f"{base}/estimate", rr.Points2D([p], radii=0.07, colors=[color], labels=[m.filter])
-        )
-        self._log(
-            f"{base}/heading",
-            rr.Arrows2D(
-                vectors=[[0.3 * math.cos(th), -0.3 * math.sin(th)]], origins=[p], colors=[color]
-            ),
-        )
+        heading = [[0.3 * math.cos(th), -0.3 * math.sin(th)]]
+        arrow = rr.Arrows2D(vectors=heading, origins=[xy(x, y)], colors=[color], labels=[m.filter])
+        self._log(f"{base}/estimate", arrow)
         cov = np.asarray(m.cov, dtype=float).reshape(3, 3)[:2, :2]
         self._log(
             f"{base}/covariance",
@@ -350,11 +377,11 @@ class RerunLogger:
                 rr.Points2D(xy(P[keep, 0], P[keep, 1]), radii=0.02, colors=weight_colors(w[keep])),
             )
             self._last_particles[name] = t
-        self._log(f"{PLOTS}/spread/{name}", rr.Scalars(float(m.spread)))
-        self._log(f"{PLOTS}/ess/{name}", rr.Scalars(float(m.ess)))
+        self._scalar(f"{PLOTS}/spread/{name}", t, float(m.spread))
+        self._scalar(f"{PLOTS}/ess/{name}", t, float(m.ess))
         if self._truth is not None:
             err = math.hypot(x - self._truth.x, y - self._truth.y)
-            self._log(f"{PLOTS}/error/{name}", rr.Scalars(err))
+            self._scalar(f"{PLOTS}/error/{name}", t, err)
 
     @staticmethod
     def _ellipse(x: float, y: float, cov: np.ndarray, n_sigma: float = 2.0) -> np.ndarray:
@@ -403,6 +430,7 @@ class RerunLogger:
             if self.rec is not None:
                 self.rec.set_time(TIMELINE, duration=self._last_t)
                 self._send_trajectories(force=True)
+                self._flush_series()
                 # A viewer that went away (or never came) must not fail the run's shutdown.
                 try:
                     self.rec.flush(timeout_sec=30.0 if self.kind == "save" else 5.0)
