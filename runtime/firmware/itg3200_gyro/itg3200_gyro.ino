@@ -33,7 +33,6 @@
 #define PLL_X_GYRO     1         // PWR_MGM CLK_SEL = 1: PLL with the X gyro reference
 
 static uint16_t seq = 0;
-static unsigned long next_us = 0;
 
 static void writeReg(uint8_t reg, uint8_t value) {
   Wire.beginTransmission(ITG3200_ADDR);
@@ -74,14 +73,11 @@ void setup() {
   Serial.print(RATE_HZ);
   Serial.println(F(" lsb_per_dps=14.375 dlpf_hz=42 fs=2000"));
   Serial.println(F("# format $GZ,seq,t_us,raw_z,raw_temp*xor"));
-  next_us = micros();
 }
 
 void loop() {
-  // Wait for the next sample slot; the ITG-3200's own 100 Hz clock paces the data.
-  if ((long)(micros() - next_us) < 0) return;
-  next_us += 1000000UL / RATE_HZ;
-
+  // The ITG-3200's own 100 Hz sample clock paces the output: wait for RAW_DATA_RDY
+  // (reading INT_STATUS clears it).
   uint8_t status = 0;
   if (!readRegs(REG_INT_STATUS, &status, 1) || !(status & 0x01)) return;
 
