@@ -180,3 +180,32 @@ def test_kld_adapts_the_particle_count_to_the_spread():
         f.update_bump(True, False)  # any update triggers the (KLD) resampling
     assert tight.estimate().n == tight.cfg.kld_n_min
     assert wide.estimate().n > 10 * tight.cfg.kld_n_min
+
+
+def test_resample_only_when_ess_falls_below_the_threshold():
+    site = corridor_site()
+    cfg = {"base": "binary", "n_particles": 2000, "resample_when": "ess", "ess_threshold": 0.9}
+    flt = make_filter(cfg, site, MARKERS)
+    flt.reset(pose=(2.0, 0.6, 0.0), cov=np.diag([0.3**2, 0.2**2, 0.1**2]))
+    weak = flt.update_bump(False, False)  # no bump: no information, nothing to do
+    assert not weak.resampled
+    # a detection of marker 11 (x = 3, facing +y) from x ≈ 2 is possible for few particles
+    info = flt.update_markers([11])
+    assert info.ess < 0.9 * 2000 and info.resampled
+    assert np.allclose(flt.estimate().weights, 1 / 2000)
+    # thesis-style uniform visibility barely changes the weights: ESS stays high, no resample
+    flt2 = make_filter({**cfg, "visibility": "uniform"}, site, MARKERS)
+    flt2.reset(pose=(2.0, 0.6, 0.0), cov=np.diag([0.3**2, 0.2**2, 0.1**2]))
+    info2 = flt2.update_markers([11])
+    assert info2.ess > 0.9 * 2000 and not info2.resampled
+    assert info2.ess > info.ess
+    assert not np.allclose(flt2.estimate().weights, 1 / 2000)
+
+
+def test_uniform_start_covers_free_space_only():
+    site = corridor_site(length=6.0, width=1.2)
+    flt = make_filter({"base": "binary", "start": "uniform", "n_particles": 20_000}, site, [])
+    p = flt.estimate().particles
+    assert np.all(site.map.is_free_xy(p[:, 0], p[:, 1]))
+    assert p[:, 0].min() < 0.2 and p[:, 0].max() > 5.8
+    assert np.histogram(p[:, 2], bins=8, range=(-math.pi, math.pi))[0].min() > 2000
