@@ -207,6 +207,8 @@ class ThreadedCamera(CameraHealth):
     async def grab(self, after_t: float = 0.0, timeout: float = 1.0) -> Grab:
         t0 = self.clock.now()
         while True:
+            if not self.up:  # unplugged or never opened: don't hold the observation up
+                return Grab(self.index, False, None, self.clock.now())
             g = self.newest()
             if g is not None and g.t >= after_t:
                 return g

@@ -34,6 +34,10 @@ class CountingSerial:
         self.reconnects = 0
         self.generation = 0  # bumps on every (re)open so the pump can rebase its counters
         self.last_error: str = ""
+        # Hardware mode registers the fd with the event loop on every (re)open: see
+        # runtime.pipeline.session.  Called as on_open(fd) / on_close(fd).
+        self.on_open: list = []
+        self.on_close: list = []
 
     @property
     def connected(self) -> bool:
@@ -47,6 +51,8 @@ class CountingSerial:
             self.path, self.baudrate, timeout=0, write_timeout=1.0, exclusive=True
         )
         self.generation += 1
+        for fn in self.on_open:
+            fn(self.ser.fileno())
 
     def reopen(self) -> bool:
         try:
@@ -59,6 +65,9 @@ class CountingSerial:
 
     def close(self) -> None:
         if self.ser is not None:
+            for fn in self.on_close:
+                with contextlib.suppress(Exception):
+                    fn(self.ser.fileno())
             with contextlib.suppress(serial.SerialException, OSError):
                 self.ser.close()
             self.ser = None

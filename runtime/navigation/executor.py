@@ -254,6 +254,13 @@ class Executor:
         res = await self.observer.snapshot(index)
         fov = res.fov(self.rig)
         self._predict()
+        if fov is None:
+            # No camera delivered a frame: no evidence either way (an empty FOV would not be
+            # "saw nothing" but "looked nowhere"), so the filter is not updated.
+            self._log("warn", f"snapshot {index}: no camera delivered a frame")
+            self._event("observe", self.nav.state.waypoint, snapshot=index, ids=[], cameras=[])
+            self._publish_estimate()
+            return
         info = self.filter.update_markers(res.ids, fov)
         self._event(
             "observe",

@@ -401,7 +401,9 @@ async def run_session(opts: RunOptions) -> RunReport:
         else:
             for drv in (create, gyro):
                 if drv is not None:
-                    loop.add_reader(drv.port.fileno(), drv.poll)
+                    # Event-driven reads on every (re)opened fd.
+                    drv.port.on_open.append(lambda fd, d=drv: loop.add_reader(fd, d.poll))
+                    drv.port.on_close.append(loop.remove_reader)
 
             async def status_loop():
                 while True:
@@ -436,11 +438,6 @@ async def run_session(opts: RunOptions) -> RunReport:
             if drv is not None:
                 for t in drv._tasks:
                     t.cancel()
-        if sim is None:
-            for drv in (create, gyro):
-                if drv is not None and drv.port.connected:
-                    with contextlib.suppress(Exception):
-                        loop.remove_reader(drv.port.fileno())
         await asyncio.get_running_loop().run_in_executor(None, sinks.close)
         for cam in cameras:
             cam.close()
