@@ -106,3 +106,23 @@ def test_frame_encoder_matches_the_reference_functions():
         assert enc.frame(vals) == oi.stream_frame(ids, vals)
         assert enc.data(vals) == b"".join(oi.encode_packet(p, vals) for p in ids)
     assert oi.FrameEncoder([29, 13]).frame({29: 525}) == bytes([19, 5, 29, 2, 13, 13, 0, 0xAF])
+
+
+def test_sketch_prints_what_the_protocol_module_parses():
+    from pathlib import Path
+
+    import runtime
+
+    ino = Path(runtime.__file__).parent / "firmware" / "itg3200_gyro" / "itg3200_gyro.ino"
+    src = ino.read_text()
+    # the sample line: payload format, "$payload*XX\r\n" framing, XOR checksum
+    assert '"GZ,%u,%lu,%d,%d"' in src and r'"$%s*%02X\r\n"' in src and "c ^= " in src
+    # the banner, split across Serial.print calls in the sketch
+    first, second = (b.decode().rstrip("\r\n") for b in gl.banner_lines(100))
+    assert '"# ITG3200 gyro v1 rate_hz="' in src and "#define RATE_HZ        100" in src
+    assert first.endswith(" lsb_per_dps=14.375 dlpf_hz=42 fs=2000")
+    assert '" lsb_per_dps=14.375 dlpf_hz=42 fs=2000"' in src and f'"{second}"' in src
+    # the registers: sample rate divider, DLPF/full scale, power management, data
+    for reg in ("0x15", "0x16", "0x3E", "0x1B", "0x1D", "0x68"):
+        assert reg in src
+    assert "#include <Wire.h>" in src and "115200" in src and str(gl.GYRO_BAUD) == "115200"
