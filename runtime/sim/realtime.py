@@ -2,8 +2,8 @@
 
 Sim time advances in base ticks; before each tick the runner sleeps until the wall clock has
 caught up with ``start + (sim_now - sim_start) / speed``.  If the computer falls behind, ticks
-run back to back until it catches up (sim time never jumps, so physics stays the same).  While
-it sleeps it waits on the Create's master fd, so a command is read within about a tick.
+run back to back until it catches up (sim time never jumps, so physics stays the same).  Input
+is read at the start of every tick, so a command takes effect within one tick (5 ms).
 """
 
 from __future__ import annotations
