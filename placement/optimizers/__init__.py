@@ -20,6 +20,7 @@ current placement by re-flooding only the waypoint patches the moved marker touc
 
 from __future__ import annotations
 
+import inspect
 import math
 import time
 from collections.abc import Callable
@@ -40,7 +41,9 @@ Progress = Callable[[int, int], None]
 @dataclass
 class OptimizeResult:
     """What an optimizer found.  ``indices`` are candidate indices (sorted); ``score`` in the
-    scorer's unit (dm² for the built-ins); ``seconds`` wall time of the search."""
+    scorer's unit (dm² for the built-ins); ``seconds`` wall time of the search; ``params`` the
+    algorithm's parameters with defaults filled in (enough to rerun it); ``stats`` what the
+    run reports about itself (restarts, accepted worse moves, best shift, ...)."""
 
     indices: list[int]
     score: float
@@ -50,6 +53,7 @@ class OptimizeResult:
     params: dict = field(default_factory=dict)
     seed: int = 0
     scorer: str = DEFAULT_SCORER
+    stats: dict = field(default_factory=dict)
 
     def poses(self, problem: PlacementProblem) -> np.ndarray:
         return problem.candidates[self.indices]
@@ -177,10 +181,21 @@ def optimize(
         raise InputError("<arg>", f"k must be at least 1, got {k}", "k")
     if k > n:
         raise InputError("<arg>", f"k = {k} is more than the {n} candidate poses", "k")
+    fn = algos[algorithm]
+    accepted = list(inspect.signature(fn).parameters)[5:]
+    for key in params:
+        if key not in accepted:
+            raise InputError(
+                "<arg>",
+                f"{algorithm} has no parameter {key!r} (accepted: {', '.join(accepted) or 'none'})",
+                "params",
+            )
     sc = get_scorer(scorer)
     t0 = time.perf_counter()
-    sel, used, run = algos[algorithm](problem, k, int(seed), sc, progress, **params)
+    sel, info, run = fn(problem, k, int(seed), sc, progress, **params)
     seconds = time.perf_counter() - t0
+    used = {key: v for key, v in info.items() if key in accepted}
+    stats = {key: v for key, v in info.items() if key not in accepted}
     sel = sorted(int(i) for i in sel)
     final = float(run.ev.full(sel))  # exact re-evaluation of the returned placement
     return OptimizeResult(
@@ -192,6 +207,7 @@ def optimize(
         params=used,
         seed=int(seed),
         scorer=getattr(sc, "name", str(scorer)),
+        stats=stats,
     )
 
 

@@ -99,6 +99,12 @@ def test_bad_k_algorithm_and_scorer(tiny):
         optimize(tiny, "ga", 2)
     with pytest.raises(InputError, match="unknown scorer"):
         optimize(tiny, "gh", 2, scorer="bogus")
+    with pytest.raises(InputError, match="no parameter 'restarts'"):
+        optimize(tiny, "hc", 2, restarts=3)
+    # params = inputs (rerunnable), stats = what the run reports
+    r = optimize(tiny, "hc", 2, restart_fraction=0.2)
+    assert r.params == {"restart_fraction": 0.2} and "restarts" in r.stats
+    assert optimize(tiny, "hc", 2, **r.params).indices == r.indices
 
 
 def test_sa_temperature_reading_and_up_shifts():
