@@ -541,7 +541,10 @@ def _render_background(
                     val = 120.0
                 elif (iu & 3) == 0 and (iv & 3) == 0:
                     val = 450.0  # light panel
-                rad[v, u] = val
+                # the ceiling is as bright as the stretch below it (dim lamps: dark ceiling)
+                li = min(max(int((px - 4096.0 - lox) / lcell), 0), lcols - 1)
+                lj = min(max(int((py - 4096.0 - loy) / lcell), 0), lrows - 1)
+                rad[v, u] = val * light[lj, li]
                 tint[v, u] = 6
 
 

@@ -304,3 +304,24 @@ def test_bench_command_reports_render_figures(capsys):
     ):
         assert r[key] > 0
     assert out["physics"] is None
+
+
+def test_window_glare_darkens_the_rest_of_the_frame(corridor):
+    """Fig. 5.1c: a window in view saturates, and auto-exposure darkens everything else."""
+    from runtime.sim.lighting import LightingConfig
+
+    occ, _ = corridor
+    sunny = LightingConfig(dark_fraction=0.0, window_fraction=1.0, window_range=(1.4, 1.5))
+    with_win = SceneConfig(clutter=False, doors=False, p_window=1.0, lighting=sunny)
+    no_win = SceneConfig(clutter=False, doors=False, windows=False, lighting=sunny)
+    pose = (6.0, WALL + 0.6, math.pi / 2)  # facing the upper wall across the corridor
+    f_win, i_win = CameraRenderer(build_scene(occ, [], cfg=with_win), MLC3000, seed=1).render(
+        *pose, with_info=True
+    )
+    f_no, i_no = CameraRenderer(build_scene(occ, [], cfg=no_win), MLC3000, seed=1).render(
+        *pose, with_info=True
+    )
+    assert (f_win[..., 1] >= 250).mean() > 0.05  # the window is blown out
+    assert i_win.exposure < 0.8 * i_no.exposure
+    floor_rows = slice(400, 480)  # the floor, far from the window, is darker with it in view
+    assert f_win[floor_rows].mean() < 0.85 * f_no[floor_rows].mean()
