@@ -44,7 +44,12 @@ def _missing(module: str, err: Exception):
     return run
 
 
-def build_parser() -> argparse.ArgumentParser:
+def _name(module: str) -> str:
+    return module.rsplit(".", 1)[1].removeprefix("sim_")
+
+
+def build_parser(only: str | None = None) -> argparse.ArgumentParser:
+    """The parser; with ``only``, import just that subcommand's module (fast start-up)."""
     p = argparse.ArgumentParser(
         prog="robot-sim",
         description="The simulated iRobot Create 1 + ITG-3200 gyro + webcams of the thesis robot.",
@@ -53,13 +58,14 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
     for module in SUBCOMMANDS:
+        if only is not None and _name(module) != only:
+            continue
         try:
             mod = importlib.import_module(module)
         except ImportError as err:
             if getattr(err, "name", None) != module:
                 raise  # the module exists but is broken: show that, don't hide it
-            name = module.rsplit(".", 1)[1].removeprefix("sim_")
-            q = sub.add_parser(name, help=f"(not available: {module} is missing)")
+            q = sub.add_parser(_name(module), help=f"(not available: {module} is missing)")
             q.set_defaults(func=_missing(module, err), placeholder=True)
             continue
         mod.register(sub)
@@ -67,7 +73,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
+    argv = list(sys.argv[1:] if argv is None else argv)
+    names = {_name(m) for m in SUBCOMMANDS}
+    only = argv[0] if argv and argv[0] in names else None
+    parser = build_parser(only)
     args, extra = parser.parse_known_args(argv)
     if extra and not getattr(args, "placeholder", False):
         parser.error(f"unrecognized arguments: {' '.join(extra)}")
