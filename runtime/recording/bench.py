@@ -9,7 +9,9 @@ particles at 10 Hz.  Figures are medians over ``--repeat`` runs:
 * write: our recorder (compiled CDR encoder, lz4, 1 s chunks) vs the same messages through
   ``mcap_ros2.writer.Writer`` (its dynamic encoder, default zstd, 1 MiB chunks);
 * read: :func:`read_recording` on the complete file and on the file cut in half (linear
-  scan), vs ``mcap_ros2.reader.read_ros2_messages`` decoding the same topics.
+  scan), vs ``mcap_ros2.reader.read_ros2_messages`` decoding the same topics;
+* rerun: our logger (series in columns, poses thinned to ``draw_period_s``, camera views to
+  ``camera_period_s``) vs the same logger drawing every sample with one ``log`` call each.
 
 The real-time factor is recorded seconds per wall second: above 1 the recorder keeps up.
 """
@@ -88,7 +90,11 @@ def _write_ours(path: Path, msgs, site, placement) -> float:
 
     t0 = time.perf_counter()
     rec = McapRecorder(path, Bus(), site, placement)
+    second = 0.0
     for m in msgs:
+        if m.t >= second + 1.0:  # a chunk per recorded second, as on the wall clock live
+            rec.flush()
+            second += 1.0
         rec.handle(m)
     rec.close()
     return time.perf_counter() - t0
@@ -125,6 +131,19 @@ def _write_baseline(path: Path, msgs, site, placement) -> float:
     return time.perf_counter() - t0
 
 
+def _rerun(path: Path, msgs, site, placement, naive: bool) -> float:
+    """Our logger; ``naive``: every sample drawn and logged one call each (the baseline)."""
+    from runtime.recording.rerun_logger import RerunLogger
+
+    kw = {"draw_period_s": 0.0, "series_batch": 1, "camera_period_s": 0.0} if naive else {}
+    t0 = time.perf_counter()
+    logger = RerunLogger(None, f"save:{path}", site, placement, **kw)
+    for m in msgs:
+        logger.handle(m)
+    logger.close()
+    return time.perf_counter() - t0
+
+
 def _read_ours(path: Path) -> float:
     from runtime.recording import read_recording
 
@@ -158,6 +177,11 @@ def main(argv: list[str] | None = None) -> int:
     )
     p.add_argument("--seconds", type=float, default=5.0, help="recorded seconds of workload")
     p.add_argument("--repeat", type=int, default=3)
+    p.add_argument(
+        "--no-frames",
+        action="store_true",
+        help="leave out the camera frames (the per-message cost, as in a fast simulation)",
+    )
     p.add_argument("--json", action="store_true", help="print JSON only")
     a = p.parse_args(argv)
     from runtime.recording import synthetic
@@ -166,10 +190,11 @@ def main(argv: list[str] | None = None) -> int:
         tmp = Path(tmp)
         site, placement = synthetic.make_site(tmp / "site")
         msgs = workload(a.seconds)
+        if a.no_frames:
+            msgs = [m for m in msgs if not isinstance(m, CameraFrame)]
         frames = sum(isinstance(m, CameraFrame) for m in msgs)
-        res: dict[str, list[float]] = {
-            k: [] for k in ("write_ours", "write_base", "read_ours", "read_linear", "read_base")
-        }
+        keys = ("write_ours", "write_base", "read_ours", "read_linear", "read_base")
+        res: dict[str, list[float]] = {k: [] for k in (*keys, "rerun_ours", "rerun_base")}
         for i in range(a.repeat):
             print(f"run {i + 1}/{a.repeat}", file=sys.stderr)
             ours, base = tmp / "ours.mcap", tmp / "base.mcap"
@@ -180,6 +205,8 @@ def main(argv: list[str] | None = None) -> int:
             cut.write_bytes(ours.read_bytes()[: ours.stat().st_size // 2])
             res["read_linear"].append(_read_ours(cut) * 2)  # per full file
             res["read_base"].append(_read_baseline(ours))
+            res["rerun_ours"].append(_rerun(tmp / "o.rrd", msgs, site, placement, naive=False))
+            res["rerun_base"].append(_rerun(tmp / "b.rrd", msgs, site, placement, naive=True))
         med = {k: statistics.median(v) for k, v in res.items()}
         out = {
             "recorded_s": a.seconds,
@@ -192,14 +219,21 @@ def main(argv: list[str] | None = None) -> int:
             "write_speedup": round(med["write_base"] / med["write_ours"], 2),
             "read_speedup": round(med["read_base"] / med["read_ours"], 2),
             "read_realtime_factor_ours": round(a.seconds / med["read_ours"], 2),
+            "rerun_speedup": round(med["rerun_base"] / med["rerun_ours"], 2),
+            "rerun_realtime_factor_ours": round(a.seconds / med["rerun_ours"], 2),
         }
     if a.json:
         print(json.dumps(out, indent=2))
         return 0
-    print(f"workload: {a.seconds:g} s, {len(msgs)} messages, {frames} frames (5 × 30 fps, 640×480)")
+    print(f"workload: {a.seconds:g} s, {len(msgs)} messages, {frames} frames (640×480)")
     print(f"file: {out['file_mb']} MB")
     print(f"{'':24}{'ours':>10}{'baseline':>10}{'ratio':>8}")
-    for label, k, r in (("write", "write", "write_speedup"), ("read", "read", "read_speedup")):
+    rows = (
+        ("write", "write", "write_speedup"),
+        ("read", "read", "read_speedup"),
+        ("rerun log", "rerun", "rerun_speedup"),
+    )
+    for label, k, r in rows:
         ours_s, base_s = med[f"{k}_ours"], med[f"{k}_base"]
         print(f"{label + ' (s, median)':24}{ours_s:10.3f}{base_s:10.3f}{out[r]:8.2f}")
     print(f"{'read, linear scan':24}{med['read_linear']:10.3f}")

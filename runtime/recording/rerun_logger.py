@@ -25,8 +25,9 @@ Entity paths::
 Cheap by design so it never slows the pipeline: time series are buffered and sent in columns
 (``send_columns``); poses and series are drawn at most every ``draw_period_s`` of run time;
 particles at most every ``particles_period_s`` of run time and subsampled to
-``particles_max``; trajectories re-sent every ``trajectory_period_s`` with thinned points; JPEG
-frames are forwarded as they are (``EncodedImage``, no decode); a slow sink only makes the bus
+``particles_max``; trajectories re-sent every ``trajectory_period_s`` with thinned points;
+streaming cameras drawn at most every ``camera_period_s`` (10 fps), each JPEG forwarded as it is
+(``EncodedImage``, no decode) with its frame's tags; a slow sink only makes the bus
 drop this subscriber's oldest messages (``Subscription.dropped``).  Replaying a 31 s simulated
 run into a ``.rrd`` takes ~0.15 s (it took 1.9 s with one ``log`` per sample).
 """
@@ -124,6 +125,7 @@ class RerunLogger:
         trajectory_period_s: float = 2.0,
         trajectory_step_m: float = 0.05,
         draw_period_s: float = 0.05,
+        camera_period_s: float = 0.1,
         series_batch: int = 200,
         series_flush_s: float = 0.5,
         queue_size: int = 2_000,
@@ -137,6 +139,8 @@ class RerunLogger:
         self.trajectory_period_s = float(trajectory_period_s)
         self.trajectory_step_m = float(trajectory_step_m)
         self.draw_period_s = float(draw_period_s)
+        self.camera_period_s = float(camera_period_s)
+        self._frames_drawn: dict[int, int] = {}
         self.series_batch = int(series_batch)
         self.series_flush_s = float(series_flush_s)
         self._series: dict[str, tuple[list[float], list[float]]] = {}
@@ -174,12 +178,13 @@ class RerunLogger:
         self.rec.log(path, arch, static=static)
         self.logged += 1
 
-    def _due(self, key: str, t: float, force: bool = False) -> bool:
+    def _due(self, key: str, t: float, force: bool = False, period: float | None = None) -> bool:
         """Rate limit for high-rate streams (gyro, odometry, poses): one draw per
         ``draw_period_s`` of run time per ``key`` — plots need no more, and it keeps the
         logger cheap at the Create's 67 Hz."""
         last = self._drawn.get(key)
-        if force or last is None or t - last >= self.draw_period_s or t < last:
+        period = self.draw_period_s if period is None else period
+        if force or last is None or t - last >= period or t < last:
             self._drawn[key] = t
             return True
         return False
@@ -283,20 +288,21 @@ class RerunLogger:
         self._last_t = max(self._last_t, t)
         self.rec.set_time(TIMELINE, duration=t)
         if isinstance(m, CameraFrame):
-            self._log(
-                f"{camera_path(m.camera)}/image",
-                rr.EncodedImage(contents=bytes(m.jpeg), media_type="image/jpeg"),
-            )
+            # streaming cameras (hardware, 30 fps) are thinned to one frame per
+            # camera_period_s; the simulator's observation snapshots are always far apart
+            if self._due(f"camera_{m.camera}", t, period=self.camera_period_s):
+                self._frames_drawn[m.camera] = m.seq
+                self._log(
+                    f"{camera_path(m.camera)}/image",
+                    rr.EncodedImage(contents=bytes(m.jpeg), media_type="image/jpeg"),
+                )
         elif isinstance(m, TagDetections):
-            strips = [
-                np.vstack([c, c[:1]])
-                for c in (np.asarray(d.corners, float).reshape(4, 2) for d in m.detections)
-            ]
-            labels = [f"{d.tag_id}" for d in m.detections]
-            self._log(
-                f"{camera_path(m.camera)}/tags",
-                rr.LineStrips2D(strips, labels=labels, colors=[(0, 255, 0)], radii=1.5),
-            )
+            # outline the tags of the frames drawn (or, without frames, at the same thinned rate)
+            drawn = self._frames_drawn.get(m.camera)
+            if drawn == m.frame_seq or (
+                drawn is None and self._due(f"tags_{m.camera}", t, period=self.camera_period_s)
+            ):
+                self._draw_tags(m)
         elif isinstance(m, GyroSample):
             if self._due("gyro", t):
                 self._scalar(f"{PLOTS}/gyro/rate_z", t, float(m.rate_z))
@@ -330,6 +336,17 @@ class RerunLogger:
         self._send_trajectories()
         if time.monotonic() - self._series_flushed >= self.series_flush_s:
             self._flush_series()
+
+    def _draw_tags(self, m: TagDetections) -> None:
+        strips = [
+            np.vstack([c, c[:1]])
+            for c in (np.asarray(d.corners, float).reshape(4, 2) for d in m.detections)
+        ]
+        labels = [f"{d.tag_id}" for d in m.detections]
+        self._log(
+            f"{camera_path(m.camera)}/tags",
+            rr.LineStrips2D(strips, labels=labels, colors=[(0, 255, 0)], radii=1.5),
+        )
 
     def _draw_truth(self, m: GroundTruth) -> None:
         # one arrow (position + heading + label): half the cost of a point plus an arrow

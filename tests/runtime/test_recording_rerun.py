@@ -146,3 +146,22 @@ def test_high_rate_streams_are_thinned(tmp_path, world):
         logger.handle(GyroSample(k * 0.01, k, 0.1, 0, 30.0))
     logger.close()
     assert 15 <= logger.logged - before <= 20
+
+
+def test_streaming_cameras_are_thinned_with_their_tags(tmp_path, world):
+    """30 fps per camera is drawn at 10 fps, and only the drawn frames get tag outlines."""
+    from runtime.messages import CameraFrame, TagDetection, TagDetections
+
+    site, placement = world
+    logger = RerunLogger(None, f"save:{tmp_path / 'cams.rrd'}", site, placement)
+    jpg = synthetic.jpeg(64, 48)
+    corners = np.array([[1, 1], [9, 1], [9, 9], [1, 9]], np.float32)
+    before = logger.logged
+    for k in range(30):
+        t = k / 30.0
+        logger.handle(CameraFrame(t, 0, k, jpg, 64, 48))
+        logger.handle(TagDetections(t + 0.01, 0, k, (TagDetection(5, "rctag", corners, 0, 1.0),)))
+    logger.close()
+    drawn = logger.logged - before
+    assert 16 <= drawn <= 20  # ~10 frames + their ~10 outlines
+    assert drawn % 2 == 0
