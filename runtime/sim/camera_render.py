@@ -40,6 +40,7 @@ import cv2
 import numpy as np
 from numba import njit
 
+from placement.occupancy import FREE
 from runtime.camera_models import CameraModel
 from runtime.sim import render_textures as tex
 from runtime.sim.lighting import LightingConfig, exposure_from_mean, glare_veil, light_field
@@ -178,7 +179,8 @@ def build_scene(
     """Build a scene from an :class:`OccupancyMap` and markers (objects with id, x, y, theta)."""
     cfg = cfg or SceneConfig()
     seed = site_seed(occ) if seed is None else int(seed)
-    solid = np.ascontiguousarray((occ.state != 0).astype(np.uint8))
+    # occupied and unknown cells are both walls: rays must stop at the building's edge too
+    solid = np.ascontiguousarray((occ.state != FREE).astype(np.uint8))
     light, lorg, lcell = light_field(occ.width_m, occ.height_m, occ.origin, seed, cfg.lighting)
     scene = Scene(
         solid=solid,
