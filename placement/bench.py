@@ -15,6 +15,10 @@
    with a deterministic 60-waypoint corridor route (:func:`placement.routes.corridor_route`),
    5 % candidate sampling.
 
+Alongside (not timed): per map, lazy greedy's score and the first pick where it departs from
+plain greedy (g' is not submodular), and the waypoints where thesis-count labelling gives a
+different f' than set labelling for the GH placement.
+
 The goals (issue §9): (1) ≤ 0.35 s, (2) ratio ≥ 30, (3) ≤ 10 s.  Timings are wall-clock and
 depend on the machine's load; every figure carries its goal so a reader can judge.
 The returned dict is JSON-serializable; :func:`format_bench` renders it as text.
@@ -61,9 +65,11 @@ def run_bench(
     """
     from placement.hallway import generate_site, suggested_k
     from placement.optimizers import optimize
+    from placement.optimizers.gh import compare_lazy
     from placement.problem import PlacementProblem
-    from placement.scorers.count import thesis_count_scipy
+    from placement.scorers.count import compare_set_vs_count, thesis_count_scipy
     from placement.scorers.set_scorer import SetEvaluator
+    from placement.scoring import get_scorer
 
     say = progress or (lambda _msg: None)
     out: dict = {}
@@ -90,6 +96,17 @@ def run_bench(
                 "wall_s": wall,
                 "cpu_s": cpu,
                 "thesis_s": THESIS_GH_S.get(mid),
+            }
+        )
+        # not speed: where the lazy greedy and the thesis-count labelling depart from ours
+        lz = compare_lazy(prob, k)
+        diff = compare_set_vs_count(prob, res.indices)
+        per_map[-1].update(
+            {
+                "lazy_score_dm2": lz["lazy_score"],
+                "lazy_first_difference": lz["first_difference"],
+                "count_differs_at_waypoints": [d["waypoint"] for d in diff],
+                "thesis_count_score_dm2": get_scorer("thesis-count").score(prob, res.indices),
             }
         )
     med = statistics.median(m["wall_s"] for m in per_map)
@@ -169,6 +186,16 @@ def format_bench(res: dict) -> str:
                 f"N={m['candidates']:4d}, k={m['k']:2d}: {m['wall_s']:.3f} s wall, "
                 f"{m['cpu_s']:.3f} s cpu (thesis {m['thesis_s']} s)"
             )
+        for m in g["maps"]:
+            if "lazy_score_dm2" in m:
+                fd = m["lazy_first_difference"]
+                lines.append(
+                    f"  map {m['map_id']:3d}: GH {m['score_dm2']:.0f} dm2, lazy greedy "
+                    f"{m['lazy_score_dm2']:.0f} dm2 ("
+                    + ("same picks" if fd is None else f"differs from pick {fd + 1}")
+                    + f"); thesis-count {m['thesis_count_score_dm2']:.0f} dm2, differs from "
+                    f"set at {len(m['count_differs_at_waypoints'])}/{m['waypoints']} waypoints"
+                )
         lines.append(
             f"greedy, median over {len(g['maps'])} maps (mean k {g['mean_k']:.1f}): "
             f"{g['median_s']:.3f} s wall, {g['median_cpu_s']:.3f} s cpu (goal <= "
