@@ -185,14 +185,21 @@ class Executor:
         t0 = self.clock.now()
         bl = br = False
         cmd = None
+        # A turn counts a bump only when a switch closes during it: one still pressed from the
+        # motion before (the robot backs off first, but may not clear the wall) is not new.
+        last = self.create.last
+        held = (last.bump_left, last.bump_right) if last is not None else (False, False)
         while True:
             self._check_abort()
             await self._wait_fresh()
             remaining = (target - self.odom.ang_total) * (1 if ccw else -1)
             last = self.create.last
-            if last is not None and (last.bump_left or last.bump_right) and self._moving(cmd):
-                bl, br = last.bump_left, last.bump_right
-                break
+            if last is not None:
+                held = (held[0] and last.bump_left, held[1] and last.bump_right)
+                new_l, new_r = last.bump_left and not held[0], last.bump_right and not held[1]
+                if new_l or new_r:
+                    bl, br = new_l, new_r
+                    break
             speed = mp.turn_wheel_mm_s
             if remaining < math.radians(mp.turn_slow_zone_deg):
                 speed = mp.turn_creep_mm_s
@@ -210,10 +217,6 @@ class Executor:
             await self.clock.sleep(mp.control_period_s)
         await self._settle()
         return MotionResult(self.odom.ang_total - start, bl, br)
-
-    @staticmethod
-    def _moving(cmd) -> bool:
-        return cmd is not None
 
     async def drive(self, distance: float, stop_on_bump: bool = True) -> MotionResult:
         mp = self.motion
@@ -300,7 +303,6 @@ class Executor:
                     await self._arrived(action.waypoint)
                 elif isinstance(action, Finished):
                     self.create.stop()
-                    st = self.nav.state
                     self._event(
                         "done" if action.ok else "failure",
                         action.waypoint,
@@ -316,7 +318,6 @@ class Executor:
             return self._outcome(False, str(err), self.nav.state.waypoint)
         finally:
             self.create.stop()
-        _ = st  # pragma: no cover
 
     def _after_motion(self, r: MotionResult) -> None:
         self._predict()
