@@ -213,7 +213,8 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(
         prog="python -m runtime.localization.bench",
         description=__doc__.split("\n")[0],
-        epilog="example: python -m runtime.localization.bench --reps 20 --json",
+        epilog="example: python -m runtime.localization.bench --reps 20 --json\n"
+        "         python -m runtime.localization.bench --n 5000 --markers 25 --scenario dense",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     ap.add_argument("--json", action="store_true", help="print JSON instead of a table")
@@ -221,11 +222,15 @@ def main(argv=None) -> int:
     ap.add_argument(
         "--scenario", choices=(*SCENARIOS, "both"), default="both", help="marker layout"
     )
+    ap.add_argument("--n", type=int, nargs="+", default=[1000, 5000, 20000], help="particles")
+    ap.add_argument("--markers", type=int, nargs="+", default=[10, 25, 50], help="marker counts")
     args = ap.parse_args(argv)
     if args.reps < 3:
         ap.error("--reps must be at least 3")
     kinds = SCENARIOS if args.scenario == "both" else (args.scenario,)
-    out = run(reps=args.reps, kinds=kinds)
+    if min(args.n) < 1 or min(args.markers) < 1 or max(args.markers) > 200:
+        ap.error("--n must be >= 1 and --markers in 1..200")
+    out = run(ns=tuple(args.n), ms=tuple(args.markers), reps=args.reps, kinds=kinds)
     if args.json:
         print(json.dumps(out, indent=2))
         return 0

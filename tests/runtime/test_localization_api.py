@@ -209,3 +209,17 @@ def test_uniform_start_covers_free_space_only():
     assert np.all(site.map.is_free_xy(p[:, 0], p[:, 1]))
     assert p[:, 0].min() < 0.2 and p[:, 0].max() > 5.8
     assert np.histogram(p[:, 2], bins=8, range=(-math.pi, math.pi))[0].min() > 2000
+
+
+def test_benchmark_command_runs_and_prints_json(capsys):
+    """A smoke test of the benchmark's plumbing (its figures are not asserted: not a timed test)."""
+    import json
+
+    from runtime.localization import bench
+
+    assert bench.main(["--json", "--reps", "3", "--n", "200", "--markers", "5"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert {r["scenario"] for r in out["rows"]} == {"dense", "spread"}
+    row = out["rows"][0]
+    assert row["n"] == 200 and row["markers"] == 5
+    assert row["ours_cpu_ms_median"] > 0 and row["numpy_cpu_ms_median"] > 0
