@@ -223,3 +223,23 @@ def test_benchmark_command_runs_and_prints_json(capsys):
     row = out["rows"][0]
     assert row["n"] == 200 and row["markers"] == 5
     assert row["ours_cpu_ms_median"] > 0 and row["numpy_cpu_ms_median"] > 0
+
+
+@pytest.mark.parametrize("max_range", [None, 3.0, 8.0])
+def test_filter_weights_equal_the_numpy_reference_for_any_camera_range(max_range):
+    from runtime.localization.observation import marker_likelihood_numpy
+    from runtime.localization.particle_filter import fov_arrays
+
+    site = corridor_site(length=10.0, width=3.0)
+    markers = [Marker(1, 3.0, 0.06, 1.4), Marker(2, 6.0, 3.04, -1.6), Marker(3, 9.94, 1.5, 3.1)]
+    cfg = {"base": "binary", "n_particles": 3000, "resample_when": "ess", "ess_threshold": 1e-9}
+    flt = make_filter(cfg, site, markers, seed=4)
+    flt.reset(pose=(5.0, 1.5, 0.3), cov=np.diag([2.0, 0.5, 2.0]))
+    fov = CameraFov((0.0, 2.0, -2.0), math.radians(30), max_range)
+    poses = flt.estimate().particles
+    info = flt.update_markers([2], fov=fov)
+    assert not info.resampled
+    yaw, half, rng_ = fov_arrays(fov, site.marker_model.R)
+    z = np.array([0, 1, 0], np.int8)
+    ref = marker_likelihood_numpy(poses, flt.rasters, z, "fov", yaw, half, rng_, flt.table)
+    np.testing.assert_allclose(flt.estimate().weights, ref / ref.sum(), rtol=1e-9)
