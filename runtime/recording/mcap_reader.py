@@ -59,6 +59,7 @@ from runtime.recording.to_ros import LEVEL_NAMES
 
 MAGIC = b"\x89MCAP0\r\n"
 MAX_FILE_BYTES = 64 * 2**30
+MAX_IN_MEMORY_BYTES = 8 * 2**30
 MAX_RECORD_BYTES = 512 * 2**20
 MAX_ATTACHMENT_BYTES = 64 * 2**20
 MAX_ATTACHMENTS = 256
@@ -416,6 +417,13 @@ def read_recording(path: str | Path, include_images: bool = True) -> Recording:
     size = path.stat().st_size
     if size > MAX_FILE_BYTES:
         raise InputError(src, f"file is {size} bytes (limit {MAX_FILE_BYTES})")
+    if include_images and size > MAX_IN_MEMORY_BYTES:
+        # everything is decoded into memory: hours of 5 × 30 fps video would not fit
+        raise InputError(
+            src,
+            f"file is {size / 2**30:.1f} GiB: too large to load with its images "
+            f"(limit {MAX_IN_MEMORY_BYTES / 2**30:.0f} GiB); read it with include_images=False",
+        )
 
     def wanted(topic: str) -> bool:
         if not include_images and topics.camera_of(topic) is not None:
