@@ -228,6 +228,30 @@ class PlacementProblem:
         parts = [self.visible_cells(j) for j in sel]
         return np.bincount(np.concatenate(parts), minlength=self.n_cells)
 
+    def candidate_signatures(self) -> np.ndarray:
+        """Every cell's set of candidates that see it: ``(F, ceil(N/64))`` uint64 bitmasks
+        (bit ``j`` = candidate ``j``), computed once.  Restrict to a selection with
+        :meth:`selection_mask` (``sig & mask``); the optimizers use the compact per-selection
+        :meth:`signatures` instead (k bits, usually one word)."""
+        if "cand_sig" not in self.extra:
+            from placement.patches import build_signatures
+
+            words = max(1, -(-self.n_candidates // 64))
+            sel = np.arange(self.n_candidates, dtype=np.int64)
+            self.extra["cand_sig"] = build_signatures(
+                self.vis_indptr, self.vis_cells, sel, self.n_cells, words
+            )
+        return self.extra["cand_sig"]
+
+    def selection_mask(self, indices: Sequence[int]) -> np.ndarray:
+        """Word mask of a selection for :meth:`candidate_signatures`."""
+        sel = self.check_selection(indices)
+        words = max(1, -(-self.n_candidates // 64))
+        mask = np.zeros(words, np.uint64)
+        for j in sel:
+            mask[j // 64] |= np.uint64(1) << np.uint64(j % 64)
+        return mask
+
     def signatures(self, indices: Sequence[int]) -> np.ndarray:
         """Bitmask signatures ``(F, W)`` uint64: bit ``s`` = the marker in slot ``s`` sees it."""
         from placement.patches import build_signatures

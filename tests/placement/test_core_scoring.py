@@ -176,3 +176,12 @@ def test_swap_evaluation_equals_full_evaluation_on_random_swaps(hall):
         tried += 1
     assert tried > 500
     assert ev.swap_begin(cur) == ref.full(cur)
+
+
+def test_candidate_bitmask_signatures_restricted_to_a_selection_give_the_same_patches(hall):
+    from placement.patches import full_mask, label_all
+
+    sel = list(range(3, hall.n_candidates, 11))
+    a_lab, a_area = label_all(hall.signatures(sel), full_mask(1), hall.nbr)
+    b_lab, b_area = label_all(hall.candidate_signatures(), hall.selection_mask(sel), hall.nbr)
+    assert np.array_equal(a_lab, b_lab) and np.array_equal(a_area, b_area)
