@@ -132,7 +132,8 @@ class McapRecorder:
         self.trajectory_step_m = float(trajectory_step_m)
         self.trajectory_step_rad = float(trajectory_step_rad)
         self.origin_ns = time.time_ns() if time_origin_ns is None else int(time_origin_ns)
-        self.sub = bus.subscribe("mcap", types, maxsize=queue_size)
+        # bus=None: no subscription; feed handle() directly (replay, tests)
+        self.sub = bus.subscribe("mcap", types, maxsize=queue_size) if bus is not None else None
         self.counts: dict[str, int] = {}
         self.flushes = 0
         self.closed = False
@@ -159,17 +160,17 @@ class McapRecorder:
         self._file = open(self.path, "wb")  # noqa: SIM115 - closed in close()
         self._w = Writer(self._file, chunk_size=chunk_size, compression=comp[compression])
         self._w.start(profile="ros2", library=f"{PRODUCER}/{software_version()}")
-        meta = {
-            "producer": PRODUCER,
-            "software_version": software_version(),
-            "format_version": FORMAT_VERSION,
-            "time_origin_ns": str(self.origin_ns),
-            "estimate_prefix": estimate_prefix,
-            "cameras": str(len(self.cameras)),
-        }
-        for k, v in (metadata or {}).items():
-            meta[str(k)] = "" if v is None else str(v)
-        meta["producer"] = PRODUCER  # not overridable: it is how the reader knows the file
+        meta = {str(k): "" if v is None else str(v) for k, v in (metadata or {}).items()}
+        meta.update(  # ours win: the reader relies on them
+            {
+                "producer": PRODUCER,
+                "software_version": software_version(),
+                "format_version": FORMAT_VERSION,
+                "time_origin_ns": str(self.origin_ns),
+                "estimate_prefix": estimate_prefix,
+                "cameras": str(len(self.cameras)),
+            }
+        )
         self._w.add_metadata(METADATA_NAME, meta)
         files = build_attachments(site, placement) if site is not None else {}
         files.update(attachments or {})
@@ -374,6 +375,8 @@ class McapRecorder:
 
     async def run(self) -> None:
         """Consume the subscription until cancelled, flushing at least once per second."""
+        if self.sub is None:
+            raise RuntimeError("McapRecorder.run() needs a bus; without one call handle()")
         timer = asyncio.create_task(self._flush_timer())
         try:
             while True:
@@ -388,6 +391,8 @@ class McapRecorder:
     def drain(self) -> int:
         """Write everything still queued (synchronously); returns how many messages."""
         n = 0
+        if self.sub is None:
+            return n
         while not self.sub.queue.empty():
             self.handle(self.sub.queue.get_nowait())
             n += 1
@@ -413,7 +418,7 @@ class McapRecorder:
             "path": str(self.path),
             "messages": sum(self.counts.values()),
             "topics": dict(sorted(self.counts.items())),
-            "dropped": self.sub.dropped,
+            "dropped": self.sub.dropped if self.sub is not None else 0,
             "flushes": self.flushes,
         }
 

@@ -94,7 +94,7 @@ def test_replay_feeds_several_filters_from_a_recording(tmp_path, world):
     """Replay's path: messages read back from an MCAP, two filters side by side in one .rrd."""
     site, placement = world
     mcap = tmp_path / "run.mcap"
-    rec = McapRecorder(mcap, Bus(), site, placement)
+    rec = McapRecorder(mcap, None, site, placement)
     for m in synthetic.messages(2.0, cameras=2):
         rec.handle(m)
     rec.close()
