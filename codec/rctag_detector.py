@@ -37,7 +37,7 @@ _BORDER_MASK[BORDER : BORDER + GRID, BORDER : BORDER + GRID] = False
 _BORDER_FLAT = _BORDER_MASK.reshape(-1)
 _DATA_FLAT = ~_BORDER_FLAT
 _KERNEL = np.ones((3, 3), np.uint8)
-_KERNEL2 = np.ones((2, 2), np.uint8)
+_NEIGHBOURS = np.array([[1, 1, 1], [1, 0, 1], [1, 1, 1]], np.float32)
 # The hole side of a dilated Canny loop lies this far (px, at the contour's scale) inside the
 # edge: fitted sides are moved out by it.  Measured on rendered squares (see tests).
 HOLE_OFFSET = 1.5
@@ -128,6 +128,56 @@ def _fit_quad(
     return quad
 
 
+def _fit_quad_near(
+    contour: np.ndarray, approx: np.ndarray, offset: float = 0.0
+) -> np.ndarray | None:
+    """Like :func:`_fit_quad` for contours that are not simple loops (a broken loop traced on
+    both sides): each side's line is fitted to the contour points near the rough side."""
+    pts = contour.astype(np.float64)
+    ap = approx.astype(np.float64)
+    centre = ap.mean(axis=0)
+    lines = np.empty((4, 3))
+    for k in range(4):
+        a, b = ap[k], ap[(k + 1) % 4]
+        d = b - a
+        length = float(np.hypot(*d))
+        if length < 3:
+            return None
+        rel = pts - a
+        t = (rel @ d) / (length * length)
+        dist = np.abs(rel[:, 0] * d[1] - rel[:, 1] * d[0]) / length
+        near = (t > 0.15) & (t < 0.85) & (dist < max(1.5, 0.06 * length))
+        if near.sum() < 0.5 * 0.7 * length:  # the side must really be drawn, not just hull
+            return None
+        vx, vy, x0, y0 = cv2.fitLine(
+            pts[near].astype(np.float32), cv2.DIST_L2, 0, 0.01, 0.01
+        ).reshape(4)
+        nx, ny = -vy, vx
+        c = nx * x0 + ny * y0
+        if nx * centre[0] + ny * centre[1] > c:
+            nx, ny, c = -nx, -ny, -c
+        lines[k] = nx, ny, c + offset
+    quad = _intersect(lines)
+    if quad is None:
+        return None
+    side = np.sqrt(abs(cv2.contourArea(approx.astype(np.float32))))
+    if np.linalg.norm(quad - ap, axis=1).max() > 0.25 * side + 2:
+        return None
+    return quad
+
+
+def _intersect(lines: np.ndarray) -> np.ndarray | None:
+    quad = np.empty((4, 2))
+    for k in range(4):
+        a1, b1, c1 = lines[k - 1]
+        a2, b2, c2 = lines[k]
+        det = a1 * b2 - a2 * b1
+        if abs(det) < 1e-6:
+            return None
+        quad[k] = (c1 * b2 - c2 * b1) / det, (a1 * c2 - a2 * c1) / det
+    return quad
+
+
 def _project(H: np.ndarray, uv: np.ndarray) -> np.ndarray:
     """(N,3,3) x (M,2) -> (N, M, 2) image points."""
     p = H[:, :, :2] @ uv.T + H[:, :, 2:3]  # (N, 3, M)
@@ -150,6 +200,19 @@ def _flatten_light(vals: np.ndarray) -> np.ndarray:
     coef = vals[:, _BORDER_FLAT] @ _BORDER_PINV.T  # (N, 3)
     black = coef @ _ALL_UV1.T  # (N, 100)
     return (vals + 8.0) / (np.maximum(black, 0.0) + 8.0)
+
+
+def _close_gaps(edges: np.ndarray) -> np.ndarray:
+    """Bridge 1-2 px breaks in Canny curves by growing only the curve *ends*.
+
+    At full resolution a 3x3 dilation of all edges would merge a small tag's outline with the
+    inner edge of its 2-cell border; dilating just the end points (edge pixels with one
+    8-neighbour) closes the loop where non-maximum suppression broke it, and touches little else.
+    """
+    e1 = (edges > 0).astype(np.uint8)
+    nb = cv2.filter2D(e1, -1, _NEIGHBOURS, borderType=cv2.BORDER_CONSTANT)
+    ends = ((nb == 1) & (e1 > 0)).astype(np.uint8)
+    return cv2.bitwise_or(edges, cv2.dilate(ends, _KERNEL) * 255)
 
 
 def _drop_minor_vertices(approx: np.ndarray, max_loss: float = 0.04) -> np.ndarray:
@@ -218,9 +281,7 @@ class RCTagDetector:
             if s < p.dilate_below:
                 edges = cv2.dilate(edges, _KERNEL)
             elif p.close_full_res:
-                # At full resolution a 3x3 dilation would merge the outline with the inner
-                # border edge of small tags; a 2x2 one still closes 1 px diagonal gaps.
-                edges = cv2.dilate(edges, _KERNEL2)
+                edges = _close_gaps(edges)
             contours, hier = cv2.findContours(edges, cv2.RETR_CCOMP, cv2.CHAIN_APPROX_NONE)
             if not contours:
                 continue
@@ -231,6 +292,22 @@ class RCTagDetector:
             lim = min_peri * s / np.sqrt(2.0)
             lens = np.array(list(map(len, contours)))
             sel = np.flatnonzero((hier[0, :, 3] >= 0) & (lens >= lim))
+            # Loops broken by a 1-2 px gap have no hole: their outer contour runs round both
+            # sides of the curve.  Their convex hull still gives the quad (sides fitted later to
+            # the curve points near each hull side).
+            open_sel = np.flatnonzero((hier[0, :, 3] < 0) & (hier[0, :, 2] < 0) & (lens >= 2 * lim))
+            if not p.open_loops:
+                open_sel = open_sel[:0]
+            for i in open_sel:
+                c = contours[i]
+                hull = cv2.convexHull(c)
+                peri = cv2.arcLength(hull, True)
+                approx = cv2.approxPolyDP(hull, p.approx_eps * peri, True)
+                if len(approx) in (5, 6):
+                    approx = _drop_minor_vertices(approx)
+                if len(approx) != 4 or abs(cv2.contourArea(approx)) < p.min_area * s * s:
+                    continue
+                raw.append((c, approx.reshape(4, 2), s, True))
             for i in sel:
                 c = contours[i]
                 peri = cv2.arcLength(c, True)
@@ -247,7 +324,7 @@ class RCTagDetector:
                     continue
                 if abs(cv2.contourArea(approx)) < p.min_area * s * s:
                     continue
-                raw.append((c, approx.reshape(4, 2), s))
+                raw.append((c, approx.reshape(4, 2), s, False))
         if not raw:
             return np.empty((0, 4, 2)), np.empty(0)
         # Cheap gate on the rough Douglas-Peucker corners, vectorised over all candidates: just
@@ -259,11 +336,14 @@ class RCTagDetector:
         outside = self._sample(blurred, dp - 0.1 * (cen - dp))
         gate = (outside - inside).mean(axis=1) >= 0.5 * p.min_contrast
         quads, scales = [], []
-        for (c, ap, s), ok in zip(raw, gate):
+        for (c, ap, s, is_open), ok in zip(raw, gate):
             if not ok:
                 continue
             off = HOLE_OFFSET if s < p.dilate_below else HOLE_OFFSET_UNDILATED
-            q = _fit_quad(c.reshape(-1, 2), ap, off)
+            if is_open:
+                q = _fit_quad_near(c.reshape(-1, 2), ap, 0.0 if s >= p.dilate_below else 0.5)
+            else:
+                q = _fit_quad(c.reshape(-1, 2), ap, off)
             if q is None:
                 continue
             q = (q + 0.5) / s - 0.5
