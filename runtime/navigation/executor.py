@@ -111,10 +111,12 @@ class Executor:
         self.current_action = None
         self._estimates = 0
         self.estimate_log: list[tuple[float, float, float, float]] = []  # t, x, y, theta
+        self.filter_timing: list[dict] = []  # the filter's own ms per step, for the benchmark
 
     # -- helpers -------------------------------------------------------------------------------
     def _publish_estimate(self) -> np.ndarray:
         e = self.filter.estimate()
+        self.filter_timing.append(dict(e.timing))
         self._estimates += 1
         with_p = self._estimates % self.publish_particles_every == 0
         t = self.clock.now()

@@ -357,7 +357,7 @@ async def run_session(opts: RunOptions) -> RunReport:
                 "bumps": st.bumps,
                 "observations": st.observations,
                 "sim_s": clock.now(),
-                "wall_s": now - wall0,
+                "wall_s": now - status_state.get("t0", wall0),
                 "action": type(executor.current_action).__name__
                 if executor.current_action is not None
                 else "start",
@@ -366,6 +366,7 @@ async def run_session(opts: RunOptions) -> RunReport:
 
     outcome: RunOutcome | None = None
     t_loop0 = time.perf_counter()
+    status_state["t0"] = t_loop0  # the status line's speed: simulated s per wall s of the run
     t_loop1 = None
     try:
         if sim is not None:
@@ -478,6 +479,10 @@ async def run_session(opts: RunOptions) -> RunReport:
         "encode_ms_median": _median_ms(observer.encode_s),
         "frame_to_detection_ms_median": _median_ms(observer.latency_s),
     }
+    for key in ("predict", "update", "resample", "estimate"):
+        xs = [ft[key] for ft in executor.filter_timing if key in ft]
+        if xs:
+            timings[f"filter_{key}_ms_median"] = round(float(np.median(xs)), 3)
     if pump is not None:
         ps = pump.stats
         timings.update(
