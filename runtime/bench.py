@@ -83,6 +83,8 @@ def run_speed(waypoints: int, seed: int, max_batch: int | None, record: bool) ->
         "run_wall_s": round(run_wall, 2),
         "startup_s": t["startup_s"],
         "realtime_factor": round(rep.sim_s / run_wall, 2),
+        "run_cpu_s": t["run_cpu_s"],
+        "sim_s_per_cpu_s": round(rep.sim_s / max(1e-9, t["run_cpu_s"]), 2),
         "stages_s": {
             "simulator_step": t.get("pump_step_s"),
             "serial_read": t.get("pump_drain_s"),
@@ -319,7 +321,8 @@ def main(argv: list[str] | None = None) -> int:
             print(
                 f"  {name:<21} real-time factor {r['realtime_factor']:6.2f}x "
                 f"{r['realtime_factor_runs']} "
-                f"(sim {r['sim_s']:.1f} s in {r['run_wall_s']:.1f} s; start-up {r['startup_s']} s)"
+                f"(sim {r['sim_s']:.1f} s in {r['run_wall_s']:.1f} s wall, {r['run_cpu_s']} s CPU "
+                f"= {r['sim_s_per_cpu_s']}x per CPU s; start-up {r['startup_s']} s)"
                 f"  sim step {st['simulator_step']} s, serial {st['serial_read']} s, "
                 f"runtime+detection {st['runtime_and_detection']} s; detect median "
                 f"{r['detect_ms_median']} ms; filter {r['filter_ms_median']} ms; "

@@ -365,7 +365,9 @@ async def run_session(opts: RunOptions) -> RunReport:
         )
 
     outcome: RunOutcome | None = None
+    cpu1 = None
     t_loop0 = time.perf_counter()
+    cpu0 = time.process_time()
     status_state["t0"] = t_loop0  # the status line's speed: simulated s per wall s of the run
     t_loop1 = None
     try:
@@ -415,6 +417,7 @@ async def run_session(opts: RunOptions) -> RunReport:
             with contextlib.suppress(asyncio.CancelledError):
                 await asyncio.wait({main_task})
         t_loop1 = time.perf_counter()
+        cpu1 = time.process_time()
         try:
             outcome = main_task.result()
         except asyncio.CancelledError:
@@ -475,6 +478,9 @@ async def run_session(opts: RunOptions) -> RunReport:
     timings = {
         "startup_s": round(t_loop0 - wall0, 3),
         "run_wall_s": round(loop_wall, 3),
+        # CPU seconds of this process (all its threads) in the run loop: what the run costs
+        # independently of how busy the machine is.
+        "run_cpu_s": round((cpu1 or time.process_time()) - cpu0, 3),
         "detect_ms_median": _median_ms(observer.detect_s),
         "encode_ms_median": _median_ms(observer.encode_s),
         "frame_to_detection_ms_median": _median_ms(observer.latency_s),
