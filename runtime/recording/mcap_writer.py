@@ -136,6 +136,7 @@ class McapRecorder:
         self.sub = bus.subscribe("mcap", types, maxsize=queue_size) if bus is not None else None
         self.counts: dict[str, int] = {}
         self.flushes = 0
+        self.skipped = 0
         self.closed = False
         self._dirty = False
         self._last_flush = time.monotonic()
@@ -247,6 +248,9 @@ class McapRecorder:
     def handle(self, m) -> None:
         """Write one bus message (synchronous; also usable without a bus, e.g. by replay)."""
         t = float(m.t)
+        if not math.isfinite(t):
+            self.skipped += 1  # no timestamp to file it under
+            return
         ns = self.ns(t)
         self._last_t = max(self._last_t, t)
         if isinstance(m, CameraFrame):
@@ -420,6 +424,7 @@ class McapRecorder:
             "topics": dict(sorted(self.counts.items())),
             "dropped": self.sub.dropped if self.sub is not None else 0,
             "flushes": self.flushes,
+            "skipped": self.skipped,
         }
 
     def __enter__(self):
