@@ -11,9 +11,10 @@
    thesis-faithful evaluation (count grid, ``scipy.ndimage.label`` once per distinct overlap
    count) against ours (the ``set`` scorer's waypoint flood fill), and against our incremental
    one-marker swap evaluation; medians of many calls and the ratios;
-3. **aces** — GH with k=30 on ``/work/shared/maps/aces.yaml`` (resampled to the decimetre grid)
-   with a deterministic 60-waypoint corridor route (:func:`placement.routes.corridor_route`),
-   5 % candidate sampling.
+3. **aces** — GH with k=30 on ``/work/shared/maps/aces.yaml`` with a deterministic
+   60-waypoint corridor route (:func:`placement.routes.corridor_route`), 5 % candidate
+   sampling: on the thesis's decimetre grid (resampled, ``aces``) and at the map's own 5 cm
+   (``aces_native``, 4× the cells).
 
 Alongside (not timed): per map, lazy greedy's score and the first pick where it departs from
 plain greedy (g' is not submodular), and the waypoints where thesis-count labelling gives a
@@ -57,6 +58,7 @@ def run_bench(
     repeats: int = 3,
     eval_repeats: int = 30,
     aces_path: str | Path | None = ACES,
+    aces_native: bool = True,
     progress: Callable[[str], None] | None = None,
 ) -> dict:
     """Run the benchmark; returns ``{"greedy": ..., "evaluation": ..., "aces": ...}``.
@@ -152,26 +154,31 @@ def run_bench(
         from placement.problem import resample_map
         from placement.routes import corridor_route
 
-        say("aces: GH k=30 with a 60-waypoint corridor route")
-        t0 = time.perf_counter()
-        occ = resample_map(OccupancyMap.load(aces_path), 0.1)
-        route = corridor_route(occ, 60)
-        aprob = PlacementProblem.from_map(occ, route, sample_fraction=0.05, seed=0)
-        setup = time.perf_counter() - t0
-        ares = optimize(aprob, "gh", min(30, aprob.n_candidates))
-        out["aces"] = {
-            "grid": list(aprob.occ.shape),
-            "resolution_m": aprob.occ.resolution,
-            "free_cells": aprob.n_cells,
-            "waypoints": aprob.n_waypoints,
-            "candidates": aprob.n_candidates,
-            "k": len(ares.indices),
-            "evaluations": ares.evaluations,
-            "score_dm2": ares.score,
-            "setup_s": setup,
-            "gh_s": ares.seconds,
-            "goal_s": 10.0,
-        }
+        native = OccupancyMap.load(aces_path)
+        variants = [("aces", 0.1)] + ([("aces_native", None)] if aces_native else [])
+        for key, cell in variants:
+            say(f"{key}: GH k=30 with a 60-waypoint corridor route")
+            t0 = time.perf_counter()
+            occ = resample_map(native, cell) if cell else native
+            route = corridor_route(occ, 60)
+            aprob = PlacementProblem.from_map(occ, route, sample_fraction=0.05, seed=0)
+            setup = time.perf_counter() - t0
+            c0 = time.process_time()
+            ares = optimize(aprob, "gh", min(30, aprob.n_candidates))
+            out[key] = {
+                "grid": list(aprob.occ.shape),
+                "resolution_m": aprob.occ.resolution,
+                "free_cells": aprob.n_cells,
+                "waypoints": aprob.n_waypoints,
+                "candidates": aprob.n_candidates,
+                "k": len(ares.indices),
+                "evaluations": ares.evaluations,
+                "score_dm2": ares.score,
+                "setup_s": setup,
+                "gh_s": ares.seconds,
+                "gh_cpu_s": time.process_time() - c0,
+                "goal_s": 10.0,
+            }
     return out
 
 
@@ -210,13 +217,15 @@ def format_bench(res: dict) -> str:
             f"swap {e['ours_swap_ms']:.4f} ms ({e['ratio_swap']:.0f}x) (goal >= "
             f"{e['goal_ratio']:.0f}x)"
         )
-    a = res.get("aces")
-    if a:
-        lines.append(
-            f"aces ({a['grid'][0]}x{a['grid'][1]} @ {a['resolution_m']} m, "
-            f"{a['waypoints']} waypoints, N={a['candidates']}, k={a['k']}): GH "
-            f"{a['gh_s']:.2f} s (goal <= {a['goal_s']} s; setup {a['setup_s']:.2f} s)"
-        )
+    for key in ("aces", "aces_native"):
+        a = res.get(key)
+        if a:
+            lines.append(
+                f"{key} ({a['grid'][0]}x{a['grid'][1]} @ {a['resolution_m']} m, "
+                f"{a['free_cells']} free cells, {a['waypoints']} waypoints, N={a['candidates']}, "
+                f"k={a['k']}): GH {a['gh_s']:.2f} s wall, {a['gh_cpu_s']:.2f} s cpu (goal <= "
+                f"{a['goal_s']} s; setup {a['setup_s']:.2f} s)"
+            )
     return "\n".join(lines)
 
 
