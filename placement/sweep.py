@@ -90,22 +90,35 @@ def tasks(config: SweepConfig) -> list[Task]:
 # --- one task (runs in a worker) --------------------------------------------------------------
 @lru_cache(maxsize=4)
 def _map_problem(map_id: int, sample_fraction: float):
-    """(problem, suggested k) of one generated map; cached per worker process."""
-    from placement.hallway import generate_site, suggested_k
+    """(problem, site) of one generated map; cached per worker process."""
+    from placement.hallway import generate_site
     from placement.problem import PlacementProblem
 
     site = generate_site(map_id)
-    problem = PlacementProblem.from_site(site, sample_fraction=sample_fraction)
-    return problem, int(suggested_k(site))
+    return PlacementProblem.from_site(site, sample_fraction=sample_fraction), site
+
+
+def map_k(map_id: int, config: SweepConfig) -> int:
+    """The k a map's runs use (computed in the parent too, to spot stale stored results)."""
+    if config.k_override:
+        return int(config.k_override)
+    return _suggested_k(map_id)
+
+
+@lru_cache(maxsize=256)
+def _suggested_k(map_id: int) -> int:
+    from placement.hallway import generate_site, suggested_k
+
+    return int(suggested_k(generate_site(map_id)))
 
 
 def run_task(task: Task, config: SweepConfig) -> dict:
     """Run one optimization; returns the JSON-able result record."""
     from placement.optimizers import optimize
 
-    problem, k_suggested = _map_problem(task.map_id, config.sample_fraction)
-    k = config.k_override or k_suggested
-    k = max(1, min(k, problem.n_candidates - 1))
+    problem, _ = _map_problem(task.map_id, config.sample_fraction)
+    k_requested = map_k(task.map_id, config)
+    k = max(1, min(k_requested, problem.n_candidates - 1))
     res = optimize(problem, task.algorithm, k, seed=task.seed, scorer=config.scorer)
     return {
         "version": RESULT_VERSION,
@@ -114,6 +127,7 @@ def run_task(task: Task, config: SweepConfig) -> dict:
         "run": task.run,
         "seed": task.seed,
         "k": k,
+        "k_requested": k_requested,
         "candidates": problem.n_candidates,
         "waypoints": problem.n_waypoints,
         "score": float(res.score),
@@ -196,7 +210,8 @@ def run_sweep(
     todo: list[Task] = []
     for t in all_tasks:
         r = load_result(result_path(out_dir, t))
-        if r is not None:
+        # A result made with another k (e.g. the generator's k rule changed) is stale.
+        if r is not None and r.get("k_requested") == map_k(t.map_id, config):
             done[t] = r
         else:
             todo.append(t)

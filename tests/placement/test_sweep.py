@@ -110,6 +110,15 @@ def test_an_interrupted_sweep_keeps_its_results_and_a_rerun_skips_them(tmp_path)
     assert res2.ran == 1 and res2.skipped == n_all - 1
     assert _scores(res2.results) == _scores(res.results)
 
+    # so is one made with another k (the k rule changed since)
+    stale = result_path(out, tasks(TINY)[1])
+    rec = json.loads(stale.read_text())
+    stale.write_text(json.dumps(dict(rec, k_requested=rec["k_requested"] + 1)))
+    res3 = run_sweep(TINY, out, InlineExecutor())
+    redone = json.loads(stale.read_text())
+    assert res3.ran == 1 and redone["k_requested"] == rec["k_requested"]
+    assert redone["score"] == rec["score"] and redone["indices"] == rec["indices"]
+
 
 def test_resuming_with_other_settings_is_refused(tmp_path, capsys):
     out = tmp_path / "sw"
