@@ -133,8 +133,10 @@ def _batch(free, mxs, mys, thetas, alpha, rmin, rmax, cap):
     indptr = np.zeros(m + 1, np.int64)
     buf_r = np.empty(cap, np.int32)
     buf_c = np.empty(cap, np.int32)
-    total_cap = cap * max(1, m)
-    all_r = np.empty(min(total_cap, 1 << 26), np.int32)
+    # start from the sector's own size (alpha * R^2 cells each) and grow when needed, rather
+    # than reserving the whole bounding square per pose
+    est = int(alpha * rmax * rmax * 1.2) + 16
+    all_r = np.empty(min(cap, est) * max(1, m) + cap, np.int32)
     all_c = np.empty(all_r.shape[0], np.int32)
     pos = 0
     for i in range(m):
