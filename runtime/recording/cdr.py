@@ -320,7 +320,10 @@ def _read_str(buf, pos):
     pos += 4
     if pos + cnt > len(buf):
         raise CdrError("string runs past the end")
-    return bytes(buf[pos : pos + cnt]).rstrip(b"\x00").decode("utf-8", errors="replace"), pos + cnt
+    end = pos + cnt
+    if cnt and buf[end - 1] == 0:  # the terminating NUL
+        return str(buf[pos : end - 1], "utf-8", "replace"), end
+    return str(buf[pos:end], "utf-8", "replace"), end
 
 
 def _count(buf, pos):

@@ -469,9 +469,13 @@ def _convert(raw: _Raw, dec: _Decoders, origin: int) -> list:
     frames: list[tuple[int, int, Message, object]] = []
     particles: dict[tuple[str, int], np.ndarray] = {}
     states: list[tuple[int, str, Message, object]] = []
+    kinds: dict[int, tuple[int | None, tuple[str, str] | None]] = {}  # per channel, parsed once
     for order, (ch, msg) in enumerate(raw.messages):
         topic = ch.topic
-        cam = topics.camera_of(topic)
+        kind = kinds.get(ch.id)
+        if kind is None:
+            kind = kinds[ch.id] = (topics.camera_of(topic), topics.filter_prefix_of(topic))
+        cam, f = kind
         if cam is not None:
             ros = dec.decode(ch, msg)
             if topic.endswith("camera_info"):
@@ -479,7 +483,6 @@ def _convert(raw: _Raw, dec: _Decoders, origin: int) -> list:
             else:
                 frames.append((order, cam, msg, ros))
             continue
-        f = topics.filter_prefix_of(topic)
         if f is not None:
             ros = dec.decode(ch, msg)
             if f[1] == "particles":
