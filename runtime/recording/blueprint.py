@@ -23,7 +23,8 @@ SERIES = (
     ("ESS", "ess"),
     ("Error vs truth (m)", "error"),
     ("Gyro rate (rad/s)", "gyro"),
-    ("Odometry", "odom"),
+    ("Odometry speed (m/s)", "odom/speed"),
+    ("Odometry heading (rad)", "odom/theta"),
 )
 
 
