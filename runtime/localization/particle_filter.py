@@ -80,8 +80,7 @@ class ParticleFilter:
         self.w_slow = 0.0
         self.w_fast = 0.0
         self.timing: dict[str, float] = {}
-        self._fov_key = None
-        self._fov_tab = None
+        self._fov_cache: dict = {}
         self.reset()
 
     # --- state -----------------------------------------------------------------------------
@@ -132,12 +131,11 @@ class ParticleFilter:
         if not self.cfg.use_markers or self.rasters.m == 0:
             info.timing = {"update": _ms(t0)}
             return info
-        yaw, half, max_range = fov_arrays(fov, self.site.marker_model.R)
+        yaw, half, max_range, cos_half, fov_tab = self._cameras(fov)
         ras = self.rasters
         res = ras.resolution
         w_prev = self.w.copy()
         rule = RULE_CODES[self.cfg.undetected_rule]
-        cos_half = np.cos(half)
         if rule != 2 or max_range <= self.cells.radius:
             cix = self.cells
             mean_lik = marker_likelihood_csr(
@@ -157,7 +155,7 @@ class ParticleFilter:
                 z,
                 int(z.sum()),
                 rule,
-                self._fov_table(yaw, half),
+                fov_tab,
                 yaw,
                 cos_half,
                 max_range * max_range,
@@ -181,7 +179,7 @@ class ParticleFilter:
                 ras.data,
                 z,
                 rule,
-                self._fov_table(yaw, half),
+                fov_tab,
                 yaw,
                 cos_half,
                 max_range * max_range,
@@ -189,11 +187,23 @@ class ParticleFilter:
             )
         return self._finish(info, w_prev, float(mean_lik), t0)
 
-    def _fov_table(self, yaw: np.ndarray, half: np.ndarray) -> np.ndarray:
-        key = (yaw.tobytes(), half.tobytes())
-        if self._fov_key != key:
-            self._fov_key, self._fov_tab = key, build_fov_table(yaw, half)
-        return self._fov_tab
+    def _cameras(self, fov: CameraFov | None):
+        """(yaws, half FOVs, range, cos half FOVs, lookup table), cached per CameraFov value:
+        the runtime passes the same rig every snapshot."""
+        try:
+            hit = self._fov_cache.get(fov)
+        except TypeError:  # built with lists: unhashable, so not cached
+            hit, fov_key = None, None
+        else:
+            fov_key = fov if fov is not None else "omni"
+        if hit is None:
+            yaw, half, max_range = fov_arrays(fov, self.site.marker_model.R)
+            hit = (yaw, half, max_range, np.cos(half), build_fov_table(yaw, half))
+            if fov_key is not None:
+                if len(self._fov_cache) > 64:
+                    self._fov_cache.clear()
+                self._fov_cache[fov] = hit
+        return hit
 
     def update_bump(self, left: bool, right: bool) -> UpdateInfo:
         """Weight by a bump of the left and/or right front bumper (no-op if neither)."""

@@ -243,3 +243,12 @@ def test_filter_weights_equal_the_numpy_reference_for_any_camera_range(max_range
     z = np.array([0, 1, 0], np.int8)
     ref = marker_likelihood_numpy(poses, flt.rasters, z, "fov", yaw, half, rng_, flt.table)
     np.testing.assert_allclose(flt.estimate().weights, ref / ref.sum(), rtol=1e-9)
+
+
+def test_camera_fov_given_as_lists_works_too():
+    flt = make_filter({"base": "binary", "n_particles": 300}, corridor_site(), MARKERS)
+    a = flt.update_markers([11], fov=CameraFov([0.0, 1.2], [0.5, 0.5], 4.0))
+    b = flt.update_markers([11], fov=CameraFov((0.0, 1.2), (0.5, 0.5), 4.0))
+    assert a.n_detected == b.n_detected == 1
+    with pytest.raises(ValueError, match="half_fovs"):
+        flt.update_markers([11], fov=CameraFov((0.0,), 0.0))
