@@ -85,6 +85,10 @@ def test_live_logger_on_the_bus_writes_a_valid_rrd(tmp_path, world):
     }
     expected |= {f"/cameras/camera_{i}/{k}" for i in range(5) for k in ("image", "tags")}
     assert expected <= paths, sorted(expected - paths)
+    # the blueprint: map, event log, five cameras and six time series
+    bp = set(reader.store(store=reader.blueprints()[0]).schema().entity_paths())
+    views = {p for p in bp if p.startswith("/view/") and p.count("/") == 2}
+    assert len(views) == 1 + 1 + 5 + 6
     summary = reader.store().summary()
     assert "run_time" in summary  # our timeline
     assert "EncodedImage:blob" in summary and "Scalars:scalars" in summary
