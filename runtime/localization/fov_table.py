@@ -95,22 +95,3 @@ def in_fov_f(dx, dy, d2, range2, ct, st, table, cy, sy, cos_half):
     if t == 2:
         return inr * _exact(lx, ly, d2, cy, sy, cos_half)
     return inr * t
-
-
-@njit(cache=True, inline="always")
-def in_fov(dx, dy, d2, ct, st, table, cy, sy, cos_half):
-    """Marker at world offset (dx, dy) (squared length d2) inside some camera's FOV, for a
-    robot with heading (cos, sin) = (ct, st); cameras' robot-frame axes (cy, sy)."""
-    if d2 <= 0.0:
-        return False
-    lx = dx * ct + dy * st
-    ly = -dx * st + dy * ct
-    b = min(int(diamond(lx, ly) * (NB / 4.0)), NB - 1)
-    t = table[b]
-    if t != 2:
-        return t == 1
-    dn = math.sqrt(d2)
-    for q in range(cy.shape[0]):  # noqa: SIM110 (numba: no any() over a generator)
-        if lx * cy[q] + ly * sy[q] >= dn * cos_half[q]:
-            return True
-    return False

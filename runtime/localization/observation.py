@@ -27,7 +27,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .fov_table import in_fov, in_fov_f
+from .fov_table import in_fov_f
 from .visibility import MarkerRasters, wrap
 
 RULE_CODES = {"never": 0, "always": 1, "fov": 2}
@@ -94,8 +94,8 @@ def marker_likelihood_kernel(
                 dx = mx[j] - x
                 dy = my[j] - y
                 d2 = dx * dx + dy * dy
-                if d2 <= range2 and in_fov(dx, dy, d2, ct, st, fov_table, ky, sy, cam_cos_half):
-                    lik *= c * pv + d * (1.0 - pv)
+                seen = in_fov_f(dx, dy, d2, range2, ct, st, fov_table, ky, sy, cam_cos_half)
+                lik *= 1.0 + seen * (c * pv + d * (1.0 - pv) - 1.0)
         wsum += w[i]
         acc += w[i] * lik
         w[i] *= lik
