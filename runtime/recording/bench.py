@@ -10,6 +10,7 @@ particles at 10 Hz.  Figures are medians over ``--repeat`` runs:
   ``mcap_ros2.writer.Writer`` (its dynamic encoder, default zstd, 1 MiB chunks);
 * read: :func:`read_recording` on the complete file and on the file cut in half (linear
   scan), vs ``mcap_ros2.reader.read_ros2_messages`` decoding the same topics;
+* CDR: µs to encode / decode one ``nav_msgs/Odometry``, our codec vs ``mcap_ros2``'s;
 * rerun: our logger (series in columns, poses thinned to ``draw_period_s``, camera views to
   ``camera_period_s``) vs the same logger drawing every sample with one ``log`` call each.
 
@@ -144,6 +145,34 @@ def _rerun(path: Path, msgs, site, placement, naive: bool) -> float:
     return time.perf_counter() - t0
 
 
+def _cdr_codec(n: int = 2000) -> dict[str, float]:
+    """µs per nav_msgs/Odometry message: our compiled codec vs mcap_ros2's dynamic one."""
+    from mcap_ros2._dynamic import generate_dynamic, serialize_dynamic
+
+    from runtime.recording import cdr, to_ros
+    from runtime.recording.ros2_msgs import schema_text
+
+    name = "nav_msgs/msg/Odometry"
+    msg = to_ros.odometry(Odometry(1.0, 1.5, -2.0, 0.3, 0.01, 0.001, "gyro"), 10**18, 0.015)
+    ref_enc = serialize_dynamic(name, schema_text(name))[name]
+    ref_dec = generate_dynamic(name, schema_text(name))[name]
+    enc, dec = cdr.encoder(name), cdr.decoder(name)
+    data = enc(msg)
+    assert data == ref_enc(msg)
+    out = {}
+    for key, fn, arg in (
+        ("encode_ours", enc, msg),
+        ("encode_base", ref_enc, msg),
+        ("decode_ours", dec, data),
+        ("decode_base", ref_dec, data),
+    ):
+        t0 = time.perf_counter()
+        for _ in range(n):
+            fn(arg)
+        out[key] = (time.perf_counter() - t0) / n * 1e6
+    return out
+
+
 def _read_ours(path: Path) -> float:
     from runtime.recording import read_recording
 
@@ -195,6 +224,7 @@ def main(argv: list[str] | None = None) -> int:
         frames = sum(isinstance(m, CameraFrame) for m in msgs)
         keys = ("write_ours", "write_base", "read_ours", "read_linear", "read_base")
         res: dict[str, list[float]] = {k: [] for k in (*keys, "rerun_ours", "rerun_base")}
+        codec: dict[str, list[float]] = {}
         for i in range(a.repeat):
             print(f"run {i + 1}/{a.repeat}", file=sys.stderr)
             ours, base = tmp / "ours.mcap", tmp / "base.mcap"
@@ -207,7 +237,10 @@ def main(argv: list[str] | None = None) -> int:
             res["read_base"].append(_read_baseline(ours))
             res["rerun_ours"].append(_rerun(tmp / "o.rrd", msgs, site, placement, naive=False))
             res["rerun_base"].append(_rerun(tmp / "b.rrd", msgs, site, placement, naive=True))
+            for k, v in _cdr_codec().items():
+                codec.setdefault(k, []).append(v)
         med = {k: statistics.median(v) for k, v in res.items()}
+        cmed = {k: statistics.median(v) for k, v in codec.items()}
         out = {
             "recorded_s": a.seconds,
             "messages": len(msgs),
@@ -221,6 +254,9 @@ def main(argv: list[str] | None = None) -> int:
             "read_realtime_factor_ours": round(a.seconds / med["read_ours"], 2),
             "rerun_speedup": round(med["rerun_base"] / med["rerun_ours"], 2),
             "rerun_realtime_factor_ours": round(a.seconds / med["rerun_ours"], 2),
+            "cdr_odometry_us": {k: round(v, 1) for k, v in cmed.items()},
+            "cdr_encode_speedup": round(cmed["encode_base"] / cmed["encode_ours"], 2),
+            "cdr_decode_speedup": round(cmed["decode_base"] / cmed["decode_ours"], 2),
         }
     if a.json:
         print(json.dumps(out, indent=2))
@@ -237,6 +273,10 @@ def main(argv: list[str] | None = None) -> int:
         ours_s, base_s = med[f"{k}_ours"], med[f"{k}_base"]
         print(f"{label + ' (s, median)':24}{ours_s:10.3f}{base_s:10.3f}{out[r]:8.2f}")
     print(f"{'read, linear scan':24}{med['read_linear']:10.3f}")
+    for k in ("encode", "decode"):
+        ours_us, base_us = cmed[f"{k}_ours"], cmed[f"{k}_base"]
+        label = f"CDR {k} Odometry (µs)"
+        print(f"{label:24}{ours_us:10.1f}{base_us:10.1f}{base_us / ours_us:8.2f}")
     print(
         f"write real-time factor: ours {out['write_realtime_factor_ours']}x, "
         f"baseline {out['write_realtime_factor_baseline']}x (> 1 keeps up with the cameras)"
