@@ -134,6 +134,8 @@ def run_task(task: Task, config: SweepConfig) -> dict:
         "seconds": float(res.seconds),
         "evaluations": int(res.evaluations),
         "indices": [int(i) for i in res.indices],
+        "params": dict(res.params or {}),
+        "stats": dict(getattr(res, "stats", None) or {}),
         "scorer": config.scorer,
         "sample_fraction": config.sample_fraction,
     }
@@ -145,9 +147,10 @@ def result_path(out_dir: Path, task: Task) -> Path:
 
 
 def _atomic_json(path: Path, obj) -> None:
-    from placement.commands._common import atomic_write_text
+    from placement.commands._common import _json_default, atomic_write_text
 
-    atomic_write_text(path, json.dumps(obj, indent=1, sort_keys=True) + "\n")
+    text = json.dumps(obj, indent=1, sort_keys=True, default=_json_default)
+    atomic_write_text(path, text + "\n")
 
 
 def load_result(path: Path) -> dict | None:

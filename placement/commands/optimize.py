@@ -132,6 +132,7 @@ def optimize_to_placement(
         "candidate_indices": idx,
         "evaluations": int(best.evaluations),
         "seconds": round(float(best.seconds), 4),
+        "stats": dict(getattr(best, "stats", None) or {}),
     }
     if runs > 1:
         prov["runs"] = runs

@@ -3,7 +3,7 @@ markers:
 - id: 2
   x: 4.525
   y: 2.875
-  theta: -0.048469
+  theta: -0.0
 - id: 3
   x: 8.725
   y: 3.275
@@ -15,15 +15,15 @@ markers:
 - id: 5
   x: 19.225
   y: 3.625
-  theta: 0.222382
+  theta: 0.179745
 - id: 6
   x: 19.125
   y: 9.175
-  theta: 0.115851
+  theta: 0.071127
 - id: 7
   x: 18.125
   y: 13.875
-  theta: -0.129637
+  theta: -0.0
 - id: 8
   x: 16.125
   y: 14.825
@@ -35,43 +35,43 @@ markers:
 - id: 10
   x: 4.975
   y: 14.725
-  theta: 1.571208
+  theta: 1.570796
 - id: 11
   x: 0.825
   y: 16.175
-  theta: -0.523767
+  theta: -0.275288
 - id: 12
   x: 6.325
   y: 16.275
-  theta: -1.105952
+  theta: -1.043934
 - id: 13
   x: 9.875
   y: 17.375
-  theta: -1.570749
+  theta: -1.570796
 - id: 14
   x: 14.625
   y: 16.525
-  theta: -2.207066
+  theta: -2.356194
 - id: 15
   x: 19.925
   y: 16.275
-  theta: -1.570844
+  theta: -1.570796
 - id: 18
   x: 21.025
   y: 11.725
-  theta: 2.795466
+  theta: 3.017134
 - id: 19
   x: 20.775
   y: 6.425
-  theta: 2.896185
+  theta: 2.961847
 - id: 20
   x: 21.975
   y: 2.975
-  theta: -3.141593
+  theta: 3.141593
 - id: 21
   x: 18.575
   y: 1.475
-  theta: 0.952458
+  theta: 0.785398
 - id: 22
   x: 13.325
   y: 1.525
@@ -79,16 +79,14 @@ markers:
 - id: 23
   x: 8.425
   y: 0.725
-  theta: 1.570795
+  theta: 1.570796
 provenance:
   algorithm: up
-  params:
-    shifts: 6
-    best_shift: 5
+  params: {}
   seed: 0
   sample_fraction: 0.05
   sample_seed: null
-  score: 4717.25
+  score: 4765.5
   scorer: set
   k: 20
   candidates: 116
@@ -114,4 +112,7 @@ provenance:
   - 109
   - 115
   evaluations: 6
-  seconds: 0.0089
+  seconds: 0.024
+  stats:
+    shifts: 6
+    best_shift: 5
