@@ -192,10 +192,13 @@ class LockstepPump:
                 or any(f() for f in self.extra_busy)
             )
             if not busy:
-                # One more turn of the loop to be sure nothing became ready meanwhile.
+                if ready is not None:
+                    # Nothing is runnable, and in sim mode nothing can become runnable but by
+                    # the clock (serial bytes are read by the pump, jobs are counted above).
+                    return
+                # A loop that hides its ready queue: one more turn to be sure.
                 await asyncio.sleep(0)
-                quiet = ready is None or len(ready) == 0
-                if quiet and self._feed_sim() and self.bus.idle() and not self.drain():
+                if self._feed_sim() and self.bus.idle() and not self.drain():
                     return
                 continue
             if time.monotonic() > deadline:
