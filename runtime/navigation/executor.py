@@ -11,6 +11,13 @@ Motion control (our choice; the thesis does not say): a motion runs at its cruis
 then the robot settles for ``settle_s`` so the odometry includes the stop.  Forward drives stop
 at once on a bump; back-offs ignore the (still pressed) bumper.  While the watchdog reports
 stale sensor data the robot is stopped and the motion waits for data to come back.
+
+Replay contract: every filter call is mirrored by a :class:`~runtime.messages.NavEvent`, in call
+order, so a recording re-runs the filter exactly (same config, same seed, after
+``filter.reset(site.start)``): ``predict`` (``d_lin``, ``d_ang``, ``source`` -> ``predict(d_lin,
+d_ang, angle_source=source)``), ``bump`` (``left``, ``right`` -> ``update_bump``) and ``observe``
+(``ids``, ``cameras`` -> ``update_markers(ids, CameraFov of those cameras' mount yaws and half
+FOVs)``; an ``observe`` with no cameras made no update).
 """
 
 from __future__ import annotations
