@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import statistics
 import sys
 import time
@@ -100,9 +101,12 @@ def render_bench(frames: int = 100) -> dict:
             t0 = time.perf_counter()
             rens_color[i].render(x, y, yaw, velocity=(0.3, 0.0), mount_yaw=rig[i].yaw)
             color_ms.append(1e3 * (time.perf_counter() - t0))
+            # the same MJPG path the renderer takes for its grey frames
+            luma = np.ascontiguousarray(f[..., 0])
             t0 = time.perf_counter()
-            ok, buf = cv2.imencode(".jpg", f, [cv2.IMWRITE_JPEG_QUALITY, rig[i].model.jpeg_quality])
-            cv2.imdecode(buf, cv2.IMREAD_COLOR)
+            q = [cv2.IMWRITE_JPEG_QUALITY, rig[i].model.jpeg_quality]
+            ok, buf = cv2.imencode(".jpg", luma, q)
+            cv2.cvtColor(cv2.imdecode(buf, cv2.IMREAD_GRAYSCALE), cv2.COLOR_GRAY2BGR)
             jpeg_ms.append(1e3 * (time.perf_counter() - t0))
             t0 = time.perf_counter()
             dets[rig[i].model.name].detect(f)
@@ -127,6 +131,8 @@ def render_bench(frames: int = 100) -> dict:
         "color_over_grey_ratio": round(cmed / med, 2),
         "render_over_detector_ratio": round(med / dmed, 3),
         "goal_ms": GOAL_RENDER_MS,
+        "load_average_1min": round(os.getloadavg()[0], 2),
+        "cpu_count": os.cpu_count(),
         "meets_goal": med <= GOAL_RENDER_MS,
     }
 
@@ -159,6 +165,10 @@ def run(args) -> int:
         f"{r['render_ms_median']:.2f} ms (p90 {r['render_ms_p90']:.2f}, min "
         f"{r['render_ms_min']:.2f}; CPU time {r['render_cpu_ms_median']:.2f}); goal <= "
         f"{GOAL_RENDER_MS:.0f} ms: {'met' if r['meets_goal'] else 'NOT met'}"
+    )
+    print(
+        f"  machine: {r['cpu_count']} CPUs, load average {r['load_average_1min']:.1f} "
+        "(figures from a busy machine are inflated; the CPU-time median is less so)"
     )
     print(
         f"  colour frames (optional): median {r['render_color_ms_median']:.2f} ms "
