@@ -101,6 +101,17 @@ def _write_ours(path: Path, msgs, site, placement) -> float:
     return time.perf_counter() - t0
 
 
+def _listify(obj):
+    """mcap_ros2's encoder takes lists, not numpy arrays (converted outside the timing)."""
+    if isinstance(obj, dict):
+        return {k: _listify(v) for k, v in obj.items()}
+    if isinstance(obj, list):
+        return [_listify(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    return obj
+
+
 def _write_baseline(path: Path, msgs, site, placement) -> float:
     """The same ROS 2 dicts through mcap_ros2's writer and dynamic encoder."""
     from mcap_ros2.writer import Writer
@@ -112,7 +123,7 @@ def _write_baseline(path: Path, msgs, site, placement) -> float:
 
     class _Capture(McapRecorder):  # reuse our message → ROS dict mapping, skip our encoder
         def write(self, topic, type_name, msg, ns, seq=None):
-            captured.append((topic, type_name, msg, ns))
+            captured.append((topic, type_name, _listify(msg), ns))
 
     cap = _Capture(path.with_suffix(".tmp"), Bus(), site, placement)
     for m in msgs:

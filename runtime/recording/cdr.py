@@ -172,6 +172,9 @@ def _dyn_step(ftype: str, kind: str, n: int | None, zero):
                 out.b += v
                 return
             out.align(size)
+            if hasattr(v, "dtype") and hasattr(v, "astype"):  # a numpy array: one copy in C
+                out.b += v.reshape(-1).astype("<" + fmt, copy=False).tobytes()
+                return
             out.b += struct.pack(f"<{len(v)}{fmt}", *[zero if x is None else x for x in v])
 
         return step

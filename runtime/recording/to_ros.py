@@ -237,7 +237,7 @@ def filter_state(m: FilterEstimate, ns: int, weights: np.ndarray | None) -> dict
         "spread": float(m.spread),
         "timing_ms_json": json.dumps(_jsonable(m.timing_ms), sort_keys=True),
         "n_particles": n,
-        "weights": [] if weights is None else np.asarray(weights, dtype=np.float32).tolist(),
+        "weights": [] if weights is None else np.asarray(weights, dtype=np.float32),
     }
 
 
@@ -306,8 +306,7 @@ def occupancy_grid(occ, ns: int) -> dict:
             "height": int(rows),
             "origin": pose2d(occ.origin[0], occ.origin[1], 0.0),
         },
-        # int8[] goes element by element through the encoder; fine once per recording
-        "data": data.reshape(-1).tolist(),
+        "data": data.reshape(-1),  # numpy int8: the encoder copies it in one go
     }
 
 
