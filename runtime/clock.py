@@ -110,3 +110,16 @@ class SimClock:
     def _drop_cancelled(self) -> None:
         while self._heap and self._heap[0][2].done():
             heapq.heappop(self._heap)
+
+
+async def sleep_aligned(clock, period: float) -> None:
+    """Sleep to the next multiple of ``period`` on ``clock``.
+
+    Periodic tasks (watchdog, link checks, control loops) wake on a shared grid this way, so in
+    simulation their wake-ups coincide and the pump steps once for all of them, not once each.
+    """
+    now = clock.now()
+    rest = period - (now % period)
+    if rest < 1e-6:
+        rest += period
+    await clock.sleep(rest)

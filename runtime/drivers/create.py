@@ -20,8 +20,10 @@ from __future__ import annotations
 
 import asyncio
 import logging
+import struct
 from collections.abc import Callable
 
+from runtime.clock import sleep_aligned
 from runtime.drivers.serial_port import CountingSerial
 from runtime.messages import CreateSensors, DriveCommand, LogLine
 from runtime.protocols import create_oi as oi
@@ -31,6 +33,74 @@ log = logging.getLogger(__name__)
 # Bumps/wheel drops, distance, angle, battery (21-26) and the OI mode: 16 data bytes.
 SENSOR_IDS: tuple[int, ...] = (7, 19, 20, 21, 22, 23, 24, 25, 26, 35)
 QUERY_REPLY_LEN = sum(oi.packet_size(p) for p in SENSOR_IDS)
+
+
+class FixedStreamParser:
+    """Stream (148) frames of one fixed packet list, checked and decoded in one ``struct`` call.
+
+    Same rules as :class:`runtime.protocols.create_oi.StreamParser` (header 19, length, checksum
+    in either convention, the requested ids in order; on any failure drop ONE byte and search
+    again, counting it), but with the frame layout compiled once: the generic parser walks the
+    packet table per frame, which was a third of the runtime's CPU in a simulated run.
+    """
+
+    def __init__(self, packet_ids) -> None:
+        self.ids = tuple(packet_ids)
+        self.n = sum(1 + oi.packet_size(p) for p in self.ids)
+        fmt = ">"
+        self.id_slots: list[tuple[int, int]] = []
+        self.value_slots: list[tuple[int, int]] = []  # (position in the tuple, single id)
+        k = 0
+        for p in self.ids:
+            fmt += "B"
+            self.id_slots.append((k, p))
+            k += 1
+            for m in oi.members(p):
+                fmt += oi.PACKETS[m].fmt[1:]
+                self.value_slots.append((k, m))
+                k += 1
+        self.struct = struct.Struct(fmt)
+        self.buf = bytearray()
+        self.stats = oi.StreamStats()
+
+    def feed(self, data: bytes):
+        buf = self.buf
+        buf += data
+        n = self.n
+        st = self.stats
+        while True:
+            i = buf.find(oi.STREAM_HEADER)
+            if i < 0:
+                st.skipped_bytes += len(buf)
+                buf.clear()
+                return
+            if i:
+                st.skipped_bytes += i
+                del buf[:i]
+            if len(buf) < 2:
+                return
+            if buf[1] != n:
+                st.skipped_bytes += 1
+                del buf[:1]
+                continue
+            if len(buf) < n + 3:
+                return
+            total = sum(buf[: n + 3]) & 0xFF
+            # Checksum with the header (the manual's example, the hardware) or without it.
+            if total != 0 and (total - oi.STREAM_HEADER) & 0xFF != 0:
+                st.bad_checksum += 1
+                st.skipped_bytes += 1
+                del buf[:1]
+                continue
+            vals = self.struct.unpack_from(buf, 2)
+            if any(vals[k] != p for k, p in self.id_slots):
+                st.bad_body += 1
+                st.skipped_bytes += 1
+                del buf[:1]
+                continue
+            del buf[: n + 3]
+            st.frames += 1
+            yield {m: vals[k] for k, m in self.value_slots}
 
 
 class CreateLost(RuntimeError):
@@ -63,7 +133,7 @@ class CreateDriver:
         self.poll_period_s = poll_period_s
         self.reconnect_attempts = reconnect_attempts
         self.reconnect_period_s = reconnect_period_s
-        self.parser = oi.StreamParser(SENSOR_IDS)
+        self.parser = FixedStreamParser(SENSOR_IDS)
         self.listeners: list[Callable[[CreateSensors], None]] = []
         self.frames = 0
         self.last: CreateSensors | None = None
@@ -230,7 +300,7 @@ class CreateDriver:
     async def _supervise(self) -> None:
         while True:
             # Streaming needs no timer here but the link check; polling asks every period.
-            await self.clock.sleep(self.poll_period_s if self.polling else 0.1)
+            await sleep_aligned(self.clock, self.poll_period_s if self.polling else 0.1)
             if not self.port.connected:
                 await self._reconnect()
                 continue

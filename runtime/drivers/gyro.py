@@ -20,6 +20,7 @@ import logging
 import math
 from collections.abc import Callable
 
+from runtime.clock import sleep_aligned
 from runtime.drivers.serial_port import CountingSerial
 from runtime.messages import GyroSample, LogLine
 from runtime.protocols import gyro_line as gl
@@ -145,7 +146,7 @@ class GyroDriver:
 
     async def _supervise(self) -> None:
         while not self.given_up:
-            await self.clock.sleep(0.1)
+            await sleep_aligned(self.clock, 0.1)
             if self.port.connected:
                 continue
             self._log("warn", f"gyro link lost ({self.port.last_error}); using the Create's angle")

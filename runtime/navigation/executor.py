@@ -27,6 +27,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from runtime.clock import sleep_aligned
 from runtime.messages import FilterEstimate, GroundTruth, LogLine, NavEvent
 from runtime.navigation.procedure import (
     Arrived,
@@ -223,7 +224,7 @@ class Executor:
                 cmd = (speed, ccw)
                 if self.watchdog is not None:
                     self.watchdog.tripped = False
-            await self.clock.sleep(mp.control_period_s)
+            await sleep_aligned(self.clock, mp.control_period_s)
         await self._settle()
         return MotionResult(self.odom.ang_total - start, bl, br)
 
@@ -257,7 +258,7 @@ class Executor:
                 cmd = v
                 if self.watchdog is not None:
                     self.watchdog.tripped = False
-            await self.clock.sleep(mp.control_period_s)
+            await sleep_aligned(self.clock, mp.control_period_s)
         await self._settle()
         return MotionResult(self.odom.lin_total - start, bl, br)
 

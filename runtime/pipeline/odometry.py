@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 
+from runtime.clock import sleep_aligned
 from runtime.messages import CreateSensors, Odometry
 
 
@@ -68,7 +69,7 @@ async def angle_fallback(gyro, create, clock, poll_s: float = 0.1, period_s: flo
     stream_period = create.poll_period_s
     fell_back = False
     while True:
-        await clock.sleep(period_s)
+        await sleep_aligned(clock, period_s)
         if not gyro.calibrated:
             continue
         if not gyro.healthy and not fell_back and not create.polling:

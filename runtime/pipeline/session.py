@@ -28,7 +28,7 @@ import numpy as np
 from serial import SerialException
 
 from runtime.bus import Bus
-from runtime.clock import SimClock, WallClock
+from runtime.clock import SimClock, WallClock, sleep_aligned
 from runtime.drivers.camera import SimCameraDevice, ThreadedCamera
 from runtime.drivers.create import CreateDriver
 from runtime.drivers.gyro import GyroDriver
@@ -301,7 +301,7 @@ async def run_session(opts: RunOptions) -> RunReport:
         while True:
             x, y, th = sim.truth_pose()
             bus.publish(GroundTruth(clock.now(), float(x), float(y), float(th)))
-            await clock.sleep(0.1)
+            await sleep_aligned(clock, 0.1)
 
     async def main() -> RunOutcome:
         if sim is not None:

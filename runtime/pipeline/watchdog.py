@@ -6,6 +6,7 @@ were stopped behind its back, so it re-sends its motion command once data is bac
 
 from __future__ import annotations
 
+from runtime.clock import sleep_aligned
 from runtime.messages import LogLine
 
 
@@ -45,5 +46,5 @@ class Watchdog:
 
     async def run(self) -> None:
         while True:
-            await self.clock.sleep(self.period_s)
+            await sleep_aligned(self.clock, self.period_s)
             self.check()

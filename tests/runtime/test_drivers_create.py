@@ -149,3 +149,34 @@ def test_wheel_drop_stops_the_motors():
     assert drops and drops[0] >= 1.5
     stops = [m for m in sent if m.velocity_mm_s == 0 and m.t >= drops[0]]
     assert stops and stops[0].t == drops[0]  # stopped on the very frame reporting the drop
+
+
+def test_fixed_parser_agrees_with_the_protocol_library_on_garbage_and_frames():
+    import numpy as np
+
+    from runtime.drivers.create import SENSOR_IDS, FixedStreamParser
+    from runtime.protocols import create_oi as oi
+
+    rng = np.random.default_rng(0)
+    stream = bytearray()
+    for k in range(300):
+        vals = {
+            i: int(rng.integers(-300, 300)) if i in (19, 20, 23) else int(rng.integers(0, 3))
+            for i in range(7, 43)
+        }
+        frame = bytearray(oi.stream_frame(SENSOR_IDS, vals, include_header=bool(k % 2)))
+        r = rng.random()
+        if r < 0.1:
+            frame[-1] ^= 0x5A  # bad checksum
+        elif r < 0.2:
+            frame = frame[: len(frame) // 2]  # truncated: the rest is lost
+        stream += frame
+        if rng.random() < 0.2:
+            stream += rng.integers(0, 256, int(rng.integers(1, 12)), dtype=np.uint8).tobytes()
+    ours, ref = FixedStreamParser(SENSOR_IDS), oi.StreamParser(SENSOR_IDS)
+    got_ours, got_ref = [], []
+    for i in range(0, len(stream), 37):  # arbitrary chunking
+        got_ours += list(ours.feed(bytes(stream[i : i + 37])))
+        got_ref += list(ref.feed(bytes(stream[i : i + 37])))
+    assert got_ours == got_ref and len(got_ours) > 200
+    assert ours.stats == ref.stats
