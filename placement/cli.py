@@ -54,7 +54,28 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for name in command_modules():
         importlib.import_module(f"placement.commands.{name}").register(sub)
+    _register_plugins(sub)
     return parser
+
+
+PLUGIN_GROUP = "rctag_robot.place_commands"
+
+
+def _register_plugins(sub) -> None:
+    """Subcommands other packages provide (``compare``, ``experiment`` from ``runtime``), through
+    the entry-point group ``rctag_robot.place_commands``: each names a ``register(subparsers)``.
+    Loaded by name only, so ``placement`` never imports ``runtime``; a broken plugin is skipped.
+    """
+    from importlib.metadata import entry_points
+
+    known = set(sub.choices)
+    for ep in sorted(entry_points(group=PLUGIN_GROUP), key=lambda e: e.name):
+        if ep.name in known:
+            continue
+        try:
+            ep.load()(sub)
+        except Exception:  # noqa: BLE001 - the built-in commands must keep working
+            continue
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -1,0 +1,137 @@
+"""Run a localization filter over a recording's filter calls (see :mod:`runtime.replay.inputs`).
+
+``replay_filter(inputs, "thesis")`` builds the filter with :func:`make_filter`, resets it at the
+site's start pose exactly as the live run did, then makes the recorded calls in their recorded
+order, reading the estimate wherever the live run published one.  With the live run's config
+and seed the result is the live run, bit for bit (``tests/runtime/test_replay_exact.py``).
+
+``observations`` may replace the recorded detections (``--redetect``, counterfactual
+placements): a dict ``{observation number: (ids, cameras)}``.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from runtime.replay.inputs import Bump, EstimatePoint, Observe, Predict, ReplayInputs
+
+
+@dataclass
+class FilterRun:
+    name: str  # label in reports / topics
+    config: object  # what was passed to make_filter
+    seed: int
+    t: np.ndarray  # (K,) estimate times
+    mean: np.ndarray  # (K, 3)
+    cov: np.ndarray  # (K, 3, 3)
+    ess: np.ndarray  # (K,)
+    spread: np.ndarray  # (K,)
+    live: np.ndarray  # (K, 3) the live filter's means at the same points
+    runtime_s: float  # time spent inside the filter's own calls
+    calls: dict = field(default_factory=dict)
+    particles: list = field(default_factory=list)  # (P, 3) arrays at some points, for Rerun
+    weights: list = field(default_factory=list)
+    markers: list = field(default_factory=list)  # the markers the filter was told about
+
+
+def fov_of(rig, cameras):
+    """The field of view the live executor used for a snapshot (cameras that delivered)."""
+    from runtime.localization.fov import CameraFov
+
+    ok = [rig[i] for i in cameras if 0 <= i < len(rig.mounts)]
+    if not ok:
+        return None
+    return CameraFov(tuple(m.yaw for m in ok), tuple(m.model.hfov / 2.0 for m in ok), None)
+
+
+def replay_filter(
+    inputs: ReplayInputs,
+    config=None,
+    seed: int | None = None,
+    name: str | None = None,
+    markers=None,
+    observations: dict | None = None,
+    keep_particles_every: int = 0,
+) -> FilterRun:
+    """Replay ``config`` (default: the live run's) over the recording; see the module doc."""
+    from runtime.localization import make_filter
+
+    cfg = inputs.filter_config if config is None else config
+    seed = inputs.seed if seed is None else int(seed)
+    markers = inputs.placement.markers if markers is None else markers
+    t_in = time.perf_counter()
+    filt = make_filter(cfg, inputs.site, markers, seed=seed)
+    filt.reset(inputs.start_pose)
+    busy = time.perf_counter() - t_in
+    rig = inputs.rig
+    fov_cache: dict = {}
+    ts, means, covs, ess, spread, live = [], [], [], [], [], []
+    parts, weights = [], []
+    calls = {"predict": 0, "bump": 0, "markers": 0, "estimate": 0}
+    k_obs = 0
+    for s in inputs.steps:
+        if isinstance(s, Predict):
+            t0 = time.perf_counter()
+            try:
+                filt.predict(s.d_lin, s.d_ang, angle_source=s.source)
+            except TypeError:  # a filter without a heading-noise switch (as the executor does)
+                filt.predict(s.d_lin, s.d_ang)
+            busy += time.perf_counter() - t0
+            calls["predict"] += 1
+        elif isinstance(s, Bump):
+            t0 = time.perf_counter()
+            filt.update_bump(s.left, s.right)
+            busy += time.perf_counter() - t0
+            calls["bump"] += 1
+        elif isinstance(s, Observe):
+            ids, cams = s.ids, s.cameras
+            if observations is not None and k_obs in observations:
+                ids, cams = observations[k_obs]
+            k_obs += 1
+            key = tuple(cams)
+            if key not in fov_cache:
+                fov_cache[key] = fov_of(rig, cams)
+            fov = fov_cache[key]
+            if fov is None:
+                continue
+            t0 = time.perf_counter()
+            filt.update_markers(list(ids), fov)
+            busy += time.perf_counter() - t0
+            calls["markers"] += 1
+        elif isinstance(s, EstimatePoint):
+            t0 = time.perf_counter()
+            e = filt.estimate()
+            busy += time.perf_counter() - t0
+            calls["estimate"] += 1
+            ts.append(s.t)
+            means.append(np.asarray(e.mean, dtype=float).copy())
+            covs.append(np.asarray(e.cov, dtype=float).copy())
+            ess.append(float(e.ess))
+            spread.append(float(e.spread))
+            live.append(s.live)
+            if keep_particles_every and (calls["estimate"] - 1) % keep_particles_every == 0:
+                parts.append(np.asarray(e.particles, dtype=np.float32).copy())
+                weights.append(np.asarray(e.weights, dtype=np.float32).copy())
+            else:
+                parts.append(None)
+                weights.append(None)
+    k = len(ts)
+    return FilterRun(
+        name=name or (cfg if isinstance(cfg, str) else inputs.filter_name),
+        config=cfg,
+        seed=seed,
+        t=np.asarray(ts, dtype=float),
+        mean=np.asarray(means, dtype=float).reshape(k, 3),
+        cov=np.asarray(covs, dtype=float).reshape(k, 3, 3),
+        ess=np.asarray(ess, dtype=float),
+        spread=np.asarray(spread, dtype=float),
+        live=np.asarray(live, dtype=float).reshape(k, 3),
+        runtime_s=busy,
+        calls=calls,
+        particles=parts,
+        weights=weights,
+        markers=list(markers),
+    )

@@ -1,0 +1,133 @@
+"""The fast sensor model: which markers a snapshot reads, without rendering a frame.
+
+For each camera that delivered a frame and each marker, the probability that the real detector
+reads the marker is looked up in the :class:`~runtime.sim.detection_table.DetectionTable` that
+``robot-sim calibrate`` measured by rendering (distance lens → tag, view angle), and is zero when
+the marker's centre is outside the camera's horizontal field of view or a wall is in between
+(line of sight traced on the occupancy grid, as the placement visibility does).  The cameras are
+independent; a marker is read when at least one camera reads it (one Bernoulli draw per marker
+with P = 1 − Π(1 − p_camera)), as :meth:`DetectionTable.rig_probability` defines it.
+
+The kernel is numba-compiled: one snapshot of 5 cameras × 30 markers costs a few µs, so the
+simulation scorer spends its time in the filter, not here.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+from placement.occupancy import FREE
+from placement.visibility import _los
+from runtime.sim.detection_table import DetectionTable
+
+
+@nb.njit(cache=True)
+def _interp(ds, angs, grid, d, a):
+    if d < ds[0] or d > ds[-1] or a < angs[0] or a > angs[-1]:
+        return 0.0
+    i = np.searchsorted(ds, d, side="right") - 1
+    j = np.searchsorted(angs, a, side="right") - 1
+    i = min(max(i, 0), ds.shape[0] - 2)
+    j = min(max(j, 0), angs.shape[0] - 2)
+    tx = (d - ds[i]) / (ds[i + 1] - ds[i])
+    ty = (a - angs[j]) / (angs[j + 1] - angs[j])
+    return (
+        grid[i, j] * (1 - tx) * (1 - ty)
+        + grid[i + 1, j] * tx * (1 - ty)
+        + grid[i, j + 1] * (1 - tx) * ty
+        + grid[i + 1, j + 1] * tx * ty
+    )
+
+
+@nb.njit(cache=True)
+def _wrap(a):
+    return math.atan2(math.sin(a), math.cos(a))
+
+
+@nb.njit(cache=True)
+def _read_probability(free, ox, oy, res, mk, cams, half, midx, ds, angs, prob):
+    """P(read) per marker. ``cams`` (C, 3): world x, y, yaw of each delivering camera."""
+    m = mk.shape[0]
+    out = np.zeros(m)
+    for k in range(m):
+        miss = 1.0
+        mcx = (mk[k, 0] - ox) / res
+        mcy = (mk[k, 1] - oy) / res
+        los_known = False
+        los = False
+        for c in range(cams.shape[0]):
+            dx = mk[k, 0] - cams[c, 0]
+            dy = mk[k, 1] - cams[c, 1]
+            bearing = _wrap(math.atan2(dy, dx) - cams[c, 2])
+            if abs(bearing) > half[c]:
+                continue
+            dist = math.hypot(dx, dy)
+            view = math.degrees(_wrap(math.atan2(-dy, -dx) - mk[k, 2]))
+            p = _interp(ds, angs, prob[midx[c]], dist, view)
+            if p <= 0.0:
+                continue
+            if not los_known:
+                # from the marker (its own cell untested) to the first camera that could read it;
+                # the lenses sit a few cm from the robot centre, within the same free cells
+                los = _los(free, mcx, mcy, (cams[c, 0] - ox) / res, (cams[c, 1] - oy) / res)
+                los_known = True
+            if los:
+                miss *= 1.0 - p
+        out[k] = 1.0 - miss
+    return out
+
+
+class FastSensor:
+    """Detection draws for one site, one marker set and one camera rig."""
+
+    def __init__(self, site, markers, rig, table: DetectionTable | None = None) -> None:
+        self.table = table if table is not None else DetectionTable.load()
+        occ = site.map
+        self.free = np.ascontiguousarray(occ.state == FREE)
+        self.ox, self.oy = float(occ.origin[0]), float(occ.origin[1])
+        self.res = float(occ.resolution)
+        self.ids = np.array([int(m.id) for m in markers], dtype=np.int64)
+        self.mk = np.array(
+            [(float(m.x), float(m.y), float(m.theta)) for m in markers], dtype=np.float64
+        ).reshape(-1, 3)
+        self.rig = rig
+        self.mounts = list(rig.mounts)
+        self.midx = np.array(
+            [self.table.model_index(m.model.name) for m in self.mounts], dtype=np.int64
+        )
+        self.half = np.array([m.model.hfov / 2.0 for m in self.mounts], dtype=np.float64)
+        self.ds = np.ascontiguousarray(self.table.distances)
+        self.angs = np.ascontiguousarray(self.table.angles_deg)
+        self.prob = np.ascontiguousarray(self.table.prob)
+
+    def probability(self, pose, cameras=None) -> np.ndarray:
+        """P(read) of every marker from robot ``pose`` with the ``cameras`` (default: all)."""
+        cams = range(len(self.mounts)) if cameras is None else list(cameras)
+        cams = [i for i in cams if 0 <= i < len(self.mounts)]
+        if len(self.mk) == 0 or not cams:
+            return np.zeros(len(self.mk))
+        cp = np.array([self.rig.camera_pose(pose, i) for i in cams], dtype=np.float64)
+        return _read_probability(
+            self.free,
+            self.ox,
+            self.oy,
+            self.res,
+            self.mk,
+            np.ascontiguousarray(cp[:, [0, 1, 3]]),
+            self.half[cams],
+            self.midx[cams],
+            self.ds,
+            self.angs,
+            self.prob,
+        )
+
+    def read(self, rng: np.random.Generator, pose, cameras=None) -> list[int]:
+        """The sorted IDs one snapshot reads (a Bernoulli draw per marker)."""
+        p = self.probability(pose, cameras)
+        if len(p) == 0:
+            return []
+        hit = rng.random(len(p)) < p
+        return sorted(int(i) for i in self.ids[hit])
