@@ -408,6 +408,7 @@ def _render_background(
     fxw, fyw = math.cos(yaw), math.sin(yaw)  # forward
     lxw, lyw = -fyw, fxw  # left
     lrows, lcols = light.shape
+    inv_lcell = 1.0 / lcell
     tmask = wall_tex.shape[0] - 1  # textures are power-of-two squares
     fmask = floor_tex.shape[0] - 1
     # Pass 1, per column: cast the ray, find the wall feature.
@@ -472,6 +473,8 @@ def _render_background(
             tc = (wall_h - cam_z) / (-bv)
         else:
             tc = 0.0
+        fl_u = -2
+        fl_gain = np.float32(1.0)
         for u in range(W):
             t = depth[u]
             z = cam_z - bv * t
@@ -523,13 +526,16 @@ def _render_background(
                 rad[v, u] = val * g
                 tint[v, u] = ti
             elif z < 0.0:
-                px = cam_x + tf * cdx[u] + 4096.0  # offset keeps texture indices positive
-                py = cam_y + tf * cdy[u] + 4096.0
-                li = min(max(int((px - 4096.0 - lox) / lcell), 0), lcols - 1)
-                lj = min(max(int((py - 4096.0 - loy) / lcell), 0), lrows - 1)
-                rad[v, u] = (
-                    floor_tex[int(py * 200.0) & fmask, int(px * 200.0) & fmask] * light[lj, li]
-                )
+                px = cam_x + tf * cdx[u]
+                py = cam_y + tf * cdy[u]
+                if (u & 7) == 0 or u == 0 or fl_u != u - 1:
+                    # the light field is smooth (0.25 m cells): look it up every 8th pixel
+                    li = min(max(int((px - lox) * inv_lcell), 0), lcols - 1)
+                    lj = min(max(int((py - loy) * inv_lcell), 0), lrows - 1)
+                    fl_gain = light[lj, li]
+                fl_u = u
+                # (int() truncates toward 0; the & mask wraps negatives: the texture tiles)
+                rad[v, u] = floor_tex[int(py * 200.0) & fmask, int(px * 200.0) & fmask] * fl_gain
                 tint[v, u] = 2
             else:
                 px = cam_x + tc * cdx[u] + 4096.0
