@@ -1,5 +1,8 @@
 """``rctag bench``: rctag vs cv2.aruco AprilTag 36h11 on the same synthetic 640x480 frames.
 
+Timing is the thread's CPU time (best of 3 runs per frame), with the two detectors interleaved
+frame by frame: on a shared machine that keeps the comparison fair when the load changes.
+
 Each frame of the fixed set (seeded) is made twice from the same background, pose and
 degradations: once with an RCTag, once with an AprilTag 36h11 of the same black-square size.
 Tag *width* is the side of the black square in pixels seen face-on at that distance (yaw does
@@ -82,31 +85,47 @@ def make_frames(
 
 
 def evaluate(detector: Detector, frames: list[Frame], repeat: int = 1) -> FamilyResult:
-    res = FamilyResult()
-    for fr in frames:
-        best, best_wall = np.inf, np.inf
-        for _ in range(repeat):
-            # CPU time of this thread: on a shared machine wall time mostly measures the load.
-            t0, w0 = time.thread_time(), time.perf_counter()
-            dets = detector.detect(fr.image)
-            best = min(best, time.thread_time() - t0)
-            best_wall = min(best_wall, time.perf_counter() - w0)
-        res.times_ms.append(best * 1e3)
-        res.wall_ms.append(best_wall * 1e3)
-        if fr.tag_id is None:
-            res.false_positives += len(dets)
-            res.fp_frames += bool(dets)
-            continue
-        center = fr.corners.mean(axis=0)
-        ok = False
-        for d in dets:
-            close = np.linalg.norm(d.center - center) < 0.5 * fr.width
-            if d.tag_id == fr.tag_id and close:
-                ok = True
-            else:
-                res.false_positives += 1
-        res.hits.setdefault((fr.width, fr.angle), []).append(ok)
-    return res
+    return evaluate_interleaved({"x": (detector, frames)}, repeat)["x"]
+
+
+def evaluate_interleaved(
+    jobs: dict[str, tuple[Detector, list[Frame]]], repeat: int = 3, progress: bool = False
+) -> dict[str, FamilyResult]:
+    """Run every detector on frame i before any moves to frame i+1, so a shared machine's
+    changing load hits all detectors alike; each time is the best of ``repeat`` runs."""
+    results = {name: FamilyResult() for name in jobs}
+    n = min(len(frames) for _, frames in jobs.values())
+    for i in range(n):
+        if progress and i % 50 == 0:
+            print(f"bench: frame {i}/{n}", file=sys.stderr)
+        for name, (detector, frames) in jobs.items():
+            _score_frame(detector, frames[i], results[name], repeat)
+    return results
+
+
+def _score_frame(detector: Detector, fr: Frame, res: FamilyResult, repeat: int) -> None:
+    best, best_wall = np.inf, np.inf
+    for _ in range(repeat):
+        # CPU time of this thread: on a shared machine wall time mostly measures the load.
+        t0, w0 = time.thread_time(), time.perf_counter()
+        dets = detector.detect(fr.image)
+        best = min(best, time.thread_time() - t0)
+        best_wall = min(best_wall, time.perf_counter() - w0)
+    res.times_ms.append(best * 1e3)
+    res.wall_ms.append(best_wall * 1e3)
+    if fr.tag_id is None:
+        res.false_positives += len(dets)
+        res.fp_frames += bool(dets)
+        return
+    center = fr.corners.mean(axis=0)
+    ok = False
+    for d in dets:
+        close = np.linalg.norm(d.center - center) < 0.5 * fr.width
+        if d.tag_id == fr.tag_id and close:
+            ok = True
+        else:
+            res.false_positives += 1
+    res.hits.setdefault((fr.width, fr.angle), []).append(ok)
 
 
 def _rate(hits: dict, pred) -> float:
@@ -123,6 +142,7 @@ def run(
     harsh: float = 0.7,
     widths: tuple[int, ...] = WIDTHS,
     angles: tuple[int, ...] = ANGLES,
+    repeat: int = 3,
 ) -> dict:
     cv2.setNumThreads(1)
     out: dict = {
@@ -131,17 +151,19 @@ def run(
         "angles_deg": list(angles),
         "reps": reps,
         "harsh": harsh,
-        "timing": "thread CPU time per frame, cv2.setNumThreads(1)",
+        "timing": f"thread CPU time per frame, best of {repeat}, detectors interleaved per frame",
     }
+    jobs = {}
     for family in ("rctag", "apriltag36h11"):
         if progress:
             print(f"bench: making frames for {family} ...", file=sys.stderr)
         frames = make_frames(family, reps, n_empty, seed, harsh, widths, angles)
         det = Detector(family, **(params or {})) if family == "rctag" else Detector(family)
         det.detect(frames[0].image)  # warm-up (lazy tables, OpenCV init)
-        if progress:
-            print(f"bench: detecting {len(frames)} frames with {family} ...", file=sys.stderr)
-        r = evaluate(det, frames)
+        jobs[family] = (det, frames)
+    results = evaluate_interleaved(jobs, repeat=repeat, progress=progress)
+    for family, r in results.items():
+        frames = jobs[family][1]
         out[family] = {
             "median_ms": float(np.median(r.times_ms)),
             "median_wall_ms": float(np.median(r.wall_ms)),

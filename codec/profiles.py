@@ -42,10 +42,12 @@ class RCTagParams:
     canny_high: float = 180.0
     dilate_below: float = 1.0  # 3x3-dilate Canny edges (closing corner gaps) at scales below this
     close_full_res: bool = False  # bridge curve-end gaps at the scales not 3x3-dilated
+    outer_fallback: bool = False  # try a loop's outer side when its hole side is not a quad
     open_loops: bool = False  # also try outlines broken by a small gap (convex hull of the curve)
     approx_eps: float = 0.06  # approxPolyDP tolerance as a fraction of the contour perimeter
     min_contrast: float = 20.0  # gray levels between white data cells and the black border
-    max_border_errors: int = 0  # border cells (of 64) allowed to read white
+    max_border_errors: int = 2  # border cells (of 64) allowed to read white (strict: 0)
+    cell_samples: int = 1  # samples averaged per cell: 1 (thesis: the centre) or 5
     max_corrected: int = 1  # Reed-Solomon corrected bytes accepted (strict mode: 0)
     subpix: bool = True  # refine corners with cornerSubPix before sampling
 
@@ -76,7 +78,7 @@ def make_params(
         raise InputError("<arg>", f"unknown detector parameter(s) {bad}", "params")
     p = replace(base, **overrides)
     if strict:
-        p = replace(p, max_corrected=0)
+        p = replace(p, max_corrected=0, max_border_errors=0)
     if p.threshold not in ("image", "tag"):
         raise InputError(
             "<arg>", f"threshold must be 'image' or 'tag', got {p.threshold!r}", "threshold"

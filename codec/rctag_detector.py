@@ -32,6 +32,8 @@ _RS = reedsolo.RSCodec(3)
 # Unit-square coordinates (u right, v down) of the 10x10 cell centres, row-major.
 _c = (np.arange(CELLS) + 0.5) / CELLS
 _UV = np.stack(np.meshgrid(_c, _c), axis=-1).reshape(-1, 2)
+_OFF = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]]) * (0.2 / CELLS)
+_UV_SUB = (_UV[:, None, :] + _OFF[None]).reshape(-1, 2)
 _BORDER_MASK = np.ones((CELLS, CELLS), bool)
 _BORDER_MASK[BORDER : BORDER + GRID, BORDER : BORDER + GRID] = False
 _BORDER_FLAT = _BORDER_MASK.reshape(-1)
@@ -310,21 +312,14 @@ class RCTagDetector:
                 raw.append((c, approx.reshape(4, 2), s, True))
             for i in sel:
                 c = contours[i]
-                peri = cv2.arcLength(c, True)
-                approx = cv2.approxPolyDP(c, p.approx_eps * peri, True)
-                # A tolerance relative to the perimeter collapses a quad seen steeply edge-on
-                # (long and thin) to 2-3 vertices: retry finer before giving up.
-                eps = p.approx_eps
-                while len(approx) < 4 and eps > p.approx_eps / 5:
-                    eps /= 2
-                    approx = cv2.approxPolyDP(c, eps * peri, True)
-                if len(approx) in (5, 6):
-                    approx = _drop_minor_vertices(approx)
-                if len(approx) != 4 or not cv2.isContourConvex(approx):
-                    continue
-                if abs(cv2.contourArea(approx)) < p.min_area * s * s:
-                    continue
-                raw.append((c, approx.reshape(4, 2), s, False))
+                approx = self._quad_of(c, s)
+                if approx is None and p.outer_fallback:
+                    # The hole of a small tag's outline can merge with the inner border edge;
+                    # the loop's outer side (same edge pixels, other side) may still be a quad.
+                    c = contours[hier[0, i, 3]]
+                    approx = self._quad_of(c, s)
+                if approx is not None:
+                    raw.append((c, approx, s, False))
         if not raw:
             return np.empty((0, 4, 2)), np.empty(0)
         # Cheap gate on the rough Douglas-Peucker corners, vectorised over all candidates: just
@@ -359,6 +354,25 @@ class RCTagDetector:
         if not quads:
             return np.empty((0, 4, 2)), np.empty(0)
         return np.array(quads), np.array(scales)
+
+    def _quad_of(self, c: np.ndarray, s: float) -> np.ndarray | None:
+        """The 4 Douglas-Peucker vertices of a convex quad contour, or None."""
+        p = self.p
+        peri = cv2.arcLength(c, True)
+        approx = cv2.approxPolyDP(c, p.approx_eps * peri, True)
+        # A tolerance relative to the perimeter collapses a quad seen steeply edge-on
+        # (long and thin) to 2-3 vertices: retry finer before giving up.
+        eps = p.approx_eps
+        while len(approx) < 4 and eps > p.approx_eps / 5:
+            eps /= 2
+            approx = cv2.approxPolyDP(c, eps * peri, True)
+        if len(approx) in (5, 6):
+            approx = _drop_minor_vertices(approx)
+        if len(approx) != 4 or not cv2.isContourConvex(approx):
+            return None
+        if abs(cv2.contourArea(approx)) < p.min_area * s * s:
+            return None
+        return approx.reshape(4, 2)
 
     # -- stage 5-6: sampling and thresholds ---------------------------------------------
     def _sample(self, img: np.ndarray, pts: np.ndarray) -> np.ndarray:
@@ -414,7 +428,18 @@ class RCTagDetector:
             quads[coarse] = self._refine(gray, quads[coarse])
             H = square_to_quads(quads)
         pts = _project(H, _UV)
-        vals = self._sample(blurred, pts)
+        if p.cell_samples > 1:
+            # mean of 5 samples per cell (centre and +-0.2 cell diagonally): less noise on
+            # small tags, still well inside the cell
+            sub = _project(H, _UV_SUB).reshape(len(H), len(_UV), 4, 2)
+            vals = (
+                self._sample(blurred, pts)
+                + self._sample(blurred, sub.reshape(len(H), -1, 2))
+                .reshape(len(H), len(_UV), 4)
+                .sum(axis=2)
+            ) / 5.0
+        else:
+            vals = self._sample(blurred, pts)
         if p.threshold == "image":
             integ = cv2.integral(blurred, sdepth=cv2.CV_64F)
             thr = self._local_mean(integ, pts, gray.shape) - p.t_c

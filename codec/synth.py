@@ -7,9 +7,10 @@ download), then degraded by lighting gradients, glare, defocus blur, sensor nois
 
 Geometry: camera looks down +z, x right, y down; the tag (side ``tag_size_m``, the black square)
 is turned by ``angle_deg`` about the vertical axis (the thesis's left/right rotation, fig. 3.15),
-at distance ``distance_m`` from the camera.  ``focal_px`` defaults to 470 px, a 640x480 webcam
-with a ~68° horizontal field of view like the MLC3000, so a 15.5 cm tag is ~104 px wide at 0.7 m
-and ~16 px at 4.5 m.
+at depth ``distance_m`` in front of the camera; the angle is measured from the line of sight
+(so a tag at the image edge labelled 0° faces the camera).  ``focal_px`` defaults to 470 px, a
+640x480 webcam with a ~68° horizontal field of view like the MLC3000, so a 15.5 cm tag is
+~104 px wide at 0.7 m and ~16 px at 4.5 m.
 """
 
 from __future__ import annotations
@@ -114,18 +115,18 @@ def tag_pose_corners(
     """Image corners (TL, TR, BR, BL) of a square ``extent`` times the tag's black square."""
     s = tag_size_m * extent / 2
     obj = np.array([[-s, -s, 0], [s, -s, 0], [s, s, 0], [-s, s, 0]], dtype=np.float64)
-    a, b, c = np.radians([angle_deg, pitch_deg, roll_deg])
+    cx, cy = frame[0] / 2, frame[1] / 2
+    tx = (center_px[0] - cx) * distance_m / focal_px
+    ty = (center_px[1] - cy) * distance_m / focal_px
+    t = np.array([tx, ty, distance_m])
+    # Angles are relative to the line of sight (a tag at the image edge seen "face-on" faces the
+    # camera, not the optical axis), so the bench's viewing angle is the real off-axis angle.
+    az = np.arctan2(tx, distance_m)
+    el = np.arctan2(ty, np.hypot(tx, distance_m))
+    a, b, c = np.radians([angle_deg, pitch_deg, roll_deg]) + np.array([az, -el, 0.0])
     ry = np.array([[np.cos(a), 0, np.sin(a)], [0, 1, 0], [-np.sin(a), 0, np.cos(a)]])
     rx = np.array([[1, 0, 0], [0, np.cos(b), -np.sin(b)], [0, np.sin(b), np.cos(b)]])
     rz = np.array([[np.cos(c), -np.sin(c), 0], [np.sin(c), np.cos(c), 0], [0, 0, 1]])
-    cx, cy = frame[0] / 2, frame[1] / 2
-    t = np.array(
-        [
-            (center_px[0] - cx) * distance_m / focal_px,
-            (center_px[1] - cy) * distance_m / focal_px,
-            distance_m,
-        ]
-    )
     pts = obj @ (ry @ rx @ rz).T + t
     return np.stack(
         [focal_px * pts[:, 0] / pts[:, 2] + cx, focal_px * pts[:, 1] / pts[:, 2] + cy], axis=1

@@ -103,10 +103,11 @@ def test_pose_from_ippe_square():
     assert det.tvec is not None
     assert abs(det.tvec[2] - d_true) / d_true < 0.05  # scene distance is the depth
     rot, _ = cv2.Rodrigues(det.rvec)
-    # the tag's normal is turned ~25 degrees about the vertical axis
+    # the tag's normal is turned ~25 degrees away from the line of sight (plus <= 10 deg pitch)
     normal = rot[:, 2]
-    yaw = np.degrees(np.arctan2(abs(normal[0]), abs(normal[2])))
-    assert abs(yaw - 25.0) < 6.0
+    ray = det.tvec / np.linalg.norm(det.tvec)
+    off_axis = np.degrees(np.arccos(abs(normal @ ray)))
+    assert 20.0 < off_axis < 32.0
 
 
 def test_apriltag_family_same_interface_and_corner_order():
