@@ -169,3 +169,29 @@ def test_streaming_cameras_are_thinned_with_their_tags(tmp_path, world):
     drawn = logger.logged - before
     assert 16 <= drawn <= 20  # ~10 frames + their ~10 outlines
     assert drawn % 2 == 0
+
+
+def test_cut_recording_redrawn_into_a_complete_rrd(tmp_path, world):
+    """After a crash the MCAP is redrawn into a .rrd that `rerun rrd verify` accepts."""
+    from runtime.recording.to_rrd import main
+
+    site, placement = world
+    mcap = tmp_path / "run.mcap"
+    rec = McapRecorder(mcap, None, site, placement, metadata={"run_id": "crashed-run"})
+    for m in synthetic.messages(2.0, cameras=2):
+        if m.t >= 1.0 and not rec.flushes > 1:
+            rec.flush()
+        rec.handle(m)
+    rec.close()
+    data = mcap.read_bytes()
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(data[: len(data) * 3 // 4])
+    assert read_recording(cut).truncated
+    out = tmp_path / "cut.rrd"
+    assert main([str(cut), "-o", str(out)]) == 0
+    _verify(out)
+    reader = rc.RrdReader(out)
+    assert reader.recordings()[0].recording_id == "crashed-run"
+    assert "/map/filters/thesis/estimate" in _entity_paths(out)
+    assert main([str(tmp_path / "nope.mcap")]) == 2
+    assert not list(tmp_path.glob("*.tmp"))
