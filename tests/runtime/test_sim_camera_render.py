@@ -238,6 +238,11 @@ def test_sim_camera_reads_like_a_webcam_and_unplugs(tmp_path):
         assert ok
         cam.release()
         assert cam.read() == (False, None)
+        # the (sim, index, rig) argument order works too, and so does a bare World
+        swapped = SimCamera(robot, 3, rig)
+        assert swapped.index == 3 and swapped.mount.model.name == "LC310"
+        ok, _ = SimCamera(robot.world, rig, 0, seed=3).read()
+        assert ok
         # port-style fault settings and a flaky link
         c3 = SimCamera(robot, rig, 2, faults={"disconnect_at_s": 0.0, "reconnect_after_s": 10.0})
         assert (c3.unplug_at, c3.replug_at) == (0.0, 10.0) and not c3.isOpened()
