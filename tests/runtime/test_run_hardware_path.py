@@ -12,7 +12,14 @@ from runtime.sim.realtime import start_realtime
 from runtime.sim.robot import SimRobot
 
 
-def test_hardware_mode_against_a_free_running_simulator(tmp_path):
+def test_hardware_mode_against_a_free_running_simulator(tmp_path, monkeypatch):
+    asked = []
+
+    def operator(prompt=""):  # --measure: the operator types the hand-measured distance
+        asked.append(prompt)
+        return "0.12"
+
+    monkeypatch.setattr("builtins.input", operator)
     placement = load_placement(write_short_site(tmp_path, route_x=(0.8, 1.8)))
     sim = SimRobot(placement.site, placement, seed=1)
     thread, stop = start_realtime(sim, speed=2.0)
@@ -31,6 +38,7 @@ def test_hardware_mode_against_a_free_running_simulator(tmp_path):
             rerun="off",
             mcap_path=tmp_path / "hw.mcap",
             handle_signals=False,
+            measure=True,
         )
         rep = asyncio.run(asyncio.wait_for(run_session(opts), 60))
     finally:
@@ -38,7 +46,9 @@ def test_hardware_mode_against_a_free_running_simulator(tmp_path):
         thread.join(5)
         sim.close()
     assert rep.outcome.ok, rep.outcome.reason
-    assert rep.sim is False and rep.outcome.waypoints[-1].error_m is None  # no truth, no --measure
+    assert rep.sim is False
+    assert len(asked) == 1 and "waypoint 1" in asked[0]
+    assert rep.outcome.waypoints[-1].error_m == 0.12  # the hand measurement, recorded
     assert rep.counters["frames"] == 0 and rep.counters["camera_failures"] == {}
     assert rep.counters["create_frames"] > 100 and rep.counters["gyro_samples"] > 100
     x, y, _ = sim.truth_pose()
