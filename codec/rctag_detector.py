@@ -228,7 +228,8 @@ def _drop_minor_vertices(approx: np.ndarray, max_loss: float = 0.04) -> np.ndarr
     if area0 <= 0:
         return approx
     while len(pts) > 4:
-        prv, nxt = np.roll(pts, 1, axis=0), np.roll(pts, -1, axis=0)
+        n = len(pts)
+        prv, nxt = pts[(np.arange(n) - 1) % n], pts[(np.arange(n) + 1) % n]
         u, v = pts - prv, nxt - prv
         tri = 0.5 * np.abs(u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0])
         k = int(np.argmin(tri))
@@ -366,12 +367,15 @@ class RCTagDetector:
         while len(approx) < 4 and eps > p.approx_eps / 5:
             eps /= 2
             approx = cv2.approxPolyDP(c, eps * peri, True)
-        if len(approx) in (5, 6):
+        # cheap C tests first: most texture holes fail here
+        if not 4 <= len(approx) <= 6 or abs(cv2.contourArea(approx)) < p.min_area * s * s:
+            return None
+        if not cv2.isContourConvex(approx):
+            return None
+        if len(approx) > 4:
             approx = _drop_minor_vertices(approx)
-        if len(approx) != 4 or not cv2.isContourConvex(approx):
-            return None
-        if abs(cv2.contourArea(approx)) < p.min_area * s * s:
-            return None
+            if len(approx) != 4:
+                return None
         return approx.reshape(4, 2)
 
     # -- stage 5-6: sampling and thresholds ---------------------------------------------
