@@ -1,0 +1,89 @@
+"""``--redetect``: detect the tags again from the recorded images with other detector settings.
+
+Each recorded frame (JPEG) is decoded and run through :class:`codec.Detector` with the given
+family / profile / parameters; the frames are assigned to the observation they were taken for
+(the first ``observe`` event at or after the frame's time — the executor grabs, detects, then
+publishes the event), and that observation's IDs and delivering cameras are replaced.  A frame
+that fails to decode counts as a camera that did not deliver.  Needs a recording made with
+frames (``robot-run`` without ``--no-frames``).
+"""
+
+from __future__ import annotations
+
+import bisect
+import time
+
+import cv2
+import numpy as np
+
+from codec.errors import InputError
+from runtime.messages import CameraFrame
+from runtime.replay.inputs import Observe, ReplayInputs
+
+MAX_PARAMS = 32
+
+
+def parse_params(items: list[str] | None) -> dict:
+    out: dict = {}
+    for it in items or []:
+        if "=" not in it or len(out) >= MAX_PARAMS:
+            raise InputError("<arg>", f"expected NAME=VALUE, got {it!r}", "--param")
+        k, v = it.split("=", 1)
+        import yaml
+
+        try:
+            out[k.strip()] = yaml.safe_load(v)
+        except yaml.YAMLError:
+            out[k.strip()] = v
+    return out
+
+
+def redetect(
+    inputs: ReplayInputs, family: str | None, profile: str | None, params: dict
+) -> tuple[dict, dict]:
+    from codec import Detector
+
+    src = str(inputs.path)
+    frames = [m for m in inputs.recording.messages if isinstance(m, CameraFrame)]
+    if not frames:
+        raise InputError(src, "the recording has no camera images to detect from", "--redetect")
+    robot = inputs.robot
+    fam = family or robot.detector.family
+    try:
+        dets = [
+            Detector(
+                fam,
+                profile if profile is not None else robot.detector_profile(i),
+                robot.detector.strict,
+                **{**robot.detector.params, **params},
+            )
+            for i in range(len(robot.cameras))
+        ]
+    except InputError:
+        raise
+    except (TypeError, ValueError, KeyError) as err:
+        raise InputError("<arg>", f"bad detector settings: {err}", "--redetect") from None
+    obs = [s for s in inputs.steps if isinstance(s, Observe)]
+    times = [o.t for o in obs]
+    found: dict[int, dict[int, set]] = {}
+    t0 = time.perf_counter()
+    n_tags = 0
+    for f in frames:
+        k = bisect.bisect_left(times, f.t - 1e-9)
+        if k >= len(obs) or not 0 <= f.camera < len(dets):
+            continue
+        img = cv2.imdecode(np.frombuffer(f.jpeg, np.uint8), cv2.IMREAD_GRAYSCALE)
+        if img is None:
+            continue
+        ids = {int(d.tag_id) for d in dets[f.camera].detect(img)}
+        n_tags += len(ids)
+        found.setdefault(k, {})[f.camera] = ids
+    out = {}
+    for k in range(len(obs)):
+        cams = found.get(k, {})
+        out[k] = (tuple(sorted(set().union(*cams.values()))), tuple(sorted(cams)))
+    note = (
+        f"family {fam}, profile {profile or 'per camera'}, params {params or {}}; "
+        f"{len(frames)} frames, {n_tags} tag reads in {time.perf_counter() - t0:.2f} s"
+    )
+    return out, {"family": fam, "profile": profile, "params": params, "note": note}
