@@ -81,9 +81,10 @@ class Observer:
 
     async def snapshot(self, index: int) -> SnapshotResult:
         t = self.clock.now()
-        grabs: list[Grab] = []
-        for cam in self.cameras:  # back to back: the frames of one snapshot belong together
-            grabs.append(await cam.grab(after_t=t))
+        # All cameras at once (each waits for its first frame after ``t``), so the frames of
+        # one snapshot are taken close together.  Simulated cameras render on the spot, in
+        # camera order, at the same simulated instant.
+        grabs: list[Grab] = list(await asyncio.gather(*(c.grab(after_t=t) for c in self.cameras)))
         res = SnapshotResult(index, t)
         tasks = []
         for g in grabs:
