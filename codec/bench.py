@@ -181,6 +181,21 @@ def run(
             "empty_frames": n_empty,
             "frames": len(frames),
         }
+    # False positives of each rctag mode (thesis §3.3.5): same frames, no timing.
+    out["modes"] = {}
+    rc_frames = jobs["rctag"][1]
+    for mode, det in (
+        ("default", jobs["rctag"][0]),
+        ("strict", Detector("rctag", strict=True, **(params or {}))),
+        ("MLC3000", Detector("rctag", profile="MLC3000")),
+        ("LC310", Detector("rctag", profile="LC310")),
+    ):
+        r = results["rctag"] if mode == "default" else evaluate(det, rc_frames)
+        out["modes"][mode] = {
+            "false_positives": r.false_positives,
+            "recall_goal_region": _rate(r.hits, lambda ww, aa: ww >= 24 and aa <= 60),
+            "recall_all": _rate(r.hits, lambda ww, aa: True),
+        }
     a, b = out["rctag"], out["apriltag36h11"]
     out["speed_ratio_rctag_over_aruco"] = a["median_ms"] / b["median_ms"]
     cells = [(w, g) for w in widths for g in angles if w >= 24 and g <= 60]
@@ -240,6 +255,10 @@ def format_report(out: dict) -> str:
     lines.append(
         "goal cells (width x angle) where rctag recall < aruco: " + (", ".join(below) or "none")
     )
+    lines.append("rctag modes (false positives / recall in goal region / recall overall):")
+    for mode, m in out.get("modes", {}).items():
+        fp, rg, ra = m["false_positives"], m["recall_goal_region"], m["recall_all"]
+        lines.append(f"  {mode:10}{fp:6d}{rg:10.3f}{ra:10.3f}")
     goals = ", ".join(f"{k}={'yes' if v else 'NO'}" for k, v in out["goals"].items())
     lines.append(f"goals: {goals}")
     return "\n".join(lines)

@@ -23,7 +23,7 @@ class Detection:
     tag_id: int
     family: str
     corners: np.ndarray  # (4, 2) float32: TL, TR, BR, BL in the tag's own frame
-    corrected_bytes: int  # Reed-Solomon corrected bytes (rctag); aruco: corrected bits
+    corrected_bytes: int  # Reed-Solomon corrected bytes (rctag); 0 for aruco (not reported)
     quality: float  # contrast: mean white-cell minus mean border gray level (0..255)
     scale: float = 1.0  # image scale where the quad was found
     rvec: np.ndarray | None = None  # pose of the tag in the camera frame (IPPE square)
@@ -76,6 +76,7 @@ class Detector:
             )
         self.family = family
         self.strict = strict
+        self._args = (family, profile, strict, dict(params))
         if family == "rctag":
             from codec.profiles import make_params
             from codec.rctag_detector import RCTagDetector
@@ -87,6 +88,14 @@ class Detector:
 
             self.params = params
             self._impl = ArucoAprilTagDetector(strict=strict, **params)
+
+    # Picklable (for process pools): rebuild the OpenCV objects on the other side.
+    def __getstate__(self) -> dict:
+        return {"args": self._args}
+
+    def __setstate__(self, state: dict) -> None:
+        family, profile, strict, params = state["args"]
+        self.__init__(family, profile, strict, **params)
 
     def detect(
         self,

@@ -199,3 +199,27 @@ def test_subprocess_smoke():
         [sys.executable, "-m", "codec.cli", "--help"], cwd=ROOT, capture_output=True, text=True
     )
     assert r.returncode == 0 and "rctag demo" in r.stdout
+
+
+def test_detect_huge_image_file_is_refused_before_decoding(tmp_path, capsys):
+    from PIL import Image
+
+    big = tmp_path / "big.png"
+    Image.new("L", (8000, 6000)).save(big)  # 48 MP, compresses to a few kB
+    assert main(["detect", str(big)]) == 2
+    err = capsys.readouterr().err
+    assert str(big) in err and "too large" in err
+
+
+def test_detect_with_pose(tmp_path, capsys):
+    img, _ = codec.synth.scene(np.random.default_rng(3), "rctag", 42, 1.0, 0.0)
+    p = tmp_path / "p.png"
+    cv2.imwrite(str(p), img)
+    capsys.readouterr()
+    assert (
+        main(["detect", str(p), "--json", "--camera", "470,470,320,240", "--tag-size", "0.155"])
+        == 0
+    )
+    (d,) = json.loads(capsys.readouterr().out)["detections"]
+    assert abs(d["tvec"][2] - 1.0) < 0.05
+    assert main(["detect", str(p), "--camera", "470,470"]) == 2

@@ -142,3 +142,14 @@ def test_bgr_input_is_accepted():
     img, _ = scene(rng, "rctag", 42, width_to_distance(80), 0.0, Effects())
     bgr = cv2.cvtColor(img, cv2.COLOR_GRAY2BGR)
     assert [d.tag_id for d in codec.Detector().detect(bgr)] == [42]
+
+
+def test_detector_pickles_for_process_pools():
+    import pickle
+
+    rng = np.random.default_rng(6)
+    img, _ = scene(rng, "rctag", 42, width_to_distance(80), 0.0, Effects())
+    for det in (codec.Detector(strict=True), codec.Detector("apriltag36h11")):
+        clone = pickle.loads(pickle.dumps(det))
+        assert clone.family == det.family
+        assert [d.tag_id for d in clone.detect(img)] == [d.tag_id for d in det.detect(img)]
