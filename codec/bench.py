@@ -168,8 +168,8 @@ def run(
             "median_ms": float(np.median(r.times_ms)),
             "median_wall_ms": float(np.median(r.wall_ms)),
             "p90_ms": float(np.percentile(r.times_ms, 90)),
-            "recall_by_width": {w: _rate(r.hits, lambda ww, aa, w=w: ww == w) for w in widths},
-            "recall_by_angle": {a: _rate(r.hits, lambda ww, aa, a=a: aa == a) for a in angles},
+            "recall_by_width": {str(w): _rate(r.hits, lambda ww, aa, w=w: ww == w) for w in widths},
+            "recall_by_angle": {str(a): _rate(r.hits, lambda ww, aa, a=a: aa == a) for a in angles},
             "recall_goal_region": _rate(r.hits, lambda ww, aa: ww >= 24 and aa <= 60),
             "recall_grid": {
                 f"{w}x{a}": _rate(r.hits, lambda ww, aa, w=w, a=a: ww == w and aa == a)
@@ -244,12 +244,20 @@ def format_report(out: dict) -> str:
     ]
     for w in out["widths_px"]:
         lines.append(
-            row(f"  {w}", f"{a['recall_by_width'][w]:.3f}", f"{b['recall_by_width'][w]:.3f}")
+            row(
+                f"  {w}",
+                f"{a['recall_by_width'][str(w)]:.3f}",
+                f"{b['recall_by_width'][str(w)]:.3f}",
+            )
         )
     lines.append("recall by angle (deg):")
     for g in out["angles_deg"]:
         lines.append(
-            row(f"  {g}", f"{a['recall_by_angle'][g]:.3f}", f"{b['recall_by_angle'][g]:.3f}")
+            row(
+                f"  {g}",
+                f"{a['recall_by_angle'][str(g)]:.3f}",
+                f"{b['recall_by_angle'][str(g)]:.3f}",
+            )
         )
     below = out["goal_cells_rctag_below_aruco"]
     lines.append(

@@ -10,6 +10,11 @@ Rotation: the thesis rotates the grid clockwise by ``C = (B A)^T`` with ``B`` th
 ``B A`` reverses the row order and the transpose then turns it, which is ``np.rot90(A, -1)``.
 (The thesis calls ``B`` a reflection "about the line y = x"; it is the reflection that reverses
 the rows, i.e. about the horizontal mid-line.  The result, a clockwise turn, is the same.)
+
+Reed-Solomon here is a shortened RS(5, 2) code over GF(2^8): 3 parity bytes correct one byte
+error (as 2 would; the third adds detection, as the thesis notes) — "one byte" counting the
+4 drawn bits of the first byte as a symbol too.  A correction that would set any of the 4
+undrawn bits is rejected by the detector.
 """
 
 from __future__ import annotations

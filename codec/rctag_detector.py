@@ -41,7 +41,8 @@ _DATA_FLAT = ~_BORDER_FLAT
 _KERNEL = np.ones((3, 3), np.uint8)
 _NEIGHBOURS = np.array([[1, 1, 1], [1, 0, 1], [1, 1, 1]], np.float32)
 # The hole side of a dilated Canny loop lies this far (px, at the contour's scale) inside the
-# edge: fitted sides are moved out by it.  Measured on rendered squares (see tests).
+# edge: fitted sides are moved out by it.  Chosen on rendered tags; see
+# tests/codec/test_detect.py::test_corner_accuracy_on_clean_renders.
 HOLE_OFFSET = 1.5
 HOLE_OFFSET_UNDILATED = 0.0
 _SHIFTS = np.arange(N_BITS - 1, -1, -1, dtype=np.uint64)

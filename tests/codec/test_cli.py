@@ -163,9 +163,7 @@ def test_bench_quick_json(capsys):
     out = json.loads(capsys.readouterr().out)
     for fam in ("rctag", "apriltag36h11"):
         assert out[fam]["median_ms"] > 0
-        assert set(out[fam]["recall_by_width"]) == {"24", "96"} or set(
-            out[fam]["recall_by_width"]
-        ) == {24, 96}
+        assert set(out[fam]["recall_by_width"]) == {"24", "96"}
     assert out["rctag"]["false_positives"] == 0
     assert "speed_ratio_rctag_over_aruco" in out
 

@@ -153,3 +153,23 @@ def test_detector_pickles_for_process_pools():
         clone = pickle.loads(pickle.dumps(det))
         assert clone.family == det.family
         assert [d.tag_id for d in clone.detect(img)] == [d.tag_id for d in det.detect(img)]
+
+
+@pytest.mark.parametrize("width", [24, 48, 100, 200])
+def test_corner_accuracy_on_clean_renders(width):
+    """The fitted-side corners (and, at coarse scales, cornerSubPix) are sub-pixel accurate:
+    this is what HOLE_OFFSET / HOLE_OFFSET_UNDILATED in rctag_detector were chosen on."""
+    errs = []
+    for seed in range(6):
+        rng = np.random.default_rng([width, seed])
+        img, truth = scene(
+            rng,
+            "rctag",
+            42,
+            width_to_distance(width),
+            float(rng.uniform(-40, 40)),
+            Effects(noise_std=1.0),
+        )
+        (det,) = codec.Detector().detect(img)
+        errs.append(np.linalg.norm(det.corners - truth, axis=1).mean())
+    assert np.median(errs) < 0.6
