@@ -99,7 +99,7 @@ class LockstepPump:
         tick: float = 0.005,
         realtime: bool = False,
         stall_timeout_s: float = 20.0,
-        max_batch: int = 10,
+        max_batch: int = 20,
     ) -> None:
         self.sim = sim
         self.clock = clock

@@ -84,6 +84,7 @@ class MotionSpec(BaseModel):
     control_period_s: float = Field(0.03, gt=0.0, le=1.0)
     settle_s: float = Field(0.15, ge=0.0, le=10.0)
     camera_settle_s: float = Field(0.1, ge=0.0, le=10.0)
+    max_cruise_sleep_s: float = Field(0.5, gt=0.0, le=10.0)
 
     def params(self) -> MotionParams:
         return MotionParams(**self.model_dump())

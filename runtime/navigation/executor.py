@@ -22,6 +22,8 @@ FOVs)``; an ``observe`` with no cameras made no update).
 
 from __future__ import annotations
 
+import asyncio
+import contextlib
 import math
 from dataclasses import dataclass, field
 
@@ -52,6 +54,7 @@ class MotionParams:
     settle_s: float = 0.15
     timeout_factor: float = 3.0  # a motion taking this many times its nominal time is aborted
     camera_settle_s: float = 0.1  # wait after stopping before grabbing frames (motion blur)
+    max_cruise_sleep_s: float = 0.5  # longest sleep while cruising (bumps wake it earlier)
 
 
 class RunAborted(RuntimeError):
@@ -120,8 +123,30 @@ class Executor:
         self._estimates = 0
         self.estimate_log: list[tuple[float, float, float, float]] = []  # t, x, y, theta
         self.filter_timing: list[dict] = []  # the filter's own ms per step, for the benchmark
+        # Set when a bumper or wheel-drop switch changes: a long cruise sleep ends at once.
+        self._alert = asyncio.Event()
+        self._switches = None
+        create.listeners.append(self._on_create)
 
     # -- helpers -------------------------------------------------------------------------------
+    def _on_create(self, m) -> None:
+        sw = (m.bump_left, m.bump_right, m.wheel_drop)
+        if sw != self._switches:
+            if self._switches is not None:
+                self._alert.set()
+            self._switches = sw
+
+    async def _cruise(self, dt: float) -> None:
+        """Sleep up to ``dt`` while cruising; a bumper or wheel drop ends the sleep at once.
+
+        Waking only near the end of a motion (instead of every control period) lets the
+        simulator's pump take few, large steps; the motion still ends at the control period's
+        resolution, in the creep phase.
+        """
+        self._alert.clear()
+        with contextlib.suppress(TimeoutError):
+            await self.clock.wait_for(self._alert.wait(), dt)
+
     def _publish_estimate(self) -> np.ndarray:
         e = self.filter.estimate()
         self.filter_timing.append(dict(e.timing))
@@ -224,7 +249,11 @@ class Executor:
                 cmd = (speed, ccw)
                 if self.watchdog is not None:
                     self.watchdog.tripped = False
-            await sleep_aligned(self.clock, mp.control_period_s)
+            cruise = (remaining - math.radians(mp.turn_slow_zone_deg)) / omega * 0.8
+            if speed == mp.turn_wheel_mm_s and cruise > 2 * mp.control_period_s:
+                await self._cruise(min(cruise, mp.max_cruise_sleep_s))
+            else:
+                await sleep_aligned(self.clock, mp.control_period_s)
         await self._settle()
         return MotionResult(self.odom.ang_total - start, bl, br)
 
@@ -258,7 +287,11 @@ class Executor:
                 cmd = v
                 if self.watchdog is not None:
                     self.watchdog.tripped = False
-            await sleep_aligned(self.clock, mp.control_period_s)
+            cruise = (remaining - mp.slow_zone_m) / (mp.drive_mm_s / 1000.0) * 0.8
+            if speed == mp.drive_mm_s and cruise > 2 * mp.control_period_s:
+                await self._cruise(min(cruise, mp.max_cruise_sleep_s))
+            else:
+                await sleep_aligned(self.clock, mp.control_period_s)
         await self._settle()
         return MotionResult(self.odom.lin_total - start, bl, br)
 

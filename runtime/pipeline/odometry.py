@@ -16,9 +16,19 @@ from runtime.messages import CreateSensors, Odometry
 
 
 class OdometryFuser:
-    def __init__(self, gyro=None, bus=None) -> None:
+    """``publish_period_s``: Odometry messages go on the bus at most this often (clock time),
+    each carrying the increments summed since the previous one, and at every motion boundary
+    (:meth:`take_delta`), so the recorded path is exact while the recorder writes ~20 poses a
+    second instead of one per 15 ms stream frame (the raw frames are recorded anyway)."""
+
+    def __init__(self, gyro=None, bus=None, publish_period_s: float = 0.05) -> None:
         self.gyro = gyro
         self.bus = bus
+        self.publish_period_s = publish_period_s
+        self._pub_t = -1e9
+        self._pub_lin = 0.0
+        self._pub_ang = 0.0
+        self._pub_t_last = 0.0
         self.x = self.y = self.theta = 0.0
         self.lin_total = 0.0  # m, signed sum
         self.ang_total = 0.0  # rad, signed sum
@@ -49,11 +59,21 @@ class OdometryFuser:
         self.lin_total += d_lin
         self.ang_total += d_ang
         self.frames += 1
+        self._pub_t_last = s.t
+        if s.t - self._pub_t >= self.publish_period_s - 1e-9:
+            self._publish(s.t)
+
+    def _publish(self, t: float) -> None:
+        d_lin = self.lin_total - self._pub_lin
+        d_ang = self.ang_total - self._pub_ang
+        self._pub_lin, self._pub_ang, self._pub_t = self.lin_total, self.ang_total, t
         if self.bus is not None:
-            self.bus.publish(Odometry(s.t, self.x, self.y, self.theta, d_lin, d_ang, source))
+            self.bus.publish(Odometry(t, self.x, self.y, self.theta, d_lin, d_ang, self.source))
 
     def take_delta(self) -> tuple[float, float, bool]:
         """(d_lin, d_ang, create_angle_used) since the previous call: one filter predict."""
+        if self.lin_total != self._pub_lin or self.ang_total != self._pub_ang:
+            self._publish(self._pub_t_last)
         d_lin = self.lin_total - self._mark_lin
         d_ang = self.ang_total - self._mark_ang
         used = self.create_angle_used
