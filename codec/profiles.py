@@ -41,7 +41,7 @@ class RCTagParams:
     canny_low: float = 60.0
     canny_high: float = 180.0
     dilate_below: float = 1.0  # 3x3-dilate Canny edges (closing corner gaps) at scales below this
-    close_full_res: bool = False  # bridge curve-end gaps at the scales not 3x3-dilated
+    close_full_res: bool = True  # bridge curve-end gaps at the scales not 3x3-dilated
     outer_fallback: bool = False  # try a loop's outer side when its hole side is not a quad
     open_loops: bool = False  # also try outlines broken by a small gap (convex hull of the curve)
     approx_eps: float = 0.06  # approxPolyDP tolerance as a fraction of the contour perimeter

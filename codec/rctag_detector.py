@@ -212,10 +212,10 @@ def _close_gaps(edges: np.ndarray) -> np.ndarray:
     inner edge of its 2-cell border; dilating just the end points (edge pixels with one
     8-neighbour) closes the loop where non-maximum suppression broke it, and touches little else.
     """
-    e1 = (edges > 0).astype(np.uint8)
-    nb = cv2.filter2D(e1, -1, _NEIGHBOURS, borderType=cv2.BORDER_CONSTANT)
-    ends = ((nb == 1) & (e1 > 0)).astype(np.uint8)
-    return cv2.bitwise_or(edges, cv2.dilate(ends, _KERNEL) * 255)
+    e1 = cv2.threshold(edges, 0, 1, cv2.THRESH_BINARY)[1]
+    nb = cv2.boxFilter(e1, cv2.CV_8U, (3, 3), normalize=False, borderType=cv2.BORDER_CONSTANT)
+    ends = cv2.bitwise_and(cv2.compare(nb, 2, cv2.CMP_EQ), edges)  # itself + one neighbour
+    return cv2.bitwise_or(edges, cv2.dilate(ends, _KERNEL))
 
 
 def _drop_minor_vertices(approx: np.ndarray, max_loss: float = 0.04) -> np.ndarray:
