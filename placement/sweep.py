@@ -112,6 +112,20 @@ def _suggested_k(map_id: int) -> int:
     return int(suggested_k(generate_site(map_id)))
 
 
+_WARM: set[tuple[str, str]] = set()
+
+
+def _warm_up(algorithm: str, scorer: str, problem) -> None:
+    """Run each algorithm once, untimed, per worker process: the first call of a numba kernel
+    compiles (or loads) it, and that must not count as the first run's seconds."""
+    from placement.optimizers import optimize
+
+    if (algorithm, scorer) in _WARM or problem.n_candidates < 3:
+        return
+    _WARM.add((algorithm, scorer))
+    optimize(problem, algorithm, 2, seed=0, scorer=scorer)
+
+
 def run_task(task: Task, config: SweepConfig) -> dict:
     """Run one optimization; returns the JSON-able result record."""
     from placement.optimizers import optimize
@@ -119,6 +133,7 @@ def run_task(task: Task, config: SweepConfig) -> dict:
     problem, _ = _map_problem(task.map_id, config.sample_fraction)
     k_requested = map_k(task.map_id, config)
     k = max(1, min(k_requested, problem.n_candidates - 1))
+    _warm_up(task.algorithm, config.scorer, problem)
     res = optimize(problem, task.algorithm, k, seed=task.seed, scorer=config.scorer)
     return {
         "version": RESULT_VERSION,
