@@ -80,8 +80,10 @@ class SimCameraDevice(CameraHealth):
         clock,
         reopen_period_s: float = 1.0,
         on_log=None,
+        pool=None,
     ) -> None:
         super().__init__(index, on_log)
+        self.pool = pool  # a JobPool: render off the event loop, in parallel with detection
         self.factory = factory
         self.clock = clock
         self.reopen_period_s = reopen_period_s
@@ -116,7 +118,10 @@ class SimCameraDevice(CameraHealth):
         if not self._ensure_open():
             return Grab(self.index, False, None, t)
         try:
-            ok, frame = self.cap.read()
+            if self.pool is not None:
+                ok, frame = await self.pool.run(self.cap.read)
+            else:
+                ok, frame = self.cap.read()
         except Exception as err:  # noqa: BLE001
             ok, frame = False, None
             self._log("warn", f"read raised {err!r}")

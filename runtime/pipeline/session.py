@@ -155,7 +155,7 @@ def _start_sinks(opts: RunOptions, bus: Bus, site, rig) -> _Sinks:
     return sinks
 
 
-def _sim_cameras(opts: RunOptions, sim, rig, clock, on_log) -> list[SimCameraDevice]:
+def _sim_cameras(opts: RunOptions, sim, rig, clock, on_log, jobs) -> list[SimCameraDevice]:
     from runtime.sim.camera_device import SimCamera
 
     devs = []
@@ -171,7 +171,7 @@ def _sim_cameras(opts: RunOptions, sim, rig, clock, on_log) -> list[SimCameraDev
                     kw["replug_at"] = unplug[1]
             return SimCamera(sim, rig, i, seed=opts.seed, **kw)
 
-        devs.append(SimCameraDevice(i, factory, clock, on_log=on_log))
+        devs.append(SimCameraDevice(i, factory, clock, on_log=on_log, pool=jobs))
     return devs
 
 
@@ -259,7 +259,7 @@ async def run_session(opts: RunOptions) -> RunReport:
     watchdog = Watchdog(create, clock, bus, timeout_s=robot.watchdog_s)
 
     cameras = (
-        _sim_cameras(opts, sim, rig, clock, on_log)
+        _sim_cameras(opts, sim, rig, clock, on_log, jobs)
         if opts.sim
         else _hw_cameras(robot, clock, on_log)
     )
