@@ -14,6 +14,9 @@ from pathlib import Path
 from codec.errors import InputError
 
 ALGORITHMS = ("up", "hc", "sa", "cd", "gh")
+# What ``--scorer all`` means: the built-in patch scorers, all fast.  Plug-in scorers (e.g. the
+# simulation scorer ``sim``, minutes per call) are used only when named.
+BUILTIN_SCORERS = ("set", "thesis-count", "adjacent", "max-patch")
 
 
 def add_subparser(subparsers, name: str, help: str, epilog: str) -> argparse.ArgumentParser:
@@ -59,7 +62,7 @@ def check_scorer(name: str, allow_all: bool = False) -> list[str]:
 
     names = list(available_scorers())
     if allow_all and name == "all":
-        return names
+        return [n for n in BUILTIN_SCORERS if n in names]
     if name not in names:
         extra = ", all" if allow_all else ""
         raise InputError(

@@ -87,7 +87,7 @@ def test_score_all_scorers_on_a_bundled_name_from_any_folder(tmp_path, monkeypat
     rc, stdout, _ = run(capsys, "score", "uniform.yaml", "--scorer", "all", "--json")
     assert rc == 0
     data = json.loads(stdout)
-    assert {"set", "thesis-count", "adjacent", "max-patch"} <= set(data["scores"])
+    assert list(data["scores"]) == ["set", "thesis-count", "adjacent", "max-patch"]
     assert data["scores"]["set"] == pytest.approx(data["provenance"]["score"])
     rc, stdout, _ = run(capsys, "score", "cd")
     assert rc == 0 and "set" in stdout and "= recorded score" in stdout
@@ -201,7 +201,7 @@ def test_console_script_reports_one_line_and_exit_2(tmp_path):
 def test_parser_structure_leaves_room_for_more_commands():
     p = build_parser()
     sub = next(a for a in p._actions if a.dest == "command")
-    assert set(command_modules()) == set(sub.choices)
+    assert set(command_modules()) <= set(sub.choices)  # plus entry-point plug-ins, if any
 
 
 def test_bench_command_prints_the_library_figures(monkeypatch, capsys):
