@@ -141,9 +141,10 @@ def test_same_seed_same_run_other_seed_other_run(short_placement):
 
 
 def test_camera_unplugged_mid_run_does_not_stop_it(short_placement):
-    rep = session(short_placement, seed=2, camera_unplug={3: (5.0, None)})
+    rep = session(short_placement, seed=2, camera_unplug={3: (5.0, 10.0)})  # out, back in
     assert rep.outcome.ok, rep.outcome.reason
     assert rep.counters["camera_failures"].get(3, 0) >= 1
+    assert rep.counters["camera_reopens"].get(3, 0) == 1  # reopened after the re-plug
     # the four others went on delivering
     assert rep.counters["frames"] < 5 * rep.counters["snapshots"]
     assert rep.counters["frames"] >= 4 * rep.counters["snapshots"]
