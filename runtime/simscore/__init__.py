@@ -15,9 +15,10 @@ by default, ``dask=ADDRESS`` for a cluster, ``workers=0`` in-process).  Run seed
 (same wheel errors, gyro errors, start error), which makes score *differences* far less noisy
 than the scores themselves.
 
-Options (``factory(**opts)``, or ``--scorer-opt`` style ``SimScorer(...)``): ``runs`` (M, 20),
-``seed`` (0), ``filter`` (``thesis``), ``penalty_m`` (4.0), ``workers`` (CPU count; 0 inline),
-``dask`` (address), ``physics_dt`` (0.03 s).
+Options (``factory(**opts)`` / ``SimScorer(...)``): ``runs`` (M, 20; environment
+``RCTAG_SIM_RUNS`` when not given, as ``robot-place optimize`` passes no options), ``seed`` (0;
+``RCTAG_SIM_SEED``), ``filter`` (``thesis``), ``penalty_m`` (4.0), ``workers`` (CPU count;
+0 inline), ``dask`` (address), ``physics_dt`` (0.03 s).
 
 Noise: ``python -m runtime.simscore.bench`` reports the standard error against M.
 """
@@ -31,7 +32,8 @@ from collections.abc import Sequence
 
 from runtime.simscore.score import DEFAULT_PENALTY_M, run_score, summarize
 
-ENV_RUNS = "RCTAG_SIM_RUNS"
+ENV_RUNS = "RCTAG_SIM_RUNS"  # defaults for `robot-place optimize --scorer sim` (no options there)
+ENV_SEED = "RCTAG_SIM_SEED"
 
 
 class SimScorer:
@@ -40,7 +42,7 @@ class SimScorer:
     def __init__(
         self,
         runs: int | None = None,
-        seed: int = 0,
+        seed: int | None = None,
         filter: str | dict = "thesis",
         penalty_m: float = DEFAULT_PENALTY_M,
         workers: int | None = None,
@@ -53,7 +55,7 @@ class SimScorer:
         if runs < 1:
             raise ValueError("runs must be at least 1")
         self.runs = int(runs)
-        self.seed = int(seed)
+        self.seed = int(os.environ.get(ENV_SEED, "0")) if seed is None else int(seed)
         self.filter = filter
         self.penalty_m = float(penalty_m)
         self.workers = workers

@@ -1,0 +1,12 @@
+"""Comparing placements by how the robot did: ``robot-place compare`` and ``experiment``.
+
+* :mod:`.outcomes` — run rows from recordings, ``robot-run`` subprocesses, or the fast
+  closed-loop simulator;
+* :mod:`.scores` — every scorer's value for a placement;
+* :mod:`.stats` — aggregates (Tables E.1–E.6), App. C whiskers, correlations, paired CIs;
+* :mod:`.plots` — figs. 5.5 and 5.6;
+* :mod:`.report` — Markdown + PNG + JSON;
+* :mod:`.experiment` — the thesis experiment in simulation, and the goal test;
+* :mod:`.commands` — the two subcommands, registered into ``robot-place`` through the
+  ``rctag_robot.place_commands`` entry points.
+"""

@@ -1,0 +1,326 @@
+"""The thesis's placement experiment (§5.4) reproduced in simulation, and the goal test.
+
+Steps (``robot-place experiment``):
+
+1. the thesis's placements on the ECS site — ``none``, ``uniform``, ``cd`` — ``--runs`` runs
+   each (thesis: 5) under the thesis protocol (the waypoint procedure of ``robot-run``);
+2. two placements of our own, ``k`` = 20 markers like the bundled ones, on the same 5 %
+   candidate sample:
+
+   * ``up-sim``: UP's modulo shifts ranked by the simulation scorer (``--scorer sim``, M =
+     ``--opt-runs`` runs per evaluation on seeds 2000..) — the sim scorer is too expensive for
+     the k(N−k) budgets of HC/SA/CD, UP's ⌈N/k⌉ shifts it can afford;
+   * ``gh-<best cheap scorer>``: greedy with the cheap scorer whose ranking of
+     none/uniform/cd/gh agrees best with the sim scorer's (Spearman), an inexpensive proxy;
+
+   each run ``--runs`` times;
+3. the goal test: the better of the two (lowest penalized score in step 2) against uniform,
+   ``--goal-runs`` runs each on fresh seeds (1000..), paired, with bootstrap 95 % CIs of the
+   differences in mean waypoint error and in the completed-run rate;
+4. the report (Markdown + PNG + JSON): the tables and figures of ``compare``, the ordering the
+   thesis found and whether the simulation reproduces it, the coverage evidence for why, and
+   the goal test.
+
+``--engine fast`` (default) runs the closed-loop fast simulator of the sim scorer;
+``--engine robot-run`` the full simulator (rendered cameras, real detector, ptys), ~50x slower.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+
+import numpy as np
+
+from runtime.compare.report import compute, write_report
+from runtime.compare.scores import CHEAP_SCORERS, patch_scores
+from runtime.compare.stats import aggregate, paired_ci, run_mean_error
+from runtime.simscore.score import run_score
+
+K = 20
+SAMPLE = 0.05
+OPT_SEED = 2000
+GOAL_SEED = 1000
+
+
+def route_coverage(placement, step_m: float = 0.25) -> float:
+    """Mean P(at least one marker read) from poses along the route (heading along each leg),
+    by the fast sensor model: how much of the route sees a marker, the thing g' ignores."""
+    from runtime.robot_config import default_robot_config
+    from runtime.simscore.sensor import FastSensor
+
+    if not placement.markers:
+        return 0.0
+    site = placement.site
+    rig = default_robot_config().rig()
+    s = FastSensor(site, placement.markers, rig)
+    wp = np.asarray(site.waypoints, float)
+    ps = []
+    for a, b in zip(wp[:-1], wp[1:]):
+        d = float(np.hypot(*(b - a)))
+        th = math.atan2(b[1] - a[1], b[0] - a[0])
+        for t in np.arange(0.0, d, step_m):
+            x, y = a + (b - a) * (t / d)
+            for dth in (0.0, math.radians(36.0)):  # the two snapshots of an observation
+                p = s.probability((x, y, th + dth))
+                ps.append(1.0 - float(np.prod(1.0 - p)))
+    return float(np.mean(ps)) if ps else 0.0
+
+
+def _runs(args, placements: dict, seed0: int, n: int, out_dir: Path, progress) -> dict:
+    from types import SimpleNamespace
+
+    from runtime.compare.commands import collect_runs
+
+    ns = SimpleNamespace(
+        simulate=n,
+        engine=args.engine,
+        seed=seed0,
+        workers=args.workers,
+        output=out_dir,
+        waypoints=getattr(args, "waypoints", None),
+        jobs=args.jobs,
+        recordings=[],
+    )
+    return collect_runs(ns, placements, progress)
+
+
+def optimize_placements(site, out_dir: Path, opt_runs: int, progress) -> dict:
+    """``up-sim`` and ``gh-<scorer>`` placements (saved under ``out_dir/placements``)."""
+    from placement.candidates import candidate_poses
+    from placement.commands._common import make_problem
+    from placement.commands.optimize import optimize_to_placement
+    from placement.placement_file import load_placement
+    from runtime.simscore import ENV_RUNS, ENV_SEED
+
+    pdir = out_dir / "placements"
+    pdir.mkdir(parents=True, exist_ok=True)
+    poses = candidate_poses(site.map, SAMPLE, seed=None)
+    problem = make_problem(site, poses)
+    out = {}
+    # which cheap scorer ranks the thesis placements like the sim scorer does?
+    from scipy.stats import spearmanr
+
+    from runtime.compare.scores import sim_score
+
+    ref = {n: load_placement(f"{n}.yaml") for n in ("none", "uniform", "cd", "gh")}
+    progress("ranking the cheap scorers against the sim scorer ...")
+    cheap = {n: patch_scores(p) for n, p in ref.items()}
+    sims = {n: sim_score(p, opt_runs, OPT_SEED)[0] for n, p in ref.items()}
+    agree = {}
+    for s in CHEAP_SCORERS:
+        rho = spearmanr([cheap[n][s] for n in ref], [sims[n] for n in ref]).statistic
+        agree[s] = -1.0 if rho is None or not math.isfinite(rho) else float(rho)
+    best = max(CHEAP_SCORERS, key=lambda s: (agree[s], -CHEAP_SCORERS.index(s)))
+    progress(f"best cheap scorer: {best} (Spearman with sim {agree[best]:+.2f}); GH k={K} ...")
+    pl, summ = optimize_to_placement(
+        problem, site, poses, "gh", K, 0, 1, best, {}, SAMPLE, None, progress=False
+    )
+    path = pdir / f"gh-{best}.yaml"
+    pl.save(path)
+    out[f"gh-{best}"] = load_placement(path)
+    progress(f"UP k={K} ranked by the sim scorer (M={opt_runs}) ...")
+    old = {k: os.environ.get(k) for k in (ENV_RUNS, ENV_SEED)}
+    os.environ[ENV_RUNS], os.environ[ENV_SEED] = str(opt_runs), str(OPT_SEED)
+    try:
+        pl, summ2 = optimize_to_placement(
+            problem, site, poses, "up", K, 0, 1, "sim", {}, SAMPLE, None, progress=False
+        )
+    finally:
+        for k, v in old.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+    path = pdir / "up-sim.yaml"
+    pl.save(path)
+    out["up-sim"] = load_placement(path)
+    return {
+        "placements": out,
+        "cheap_vs_sim_spearman": agree,
+        "best_cheap": best,
+        "sim_scores_of_thesis_placements": sims,
+        "up_sim_score": summ2["score"],
+        "gh_score": summ["score"],
+    }
+
+
+def _ci_text(name: str, ci: dict, unit: str) -> str:
+    if ci.get("diff") is None:
+        return f"- {name}: not enough runs"
+    verdict = "excludes a tie" if ci["excludes_zero"] else "does NOT exclude a tie"
+    return (
+        f"- {name}: {ci['diff']:+.3f}{unit} (95 % CI [{ci['low']:+.3f}, {ci['high']:+.3f}], "
+        f"{'paired' if ci['paired'] else 'unpaired'}, n = {ci['n']}) — {verdict}"
+    )
+
+
+def run_experiment(args, progress) -> dict:
+    from placement.placement_file import load_placement
+
+    out_dir = Path(args.output)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    thesis = {n: load_placement(f"{n}.yaml") for n in ("none", "uniform", "cd")}
+    site = thesis["uniform"].site
+    progress(f"step 1: none, uniform, cd x {args.runs} runs ({args.engine}) ...")
+    groups = _runs(args, thesis, args.seed, args.runs, out_dir, progress)
+    progress("step 2: optimizing ...")
+    opt = optimize_placements(site, out_dir, args.opt_runs, progress)
+    ours = opt["placements"]
+    groups.update(_runs(args, ours, args.seed, args.runs, out_dir, progress))
+    placements = {**thesis, **ours}
+    rep = compute(groups, placements, args.sim_runs, workers=args.workers, progress=progress)
+    out = rep["outcomes"]
+
+    # -- the thesis's ordering ------------------------------------------------------------
+    def better(a, b):  # a better than b: more waypoints reached, ties by lower penalized score
+        oa, ob = out[a], out[b]
+        return (oa["reached_mean"], -oa["penalized_score_m"]) > (
+            ob["reached_mean"],
+            -ob["penalized_score_m"],
+        )
+
+    u_over_cd = better("uniform", "cd")
+    cd_not_over_none = not better("cd", "none")
+    cover = {lab: route_coverage(pl) for lab, pl in placements.items()}
+
+    # -- the goal test ---------------------------------------------------------------------
+    cand = min(ours, key=lambda lab: out[lab]["penalized_score_m"])
+    progress(f"step 3: goal test, {cand} vs uniform x {args.goal_runs} runs (fresh seeds) ...")
+    goal_groups = _runs(
+        args,
+        {cand: ours[cand], "uniform": thesis["uniform"]},
+        GOAL_SEED + args.seed,
+        args.goal_runs,
+        out_dir,
+        progress,
+    )
+    a, b = goal_groups[cand], goal_groups["uniform"]
+    ci_err = paired_ci(a, b, lambda r: run_score(r))
+    ci_err_reached = paired_ci(a, b, run_mean_error)
+    ci_done = paired_ci(a, b, lambda r: float(r["ok"]))
+    ci_reached = paired_ci(a, b, lambda r: float(r["reached"]))
+    ga, gb = aggregate(a), aggregate(b)
+    goal_met = bool(
+        ci_err.get("excludes_zero")
+        and ci_err["diff"] < 0
+        and ci_done.get("excludes_zero")
+        and ci_done["diff"] > 0
+    )
+    goal = {
+        "candidate": cand,
+        "runs": args.goal_runs,
+        "seeds": [GOAL_SEED + args.seed, GOAL_SEED + args.seed + args.goal_runs - 1],
+        "candidate_outcome": {
+            k: ga[k]
+            for k in ("completed", "reached_mean", "mean_waypoint_error_m", "penalized_score_m")
+        },
+        "uniform_outcome": {
+            k: gb[k]
+            for k in ("completed", "reached_mean", "mean_waypoint_error_m", "penalized_score_m")
+        },
+        "ci_penalized_error": ci_err,
+        "ci_mean_error_reached": ci_err_reached,
+        "ci_completed_rate": ci_done,
+        "ci_reached": ci_reached,
+        "met": goal_met,
+    }
+
+    # -- text ------------------------------------------------------------------------------
+    def o(lab):
+        x = out[lab]
+        return (
+            f"{x['reached_mean']:.2f} waypoints reached, {x['completed']}/{x['runs']} completed, "
+            f"mean error {x['mean_waypoint_error_m'] or float('nan'):.3f} m"
+        )
+
+    lines = [
+        "## The thesis's ordering",
+        "",
+        "The thesis (§5.4, fig. 5.6) found uniform better than cd, and cd no better than none.",
+        f"In this simulation ({args.runs} runs each, engine `{args.engine}`): none: {o('none')}; "
+        f"uniform: {o('uniform')}; cd: {o('cd')}.",
+        "",
+        f"- uniform better than cd: **{'yes' if u_over_cd else 'no'}**",
+        f"- cd no better than none: **{'yes' if cd_not_over_none else 'no'}**",
+        "- the simulation "
+        + ("reproduces" if (u_over_cd and cd_not_over_none) else "does not fully reproduce")
+        + " the thesis's ordering.",
+        "",
+        "Why: g' rewards small patches *at the waypoints*; it says nothing about the legs "
+        "between them, where the robot drives on odometry and drifts.  The fraction of "
+        "observation poses along the route that read at least one marker (fast sensor model, "
+        "both snapshots of an observation, every 0.25 m):",
+        "",
+        "| placement | g' (dm²) | route coverage |",
+        "|---|---:|---:|",
+    ]
+    for lab in placements:
+        lines.append(f"| {lab} | {rep['scores'][lab]['set']:.4g} | {cover[lab]:.2f} |")
+    lines += [
+        "",
+        "A placement with a low g' can leave long stretches of route where no marker is read; "
+        "the filter is then dead reckoning there, and by the time a marker comes into view "
+        "the error can exceed what one binary detection corrects.",
+        "",
+        "## Our placements",
+        "",
+        f"- `gh-{opt['best_cheap']}`: greedy with the cheap scorer that ranks none/uniform/cd/gh "
+        f"most like the sim scorer (Spearman: "
+        + ", ".join(f"{s} {v:+.2f}" for s, v in opt["cheap_vs_sim_spearman"].items())
+        + ").",
+        f"- `up-sim`: UP's shifts ranked by `--scorer sim` (M = {args.opt_runs}, seeds "
+        f"{OPT_SEED}..); sim score {opt['up_sim_score']:.3f} m.",
+        "",
+        f"## Goal test: {cand} vs uniform, {args.goal_runs} runs each (seeds "
+        f"{goal['seeds'][0]}..{goal['seeds'][1]}, the same worlds for both)",
+        "",
+        f"- {cand}: {ga['completed']}/{ga['runs']} completed, {ga['reached_mean']:.2f} waypoints "
+        f"reached, mean error {ga['mean_waypoint_error_m'] or float('nan'):.3f} m, penalized "
+        f"{ga['penalized_score_m']:.3f} m",
+        f"- uniform: {gb['completed']}/{gb['runs']} completed, {gb['reached_mean']:.2f} waypoints "
+        f"reached, mean error {gb['mean_waypoint_error_m'] or float('nan'):.3f} m, penalized "
+        f"{gb['penalized_score_m']:.3f} m",
+        _ci_text("penalized mean waypoint error, ours − uniform", ci_err, " m"),
+        _ci_text("mean error over reached waypoints, ours − uniform", ci_err_reached, " m"),
+        _ci_text("completed-run rate, ours − uniform", ci_done, ""),
+        _ci_text("waypoints reached, ours − uniform", ci_reached, ""),
+        "",
+        f"**Goal {'met' if goal_met else 'NOT met'}**: "
+        + (
+            "our placement beats uniform in mean waypoint error and completed runs, both CIs "
+            "excluding a tie."
+            if goal_met
+            else "at least one of the two differences is not significantly in our favour "
+            "(see the CIs above); reported as measured."
+        ),
+    ]
+    rep["intro"] = (
+        f"Simulated reproduction of the thesis experiment on the ECS site; engine "
+        f"`{args.engine}`, {args.runs} runs per placement, seeds {args.seed}.."
+        f"{args.seed + args.runs - 1} (the same simulated worlds for every placement).  "
+        f"Command: `robot-place experiment --runs {args.runs} --goal-runs {args.goal_runs} "
+        f"--engine {args.engine} --opt-runs {args.opt_runs} --sim-runs {args.sim_runs}`."
+    )
+    rep["extra_md"] = "\n".join(lines)
+    rep["experiment"] = {
+        "thesis_ordering": {
+            "uniform_better_than_cd": u_over_cd,
+            "cd_no_better_than_none": cd_not_over_none,
+        },
+        "route_coverage": cover,
+        "optimization": {k: v for k, v in opt.items() if k != "placements"},
+        "goal": goal,
+        "goal_runs": goal_groups,
+    }
+    rep = write_report(rep, out_dir, "Thesis experiment in simulation (§5.4) and the goal test")
+    rep["summary_text"] = (
+        f"wrote {rep['files']['markdown']}\n"
+        f"thesis ordering reproduced: uniform > cd {u_over_cd}, cd <= none {cd_not_over_none}\n"
+        f"goal ({cand} vs uniform, {args.goal_runs} runs): {'met' if goal_met else 'not met'}; "
+        f"penalized error diff {ci_err.get('diff')}, "
+        f"CI [{ci_err.get('low')}, {ci_err.get('high')}]; "
+        f"completed diff {ci_done.get('diff')}, CI [{ci_done.get('low')}, {ci_done.get('high')}]"
+    )
+    return rep
