@@ -20,6 +20,8 @@ Choices where the thesis is open (documented here because they change results):
   (1-D k-means, Otsu-like) of the tag's own 100 samples, minus ``t_c``: it measured better on the
   benchmark frames (``rctag bench``) and has no window to tune.  ``rctag tune`` sweeps the
   thesis's parameters in "image" mode, as the thesis did.
+* By default cells are read from the *unblurred* image (the blur is for edge finding): on
+  2-3 px cells the blur mixes neighbouring cells; the profiles keep the thesis's blurred reads.
 * Canny hysteresis thresholds are not given in the thesis; they are ``canny_low``/``canny_high``.
 """
 
@@ -40,6 +42,9 @@ class RCTagParams:
     scales: tuple[float, ...] = (1.0, 0.5, 0.25)
     canny_low: float = 60.0
     canny_high: float = 180.0
+    max_edge_density: float = (
+        0.08  # above this edge-pixel fraction, Canny thresholds double (0: off)
+    )
     dilate_below: float = 1.0  # 3x3-dilate Canny edges (closing corner gaps) at scales below this
     close_full_res: bool = True  # bridge curve-end gaps at the scales not 3x3-dilated
     outer_fallback: bool = False  # try a loop's outer side when its hole side is not a quad
@@ -47,6 +52,7 @@ class RCTagParams:
     approx_eps: float = 0.06  # approxPolyDP tolerance as a fraction of the contour perimeter
     min_contrast: float = 20.0  # gray levels between white data cells and the black border
     max_border_errors: int = 2  # border cells (of 64) allowed to read white (strict: 0)
+    sample_blurred: bool = False  # read cells from the blurred image (thesis) or the raw one
     cell_samples: int = 1  # samples averaged per cell: 1 (thesis: the centre) or 5
     max_corrected: int = 1  # Reed-Solomon corrected bytes accepted (strict mode: 0)
     subpix: bool = True  # refine corners with cornerSubPix before sampling
@@ -55,8 +61,24 @@ class RCTagParams:
 DEFAULTS = RCTagParams()
 
 PROFILES: dict[str, RCTagParams] = {
-    "MLC3000": replace(DEFAULTS, threshold="image", sigma=0.5, t_w=0.9, t_c=21.0, min_area=500.0),
-    "LC310": replace(DEFAULTS, threshold="image", sigma=0.3, t_w=0.1, t_c=7.0, min_area=500.0),
+    "MLC3000": replace(
+        DEFAULTS,
+        threshold="image",
+        sample_blurred=True,
+        sigma=0.5,
+        t_w=0.9,
+        t_c=21.0,
+        min_area=500.0,
+    ),
+    "LC310": replace(
+        DEFAULTS,
+        threshold="image",
+        sample_blurred=True,
+        sigma=0.3,
+        t_w=0.1,
+        t_c=7.0,
+        min_area=500.0,
+    ),
 }
 
 

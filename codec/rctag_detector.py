@@ -280,6 +280,17 @@ class RCTagDetector:
                 if min(img.shape) < 16:
                     continue
             edges = cv2.Canny(img, p.canny_low, p.canny_high, L2gradient=True)
+            # Dense texture (grass, gravel) makes findContours and the contour loop slow; a
+            # printed tag's outline is far stronger than such texture, so raise the hysteresis
+            # thresholds there (bounded cost: at most two more Canny passes).
+            k = 1.0
+            while (
+                p.max_edge_density
+                and k < 4
+                and cv2.countNonZero(edges) > p.max_edge_density * edges.size
+            ):
+                k *= 2.0
+                edges = cv2.Canny(img, p.canny_low * k, p.canny_high * k, L2gradient=True)
             # Canny loops often break at corners (non-maximum suppression); a 3x3 dilation
             # closes such 1-2 px gaps so the tag outline becomes a closed loop with a hole.
             if s < p.dilate_below:
@@ -444,7 +455,7 @@ class RCTagDetector:
                 .sum(axis=2)
             ) / 5.0
         else:
-            vals = self._sample(blurred, pts)
+            vals = self._sample(blurred if p.sample_blurred else gray, pts)
         if p.threshold == "image":
             integ = cv2.integral(blurred, sdepth=cv2.CV_64F)
             thr = self._local_mean(integ, pts, gray.shape) - p.t_c
