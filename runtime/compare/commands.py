@@ -82,7 +82,7 @@ def register_compare(subparsers) -> None:
     p.add_argument("--placements", nargs="+", metavar="P", help="placement files or names")
     p.add_argument("--engine", choices=("robot-run", "fast"), default="robot-run")
     p.add_argument("--seed", type=int, default=0, help="first run seed (--simulate)")
-    p.add_argument("--waypoints", type=int, default=None, help="robot-run: first N waypoints only")
+    p.add_argument("--waypoints", type=int, default=None, help="the first N waypoints only")
     _common_args(p)
     p.set_defaults(func=run_compare)
 
@@ -97,7 +97,12 @@ def collect_runs(args, placements: dict, progress) -> dict[str, list[dict]]:
             for lab, pl in placements.items():
                 progress(f"simulating {args.simulate} fast runs of {lab} ...")
                 rows, _ = outcomes.fast_runs(
-                    pl.site, pl.markers, args.simulate, args.seed, args.workers
+                    pl.site,
+                    pl.markers,
+                    args.simulate,
+                    args.seed,
+                    args.workers,
+                    route_limit=args.waypoints,
                 )
                 groups[lab] = rows
             return groups
@@ -150,7 +155,14 @@ def run_compare(args) -> int:
         placements = {**known, **placements}
     groups = collect_runs(args, placements, progress)
     placements = {lab: placements[lab] for lab in groups}
-    rep = compute(groups, placements, args.sim_runs, workers=args.workers, progress=progress)
+    rep = compute(
+        groups,
+        placements,
+        args.sim_runs,
+        workers=args.workers,
+        progress=progress,
+        route_limit=args.waypoints,
+    )
     rep = write_report(rep, args.output)
     if args.json:
         from runtime.compare.report import _json_default

@@ -86,13 +86,15 @@ def _runs(args, placements: dict, seed0: int, n: int, out_dir: Path, progress) -
     return collect_runs(ns, placements, progress)
 
 
-def optimize_placements(site, out_dir: Path, opt_runs: int, progress) -> dict:
+def optimize_placements(
+    site, out_dir: Path, opt_runs: int, progress, workers=None, route_limit=None
+) -> dict:
     """``up-sim`` and ``gh-<scorer>`` placements (saved under ``out_dir/placements``)."""
     from placement.candidates import candidate_poses
     from placement.commands._common import make_problem
     from placement.commands.optimize import optimize_to_placement
     from placement.placement_file import load_placement
-    from runtime.simscore import ENV_RUNS, ENV_SEED
+    from runtime.simscore import ENV_ROUTE, ENV_RUNS, ENV_SEED, ENV_WORKERS
 
     pdir = out_dir / "placements"
     pdir.mkdir(parents=True, exist_ok=True)
@@ -107,7 +109,13 @@ def optimize_placements(site, out_dir: Path, opt_runs: int, progress) -> dict:
     ref = {n: load_placement(f"{n}.yaml") for n in ("none", "uniform", "cd", "gh")}
     progress("ranking the cheap scorers against the sim scorer ...")
     cheap = {n: patch_scores(p) for n, p in ref.items()}
-    sims = {n: sim_score(p, opt_runs, OPT_SEED)[0] for n, p in ref.items()}
+    from runtime.simscore import SimScorer
+
+    sc = SimScorer(runs=opt_runs, seed=OPT_SEED, workers=workers, route_limit=route_limit)
+    try:
+        sims = {n: sim_score(p, opt_runs, OPT_SEED, scorer=sc)[0] for n, p in ref.items()}
+    finally:
+        sc.close()
     agree = {}
     for s in CHEAP_SCORERS:
         rho = spearmanr([cheap[n][s] for n in ref], [sims[n] for n in ref]).statistic
@@ -121,8 +129,12 @@ def optimize_placements(site, out_dir: Path, opt_runs: int, progress) -> dict:
     pl.save(path)
     out[f"gh-{best}"] = load_placement(path)
     progress(f"UP k={K} ranked by the sim scorer (M={opt_runs}) ...")
-    old = {k: os.environ.get(k) for k in (ENV_RUNS, ENV_SEED)}
+    old = {k: os.environ.get(k) for k in (ENV_RUNS, ENV_SEED, ENV_ROUTE, ENV_WORKERS)}
+    if workers is not None:
+        os.environ[ENV_WORKERS] = str(workers)
     os.environ[ENV_RUNS], os.environ[ENV_SEED] = str(opt_runs), str(OPT_SEED)
+    if route_limit is not None:
+        os.environ[ENV_ROUTE] = str(route_limit)
     try:
         pl, summ2 = optimize_to_placement(
             problem, site, poses, "up", K, 0, 1, "sim", {}, SAMPLE, None, progress=False
@@ -166,11 +178,20 @@ def run_experiment(args, progress) -> dict:
     progress(f"step 1: none, uniform, cd x {args.runs} runs ({args.engine}) ...")
     groups = _runs(args, thesis, args.seed, args.runs, out_dir, progress)
     progress("step 2: optimizing ...")
-    opt = optimize_placements(site, out_dir, args.opt_runs, progress)
+    opt = optimize_placements(
+        site, out_dir, args.opt_runs, progress, args.workers, getattr(args, "waypoints", None)
+    )
     ours = opt["placements"]
     groups.update(_runs(args, ours, args.seed, args.runs, out_dir, progress))
     placements = {**thesis, **ours}
-    rep = compute(groups, placements, args.sim_runs, workers=args.workers, progress=progress)
+    rep = compute(
+        groups,
+        placements,
+        args.sim_runs,
+        workers=args.workers,
+        progress=progress,
+        route_limit=args.waypoints,
+    )
     out = rep["outcomes"]
 
     # -- the thesis's ordering ------------------------------------------------------------

@@ -42,6 +42,7 @@ def compute(
     sim_seed: int = 1000,
     workers: int | None = None,
     progress=None,
+    route_limit: int | None = None,
 ) -> dict:
     scores: dict[str, dict[str, float]] = {}
     sim_info: dict[str, dict] = {}
@@ -49,7 +50,7 @@ def compute(
     if sim_runs > 0:
         from runtime.simscore import SimScorer
 
-        scorer = SimScorer(runs=sim_runs, seed=sim_seed, workers=workers)
+        scorer = SimScorer(runs=sim_runs, seed=sim_seed, workers=workers, route_limit=route_limit)
     try:
         for lab, pl in placements.items():
             if progress:

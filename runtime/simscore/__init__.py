@@ -34,6 +34,8 @@ from runtime.simscore.score import DEFAULT_PENALTY_M, run_score, summarize
 
 ENV_RUNS = "RCTAG_SIM_RUNS"  # defaults for `robot-place optimize --scorer sim` (no options there)
 ENV_SEED = "RCTAG_SIM_SEED"
+ENV_ROUTE = "RCTAG_SIM_ROUTE_LIMIT"
+ENV_WORKERS = "RCTAG_SIM_WORKERS"
 
 
 class SimScorer:
@@ -48,6 +50,7 @@ class SimScorer:
         workers: int | None = None,
         dask: str | None = None,
         physics_dt: float = 0.03,
+        route_limit: int | None = None,
         executor=None,
     ) -> None:
         if runs is None:
@@ -56,11 +59,17 @@ class SimScorer:
             raise ValueError("runs must be at least 1")
         self.runs = int(runs)
         self.seed = int(os.environ.get(ENV_SEED, "0")) if seed is None else int(seed)
+        if workers is None and os.environ.get(ENV_WORKERS, "").isdigit():
+            workers = int(os.environ[ENV_WORKERS])
         self.filter = filter
         self.penalty_m = float(penalty_m)
         self.workers = workers
         self.dask = dask
         self.options = {"physics_dt": float(physics_dt)}
+        if route_limit is None and os.environ.get(ENV_ROUTE, "").isdigit():
+            route_limit = int(os.environ[ENV_ROUTE])
+        if route_limit is not None:  # the first N waypoints only (tests, quick looks)
+            self.options["route_limit"] = int(route_limit)
         self._executor = executor
         self._stack: contextlib.ExitStack | None = None
         self.last: dict | None = None  # the last evaluation's summary (runs, stderr, ...)

@@ -240,6 +240,7 @@ def simulate_run(
     physics_dt: float = 0.03,
     max_sim_s: float = 3600.0,
     waypoints=None,
+    route_limit: int | None = None,
 ) -> SimRunResult:
     """One closed-loop run; ``filt`` must already be reset at the site's start."""
     wall0 = time.perf_counter()
@@ -247,6 +248,8 @@ def simulate_run(
     world_rng, sense_rng = (np.random.Generator(np.random.SFC64(s)) for s in ss.spawn(2))
     robot = _Robot(site, sim_cfg or SimConfig(), motion or MotionParams(), world_rng, physics_dt)
     wps = site.waypoints if waypoints is None else waypoints
+    if route_limit is not None:
+        wps = wps[: max(2, int(route_limit))]
     navigator = Navigator(wps, nav or NavParams())
     fov = fov_for(rig)
     all_cams = list(range(len(rig.mounts)))
