@@ -236,7 +236,9 @@ class LockstepPump:
         Nothing in the runtime can act before a sleeper wakes (everything else is blocked on
         data, and data is only read at the end of a step), so stepping several 5 ms ticks at
         once changes no decision; the sim still integrates and emits in its own 5 ms ticks.
-        Sensor messages get the batch's end time as their timestamp.
+        Sensor messages get the batch's end time as their timestamp.  A price of batching:
+        while the robot cruises, a bump is seen at the end of its batch, up to ``max_batch``
+        ticks (100 ms) late -- about what a 10 Hz control node on the real robot would do.
         """
         t_b = time.perf_counter()
         now = self.clock.now()
