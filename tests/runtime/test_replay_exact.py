@@ -1,0 +1,68 @@
+"""robot-replay reproduces the live run exactly, and its outputs agree with its report."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from runtime.cli.replay import main
+from runtime.replay.engine import replay_filter
+from runtime.replay.inputs import load_inputs
+from runtime.replay.metrics import associate, ate_rmse, read_tum
+
+SAMPLE = Path(__file__).resolve().parents[2] / "recordings" / "sample" / "ecs-cd-s0.mcap"
+
+
+@pytest.fixture(scope="module")
+def inputs():
+    return load_inputs(SAMPLE)
+
+
+def test_same_filter_same_seed_same_estimates(inputs):
+    run = replay_filter(inputs)  # the recording's own filter config and seed
+    assert len(run.t) == len(inputs.recording.estimates()[inputs.filter_name]) > 10
+    assert np.array_equal(run.mean, run.live)  # bit for bit, not approximately
+    live = inputs.recording.estimates()[inputs.filter_name]
+    assert np.array_equal(run.cov, np.stack([e.cov for e in live]))
+
+
+def test_another_seed_differs(inputs):
+    run = replay_filter(inputs, seed=inputs.seed + 1)
+    assert np.max(np.abs(run.mean - run.live)) > 1e-6
+
+
+def test_cli_report_tum_rrd_mcap(tmp_path, capsys):
+    tum, rrd, out = tmp_path / "tum", tmp_path / "cmp.rrd", tmp_path / "cmp.mcap"
+    argv = [str(SAMPLE), "--filter", "thesis", "--filter", "dead-reckoning", "-q", "--json"]
+    argv += ["--export-tum", str(tum), "--rerun", str(rrd), "--out", str(out)]
+    assert main(argv) == 0
+    rep = json.loads(capsys.readouterr().out)
+    rows = {r["filter"]: r for r in rep["filters"]}
+    assert set(rows) == {"thesis (live)", "thesis-replay", "dead-reckoning"}
+    assert rows["thesis-replay"]["max_abs_diff_vs_live"] == 0.0
+    for name in ("thesis-replay", "dead-reckoning"):
+        r = rows[name]
+        assert r["runtime_s"] > 0 and len(r["waypoints"]) == 2
+        # the TUM files give the reported ATE (evo_ape tum without alignment computes the same)
+        est, ref = read_tum(tum / f"{name}.tum"), read_tum(tum / "ground_truth.tum")
+        i, j = associate(est[:, 0], ref[:, 0], 0.05)
+        assert len(i) == r["ate_pairs"] > 10
+        assert math.isclose(ate_rmse(est[i, 1:3], ref[j, 1:3]), r["ate_rmse_m"], abs_tol=1e-4)
+    # the .rrd and the new MCAP: every filter under its own name
+    assert rrd.stat().st_size > 10_000
+    from runtime.recording import read_recording
+
+    rec = read_recording(out, include_images=False)
+    assert (
+        rec.topic_counts["/filters/dead-reckoning/filter_state"]
+        == rows["dead-reckoning"]["estimates"]
+    )
+    assert "/filters/thesis/filter_state" in rec.topic_counts  # the live filter kept its name
+    assert set(rec.estimates()) == {"thesis", "thesis-replay", "dead-reckoning"}
+    # ... and the new MCAP replays to the live run again
+    again = load_inputs(out)
+    assert np.array_equal(replay_filter(again).mean, replay_filter(again).live)
