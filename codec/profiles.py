@@ -42,9 +42,10 @@ class RCTagParams:
     scales: tuple[float, ...] = (1.0, 0.5, 0.25)
     canny_low: float = 60.0
     canny_high: float = 180.0
-    max_edge_density: float = (
-        0.08  # above this edge-pixel fraction, Canny thresholds double (0: off)
-    )
+    # Above this fraction of edge pixels (dense texture), Canny runs again with both thresholds
+    # times edge_density_step, while the factor stays < 3.  0 turns it off.
+    max_edge_density: float = 0.08
+    edge_density_step: float = 1.5
     dilate_below: float = 1.0  # 3x3-dilate Canny edges (closing corner gaps) at scales below this
     close_full_res: bool = True  # bridge curve-end gaps at the scales not 3x3-dilated
     outer_fallback: bool = False  # try a loop's outer side when its hole side is not a quad
@@ -53,6 +54,7 @@ class RCTagParams:
     min_contrast: float = 20.0  # gray levels between white data cells and the black border
     max_border_errors: int = 2  # border cells (of 64) allowed to read white (strict: 0)
     sample_blurred: bool = False  # read cells from the blurred image (thesis) or the raw one
+    sample_fallback: bool = True  # re-read failed quads from the other image (raw/blurred)
     cell_samples: int = 1  # samples averaged per cell: 1 (thesis: the centre) or 5
     max_corrected: int = 1  # Reed-Solomon corrected bytes accepted (strict mode: 0)
     subpix: bool = True  # refine corners with cornerSubPix before sampling

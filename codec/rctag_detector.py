@@ -286,10 +286,10 @@ class RCTagDetector:
             k = 1.0
             while (
                 p.max_edge_density
-                and k < 4
+                and k < 3
                 and cv2.countNonZero(edges) > p.max_edge_density * edges.size
             ):
-                k *= 2.0
+                k *= p.edge_density_step
                 edges = cv2.Canny(img, p.canny_low * k, p.canny_high * k, L2gradient=True)
             # Canny loops often break at corners (non-maximum suppression); a 3x3 dilation
             # closes such 1-2 px gaps so the tag outline becomes a closed loop with a hole.
@@ -326,7 +326,7 @@ class RCTagDetector:
             for i in sel:
                 c = contours[i]
                 approx = self._quad_of(c, s)
-                if approx is None and p.outer_fallback:
+                if approx is None and p.outer_fallback and cv2.contourArea(c) >= p.min_area * s * s:
                     # The hole of a small tag's outline can merge with the inner border edge;
                     # the loop's outer side (same edge pixels, other side) may still be a quad.
                     c = contours[hier[0, i, 3]]
@@ -423,7 +423,6 @@ class RCTagDetector:
 
     # -- the whole pipeline ----------------------------------------------------------------
     def detect(self, gray: np.ndarray) -> list:
-        from codec.detection import Detection
 
         p = self.p
         blurred = cv2.GaussianBlur(gray, (0, 0), p.sigma) if p.sigma > 0 else gray
@@ -444,26 +443,42 @@ class RCTagDetector:
             quads[coarse] = self._refine(gray, quads[coarse])
             H = square_to_quads(quads)
         pts = _project(H, _UV)
+        first = blurred if p.sample_blurred else gray
+        found, dets = self._read_cells(first, blurred, gray.shape, pts, H, quads, scales)
+        if p.sample_fallback and not found.all():
+            # Raw pixels are sharper on tiny cells, blurred ones less noisy under JPEG and
+            # sensor noise: a quad that fails one way is read again the other way.
+            second = gray if p.sample_blurred else blurred
+            rest = np.flatnonzero(~found)
+            _, more = self._read_cells(
+                second, blurred, gray.shape, pts[rest], H[rest], quads[rest], scales[rest]
+            )
+            dets += more
+        return _merge(dets)
+
+    def _read_cells(self, img, blurred, shape, pts, H, quads, scales) -> tuple[np.ndarray, list]:
+        """Sample, threshold, check and decode every quad; (decoded mask, detections)."""
+        from codec.detection import Detection
+
+        p = self.p
         if p.cell_samples > 1:
-            # mean of 5 samples per cell (centre and +-0.2 cell diagonally): less noise on
-            # small tags, still well inside the cell
-            sub = _project(H, _UV_SUB).reshape(len(H), len(_UV), 4, 2)
+            # mean of 5 samples per cell (centre and +-0.2 cell diagonally)
+            sub = _project(H, _UV_SUB).reshape(len(H), -1, 2)
             vals = (
-                self._sample(blurred, pts)
-                + self._sample(blurred, sub.reshape(len(H), -1, 2))
-                .reshape(len(H), len(_UV), 4)
-                .sum(axis=2)
+                self._sample(img, pts)
+                + self._sample(img, sub).reshape(len(H), len(_UV), 4).sum(axis=2)
             ) / 5.0
         else:
-            vals = self._sample(blurred if p.sample_blurred else gray, pts)
+            vals = self._sample(img, pts)
         if p.threshold == "image":
             integ = cv2.integral(blurred, sdepth=cv2.CV_64F)
-            thr = self._local_mean(integ, pts, gray.shape) - p.t_c
+            thr = self._local_mean(integ, pts, shape) - p.t_c
             bits = vals > thr
         else:
             vals_t = _flatten_light(vals)
             thr = _two_means(vals_t)[:, None] - p.t_c / 100.0
             bits = vals_t > thr
+        found = np.zeros(len(quads), bool)
         dets = []
         for i in range(len(quads)):
             if int(bits[i, _BORDER_FLAT].sum()) > p.max_border_errors:
@@ -480,7 +495,8 @@ class RCTagDetector:
             tag_id, k, ncorr = res
             corners = np.roll(quads[i], -k, axis=0).astype(np.float32)
             dets.append(Detection(tag_id, "rctag", corners, ncorr, quality, float(scales[i])))
-        return _merge(dets)
+            found[i] = True
+        return found, dets
 
     def _refine(self, gray: np.ndarray, quads: np.ndarray) -> np.ndarray:
         # Window ~ a third of a cell, clipped to 1..5 px: larger windows would reach the
