@@ -1,15 +1,27 @@
-"""The RCTag detection pipeline (thesis §3.3.2, fig. 3.12).
+"""The RCTag detection pipeline (thesis §3.3.2, fig. 3.12), with our choices marked *.
 
 1. grayscale (done by the caller), Gaussian blur σ;
-2. Canny, then contours, at scales 1, 1/2, 1/4 (contours scaled back up);
-3. keep 4-corner convex polygons with area > ``min_area`` px² (full-resolution pixels);
-4. a cheap pre-check on the unrefined quad (border darker than the data, contrast, see below),
-   then sub-pixel corners (``cv2.cornerSubPix``) and the homography;
-5. the local-mean-C adaptive threshold: ``white = sample > mean(window t_w) - t_c``, evaluated
-   only at the sample points from an integral image (same result as thresholding the frame);
-6. sample the 10x10 cell centres and check the 64 border cells are black;
-7. try the 4 rotations, decode with ``reedsolo.RSCodec(3)``, reject bad codes;
-8. merge the detections of one tag found several times (scales, inner/outer Canny contours).
+2. Canny at scales 1, 1/2, 1/4, then contours (scaled back up).  *On dense texture the Canny
+   thresholds are raised (``max_edge_density``).  *Corner gaps in the edge loops are closed
+   (3x3 dilation at the coarse scales, end-point bridging at full resolution), and only the hole
+   side of closed loops is used: open texture curves have no hole;
+3. 4-corner convex polygons with area > ``min_area`` px² (full-resolution pixels; thesis: 500);
+   *a 5th/6th vertex that only clips a corner is dropped;
+4. *a vectorised gate (inside each rough corner darker than outside), then the corners as
+   intersections of lines fitted to the contour's sides; ``cv2.cornerSubPix`` only for quads
+   from the coarse scales (at scale 1 the fitted corners measured more accurate); the
+   homography (closed form, vectorised);
+5. the threshold: the thesis's local-mean-C (``threshold="image"``: ``white = v > mean(window
+   t_w) - t_c``, evaluated at the sample points from an integral image, which equals
+   thresholding the whole frame), or *``"tag"`` (default): a two-cluster split of the tag's own
+   samples after dividing out a light plane fitted to its black border;
+6. sample the 10x10 cell centres (*from the unblurred image by default, re-read from the
+   blurred one if that fails) and check the 64 border cells (*up to ``max_border_errors``
+   may read white; strict mode: none);
+7. try the 4 rotations, decode with ``reedsolo.RSCodec(3)``, reject bad codes, corrections
+   that touch the 4 undrawn bits, and ties between two IDs;
+8. merge the detections of one tag found several times (scales, duplicate contours), keeping
+   the fewest corrections, then the finest scale.
 
 Beyond the thesis, and why: Reed-Solomon is linear, so ID 0 is the all-black square and a flat
 dark quad decodes to it.  ID 0 is a bad code, but we also demand a real contrast between the
@@ -39,7 +51,6 @@ _BORDER_MASK[BORDER : BORDER + GRID, BORDER : BORDER + GRID] = False
 _BORDER_FLAT = _BORDER_MASK.reshape(-1)
 _DATA_FLAT = ~_BORDER_FLAT
 _KERNEL = np.ones((3, 3), np.uint8)
-_NEIGHBOURS = np.array([[1, 1, 1], [1, 0, 1], [1, 1, 1]], np.float32)
 # The hole side of a dilated Canny loop lies this far (px, at the contour's scale) inside the
 # edge: fitted sides are moved out by it.  Chosen on rendered tags; see
 # tests/codec/test_detect.py::test_corner_accuracy_on_clean_renders.
