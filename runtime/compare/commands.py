@@ -209,6 +209,9 @@ def register_experiment(subparsers) -> None:
     p.add_argument("--goal-runs", type=int, default=20, help="runs for the goal test (>= 20)")
     p.add_argument("--engine", choices=("fast", "robot-run"), default="fast")
     p.add_argument("--opt-runs", type=int, default=8, help="sim-scorer runs while optimizing")
+    p.add_argument(
+        "--opt-evals", type=int, default=24, help="sim-score evaluations of the hill climb (0: off)"
+    )
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--waypoints", type=int, default=None, help=argparse.SUPPRESS)
     _common_args(p)
@@ -223,6 +226,7 @@ def run_experiment_cmd(args) -> int:
         ("--goal-runs", args.goal_runs, 2),
         ("--opt-runs", args.opt_runs, 1),
         ("--sim-runs", args.sim_runs, 0),
+        ("--opt-evals", args.opt_evals, 0),
     ):
         if v < lo:
             raise InputError("<arg>", f"must be at least {lo}, got {v}", flag)

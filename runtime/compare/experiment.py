@@ -41,31 +41,42 @@ from runtime.simscore.score import run_score
 K = 20
 SAMPLE = 0.05
 OPT_SEED = 2000
-GOAL_SEED = 1000
+GOAL_SEED = 5000  # fresh: the sim scores in the report use 1000.., optimization 2000..
 
 
-def route_coverage(placement, step_m: float = 0.25) -> float:
-    """Mean P(at least one marker read) from poses along the route (heading along each leg),
-    by the fast sensor model: how much of the route sees a marker, the thing g' ignores."""
+def route_coverage(placement, step_m: float = 0.25) -> dict:
+    """How much of the route sees a marker (the thing g' ignores), by the fast sensor model:
+    ``mean`` P(at least one marker read) from poses every ``step_m`` along the route (heading
+    along each leg, both snapshots of an observation), and ``longest_gap_m``, the longest
+    stretch of route where that probability stays below 0.5."""
     from runtime.robot_config import default_robot_config
     from runtime.simscore.sensor import FastSensor
 
-    if not placement.markers:
-        return 0.0
     site = placement.site
+    if not placement.markers:
+        wp = np.asarray(site.waypoints, float)
+        total = float(np.sum(np.hypot(*np.diff(wp, axis=0).T)))
+        return {"mean": 0.0, "longest_gap_m": total}
     rig = default_robot_config().rig()
     s = FastSensor(site, placement.markers, rig)
     wp = np.asarray(site.waypoints, float)
-    ps = []
+    ps, per_pose = [], []
     for a, b in zip(wp[:-1], wp[1:]):
         d = float(np.hypot(*(b - a)))
         th = math.atan2(b[1] - a[1], b[0] - a[0])
         for t in np.arange(0.0, d, step_m):
             x, y = a + (b - a) * (t / d)
+            both = []
             for dth in (0.0, math.radians(36.0)):  # the two snapshots of an observation
                 p = s.probability((x, y, th + dth))
-                ps.append(1.0 - float(np.prod(1.0 - p)))
-    return float(np.mean(ps)) if ps else 0.0
+                both.append(1.0 - float(np.prod(1.0 - p)))
+            ps.extend(both)
+            per_pose.append(1.0 - (1.0 - both[0]) * (1.0 - both[1]))
+    gap = best = 0.0
+    for q in per_pose:
+        gap = gap + step_m if q < 0.5 else 0.0
+        best = max(best, gap)
+    return {"mean": float(np.mean(ps)) if ps else 0.0, "longest_gap_m": best}
 
 
 def _runs(args, placements: dict, seed0: int, n: int, out_dir: Path, progress) -> dict:
@@ -86,8 +97,61 @@ def _runs(args, placements: dict, seed0: int, n: int, out_dir: Path, progress) -
     return collect_runs(ns, placements, progress)
 
 
+def sim_hill_climb(problem, start: list[int], scorer, evals: int, seed: int = 0):
+    """First-choice hill climbing on the sim score (HC's move: one marker to a random other
+    candidate), ``evals`` evaluations, every one on the same seeds (common random numbers), a
+    swap kept only when it lowers the score.  HC's k(N−k) budget is out of reach for a
+    score costing M closed-loop runs; this spends a fixed, small budget from a good start."""
+    rng = np.random.default_rng(seed)
+    cur = list(start)
+    cur_s = scorer.score(problem, cur)
+    accepted = 0
+    n = problem.n_candidates
+    for _ in range(evals):
+        slot = int(rng.integers(len(cur)))
+        free = [j for j in range(n) if j not in set(cur)]
+        trial = list(cur)
+        trial[slot] = int(rng.choice(free))
+        v = scorer.score(problem, trial)
+        if v < cur_s:
+            cur, cur_s = trial, v
+            accepted += 1
+    return sorted(cur), cur_s, accepted
+
+
+def _placement_from(problem, site, poses, idx, score, evals, accepted, opt_runs):
+    from placement.commands._common import assign_tag_ids
+    from placement.placement_file import Marker, Placement, check_markers
+
+    ids = assign_tag_ids(len(idx))
+    markers = [
+        Marker(t, float(poses[i, 0]), float(poses[i, 1]), float(poses[i, 2]))
+        for t, i in zip(ids, idx)
+    ]
+    check_markers(site, markers, "<hc-sim>")
+    prov = {
+        "algorithm": "hc-sim",
+        "params": {"start": "up-sim", "evaluations": evals, "accepted": accepted},
+        "seed": 0,
+        "sample_fraction": SAMPLE,
+        "sample_seed": None,
+        "score": float(score),
+        "scorer": f"sim (M={opt_runs}, seeds {OPT_SEED}..)",
+        "k": len(idx),
+        "candidates": len(poses),
+        "candidate_indices": [int(i) for i in idx],
+    }
+    return Placement(site, markers, prov)
+
+
 def optimize_placements(
-    site, out_dir: Path, opt_runs: int, progress, workers=None, route_limit=None
+    site,
+    out_dir: Path,
+    opt_runs: int,
+    progress,
+    workers=None,
+    route_limit=None,
+    evals: int = 0,
 ) -> dict:
     """``up-sim`` and ``gh-<scorer>`` placements (saved under ``out_dir/placements``)."""
     from placement.candidates import candidate_poses
@@ -148,7 +212,23 @@ def optimize_placements(
     path = pdir / "up-sim.yaml"
     pl.save(path)
     out["up-sim"] = load_placement(path)
+    if evals > 0:
+        progress(f"hill climbing with the sim scorer from up-sim ({evals} evaluations) ...")
+        start = [int(i) for i in summ2["candidate_indices"]]
+        sc = SimScorer(runs=opt_runs, seed=OPT_SEED, workers=workers, route_limit=route_limit)
+        try:
+            best, best_s, accepted = sim_hill_climb(problem, start, sc, evals, seed=0)
+        finally:
+            sc.close()
+        pl = _placement_from(problem, site, poses, best, best_s, evals, accepted, opt_runs)
+        path = pdir / "hc-sim.yaml"
+        pl.save(path)
+        out["hc-sim"] = load_placement(path)
+        hc_info = {"hc_sim_score": best_s, "hc_accepted_swaps": accepted, "hc_evals": evals}
+    else:
+        hc_info = {}
     return {
+        **hc_info,
         "placements": out,
         "cheap_vs_sim_spearman": agree,
         "best_cheap": best,
@@ -179,7 +259,13 @@ def run_experiment(args, progress) -> dict:
     groups = _runs(args, thesis, args.seed, args.runs, out_dir, progress)
     progress("step 2: optimizing ...")
     opt = optimize_placements(
-        site, out_dir, args.opt_runs, progress, args.workers, getattr(args, "waypoints", None)
+        site,
+        out_dir,
+        args.opt_runs,
+        progress,
+        args.workers,
+        getattr(args, "waypoints", None),
+        getattr(args, "opt_evals", 0),
     )
     ours = opt["placements"]
     groups.update(_runs(args, ours, args.seed, args.runs, out_dir, progress))
@@ -202,6 +288,8 @@ def run_experiment(args, progress) -> dict:
             -ob["penalized_score_m"],
         )
 
+    ci_u_cd = paired_ci(groups["uniform"], groups["cd"], lambda r: run_score(r))
+    ci_cd_none = paired_ci(groups["cd"], groups["none"], lambda r: run_score(r))
     u_over_cd = better("uniform", "cd")
     cd_not_over_none = not better("cd", "none")
     cover = {lab: route_coverage(pl) for lab, pl in placements.items()}
@@ -267,23 +355,35 @@ def run_experiment(args, progress) -> dict:
         f"- cd no better than none: **{'yes' if cd_not_over_none else 'no'}**",
         "- the simulation "
         + ("reproduces" if (u_over_cd and cd_not_over_none) else "does not fully reproduce")
-        + " the thesis's ordering.",
+        + " the thesis's ordering (ranked by mean waypoints reached, ties by penalized score).",
+        _ci_text("penalized mean waypoint error, uniform − cd", ci_u_cd, " m"),
+        _ci_text("penalized mean waypoint error, cd − none", ci_cd_none, " m"),
+        f"- with {args.runs} runs per placement these differences are within the run-to-run "
+        "noise when the CIs include 0: the ordering is then a tendency, as the thesis's own "
+        "five runs were.",
         "",
         "Why: g' rewards small patches *at the waypoints*; it says nothing about the legs "
         "between them, where the robot drives on odometry and drifts.  The fraction of "
         "observation poses along the route that read at least one marker (fast sensor model, "
         "both snapshots of an observation, every 0.25 m):",
         "",
-        "| placement | g' (dm²) | route coverage |",
-        "|---|---:|---:|",
+        "| placement | g' (dm²) | route coverage | longest stretch with P(read) < 0.5 |",
+        "|---|---:|---:|---:|",
     ]
     for lab in placements:
-        lines.append(f"| {lab} | {rep['scores'][lab]['set']:.4g} | {cover[lab]:.2f} |")
+        c = cover[lab]
+        lines.append(
+            f"| {lab} | {rep['scores'][lab]['set']:.4g} | {c['mean']:.2f} | "
+            f"{c['longest_gap_m']:.2f} m |"
+        )
     lines += [
         "",
-        "A placement with a low g' can leave long stretches of route where no marker is read; "
-        "the filter is then dead reckoning there, and by the time a marker comes into view "
-        "the error can exceed what one binary detection corrects.",
+        "g' is lowest for cd and says nothing about the route between waypoints; what "
+        "decides a run in this simulation is whether the robot gets through the narrow "
+        "corners and doors without ten bumps or an estimate drifting 4 m off (the failure "
+        "column above): that needs markers read on the legs before those places, which the "
+        "coverage figures measure and g' does not.  Where coverage and gaps are similar "
+        "(uniform vs cd here), the outcome differences are small and noisy.",
         "",
         "## Our placements",
         "",
@@ -293,6 +393,15 @@ def run_experiment(args, progress) -> dict:
         + ").",
         f"- `up-sim`: UP's shifts ranked by `--scorer sim` (M = {args.opt_runs}, seeds "
         f"{OPT_SEED}..); sim score {opt['up_sim_score']:.3f} m.",
+        *(
+            [
+                f"- `hc-sim`: first-choice hill climbing on the sim score from `up-sim`, "
+                f"{opt['hc_evals']} evaluations (M = {args.opt_runs}, the same seeds), "
+                f"{opt['hc_accepted_swaps']} swaps kept; sim score {opt['hc_sim_score']:.3f} m."
+            ]
+            if "hc_evals" in opt
+            else []
+        ),
         "",
         f"## Goal test: {cand} vs uniform, {args.goal_runs} runs each (seeds "
         f"{goal['seeds'][0]}..{goal['seeds'][1]}, the same worlds for both)",
@@ -326,6 +435,7 @@ def run_experiment(args, progress) -> dict:
     )
     rep["extra_md"] = "\n".join(lines)
     rep["experiment"] = {
+        "ordering_cis": {"uniform_minus_cd": ci_u_cd, "cd_minus_none": ci_cd_none},
         "thesis_ordering": {
             "uniform_better_than_cd": u_over_cd,
             "cd_no_better_than_none": cd_not_over_none,

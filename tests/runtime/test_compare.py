@@ -61,14 +61,14 @@ def test_compare_recordings_grouped_by_placement(tmp_path, capsys):
 def test_experiment_smoke(tmp_path, capsys):
     out = tmp_path / "exp"
     argv = ["experiment", "--runs", "1", "--goal-runs", "2", "--opt-runs", "1", "--sim-runs", "1"]
-    argv += ["--workers", "0", "--waypoints", "3", "-o", str(out), "-q"]
+    argv += ["--opt-evals", "2", "--workers", "0", "--waypoints", "3", "-o", str(out), "-q"]
     assert place_main(argv) == 0
     text = capsys.readouterr().out
     assert "thesis ordering reproduced" in text
     md = (out / "report.md").read_text()
     assert "## The thesis's ordering" in md and "## Goal test" in md
     rep = json.loads((out / "report.json").read_text())
-    assert {"none", "uniform", "cd", "up-sim"} <= set(rep["outcomes"])
+    assert {"none", "uniform", "cd", "up-sim", "hc-sim"} <= set(rep["outcomes"])
     assert (out / "placements" / "up-sim.yaml").is_file()
     g = rep["experiment"]["goal"]
     assert g["runs"] == 2 and "ci_completed_rate" in g
