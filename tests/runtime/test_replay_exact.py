@@ -66,3 +66,13 @@ def test_cli_report_tum_rrd_mcap(tmp_path, capsys):
     # ... and the new MCAP replays to the live run again
     again = load_inputs(out)
     assert np.array_equal(replay_filter(again).mean, replay_filter(again).live)
+
+
+def test_redetect_with_the_live_settings_reproduces_the_live_run(capsys):
+    assert main([str(SAMPLE), "--redetect", "--json", "-q"]) == 0
+    rep = json.loads(capsys.readouterr().out)
+    row = next(r for r in rep["filters"] if r["filter"] == "thesis-redetect")
+    assert row["max_abs_diff_vs_live"] == 0.0  # same frames, same detector: same detections
+    assert "frames" in rep["redetect"]["note"]
+    assert main([str(SAMPLE), "--redetect", "--family", "nope", "-q"]) == 2
+    assert "unknown family" in capsys.readouterr().err
