@@ -21,6 +21,29 @@ from runtime.messages import CameraFrame
 from runtime.replay.inputs import Observe, ReplayInputs
 
 MAX_PARAMS = 32
+MAX_PIXELS = 4096 * 4096  # a recorded frame claiming more is not decoded (untrusted input)
+
+
+def jpeg_size(data: bytes) -> tuple[int, int] | None:
+    """(width, height) from a JPEG's SOF header without decoding it; None if not found."""
+    i, n = 2, len(data)
+    if data[:2] != b"\xff\xd8":
+        return None
+    while i + 9 < n:
+        if data[i] != 0xFF:
+            i += 1
+            continue
+        marker = data[i + 1]
+        if marker in (0xD8, 0x01) or 0xD0 <= marker <= 0xD7 or marker == 0xFF:
+            i += 1 if marker == 0xFF else 2
+            continue
+        seg = int.from_bytes(data[i + 2 : i + 4], "big")
+        if 0xC0 <= marker <= 0xCF and marker not in (0xC4, 0xC8, 0xCC):
+            h = int.from_bytes(data[i + 5 : i + 7], "big")
+            w = int.from_bytes(data[i + 7 : i + 9], "big")
+            return w, h
+        i += 2 + seg
+    return None
 
 
 def parse_params(items: list[str] | None) -> dict:
@@ -72,6 +95,9 @@ def redetect(
         k = bisect.bisect_left(times, f.t - 1e-9)
         if k >= len(obs) or not 0 <= f.camera < len(dets):
             continue
+        size = jpeg_size(f.jpeg)
+        if size is None or size[0] * size[1] > MAX_PIXELS:
+            continue  # not a JPEG we can bound: the camera did not deliver
         img = cv2.imdecode(np.frombuffer(f.jpeg, np.uint8), cv2.IMREAD_GRAYSCALE)
         if img is None:
             continue
