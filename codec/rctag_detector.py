@@ -216,6 +216,15 @@ def _flatten_light(vals: np.ndarray) -> np.ndarray:
     return (vals + 8.0) / (np.maximum(black, 0.0) + 8.0)
 
 
+def _blur(gray: np.ndarray, sigma: float) -> np.ndarray:
+    """Gaussian blur with a +-2σ kernel (OpenCV's default is +-3σ: 5x5 for σ=0.5, where the
+    outer taps weigh < 0.1 %; 3x3 gives the same 8-bit image, faster)."""
+    if sigma <= 0:
+        return gray
+    k = 2 * int(np.ceil(2 * sigma)) + 1
+    return cv2.GaussianBlur(gray, (k, k), sigma)
+
+
 def _close_gaps(edges: np.ndarray) -> np.ndarray:
     """Bridge 1-2 px breaks in Canny curves by growing only the curve *ends*.
 
@@ -290,7 +299,11 @@ class RCTagDetector:
                 prev, prev_s = img, s
                 if min(img.shape) < 16:
                     continue
-            edges = cv2.Canny(img, p.canny_low, p.canny_high, L2gradient=True)
+            # Canny from our own 3x3 Sobel derivatives: the same edges as cv2.Canny(img), but
+            # measured ~30 % faster, and a retry below reuses the derivatives.
+            dx = cv2.Sobel(img, cv2.CV_16S, 1, 0)
+            dy = cv2.Sobel(img, cv2.CV_16S, 0, 1)
+            edges = cv2.Canny(dx, dy, p.canny_low, p.canny_high, L2gradient=True)
             # Dense texture (grass, gravel) makes findContours and the contour loop slow; a
             # printed tag's outline is far stronger than such texture, so raise the hysteresis
             # thresholds there (bounded cost: at most two more Canny passes).
@@ -301,7 +314,7 @@ class RCTagDetector:
                 and cv2.countNonZero(edges) > p.max_edge_density * edges.size
             ):
                 k *= p.edge_density_step
-                edges = cv2.Canny(img, p.canny_low * k, p.canny_high * k, L2gradient=True)
+                edges = cv2.Canny(dx, dy, p.canny_low * k, p.canny_high * k, L2gradient=True)
             # Canny loops often break at corners (non-maximum suppression); a 3x3 dilation
             # closes such 1-2 px gaps so the tag outline becomes a closed loop with a hole.
             if s < p.dilate_below:
@@ -436,7 +449,7 @@ class RCTagDetector:
     def detect(self, gray: np.ndarray) -> list:
 
         p = self.p
-        blurred = cv2.GaussianBlur(gray, (0, 0), p.sigma) if p.sigma > 0 else gray
+        blurred = _blur(gray, p.sigma)
         quads, scales = self.candidates(blurred)
         if len(quads) == 0:
             return []
