@@ -95,3 +95,18 @@ def test_sensor_sees_through_no_wall(ecs):
     # seen from behind its wall (the map's far side of the marker): never
     behind = (m.x - 0.5 * math.cos(m.theta), m.y - 0.5 * math.sin(m.theta), m.theta)
     assert s.probability(behind)[0] == 0.0
+
+
+def test_dask_executor_equals_inline(ecs):
+    from distributed import LocalCluster
+
+    with LocalCluster(
+        n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None
+    ) as cluster:
+        sc = SimScorer(runs=2, dask=cluster.scheduler_address, route_limit=3)
+        try:
+            _, a = sc.evaluate_markers(ecs.site, ecs.markers)
+        finally:
+            sc.close()
+    _, b = SimScorer(runs=2, workers=0, route_limit=3).evaluate_markers(ecs.site, ecs.markers)
+    assert a["run_scores"] == b["run_scores"]
