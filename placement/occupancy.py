@@ -21,31 +21,19 @@ import cv2
 import numpy as np
 import yaml
 
+from codec.atomic import write_atomic
 from codec.errors import InputError
+from placement.image_header import ImageHeaderError, image_size
+from placement.yaml_input import read_bounded, read_yaml
 
 FREE = 0
 OCCUPIED = 1
 UNKNOWN = 2
 
 MAX_MAP_CELLS = 40_000_000  # bound on untrusted map images (e.g. 6000 x 6000)
-MAX_YAML_BYTES = 1_000_000
-
-
-def read_yaml(path: Path, what: str = "YAML") -> dict:
-    """Read a small untrusted YAML mapping with ``yaml.safe_load``; errors name the file."""
-    path = Path(path)
-    if not path.is_file():
-        raise InputError(path, f"{what} file not found")
-    size = path.stat().st_size
-    if size > MAX_YAML_BYTES:
-        raise InputError(path, f"{what} file is {size} bytes, more than {MAX_YAML_BYTES}")
-    try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except (yaml.YAMLError, UnicodeDecodeError) as err:
-        raise InputError(path, f"malformed YAML: {str(err).splitlines()[0]}") from None
-    if not isinstance(data, dict):
-        raise InputError(path, "expected a YAML mapping at the top level")
-    return data
+MAX_MAP_BYTES = 4 * MAX_MAP_CELLS  # an uncompressed 32-bit image of that size
+MIN_RESOLUTION = 1e-4  # m per cell; finer than this is a unit mistake, and overflows indices
+MAX_ORIGIN_M = 1e6
 
 
 @dataclass(frozen=True)
@@ -124,26 +112,32 @@ class OccupancyMap:
             if key not in meta:
                 raise InputError(yaml_path, "missing required field", key)
         res = meta["resolution"]
-        if not isinstance(res, int | float) or isinstance(res, bool) or not (0 < res < 100):
+        if not _is_number(res) or not (MIN_RESOLUTION <= res < 100):
             raise InputError(
-                yaml_path, f"must be a positive number of metres, got {res!r}", "resolution"
+                yaml_path,
+                f"must be a number of metres in [{MIN_RESOLUTION}, 100), got {res!r}",
+                "resolution",
             )
         origin = meta["origin"]
         if (
             not isinstance(origin, list)
             or len(origin) != 3
-            or not all(isinstance(v, int | float) and math.isfinite(v) for v in origin)
+            or not all(_is_number(v) and abs(v) <= MAX_ORIGIN_M for v in origin)
         ):
-            raise InputError(yaml_path, "must be a list [x, y, yaw] of numbers", "origin")
+            raise InputError(
+                yaml_path,
+                f"must be a list [x, y, yaw] of numbers within +-{MAX_ORIGIN_M:g}",
+                "origin",
+            )
         if abs(origin[2]) > 1e-9:
             raise InputError(yaml_path, "a non-zero origin yaw is not supported", "origin")
         negate = meta.get("negate", 0)
-        if negate not in (0, 1, True, False):
+        if negate not in (0, 1, True, False) or isinstance(negate, float):
             raise InputError(yaml_path, "must be 0 or 1", "negate")
         occ_t = meta.get("occupied_thresh", 0.65)
         free_t = meta.get("free_thresh", 0.196)
         for name, v in (("occupied_thresh", occ_t), ("free_thresh", free_t)):
-            if not isinstance(v, int | float) or not (0.0 <= v <= 1.0):
+            if not _is_number(v) or not (0.0 <= v <= 1.0):
                 raise InputError(yaml_path, f"must be a number in [0, 1], got {v!r}", name)
         if free_t > occ_t:
             raise InputError(yaml_path, "free_thresh is above occupied_thresh", "free_thresh")
@@ -151,11 +145,9 @@ class OccupancyMap:
         if mode not in ("trinary", "scale", "raw"):
             raise InputError(yaml_path, f"unknown mode {mode!r}", "mode")
         image = meta["image"]
-        if not isinstance(image, str):
+        if not isinstance(image, str) or not image or "\x00" in image:
             raise InputError(yaml_path, "must be a file name", "image")
         img_path = (yaml_path.parent / image).resolve()
-        if not img_path.is_file():
-            raise InputError(yaml_path, f"map image {img_path} not found", "image")
         img = _read_image_bounded(img_path, yaml_path)
         if mode == "raw":
             p = img.astype(np.float64) / 100.0
@@ -178,7 +170,7 @@ class OccupancyMap:
         ok, buf = cv2.imencode(".pgm", img[::-1])
         if not ok:
             raise RuntimeError("could not encode PGM")
-        img_path.write_bytes(buf.tobytes())
+        write_atomic(img_path, lambda tmp: tmp.write_bytes(buf.tobytes()))
         meta = {
             "image": img_path.name,
             "resolution": self.resolution,
@@ -187,23 +179,42 @@ class OccupancyMap:
             "occupied_thresh": 0.65,
             "free_thresh": 0.196,
         }
-        yaml_path.write_text(yaml.safe_dump(meta, sort_keys=False), encoding="utf-8")
+        text = yaml.safe_dump(meta, sort_keys=False)
+        write_atomic(yaml_path, lambda tmp: tmp.write_text(text, encoding="utf-8"))
+
+
+def _is_number(v: object) -> bool:
+    """A finite int or float that is not a bool (YAML ``true`` is not a resolution)."""
+    return isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
 
 
 def _read_image_bounded(img_path: Path, yaml_path: Path) -> np.ndarray:
-    data = img_path.read_bytes()
-    if len(data) > 4 * MAX_MAP_CELLS:
-        raise InputError(yaml_path, f"map image {img_path.name} is too large", "image")
-    arr = np.frombuffer(data, dtype=np.uint8)
-    img = cv2.imdecode(arr, cv2.IMREAD_UNCHANGED)
-    if img is None:
-        raise InputError(yaml_path, f"map image {img_path.name} is not a readable image", "image")
-    if img.ndim == 3:
-        img = cv2.cvtColor(img[..., :3], cv2.COLOR_BGR2GRAY)
-    if img.dtype != np.uint8:
-        img = (img.astype(np.float64) * 255.0 / max(1, np.iinfo(img.dtype).max)).astype(np.uint8)
-    if img.size == 0 or img.size > MAX_MAP_CELLS:
+    """Decode a map image as 8-bit grey, refusing (from the header) before decoding a bomb."""
+    name = img_path.name
+    try:
+        data = read_bounded(img_path, MAX_MAP_BYTES, "map image")
+    except InputError as err:
+        raise InputError(yaml_path, f"{err.problem} ({img_path})", "image") from None
+    try:
+        fmt, w, h = image_size(data)
+    except ImageHeaderError as err:
         raise InputError(
-            yaml_path, f"map image has {img.size} cells (limit {MAX_MAP_CELLS})", "image"
+            yaml_path, f"map image {name} is not a readable image: {err}", "image"
+        ) from None
+    if w <= 0 or h <= 0 or w * h > MAX_MAP_CELLS:
+        raise InputError(
+            yaml_path,
+            f"map image {name} is {w} x {h} px ({fmt} header); the limit is {MAX_MAP_CELLS} cells",
+            "image",
+        )
+    # IMREAD_GRAYSCALE: 8 bits, one channel (16-bit and colour images are converted), so the
+    # decoded array is never more than MAX_MAP_CELLS bytes.
+    try:
+        img = cv2.imdecode(np.frombuffer(data, dtype=np.uint8), cv2.IMREAD_GRAYSCALE)
+    except cv2.error:
+        img = None
+    if img is None or img.shape != (h, w):
+        raise InputError(
+            yaml_path, f"map image {name} is not a readable image (truncated or corrupt?)", "image"
         )
     return img

@@ -26,24 +26,35 @@ from typing import Any
 
 import numpy as np
 import yaml
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, field_validator
 
+from codec.atomic import write_atomic
 from codec.errors import InputError
 from placement.occupancy import read_yaml
-from placement.site import Site, load_site, wall_distance
-from placement.validation import validate
+from placement.site import MAX_COORD_M, Site, load_site, wall_distance
+from placement.validation import one_line, validate
 
 MAX_MARKERS = 4096
+MAX_THETA_RAD = 4.0 * math.pi
 WALL_TOLERANCE_M = 0.20
 BUNDLED_DIR = Path(__file__).parent / "data" / "placements"
 
 
 class MarkerSpec(BaseModel):
-    model_config = ConfigDict(extra="forbid")
-    id: int = Field(ge=0, le=4095)
-    x: float = Field(allow_inf_nan=False)
-    y: float = Field(allow_inf_nan=False)
-    theta: float = Field(allow_inf_nan=False)
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+    # strict: YAML ``true`` or ``3.0`` is not a tag ID (lax pydantic would read them as 1 and 3).
+    id: int = Field(ge=0, le=4095, strict=True)
+    x: float = Field(ge=-MAX_COORD_M, le=MAX_COORD_M)
+    y: float = Field(ge=-MAX_COORD_M, le=MAX_COORD_M)
+    theta: float
+
+    @field_validator("theta")
+    @classmethod
+    def _radians(cls, v: float) -> float:
+        # Degrees written by mistake (90, 270) would silently be read as radians.
+        if abs(v) > MAX_THETA_RAD:
+            raise ValueError(f"theta is in radians and must be within +-4*pi, got {v:g}")
+        return v
 
 
 class ProvenanceSpec(BaseModel):
@@ -58,7 +69,7 @@ class ProvenanceSpec(BaseModel):
 
 class PlacementSpec(BaseModel):
     model_config = ConfigDict(extra="forbid")
-    site: str
+    site: str = Field(min_length=1, max_length=4096)
     markers: list[MarkerSpec] = Field(default_factory=list, max_length=MAX_MARKERS)
     provenance: ProvenanceSpec = ProvenanceSpec()
 
@@ -110,10 +121,7 @@ class Placement:
             raise ValueError("the site must be saved before a placement that refers to it")
         site_ref = _relpath(self.site.path, path.parent.resolve())
         text = yaml.safe_dump(self.to_yaml_dict(site_ref), sort_keys=False)
-        tmp = path.with_name(path.name + ".tmp")
-        tmp.write_text(text, encoding="utf-8")
-        tmp.replace(path)
-        return path
+        return write_atomic(path, lambda tmp: tmp.write_text(text, encoding="utf-8"))
 
 
 def _relpath(target: Path, start: Path) -> str:
@@ -137,6 +145,9 @@ def _plain(obj):
 
 def resolve_placement_path(name: str | Path) -> Path:
     """A path if it exists, else a bundled placement of that name (``cd.yaml`` or ``cd``)."""
+    if not str(name) or "\x00" in str(name):
+        raise InputError(repr(str(name)), "not a placement file name")
+    shown = one_line(str(name))  # a name from the command line may hold a newline
     p = Path(name)
     if p.is_file():
         return p
@@ -144,7 +155,7 @@ def resolve_placement_path(name: str | Path) -> Path:
         if p.parent == Path(".") and cand.is_file():
             return cand
     bundled = ", ".join(sorted(q.name for q in BUNDLED_DIR.glob("*.yaml"))) or "none"
-    raise InputError(name, f"placement not found (not a file, nor bundled: {bundled})")
+    raise InputError(shown, f"placement not found (not a file, nor bundled: {bundled})")
 
 
 def load_placement(name: str | Path, check_walls: bool = True) -> Placement:

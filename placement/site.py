@@ -27,15 +27,17 @@ import numpy as np
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
+from codec.atomic import write_atomic
 from codec.errors import InputError
 from placement.occupancy import FREE, OccupancyMap, read_yaml
 from placement.validation import validate
 
 MAX_WAYPOINTS = 10_000
+MAX_COORD_M = 1e6  # beyond this, cell indices overflow; no site is 1000 km across
 
 
 class MarkerModelSpec(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
     alpha_deg: float = Field(30.0, gt=0.0, le=180.0, description="half-angle, (0, 180] degrees")
     r: float = Field(0.7, ge=0.0)
     R: float = Field(4.5, gt=0.0, le=100.0)
@@ -50,9 +52,9 @@ class MarkerModelSpec(BaseModel):
 
 
 class SiteSpec(BaseModel):
-    model_config = ConfigDict(extra="forbid")
-    name: str = "site"
-    map: str
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+    name: str = Field("site", max_length=200)
+    map: str = Field(min_length=1, max_length=4096)
     start: list[float] | None = None
     route: list[list[float]] = Field(min_length=1, max_length=MAX_WAYPOINTS)
     marker_model: MarkerModelSpec = MarkerModelSpec()
@@ -61,15 +63,15 @@ class SiteSpec(BaseModel):
     @classmethod
     def _pairs(cls, v):
         for i, p in enumerate(v):
-            if len(p) != 2 or not all(math.isfinite(c) for c in p):
-                raise ValueError(f"waypoint {i} must be [x, y] with finite numbers")
+            if len(p) != 2 or not all(abs(c) <= MAX_COORD_M for c in p):
+                raise ValueError(f"waypoint {i} must be [x, y] with |x|, |y| <= {MAX_COORD_M:g} m")
         return v
 
     @field_validator("start")
     @classmethod
     def _start(cls, v):
-        if v is not None and (len(v) != 3 or not all(math.isfinite(c) for c in v)):
-            raise ValueError("start must be [x, y, theta]")
+        if v is not None and (len(v) != 3 or not all(abs(c) <= MAX_COORD_M for c in v)):
+            raise ValueError(f"start must be [x, y, theta] with values within +-{MAX_COORD_M:g}")
         return v
 
 
@@ -130,10 +132,8 @@ class Site:
         path = Path(path)
         map_yaml = path.with_name(path.stem + "_map.yaml")
         self.map.save(map_yaml)
-        path.write_text(
-            yaml.safe_dump(self.to_yaml_dict(map_yaml.name), sort_keys=False), encoding="utf-8"
-        )
-        return path
+        text = yaml.safe_dump(self.to_yaml_dict(map_yaml.name), sort_keys=False)
+        return write_atomic(path, lambda tmp: tmp.write_text(text, encoding="utf-8"))
 
 
 def load_site(path: str | Path) -> Site:

@@ -41,9 +41,10 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-_STRICT = ConfigDict(extra="forbid")
+# NaN passes every ge/le bound (all comparisons are false), so it is refused outright.
+_STRICT = ConfigDict(extra="forbid", allow_inf_nan=False)
 
 
 class WheelConfig(BaseModel):
@@ -84,6 +85,14 @@ class CreateConfig(BaseModel):
     voltage_empty_mv: float = Field(12000.0, gt=0.0, le=65535.0)
     battery_temp_c: float = Field(24.0, ge=-40.0, le=100.0)
     stream_period_s: float = Field(0.015, gt=0.0, le=1.0)
+
+    @model_validator(mode="after")
+    def _battery(self) -> CreateConfig:
+        if self.battery_initial_mah > self.battery_capacity_mah:
+            raise ValueError("battery_initial_mah is above battery_capacity_mah")
+        if self.voltage_empty_mv >= self.voltage_full_mv:
+            raise ValueError("voltage_empty_mv must be below voltage_full_mv")
+        return self
 
 
 class GyroConfig(BaseModel):
@@ -156,7 +165,11 @@ def load_sim_config(path: str | Path | None) -> SimConfig:
     from placement.validation import validate
 
     data = read_yaml(Path(path), "sim config")
-    if "sim" in data and isinstance(data["sim"], dict):
+    if "sim" in data:
+        if not isinstance(data["sim"], dict):
+            from codec.errors import InputError
+
+            raise InputError(path, "must be a mapping of simulator settings", "sim")
         data = data["sim"]
     return validate(SimConfig, data, path)
 
