@@ -12,6 +12,7 @@ import importlib
 import sys
 
 from codec.errors import InputError
+from runtime.cli.parser import OneLineParser
 
 SUBCOMMANDS = [
     "runtime.cli.sim_create",
@@ -50,7 +51,7 @@ def _name(module: str) -> str:
 
 def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     """The parser; with ``only``, import just that subcommand's module (fast start-up)."""
-    p = argparse.ArgumentParser(
+    p = OneLineParser(
         prog="robot-sim",
         description="The simulated iRobot Create 1 + ITG-3200 gyro + webcams of the thesis robot.",
         epilog=EPILOG,

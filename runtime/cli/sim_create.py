@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import argparse
+import os
 import signal
 import sys
 import threading
+from pathlib import Path
 
 EPILOG = """examples:
   robot-sim create                         # bundled placement (cd.yaml) or the ECS site
@@ -38,6 +40,27 @@ def register(subparsers) -> None:
     p.set_defaults(func=lambda args: serve(args, "create"))
 
 
+def check_port_dir(port_dir: Path) -> None:
+    """Make sure ``--port-dir`` is (or can be made) a writable folder whose ``create`` and
+    ``gyro`` entries, if any, are our old device symlinks: never replace a user's file."""
+    from codec.errors import InputError
+
+    if port_dir.exists() and not port_dir.is_dir():
+        raise InputError("--port-dir", f"{port_dir} exists and is not a folder")
+    try:
+        port_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise InputError("--port-dir", f"cannot create {port_dir}: {err.strerror}") from None
+    if not os.access(port_dir, os.W_OK | os.X_OK):
+        raise InputError("--port-dir", f"{port_dir} is not writable")
+    for name in ("create", "gyro"):
+        entry = port_dir / name
+        if entry.exists() and not entry.is_symlink():
+            raise InputError(
+                "--port-dir", f"{entry} exists and is not a device link; not replacing it"
+            )
+
+
 def serve(args, which: str) -> int:
     """Build the SimRobot, print the device path, pace it to the wall clock until a signal."""
     from codec.errors import InputError
@@ -48,6 +71,8 @@ def serve(args, which: str) -> int:
 
     if not (0.01 <= args.speed <= 1000.0):
         raise InputError("--speed", f"must be in [0.01, 1000], got {args.speed}")
+    if args.port_dir is not None:
+        check_port_dir(Path(args.port_dir))
     config = load_sim_config(args.config)
     site, placement, desc = default_site_and_placement(args.placement, args.site)
     robot = SimRobot(site, placement, config, seed=args.seed, port_dir=args.port_dir)

@@ -210,7 +210,9 @@ def run(ns=(1000, 5000, 20000), ms=(10, 25, 50), reps=40, progress=True, kinds=S
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(
+    from runtime.cli.parser import OneLineParser
+
+    ap = OneLineParser(
         prog="python -m runtime.localization.bench",
         description=__doc__.split("\n")[0],
         epilog="example: python -m runtime.localization.bench --reps 20 --json\n"
@@ -225,11 +227,14 @@ def main(argv=None) -> int:
     ap.add_argument("--n", type=int, nargs="+", default=[1000, 5000, 20000], help="particles")
     ap.add_argument("--markers", type=int, nargs="+", default=[10, 25, 50], help="marker counts")
     args = ap.parse_args(argv)
-    if args.reps < 3:
-        ap.error("--reps must be at least 3")
+    if not 3 <= args.reps <= 10_000:
+        ap.error("--reps must be in 3..10000")
     kinds = SCENARIOS if args.scenario == "both" else (args.scenario,)
-    if min(args.n) < 1 or min(args.markers) < 1 or max(args.markers) > 200:
-        ap.error("--n must be >= 1 and --markers in 1..200")
+    # Bounded so a typo cannot ask for gigabytes of particles.
+    if not (min(args.n) >= 1 and max(args.n) <= 1_000_000):
+        ap.error("--n must be in 1..1000000")
+    if not (min(args.markers) >= 1 and max(args.markers) <= 200):
+        ap.error("--markers must be in 1..200")
     out = run(ns=tuple(args.n), ms=tuple(args.markers), reps=args.reps, kinds=kinds)
     if args.json:
         print(json.dumps(out, indent=2))

@@ -147,6 +147,9 @@ def parse_banner(line: bytes | str) -> Banner | None:
         lsb = float(fields.get("lsb_per_dps", LSB_PER_DPS))
     except ValueError:
         return None
+    # float() accepts "nan" and "inf": a banner must not hand the driver a NaN sample period.
+    if not (0.0 < rate <= 1e5 and 0.0 < lsb <= 1e6):
+        return None
     return Banner(version, rate, lsb, fields)
 
 

@@ -65,6 +65,11 @@ _ACTUATOR_OPS = {
 _DEG_PER_MM = 180.0 / (math.pi * oi.WHEEL_BASE_MM)  # rad = (right - left) / 258 mm
 _CLIFF_SIGNALS = {28: 1210, 29: 1365, 30: 1342, 31: 1188}  # carpet seen by the cliff sensors
 MAX_INPUT_BYTES = 1 << 16
+# Commands executed per tick at most.  A script that plays itself (153 inside its own body, the
+# OI manual's way to loop a script) would otherwise spin forever inside one tick and freeze the
+# simulator; with the budget it loops across ticks, as on the robot.  At 57600 baud a client
+# can send ~30 bytes per 5 ms tick, so real traffic never meets the limit.
+MAX_COMMANDS_PER_TICK = 256
 _BASE_VALUES = {**{i: 0 for i in oi.PACKETS}, **_CLIFF_SIGNALS}
 
 
@@ -186,7 +191,8 @@ class CreateEmulator:
     # --- command parsing ---------------------------------------------------------------------
     def _process_input(self, out: bytearray) -> None:
         buf = self.inbuf
-        while buf:
+        executed = 0
+        while buf and executed < MAX_COMMANDS_PER_TICK:
             if self._wait is not None and not self._wait_done():
                 return
             self._wait = None
@@ -199,6 +205,7 @@ class CreateEmulator:
             cmd = bytes(buf[:n])
             del buf[:n]
             self.commands_seen += 1
+            executed += 1
             self._execute(cmd, out)
 
     def _execute(self, cmd: bytes, out: bytearray) -> None:
@@ -264,6 +271,8 @@ class CreateEmulator:
             self.script = cmd[2:]
         elif op == Opcode.PLAY_SCRIPT:
             self.inbuf[:0] = self.script
+            if len(self.inbuf) > MAX_INPUT_BYTES:  # a script playing itself mid-body grows it
+                del self.inbuf[MAX_INPUT_BYTES:]
         elif op == Opcode.SHOW_SCRIPT:
             out += bytes([len(self.script)]) + self.script
         elif op == Opcode.WAIT_TIME:
