@@ -51,10 +51,11 @@ class FilterConfig(BaseModel):
     turn and drift variances by ``create_angle_var_scale``.
     """
 
-    model_config = ConfigDict(extra="forbid")
+    # allow_inf_nan=False: NaN passes every ge/le bound (comparisons with NaN are false).
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
     kind: Literal["particle", "histogram"] = "particle"
-    n_particles: int = Field(5000, ge=1, le=MAX_PARTICLES)
+    n_particles: int = Field(5000, ge=1, le=MAX_PARTICLES, strict=True)  # `true` is not 1
 
     # --- start (§3.1.1: Gaussian around the start pose; uniform for global localization) ---
     start: Literal["gaussian", "uniform"] = "gaussian"
