@@ -217,14 +217,14 @@ def optimize_placements(
         start = [int(i) for i in summ2["candidate_indices"]]
         sc = SimScorer(runs=opt_runs, seed=OPT_SEED, workers=workers, route_limit=route_limit)
         try:
-            best, best_s, accepted = sim_hill_climb(problem, start, sc, evals, seed=0)
+            hc_idx, hc_s, accepted = sim_hill_climb(problem, start, sc, evals, seed=0)
         finally:
             sc.close()
-        pl = _placement_from(problem, site, poses, best, best_s, evals, accepted, opt_runs)
+        pl = _placement_from(problem, site, poses, hc_idx, hc_s, evals, accepted, opt_runs)
         path = pdir / "hc-sim.yaml"
         pl.save(path)
         out["hc-sim"] = load_placement(path)
-        hc_info = {"hc_sim_score": best_s, "hc_accepted_swaps": accepted, "hc_evals": evals}
+        hc_info = {"hc_sim_score": hc_s, "hc_accepted_swaps": accepted, "hc_evals": evals}
     else:
         hc_info = {}
     return {
