@@ -28,16 +28,27 @@ def add_common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--port-dir", help="folder for the device symlinks (default: a temp dir)")
 
 
-def register(subparsers) -> None:
+def register_server(subparsers, which: str, help: str, description: str, epilog: str) -> None:
+    """Add the ``create`` or ``gyro`` subcommand: the same options, serving one device."""
     p = subparsers.add_parser(
+        which,
+        help=help,
+        description=description,
+        epilog=epilog,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    add_common(p)
+    p.set_defaults(func=lambda args: serve(args, which))
+
+
+def register(subparsers) -> None:
+    register_server(
+        subparsers,
         "create",
         help="serve the emulated Create 1 (Open Interface) on a pty",
         description="Serve the emulated iRobot Create 1 on a pseudo-terminal, in real time.",
         epilog=EPILOG,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    add_common(p)
-    p.set_defaults(func=lambda args: serve(args, "create"))
 
 
 def check_port_dir(port_dir: Path) -> None:
@@ -61,7 +72,7 @@ def check_port_dir(port_dir: Path) -> None:
             )
 
 
-def serve(args, which: str) -> int:
+def serve(args: argparse.Namespace, which: str) -> int:
     """Build the SimRobot, print the device path, pace it to the wall clock until a signal."""
     from codec.errors import InputError
     from runtime.sim.config import load_sim_config

@@ -2,9 +2,7 @@
 
 from __future__ import annotations
 
-import argparse
-
-from runtime.cli.sim_create import add_common, serve
+from runtime.cli.sim_create import register_server
 
 EPILOG = """examples:
   robot-sim gyro                   # prints the device path, then serves until killed
@@ -16,12 +14,10 @@ Opening the port "resets the Nano": after ~1.5 s the banner appears, then one li
 
 
 def register(subparsers) -> None:
-    p = subparsers.add_parser(
+    register_server(
+        subparsers,
         "gyro",
         help="serve the emulated Arduino Nano + ITG-3200 gyro on a pty",
         description="Serve the emulated gyro (Arduino Nano + ITG-3200) on a pseudo-terminal.",
         epilog=EPILOG,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    add_common(p)
-    p.set_defaults(func=lambda args: serve(args, "gyro"))
