@@ -587,8 +587,13 @@ def _finish(rad, veil, vign, gain, noise, off, read2, shot, blur_k, row, out):
         for u in range(W):
             val = (row[u] + veil[u]) * gn * vign[v, u]
             val = min(val, np.float32(300.0))
-            e = noise[k + u] * math.sqrt(ra + sh * val)
-            out[v, u] = np.uint8(min(max(val + e, np.float32(0.0)), np.float32(255.0)) + 0.5)
+            x = int(val + noise[k + u] * math.sqrt(ra + sh * val) + np.float32(0.5))
+            # integer clamp: this form vectorises, a float clamp + uint8 cast does not
+            if x < 0:
+                x = 0
+            if x > 255:
+                x = 255
+            out[v, u] = x
         k += W
 
 
