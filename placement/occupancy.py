@@ -16,10 +16,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import cv2
 import numpy as np
 import yaml
+from numpy.typing import ArrayLike
 
 from codec.atomic import write_atomic
 from codec.errors import InputError
@@ -66,27 +68,27 @@ class OccupancyMap:
     def height_m(self) -> float:
         return self.state.shape[0] * self.resolution
 
-    def world_to_cell(self, x, y):
-        """Return (row, col) integer arrays (or ints) for world coordinates."""
+    def world_to_cell(self, x: ArrayLike, y: ArrayLike) -> tuple[Any, Any]:
+        """(row, col): int64 arrays for array input, Python ints for scalars."""
         col = np.floor((np.asarray(x) - self.origin[0]) / self.resolution).astype(np.int64)
         row = np.floor((np.asarray(y) - self.origin[1]) / self.resolution).astype(np.int64)
         if np.ndim(col) == 0:
             return int(row), int(col)
         return row, col
 
-    def cell_to_world(self, row, col):
-        """Return (x, y) of cell centres."""
+    def cell_to_world(self, row: ArrayLike, col: ArrayLike) -> tuple[Any, Any]:
+        """(x, y) of cell centres: float arrays for array input, floats for scalars."""
         x = self.origin[0] + (np.asarray(col) + 0.5) * self.resolution
         y = self.origin[1] + (np.asarray(row) + 0.5) * self.resolution
         if np.ndim(x) == 0:
             return float(x), float(y)
         return x, y
 
-    def in_bounds(self, row, col):
+    def in_bounds(self, row: ArrayLike, col: ArrayLike) -> np.ndarray:
         r, c = np.asarray(row), np.asarray(col)
         return (r >= 0) & (r < self.state.shape[0]) & (c >= 0) & (c < self.state.shape[1])
 
-    def is_free_xy(self, x, y):
+    def is_free_xy(self, x: ArrayLike, y: ArrayLike) -> bool | np.ndarray:
         row, col = self.world_to_cell(x, y)
         row, col = np.asarray(row), np.asarray(col)
         ok = self.in_bounds(row, col)
@@ -97,7 +99,11 @@ class OccupancyMap:
     # --- construction ----------------------------------------------------------------------
     @classmethod
     def from_free_mask(
-        cls, free: np.ndarray, resolution: float, origin=(0.0, 0.0), source: str = "<memory>"
+        cls,
+        free: np.ndarray,
+        resolution: float,
+        origin: tuple[float, float] = (0.0, 0.0),
+        source: str = "<memory>",
     ) -> OccupancyMap:
         """Build from a boolean mask (True = free, everything else occupied); row 0 = bottom."""
         state = np.where(np.asarray(free, dtype=bool), FREE, OCCUPIED).astype(np.uint8)

@@ -171,7 +171,11 @@ def load_placement(name: str | Path, check_walls: bool = True) -> Placement:
     return Placement(site, markers, spec.provenance.model_dump(), path.resolve())
 
 
-def check_markers(site: Site, markers: list[Marker], source, check_walls: bool = True) -> None:
+def check_markers(
+    site: Site, markers: list[Marker], source: str | Path, check_walls: bool = True
+) -> None:
+    """Raise InputError (naming ``markers.<i>``) for a duplicate or bad ID, a marker off the
+    map, off a wall, or facing into the wall."""
     from codec import is_valid_id
 
     seen: dict[int, int] = {}

@@ -213,7 +213,7 @@ class PlacementProblem:
         """Dense bool grid of candidate ``j``'s visibility grid."""
         return self.to_grid(np.isin(np.arange(self.n_cells), self.visible_cells(j)), False)
 
-    def to_grid(self, values: np.ndarray, fill=0) -> np.ndarray:
+    def to_grid(self, values: np.ndarray, fill: float = 0) -> np.ndarray:
         """Scatter a per-free-cell array ``(F,)`` to the grid, ``fill`` on non-free cells."""
         values = np.asarray(values)
         out = np.full(self.occ.shape, fill, dtype=values.dtype)

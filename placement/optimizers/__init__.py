@@ -36,6 +36,9 @@ from placement.scoring import DEFAULT_SCORER, Scorer, evaluator_for, get_scorer
 ALGORITHMS = ("up", "hc", "sa", "cd", "gh")
 
 Progress = Callable[[int, int], None]
+# What every algorithm module's ``run(problem, k, seed, scorer, progress, **params)`` returns:
+# the chosen candidate indices, its parameters and statistics, and the Run that counted them.
+RunResult = tuple[list[int], dict[str, Any], "Run"]
 
 
 @dataclass
@@ -211,7 +214,9 @@ def optimize(
     )
 
 
-def exhaustive(problem: PlacementProblem, k: int, scorer: str | Scorer = DEFAULT_SCORER):
+def exhaustive(
+    problem: PlacementProblem, k: int, scorer: str | Scorer = DEFAULT_SCORER
+) -> tuple[list[int], float]:
     """Brute force over all C(N, k) selections (tiny problems only). Returns (indices, score)."""
     from itertools import combinations
 

@@ -15,10 +15,19 @@ from __future__ import annotations
 
 import numpy as np
 
-from placement.optimizers import Run, budget
+from placement.optimizers import Progress, Run, RunResult, budget
+from placement.problem import PlacementProblem
+from placement.scoring import Scorer
 
 
-def run(problem, k, seed, scorer, progress, sweeps: int = 1):
+def run(
+    problem: PlacementProblem,
+    k: int,
+    seed: int,
+    scorer: Scorer,
+    progress: Progress | None,
+    sweeps: int = 1,
+) -> RunResult:
     n = problem.n_candidates
     rng = np.random.default_rng(seed)
     r = Run(problem, scorer, budget(k, n) * sweeps + 1, progress)

@@ -19,10 +19,20 @@ import heapq
 
 import numpy as np
 
-from placement.optimizers import Run
+from placement.optimizers import Progress, Run, RunResult
+from placement.problem import PlacementProblem
+from placement.scoring import Scorer
 
 
-def run(problem, k, seed, scorer, progress, lazy: bool = False, reuse: bool = True):
+def run(
+    problem: PlacementProblem,
+    k: int,
+    seed: int,
+    scorer: Scorer,
+    progress: Progress | None,
+    lazy: bool = False,
+    reuse: bool = True,
+) -> RunResult:
     n = problem.n_candidates
     total = sum(n - t for t in range(k))
     r = Run(problem, scorer, total, progress)

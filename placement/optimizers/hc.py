@@ -15,10 +15,19 @@ from __future__ import annotations
 
 import numpy as np
 
-from placement.optimizers import Run, budget, random_other
+from placement.optimizers import Progress, Run, RunResult, budget, random_other
+from placement.problem import PlacementProblem
+from placement.scoring import Scorer
 
 
-def run(problem, k, seed, scorer, progress, restart_fraction: float = 0.10):
+def run(
+    problem: PlacementProblem,
+    k: int,
+    seed: int,
+    scorer: Scorer,
+    progress: Progress | None,
+    restart_fraction: float = 0.10,
+) -> RunResult:
     n = problem.n_candidates
     m = budget(k, n)
     rng = np.random.default_rng(seed)

@@ -21,7 +21,9 @@ import math
 
 import numpy as np
 
-from placement.optimizers import Run, budget, random_other
+from placement.optimizers import Progress, Run, RunResult, budget, random_other
+from placement.problem import PlacementProblem
+from placement.scoring import Scorer
 
 
 def temperature(i: int, m: int, t0: float = 0.5, decay: float = 2 * math.log(2)) -> float:
@@ -30,15 +32,15 @@ def temperature(i: int, m: int, t0: float = 0.5, decay: float = 2 * math.log(2))
 
 
 def run(
-    problem,
-    k,
-    seed,
-    scorer,
-    progress,
+    problem: PlacementProblem,
+    k: int,
+    seed: int,
+    scorer: Scorer,
+    progress: Progress | None,
     t0: float = 0.5,
     decay: float = 2 * math.log(2),
     acceptance: str = "thesis",
-):
+) -> RunResult:
     if acceptance not in ("thesis", "metropolis"):
         raise ValueError("acceptance must be 'thesis' or 'metropolis'")
     n = problem.n_candidates

@@ -12,7 +12,9 @@ import math
 
 import numpy as np
 
-from placement.optimizers import Run
+from placement.optimizers import Progress, Run, RunResult
+from placement.problem import PlacementProblem
+from placement.scoring import Scorer
 
 
 def placements(n: int, k: int) -> list[list[int]]:
@@ -20,7 +22,9 @@ def placements(n: int, k: int) -> list[list[int]]:
     return [sorted(set(((base + s) % n).tolist())) for s in range(math.ceil(n / k))]
 
 
-def run(problem, k, seed, scorer, progress):
+def run(
+    problem: PlacementProblem, k: int, seed: int, scorer: Scorer, progress: Progress | None
+) -> RunResult:
     n = problem.n_candidates
     shifts = placements(n, k)
     r = Run(problem, scorer, len(shifts), progress)

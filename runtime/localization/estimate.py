@@ -6,6 +6,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 
 @dataclass
@@ -51,7 +52,7 @@ class UpdateInfo:
     timing: dict[str, float] = field(default_factory=dict)
 
 
-def wrap_angle(a):
+def wrap_angle(a: ArrayLike) -> np.ndarray:
     """Wrap to [-π, π)."""
     return (np.asarray(a) + math.pi) % (2.0 * math.pi) - math.pi
 

@@ -90,7 +90,9 @@ _FUNCS = {
 }
 
 
-def resample(name: str, w: np.ndarray, rng: np.random.Generator, n_out: int | None = None):
+def resample(
+    name: str, w: np.ndarray, rng: np.random.Generator, n_out: int | None = None
+) -> np.ndarray:
     """Indices drawn by resampler ``name`` from normalized weights ``w``."""
     return _FUNCS[name](w, rng, n_out)
 

@@ -39,6 +39,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from placement.occupancy import OccupancyMap
 from placement.site import MarkerModel
@@ -48,7 +49,7 @@ from .config import FilterConfig
 GRADIENT_TAIL = 14.0  # the gradient raster reaches R + GRADIENT_TAIL/β_rmax (h_r < 1e-6)
 
 
-def wrap(a):
+def wrap(a: ArrayLike) -> np.ndarray:
     return (np.asarray(a) + math.pi) % (2.0 * math.pi) - math.pi
 
 

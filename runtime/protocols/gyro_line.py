@@ -26,7 +26,9 @@ set by the sketch's ITG-3200 registers (SMPLRT_DIV 0x15 = 9 at 1 kHz internal ->
 from __future__ import annotations
 
 import re
+from collections.abc import Iterator
 from dataclasses import dataclass
+from typing import Any
 
 LSB_PER_DPS = 14.375
 TEMP_OFFSET_LSB = -13200  # raw value at 35 degC
@@ -168,7 +170,7 @@ class LineReader:
         self.errors = 0
         self.samples = 0
 
-    def feed(self, data: bytes):
+    def feed(self, data: bytes) -> Iterator[tuple[str, Any]]:
         self.buf += data
         while True:
             i = self.buf.find(b"\n")

@@ -8,12 +8,16 @@ it cannot be loaded) it falls back to the bundled ECS site without markers, and 
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from codec.errors import InputError
 from placement.occupancy import OccupancyMap
 from placement.site import MarkerModel, Site, load_site
+
+if TYPE_CHECKING:
+    from placement.placement_file import Placement
 
 BUNDLED_SITE = Path(__file__).resolve().parents[2] / "placement" / "data" / "sites" / "ecs"
 DEFAULT_PLACEMENT = "cd.yaml"
@@ -32,7 +36,9 @@ def corridor_site(length_m: float = 12.0, width_m: float = 2.0, res: float = 0.0
     return Site("corridor", occ, wps, (1.0, y, 0.0), MarkerModel())
 
 
-def default_site_and_placement(placement: str | None = None, site: str | None = None):
+def default_site_and_placement(
+    placement: str | None = None, site: str | None = None
+) -> tuple[Site, Placement | None, str]:
     """(site, placement or None, description) for the CLI.
 
     An explicit ``placement`` or ``site`` must load (errors propagate as InputError); the

@@ -216,7 +216,7 @@ class World:
         self.cmd_left = max(-vmax, min(vmax, float(left_m_s)))
         self.cmd_right = max(-vmax, min(vmax, float(right_m_s)))
 
-    def set_wheel_drop(self, left: bool = False, right: bool = False, caster: bool = False):
+    def set_wheel_drop(self, left: bool = False, right: bool = False, caster: bool = False) -> None:
         self.wheel_drop = {"left": bool(left), "right": bool(right), "caster": bool(caster)}
         self._lifted = any(self.wheel_drop.values())
 
