@@ -445,6 +445,14 @@ def run_experiment(args, progress) -> dict:
         "goal": goal,
         "goal_runs": goal_groups,
     }
+    from runtime.compare import plots
+
+    n_wp = max(r["n_waypoints"] for rows in goal_groups.values() for r in rows)
+    plots.reached_boxplot(goal_groups, out_dir / "goal_reached.png", n_wp)
+    plots.error_lines(goal_groups, out_dir / "goal_errors.png", n_wp)
+    rep["extra_md"] += "\n\n![goal test: waypoints reached](goal_reached.png)\n\n" + (
+        "![goal test: error by waypoint](goal_errors.png)"
+    )
     rep = write_report(rep, out_dir, "Thesis experiment in simulation (§5.4) and the goal test")
     rep["summary_text"] = (
         f"wrote {rep['files']['markdown']}\n"
