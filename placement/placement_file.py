@@ -33,6 +33,7 @@ from codec.errors import InputError
 from placement.occupancy import read_yaml
 from placement.site import MAX_COORD_M, Site, load_site, wall_distance
 from placement.validation import one_line, validate
+from placement.yaml_input import check_regular_file
 
 MAX_MARKERS = 4096
 MAX_THETA_RAD = 4.0 * math.pi
@@ -163,8 +164,10 @@ def load_placement(name: str | Path, check_walls: bool = True) -> Placement:
     path = resolve_placement_path(name)
     spec = validate(PlacementSpec, read_yaml(path, "placement"), path)
     site_path = (path.parent / spec.site).resolve()
-    if not site_path.is_file():
-        raise InputError(path, f"site file {site_path} not found", "site")
+    try:
+        check_regular_file(site_path, "site")
+    except InputError as err:
+        raise InputError(path, f"{err.problem}: {site_path}", "site") from None
     site = load_site(site_path)
     markers = [Marker(m.id, m.x, m.y, m.theta) for m in spec.markers]
     check_markers(site, markers, path, check_walls=check_walls)

@@ -31,6 +31,7 @@ from codec.atomic import write_atomic
 from codec.errors import InputError
 from placement.occupancy import FREE, OccupancyMap, read_yaml
 from placement.validation import validate
+from placement.yaml_input import check_regular_file
 
 MAX_WAYPOINTS = 10_000
 MAX_COORD_M = 1e6  # beyond this, cell indices overflow; no site is 1000 km across
@@ -141,8 +142,10 @@ def load_site(path: str | Path) -> Site:
     path = Path(path)
     spec = validate(SiteSpec, read_yaml(path, "site"), path)
     map_path = (path.parent / spec.map).resolve()
-    if not map_path.is_file():
-        raise InputError(path, f"map file {map_path} not found", "map")
+    try:
+        check_regular_file(map_path, "map")
+    except InputError as err:
+        raise InputError(path, f"{err.problem}: {map_path}", "map") from None
     occ = OccupancyMap.load(map_path)
     wps = np.asarray(spec.route, dtype=np.float64)
     free = occ.is_free_xy(wps[:, 0], wps[:, 1])

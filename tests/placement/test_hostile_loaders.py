@@ -375,3 +375,13 @@ def test_saves_are_atomic(tmp_path, monkeypatch):
     with pytest.raises(OSError):
         occ.save(tmp_path / "m.yaml")
     assert list(tmp_path.iterdir()) == []
+
+
+def test_referenced_files_that_are_not_files(room):
+    (room / "site.yaml").write_text("map: .\nroute: [[1.0, 1.5]]\n")
+    _one_line_error(load_site, room / "site.yaml", "site.yaml: map: map file is a directory")
+    os.symlink("/dev/null", room / "null.yaml")
+    (room / "site.yaml").write_text("map: null.yaml\nroute: [[1.0, 1.5]]\n")
+    _one_line_error(load_site, room / "site.yaml", "map: map file is not a regular file")
+    (room / "p.yaml").write_text("site: nosuch.yaml\n")
+    _one_line_error(load_placement, room / "p.yaml", "p.yaml: site: site file not found")
