@@ -67,7 +67,9 @@ def test_robot_sim_gyro_banner_after_open():
         s = serial.Serial(path, 115200, timeout=0.2)
         t0 = time.monotonic()
         first = b""
-        while not first.endswith(b"\n") and time.monotonic() - t0 < 5:
+        # A generous cap: the check below is a lower bound (the boot delay); on a loaded
+        # machine the real-time sim may lag, which must not fail the test.
+        while not first.endswith(b"\n") and time.monotonic() - t0 < 30:
             first += s.read(1)
         waited = time.monotonic() - t0
         assert first.startswith(b"# ITG3200 gyro v1")
