@@ -385,3 +385,31 @@ def test_referenced_files_that_are_not_files(room):
     _one_line_error(load_site, room / "site.yaml", "map: map file is not a regular file")
     (room / "p.yaml").write_text("site: nosuch.yaml\n")
     _one_line_error(load_placement, room / "p.yaml", "p.yaml: site: site file not found")
+
+
+@SETTINGS
+@given(
+    doc=st.fixed_dictionaries(
+        {
+            "image": st.one_of(st.just("ok.pgm"), _values),
+            "resolution": st.one_of(st.just(0.1), _scalars),
+            "origin": st.one_of(st.just([0.0, 0.0, 0.0]), st.lists(_scalars, max_size=4), _values),
+        },
+        optional={
+            "negate": _scalars,
+            "occupied_thresh": _scalars,
+            "free_thresh": _scalars,
+            "mode": st.one_of(st.sampled_from(["trinary", "scale", "raw"]), _values),
+        },
+    )
+)
+def test_map_yaml_with_wrong_types_is_input_error_or_valid(tmp_path, doc):
+    (tmp_path / "ok.pgm").write_bytes(b"P5\n4 3\n255\n" + bytes(range(0, 240, 20)))
+    p = tmp_path / "fuzz_map.yaml"
+    p.write_text(yaml.safe_dump(doc), encoding="utf-8")
+    try:
+        m = OccupancyMap.load(p)
+    except InputError as err:
+        assert "\n" not in str(err) and str(err).startswith(str(p))
+        return
+    assert m.shape == (3, 4) and 1e-4 <= m.resolution < 100 and np.isfinite(m.origin).all()
