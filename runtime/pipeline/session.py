@@ -40,7 +40,7 @@ from runtime.navigation.procedure import Navigator
 from runtime.pipeline.jobs import JobPool
 from runtime.pipeline.observer import Observer
 from runtime.pipeline.odometry import OdometryFuser, angle_fallback
-from runtime.pipeline.sinks import ThreadedSink
+from runtime.pipeline.sinks import ProcessSinks, ThreadedSink
 from runtime.pipeline.watchdog import Watchdog
 from runtime.robot_config import RobotConfig
 
@@ -70,6 +70,7 @@ class RunOptions:
     route_limit: int | None = None  # use only the first N waypoints (tests, short runs)
     record_frames: bool = True
     handle_signals: bool = True
+    sink_mode: str = "process"  # process | thread: where the recorder and Rerun logger run
 
 
 @dataclass
@@ -95,26 +96,45 @@ def _median_ms(xs) -> float | None:
 
 
 class _Sinks:
-    """The recorder and the Rerun logger (either may be missing), each on its own thread."""
+    """The recorder and the Rerun logger (either may be missing): in a child process
+    (``sink_mode="process"``, the default) or each on its own thread (``"thread"``)."""
 
     def __init__(self) -> None:
-        self.mcap = None
+        self.mcap = None  # truthy when an MCAP is being written
         self.rerun = None
-        self.threads: list[ThreadedSink] = []
+        self.threads: list = []
         self.stats: dict = {}
 
+    closed = False
+
     def close(self) -> None:
+        self.closed = True
         for t in self.threads:
             try:
-                self.stats[t.name] = t.close()
+                st = t.close()
             except Exception as err:  # noqa: BLE001 -- a sink failing must not hide the run
-                log.error("closing the %s sink failed: %s", t.name, err)
+                log.error("closing the %s sink failed: %s", getattr(t, "name", "?"), err)
+                continue
+            if isinstance(t, ProcessSinks):
+                self.stats.update(st)
+            else:
+                self.stats[t.name] = st
 
     def dropped(self) -> dict:
-        return {t.name: t.dropped for t in self.threads if t.dropped}
+        out = {}
+        for t in self.threads:
+            if t.dropped:
+                out[getattr(t, "name", "sinks")] = t.dropped
+        return out
+
+    def counts(self) -> dict:
+        st = self.stats.get("mcap", {})
+        return dict(st.get("topics", {})) if isinstance(st, dict) else {}
 
 
 def _start_sinks(opts: RunOptions, bus: Bus, site, rig) -> _Sinks:
+    from runtime.pipeline import sinks as sk
+
     sinks = _Sinks()
     meta = {
         "filter": opts.filter_name,
@@ -122,36 +142,35 @@ def _start_sinks(opts: RunOptions, bus: Bus, site, rig) -> _Sinks:
         "mode": "sim" if opts.sim else "hardware",
         "robot": opts.robot.name,
     }
-    private = Bus()  # the sinks' own subscriptions stay empty: the threads feed them
+    specs: dict = {}
     if opts.mcap_path is not None:
-        from runtime.recording import McapRecorder
-
-        sinks.mcap = McapRecorder(
-            opts.mcap_path,
-            private,
-            site,
-            opts.placement,
-            rig,
-            attachments=dict(opts.attachments),
-            metadata=meta,
+        specs["mcap"] = (
+            sk.make_mcap,
+            (opts.mcap_path, site, opts.placement, rig, dict(opts.attachments), meta),
         )
-        t = ThreadedSink(sinks.mcap, "mcap", flush_period_s=sinks.mcap.flush_period_s)
+    if opts.rerun != "off":
+        if opts.rerun == "file":
+            target = f"save:{opts.rrd_path}" if opts.rrd_path is not None else "off"
+        elif opts.rerun == "connect":
+            target = f"connect:{opts.rerun_url}" if opts.rerun_url else "connect"
+        else:
+            target = opts.rerun
+        if target != "off":
+            specs["rerun"] = (sk.make_rerun, (target, site, opts.placement, rig))
+    if not specs:
+        return sinks
+    sinks.mcap = "mcap" in specs or None
+    sinks.rerun = "rerun" in specs or None
+    if opts.sink_mode == "process":
+        ps = ProcessSinks(specs)
+        bus.taps.append(ps.tap)
+        sinks.threads.append(ps)
+        return sinks
+    for name, (factory, args) in specs.items():
+        obj = factory(*args)
+        t = ThreadedSink(obj, name, flush_period_s=1.0 if name == "mcap" else None)
         bus.taps.append(t.tap)
         sinks.threads.append(t)
-    if opts.rerun != "off":
-        from runtime.recording.rerun_logger import RerunLogger
-
-        if opts.rerun == "file":
-            sink = f"save:{opts.rrd_path}" if opts.rrd_path is not None else "off"
-        elif opts.rerun == "connect":
-            sink = f"connect:{opts.rerun_url}" if opts.rerun_url else "connect"
-        else:
-            sink = opts.rerun
-        if sink != "off":
-            sinks.rerun = RerunLogger(private, sink, site, opts.placement, rig)
-            t = ThreadedSink(sinks.rerun, "rerun")
-            bus.taps.append(t.tap)
-            sinks.threads.append(t)
     return sinks
 
 
@@ -212,14 +231,28 @@ async def _ask_operator(i: int) -> float | None:
 
 
 async def run_session(opts: RunOptions) -> RunReport:
-    from runtime.localization import make_filter
-
     wall0 = time.perf_counter()
     placement = opts.placement
     site = placement.site
     robot = opts.robot
     rig = robot.rig()
     bus = Bus()
+    # First: the recording process starts (and imports) while the robot is being set up.
+    sinks = _start_sinks(opts, bus, site, rig)
+    try:
+        return await _run(opts, bus, sinks, rig, wall0)
+    except BaseException:
+        if not sinks.closed:
+            sinks.close()
+        raise
+
+
+async def _run(opts: RunOptions, bus: Bus, sinks, rig, wall0: float) -> RunReport:
+    from runtime.localization import make_filter
+
+    placement = opts.placement
+    site = placement.site
+    robot = opts.robot
     clock = SimClock() if opts.sim else WallClock()
     jobs = JobPool(robot.detector.workers)
 
@@ -291,7 +324,6 @@ async def run_session(opts: RunOptions) -> RunReport:
         measure=_ask_operator if (opts.measure and sim is None) else None,
         watchdog=watchdog,
     )
-    sinks = _start_sinks(opts, bus, site, rig)
 
     background: list[asyncio.Task] = []
     interrupted: list[str] = []
@@ -473,7 +505,7 @@ async def run_session(opts: RunOptions) -> RunReport:
         "bus_published": bus.published,
     }
     if sinks.mcap is not None:
-        counters["mcap_messages"] = dict(getattr(sinks.mcap, "counts", {}))
+        counters["mcap_messages"] = sinks.counts()
     counters["sinks"] = sinks.stats
     timings = {
         "startup_s": round(t_loop0 - wall0, 3),

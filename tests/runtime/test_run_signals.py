@@ -5,6 +5,7 @@ Both runs start together on the ECS site with cd.yaml (a long run, so it is sure
 driving when the signal comes) to keep the wall time of this module down.
 """
 
+import contextlib
 import os
 import re
 import signal
@@ -23,6 +24,8 @@ STATUS = re.compile(rb"sim +([0-9.]+) s +\( *([0-9.]+)x")
 
 
 def start(out: Path, name: str) -> subprocess.Popen:
+    # Its own session, so kill -9 can take the whole process group (the run and its
+    # recording process) down at once, like a power cut.
     return subprocess.Popen(
         [
             sys.executable,
@@ -39,6 +42,7 @@ def start(out: Path, name: str) -> subprocess.Popen:
         ],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
+        start_new_session=True,
     )
 
 
@@ -66,7 +70,7 @@ def test_sigterm_stops_the_motors_and_kill9_keeps_the_recording(tmp_path):
         wait_for_sim_time(term, 12.0)
         sim_at_kill, speed = wait_for_sim_time(kill, 12.0)
         time.sleep(1.5)  # past at least one recorder flush after the status line
-        kill.send_signal(signal.SIGKILL)
+        os.killpg(kill.pid, signal.SIGKILL)
         term.send_signal(signal.SIGTERM)
         rc_term = term.wait(timeout=60)
         kill.wait(timeout=10)
@@ -74,6 +78,9 @@ def test_sigterm_stops_the_motors_and_kill9_keeps_the_recording(tmp_path):
         for p in (term, kill):
             if p.poll() is None:
                 p.kill()
+        for p in (term, kill):
+            with contextlib.suppress(ProcessLookupError, PermissionError):
+                os.killpg(p.pid, signal.SIGKILL)
     assert rc_term == 128 + signal.SIGTERM
 
     # SIGTERM: a complete, indexed MCAP whose last motor command is a stop.
