@@ -39,18 +39,28 @@ BBOX_MARGIN = 2  # cells around V ∪ marker cell, see patches.add_eval
 
 
 def resample_map(occ: OccupancyMap, cell_size: float) -> OccupancyMap:
-    """Coarsen ``occ`` by the integer factor ``round(cell_size / resolution)`` (>= 1)."""
-    factor = int(round(cell_size / occ.resolution))
+    """Coarsen ``occ`` by the integer factor ``round(cell_size / resolution)`` (>= 1).
+
+    A coarse cell is OCCUPIED if any fine cell in it is, FREE only if all of them are (a block
+    that runs past the map's edge is never free), else UNKNOWN.  Block-wise reductions, not a
+    padded copy: a factor larger than the map must not allocate factor² cells.
+    """
+    rows, cols = occ.shape
+    factor = int(round(min(cell_size / occ.resolution, max(rows, cols))))
     if factor <= 1:
         return occ
-    rows, cols = occ.shape
-    r2, c2 = -(-rows // factor), -(-cols // factor)
-    pad = np.full((r2 * factor, c2 * factor), UNKNOWN, np.uint8)
-    pad[:rows, :cols] = occ.state
-    blocks = pad.reshape(r2, factor, c2, factor)
-    any_occ = (blocks == OCCUPIED).any(axis=(1, 3))
-    all_free = (blocks == FREE).all(axis=(1, 3))
-    state = np.full((r2, c2), UNKNOWN, np.uint8)
+    r0, c0 = np.arange(0, rows, factor), np.arange(0, cols, factor)
+
+    def blocks(fn: np.ufunc, mask: np.ndarray) -> np.ndarray:
+        return fn.reduceat(fn.reduceat(mask, r0, axis=0), c0, axis=1)
+
+    any_occ = blocks(np.logical_or, occ.state == OCCUPIED)
+    all_free = blocks(np.logical_and, occ.state == FREE)
+    if rows % factor:
+        all_free[-1, :] = False
+    if cols % factor:
+        all_free[:, -1] = False
+    state = np.full(any_occ.shape, UNKNOWN, np.uint8)
     state[all_free] = FREE
     state[any_occ] = OCCUPIED
     return OccupancyMap(state, occ.resolution * factor, occ.origin, occ.source)
