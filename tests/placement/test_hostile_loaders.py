@@ -35,6 +35,7 @@ SETTINGS = settings(
     deadline=None,
     suppress_health_check=[HealthCheck.function_scoped_fixture],
     derandomize=True,
+    database=None,  # reproducible: the same examples every run, no saved failures replayed
 )
 
 
