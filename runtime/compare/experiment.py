@@ -426,12 +426,23 @@ def run_experiment(args, progress) -> dict:
             "(see the CIs above); reported as measured."
         ),
     ]
+    import subprocess
+
+    try:
+        head = subprocess.run(
+            ["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, check=False
+        ).stdout.strip()
+    except OSError:
+        head = ""
     rep["intro"] = (
         f"Simulated reproduction of the thesis experiment on the ECS site; engine "
         f"`{args.engine}`, {args.runs} runs per placement, seeds {args.seed}.."
         f"{args.seed + args.runs - 1} (the same simulated worlds for every placement).  "
         f"Command: `robot-place experiment --runs {args.runs} --goal-runs {args.goal_runs} "
-        f"--engine {args.engine} --opt-runs {args.opt_runs} --sim-runs {args.sim_runs}`."
+        f"--engine {args.engine} --opt-runs {args.opt_runs} --sim-runs {args.sim_runs}`"
+        + (f", code at commit {head}" if head else "")
+        + ".  The runs are deterministic for a given code version (seeded); changes to the "
+        "filter, the navigator or the simulator shift the individual runs."
     )
     rep["extra_md"] = "\n".join(lines)
     rep["experiment"] = {
