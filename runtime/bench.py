@@ -23,12 +23,15 @@ from __future__ import annotations
 import argparse
 import asyncio
 import json
+import math
 import sys
 import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
+
+from runtime.cli.parser import OneLineParser
 
 EPILOG = """examples:
   python -m runtime.bench               # both benchmarks, a table
@@ -255,20 +258,37 @@ def latency(seconds: float, fps: float, workers: int) -> dict:
     }
 
 
+def _positive(kind):
+    """An argparse type: a finite number > 0 (a bad one is a one-line usage error)."""
+
+    def conv(text: str):
+        try:
+            v = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a {kind.__name__}, got {text!r}") from None
+        if not (v > 0 and math.isfinite(v)):
+            raise argparse.ArgumentTypeError(f"must be a positive number, got {text!r}")
+        return v
+
+    return conv
+
+
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
+    p = OneLineParser(
         prog="python -m runtime.bench",
         description="Benchmark the robot pipeline: simulated run speed and detection latency.",
         epilog=EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("--json", action="store_true", help="print JSON")
-    p.add_argument("--waypoints", type=int, default=2, help="route prefix of the speed run")
-    p.add_argument("--repeat", type=int, default=2, help="speed runs of each kind (median)")
+    p.add_argument(
+        "--waypoints", type=_positive(int), default=2, help="route prefix of the speed run"
+    )
+    p.add_argument("--repeat", type=_positive(int), default=2, help="speed runs of each kind")
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--latency-seconds", type=float, default=8.0)
-    p.add_argument("--fps", type=float, default=30.0)
-    p.add_argument("--workers", type=int, default=2)
+    p.add_argument("--latency-seconds", type=_positive(float), default=8.0)
+    p.add_argument("--fps", type=_positive(float), default=30.0)
+    p.add_argument("--workers", type=_positive(int), default=2)
     p.add_argument("--skip-speed", action="store_true")
     p.add_argument("--skip-latency", action="store_true")
     p.add_argument("--skip-baseline", action="store_true", help="speed: skip the 1-tick baseline")
@@ -276,7 +296,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.waypoints < 2:
+        parser.error("argument --waypoints: a route needs at least 2 waypoints")
     out: dict = {}
     if not args.skip_speed:
         # Alternate the two so warm-up (JIT, caches) and machine load hit both alike.

@@ -14,17 +14,17 @@ import math
 from pathlib import Path
 from typing import Literal
 
-import yaml
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from codec.errors import InputError
 from placement.validation import validate
+from placement.yaml_input import read_yaml
 from runtime.camera_models import MODELS, RIG_MODEL_ORDER, CameraMount, CameraRig
 from runtime.navigation.executor import MotionParams
 from runtime.navigation.procedure import NavParams
 
-_STRICT = ConfigDict(extra="forbid")
-MAX_FILE_BYTES = 1 << 20
+# allow_inf_nan=False: a NaN otherwise fails every bound with a misleading "should be <= 360".
+_STRICT = ConfigDict(extra="forbid", allow_inf_nan=False)
 
 
 class CreateSpec(BaseModel):
@@ -54,6 +54,15 @@ class CameraSpec(BaseModel):
     width: int = Field(640, gt=0, le=4096)
     height: int = Field(480, gt=0, le=4096)
     fps: float = Field(30.0, gt=0.0, le=240.0)
+
+    @field_validator("device")
+    @classmethod
+    def _device(cls, v: str | int) -> str | int:
+        if isinstance(v, int) and not 0 <= v < 1024:
+            raise ValueError(f"a V4L2 index must be 0..1023, got {v}")
+        if isinstance(v, str) and (not v.strip() or "\0" in v):
+            raise ValueError("must be a device path or a V4L2 index")
+        return v
 
     @field_validator("model")
     @classmethod
@@ -122,6 +131,18 @@ class RobotConfig(BaseModel):
     def _gyro_port(self):
         if self.gyro.enabled and not self.gyro.port:
             raise ValueError("gyro.port is required when the gyro is enabled")
+        # Two readers on one device would fight over its frames (the second open fails).
+        seen: dict[str, int] = {}
+        for i, c in enumerate(self.cameras):
+            key = str(c.device)
+            if key in seen:
+                raise ValueError(
+                    f"duplicate camera: cameras.{i}.device {c.device!r} is also "
+                    f"cameras.{seen[key]}.device"
+                )
+            seen[key] = i
+        if self.gyro.enabled and self.gyro.port == self.create.port and self.create.port != "sim":
+            raise ValueError("gyro.port and create.port name the same serial port")
         return self
 
     def rig(self) -> CameraRig:
@@ -153,20 +174,39 @@ def default_robot_config() -> RobotConfig:
 
 
 def load_robot_config(path: str | Path) -> RobotConfig:
+    """The robot file at ``path``; any problem is one InputError naming file and field."""
     path = Path(path)
-    if not path.is_file():
-        raise InputError(path, "robot file not found")
-    if path.stat().st_size > MAX_FILE_BYTES:
-        raise InputError(path, f"robot file larger than {MAX_FILE_BYTES} bytes")
-    try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except (yaml.YAMLError, UnicodeDecodeError) as err:
-        raise InputError(path, f"not valid YAML ({str(err).splitlines()[0]})") from None
-    if not isinstance(data, dict):
-        raise InputError(path, "expected a mapping at the top level")
+    # Bounded size, depth and alias expansion: plain safe_load raises RecursionError on deep
+    # nesting and ValueError on a 5000-digit integer (tracebacks, not one-line errors).
+    data = read_yaml(path, "robot")
     cfg = validate(RobotConfig, data, path)
     _check_detector(cfg, path)
     return cfg
+
+
+def check_hardware_ports(cfg: RobotConfig, source) -> None:
+    """Hardware runs: the serial ports the file names exist and are character devices.
+
+    Checked before anything is recorded or moved, so a typo or an unplugged cable is one
+    line naming the field (exit 2), not a recording with a SerialException.  Cameras are not
+    checked: a missing camera is a fault the run survives (logged and retried, issue 6 §2).
+    """
+    import stat
+
+    ports = [("create.port", cfg.create.port)]
+    if cfg.gyro.enabled:
+        ports.append(("gyro.port", cfg.gyro.port))
+    for field, port in ports:
+        try:
+            st = Path(port).stat()
+        except FileNotFoundError:
+            raise InputError(
+                source, f"{port}: no such serial device (plugged in?)", field
+            ) from None
+        except (OSError, ValueError) as err:
+            raise InputError(source, f"{port}: cannot be opened ({err})", field) from None
+        if not stat.S_ISCHR(st.st_mode):
+            raise InputError(source, f"{port}: not a serial (character) device", field)
 
 
 def _check_detector(cfg: RobotConfig, source) -> None:

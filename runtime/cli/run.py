@@ -18,6 +18,7 @@ import time
 from pathlib import Path
 
 from codec.errors import InputError
+from runtime.cli.parser import OneLineParser
 
 EPILOG = """examples:
   robot-run --placement cd.yaml                      # simulated run on the bundled ECS site
@@ -31,7 +32,7 @@ exit status: 0 the run finished (reaching every waypoint or failing as the thesi
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
+    p = OneLineParser(
         prog="robot-run",
         description="Run the thesis's waypoint procedure with the particle filter, recording "
         "MCAP and Rerun.",
@@ -84,10 +85,53 @@ def _parse_unplug(items: list[str], n_cameras: int) -> dict:
             t2 = float(parts[2]) if len(parts) == 3 else None
         except ValueError:
             raise InputError("<arg>", f"expected I:T[:T2], got {s!r}", "--unplug-camera") from None
-        if not 0 <= i < n_cameras or t < 0 or (t2 is not None and t2 <= t):
-            raise InputError("<arg>", f"bad camera or times in {s!r}", "--unplug-camera")
+        if not 0 <= i < n_cameras:
+            raise InputError(
+                "<arg>", f"no camera {i} in {s!r} (cameras 0..{n_cameras - 1})", "--unplug-camera"
+            )
+        # NaN slips through ``t < 0`` and would unplug the camera for the whole run.
+        if not (math.isfinite(t) and t >= 0) or (t2 is not None and not math.isfinite(t2)):
+            raise InputError("<arg>", f"times must be finite and >= 0 in {s!r}", "--unplug-camera")
+        if t2 is not None and t2 <= t:
+            raise InputError(
+                "<arg>", f"re-plug time must follow the unplug in {s!r}", "--unplug-camera"
+            )
         out[i] = (t, t2)
     return out
+
+
+def _writable_dir(d: Path) -> bool:
+    return d.is_dir() and os.access(d, os.W_OK | os.X_OK)
+
+
+def _check_out_dir(out: Path, field: str) -> None:
+    """The output folder exists and is writable, or can be created (nothing is created here)."""
+    if out.exists():
+        if not out.is_dir():
+            raise InputError(out, "not a directory", field)
+        if not _writable_dir(out):
+            raise InputError(out, "folder is not writable", field)
+        return
+    parent = out.absolute().parent
+    while not parent.exists() and parent != parent.parent:
+        parent = parent.parent
+    if not _writable_dir(parent):
+        raise InputError(
+            out, f"cannot create the folder ({parent} is not a writable folder)", field
+        )
+
+
+def _check_output_file(path: Path, field: str) -> None:
+    """A file the run will write at the end: checked now, so a long run is not wasted."""
+    if path.is_dir():
+        raise InputError(path, "is a directory, not a file", field)
+    if path.exists() and not path.is_file():
+        raise InputError(path, "is not a regular file", field)
+    parent = path.absolute().parent
+    if not parent.is_dir():
+        raise InputError(path, f"folder {parent} does not exist", field)
+    if not _writable_dir(parent):
+        raise InputError(path, f"folder {parent} is not writable", field)
 
 
 def _rerun_choice(args, default_rrd: Path):
@@ -120,11 +164,17 @@ def prepare(args):
     from placement.placement_file import load_placement
     from runtime.localization import load_filter_config
     from runtime.pipeline.session import RunOptions
-    from runtime.robot_config import default_robot_config, load_robot_config
+    from runtime.robot_config import (
+        check_hardware_ports,
+        default_robot_config,
+        load_robot_config,
+    )
 
     placement = load_placement(args.placement)
     robot = load_robot_config(args.robot) if args.robot else default_robot_config()
     sim = args.robot is None or args.sim
+    if not sim:
+        check_hardware_ports(robot, args.robot)
     fcfg = load_filter_config(args.filter)
     sim_cfg = None
     if args.sim_config:
@@ -145,11 +195,19 @@ def prepare(args):
     fname = _filter_name(args.filter)
     stem = Path(str(placement.path)).stem if placement.path else "placement"
     name = args.name or f"{stem}-{fname}-s{args.seed}-{time.strftime('%Y%m%dT%H%M%S')}"
-    if not name or "/" in name or name.startswith("."):
+    if (
+        not name
+        or len(name) > 200
+        or "/" in name
+        or "\\" in name
+        or name.startswith(".")
+        or not name.isprintable()
+    ):
         raise InputError("<arg>", f"bad run name {name!r}", "--name")
     out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise InputError(out, "not a directory", "--out")
+    _check_out_dir(out, "--out")
+    if args.summary_json:
+        _check_output_file(Path(args.summary_json), "--summary-json")
     mcap = out / f"{name}.mcap"
     rerun, rrd, url = _rerun_choice(args, out / f"{name}.rrd")
     attachments = {
@@ -185,9 +243,28 @@ def prepare(args):
 
 
 class StatusLine:
-    def __init__(self, stream=sys.stderr) -> None:
-        self.stream = stream
+    """The live status line on stderr.
+
+    On a terminal it is one line rewritten in place (``\\r``).  Anywhere else (CI logs, pipes,
+    files) carriage returns would pile every update into one huge line, so it prints a plain
+    line instead, at most every ``plain_every_s`` wall seconds and whenever the waypoint changes
+    (so a log still shows each waypoint).
+    """
+
+    def __init__(self, stream=None, tty: bool | None = None, plain_every_s: float = 5.0) -> None:
+        self.stream = sys.stderr if stream is None else stream
+        if tty is None:
+            isatty = getattr(self.stream, "isatty", None)
+            try:
+                tty = bool(isatty()) if isatty else False
+            except (OSError, ValueError):  # a closed or odd stream
+                tty = False
+        self.tty = tty
+        self.plain_every_s = plain_every_s
         self.width = 0
+        self._last_plain: float | None = None
+        self._last_waypoint = None
+        self._clock = time.monotonic
 
     def __call__(self, s: dict) -> None:
         speed = s["sim_s"] / s["wall_s"] if s["wall_s"] > 0 else 0.0
@@ -196,6 +273,16 @@ class StatusLine:
             f"  observations {s['observations']}  {s['action']:<8}  sim {s['sim_s']:7.1f} s"
             f"  ({speed:4.1f}x real time)"
         )
+        if not self.tty:
+            now = self._clock()
+            new_waypoint = s["waypoint"] != self._last_waypoint
+            due = self._last_plain is None or now - self._last_plain >= self.plain_every_s
+            if new_waypoint or due:
+                self._last_plain = now
+                self._last_waypoint = s["waypoint"]
+                self.stream.write(text.rstrip() + "\n")
+                self.stream.flush()
+            return
         pad = max(0, self.width - len(text))
         self.width = len(text)
         self.stream.write("\r" + text + " " * pad)
@@ -205,6 +292,7 @@ class StatusLine:
         if self.width:
             self.stream.write("\n")
             self.stream.flush()
+            self.width = 0
 
 
 def summary_dict(rep, name: str) -> dict:
@@ -270,7 +358,6 @@ def format_table(summary: dict) -> str:
 
 
 def _write_json_atomic(path: Path, data: dict) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(path.name + ".tmp")
     tmp.write_text(json.dumps(data, indent=2, default=_json_default) + "\n", encoding="utf-8")
     tmp.replace(path)
@@ -300,9 +387,13 @@ def main(argv: list[str] | None = None) -> int:
     except InputError as err:
         print(str(err), file=sys.stderr)
         return 2
+    try:
+        Path(args.out).mkdir(parents=True, exist_ok=True)
+    except OSError as err:  # checked in prepare(); this is a race or an odd file system
+        print(f"{args.out}: --out: cannot create the folder ({err.strerror})", file=sys.stderr)
+        return 2
     status = None if args.quiet else StatusLine()
     opts.status = status
-    Path(args.out).mkdir(parents=True, exist_ok=True)
     from runtime.pipeline.session import run_session
 
     try:
@@ -327,9 +418,14 @@ def main(argv: list[str] | None = None) -> int:
     if status:
         status.end()
     summary = summary_dict(rep, name)
+    rc = 0
     if args.summary_json:
-        _write_json_atomic(Path(args.summary_json), summary)
-        summary["files"]["summary"] = args.summary_json
+        try:
+            _write_json_atomic(Path(args.summary_json), summary)
+            summary["files"]["summary"] = args.summary_json
+        except OSError as err:  # checked before the run; the recording is already safe
+            print(f"{args.summary_json}: --summary-json: {err.strerror}", file=sys.stderr)
+            rc = 1
     if args.json:
         print(json.dumps(summary, indent=2, default=_json_default))
     else:
@@ -339,7 +435,7 @@ def main(argv: list[str] | None = None) -> int:
             return 128 + signal.SIGTERM
         if "SIGINT" in rep.interrupted:
             return 128 + signal.SIGINT
-    return 0
+    return rc
 
 
 if __name__ == "__main__":

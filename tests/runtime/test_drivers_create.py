@@ -180,3 +180,33 @@ def test_fixed_parser_agrees_with_the_protocol_library_on_garbage_and_frames():
         got_ref += list(ref.feed(bytes(stream[i : i + 37])))
     assert got_ours == got_ref and len(got_ours) > 200
     assert ours.stats == ref.stats
+
+
+def test_watchdog_stops_the_motors_when_sensor_data_stops_on_a_live_link():
+    """The link stays up but the Create goes quiet (its stream paused, as after a mode change):
+    after 0.5 s of clock time without a frame the watchdog sends Drive 0 and the robot stops."""
+    from runtime.protocols import create_oi as oi
+
+    async def body(create, clock, sim, bus):
+        wd = Watchdog(create, clock, bus, timeout_s=0.5, period_s=0.05)
+        wd_task = asyncio.ensure_future(wd.run())
+        create.straight(200)
+        await clock.sleep(1.0)
+        assert not wd.stale and wd.trips == 0  # data flowing: no trip
+        create.port.write(oi.pause_resume_stream(False))  # the Create goes quiet
+        while not wd.stale and clock.now() < 5.0:
+            await clock.sleep(0.01)
+        t_trip = clock.now()
+        last_frame = create.last_frame_t
+        await clock.sleep(0.5)  # the robot decelerates (about 1 cm from 0.2 m/s)
+        x0 = sim.truth_pose()[0]
+        await clock.sleep(1.0)
+        x1 = sim.truth_pose()[0]
+        wd_task.cancel()
+        return wd.trips, t_trip - last_frame, x1 - x0, create.velocity
+
+    trips, quiet_s, moved, velocity = run_with_create(SimConfig(), body)
+    assert trips == 1
+    assert 0.5 <= quiet_s <= 0.5 + 0.05 + 0.05  # timeout, one watchdog period, the poll step
+    assert velocity == 0
+    assert abs(moved) < 0.002  # really stopped (it took the Drive 0); else 0.2 m in 1 s
