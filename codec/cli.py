@@ -8,9 +8,11 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from pathlib import Path
 
+from codec.cli_parser import OneLineParser
 from codec.errors import InputError
 
 EPILOG = """examples:
@@ -34,17 +36,34 @@ def _int_arg(text: str) -> int:
         raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:  # argparse's usage errors are exit 2 already
-        self.print_usage(sys.stderr)
-        print(f"<arg>: {message}", file=sys.stderr)
-        raise SystemExit(2)
+def _check_range(value: float, lo: float, hi: float, field: str, unit: str = "") -> float:
+    """``value`` when it is finite and in ``[lo, hi]``; an InputError line otherwise."""
+    if not (math.isfinite(value) and lo <= value <= hi):  # NaN fails every comparison
+        raise InputError("<arg>", f"must be {lo:g}..{hi:g}{unit}, got {value}", field)
+    return value
+
+
+def _check_output_file(path: str | Path, field: str = "output") -> Path:
+    """An output path that is not a directory or a device (it may exist: it is replaced)."""
+    from codec.atomic import check_replaceable
+
+    return check_replaceable(path, field)
+
+
+def _write_image_or_fail(path: str | Path, image) -> Path:
+    from codec.atomic import write_image
+
+    out = _check_output_file(path)
+    try:
+        return write_image(out, image)
+    except OSError as exc:
+        raise InputError(out, f"cannot write: {exc.strerror or exc}", "output") from None
 
 
 def build_parser() -> argparse.ArgumentParser:
     fmt = argparse.RawDescriptionHelpFormatter
-    p = _Parser(prog="rctag", description=__doc__, epilog=EPILOG, formatter_class=fmt)
-    sub = p.add_subparsers(dest="cmd", required=True, parser_class=_Parser)
+    p = OneLineParser(prog="rctag", description=__doc__, epilog=EPILOG, formatter_class=fmt)
+    sub = p.add_subparsers(dest="cmd", required=True, parser_class=OneLineParser)
 
     r = sub.add_parser(
         "render", help="render one tag as PNG", epilog="example: rctag render 42 -o t.png"
@@ -138,16 +157,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _cmd_render(a: argparse.Namespace) -> int:
-    from codec.atomic import write_image
     from codec.render import render, render_apriltag
 
     fn = render if a.family == "rctag" else render_apriltag
+    out = _check_output_file(a.output or f"{a.family}_{a.id}.png")
     img = fn(a.id, a.size, quiet_zone=a.quiet_zone)  # raises InputError before any file exists
-    out = Path(a.output or f"{a.family}_{a.id}.png")
-    try:
-        write_image(out, img)
-    except OSError as exc:
-        raise InputError(out, f"cannot write: {exc}", "output") from None
+    _write_image_or_fail(out, img)
     print(out)
     return 0
 
@@ -155,6 +170,7 @@ def _cmd_render(a: argparse.Namespace) -> int:
 def _cmd_sheet(a: argparse.Namespace) -> int:
     from codec.sheet import write_sheet
 
+    _check_output_file(a.output)
     for p in write_sheet(a.ids, a.output, a.width_cm):
         print(p)
     return 0
@@ -167,6 +183,8 @@ def _camera(text: str):
         fx, fy, cx, cy = (float(v) for v in text.split(","))
     except ValueError:
         raise InputError("<arg>", f"expected fx,fy,cx,cy, got {text!r}", "camera") from None
+    if not all(math.isfinite(v) for v in (fx, fy, cx, cy)) or fx <= 0 or fy <= 0:
+        raise InputError("<arg>", f"fx, fy must be > 0 and all finite, got {text!r}", "camera")
     return np.array([[fx, 0, cx], [0, fy, cy], [0, 0, 1]], dtype=float)
 
 
@@ -182,6 +200,8 @@ def _cmd_detect(a: argparse.Namespace) -> int:
     k = _camera(a.camera) if a.camera else None
     if (k is None) != (a.tag_size is None):
         raise InputError("<arg>", "--camera and --tag-size go together", "camera")
+    if a.tag_size is not None:
+        _check_range(a.tag_size, 1e-3, 10.0, "tag-size", " m")
     failed = 0
     for path in a.images:
         try:
@@ -203,10 +223,11 @@ def _cmd_detect(a: argparse.Namespace) -> int:
                     f"quality {d.quality:.0f}"
                 )
         sys.stdout.flush()
-    if failed:
+    if failed and len(a.images) > 1:  # one bad image: its own line says it all
         print(
             f"rctag detect: {failed} of {len(a.images)} image(s) could not be read", file=sys.stderr
         )
+    if failed:
         return 2
     return 0
 
@@ -255,11 +276,22 @@ def _cmd_synth(a: argparse.Namespace) -> int:
         raise InputError("<arg>", "distances must be 0.05..50 m", "distances")
     if not all(-85 <= g <= 85 for g in a.angles):
         raise InputError("<arg>", "angles must be -85..85 deg", "angles")
+    if a.per < 0 or a.empty < 0 or a.seed < 0:
+        raise InputError("<arg>", "--per, --empty and --seed must be >= 0", "per")
+    _check_range(a.harsh, 0.0, 3.0, "harsh")
+    folder = Path(a.folder)
+    if folder.exists() and not folder.is_dir():
+        raise InputError(folder, "exists and is not a folder", "folder")
     n = len(a.distances) * len(a.angles) * a.per + a.empty
     if not 0 < n <= 100_000:
         raise InputError("<arg>", f"would write {n} images (allowed 1..100000)", "per")
     print(f"synth: writing {n} images to {a.folder}", file=sys.stderr)
-    labels = make_labelled_set(a.folder, a.distances, a.angles, a.per, a.seed, a.harsh, a.empty)
+    try:
+        labels = make_labelled_set(folder, a.distances, a.angles, a.per, a.seed, a.harsh, a.empty)
+    except OSError as exc:  # a read-only or full disk: the images are written one by one
+        raise InputError(
+            exc.filename or folder, f"cannot write: {exc.strerror}", "folder"
+        ) from None
     print(f"{a.folder}: {len(labels)} images, labels.csv")
     return 0
 
@@ -268,6 +300,7 @@ def _cmd_tune(a: argparse.Namespace) -> int:
     from codec.labels import load_labelled_images
     from codec.tune import format_result, plot, tune
 
+    _check_output_file(a.plot, "plot")  # before minutes of work
     labels, images = load_labelled_images(a.folder)
     res = tune(labels, images, threshold=a.threshold)
     plot(res, a.plot)
@@ -282,6 +315,7 @@ def _cmd_visibility(a: argparse.Namespace) -> int:
 
     if not 0 < a.rate <= 1:
         raise InputError("<arg>", f"rate must be in (0, 1], got {a.rate}", "rate")
+    _check_output_file(a.plot, "plot")
     labels, images = load_labelled_images(a.folder)
     params = {} if a.profile is None else {"profile": a.profile}
     rows = rates(labels, images, **params)
@@ -297,6 +331,9 @@ def _cmd_visibility(a: argparse.Namespace) -> int:
 def _cmd_bench(a: argparse.Namespace) -> int:
     from codec import bench
 
+    if not (1 <= a.reps <= 100 and 0 <= a.empty <= 10_000):
+        raise InputError("<arg>", "--reps must be 1..100 and --empty 0..10000", "reps")
+    _check_range(a.harsh, 0.0, 3.0, "harsh")
     if a.quick:
         out = bench.run(reps=1, n_empty=3, harsh=a.harsh, widths=(24, 96), angles=(0, 45))
     else:
@@ -306,7 +343,6 @@ def _cmd_bench(a: argparse.Namespace) -> int:
 
 
 def _cmd_demo(a: argparse.Namespace) -> int:
-    from codec.atomic import write_image
     from codec.code_table import is_valid_id
     from codec.demo import annotate, run_demo
     from codec.synth import BACKGROUNDS
@@ -317,10 +353,14 @@ def _cmd_demo(a: argparse.Namespace) -> int:
         raise InputError(
             "<arg>", f"unknown background {a.background!r} ({', '.join(BACKGROUNDS)})", "background"
         )
+    _check_range(a.distance, 0.1, 20.0, "distance", " m")
+    _check_range(a.angle, -80.0, 80.0, "angle", " deg")
+    if a.output:
+        _check_output_file(a.output)
     res = run_demo(a.id, a.distance, a.angle, a.background)
     img = res.pop("image")
     if a.output:
-        write_image(a.output, annotate(img, res["detections"]))
+        _write_image_or_fail(a.output, annotate(img, res["detections"]))
         res["output"] = a.output
     if a.json:
         print(json.dumps(res))
@@ -360,6 +400,10 @@ def main(argv: list[str] | None = None) -> int:
         return COMMANDS[args.cmd](args)
     except InputError as err:
         print(str(err), file=sys.stderr)
+        return 2
+    except OSError as err:  # an output the checks could not foresee (disk full, read-only)
+        where = err.filename or "<output>"
+        print(InputError(where, f"cannot write: {err.strerror or err}"), file=sys.stderr)
         return 2
 
 

@@ -43,15 +43,21 @@ def as_gray(image: object, source: str = "<image>") -> np.ndarray:
 def load_image(path: str | Path) -> np.ndarray:
     """Read an image file as uint8 grayscale, bounding its size before decoding it."""
     p = Path(path)
+    if p.is_dir():
+        raise InputError(p, "is a directory, not an image file")
+    if p.exists() and not p.is_file():
+        raise InputError(p, "is not a regular file (a device, pipe or socket)")
     if not p.is_file():
         raise InputError(p, "no such image file")
     if p.stat().st_size > MAX_FILE_BYTES:
         raise InputError(p, f"file is larger than {MAX_FILE_BYTES // 2**20} MiB")
-    try:
-        from PIL import Image
+    from PIL import Image
 
+    try:
         with Image.open(p) as im:  # reads the header only
             w, h = im.size
+    except Image.DecompressionBombError:  # the header claims far more than MAX_PIXELS
+        raise InputError(p, f"image header claims more than {MAX_PIXELS} pixels") from None
     except Exception as exc:  # noqa: BLE001 - any decoder failure is "not an image"
         raise InputError(p, f"not a readable image ({type(exc).__name__})") from None
     if w * h > MAX_PIXELS:

@@ -12,6 +12,7 @@ import importlib
 import pkgutil
 import sys
 
+from codec.cli_parser import OneLineParser
 from codec.errors import InputError
 from placement import commands
 
@@ -27,13 +28,6 @@ EPILOG = """examples:
   robot-place sweep --maps 0-29 --runs 30 -o sweep/
   robot-place bench --json
 """
-
-
-class OneLineParser(argparse.ArgumentParser):
-    """argparse, but a usage error is one line (``robot-place optimize: error: ...``), exit 2."""
-
-    def error(self, message: str):  # noqa: D401 - argparse API
-        self.exit(2, f"{self.prog}: error: {message}\n")
 
 
 def command_modules() -> list[str]:
@@ -87,7 +81,11 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return int(args.func(args) or 0)
     except InputError as err:
-        print(str(err).splitlines()[0] if str(err) else repr(err), file=sys.stderr)
+        print(str(err), file=sys.stderr)  # one line: InputError escapes control characters
+        return 2
+    except OSError as err:  # an output the checks could not foresee (disk full, read-only)
+        where = err.filename or "<output>"
+        print(InputError(where, f"cannot write: {err.strerror or err}"), file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("robot-place: interrupted", file=sys.stderr)

@@ -20,10 +20,13 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 from pathlib import Path
 
 import numpy as np
 
+from codec.cli_parser import OneLineParser
+from codec.errors import InputError
 from placement.occupancy import OccupancyMap
 from placement.site import MarkerModel, Site
 
@@ -193,18 +196,53 @@ def write_placements(
     return out
 
 
+def _out_dir(path: str, flag: str) -> Path:
+    """An output folder that exists or can be made; an InputError line otherwise."""
+    out = Path(path)
+    if out.exists() and not out.is_dir():
+        raise InputError(out, "exists and is not a folder", flag)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise InputError(out, f"cannot create the folder: {err.strerror}", flag) from None
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(
+    ap = OneLineParser(
         prog="python -m placement.ecs",
         description="Regenerate the bundled ECS site (deterministic), and with --placements "
         "its bundled placements cd/gh/uniform/none.yaml.",
-        epilog="example: python -m placement.ecs --placements",
+        epilog="examples:\n  python -m placement.ecs --placements\n"
+        "  python -m placement.ecs -o /tmp/ecs --placements --placements-dir /tmp/ecs",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    ap.add_argument("-o", "--out-dir", default=str(BUNDLED_DIR))
+    ap.add_argument(
+        "-o",
+        "--out-dir",
+        default=str(BUNDLED_DIR),
+        help="folder for site.yaml + site_map.yaml/.pgm (default: the bundled one)",
+    )
     ap.add_argument("--placements", action="store_true", help="also rewrite the placements")
-    ap.add_argument("--placements-dir", default=str(PLACEMENTS_DIR))
+    ap.add_argument(
+        "--placements-dir",
+        default=str(PLACEMENTS_DIR),
+        help="folder for the placements (default: the bundled one)",
+    )
     args = ap.parse_args(argv)
-    path = write(args.out_dir)
+    try:
+        out_dir = _out_dir(args.out_dir, "--out-dir")
+        pl_dir = _out_dir(args.placements_dir, "--placements-dir") if args.placements else None
+        path = write(out_dir)
+    except InputError as err:
+        print(str(err), file=sys.stderr)
+        return 2
+    except OSError as err:  # e.g. a read-only folder: the writes are atomic, nothing half done
+        print(
+            InputError(err.filename or args.out_dir, f"cannot write: {err.strerror}"),
+            file=sys.stderr,
+        )
+        return 2
     wps = route()
     gaps = np.hypot(*np.diff(wps, axis=0).T)
     print(
@@ -212,8 +250,8 @@ def main(argv: list[str] | None = None) -> int:
         f"gaps {gaps.min():.1f}-{gaps.max():.1f} m, "
         f"{math.ceil(WIDTH_M / RESOLUTION)}x{math.ceil(HEIGHT_M / RESOLUTION)} cells"
     )
-    if args.placements:
-        for p in write_placements(path, args.placements_dir):
+    if pl_dir is not None:
+        for p in write_placements(path, pl_dir):
             print(f"wrote {p}")
     return 0
 

@@ -164,11 +164,9 @@ def render_placement(
         bits.append(str(prov["algorithm"]).upper())
     if prov.get("score") is not None:
         bits.append(f"score {prov['score']:.6g} ({prov.get('scorer') or 'set'})")
-    from placement.commands._common import grid_poses
-
     return render_site(
         placement.site,
-        grid_poses(placement.site, placement.poses()),
+        placement.poses(),
         placement.ids.tolist(),
         path,
         title=" - ".join(bits),

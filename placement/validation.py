@@ -11,7 +11,7 @@ from typing import TypeVar
 
 from pydantic import BaseModel, ValidationError
 
-from codec.errors import InputError
+from codec.errors import InputError, one_line
 
 M = TypeVar("M", bound=BaseModel)
 _MAX_FIELD_CHARS = 120
@@ -34,8 +34,4 @@ def validate(model: type[M], data: dict, source: str | Path) -> M:
         raise InputError(source, msg, field) from None
 
 
-def one_line(text: str) -> str:
-    """``text`` with newlines and other control characters escaped (``\\n``, ``\\x00``)."""
-    if text.isprintable():
-        return text
-    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+__all__ = ["one_line", "validate"]  # one_line lives in codec.errors; re-exported

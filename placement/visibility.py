@@ -10,6 +10,9 @@ Thesis §3.2, fig. 3.6.  A cell belongs to the visibility grid of a marker at ``
 * the straight segment from the marker to the cell centre crosses only free cells
   (line of sight; unknown cells block, like occupied ones).
 
+A marker origin within 1 % of a cell of its cell centre is snapped onto it first (markers are
+grid points, §3.2; see :func:`_marker_cell_units` for why positions read back from files need it).
+
 Only free (navigable) cells are ever part of a visibility grid: the score only looks at
 navigable area.  The segment is traced with an exact grid traversal (Amanatides & Woo), so a
 ray that passes through a wall corner cell is blocked.  The hot loops are numba-compiled.
@@ -156,8 +159,31 @@ def _batch(free, mxs, mys, thetas, alpha, rmin, rmax, cap):
     return indptr, all_r[:pos].copy(), all_c[:pos].copy()
 
 
-def _cell_units(occ: OccupancyMap, x: float, y: float) -> tuple[float, float]:
-    return (x - occ.origin[0]) / occ.resolution, (y - occ.origin[1]) / occ.resolution
+# A marker this close to its cell centre (in cells) is put exactly on it.  Placement YAML keeps
+# 0.1 mm, so a saved cell centre comes back at most 0.05 mm off: 0.005 cells at 1 cm cells.
+SNAP_CELLS = 0.01
+
+
+def _marker_cell_units(occ: OccupancyMap, x, y):
+    """The marker origin in cell units (col, row); snapped to its cell centre when within
+    :data:`SNAP_CELLS` of it.  Works on scalars and arrays alike.
+
+    Optimizers place markers on cell centres (markers are grid points, §3.2).  A position that
+    went through a file comes back ~1e-15 m beside the centre, and the line-of-sight trace then
+    starts beside it: a ray through a wall corner falls on one side or the other and the saved
+    placement scores differently from what the optimizer scored.  Snapping here, where the trace
+    starts, makes every caller (score, render, runtime) agree.  Positions further from a centre
+    are real off-centre markers (the runtime's are measured on the floor) and are kept as they
+    are, so their sector stays where the marker is.
+    """
+    mx = (np.asarray(x, dtype=np.float64) - occ.origin[0]) / occ.resolution
+    my = (np.asarray(y, dtype=np.float64) - occ.origin[1]) / occ.resolution
+    cx, cy = np.floor(mx) + 0.5, np.floor(my) + 0.5
+    near = (np.abs(mx - cx) <= SNAP_CELLS) & (np.abs(my - cy) <= SNAP_CELLS)
+    mx, my = np.where(near, cx, mx), np.where(near, cy, my)
+    if mx.ndim == 0:
+        return float(mx), float(my)
+    return np.ascontiguousarray(mx), np.ascontiguousarray(my)
 
 
 def _capacity(model: MarkerModel, res: float) -> int:
@@ -180,7 +206,7 @@ def _visibility_cells_free(free, occ, x, y, theta, model):
     cap = _capacity(model, occ.resolution)
     out_r = np.empty(cap, np.int32)
     out_c = np.empty(cap, np.int32)
-    mx, my = _cell_units(occ, x, y)
+    mx, my = _marker_cell_units(occ, x, y)
     n = _sector_cells(
         free,
         mx,
@@ -227,12 +253,11 @@ def visibility_batch(
     if free is None:
         free = occ.state == FREE
     free = np.ascontiguousarray(free, dtype=np.bool_)
-    mx = (poses[:, 0] - occ.origin[0]) / occ.resolution
-    my = (poses[:, 1] - occ.origin[1]) / occ.resolution
+    mx, my = _marker_cell_units(occ, poses[:, 0], poses[:, 1])
     return _batch(
         free,
-        np.ascontiguousarray(mx),
-        np.ascontiguousarray(my),
+        mx,
+        my,
         np.ascontiguousarray(poses[:, 2]),
         float(model.alpha),
         model.r / occ.resolution,
@@ -285,7 +310,7 @@ def visible_mask_for_points(
     if free is None:
         free = occ.state == FREE
     free = np.ascontiguousarray(free, dtype=np.bool_)
-    mx, my = _cell_units(occ, x, y)
+    mx, my = _marker_cell_units(occ, x, y)
     qx = (px.ravel() - occ.origin[0]) / occ.resolution
     qy = (py.ravel() - occ.origin[1]) / occ.resolution
     out = _points_visible(

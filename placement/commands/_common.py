@@ -87,25 +87,22 @@ def parse_params(items: list[str] | None) -> dict:
 
 # --- output ---------------------------------------------------------------------------------------
 def check_output_dir(path: Path, flag: str = "-o") -> Path:
+    """An output file path whose folder exists and which is not a directory or device (checked
+    before the work, so a long optimization never ends in a refused output)."""
+    from codec.atomic import check_replaceable
+
     path = Path(path)
     parent = path.parent if str(path.parent) else Path(".")
     if not parent.is_dir():
         raise InputError(path, f"output folder {parent} does not exist", flag)
-    return path
+    return check_replaceable(path, flag)
 
 
 def atomic_write_bytes(path: Path, data: bytes) -> Path:
     """Write to a temp file in the same folder, then rename: no half file on failure."""
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent or ".")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
+    from codec.atomic import write_atomic
+
+    return write_atomic(path, lambda tmp: tmp.write_bytes(data), suffix=".tmp")
 
 
 def atomic_write_text(path: Path, text: str) -> Path:
@@ -179,8 +176,12 @@ def save_site_atomic(site, path: Path):
     import dataclasses
     import shutil
 
+    from codec.atomic import check_replaceable
+
     path = check_output_dir(Path(path))
     parent = path.parent if str(path.parent) else Path(".")
+    for target in (path, parent / f"{path.stem}_map.yaml", parent / f"{path.stem}_map.pgm"):
+        check_replaceable(target, "-o")  # never rename over a directory or a device node
     tmpdir = Path(tempfile.mkdtemp(prefix=f".{path.name}.", dir=parent))
     try:
         site.save(tmpdir / path.name)
@@ -224,7 +225,9 @@ def grid_poses(site, poses):
     The score lives on the grid (§3.2: markers are grid points), and the line-of-sight trace
     from a point exactly at a cell centre passes exactly through cell corners; a placement file
     stores x, y rounded to 0.1 mm, which moves them by ~1e-15 m and can flip those corner cases.
-    Snapping makes a saved placement score exactly what the optimizer scored.
+    :mod:`placement.visibility` now snaps every marker origin itself, so scoring needs no call
+    to this any more; it stays for callers that want the snapped coordinates themselves
+    (``runtime.compare.scores`` imports it).
     """
     import numpy as np
 

@@ -26,10 +26,11 @@ def register(subparsers) -> None:
 def score_placement(placement, names: list[str]) -> dict[str, float]:
     import numpy as np
 
-    from placement.commands._common import grid_poses, make_problem
+    from placement.commands._common import make_problem
     from placement.scoring import get_scorer
 
-    poses = grid_poses(placement.site, placement.poses())
+    # No snapping here: placement.visibility puts every marker on its cell centre itself.
+    poses = placement.poses()
     problem = make_problem(placement.site, poses)
     idx = np.arange(len(poses), dtype=np.int64)
     return {n: float(get_scorer(n).score(problem, idx)) for n in names}

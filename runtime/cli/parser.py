@@ -1,21 +1,10 @@
-"""An argparse parser whose errors are one line, for every runtime command.
+"""The one-line-error argparse parser of every runtime command (defined in ``codec``).
 
-argparse's default ``error`` prints the whole usage block and then the message; the project's
-rule is one line per bad input (``prog: error: ... (see prog --help)``), exit status 2.
-``add_subparsers`` builds the subcommand parsers with the same class, so they inherit it.
+Kept as a module so ``from runtime.cli.parser import OneLineParser`` goes on working.
 """
 
 from __future__ import annotations
 
-import argparse
-from typing import NoReturn
-
-
-class OneLineParser(argparse.ArgumentParser):
-    """:class:`argparse.ArgumentParser` with one-line errors (exit 2)."""
-
-    def error(self, message: str) -> NoReturn:
-        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
-
+from codec.cli_parser import OneLineParser
 
 __all__ = ["OneLineParser"]

@@ -19,7 +19,6 @@ The real-time factor is recorded seconds per wall second: above 1 the recorder k
 
 from __future__ import annotations
 
-import argparse
 import json
 import statistics
 import sys
@@ -31,6 +30,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from codec.cli_parser import OneLineParser
 from runtime.bus import Bus
 from runtime.messages import (
     CameraFrame,
@@ -210,7 +210,7 @@ def _read_baseline(path: Path) -> float:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(
+    p = OneLineParser(
         prog="python -m runtime.recording.bench",
         description="Recorder/reader throughput: ours vs mcap_ros2, side by side.",
         epilog="example: python -m runtime.recording.bench --seconds 5 --repeat 3 --json",
@@ -224,6 +224,12 @@ def main(argv: list[str] | None = None) -> int:
     )
     p.add_argument("--json", action="store_true", help="print JSON only")
     a = p.parse_args(argv)
+    # NaN or 0 s would end in a ZeroDivisionError/ValueError traceback after minutes of work;
+    # an hour of five 30 fps cameras would not fit in memory.
+    if not 0.1 <= a.seconds <= 600:  # also False for NaN
+        p.error(f"--seconds must be 0.1..600, got {a.seconds}")
+    if not 1 <= a.repeat <= 100:
+        p.error(f"--repeat must be 1..100, got {a.repeat}")
     from runtime.recording import synthetic
 
     with tempfile.TemporaryDirectory() as tmp:

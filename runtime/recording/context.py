@@ -70,10 +70,22 @@ def build_attachments(site, placement) -> dict[str, bytes]:
 
 
 def _safe_yaml(data: bytes, source: str, what: str) -> dict:
+    """A YAML attachment (untrusted: it came with the recording) parsed with the same bounds as
+    every other untrusted YAML (:mod:`placement.yaml_input`: size, nesting depth, alias
+    expansion), so a billion-laughs or 5000-deep attachment is one InputError line."""
+    from placement.yaml_input import MAX_YAML_BYTES, check_yaml_structure
+
+    if len(data) > MAX_YAML_BYTES:
+        raise InputError(source, f"YAML attachment is larger than {MAX_YAML_BYTES} bytes", what)
     try:
-        d = yaml.safe_load(data.decode("utf-8"))
-    except (yaml.YAMLError, UnicodeDecodeError) as err:
-        raise InputError(source, f"malformed YAML: {str(err).splitlines()[0]}", what) from None
+        text = data.decode("utf-8")
+        check_yaml_structure(text)
+        d = yaml.safe_load(text)
+    except UnicodeDecodeError as err:
+        raise InputError(source, f"YAML attachment is not UTF-8 (byte {err.start})", what) from None
+    except (yaml.YAMLError, ValueError, OverflowError, TypeError, RecursionError) as err:
+        lines = str(err).splitlines() or [type(err).__name__]
+        raise InputError(source, f"malformed YAML: {lines[0][:200]}", what) from None
     if d is None:
         return {}
     if not isinstance(d, dict):
@@ -99,15 +111,34 @@ def load_run_context(recording, tmpdir: str | Path):
     for name in (SITE, MAP_YAML, MAP_IMAGE):
         if name not in att:
             raise InputError(src, f"the recording has no '{name}' attachment", "attachments")
+    # A hostile recording must not make the loaders open files outside it (``site: /dev/...``,
+    # ``map: ../../x``): the cross-references must be the attachment names build_attachments
+    # writes.  Parsing here also bounds the YAML before the loaders see it.
+    refs = [(SITE, "map", MAP_YAML)] + ([(PLACEMENT, "site", SITE)] if PLACEMENT in att else [])
+    for name, key, target in refs:
+        ref = _safe_yaml(att[name], src, f"attachments.{name}").get(key)
+        if ref != target:
+            raise InputError(
+                src,
+                f"must refer to the '{target}' attachment, not {str(ref)[:80]!r}",
+                f"attachments.{name}: {key}",
+            )
     for name in (SITE, MAP_YAML, MAP_IMAGE, PLACEMENT):
         if name in att:
             (tmpdir / name).write_bytes(att[name])
-    if PLACEMENT in att:
-        placement = load_placement(tmpdir / PLACEMENT, check_walls=False)
-        site = placement.site
-    else:
-        placement = None
-        site = load_site(tmpdir / SITE)
+    try:
+        if PLACEMENT in att:
+            placement = load_placement(tmpdir / PLACEMENT, check_walls=False)
+            site = placement.site
+        else:
+            placement = None
+            site = load_site(tmpdir / SITE)
+    except InputError as err:
+        # The loaders (bounded YAML, see placement.yaml_input) name the temporary copy; the
+        # user knows the recording, so name it and the attachment instead.
+        name = Path(err.source).name if Path(err.source).parent == tmpdir else err.source
+        field = f"attachments.{name}" + (f": {err.field}" if err.field else "")
+        raise InputError(src, err.problem, field) from None
     robot_cfg = _safe_yaml(att[ROBOT], src, f"attachments.{ROBOT}") if ROBOT in att else {}
     filter_cfg = _safe_yaml(att[FILTER], src, f"attachments.{FILTER}") if FILTER in att else {}
     return site, placement, robot_cfg, filter_cfg

@@ -412,8 +412,9 @@ def read_recording(path: str | Path, include_images: bool = True) -> Recording:
     """
     path = Path(path)
     src = str(path)
-    if not path.is_file():
-        raise InputError(src, "recording file not found")
+    from placement.yaml_input import check_regular_file
+
+    check_regular_file(path, "recording")  # not found / a directory / a device: one line
     size = path.stat().st_size
     if size > MAX_FILE_BYTES:
         raise InputError(src, f"file is {size} bytes (limit {MAX_FILE_BYTES})")
@@ -430,7 +431,11 @@ def read_recording(path: str | Path, include_images: bool = True) -> Recording:
             return False
         return _wanted(topic)
 
-    with open(path, "rb") as f:
+    try:
+        f = open(path, "rb")  # noqa: SIM115 - closed below
+    except OSError as err:
+        raise InputError(src, f"recording file cannot be opened: {err.strerror}") from None
+    with f:
         if f.read(len(MAGIC)) != MAGIC:
             raise InputError(src, "not an MCAP file (bad magic bytes)")
         f.seek(0)

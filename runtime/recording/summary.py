@@ -7,10 +7,10 @@ short by a crash.  A file that is not one of ours: one line on stderr, exit stat
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 
+from codec.cli_parser import OneLineParser
 from codec.errors import InputError
 from runtime.recording.mcap_reader import Recording, read_recording
 
@@ -30,7 +30,7 @@ def summarize(rec: Recording) -> dict:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(
+    p = OneLineParser(
         prog="python -m runtime.recording.summary",
         description="Summarize an rctag-robot MCAP recording (also one cut short by a crash).",
         epilog="example: python -m runtime.recording.summary recordings/cd-thesis-s1.mcap --json",

@@ -9,12 +9,12 @@ complete ``.rrd``.  Written to a temporary file and renamed, so a failure leaves
 
 from __future__ import annotations
 
-import argparse
 import os
 import sys
 import tempfile
 from pathlib import Path
 
+from codec.cli_parser import OneLineParser
 from codec.errors import InputError
 from runtime.recording.context import load_run_context
 from runtime.recording.mcap_reader import Recording, read_recording
@@ -24,21 +24,40 @@ from runtime.recording.rerun_logger import RerunLogger
 def recording_to_rrd(recording: Recording, out: str | Path, rig=None) -> dict:
     """Draw ``recording`` into ``out`` (a new .rrd); returns the logger's stats."""
     out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp_rrd = out.with_name(out.name + ".tmp")
+    _check_output(out, recording.path)
     with tempfile.TemporaryDirectory() as tmp:
         site, placement, _robot, _filter = load_run_context(recording, tmp)
-        run_id = recording.metadata.get("run_id") or None
-        logger = RerunLogger(None, f"save:{tmp_rrd}", site, placement, rig, recording_id=run_id)
-        for m in recording.messages:
-            logger.handle(m)
-        stats = logger.close()
-    os.replace(tmp_rrd, out)
+        # The temporary .rrd sits beside the output (same file system, so the rename is atomic)
+        # under a unique name; any failure removes it, so no half file is ever left.
+        fd, tmp_name = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent)
+        os.close(fd)
+        tmp_rrd = Path(tmp_name)
+        try:
+            run_id = recording.metadata.get("run_id") or None
+            logger = RerunLogger(None, f"save:{tmp_rrd}", site, placement, rig, recording_id=run_id)
+            for m in recording.messages:
+                logger.handle(m)
+            stats = logger.close()
+            os.replace(tmp_rrd, out)
+        finally:
+            tmp_rrd.unlink(missing_ok=True)
     return stats
 
 
+def _check_output(out: Path, recording: str | Path) -> None:
+    """Refuse outputs that are not a (new or existing) regular file in an existing folder:
+    replacing a directory, a device or the recording itself would be a user's loss."""
+    parent = out.parent if str(out.parent) else Path(".")
+    if not parent.is_dir():
+        raise InputError(out, f"output folder {parent} does not exist", "-o")
+    if out.exists() and not out.is_file():
+        raise InputError(out, "output exists and is not a regular file", "-o")
+    if out.exists() and Path(recording).exists() and out.samefile(recording):
+        raise InputError(out, "output would replace the recording itself", "-o")
+
+
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(
+    p = OneLineParser(
         prog="python -m runtime.recording.to_rrd",
         description="Draw an rctag-robot MCAP recording (also one cut short) into a Rerun .rrd.",
         epilog="example: python -m runtime.recording.to_rrd recordings/run.mcap -o run.rrd",
