@@ -31,6 +31,21 @@ exit status: 0 the run finished (reaching every waypoint or failing as the thesi
 """
 
 
+MAX_SEED = 2**31 - 1  # numpy seeds must be >= 0; numba kernels mix the seed into int64 hashes
+
+
+def _seed(text: str) -> int:
+    """argparse type of --seed: a non-negative integer (numpy refuses negative seeds, which
+    used to fail mid-run with a recording already started)."""
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+    if not 0 <= v <= MAX_SEED:
+        raise argparse.ArgumentTypeError(f"must be in 0..{MAX_SEED}, got {v}")
+    return v
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = OneLineParser(
         prog="robot-run",
@@ -43,7 +58,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--robot", help="robot YAML: run on this hardware (see robot.example.yaml)")
     p.add_argument("--sim", action="store_true", help="with --robot: simulate that robot")
     p.add_argument("--filter", default="thesis", help="localization config name or YAML file")
-    p.add_argument("--seed", type=int, default=0, help="seed of the simulated world and filter")
+    p.add_argument("--seed", type=_seed, default=0, help="seed of the simulated world and filter")
     p.add_argument("--out", default="recordings", help="output folder (default: recordings/)")
     p.add_argument("--name", help="run name (default: <placement>-<filter>-s<seed>-<time>)")
     p.add_argument("--realtime", action="store_true", help="pace the simulator to wall time")

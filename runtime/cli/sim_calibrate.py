@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 from pathlib import Path
 
@@ -53,6 +54,16 @@ def register(subparsers) -> None:
     p.set_defaults(func=run)
 
 
+def _check_output(path: Path, field: str) -> None:
+    if path.is_dir():
+        raise InputError(path, "is a directory, not a file", field)
+    parent = path.absolute().parent
+    if not parent.is_dir():
+        raise InputError(path, f"folder {parent} does not exist", field)
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise InputError(path, f"folder {parent} is not writable", field)
+
+
 def run(args) -> int:
     from runtime.sim.calibrate import (
         CalibrationConfig,
@@ -63,6 +74,8 @@ def run(args) -> int:
     )
     from runtime.sim.detection_table import DEFAULT_PATH
 
+    if not 0 <= args.seed < 2**31:  # numpy refuses negative seeds (a traceback, before)
+        raise InputError("<arg>", f"must be in 0..{2**31 - 1}, got {args.seed}", "seed")
     kw = {"seed": args.seed}
     if args.quick:
         kw.update(distances=QUICK_DISTANCES, angles_deg=QUICK_ANGLES, frames=2)
@@ -86,6 +99,11 @@ def run(args) -> int:
     table_path = Path(args.table) if args.table else DEFAULT_PATH
     if args.plot and Path(args.plot).suffix.lower() != ".png":
         raise InputError(args.plot, "the plot must be a .png file", "plot")
+    # The outputs are checked now, not after minutes of rendering.
+    if not args.no_save:
+        _check_output(table_path, "table")
+    if args.plot:
+        _check_output(Path(args.plot), "plot")
     cfg = CalibrationConfig(**kw)
     res = calibrate(cfg, progress=stderr_progress)
     if not args.no_save:

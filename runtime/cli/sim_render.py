@@ -85,6 +85,8 @@ def run(args) -> int:
     from runtime.sim.camera_render import CameraRenderer, SceneConfig, scene_from_placement
 
     out = Path(args.output)
+    if out.is_dir():
+        raise InputError(out, "is a directory, not an image file", "output")
     if out.suffix.lower() not in IMAGE_SUFFIXES:
         raise InputError(
             out,
@@ -96,15 +98,20 @@ def run(args) -> int:
     x, y, th = (_number(v, f"pose.{i}") for i, v in enumerate(args.pose))
     cam = int(_number(args.camera, "camera", integer=True))
     seed = int(_number(args.seed, "seed", integer=True))
+    if not 0 <= seed < 2**31:  # numpy refuses negative seeds (a traceback before)
+        raise InputError("<arg>", f"must be in 0..{2**31 - 1}, got {seed}", "seed")
     v, w = (_number(s, f"velocity.{i}") for i, s in enumerate(args.velocity))
     rig = thesis_rig()
     if not 0 <= cam < len(rig):
         raise InputError("<arg>", f"camera index {cam} is not in 0..{len(rig) - 1}", "camera")
     placement = load_placement(args.placement)
     occ = placement.site.map
-    if not occ.is_free_xy(x, y):
+    x0, y0 = float(occ.origin[0]), float(occ.origin[1])
+    inside = x0 <= x <= x0 + occ.width_m and y0 <= y <= y0 + occ.height_m
+    # Outside the map first: a pose like 1e308 overflows the cell arithmetic of is_free_xy.
+    if not inside or not occ.is_free_xy(x, y):
         raise InputError(
-            "<arg>", f"robot pose ({x:.2f}, {y:.2f}) is not in free space of the map", "pose"
+            "<arg>", f"robot pose ({x:.4g}, {y:.4g}) is not in free space of the map", "pose"
         )
     scene = scene_from_placement(placement, SceneConfig(clutter=not args.no_clutter))
     mount = rig[cam]

@@ -163,6 +163,8 @@ def test_bad_arguments_are_one_line_exit_2(short_placement, tmp_path, capsys, no
     cases = [
         (["--bogus"], ["robot-run: error:", "--bogus"]),
         (["--seed", "x"], ["--seed"]),
+        (["--seed", "-1"], ["--seed", "0..2147483647"]),  # numpy refused it mid-run before
+        (["--seed", "9" * 5000], ["--seed"]),
         (["--unplug-camera", "x"], ["--unplug-camera", "I:T[:T2]"]),
         (["--unplug-camera", "9:1"], ["--unplug-camera", "no camera 9"]),
         (["--unplug-camera", "1:nan"], ["--unplug-camera", "finite"]),
@@ -283,3 +285,59 @@ def test_a_run_that_fails_half_way_stops_the_motors_and_leaves_a_readable_mcap(
     assert drives[-1].velocity_mm_s == 0  # ... and the last command is a stop
     assert not list(out.glob("*.tmp"))
     json.dumps(rec.topic_counts)  # plain data
+
+
+def _sim_one_line_exit_2(capsys, argv, needles):
+    from runtime.cli.sim import main as sim_main
+
+    try:
+        rc = sim_main(argv)
+    except SystemExit as exc:
+        rc = exc.code
+    err = capsys.readouterr().err
+    assert rc == 2, (argv, err)
+    assert "Traceback" not in err and len(err.strip().splitlines()) == 1, err
+    for needle in needles:
+        assert needle in err, (needle, err)
+
+
+def test_robot_sim_render_bad_inputs(short_placement, tmp_path, capsys):
+    adir = tmp_path / "adir"
+    adir.mkdir()
+    png = str(tmp_path / "f.png")
+    base = ["render", "--placement", str(short_placement)]
+    cases = [
+        (["--pose", "1e308", "0", "0", "-o", png], ["pose", "not in free space"]),
+        (["--pose", "nan", "0", "0", "-o", png], ["pose.0", "finite"]),
+        (["--pose", "0.5", "0.9", "0", "--seed", "-1", "-o", png], ["seed", "0..2147483647"]),
+        (["--pose", "0.5", "0.9", "0", "--camera", "7", "-o", png], ["camera", "0..4"]),
+        (["--pose", "0.5", "0.9", "0", "-o", str(adir)], ["adir", "is a directory"]),
+        (["--pose", "0.5", "0.9", "0", "-o", str(tmp_path / "no" / "f.png")], ["does not exist"]),
+        (["--pose", "0.5", "0.9", "0", "-o", str(tmp_path / "f.txt")], ["unsupported image"]),
+        (["--pose", "0.5", "0.9", "0"], ["--output"]),
+    ]
+    for extra, needles in cases:
+        _sim_one_line_exit_2(capsys, [*base, *extra], needles)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["adir"]  # nothing written
+
+
+def test_robot_sim_calibrate_checks_its_outputs_before_the_work(tmp_path, capsys, monkeypatch):
+    def refuse(*a, **k):  # pragma: no cover - only reached when a check is missing
+        raise AssertionError("calibration started before its outputs were checked")
+
+    monkeypatch.setattr("runtime.sim.calibrate.calibrate", refuse)
+    adir = tmp_path / "adir"
+    adir.mkdir()
+    base = ["calibrate", "--quick"]
+    cases = [
+        (["--seed", "-1"], ["seed"]),
+        (["--table", str(tmp_path / "no" / "t.npz")], ["table", "does not exist"]),
+        (["--table", str(adir)], ["table", "is a directory"]),
+        (["--no-save", "--plot", str(tmp_path / "no" / "p.png")], ["plot", "does not exist"]),
+        (["--no-save", "--plot", str(tmp_path / "p.jpg")], ["plot", ".png"]),
+        (["--p", "nan"], ["p"]),
+        (["--frames", "0"], ["frames"]),
+        (["--tag-height", "inf"], ["tag-height"]),
+    ]
+    for extra, needles in cases:
+        _sim_one_line_exit_2(capsys, [*base, *extra], needles)
