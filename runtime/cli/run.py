@@ -46,6 +46,16 @@ def _seed(text: str) -> int:
     return v
 
 
+def _positive_float(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not (v > 0 and math.isfinite(v)):
+        raise argparse.ArgumentTypeError(f"must be a positive number, got {text!r}")
+    return v
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = OneLineParser(
         prog="robot-run",
@@ -83,6 +93,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--max-sim-s", type=float, default=3600.0, help="bound on simulated time")
     p.add_argument("--no-frames", action="store_true", help="do not record camera images")
     p.add_argument("--quiet", action="store_true", help="no status line")
+    p.add_argument(
+        "--status-every",
+        type=_positive_float,
+        default=5.0,
+        metavar="S",
+        help="when stderr is not a terminal: a plain status line every S wall seconds (and at "
+        "each waypoint; default 5)",
+    )
     p.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
     p.add_argument("--bench", action="store_true", help="run the pipeline benchmark instead")
     return p
@@ -282,7 +300,8 @@ class StatusLine:
         self._clock = time.monotonic
 
     def __call__(self, s: dict) -> None:
-        speed = s["sim_s"] / s["wall_s"] if s["wall_s"] > 0 else 0.0
+        # In the first moments the ratio of two tiny times is noise (5000x on hardware).
+        speed = s["sim_s"] / s["wall_s"] if s["wall_s"] >= 0.25 else 0.0
         text = (
             f"waypoint {s['waypoint']}/{s['waypoints'] - 1}  legs {s['legs']}  bumps {s['bumps']}"
             f"  observations {s['observations']}  {s['action']:<8}  sim {s['sim_s']:7.1f} s"
@@ -407,7 +426,7 @@ def main(argv: list[str] | None = None) -> int:
     except OSError as err:  # checked in prepare(); this is a race or an odd file system
         print(f"{args.out}: --out: cannot create the folder ({err.strerror})", file=sys.stderr)
         return 2
-    status = None if args.quiet else StatusLine()
+    status = None if args.quiet else StatusLine(plain_every_s=args.status_every)
     opts.status = status
     from runtime.pipeline.session import run_session
 

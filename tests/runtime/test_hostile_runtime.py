@@ -180,6 +180,7 @@ def test_bad_arguments_are_one_line_exit_2(short_placement, tmp_path, capsys, no
         (["--filter", "/dev/zero"], ["/dev/zero"]),
         (["--waypoints", "1"], ["--waypoints"]),
         (["--max-sim-s", "nan"], ["--max-sim-s"]),
+        (["--status-every", "0"], ["--status-every", "positive"]),
         (["--rerun", "connect", "a", "b"], ["--rerun"]),
         (["--name", "a\nb"], ["--name", "\\n"]),
         (["--name", "../x"], ["--name"]),

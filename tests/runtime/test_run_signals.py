@@ -39,6 +39,10 @@ def start(out: Path, name: str) -> subprocess.Popen:
             name,
             "--seed",
             "5",
+            # stderr is a pipe: plain status lines, rate-limited; often enough to catch the run
+            # early in its (long) route
+            "--status-every",
+            "0.5",
         ],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
