@@ -100,7 +100,11 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--camera", help="fx,fy,cx,cy: with --tag-size, adds the pose (IPPE square)")
     d.add_argument("--tag-size", type=float, help="black square side (m) for the pose")
 
-    c = sub.add_parser("codes", help="valid/bad code counts and the distance histogram")
+    c = sub.add_parser(
+        "codes",
+        help="valid/bad code counts and the distance histogram",
+        epilog="example: rctag codes --json",
+    )
     c.add_argument("--json", action="store_true")
 
     y = sub.add_parser(
@@ -139,14 +143,22 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--plot", default="rctag_visibility.png")
     v.add_argument("--json", action="store_true")
 
-    b = sub.add_parser("bench", help="rctag vs cv2.aruco AprilTag 36h11 on the same frames")
+    b = sub.add_parser(
+        "bench",
+        help="rctag vs cv2.aruco AprilTag 36h11 on the same frames",
+        epilog="example: rctag bench --quick --json",
+    )
     b.add_argument("--reps", type=_int_arg, default=2, help="frames per (width, angle) cell")
     b.add_argument("--empty", type=_int_arg, default=40, help="tag-free frames")
     b.add_argument("--harsh", type=float, default=0.7)
     b.add_argument("--quick", action="store_true", help="a small subset (smoke test)")
     b.add_argument("--json", action="store_true")
 
-    m = sub.add_parser("demo", help="render a tag, warp it into a real photo, detect it")
+    m = sub.add_parser(
+        "demo",
+        help="render a tag, warp it into a real photo, detect it",
+        epilog="example: rctag demo --id 42 --distance 2 --angle 45 -o demo.png",
+    )
     m.add_argument("--id", type=_int_arg, default=42)
     m.add_argument("--distance", type=float, default=1.2)
     m.add_argument("--angle", type=float, default=30.0)

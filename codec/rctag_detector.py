@@ -126,14 +126,9 @@ def _fit_quad(
         if nx * centre[0] + ny * centre[1] > c:  # make the normal point outward
             nx, ny, c = -nx, -ny, -c
         lines[k] = nx, ny, c + offset
-    quad = np.empty((4, 2))
-    for k in range(4):
-        a1, b1, c1 = lines[k - 1]
-        a2, b2, c2 = lines[k]
-        det = a1 * b2 - a2 * b1
-        if abs(det) < 1e-6:
-            return None
-        quad[k] = (c1 * b2 - c2 * b1) / det, (a1 * c2 - a2 * c1) / det
+    quad = _intersect(lines)
+    if quad is None:
+        return None
     # A corner far from every Douglas-Peucker vertex means a side was not straight: not a quad.
     side = np.sqrt(abs(cv2.contourArea(approx.astype(np.float32))))
     d = np.linalg.norm(quad[:, None, :] - approx[None, :, :].astype(np.float64), axis=2).min(axis=1)

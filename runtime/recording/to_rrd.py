@@ -14,6 +14,7 @@ import sys
 import tempfile
 from pathlib import Path
 
+from codec.atomic import check_replaceable
 from codec.cli_parser import OneLineParser
 from codec.errors import InputError
 from runtime.recording.context import load_run_context
@@ -50,8 +51,7 @@ def _check_output(out: Path, recording: str | Path) -> None:
     parent = out.parent if str(out.parent) else Path(".")
     if not parent.is_dir():
         raise InputError(out, f"output folder {parent} does not exist", "-o")
-    if out.exists() and not out.is_file():
-        raise InputError(out, "output exists and is not a regular file", "-o")
+    check_replaceable(out, "-o")
     if out.exists() and Path(recording).exists() and out.samefile(recording):
         raise InputError(out, "output would replace the recording itself", "-o")
 
@@ -67,6 +67,7 @@ def main(argv: list[str] | None = None) -> int:
     a = p.parse_args(argv)
     out = Path(a.out) if a.out else Path(a.recording).with_suffix(".rrd")
     try:
+        _check_output(out, a.recording)  # before reading minutes of recording
         rec = read_recording(a.recording)
         print(f"{len(rec.messages)} messages, {rec.end_t:.1f} s of run time", file=sys.stderr)
         stats = recording_to_rrd(rec, out)

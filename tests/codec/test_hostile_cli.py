@@ -174,3 +174,12 @@ def test_fuzzed_image_bytes_decode_or_fail_in_one_line(tmp_path, capsys, flips, 
         assert len(err.splitlines()) == 1 and err.startswith(str(path)), err
     else:
         assert out.count("\n") == 1 and err == ""
+
+
+@pytest.mark.parametrize(
+    "cmd", ["render", "sheet", "detect", "codes", "synth", "tune", "visibility", "bench", "demo"]
+)
+def test_every_subcommand_help_has_an_example(capsys, cmd):
+    with pytest.raises(SystemExit) as stop:
+        main([cmd, "--help"])
+    assert stop.value.code == 0 and f"rctag {cmd}" in capsys.readouterr().out.split("example")[-1]

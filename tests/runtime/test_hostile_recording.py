@@ -70,7 +70,7 @@ def test_to_rrd_refuses_bad_outputs_and_leaves_no_file(tmp_path, world, capsys):
     (tmp_path / "dir.rrd").mkdir()
     os.mkfifo(tmp_path / "fifo.rrd")  # a device stand-in: never /dev/null (tests may run as root)
     cases = [
-        (["-o", str(tmp_path / "dir.rrd")], "not a regular file"),
+        (["-o", str(tmp_path / "dir.rrd")], "is a directory"),
         (["-o", str(tmp_path / "fifo.rrd")], "not a regular file"),
         (["-o", str(tmp_path / "no" / "x.rrd")], "does not exist"),
         (["-o", str(path)], "replace the recording itself"),
