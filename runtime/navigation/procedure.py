@@ -31,6 +31,7 @@ Procedure (thesis §5.4, with the choices the thesis leaves open, all in :class:
    (4 m).  Our reading of the thesis: the check runs at every replan *after* the first motion
    toward that waypoint -- waypoints can be up to 4 m apart, so checking the very first plan
    would fail a correct robot standing on the previous waypoint.
+6. A non-finite estimate (a filter that diverged numerically) fails the run at once.
 """
 
 from __future__ import annotations
@@ -189,6 +190,11 @@ class Navigator:
             while True:
                 x, y, th = self._est
                 d = math.hypot(wx - x, wy - y)
+                if not (math.isfinite(d) and math.isfinite(th)):
+                    # A NaN estimate compares false everywhere below: it would plan a
+                    # Drive(nan) and never fail.  Stop the run instead.
+                    yield Finished(False, f"the pose estimate is not finite ({x}, {y}, {th})", i)
+                    return
                 if moved and d > p.max_distance_m:
                     yield Finished(False, f"estimated distance {d:.2f} m > {p.max_distance_m} m", i)
                     return

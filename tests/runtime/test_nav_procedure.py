@@ -139,3 +139,12 @@ def test_first_plan_of_a_4m_leg_does_not_fail():
     nav = Navigator([(0.0, 0.0), (4.2, 0.0)])
     acts = run(nav, World())
     assert acts[-1].ok
+
+
+def test_a_non_finite_estimate_fails_the_run_instead_of_driving_nan_metres():
+    for bad in ((math.nan, 0.0, 0.0), (0.0, 0.0, math.inf)):
+        nav = Navigator([(0.0, 0.0), (3.0, 0.0)])
+        assert isinstance(nav.next((0.0, 0.0, 0.0)), Arrived)
+        out = nav.next(bad)
+        assert isinstance(out, Finished) and not out.ok and "not finite" in out.reason
+        assert out.waypoint == 1
