@@ -79,9 +79,13 @@ def parse_params(items: list[str] | None) -> dict:
             raise InputError("<arg>", f"expected NAME=VALUE, got {item!r}", "--param")
         k, v = item.split("=", 1)
         try:
-            out[k.strip()] = json.loads(v)
+            value = json.loads(v)
         except json.JSONDecodeError:
-            out[k.strip()] = v
+            value = v
+        # json.loads takes NaN and Infinity, which no optimizer parameter means.
+        if isinstance(value, float) and not math.isfinite(value):
+            raise InputError("<arg>", f"{k.strip()} must be finite, got {v!r}", "--param")
+        out[k.strip()] = value
     return out
 
 

@@ -48,6 +48,9 @@ def run(args) -> int:
     c.check_output_dir(args.output)
     if args.k <= 0:
         c.check_k(args.k, 0)
+    for flag, value in (("--seed", args.seed), ("--sample-seed", args.sample_seed)):
+        if value is not None and value < 0:  # numpy seeds are non-negative
+            raise InputError("<arg>", f"must be >= 0, got {value}", flag)
     if args.runs <= 0:
         raise InputError("<arg>", f"must be at least 1, got {args.runs}", "--runs")
 

@@ -44,6 +44,9 @@ def outs(tmp_path):
         (["score", "{d}/fifo.yaml"], "placement"),
         (["optimize", SITE, "-a", "gh", "-k", "0", "-o", "{d}/o.yaml"], "-k"),
         (["optimize", SITE, "-a", "gh", "-k", "3", "--sample", "nan", "-o", "{d}/o.yaml"], "nan"),
+        (["optimize", SITE, "-a", "sa", "-k", "3", "--param", "t0=NaN", "-o", "{d}/o.yaml"], "t0"),
+        (["optimize", SITE, "-a", "hc", "-k", "3", "--seed", "-1", "-o", "{d}/o.yaml"], "--seed"),
+        (["optimize", SITE, "-a", "hc", "-k", "3", "--sample-seed", "-2", "-o", "{d}/o"], "-seed"),
     ],
 )
 def test_bad_outputs_are_one_line_and_nothing_is_replaced(outs, capsys, argv, words):
