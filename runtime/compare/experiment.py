@@ -14,7 +14,7 @@ Steps (``robot-place experiment``):
      none/uniform/cd/gh agrees best with the sim scorer's (Spearman), an inexpensive proxy;
 
    each run ``--runs`` times;
-3. the goal test: the better of the two (lowest penalized score in step 2) against uniform,
+3. the goal test: the best of ours (lowest sim score on held-out seeds 1000..) against uniform,
    ``--goal-runs`` runs each on fresh seeds (1000..), paired, with bootstrap 95 % CIs of the
    differences in mean waypoint error and in the completed-run rate;
 4. the report (Markdown + PNG + JSON): the tables and figures of ``compare``, the ordering the
@@ -295,7 +295,13 @@ def run_experiment(args, progress) -> dict:
     cover = {lab: route_coverage(pl) for lab, pl in placements.items()}
 
     # -- the goal test ---------------------------------------------------------------------
-    cand = min(ours, key=lambda lab: out[lab]["penalized_score_m"])
+    # The candidate: the lowest sim score on the report's held-out seeds (1000..), independent
+    # of the optimization's (2000..) and the goal test's (5000..); the 5-run outcomes are too
+    # noisy to choose by.  Without sim scores, the lowest 5-run penalized score.
+    if all("sim" in rep["scores"][lab] for lab in ours):
+        cand = min(ours, key=lambda lab: rep["scores"][lab]["sim"])
+    else:
+        cand = min(ours, key=lambda lab: out[lab]["penalized_score_m"])
     progress(f"step 3: goal test, {cand} vs uniform x {args.goal_runs} runs (fresh seeds) ...")
     goal_groups = _runs(
         args,
