@@ -53,6 +53,8 @@ def make_executor(
             client = Client(dask, timeout=f"{dask_timeout}s")
         except (OSError, TimeoutError) as err:
             raise InputError(dask, f"cannot reach the Dask scheduler ({err})", "--dask") from None
+        except ValueError as err:  # an address distributed cannot parse ("bad addr", "x:y:z")
+            raise InputError(dask, f"not a Dask scheduler address ({err})", "--dask") from None
         try:
             ex = client.get_executor(pure=False)
             yield ex

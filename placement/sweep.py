@@ -170,9 +170,12 @@ def _atomic_json(path: Path, obj) -> None:
 
 def load_result(path: Path) -> dict | None:
     """A stored result, or None when missing or unreadable (then the task is rerun)."""
+    path = Path(path)
+    if not path.is_file():  # a FIFO would block the read forever
+        return None
     try:
-        data = json.loads(Path(path).read_text(encoding="utf-8"))
-    except (OSError, ValueError):
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError, RecursionError):  # RecursionError: absurdly nested JSON
         return None
     if not isinstance(data, dict) or data.get("version") != RESULT_VERSION:
         return None
@@ -191,7 +194,7 @@ def prepare_output(out_dir: Path, config: SweepConfig) -> None:
     if cfg_path.is_file():
         try:
             have = json.loads(cfg_path.read_text(encoding="utf-8"))
-        except ValueError:
+        except (OSError, ValueError, RecursionError):
             have = None
         if have != want:
             raise InputError(

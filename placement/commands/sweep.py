@@ -19,6 +19,10 @@ examples:
 """
 
 
+MAX_RUNS = 1000  # the thesis used 30
+MAX_WORKERS = 256  # local processes; more only thrash (and 1e5 spawns hang the machine)
+
+
 def parse_maps(spec: str) -> tuple[int, ...]:
     """``0-29``, ``3``, ``0,4,7-9`` -> sorted unique map IDs."""
     from codec.errors import InputError
@@ -79,6 +83,12 @@ def run(args) -> int:
         )
     if args.runs <= 0:
         raise InputError("<arg>", f"must be at least 1, got {args.runs}", "--runs")
+    if args.runs > MAX_RUNS:  # the task list is built up front: 1e9 runs never started
+        raise InputError("<arg>", f"at most {MAX_RUNS} runs per map, got {args.runs}", "--runs")
+    if args.workers is not None and args.workers > MAX_WORKERS:
+        raise InputError("<arg>", f"at most {MAX_WORKERS}, got {args.workers}", "--workers")
+    if not (0 < args.dask_timeout <= 3600):  # also refuses NaN
+        raise InputError("<arg>", f"must be 0..3600 s, got {args.dask_timeout}", "--dask-timeout")
     if args.k is not None and args.k <= 0:
         c.check_k(args.k, 0)
     scorer = c.check_scorer(args.scorer)[0]

@@ -107,3 +107,31 @@ def test_marker_a_rounding_error_off_its_cell_centre_sees_the_same_cells():
     # a real off-centre marker (a quarter cell away) is not moved onto the centre
     off = visibility_cells(occ, x + 0.0125, y, 0.0, model)
     assert set(zip(*off)) != exact_set
+
+
+@pytest.mark.parametrize(
+    "argv, words",
+    [
+        (["--runs", "1000000000"], "--runs"),
+        (["--workers", "100000"], "--workers"),
+        (["--dask", "tcp://127.0.0.1:1", "--dask-timeout", "nan"], "--dask-timeout"),
+        (["--dask", "tcp://127.0.0.1:1", "--dask-timeout", "-1"], "--dask-timeout"),
+        (["--dask", "bad addr", "--dask-timeout", "1"], "not a Dask scheduler address"),
+        (["--dask", "foo://x", "--dask-timeout", "1"], "not a Dask scheduler address"),
+    ],
+)
+def test_bad_sweep_arguments_are_one_line_and_make_no_folder(tmp_path, capsys, argv, words):
+    rc = main(["sweep", "--maps", "0", "-o", str(tmp_path / "sw"), "-q", *argv])
+    err = capsys.readouterr().err
+    assert rc == 2 and len(err.splitlines()) == 1 and words in err, err
+    assert not (tmp_path / "sw").exists()
+
+
+def test_sweep_result_files_that_are_not_results_are_rerun(tmp_path):
+    from placement.sweep import load_result
+
+    (tmp_path / "deep.json").write_text("[" * 100_000 + "]" * 100_000)
+    os.mkfifo(tmp_path / "fifo.json")  # reading it would block forever
+    (tmp_path / "dir.json").mkdir()
+    for name in ("deep.json", "fifo.json", "dir.json", "missing.json"):
+        assert load_result(tmp_path / name) is None
