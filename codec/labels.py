@@ -49,7 +49,19 @@ def load_labels(folder: str | Path) -> list[Label]:
         raise InputError(path, "missing: a labelled folder needs labels.csv (see codec/labels.py)")
     if path.stat().st_size > 50 * 2**20:
         raise InputError(path, "labels file is larger than 50 MiB")
-    with path.open(newline="") as fh:
+    try:
+        out = _read_rows(path)
+    except UnicodeDecodeError as err:
+        raise InputError(path, f"not UTF-8 text (byte {err.start})") from None
+    except csv.Error as err:  # a NUL byte, a field over csv's size limit, a stray quote
+        raise InputError(path, f"malformed CSV: {err}") from None
+    if not out:
+        raise InputError(path, "no labelled images")
+    return out
+
+
+def _read_rows(path: Path) -> list[Label]:
+    with path.open(newline="", encoding="utf-8") as fh:
         reader = csv.DictReader(fh)
         missing = [c for c in COLUMNS if c not in (reader.fieldnames or [])]
         if missing:
@@ -59,15 +71,13 @@ def load_labels(folder: str | Path) -> list[Label]:
             if n > MAX_ROWS:
                 raise InputError(path, f"more than {MAX_ROWS} rows")
             out.append(_parse_row(path, n, row))
-    if not out:
-        raise InputError(path, "no labelled images")
     return out
 
 
 def _parse_row(path: Path, n: int, row: dict) -> Label:
     name = (row.get("filename") or "").strip()
     parts = Path(name).parts
-    if not name or Path(name).is_absolute() or ".." in parts:
+    if not name or not name.isprintable() or Path(name).is_absolute() or ".." in parts:
         raise InputError(path, f"bad file name {name!r}", f"line {n}: filename")
     try:
         tag_id = int(row["tag_id"])

@@ -183,3 +183,20 @@ def test_every_subcommand_help_has_an_example(capsys, cmd):
     with pytest.raises(SystemExit) as stop:
         main([cmd, "--help"])
     assert stop.value.code == 0 and f"rctag {cmd}" in capsys.readouterr().out.split("example")[-1]
+
+
+@pytest.mark.parametrize(
+    "data, words",
+    [
+        (b"filename,tag_id,distance_m,angle_deg\nimg\xff.png,1,1,0\n", "not UTF-8"),
+        (b"filename,tag_id,distance_m,angle_deg\nimg\x00.png,1,1,0\n", "bad file name"),
+        (b'filename,tag_id,distance_m,angle_deg\n"' + b"a" * 200_000 + b'",1,1,0\n', "field"),
+        (b"filename,tag_id,distance_m,angle_deg\n../x.png,1,1,0\n", "bad file name"),
+        (b"filename,tag_id,distance_m,angle_deg\na.png,1,inf,0\n", "finite"),
+    ],
+)
+def test_hostile_labels_csv_is_one_line(tmp_path, capsys, data, words):
+    (tmp_path / "labels.csv").write_bytes(data)
+    err = _run(capsys, "tune", tmp_path, "--plot", tmp_path / "t.png")
+    assert err.startswith(str(tmp_path / "labels.csv")) and words in err, err
+    assert not (tmp_path / "t.png").exists()
