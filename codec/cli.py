@@ -413,6 +413,8 @@ def main(argv: list[str] | None = None) -> int:
     except InputError as err:
         print(str(err), file=sys.stderr)
         return 2
+    except BrokenPipeError:  # `rctag codes | head`
+        return 0
     except OSError as err:  # an output the checks could not foresee (disk full, read-only)
         where = err.filename or "<output>"
         print(InputError(where, f"cannot write: {err.strerror or err}"), file=sys.stderr)

@@ -83,6 +83,8 @@ def main(argv: list[str] | None = None) -> int:
     except InputError as err:
         print(str(err), file=sys.stderr)  # one line: InputError escapes control characters
         return 2
+    except BrokenPipeError:  # `robot-place ... | head`: before OSError, it is one
+        return 0
     except OSError as err:  # an output the checks could not foresee (disk full, read-only)
         where = err.filename or "<output>"
         print(InputError(where, f"cannot write: {err.strerror or err}"), file=sys.stderr)
@@ -90,8 +92,6 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("robot-place: interrupted", file=sys.stderr)
         return 130
-    except BrokenPipeError:
-        return 0
 
 
 if __name__ == "__main__":

@@ -135,3 +135,20 @@ def test_sweep_result_files_that_are_not_results_are_rerun(tmp_path):
     (tmp_path / "dir.json").mkdir()
     for name in ("deep.json", "fifo.json", "dir.json", "missing.json"):
         assert load_result(tmp_path / name) is None
+
+
+def test_a_closed_stdout_is_a_quiet_exit_0(monkeypatch, capsys):
+    """``robot-place candidates site.yaml | head -1``: BrokenPipeError is an OSError, but not
+    an output failure to report."""
+    import sys
+
+    class Closed:
+        def write(self, text):
+            raise BrokenPipeError(32, "Broken pipe")
+
+        def flush(self):
+            pass
+
+    monkeypatch.setattr(sys, "stdout", Closed())
+    assert main(["candidates", SITE]) == 0
+    assert capsys.readouterr().err == ""
