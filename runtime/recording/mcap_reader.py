@@ -220,15 +220,23 @@ def _read_chunk(raw: _Raw, chunk: Chunk, src: str, wanted) -> None:
                 raise _Damaged("short message record")
             cid, seq, lt, pt = _MESSAGE_HEAD.unpack_from(data, body)
             _add_message(raw, cid, seq, lt, pt, view[body + _MESSAGE_HEAD.size : end])
-        elif op == Opcode.SCHEMA:
-            sch = Schema.read(_body_stream(data[body:end]))
-            raw.schemas[sch.id] = sch
-        elif op == Opcode.CHANNEL:
-            _add_channel(raw, Channel.read(_body_stream(data[body:end])), wanted)
+        elif op in (Opcode.SCHEMA, Opcode.CHANNEL):
+            try:
+                if op == Opcode.SCHEMA:
+                    sch = Schema.read(_body_stream(data[body:end]))
+                    raw.schemas[sch.id] = sch
+                else:
+                    _add_channel(raw, Channel.read(_body_stream(data[body:end])), wanted)
+            except _RECORD_ERRORS as err:  # e.g. a name that is not UTF-8 (CRC 0 or absent)
+                raise _Damaged(f"{type(err).__name__} in a schema/channel record") from None
         pos = end
     if raw.n_messages > MAX_MESSAGES:
         raise InputError(src, f"more than {MAX_MESSAGES} messages")
     raw.complete_chunks += 1
+
+
+# What mcap's record parsers raise on garbled bytes (UnicodeDecodeError is a ValueError).
+_RECORD_ERRORS = (McapError, struct.error, ValueError, EOFError, IndexError, KeyError)
 
 
 def _read_indexed(f, src: str, size: int, wanted) -> _Raw | None:
@@ -274,7 +282,11 @@ def _read_indexed(f, src: str, size: int, wanted) -> _Raw | None:
             raw.truncated = True
             break
         try:
-            _read_chunk(raw, Chunk.read(_body_stream(rec[9:])), src, wanted)
+            try:
+                chunk = Chunk.read(_body_stream(rec[9:]))
+            except _RECORD_ERRORS as err:
+                raise _Damaged(f"{type(err).__name__} in a chunk header") from None
+            _read_chunk(raw, chunk, src, wanted)
         except _Damaged:
             raw.truncated = True
             break

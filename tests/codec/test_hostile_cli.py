@@ -154,6 +154,7 @@ _SEED = _png_bytes()
     max_examples=40,
     deadline=None,
     database=None,
+    derandomize=True,
     suppress_health_check=[HealthCheck.function_scoped_fixture],
 )
 @given(

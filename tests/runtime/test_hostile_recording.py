@@ -8,8 +8,11 @@ from __future__ import annotations
 
 import os
 import re
+import struct
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from codec.errors import InputError
 from runtime.bus import Bus
@@ -125,3 +128,63 @@ def test_bad_arguments_are_one_line_exit_2(capsys, module, argv):
         mod.main(argv)
     err = capsys.readouterr().err
     assert stop.value.code == 2 and len(err.splitlines()) == 1, err
+
+
+def _chunk_payloads(data: bytearray) -> list[tuple[int, int]]:
+    """(start, end) of each top-level Chunk's records, with the chunk CRC zeroed (MCAP: 0 means
+    "not computed"), so flipped bytes reach the record loop and the CDR decoders instead of
+    being caught by the CRC check the existing fuzz already exercises."""
+    pos, spans = 8, []
+    while pos + 9 <= len(data):
+        op, length = struct.unpack_from("<BQ", data, pos)
+        body = pos + 9
+        if op == 0x06:  # Chunk: start, end, uncompressed size, CRC, compression, records
+            crc_at = body + 24
+            data[crc_at : crc_at + 4] = b"\0\0\0\0"
+            (clen,) = struct.unpack_from("<I", data, crc_at + 4)
+            rec_len_at = crc_at + 8 + clen
+            (rlen,) = struct.unpack_from("<Q", data, rec_len_at)
+            spans.append((rec_len_at + 8, rec_len_at + 8 + rlen))
+        pos = body + length
+    return spans
+
+
+@pytest.fixture(scope="module")
+def plain_recording(tmp_path_factory, world):
+    site, placement = world
+    path = tmp_path_factory.mktemp("plain") / "p.mcap"
+    rec = McapRecorder(path, Bus(), site, placement, compression="none")
+    for m in synthetic.messages(1.5, cameras=1, n_particles=30):
+        rec.handle(m)
+    rec.close()
+    data = bytearray(path.read_bytes())
+    spans = _chunk_payloads(data)
+    assert spans and sum(b - a for a, b in spans) > 10_000
+    n_full = len(read_recording(path).messages)
+    path.write_bytes(bytes(data))  # CRCs zeroed: still the same recording
+    assert len(read_recording(path).messages) == n_full
+    return path, spans, n_full  # a path, not the bytes: hypothesis prints its arguments
+
+
+@settings(max_examples=60, deadline=None, database=None, derandomize=True)
+@given(st.data())
+def test_garbled_message_payloads_decode_or_fail_in_one_line(
+    tmp_path_factory, plain_recording, data
+):
+    """Flipped bytes inside uncompressed, un-CRC'd chunks: the record loop and the CDR decoders
+    see hostile lengths and values.  A recording (maybe shorter) or one InputError line."""
+    source, spans, n_full = plain_recording
+    buf = bytearray(source.read_bytes())
+    a, b = data.draw(st.sampled_from(spans))
+    # half the flips near the chunk start, where its schema and channel records are
+    where = st.integers(a, min(b - 1, a + 3000)) | st.integers(a, b - 1)
+    for _ in range(data.draw(st.integers(1, 8))):
+        buf[data.draw(where)] = data.draw(st.integers(0, 255))
+    path = tmp_path_factory.mktemp("g") / "g.mcap"
+    path.write_bytes(bytes(buf))
+    try:
+        rec = read_recording(path)
+    except InputError as err:
+        assert len(str(err).splitlines()) == 1 and str(err).startswith(str(path))
+    else:
+        assert len(rec.messages) <= n_full
