@@ -27,6 +27,8 @@ Choices where the thesis is open (documented here because they change results):
 
 from __future__ import annotations
 
+import math
+import numbers
 from dataclasses import asdict, dataclass, fields, replace
 
 from codec.errors import InputError
@@ -100,7 +102,7 @@ def make_params(
     bad = sorted(set(overrides) - known)
     if bad:
         raise InputError("<arg>", f"unknown detector parameter(s) {bad}", "params")
-    p = replace(base, **overrides)
+    p = replace(base, **{k: _checked(k, v) for k, v in overrides.items()})
     if strict:
         p = replace(p, max_corrected=0, max_border_errors=0)
     if p.threshold not in ("image", "tag"):
@@ -109,4 +111,32 @@ def make_params(
         )
     if p.sigma < 0 or not 0 < p.t_w <= 1 or p.min_area < 0 or not p.scales:
         raise InputError("<arg>", f"invalid detector parameters {asdict(p)}", "params")
+    if not all(0 < s <= 1 for s in p.scales) or p.cell_samples not in (1, 5):
+        raise InputError("<arg>", "scales must be in (0, 1] and cell_samples 1 or 5", "params")
     return p
+
+
+def _checked(name: str, value: object) -> object:
+    """An override of the type of the field's default (an int for a float is fine); floats
+    finite.  Overrides come from the command line (``--param t_c=nan``) and config files."""
+    default = getattr(DEFAULTS, name)
+    if isinstance(default, bool):
+        ok = isinstance(value, bool)
+    elif isinstance(default, int):
+        ok = isinstance(value, numbers.Integral) and not isinstance(value, bool) and value >= 0
+    elif isinstance(default, float):
+        ok = isinstance(value, numbers.Real) and not isinstance(value, bool)
+        ok = ok and math.isfinite(value)
+    elif isinstance(default, tuple):
+        value = tuple(value) if isinstance(value, list | tuple) else value
+        ok = isinstance(value, tuple) and all(
+            isinstance(v, numbers.Real) and not isinstance(v, bool) and math.isfinite(v)
+            for v in value
+        )
+    else:
+        ok = isinstance(value, type(default))
+    if not ok:
+        raise InputError(
+            "<arg>", f"expected {type(default).__name__} like {default!r}, got {value!r}", name
+        )
+    return value

@@ -201,3 +201,31 @@ def test_hostile_labels_csv_is_one_line(tmp_path, capsys, data, words):
     err = _run(capsys, "tune", tmp_path, "--plot", tmp_path / "t.png")
     assert err.startswith(str(tmp_path / "labels.csv")) and words in err, err
     assert not (tmp_path / "t.png").exists()
+
+
+@pytest.mark.parametrize(
+    "params, field",
+    [
+        ({"t_c": float("nan")}, "t_c"),
+        ({"sigma": float("inf")}, "sigma"),
+        ({"sigma": True}, "sigma"),
+        ({"subpix": 1}, "subpix"),
+        ({"max_corrected": -1}, "max_corrected"),
+        ({"threshold": 3}, "threshold"),
+        ({"scales": (2.0,)}, "params"),
+        ({"scales": (float("nan"),)}, "scales"),
+    ],
+)
+def test_bad_detector_parameters_are_named(params, field):
+    from codec.detection import Detector
+
+    with pytest.raises(InputError) as info:
+        Detector("rctag", **params)
+    assert info.value.field == field
+
+
+def test_good_detector_parameter_overrides_still_work():
+    from codec.detection import Detector
+
+    det = Detector("rctag", t_c=7, scales=[1.0, 0.5], cell_samples=5, subpix=False)
+    assert det.params.t_c == 7 and det.params.scales == (1.0, 0.5) and not det.params.subpix
