@@ -13,7 +13,7 @@ import sys
 from pathlib import Path
 
 from codec.cli_parser import OneLineParser
-from codec.errors import InputError
+from codec.errors import InputError, one_line
 
 EPILOG = """examples:
   rctag demo                                   # render, warp into a photo, detect
@@ -226,12 +226,13 @@ def _cmd_detect(a: argparse.Namespace) -> int:
         if a.json:
             print(json.dumps({"image": path, "detections": [d.to_json() for d in dets]}))
         else:
+            shown = one_line(path)  # a file name may hold a newline: one line per detection
             if not dets:
-                print(f"{path}: no tags")
+                print(f"{shown}: no tags")
             for d in dets:
                 cs = " ".join(f"({x:.1f},{y:.1f})" for x, y in d.corners)
                 print(
-                    f"{path}: {d.family} {d.tag_id} corners {cs} corrected {d.corrected_bytes} "
+                    f"{shown}: {d.family} {d.tag_id} corners {cs} corrected {d.corrected_bytes} "
                     f"quality {d.quality:.0f}"
                 )
         sys.stdout.flush()

@@ -16,7 +16,7 @@ def register(subparsers) -> None:
     p = add_subparser(subparsers, "render", "draw a placement: grids, patches, waypoints", EPILOG)
     p.add_argument("placement", help="placement YAML (a path, or a bundled name like cd.yaml)")
     p.add_argument("-o", "--output", type=Path, required=True, help="PNG to write")
-    p.add_argument("--dpi", type=int, default=110)
+    p.add_argument("--dpi", type=int, default=110, help="image resolution, 20..600 (default 110)")
     p.add_argument("--no-patches", action="store_true", help="do not colour the patches")
     p.add_argument(
         "--candidates",

@@ -229,3 +229,11 @@ def test_good_detector_parameter_overrides_still_work():
 
     det = Detector("rctag", t_c=7, scales=[1.0, 0.5], cell_samples=5, subpix=False)
     assert det.params.t_c == 7 and det.params.scales == (1.0, 0.5) and not det.params.subpix
+
+
+def test_detect_text_output_is_one_line_per_tag_whatever_the_file_name(tmp_path, capsys):
+    path = tmp_path / "a\nb.png"
+    path.write_bytes(_SEED)
+    assert main(["detect", str(path)]) == 0
+    out = capsys.readouterr().out
+    assert out.count("\n") == 1 and "a\\nb.png: rctag 42" in out
