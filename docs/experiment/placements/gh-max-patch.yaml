@@ -114,5 +114,5 @@ provenance:
   - 93
   - 94
   evaluations: 2130
-  seconds: 2.087
+  seconds: 1.417
   stats: {}

@@ -112,7 +112,7 @@ provenance:
   - 108
   - 114
   evaluations: 6
-  seconds: 29.8161
+  seconds: 24.9238
   stats:
     shifts: 6
     best_shift: 4
