@@ -11,7 +11,7 @@ import json
 import sys
 
 from codec.cli_parser import OneLineParser
-from codec.errors import InputError
+from codec.errors import InputError, one_line
 from runtime.recording.mcap_reader import Recording, read_recording
 
 
@@ -51,12 +51,18 @@ def main(argv: list[str] | None = None) -> int:
         "complete" if s["complete"] else f"CUT SHORT ({s['complete_chunks']} complete chunks read)"
     )
     print(f"{s['path']}: {state}, {s['duration_s']:.1f} s of run time, {s['messages']} messages")
-    meta = ", ".join(f"{k}={v}" for k, v in s["metadata"].items() if k != "producer")
+    # Names and values come from the file: escaped, so a hostile one cannot add lines or send
+    # terminal escape sequences.
+    meta = ", ".join(
+        f"{one_line(k)}={one_line(v)}" for k, v in s["metadata"].items() if k != "producer"
+    )
     print(f"  metadata: {meta}")
-    width = max((len(t) for t in s["topics"]), default=10)
-    for topic, n in s["topics"].items():
+    topics = {one_line(t): n for t, n in s["topics"].items()}
+    width = max((len(t) for t in topics), default=10)
+    for topic, n in topics.items():
         print(f"  {topic:<{width}}  {n:>8}")
-    print("  attachments: " + ", ".join(f"{k} ({v} B)" for k, v in s["attachments"].items()))
+    att = ", ".join(f"{one_line(k)} ({v} B)" for k, v in s["attachments"].items())
+    print("  attachments: " + att)
     return 0
 
 

@@ -188,3 +188,23 @@ def test_garbled_message_payloads_decode_or_fail_in_one_line(
         assert len(str(err).splitlines()) == 1 and str(err).startswith(str(path))
     else:
         assert len(rec.messages) <= n_full
+
+
+def test_summary_text_escapes_names_from_the_file(tmp_path, world, capsys):
+    from runtime.recording import summary
+
+    site, placement = world
+    path = tmp_path / "r.mcap"
+    rec = McapRecorder(
+        path,
+        Bus(),
+        site,
+        placement,
+        attachments={"evil\n\x1b[2J.yaml": b"a: 1\n"},
+        metadata={"note\x1b]0;x\x07": "two\nlines"},
+    )
+    rec.close()
+    assert summary.main([str(path)]) == 0
+    out = capsys.readouterr().out
+    assert "\x1b" not in out and "evil\\n\\x1b[2J.yaml" in out and "two\\nlines" in out
+    assert all(line.startswith((str(path), "  ")) for line in out.splitlines())
