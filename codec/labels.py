@@ -30,6 +30,7 @@ from codec.errors import InputError
 LABELS_FILE = "labels.csv"
 COLUMNS = ("filename", "tag_id", "distance_m", "angle_deg")
 MAX_ROWS = 200_000
+MAX_TOTAL_PIXELS = 2_000_000_000  # 2 GB of gray images: about 6500 VGA frames
 
 
 @dataclass(frozen=True)
@@ -158,4 +159,12 @@ def load_labelled_images(folder: str | Path) -> tuple[list[Label], list[np.ndarr
 
     folder = Path(folder)
     labels = load_labels(folder)
-    return labels, [load_image(folder / lb.filename) for lb in labels]
+    images, total = [], 0
+    for lb in labels:
+        images.append(load_image(folder / lb.filename))
+        total += images[-1].size
+        if total > MAX_TOTAL_PIXELS:  # every image is held at once: bound the memory
+            raise InputError(
+                folder, f"the labelled images hold more than {MAX_TOTAL_PIXELS} pixels in all"
+            )
+    return labels, images

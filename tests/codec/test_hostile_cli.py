@@ -237,3 +237,16 @@ def test_detect_text_output_is_one_line_per_tag_whatever_the_file_name(tmp_path,
     assert main(["detect", str(path)]) == 0
     out = capsys.readouterr().out
     assert out.count("\n") == 1 and "a\\nb.png: rctag 42" in out
+
+
+def test_a_labelled_folder_too_large_for_memory_is_refused(tmp_path, monkeypatch):
+    from codec import labels
+
+    cv2.imwrite(str(tmp_path / "a.png"), np.full((64, 64), 200, np.uint8))
+    rows = "".join(f"a.png,{i},1,0\n" for i in range(5))
+    (tmp_path / "labels.csv").write_text("filename,tag_id,distance_m,angle_deg\n" + rows)
+    monkeypatch.setattr(labels, "MAX_TOTAL_PIXELS", 4 * 64 * 64)
+    with pytest.raises(InputError, match="more than 16384 pixels"):
+        labels.load_labelled_images(tmp_path)
+    monkeypatch.setattr(labels, "MAX_TOTAL_PIXELS", 5 * 64 * 64)
+    assert len(labels.load_labelled_images(tmp_path)[1]) == 5
