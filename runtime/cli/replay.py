@@ -8,6 +8,8 @@ import json
 import sys
 from pathlib import Path
 
+from codec.atomic import check_replaceable
+from codec.cli_parser import OneLineParser
 from codec.errors import InputError
 
 EPILOG = """examples:
@@ -28,13 +30,8 @@ live run exactly.  'reached' counts the waypoints from the start whose error sta
 """
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str):  # one line, exit 2
-        self.exit(2, f"{self.prog}: error: {message}\n")
-
-
 def build_parser() -> argparse.ArgumentParser:
-    p = _Parser(
+    p = OneLineParser(
         prog="robot-replay",
         description="Replay a robot-run recording (MCAP) through localization filters and "
         "report waypoint errors, ATE, final error, waypoints reached and filter runtime.",
@@ -96,6 +93,10 @@ def run(args) -> dict:
             raise InputError(str(path), f"expected a {suffix} file name", flag)
         if path is not None and path.resolve() == args.recording.resolve():
             raise InputError(str(path), "would overwrite the recording", flag)
+        if path is not None:
+            check_replaceable(path, flag)
+    if args.export_tum is not None and args.export_tum.exists() and not args.export_tum.is_dir():
+        raise InputError(args.export_tum, "exists and is not a directory", "--export-tum")
     if not args.redetect and (args.family or args.profile or args.param):
         raise InputError("<arg>", "--family/--profile/--param need --redetect", "--redetect")
     specs = args.filter or [None]
