@@ -28,8 +28,8 @@ def test_hardware_mode_against_a_free_running_simulator(tmp_path, monkeypatch):
         d["create"]["port"] = sim.create_port_path
         d["gyro"]["port"] = sim.gyro_port_path
         d["gyro"]["calibration_s"] = 1.0
-        for c in d["cameras"]:
-            c["device"] = str(tmp_path / "no-such-video")
+        for i, c in enumerate(d["cameras"]):
+            c["device"] = str(tmp_path / f"no-such-video{i}")  # distinct: duplicates are refused
         robot = RobotConfig.model_validate(d)
         opts = RunOptions(
             placement=placement,
