@@ -144,15 +144,7 @@ class ProcessSinks:
                 self.error = f"{self.error}; in-process too: {err}"
         last_flush = time.monotonic()
         while True:
-            batch = [self.q.get()]
-            while len(batch) < 512:
-                try:
-                    batch.append(self.q.get_nowait())
-                except queue.Empty:
-                    break
-            stop = batch[-1] is _STOP
-            if stop:
-                batch.pop()
+            batch, stop = self._next_batch()
             if batch and self.local is not None:
                 for m in batch:
                     for sink in self.local.values():
@@ -176,6 +168,26 @@ class ProcessSinks:
             if stop:
                 return
             time.sleep(0.005)  # let messages gather: fewer, larger sends
+
+    def _next_batch(self) -> tuple[list, bool]:
+        """Up to 512 queued messages, and whether the stop mark came.
+
+        Messages can still be tapped after ``close()`` queued the stop mark (a camera thread
+        logging a retry, say), so the mark may sit in the middle of a batch: everything after
+        it is dropped, and the loop ends.  Looking only at the batch's last item once left the
+        sender waiting forever (and ``close()`` with it)."""
+        batch: list = []
+        item = self.q.get()
+        while True:
+            if item is _STOP:
+                return batch, True
+            batch.append(item)
+            if len(batch) >= 512:
+                return batch, False
+            try:
+                item = self.q.get_nowait()
+            except queue.Empty:
+                return batch, False
 
     def close(self, timeout: float = 120.0) -> dict:
         self.q.put(_STOP)
