@@ -155,7 +155,7 @@ class SimConfig(BaseModel):
 
 
 def load_sim_config(path: str | Path | None) -> SimConfig:
-    """A SimConfig from YAML (``yaml.safe_load``; errors name file and field); None -> defaults.
+    """A SimConfig from YAML (bounded read_yaml; errors name file and field); None -> defaults.
 
     The YAML may hold the config at the top level or under a ``sim:`` key (a run config).
     """
