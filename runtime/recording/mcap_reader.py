@@ -461,7 +461,14 @@ def read_recording(path: str | Path, include_images: bool = True) -> Recording:
         origin = int(meta.get("time_origin_ns", "0"))
     except ValueError:
         raise InputError(src, "time_origin_ns is not an integer", "metadata.rctag") from None
-    messages = _convert(raw, _Decoders(raw, src), origin)
+    try:
+        messages = _convert(raw, _Decoders(raw, src), origin)
+    except (AttributeError, TypeError, KeyError, IndexError) as err:
+        # A schema damaged inside a chunk without CRC can still parse, as another message
+        # type: its decoded fields then don't match what this reader maps.
+        raise InputError(
+            src, f"a message does not match the recording's own schema ({type(err).__name__})"
+        ) from None
     return Recording(
         path=path,
         messages=messages,
