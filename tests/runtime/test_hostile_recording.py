@@ -153,7 +153,10 @@ def _chunk_payloads(data: bytearray) -> list[tuple[int, int]]:
 def plain_recording(tmp_path_factory, world):
     site, placement = world
     path = tmp_path_factory.mktemp("plain") / "p.mcap"
-    rec = McapRecorder(path, Bus(), site, placement, compression="none")
+    # A fixed time origin: the same bytes every run, so the derandomized fuzz is repeatable.
+    rec = McapRecorder(
+        path, Bus(), site, placement, compression="none", time_origin_ns=1_700_000_000_000_000_000
+    )
     for m in synthetic.messages(1.5, cameras=1, n_particles=30):
         rec.handle(m)
     rec.close()
