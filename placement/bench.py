@@ -11,7 +11,7 @@
    thesis-faithful evaluation (count grid, ``scipy.ndimage.label`` once per distinct overlap
    count) against ours (the ``set`` scorer's waypoint flood fill), and against our incremental
    one-marker swap evaluation; medians of many calls and the ratios;
-3. **aces** — GH with k=30 on ``/work/shared/maps/aces.yaml`` with a deterministic
+3. **aces** — GH with k=30 on the bundled ``placement/data/maps/aces.yaml`` with a deterministic
    60-waypoint corridor route (:func:`placement.routes.corridor_route`), 5 % candidate
    sampling: on the thesis's decimetre grid (resampled, ``aces``) and at the map's own 5 cm
    (``aces_native``, 4× the cells).
@@ -32,6 +32,8 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
+from placement.bundled_maps import bundled_map
+
 THESIS_GH_MEAN_S = 35.6
 # Table 4.2, GH seconds per map ID (the thesis's maps, not ours: same seeds, other generator)
 THESIS_GH_S = {
@@ -40,7 +42,7 @@ THESIS_GH_S = {
     17: 75.24, 18: 82.30, 19: 1.39, 20: 29.11, 21: 42.12, 22: 0.21, 23: 54.07, 24: 24.90,
     25: 15.79, 26: 59.64, 27: 9.72, 28: 24.96, 29: 2.20,
 }  # fmt: skip
-ACES = Path("/work/shared/maps/aces.yaml")
+ACES = bundled_map("aces")
 
 
 def _median_time(fn: Callable[[], object], repeats: int, clock=time.perf_counter) -> float:
@@ -149,7 +151,7 @@ def run_bench(
         "goal_ratio": 30.0,
     }
 
-    if aces_path is not None and Path(aces_path).is_file():
+    if aces_path is not None:
         from placement.occupancy import OccupancyMap
         from placement.problem import resample_map
         from placement.routes import corridor_route

@@ -28,3 +28,28 @@ def test_codec_and_placement_never_import_runtime():
                 if s.startswith(("import runtime", "from runtime")):
                     offenders.append(f"{f}: {s}")
     assert not offenders, offenders
+
+
+def test_no_tracked_file_names_a_path_outside_the_repository():
+    """A fresh clone has no shared folder beside it and lives at no fixed path: nothing may read,
+    or tell a user to read, a file outside the checkout."""
+    import re
+    import subprocess
+
+    files = subprocess.run(
+        ["git", "ls-files"], cwd=ROOT, capture_output=True, text=True, check=True
+    ).stdout.split()
+    outside = re.compile("(" + "|".join([r"\.\./shared", "/wo" + "rk/", r"/home/\w+/"]) + ")")
+    offenders = []
+    for name in files:
+        f = ROOT / name
+        if f.suffix not in {".py", ".md", ".yaml", ".yml", ".json", ".toml", ".txt", ".csv", ""}:
+            continue
+        try:
+            text = f.read_text()
+        except (UnicodeDecodeError, OSError):
+            continue
+        for n, line in enumerate(text.splitlines(), 1):
+            if outside.search(line):
+                offenders.append(f"{name}:{n}: {line.strip()[:120]}")
+    assert not offenders, offenders

@@ -84,7 +84,7 @@ def run(args) -> dict:
     from runtime.replay.engine import replay_filter
     from runtime.replay.inputs import load_inputs
     from runtime.replay.outputs import particle_stride, write_mcap, write_rrd, write_tum_dir
-    from runtime.replay.report import filter_report
+    from runtime.replay.report import filter_report, reproduces
 
     if not (args.reach_m > 0):
         raise InputError("<arg>", "must be positive", "--reach-m")
@@ -138,6 +138,7 @@ def run(args) -> dict:
         extra["counterfactual"] = args.placement
     used: set[str] = set()
     runs = []
+    live_replays: list[bool] = []
     stride = particle_stride(sum(1 for s in inputs.steps if type(s).__name__ == "EstimatePoint"))
     keep = stride if (args.rerun is not None or args.out is not None) else 0
     for spec, cfg in zip(specs, configs):
@@ -155,7 +156,14 @@ def run(args) -> dict:
             observations=observations,
             keep_particles_every=keep,
         )
+        # the live filter's replay: its config, its seed and the recorded detections, whether it
+        # was asked for implicitly or by name (--filter thesis on a thesis run)
+        same_cfg = cfg is None or (
+            load_filter_config(inputs.filter_config).model_dump() == cfg.model_dump()
+        )
+        is_live_replay = observations is None and same_cfg and args.seed in (None, inputs.seed)
         runs.append((r, live_default))
+        live_replays.append(is_live_replay)
     live_run = None
     if not any(ld for _, ld in runs):
         # the live filter's own recorded estimates as the reference row
@@ -183,9 +191,10 @@ def run(args) -> dict:
         lr["speedup_vs_recording"] = None
         lr["live_recorded"] = True
         reports.append(lr)
-    for r, ld in runs:
+    for (r, ld), is_live_replay in zip(runs, live_replays):
         rep = filter_report(inputs, r, args.reach_m, live=ld)
-        rep["reproduces_live"] = bool(ld and rep["max_abs_diff_vs_live"] == 0.0)
+        # None for filters that are not the live one: there is nothing to reproduce
+        rep["reproduces_live"] = reproduces(rep["max_abs_diff_vs_live"]) if is_live_replay else None
         reports.append(rep)
     report["filters"] = reports
     files: dict = {}

@@ -68,7 +68,7 @@ def compute(
         "placements": {
             lab: {
                 "markers": len(placements[lab].markers),
-                "source": str(getattr(placements[lab], "path", "") or ""),
+                "source": _display_path(getattr(placements[lab], "path", None)),
                 "provenance": dict(getattr(placements[lab], "provenance", {}) or {}),
             }
             for lab in placements
@@ -198,3 +198,21 @@ def _json_default(o):
     if isinstance(o, np.ndarray):
         return o.tolist()
     return str(o)
+
+
+def _display_path(path) -> str:
+    """A placement's file as a report shows it: a bundled one by its name, another relative to
+    the working folder where it lies below it, so a committed report names no machine's paths."""
+    if not path:
+        return ""
+    from pathlib import Path
+
+    from placement.placement_file import BUNDLED_DIR
+
+    p = Path(path).resolve()
+    if p.parent == BUNDLED_DIR.resolve():
+        return f"{p.name} (bundled)"
+    try:
+        return str(p.relative_to(Path.cwd().resolve()))
+    except ValueError:
+        return str(path)

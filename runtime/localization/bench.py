@@ -3,8 +3,8 @@
     python -m runtime.localization.bench            # table
     python -m runtime.localization.bench --json     # machine-readable
 
-Scenario: the real Intel Research Lab map (../shared/maps/intel.yaml, 0.05 m cells) or a
-synthetic office when it is absent; M markers on wall cells within 8 m of a free pose, facing
+Scenario: the real Intel Research Lab map (bundled as placement/data/maps/intel.yaml, 0.05 m
+cells); M markers on wall cells within 8 m of a free pose, facing
 into the room; the thesis config (uniform visibility, five 57° cameras, 'fov' rule,
 low-variance resampling every update) with N particles in a Gaussian cloud (σ 0.3 m, 0.1 rad)
 around that pose; each step is predict(±0.1 m, ±0.05 rad) alternating in sign (so the cloud
@@ -22,10 +22,10 @@ import os
 import statistics
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
+from placement.bundled_maps import bundled_map
 from placement.occupancy import OccupancyMap
 from placement.placement_file import Marker
 from placement.site import MarkerModel, Site, wall_distance
@@ -37,17 +37,7 @@ from .observation import marker_likelihood_numpy
 from .particle_filter import ParticleFilter, fov_arrays
 
 _DISK = MarkerModel(math.pi, 0.0, 6.0)
-INTEL = Path(__file__).resolve().parents[3] / "shared" / "maps" / "intel.yaml"
-
-
-def _synthetic_map() -> OccupancyMap:
-    free = np.zeros((400, 400), bool)
-    free[5:-5, 5:-5] = True
-    for k in range(50, 400, 80):  # interior walls with doors
-        free[k : k + 3, 5:-5] = False
-        free[k : k + 3, 100:120] = True
-        free[k : k + 3, 300:320] = True
-    return OccupancyMap.from_free_mask(free, 0.05, source="<synthetic office>")
+INTEL = bundled_map("intel")
 
 
 SCENARIOS = ("dense", "spread")
@@ -58,7 +48,7 @@ def scenario(m: int, seed: int = 0, kind: str = "dense"):
     worst case: every particle has every marker in range). ``spread``: M markers on wall cells
     within 15 m, facing into the room (along the wall-distance gradient), as a placement along
     a route would put them."""
-    occ = OccupancyMap.load(INTEL) if INTEL.is_file() else _synthetic_map()
+    occ = OccupancyMap.load(INTEL)
     rng = np.random.default_rng(seed)
     dist = wall_distance(occ)
     # robot pose: a free cell well away from walls, near the middle of the map
@@ -200,7 +190,7 @@ def run(ns=(1000, 5000, 20000), ms=(10, 25, 50), reps=40, progress=True, kinds=S
                 }
             )
     return {
-        "map": str(INTEL if INTEL.is_file() else "<synthetic office>"),
+        "map": "intel (bundled)",
         "config": "thesis (uniform visibility, fov rule with 5 cameras, low-variance resampling)",
         "threads": 1,
         "numba_warmup_s": round(compile_s, 3),

@@ -34,6 +34,19 @@ from runtime.replay.metrics import associate, ate_rmse
 
 DEFAULT_REACH_M = 0.5
 ASSOCIATE_DT = 0.05
+# The reproduction contract: replaying with the live filter's config and seed gives the live
+# estimates within this bound (metres for x, y; radians for theta).  It is not 0 because the
+# filter's transcendental functions (numpy's SIMD exp/sin/cos, libm) may round differently in
+# the last bit on another CPU (AVX-512 vs AVX2 vs arm64); on the machine that recorded, the
+# difference is 0.  A genuine divergence (a resampling that picked another particle, a missed
+# call) is many orders of magnitude larger.
+REPRODUCE_TOL = 1e-9
+
+
+def reproduces(max_abs_diff: float | None) -> bool:
+    """Whether a replay's largest estimate difference from the live run is within the contract."""
+    ok = max_abs_diff is not None and math.isfinite(max_abs_diff)
+    return ok and max_abs_diff <= REPRODUCE_TOL
 
 
 def _estimate_at(run: FilterRun, t: float) -> np.ndarray | None:
@@ -157,6 +170,14 @@ def format_report(report: dict) -> str:
         f"reached = waypoints from the start with error <= {report['reach_m']} m (open loop: "
         "along the path the live robot drove)"
     )
+    for r in report["filters"]:
+        if r.get("reproduces_live") is None:
+            continue
+        verdict = "reproduces" if r["reproduces_live"] else "does NOT reproduce"
+        lines.append(
+            f"{r['filter']}: {verdict} the live run (max |difference| "
+            f"{r['max_abs_diff_vs_live']:.1e}, contract <= {REPRODUCE_TOL:.0e})"
+        )
     for kind, path in report.get("files", {}).items():
         lines.append(f"{kind}: {path}")
     return "\n".join(lines)

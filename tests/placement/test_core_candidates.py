@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from codec.errors import InputError
+from placement.bundled_maps import bundled_maps
 from placement.candidates import candidate_poses, edge_poses, inner_edges
 from placement.occupancy import FREE, OCCUPIED, UNKNOWN, OccupancyMap
 from placement.optimizers import optimize
@@ -16,7 +16,7 @@ from placement.problem import PlacementProblem, resample_map
 from placement.routes import corridor_route
 from placement.site import wall_distance
 
-MAPS = sorted(Path("/work/shared/maps").glob("*.yaml"))
+MAPS = bundled_maps()
 
 
 def _room():

@@ -1,17 +1,15 @@
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from codec.errors import InputError
+from placement.bundled_maps import bundled_map
 from placement.occupancy import FREE, OCCUPIED, UNKNOWN, OccupancyMap
-
-MAPS = Path(__file__).resolve().parents[2].parent / "shared" / "maps"  # shared/ is beside the clone
 
 
 @pytest.mark.parametrize("name", ["intel", "aces", "csail", "depot", "warehouse"])
-def test_shared_maps_load_with_three_states(name):
-    occ = OccupancyMap.load(MAPS / f"{name}.yaml")
+def test_bundled_maps_load_with_three_states(name):
+    occ = OccupancyMap.load(bundled_map(name))
     counts = {s: int((occ.state == s).sum()) for s in (FREE, OCCUPIED, UNKNOWN)}
     assert counts[FREE] > 1000 and counts[OCCUPIED] > 100
     assert sum(counts.values()) == occ.state.size

@@ -1,4 +1,5 @@
-"""robot-replay reproduces the live run exactly, and its outputs agree with its report."""
+"""robot-replay reproduces the live run (within REPRODUCE_TOL on any CPU), and its outputs agree
+with its report."""
 
 from __future__ import annotations
 
@@ -13,6 +14,7 @@ from runtime.cli.replay import main
 from runtime.replay.engine import replay_filter
 from runtime.replay.inputs import load_inputs
 from runtime.replay.metrics import associate, ate_rmse, read_tum
+from runtime.replay.report import REPRODUCE_TOL
 
 SAMPLE = Path(__file__).resolve().parents[2] / "recordings" / "sample" / "ecs-cd-s0.mcap"
 
@@ -25,9 +27,11 @@ def inputs():
 def test_same_filter_same_seed_same_estimates(inputs):
     run = replay_filter(inputs)  # the recording's own filter config and seed
     assert len(run.t) == len(inputs.recording.estimates()[inputs.filter_name]) > 10
-    assert np.array_equal(run.mean, run.live)  # bit for bit, not approximately
+    # within the reproduction contract (0 on the recording machine, last-bit rounding elsewhere);
+    # any real divergence (another resampling draw, a missed call) is far larger
+    assert np.max(np.abs(run.mean - run.live)) <= REPRODUCE_TOL
     live = inputs.recording.estimates()[inputs.filter_name]
-    assert np.array_equal(run.cov, np.stack([e.cov for e in live]))
+    assert np.max(np.abs(run.cov - np.stack([e.cov for e in live]))) <= REPRODUCE_TOL
 
 
 def test_another_seed_differs(inputs):
@@ -43,7 +47,9 @@ def test_cli_report_tum_rrd_mcap(tmp_path, capsys):
     rep = json.loads(capsys.readouterr().out)
     rows = {r["filter"]: r for r in rep["filters"]}
     assert set(rows) == {"thesis (live)", "thesis-replay", "dead-reckoning"}
-    assert rows["thesis-replay"]["max_abs_diff_vs_live"] == 0.0
+    assert rows["thesis-replay"]["max_abs_diff_vs_live"] <= REPRODUCE_TOL
+    assert rows["thesis-replay"]["reproduces_live"] is True
+    assert rows["dead-reckoning"]["reproduces_live"] is None
     for name in ("thesis-replay", "dead-reckoning"):
         r = rows[name]
         assert r["runtime_s"] > 0 and len(r["waypoints"]) == 2
@@ -65,14 +71,25 @@ def test_cli_report_tum_rrd_mcap(tmp_path, capsys):
     assert set(rec.estimates()) == {"thesis", "thesis-replay", "dead-reckoning"}
     # ... and the new MCAP replays to the live run again
     again = load_inputs(out)
-    assert np.array_equal(replay_filter(again).mean, replay_filter(again).live)
+    rerun = replay_filter(again)
+    assert np.max(np.abs(rerun.mean - rerun.live)) <= REPRODUCE_TOL
 
 
 def test_redetect_with_the_live_settings_reproduces_the_live_run(capsys):
     assert main([str(SAMPLE), "--redetect", "--json", "-q"]) == 0
     rep = json.loads(capsys.readouterr().out)
     row = next(r for r in rep["filters"] if r["filter"] == "thesis-redetect")
-    assert row["max_abs_diff_vs_live"] == 0.0  # same frames, same detector: same detections
+    # same frames, same detector: same detections, so the live run again
+    assert row["max_abs_diff_vs_live"] <= REPRODUCE_TOL
     assert "frames" in rep["redetect"]["note"]
     assert main([str(SAMPLE), "--redetect", "--family", "nope", "-q"]) == 2
     assert "unknown family" in capsys.readouterr().err
+
+
+def test_text_output_says_whether_the_replay_reproduced(capsys):
+    assert main([str(SAMPLE), "-q"]) == 0
+    text = capsys.readouterr().out
+    assert "reproduces the live run" in text and "NOT" not in text
+    assert main([str(SAMPLE), "--seed", "99", "--filter", "thesis", "-q"]) == 0
+    # another seed is not the live filter's replay: nothing claims to reproduce it
+    assert "reproduces the live run" not in capsys.readouterr().out

@@ -10,6 +10,7 @@ import numpy as np
 from runtime.cli.replay import main
 from runtime.replay.engine import replay_filter
 from runtime.replay.inputs import load_inputs
+from runtime.replay.report import REPRODUCE_TOL
 
 SAMPLE = Path(__file__).resolve().parents[2] / "recordings" / "sample" / "ecs-cd-s0.mcap"
 
@@ -30,7 +31,7 @@ def test_truncated_recording_replays_its_readable_part(tmp_path, capsys):
     n_full = sum(1 for s in full.steps if type(s).__name__ == "EstimatePoint")
     assert 0 < n < n_full
     run = replay_filter(part)
-    assert np.array_equal(run.mean, run.live)  # exact on what survived
+    assert np.max(np.abs(run.mean - run.live)) <= REPRODUCE_TOL  # reproduced on what survived
     assert main([str(cut), "-q"]) == 0
     out = capsys.readouterr().out
     assert "TRUNCATED" in out and "recording ends before the run finished" in out
