@@ -94,7 +94,7 @@ def scenario(m: int, seed: int = 0, kind: str = "dense"):
 
 
 def _seen(flt: ParticleFilter, pose, fov) -> list[int]:
-    ras = flt.rasters
+    ras = flt.models.markers.rasters
     occ = flt.site.map
     row, col = occ.world_to_cell(pose[0], pose[1])
     yaw, half, rng_ = fov_arrays(fov, flt.site.marker_model.R)
@@ -138,7 +138,7 @@ def run(ns=(1000, 5000, 20000), ms=(10, 25, 50), reps=40, progress=True, kinds=S
             )
             flt = ParticleFilter(cfg, site, markers, seed=1)
             det = _seen(flt, site.start, fov)
-            cix = flt.cells
+            cix = flt.models.markers.cells
             row, col = site.map.world_to_cell(flt.parts[:, 0], flt.parts[:, 1])
             ok = site.map.in_bounds(row, col)
             cell = row[ok] * site.map.shape[1] + col[ok]
@@ -160,13 +160,14 @@ def run(ns=(1000, 5000, 20000), ms=(10, 25, 50), reps=40, progress=True, kinds=S
             for i in det:
                 z[flt.id_index[i]] = 1
             yaw, half, max_range = fov_arrays(fov, site.marker_model.R)
-            table = flt.table
+            sector = flt.models.markers
+            table = sector.table
             base, base_cpu = [], []
             for r in range(max(5, reps // 4) if n >= 20000 else reps):
                 s = 1.0 if r % 2 == 0 else -1.0
                 a, c = time.perf_counter(), time.thread_time()
                 parts, w = _numpy_step(
-                    parts, w, cfg, rng, s, flt.rasters, z, yaw, half, max_range, table
+                    parts, w, cfg, rng, s, sector.rasters, z, yaw, half, max_range, table
                 )
                 base_cpu.append((time.thread_time() - c) * 1e3)
                 base.append((time.perf_counter() - a) * 1e3)

@@ -68,6 +68,13 @@ class FilterConfig(BaseModel):
     drift_var_per_m: float = Field(4.6e-4, ge=0.0)  # rad² of heading per m driven
     create_angle_var_scale: float = Field(10.0, ge=1.0)
 
+    # --- models, by name from the registry (models/registry.py; entry points) -------------
+    # observation_model: the marker model ("sector" = the thesis's, §3.1.2-3.1.3; "bearing",
+    # "range-bearing": the tag's geometry); observation_params: its own typed config.
+    observation_model: str = Field("sector", min_length=1, max_length=64)
+    observation_params: dict = Field(default_factory=dict)
+    motion_model: str = Field("odometry", min_length=1, max_length=64)
+
     # --- observation model, §3.1.2 (values of the thesis table; they need not sum to 1) ---
     p_z1_v1: float = Field(0.85, ge=0.0, le=1.0)
     p_z1_v0: float = Field(0.15, ge=0.0, le=1.0)
@@ -85,6 +92,8 @@ class FilterConfig(BaseModel):
 
     # --- which undetected markers count as z=0 (§5.2 blind spots) -------------------------
     undetected_rule: Literal["fov", "always", "never"] = "fov"
+    # with "fov": an undetected marker that cannot be seen is neutral (models/sector.py)
+    undetected_relative: bool = True
 
     # --- bump model ------------------------------------------------------------------------
     use_bump: bool = True
@@ -121,6 +130,13 @@ class FilterConfig(BaseModel):
     recovery_max_fraction: float = Field(0.25, ge=0.0, le=1.0)
     recovery_reset: bool = False  # ROS amcl zeroes w_slow, w_fast after injecting; Thrun doesn't
 
+    # --- the published estimate (estimate.py) ---------------------------------------------
+    # "mean": the whole cloud's weighted mean (the thesis); "mode": the dominant mode's
+    estimate: Literal["mean", "mode"] = "mean"
+    mode_radius_m: float = Field(0.5, gt=0.0, le=10.0)
+    lost_mode_weight: float = Field(0.6, ge=0.0, le=1.0)  # "lost": the mode holds less
+    lost_spread_m: float = Field(1.0, gt=0.0, le=100.0)  # "lost": the mode is wider (RMS, m)
+
     # --- all weights zero -------------------------------------------------------------------
     on_zero_weights: Literal["keep", "reinit"] = "keep"  # keep the prior, or uniform restart
 
@@ -150,6 +166,13 @@ NAMED_CONFIGS: dict[str, dict] = {
     "amcl-recovery": {"visibility": "binary", "recovery": True},
     "dead-reckoning": {"use_markers": False, "use_bump": False},
     "histogram": {"kind": "histogram", "visibility": "binary"},
+    # the tag's geometry (models/bearing.py, models/range_bearing.py): what the cameras measure
+    "range-bearing": {
+        "observation_model": "range-bearing",
+        "resample_when": "ess",
+        "estimate": "mode",
+    },
+    "bearing": {"observation_model": "bearing", "resample_when": "ess", "estimate": "mode"},
 }
 
 

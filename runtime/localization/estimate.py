@@ -20,6 +20,14 @@ class Estimate:
     ``spread``: sqrt(trace of the x–y covariance) = RMS distance of the particles from the mean, m.
     ``particles`` (n, 3) and ``weights`` (n,): the current set (weights sum to 1).
     ``timing``: milliseconds of the last predict / update / resample / estimate.
+
+    The dominant mode (:func:`dominant_mode`): ``mode_mean`` / ``mode_cov`` are the weighted
+    mean and covariance of the particles in the heaviest cluster, ``mode_weight`` its share of
+    the weight.  ``mean`` and ``cov`` are the mode's when the filter's ``estimate`` is ``mode``
+    and the whole cloud's (``cloud_mean``, ``cloud_cov``) when it is ``mean`` (the thesis).
+    ``lost`` says the estimate is not to be trusted: the cloud is split (the mode holds less
+    than ``lost_mode_weight`` of the weight) or spread (the mode's RMS radius exceeds
+    ``lost_spread_m``); ``lost_reason`` says which.
     """
 
     mean: np.ndarray
@@ -30,6 +38,13 @@ class Estimate:
     weights: np.ndarray
     n: int
     timing: dict[str, float] = field(default_factory=dict)
+    cloud_mean: np.ndarray | None = None
+    cloud_cov: np.ndarray | None = None
+    mode_mean: np.ndarray | None = None
+    mode_cov: np.ndarray | None = None
+    mode_weight: float = 1.0
+    lost: bool = False
+    lost_reason: str = ""
 
     @property
     def pose(self) -> tuple[float, float, float]:
@@ -48,6 +63,7 @@ class UpdateInfo:
     resampled: bool = False
     injected: int = 0  # random particles added by augmented-MCL recovery
     zero_weights: str | None = None  # None, 'keep' or 'reinit' when all weights were zero
+    refused: int = 0  # measurements the model refused (degenerate corners, ...)
     n_particles: int = 0
     timing: dict[str, float] = field(default_factory=dict)
 
@@ -72,7 +88,67 @@ def weighted_stats(poses: np.ndarray, w: np.ndarray) -> tuple[np.ndarray, np.nda
     return np.array([mx, my, mth]), cov
 
 
-def make_estimate(poses, w, ess, timing) -> Estimate:
-    mean, cov = weighted_stats(poses, w)
+MODE_MAX_BINS = 128  # per axis: the mode search costs O(n + bins²) whatever the cloud's size
+
+
+def dominant_mode(
+    poses: np.ndarray, w: np.ndarray, radius: float = 0.5, cell: float = 0.25
+) -> tuple[np.ndarray, np.ndarray, float]:
+    """(mean, cov, weight) of the heaviest cluster of a weighted particle cloud.
+
+    The x–y plane is binned (``cell`` m, coarser if the cloud is wide), the heaviest bin's
+    weighted centroid is moved twice to the weighted mean of the particles within ``radius`` of
+    it (mean shift with a flat kernel), and the mode is those particles.  A cloud with one
+    mode gives its mean; one split in two gives the heavier part, not the empty middle.
+    """
+    x, y = poses[:, 0], poses[:, 1]
+    x0, x1, y0, y1 = float(x.min()), float(x.max()), float(y.min()), float(y.max())
+    c = max(cell, (x1 - x0) / MODE_MAX_BINS, (y1 - y0) / MODE_MAX_BINS, 1e-9)
+    nx = int((x1 - x0) / c) + 1
+    ny = int((y1 - y0) / c) + 1
+    ix = np.minimum(((x - x0) / c).astype(np.int64), nx - 1)
+    iy = np.minimum(((y - y0) / c).astype(np.int64), ny - 1)
+    mass = np.bincount(iy * nx + ix, weights=w, minlength=nx * ny)
+    k = int(np.argmax(mass))
+    sel = (iy * nx + ix) == k
+    r = max(radius, c)
+    w0 = w[sel].sum()
+    cx, cy = float(np.dot(w[sel], x[sel]) / w0), float(np.dot(w[sel], y[sel]) / w0)
+    for _ in range(2):
+        sel = (x - cx) ** 2 + (y - cy) ** 2 <= r * r
+        ws = w[sel].sum()
+        if ws <= 0:
+            break
+        cx, cy = float(np.dot(w[sel], x[sel]) / ws), float(np.dot(w[sel], y[sel]) / ws)
+    ws = float(w[sel].sum())
+    if ws <= 0.0:
+        return weighted_stats(poses, w) + (1.0,)
+    mean, cov = weighted_stats(poses[sel], w[sel] / ws)
+    return mean, cov, ws
+
+
+def make_estimate(
+    poses,
+    w,
+    ess,
+    timing,
+    use_mode: bool = False,
+    mode_radius: float = 0.5,
+    lost_mode_weight: float = 0.6,
+    lost_spread_m: float = 1.0,
+) -> Estimate:
+    cloud_mean, cloud_cov = weighted_stats(poses, w)
+    mode_mean, mode_cov, mode_w = dominant_mode(poses, w, mode_radius)
+    mean, cov = (mode_mean, mode_cov) if use_mode else (cloud_mean, cloud_cov)
     spread = math.sqrt(max(0.0, float(cov[0, 0] + cov[1, 1])))
-    return Estimate(mean, cov, float(ess), spread, poses, w, int(len(w)), dict(timing))
+    mode_spread = math.sqrt(max(0.0, float(mode_cov[0, 0] + mode_cov[1, 1])))
+    cloud_spread = math.sqrt(max(0.0, float(cloud_cov[0, 0] + cloud_cov[1, 1])))
+    lost, why = False, ""
+    if mode_w < lost_mode_weight:
+        lost, why = True, f"cloud split: the main mode holds {mode_w:.2f} of the weight"
+    elif max(mode_spread, cloud_spread if not use_mode else mode_spread) > lost_spread_m:
+        lost, why = True, f"cloud spread: {max(mode_spread, cloud_spread):.2f} m RMS"
+    return Estimate(
+        mean, cov, float(ess), spread, poses, w, int(len(w)), dict(timing),
+        cloud_mean, cloud_cov, mode_mean, mode_cov, float(mode_w), lost, why,
+    )  # fmt: skip

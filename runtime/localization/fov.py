@@ -51,3 +51,12 @@ class CameraFov:
     @classmethod
     def omnidirectional(cls) -> CameraFov:
         return cls((0.0,), math.pi)
+
+
+def fov_arrays(fov: CameraFov | None, default_range: float) -> tuple[np.ndarray, np.ndarray, float]:
+    """(camera yaws, half FOVs, max range) with ``None`` = omnidirectional within R."""
+    if fov is None:
+        return np.zeros(1), np.full(1, math.pi), default_range
+    yaw, half = fov.arrays()
+    rng = default_range if fov.max_range is None else float(fov.max_range)
+    return yaw, half, rng

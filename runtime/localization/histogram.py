@@ -26,13 +26,14 @@ from codec.errors import InputError
 from placement.site import Site
 
 from . import motion
-from .bump import BumpModel
 from .config import FilterConfig
 from .estimate import Estimate, UpdateInfo, make_estimate
 from .fov import CameraFov
 from .inputs import check_markers, check_odometry, check_pose, log, parse_detections
-from .observation import marker_likelihood_numpy
-from .visibility import build_rasters, wrap
+from .model_set import ModelSet
+from .models.base import BumpObservation
+from .sighting import Observation
+from .visibility import wrap
 
 
 def _nodes(n: int, sigma: float) -> tuple[np.ndarray, np.ndarray]:
@@ -104,17 +105,16 @@ class HistogramFilter:
                 "hist_max_states",
             )
         self.id_index = {m.id: j for j, m in enumerate(self.markers)}
-        self.rasters = build_rasters(occ, self.markers, site.marker_model, cfg)
-        self.bump = BumpModel(occ, cfg) if cfg.use_bump else None
+        self.models = ModelSet(cfg, site, self.markers, self.id_index)
         self.dtheta = 2.0 * math.pi / self.nt
         self.thetas = -math.pi + (np.arange(self.nt) + 0.5) * self.dtheta
         cx = occ.origin[0] + (np.arange(cols) + 0.5) * occ.resolution
         cy = occ.origin[1] + (np.arange(rows) + 0.5) * occ.resolution
         T, Y, X = np.meshgrid(self.thetas, cy, cx, indexing="ij")
         self.poses = np.column_stack([X.ravel(), Y.ravel(), T.ravel()])
+        self.cs = np.column_stack([np.cos(self.poses[:, 2]), np.sin(self.poses[:, 2])])
         self.shape = (self.nt, rows, cols)
         self.free = np.broadcast_to(occ.free[None], self.shape).ravel()
-        self.table = (cfg.p_z1_v1, cfg.p_z1_v0, cfg.p_z0_v1, cfg.p_z0_v0)
         self.timing: dict[str, float] = {}
         self.reset()
 
@@ -188,26 +188,29 @@ class HistogramFilter:
         return out
 
     # --- updates -----------------------------------------------------------------------------
-    def update_markers(self, detected_ids, fov: CameraFov | None = None) -> UpdateInfo:
-        from .particle_filter import fov_arrays
-
+    def update(self, observation) -> UpdateInfo:
+        """Weight every state by one observation, with the same models as the particle filter
+        (the likelihood of a state is the model's at the state's centre)."""
         t0 = time.perf_counter()
-        z, unknown = parse_detections(detected_ids, self.id_index)
-        info = UpdateInfo("markers", int(z.sum()), unknown, n_particles=self.n)
-        if not self.cfg.use_markers or self.rasters.m == 0:
+        bump = isinstance(observation, BumpObservation)
+        model = self.models.bump if bump else self.models.markers
+        info = UpdateInfo("bump" if bump else "markers", n_particles=self.n)
+        if not bump:
+            ids = observation.ids
+            info.n_detected = len([i for i in ids if i in self.id_index])
+            info.unknown_ids = sorted({i for i in ids if i not in self.id_index})
+        lik = None if model is None else model.likelihood(self.poses, observation, self.cs)
+        if lik is None:
             return info
-        yaw, half, max_range = fov_arrays(fov, self.site.marker_model.R)
-        lik = marker_likelihood_numpy(
-            self.poses, self.rasters, z, self.cfg.undetected_rule, yaw, half, max_range, self.table
-        )
         return self._apply(info, lik, t0)
 
+    def update_markers(self, detected_ids, fov: CameraFov | None = None) -> UpdateInfo:
+        parse_detections(detected_ids, self.id_index)  # refuses non-integer IDs
+        ids = tuple(sorted({int(i) for i in (detected_ids or ())}))
+        return self.update(Observation(ids_only=ids, fov_value=fov or CameraFov.omnidirectional()))
+
     def update_bump(self, left: bool, right: bool) -> UpdateInfo:
-        t0 = time.perf_counter()
-        info = UpdateInfo("bump", n_particles=self.n)
-        if self.bump is None or not (left or right):
-            return info
-        return self._apply(info, self.bump.likelihood(self.poses, bool(left), bool(right)), t0)
+        return self.update(BumpObservation(bool(left), bool(right)))
 
     def _apply(self, info: UpdateInfo, lik: np.ndarray, t0: float) -> UpdateInfo:
         if self.cfg.occupied_weight < 1.0:
@@ -233,6 +236,10 @@ class HistogramFilter:
 
     def estimate(self) -> Estimate:
         t0 = time.perf_counter()
-        est = make_estimate(self.poses.copy(), self.p.copy(), self._ess, self.timing)
+        c = self.cfg
+        est = make_estimate(
+            self.poses.copy(), self.p.copy(), self._ess, self.timing, c.estimate == "mode",
+            c.mode_radius_m, c.lost_mode_weight, c.lost_spread_m,
+        )  # fmt: skip
         est.timing["estimate"] = (time.perf_counter() - t0) * 1e3
         return est

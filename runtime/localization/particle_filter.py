@@ -22,29 +22,21 @@ import numpy as np
 from placement.site import Site
 
 from . import motion, resample
-from .bump import BumpModel
 from .config import FilterConfig
 from .estimate import Estimate, UpdateInfo, make_estimate
-from .fov import CameraFov
-from .fov_table import build_fov_table
+from .fov import CameraFov, fov_arrays
 from .inputs import check_markers, check_odometry, check_pose, log, parse_detections
 from .kld import KldSampler
-from .observation import RULE_CODES, marker_likelihood_csr, marker_likelihood_kernel
+from .model_set import ModelSet
+from .models.base import BumpObservation
 from .sampling import FreeSpaceSampler, gaussian_poses
-from .visibility import build_cell_index, build_rasters
+from .sighting import Observation
+
+__all__ = ["ParticleFilter", "fov_arrays"]
 
 
 def _ms(t0: float) -> float:
     return (time.perf_counter() - t0) * 1e3
-
-
-def fov_arrays(fov: CameraFov | None, default_range: float) -> tuple[np.ndarray, np.ndarray, float]:
-    """(camera yaws, half FOVs, max range) with ``None`` = omnidirectional within R."""
-    if fov is None:
-        return np.zeros(1), np.full(1, math.pi), default_range
-    yaw, half = fov.arrays()
-    rng = default_range if fov.max_range is None else float(fov.max_range)
-    return yaw, half, rng
 
 
 class ParticleFilter:
@@ -58,11 +50,9 @@ class ParticleFilter:
         self.rng = np.random.Generator(np.random.SFC64(seed))
         self.id_index = {m.id: j for j, m in enumerate(self.markers)}
         occ = site.map
-        self.rasters = build_rasters(occ, self.markers, site.marker_model, cfg)
-        self.cells = build_cell_index(self.rasters, occ.shape)
-        self.bump = BumpModel(occ, cfg) if cfg.use_bump else None
+        # the motion, marker and bump models, by name from the registry (models/registry.py)
+        self.models = ModelSet(cfg, site, self.markers, self.id_index)
         self.free_sampler = FreeSpaceSampler(occ)
-        self.table = (cfg.p_z1_v1, cfg.p_z1_v0, cfg.p_z0_v1, cfg.p_z0_v0)
         self.kld = None
         if cfg.kld:
             ox, oy = occ.origin
@@ -80,7 +70,6 @@ class ParticleFilter:
         self.w_slow = 0.0
         self.w_fast = 0.0
         self.timing: dict[str, float] = {}
-        self._fov_cache: dict = {}
         self.reset()
 
     # --- state -----------------------------------------------------------------------------
@@ -115,108 +104,50 @@ class ParticleFilter:
     ) -> None:
         """Move every particle by an odometry increment (m, rad) since the last predict."""
         d_lin, d_ang, noise_scale = check_odometry(d_lin, d_ang, noise_scale)
-        scale = motion.angle_scale_for(self.cfg, angle_source, 1.0)
+        if angle_source not in ("gyro", "create"):
+            raise ValueError(f"angle_source must be 'gyro' or 'create', got {angle_source!r}")
         t0 = time.perf_counter()
-        motion.sample_motion(
-            self.parts, self.cs, d_lin, d_ang, self.cfg, self.rng, scale, noise_scale
+        self.models.motion.sample(
+            self.parts, self.cs, d_lin, d_ang, self.rng, angle_source, noise_scale
         )
         self.timing["predict"] = _ms(t0)
 
     # --- updates ---------------------------------------------------------------------------
-    def update_markers(self, detected_ids, fov: CameraFov | None = None) -> UpdateInfo:
-        """Weight by one snapshot of all cameras: z=1 for detected IDs, z=0 per the rule."""
+    def update(self, observation: Observation | BumpObservation) -> UpdateInfo:
+        """Weight by one observation: a snapshot's sightings, or a bump (models/base.py)."""
         t0 = time.perf_counter()
-        z, unknown = parse_detections(detected_ids, self.id_index)
-        info = UpdateInfo("markers", int(z.sum()), unknown, n_particles=self.n)
-        if not self.cfg.use_markers or self.rasters.m == 0:
+        bump = isinstance(observation, BumpObservation)
+        model = self.models.bump if bump else self.models.markers
+        info = UpdateInfo("bump" if bump else "markers", n_particles=self.n)
+        lik = None
+        if model is not None:
+            lik = model.likelihood(self.parts, observation, self.cs)
+            li = model.last_info
+            info.n_detected = li.used if not bump else 0
+            info.unknown_ids = list(li.unknown_ids)
+            info.refused = li.refused
+        if not bump:
+            ids = observation.ids
+            info.n_detected = len([i for i in ids if i in self.id_index])
+            info.unknown_ids = sorted({i for i in ids if i not in self.id_index})
+        if lik is None:  # no evidence for this model: the weights stay as they are
             info.timing = {"update": _ms(t0)}
             return info
-        yaw, half, max_range, cos_half, fov_tab = self._cameras(fov)
-        ras = self.rasters
-        res = ras.resolution
-        w_prev = self.w.copy()
-        rule = RULE_CODES[self.cfg.undetected_rule]
-        if rule != 2 or max_range <= self.cells.radius:
-            cix = self.cells
-            mean_lik = marker_likelihood_csr(
-                self.parts,
-                self.cs,
-                self.w,
-                ras.origin[0],
-                ras.origin[1],
-                1.0 / res,
-                cix.shape[0],
-                cix.shape[1],
-                cix.indptr,
-                cix.ent_j,
-                cix.ent_pv,
-                ras.mx,
-                ras.my,
-                z,
-                int(z.sum()),
-                rule,
-                fov_tab,
-                yaw,
-                cos_half,
-                max_range * max_range,
-                *self.table,
-            )
-        else:  # cameras that see farther than the rasters reach: test every marker
-            mean_lik = marker_likelihood_kernel(
-                self.parts,
-                self.cs,
-                self.w,
-                ras.origin[0],
-                ras.origin[1],
-                1.0 / res,
-                ras.mx,
-                ras.my,
-                ras.row0,
-                ras.col0,
-                ras.nrows,
-                ras.ncols,
-                ras.offset,
-                ras.data,
-                z,
-                rule,
-                fov_tab,
-                yaw,
-                cos_half,
-                max_range * max_range,
-                *self.table,
-            )
-        return self._finish(info, w_prev, float(mean_lik), t0)
-
-    def _cameras(self, fov: CameraFov | None):
-        """(yaws, half FOVs, range, cos half FOVs, lookup table), cached per CameraFov value:
-        the runtime passes the same rig every snapshot."""
-        try:
-            hit = self._fov_cache.get(fov)
-        except TypeError:  # built with lists: unhashable, so not cached
-            hit, fov_key = None, None
-        else:
-            fov_key = fov if fov is not None else "omni"
-        if hit is None:
-            yaw, half, max_range = fov_arrays(fov, self.site.marker_model.R)
-            hit = (yaw, half, max_range, np.cos(half), build_fov_table(yaw, half))
-            if fov_key is not None:
-                if len(self._fov_cache) > 64:
-                    self._fov_cache.clear()
-                self._fov_cache[fov] = hit
-        return hit
-
-    def update_bump(self, left: bool, right: bool) -> UpdateInfo:
-        """Weight by a bump of the left and/or right front bumper (no-op if neither)."""
-        t0 = time.perf_counter()
-        info = UpdateInfo("bump", n_particles=self.n)
-        if self.bump is None or not (left or right):
-            info.timing = {"update": _ms(t0)}
-            return info
-        lik = self.bump.likelihood(self.parts, bool(left), bool(right))
         w_prev = self.w.copy()
         mean_lik = float(np.dot(w_prev, lik) / w_prev.sum())
         self.w *= lik
         return self._finish(info, w_prev, mean_lik, t0)
+
+    def update_markers(self, detected_ids, fov: CameraFov | None = None) -> UpdateInfo:
+        """Weight by the IDs of one snapshot (no corners): z=1 for detected IDs, z=0 per the
+        rule.  Only the ``sector`` model has evidence in IDs alone; see :meth:`update`."""
+        z, _unknown = parse_detections(detected_ids, self.id_index)  # refuses non-integer IDs
+        ids = tuple(sorted({int(i) for i in (detected_ids or ())}))
+        return self.update(Observation(ids_only=ids, fov_value=fov or CameraFov.omnidirectional()))
+
+    def update_bump(self, left: bool, right: bool) -> UpdateInfo:
+        """Weight by a bump of the left and/or right front bumper (no-op if neither)."""
+        return self.update(BumpObservation(bool(left), bool(right)))
 
     def _finish(self, info: UpdateInfo, w_prev: np.ndarray, mean_lik: float, t0) -> UpdateInfo:
         cfg = self.cfg
@@ -288,6 +219,10 @@ class ParticleFilter:
     # --- output ----------------------------------------------------------------------------
     def estimate(self) -> Estimate:
         t0 = time.perf_counter()
-        est = make_estimate(self.parts.copy(), self.w.copy(), self._ess, self.timing)
+        c = self.cfg
+        est = make_estimate(
+            self.parts.copy(), self.w.copy(), self._ess, self.timing, c.estimate == "mode",
+            c.mode_radius_m, c.lost_mode_weight, c.lost_spread_m,
+        )  # fmt: skip
         est.timing["estimate"] = _ms(t0)
         return est

@@ -241,7 +241,8 @@ def test_filter_weights_equal_the_numpy_reference_for_any_camera_range(max_range
     assert not info.resampled
     yaw, half, rng_ = fov_arrays(fov, site.marker_model.R)
     z = np.array([0, 1, 0], np.int8)
-    ref = marker_likelihood_numpy(poses, flt.rasters, z, "fov", yaw, half, rng_, flt.table)
+    sector = flt.models.markers
+    ref = marker_likelihood_numpy(poses, sector.rasters, z, "fov", yaw, half, rng_, sector.table)
     np.testing.assert_allclose(flt.estimate().weights, ref / ref.sum(), rtol=1e-9)
 
 

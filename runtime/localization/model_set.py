@@ -1,0 +1,42 @@
+"""The models one filter uses, built by name from the registry with their own typed configs.
+
+``observation_model`` names the marker model (``sector``: the thesis's, ``bearing``,
+``range-bearing``; or a plug-in's), ``observation_params`` its parameters (validated by the
+model's ``Config``); ``motion_model`` the motion model (``odometry``); ``use_bump`` adds the
+``bump`` model.  ``use_markers: false`` means no marker model at all (dead reckoning).
+"""
+
+from __future__ import annotations
+
+from codec.errors import InputError
+
+from .config import FilterConfig
+from .models.base import ModelContext
+from .models.registry import MOTION_GROUP, OBSERVATION_GROUP, model_class
+
+
+def _build(name: str, group: str, params: dict, ctx: ModelContext, field: str):
+    cls = model_class(name, group, field)
+    try:
+        cfg = cls.Config.model_validate(params or {})
+    except Exception as err:  # pydantic ValidationError: name the first bad field
+        errs = getattr(err, "errors", lambda: [])()
+        where = ".".join(str(v) for v in errs[0]["loc"]) if errs else ""
+        msg = errs[0]["msg"] if errs else str(err)
+        raise InputError("<filter config>", msg, f"{field}.{where}" if where else field) from None
+    return cls(cfg, ctx)
+
+
+class ModelSet:
+    """``motion``, ``markers`` (or None) and ``bump`` (or None) of one filter."""
+
+    def __init__(self, cfg: FilterConfig, site, markers, id_index: dict) -> None:
+        ctx = ModelContext(site, tuple(markers), dict(id_index), cfg)
+        self.motion = _build(cfg.motion_model, MOTION_GROUP, {}, ctx, "motion_model")
+        self.markers = None
+        if cfg.use_markers and len(markers):
+            self.markers = _build(
+                cfg.observation_model, OBSERVATION_GROUP, cfg.observation_params, ctx,
+                "observation_params",
+            )  # fmt: skip
+        self.bump = _build("bump", OBSERVATION_GROUP, {}, ctx, "use_bump") if cfg.use_bump else None
