@@ -53,8 +53,9 @@ class CameraView:
 
     @property
     def half_hfov(self) -> float:
-        fx, cx = self.K[0], self.K[2]
-        return math.atan(max(cx, self.width - 1 - cx) / fx)
+        """Half the horizontal field of view, as :class:`runtime.camera_models.CameraModel`
+        defines it (fx = (width / 2) / tan(hfov / 2))."""
+        return math.atan((self.width / 2.0) / self.K[0])
 
     @classmethod
     def from_mount(cls, mount) -> CameraView:

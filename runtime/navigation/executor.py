@@ -30,6 +30,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from runtime.clock import sleep_aligned
+from runtime.localization.sighting import Observation, Sighting, camera_views
 from runtime.messages import FilterEstimate, GroundTruth, LogLine, NavEvent
 from runtime.navigation.procedure import (
     Arrived,
@@ -55,6 +56,17 @@ class MotionParams:
     timeout_factor: float = 3.0  # a motion taking this many times its nominal time is aborted
     camera_settle_s: float = 0.1  # wait after stopping before grabbing frames (motion blur)
     max_cruise_sleep_s: float = 0.5  # longest sleep while cruising (bumps wake it earlier)
+
+
+def observation_of(snapshot, views) -> Observation:
+    """The filter's :class:`Observation` of a snapshot: every tag read (ID, camera, pixel
+    corners), the cameras that delivered a frame, and the rig's camera models."""
+    sightings = tuple(
+        Sighting(int(d.tag_id), int(td.camera), tuple(float(v) for v in np.ravel(d.corners)))
+        for td in snapshot.detections
+        for d in td.detections
+    )
+    return Observation(sightings, tuple(int(c) for c in snapshot.cameras_ok), tuple(views))
 
 
 class RunAborted(RuntimeError):
@@ -126,6 +138,7 @@ class Executor:
         # Set when a bumper or wheel-drop switch changes: a long cruise sleep ends at once.
         self._alert = asyncio.Event()
         self._switches = None
+        self._camera_views = None
         create.listeners.append(self._on_create)
 
     # -- helpers -------------------------------------------------------------------------------
@@ -181,10 +194,7 @@ class Executor:
         if d_lin == 0.0 and d_ang == 0.0:
             return
         source = "create" if create_angle else "gyro"
-        try:
-            self.filter.predict(d_lin, d_ang, angle_source=source)
-        except TypeError:  # a filter without a heading-noise switch
-            self.filter.predict(d_lin, d_ang)
+        self.filter.predict(d_lin, d_ang, angle_source=source)
         self._event("predict", self.nav.state.waypoint, d_lin=d_lin, d_ang=d_ang, source=source)
 
     async def _wait_fresh(self) -> None:
@@ -298,25 +308,33 @@ class Executor:
     async def snapshot(self, index: int) -> None:
         await self.clock.sleep(self.motion.camera_settle_s)
         res = await self.observer.snapshot(index)
-        fov = res.fov(self.rig)
         self._predict()
-        if fov is None:
+        obs = observation_of(res, self._views())
+        if obs.fov() is None:
             # No camera delivered a frame: no evidence either way (an empty FOV would not be
             # "saw nothing" but "looked nowhere"), so the filter is not updated.
             self._log("warn", f"snapshot {index}: no camera delivered a frame")
             self._event("observe", self.nav.state.waypoint, snapshot=index, ids=[], cameras=[])
             self._publish_estimate()
             return
-        info = self.filter.update_markers(res.ids, fov)
-        self._event(
-            "observe",
-            self.nav.state.waypoint,
+        info = self.filter.update(obs)
+        detail = dict(
             snapshot=index,
-            ids=res.ids,
-            cameras=res.cameras_ok,
+            ids=obs.ids,
+            cameras=list(obs.cameras),
+            sightings=[[s.tag_id, s.camera, *s.corners] for s in obs.sightings],
             unknown=list(getattr(info, "unknown_ids", []) or []),
         )
+        if getattr(info, "refused", 0):
+            detail["refused"] = int(info.refused)
+            self._log("warn", f"snapshot {index}: {info.refused} sighting(s) refused by the model")
+        self._event("observe", self.nav.state.waypoint, **detail)
         self._publish_estimate()
+
+    def _views(self):
+        if self._camera_views is None:
+            self._camera_views = camera_views(self.rig)
+        return self._camera_views
 
     # -- the run ---------------------------------------------------------------------------------
     async def run(self) -> RunOutcome:

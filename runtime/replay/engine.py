@@ -6,7 +6,8 @@ order, reading the estimate wherever the live run published one.  With the live 
 and seed the result is the live run, bit for bit (``tests/runtime/test_replay_exact.py``).
 
 ``observations`` may replace the recorded detections (``--redetect``, counterfactual
-placements): a dict ``{observation number: (ids, cameras)}``.
+placements): a dict ``{observation number: (ids, cameras[, sightings])}``; sightings are
+:class:`~runtime.localization.sighting.Sighting`.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from runtime.localization.sighting import Observation, camera_views
 from runtime.replay.inputs import Bump, EstimatePoint, Observe, Predict, ReplayInputs
 
 
@@ -66,8 +68,7 @@ def replay_filter(
     filt = make_filter(cfg, inputs.site, markers, seed=seed)
     filt.reset(inputs.start_pose)
     busy = time.perf_counter() - t_in
-    rig = inputs.rig
-    fov_cache: dict = {}
+    views = camera_views(inputs.rig)
     ts, means, covs, ess, spread, live = [], [], [], [], [], []
     parts, weights = [], []
     calls = {"predict": 0, "bump": 0, "markers": 0, "estimate": 0}
@@ -75,10 +76,7 @@ def replay_filter(
     for s in inputs.steps:
         if isinstance(s, Predict):
             t0 = time.perf_counter()
-            try:
-                filt.predict(s.d_lin, s.d_ang, angle_source=s.source)
-            except TypeError:  # a filter without a heading-noise switch (as the executor does)
-                filt.predict(s.d_lin, s.d_ang)
+            filt.predict(s.d_lin, s.d_ang, angle_source=s.source)
             busy += time.perf_counter() - t0
             calls["predict"] += 1
         elif isinstance(s, Bump):
@@ -87,18 +85,19 @@ def replay_filter(
             busy += time.perf_counter() - t0
             calls["bump"] += 1
         elif isinstance(s, Observe):
-            ids, cams = s.ids, s.cameras
+            ids, cams, sightings = s.ids, s.cameras, s.sightings
             if observations is not None and k_obs in observations:
-                ids, cams = observations[k_obs]
+                alt = observations[k_obs]
+                ids, cams = alt[0], alt[1]
+                sightings = alt[2] if len(alt) > 2 else ()
             k_obs += 1
-            key = tuple(cams)
-            if key not in fov_cache:
-                fov_cache[key] = fov_of(rig, cams)
-            fov = fov_cache[key]
-            if fov is None:
-                continue
+            if not cams:
+                continue  # no camera delivered a frame: the live run made no update
+            obs = Observation(
+                tuple(sightings), tuple(cams), views, ids_only=tuple(ids) if ids else None
+            )
             t0 = time.perf_counter()
-            filt.update_markers(list(ids), fov)
+            filt.update(obs)
             busy += time.perf_counter() - t0
             calls["markers"] += 1
         elif isinstance(s, EstimatePoint):

@@ -56,6 +56,7 @@ class Observe:
     cameras: tuple[int, ...]
     snapshot: int
     waypoint: int
+    sightings: tuple = ()  # runtime.localization.sighting.Sighting: ID, camera, pixel corners
 
 
 @dataclass(frozen=True)
@@ -133,6 +134,28 @@ def _num(v, src: str, what: str, lo: float = -1e6, hi: float = 1e6) -> float:
     return v
 
 
+MAX_SIGHTINGS_PER_OBSERVATION = 1024
+
+
+def _sightings(v, src: str, what: str) -> tuple:
+    """The recorded sightings ``[[id, camera, x0, y0, .., x3, y3], ...]``, each checked."""
+    from runtime.localization.sighting import Sighting
+
+    if v is None:
+        return ()
+    if not isinstance(v, list) or len(v) > MAX_SIGHTINGS_PER_OBSERVATION:
+        raise InputError(src, f"expected a list of at most {MAX_SIGHTINGS_PER_OBSERVATION}", what)
+    out = []
+    for k, row in enumerate(v):
+        w = f"{what}[{k}]"
+        if not isinstance(row, list) or len(row) != 10:
+            raise InputError(src, "expected [id, camera, 8 corner coordinates]", w)
+        tag, cam = _int_list(row[:2], src, w, 2)
+        corners = tuple(_num(c, src, w, -1e5, 1e5) for c in row[2:])
+        out.append(Sighting(tag, cam, corners))
+    return tuple(out)
+
+
 def _int_list(v, src: str, what: str, limit: int) -> tuple[int, ...]:
     if not isinstance(v, list) or len(v) > limit:
         raise InputError(src, f"expected a list of at most {limit} integers", what)
@@ -178,6 +201,7 @@ def extract_steps(recording, filter_name: str | None = None) -> tuple[list, list
                         _int_list(d.get("cameras", []), src, what + ".cameras", 64),
                         int(_num(d.get("snapshot", 0), src, what + ".snapshot", -1, 1e9)),
                         int(m.waypoint),
+                        _sightings(d.get("sightings"), src, what + ".sightings"),
                     )
                 )
             elif m.kind == "waypoint":

@@ -30,6 +30,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from runtime.localization.sighting import Observation, camera_views
 from runtime.navigation.executor import MotionParams
 from runtime.navigation.procedure import (
     Arrived,
@@ -251,7 +252,7 @@ def simulate_run(
     if route_limit is not None:
         wps = wps[: max(2, int(route_limit))]
     navigator = Navigator(wps, nav or NavParams())
-    fov = fov_for(rig)
+    views = camera_views(rig)
     all_cams = list(range(len(rig.mounts)))
     records: list[WaypointOutcome] = []
     filter_s = 0.0
@@ -299,9 +300,9 @@ def simulate_run(
         elif isinstance(action, Snapshot):
             robot._advance(robot.mp.camera_settle_s)
             predict()
-            ids = sensor.read(sense_rng, robot.world.truth_pose(), all_cams)
+            _ids, sightings = sensor.read_sightings(sense_rng, robot.world.truth_pose(), all_cams)
             t0 = time.perf_counter()
-            filt.update_markers(ids, fov)
+            filt.update(Observation(tuple(sightings), tuple(all_cams), views))
             filter_s += time.perf_counter() - t0
             changed[0] = True
         elif isinstance(action, Arrived):

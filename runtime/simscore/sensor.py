@@ -80,11 +80,44 @@ def _read_probability(free, ox, oy, res, mk, cams, half, midx, ds, angs, prob):
     return out
 
 
+@nb.njit(cache=True)
+def _read_probability_per_camera(free, ox, oy, res, mk, cams, half, midx, ds, angs, prob):
+    """P(read) per marker and camera, (M, C); the per-camera factors of
+    :func:`_read_probability`."""
+    m = mk.shape[0]
+    out = np.zeros((m, cams.shape[0]))
+    for k in range(m):
+        mcx = (mk[k, 0] - ox) / res
+        mcy = (mk[k, 1] - oy) / res
+        for c in range(cams.shape[0]):
+            dx = mk[k, 0] - cams[c, 0]
+            dy = mk[k, 1] - cams[c, 1]
+            bearing = _wrap(math.atan2(dy, dx) - cams[c, 2])
+            if abs(bearing) > half[c]:
+                continue
+            dist = math.hypot(dx, dy)
+            view = math.degrees(_wrap(math.atan2(-dy, -dx) - mk[k, 2]))
+            p = _interp(ds, angs, prob[midx[c]], dist, view)
+            if p <= 0.0:
+                continue
+            if _los(free, mcx, mcy, (cams[c, 0] - ox) / res, (cams[c, 1] - oy) / res):
+                out[k, c] = p
+    return out
+
+
+# Pixel noise of a synthetic sighting's corners: 0.3 px (σ, each coordinate) gives bearing and
+# range errors of the size the renders through the detector show
+# (runtime/localization/data/sighting_noise.json; tests/runtime/test_localization_geometry.py
+# checks the match).
+CORNER_SIGMA_PX = 0.3
+
+
 class FastSensor:
     """Detection draws for one site, one marker set and one camera rig."""
 
     def __init__(self, site, markers, rig, table: DetectionTable | None = None) -> None:
         self.table = table if table is not None else DetectionTable.load()
+        self.site, self.markers = site, list(markers)
         occ = site.map
         self.free = np.ascontiguousarray(occ.state == FREE)
         self.ox, self.oy = float(occ.origin[0]), float(occ.origin[1])
@@ -123,6 +156,52 @@ class FastSensor:
             self.angs,
             self.prob,
         )
+
+    def read_sightings(self, rng: np.random.Generator, pose, cameras=None):
+        """One snapshot as the cameras deliver it: ``(ids, sightings)``.  Each camera reads each
+        marker with its own table probability; a read's corners are the tag's projection from
+        the true pose (:func:`runtime.localization.sighting.project_tag_corners`) with the
+        range bias of the fit and ``CORNER_SIGMA_PX`` of pixel noise."""
+        from runtime.localization.sighting import Sighting, project_tag_corners
+
+        cams = range(len(self.mounts)) if cameras is None else list(cameras)
+        cams = [i for i in cams if 0 <= i < len(self.mounts)]
+        if len(self.mk) == 0 or not cams:
+            return [], []
+        cp = np.array([self.rig.camera_pose(pose, i) for i in cams], dtype=np.float64)
+        p = _read_probability_per_camera(
+            self.free, self.ox, self.oy, self.res, self.mk,
+            np.ascontiguousarray(cp[:, [0, 1, 3]]), self.half[cams], self.midx[cams],
+            self.ds, self.angs, self.prob,
+        )  # fmt: skip
+        hit = rng.random(p.shape) < p
+        views, centres, mm = self._geometry()
+        sightings = []
+        for k, ci in zip(*np.nonzero(hit)):
+            cam = cams[ci]
+            q = project_tag_corners(
+                views[cam], pose, centres[k], float(self.mk[k, 2]), mm.tag_size, mm.mount_height
+            )
+            if q is None:
+                continue
+            c = q.mean(axis=0)
+            q = c + (q - c) / (1.0 + self.range_bias)  # the detector's range bias
+            q = q + rng.normal(0.0, CORNER_SIGMA_PX, q.shape)
+            corners = tuple(float(v) for v in q.ravel())
+            sightings.append(Sighting(int(self.ids[k]), int(cam), corners))
+        ids = sorted({s.tag_id for s in sightings})
+        return ids, sightings
+
+    def _geometry(self):
+        if getattr(self, "_geo", None) is None:
+            from runtime.localization.marker_geometry import tag_centres
+            from runtime.localization.models.bearing import fitted_noise
+            from runtime.localization.sighting import camera_views
+
+            self.range_bias = float(fitted_noise()["range_rel_bias"])
+            self._geo = (camera_views(self.rig), tag_centres(self.site.map, self.markers),
+                         self.site.marker_model)  # fmt: skip
+        return self._geo
 
     def read(self, rng: np.random.Generator, pose, cameras=None) -> list[int]:
         """The sorted IDs one snapshot reads (a Bernoulli draw per marker)."""
