@@ -19,6 +19,7 @@ from pathlib import Path
 
 from codec.errors import InputError
 from runtime.cli.parser import OneLineParser
+from runtime.localization.config import DEFAULT_FILTER
 
 EPILOG = """examples:
   robot-run --placement cd.yaml                      # simulated run on the bundled ECS site
@@ -67,7 +68,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--placement", default="cd.yaml", help="placement YAML or bundled name")
     p.add_argument("--robot", help="robot YAML: run on this hardware (see robot.example.yaml)")
     p.add_argument("--sim", action="store_true", help="with --robot: simulate that robot")
-    p.add_argument("--filter", default="thesis", help="localization config name or YAML file")
+    p.add_argument(
+        "--filter",
+        default=DEFAULT_FILTER,
+        help=f"localization config name or YAML file (default {DEFAULT_FILTER}; 'thesis' is the "
+        "thesis's filter, 'oracle' reports the simulator's true pose)",
+    )
     p.add_argument("--seed", type=_seed, default=0, help="seed of the simulated world and filter")
     p.add_argument("--out", default="recordings", help="output folder (default: recordings/)")
     p.add_argument("--name", help="run name (default: <placement>-<filter>-s<seed>-<time>)")

@@ -43,12 +43,13 @@ logged; the pose is never NaN. Log messages go to the ``runtime.localization`` l
 Speed: ``python -m runtime.localization.bench [--json]`` (numba kernels vs plain numpy).
 """
 
-from .config import NAMED_CONFIGS, FilterConfig, load_filter_config
+from .config import DEFAULT_FILTER, NAMED_CONFIGS, FilterConfig, load_filter_config
 from .estimate import Estimate, UpdateInfo
 from .factory import make_filter
 from .fov import CameraFov
 
 __all__ = [
+    "DEFAULT_FILTER",
     "NAMED_CONFIGS",
     "CameraFov",
     "Estimate",

@@ -54,7 +54,7 @@ class FilterConfig(BaseModel):
     # allow_inf_nan=False: NaN passes every ge/le bound (comparisons with NaN are false).
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
-    kind: Literal["particle", "histogram"] = "particle"
+    kind: Literal["particle", "histogram", "oracle"] = "particle"
     n_particles: int = Field(5000, ge=1, le=MAX_PARTICLES, strict=True)  # `true` is not 1
 
     # --- start (§3.1.1: Gaussian around the start pose; uniform for global localization) ---
@@ -156,6 +156,11 @@ class FilterConfig(BaseModel):
         return self
 
 
+# The filter robot-run uses unless told otherwise: the best by the accuracy benchmark
+# (python -m runtime.localization.accuracy; docs/localization.md).  --filter thesis reproduces
+# the thesis.
+DEFAULT_FILTER = "range-bearing"
+
 _THESIS: dict = {}
 NAMED_CONFIGS: dict[str, dict] = {
     # the thesis filter: uniform visibility 1/ν, low-variance resampling every update
@@ -173,6 +178,8 @@ NAMED_CONFIGS: dict[str, dict] = {
         "estimate": "mode",
     },
     "bearing": {"observation_model": "bearing", "resample_when": "ess", "estimate": "mode"},
+    # the ceiling of the accuracy benchmark: the simulator's true pose (simulation only)
+    "oracle": {"kind": "oracle"},
 }
 
 

@@ -305,7 +305,10 @@ async def _run(opts: RunOptions, bus: Bus, sinks, rig, wall0: float) -> RunRepor
         jpeg_quality=robot.detector.jpeg_quality,
         record_frames=opts.record_frames,
     )
-    filt = make_filter(opts.filter_config, site, placement.markers, seed=opts.seed)
+    filt = make_filter(
+        opts.filter_config, site, placement.markers, seed=opts.seed,
+        truth=sim.truth_pose if sim is not None else None,
+    )  # fmt: skip
     filt.reset(site.start)
     waypoints = site.waypoints if opts.route_limit is None else site.waypoints[: opts.route_limit]
     nav = Navigator(waypoints, robot.navigation.params())

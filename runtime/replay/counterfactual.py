@@ -47,7 +47,8 @@ def load_alternative(inputs: ReplayInputs, path: str):
 
 
 def resimulate(inputs: ReplayInputs, markers, seed: int = 0) -> tuple[dict, dict]:
-    """``{observation number: (ids, cameras)}`` for the alternative markers, and a summary."""
+    """``{observation number: (ids, cameras, sightings)}`` for the alternative markers (the
+    fast sensor model's reads, with synthetic corners), and a summary."""
     from runtime.simscore.sensor import FastSensor
 
     if inputs.mode != "sim" or len(inputs.truth) == 0:
@@ -65,9 +66,10 @@ def resimulate(inputs: ReplayInputs, markers, seed: int = 0) -> tuple[dict, dict
         if pose is None:
             missing += 1
             ids: list[int] = []
+            sightings: list = []
         else:
-            ids = sensor.read(rng, pose, obs.cameras)
-        out[k] = (tuple(ids), obs.cameras)
+            ids, sightings = sensor.read_sightings(rng, pose, obs.cameras)
+        out[k] = (tuple(ids), obs.cameras, tuple(sightings))
         n_ids += len(ids)
     return out, {
         "observations": len(out),

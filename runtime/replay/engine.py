@@ -17,8 +17,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from codec.errors import InputError
 from runtime.localization.sighting import Observation, camera_views
-from runtime.replay.inputs import Bump, EstimatePoint, Observe, Predict, ReplayInputs
+from runtime.replay.inputs import Bump, EstimatePoint, Observe, Predict, ReplayInputs, truth_at
 
 
 @dataclass
@@ -65,7 +66,15 @@ def replay_filter(
     seed = inputs.seed if seed is None else int(seed)
     markers = inputs.placement.markers if markers is None else markers
     t_in = time.perf_counter()
-    filt = make_filter(cfg, inputs.site, markers, seed=seed)
+    now = [0.0]
+
+    def truth():  # the oracle's pose: the recorded ground truth at the replay's current time
+        tr = truth_at(inputs.truth, now[0]) if len(inputs.truth) else None
+        if tr is None:
+            raise InputError(str(inputs.path), "the oracle needs /ground_truth", "--filter")
+        return tr
+
+    filt = make_filter(cfg, inputs.site, markers, seed=seed, truth=truth)
     filt.reset(inputs.start_pose)
     busy = time.perf_counter() - t_in
     views = camera_views(inputs.rig)
@@ -101,6 +110,7 @@ def replay_filter(
             busy += time.perf_counter() - t0
             calls["markers"] += 1
         elif isinstance(s, EstimatePoint):
+            now[0] = s.t
             t0 = time.perf_counter()
             e = filt.estimate()
             busy += time.perf_counter() - t0

@@ -17,6 +17,7 @@ import cv2
 import numpy as np
 
 from codec.errors import InputError
+from runtime.localization.sighting import Sighting
 from runtime.messages import CameraFrame
 from runtime.replay.inputs import Observe, ReplayInputs
 
@@ -101,13 +102,18 @@ def redetect(
         img = cv2.imdecode(np.frombuffer(f.jpeg, np.uint8), cv2.IMREAD_GRAYSCALE)
         if img is None:
             continue
-        ids = {int(d.tag_id) for d in dets[f.camera].detect(img)}
-        n_tags += len(ids)
-        found.setdefault(k, {})[f.camera] = ids
+        reads = [
+            Sighting(int(d.tag_id), int(f.camera), tuple(float(v) for v in np.ravel(d.corners)))
+            for d in dets[f.camera].detect(img)
+        ]
+        n_tags += len(reads)
+        found.setdefault(k, {})[f.camera] = reads
     out = {}
     for k in range(len(obs)):
         cams = found.get(k, {})
-        out[k] = (tuple(sorted(set().union(*cams.values()))), tuple(sorted(cams)))
+        sightings = tuple(s for c in sorted(cams) for s in cams[c])
+        ids = tuple(sorted({s.tag_id for s in sightings}))
+        out[k] = (ids, tuple(sorted(cams)), sightings)
     note = (
         f"family {fam}, profile {profile or 'per camera'}, params {params or {}}; "
         f"{len(frames)} frames, {n_tags} tag reads in {time.perf_counter() - t0:.2f} s"

@@ -41,16 +41,16 @@ def test_another_seed_differs(inputs):
 
 def test_cli_report_tum_rrd_mcap(tmp_path, capsys):
     tum, rrd, out = tmp_path / "tum", tmp_path / "cmp.rrd", tmp_path / "cmp.mcap"
-    argv = [str(SAMPLE), "--filter", "thesis", "--filter", "dead-reckoning", "-q", "--json"]
+    argv = [str(SAMPLE), "--filter", "range-bearing", "--filter", "dead-reckoning", "-q", "--json"]
     argv += ["--export-tum", str(tum), "--rerun", str(rrd), "--out", str(out)]
     assert main(argv) == 0
     rep = json.loads(capsys.readouterr().out)
     rows = {r["filter"]: r for r in rep["filters"]}
-    assert set(rows) == {"thesis (live)", "thesis-replay", "dead-reckoning"}
-    assert rows["thesis-replay"]["max_abs_diff_vs_live"] <= REPRODUCE_TOL
-    assert rows["thesis-replay"]["reproduces_live"] is True
+    assert set(rows) == {"range-bearing (live)", "range-bearing-replay", "dead-reckoning"}
+    assert rows["range-bearing-replay"]["max_abs_diff_vs_live"] <= REPRODUCE_TOL
+    assert rows["range-bearing-replay"]["reproduces_live"] is True
     assert rows["dead-reckoning"]["reproduces_live"] is None
-    for name in ("thesis-replay", "dead-reckoning"):
+    for name in ("range-bearing-replay", "dead-reckoning"):
         r = rows[name]
         assert r["runtime_s"] > 0 and len(r["waypoints"]) == 2
         # the TUM files give the reported ATE (evo_ape tum without alignment computes the same)
@@ -67,8 +67,9 @@ def test_cli_report_tum_rrd_mcap(tmp_path, capsys):
         rec.topic_counts["/filters/dead-reckoning/filter_state"]
         == rows["dead-reckoning"]["estimates"]
     )
-    assert "/filters/thesis/filter_state" in rec.topic_counts  # the live filter kept its name
-    assert set(rec.estimates()) == {"thesis", "thesis-replay", "dead-reckoning"}
+    # the live filter kept its name
+    assert "/filters/range-bearing/filter_state" in rec.topic_counts
+    assert set(rec.estimates()) == {"range-bearing", "range-bearing-replay", "dead-reckoning"}
     # ... and the new MCAP replays to the live run again
     again = load_inputs(out)
     rerun = replay_filter(again)
@@ -78,10 +79,19 @@ def test_cli_report_tum_rrd_mcap(tmp_path, capsys):
 def test_redetect_with_the_live_settings_reproduces_the_live_run(capsys):
     assert main([str(SAMPLE), "--redetect", "--json", "-q"]) == 0
     rep = json.loads(capsys.readouterr().out)
-    row = next(r for r in rep["filters"] if r["filter"] == "thesis-redetect")
-    # same frames, same detector: same detections, so the live run again
-    assert row["max_abs_diff_vs_live"] <= REPRODUCE_TOL
+    row = next(r for r in rep["filters"] if r["filter"] == "range-bearing-redetect")
+    # the same frames read again: the same tags, their corners moved only by the recorder's JPEG
+    # re-encode (the live detector read the camera's frame before it), so nearly the live run
+    assert row["max_abs_diff_vs_live"] < 0.05
     assert "frames" in rep["redetect"]["note"]
+    # the thesis's sector model sees IDs only: re-detected, it gives what it gives on the
+    # recorded detections, exactly
+    assert main([str(SAMPLE), "--redetect", "--filter", "thesis", "--json", "-q"]) == 0
+    redet = json.loads(capsys.readouterr().out)["filters"][-1]
+    assert main([str(SAMPLE), "--filter", "thesis", "--json", "-q"]) == 0
+    plain = json.loads(capsys.readouterr().out)["filters"][-1]
+    assert redet["estimates"] == plain["estimates"] > 10
+    assert redet["ate_rmse_m"] == plain["ate_rmse_m"]
     assert main([str(SAMPLE), "--redetect", "--family", "nope", "-q"]) == 2
     assert "unknown family" in capsys.readouterr().err
 

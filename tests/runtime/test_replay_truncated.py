@@ -59,8 +59,8 @@ def test_counterfactual_placement_is_open_loop(tmp_path, capsys):
     rep = json.loads(capsys.readouterr().out)
     assert rep["counterfactual"]["detections"] == 0 and "open loop" in rep["counterfactual"]["note"]
     none_row = rep["filters"][-1]
-    assert none_row["filter"] == "thesis-cf"
-    # no markers: the thesis filter over the same odometry differs from the live filter
+    assert none_row["filter"] == "range-bearing-cf"
+    # no markers: the filter over the same odometry differs from the live filter
     assert none_row["max_abs_diff_vs_live"] > 0
     assert main([str(SAMPLE), "--placement", "uniform.yaml", "-q"]) == 0
     text = capsys.readouterr().out
