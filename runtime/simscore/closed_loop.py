@@ -242,12 +242,16 @@ def simulate_run(
     max_sim_s: float = 3600.0,
     waypoints=None,
     route_limit: int | None = None,
+    world_hook: dict | None = None,
 ) -> SimRunResult:
-    """One closed-loop run; ``filt`` must already be reset at the site's start."""
+    """One closed-loop run; ``filt`` must already be reset at the site's start.  ``world_hook``
+    (a dict) receives the simulated world as ``"world"`` (the oracle filter reads its pose)."""
     wall0 = time.perf_counter()
     ss = np.random.SeedSequence([int(seed), 0x5C0E])
     world_rng, sense_rng = (np.random.Generator(np.random.SFC64(s)) for s in ss.spawn(2))
     robot = _Robot(site, sim_cfg or SimConfig(), motion or MotionParams(), world_rng, physics_dt)
+    if world_hook is not None:
+        world_hook["world"] = robot.world
     wps = site.waypoints if waypoints is None else waypoints
     if route_limit is not None:
         wps = wps[: max(2, int(route_limit))]

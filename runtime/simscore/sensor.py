@@ -182,8 +182,14 @@ class FastSensor:
             q = project_tag_corners(
                 views[cam], pose, centres[k], float(self.mk[k, 2]), mm.tag_size, mm.mount_height
             )
-            if q is None:
-                continue
+            v = views[cam]
+            if (
+                q is None
+                or q.min() < 0
+                or q[:, 0].max() > v.width - 1
+                or q[:, 1].max() > v.height - 1
+            ):
+                continue  # a tag cut by the image border is not read
             c = q.mean(axis=0)
             q = c + (q - c) / (1.0 + self.range_bias)  # the detector's range bias
             q = q + rng.normal(0.0, CORNER_SIGMA_PX, q.shape)
