@@ -117,6 +117,97 @@ def _numpy_step(parts, w, cfg, rng, sign, ras, z, yaw, half, max_range, table):
     return parts[idx], np.full(len(w), 1.0 / len(w))
 
 
+def sighting_loglik_numpy(parts: np.ndarray, meas: np.ndarray, use_range: bool) -> np.ndarray:
+    """The geometric models' log-likelihood (:mod:`.models.sighting_kernel`) in plain numpy,
+    vectorized over particles × sightings: the baseline of the numba kernel."""
+    th = parts[:, 2:3] + meas[None, :, 2]
+    cc, sc = np.cos(th), np.sin(th)
+    dx = meas[None, :, 0] - (parts[:, 0:1] + meas[None, :, 3] * cc)
+    dy = meas[None, :, 1] - (parts[:, 1:2] + meas[None, :, 3] * sc)
+    d = np.maximum(np.hypot(dx, dy), 1e-6)
+    ux = cc * meas[None, :, 4] - sc * meas[None, :, 5]
+    uy = sc * meas[None, :, 4] + cc * meas[None, :, 5]
+    chord2 = 2.0 * (1.0 - (ux * dx + uy * dy) / d)
+    sb, sr = meas[None, :, 7], meas[None, :, 8]
+    lg = -0.5 * chord2 / sb**2 - np.log(sb) - 0.5 * math.log(2 * math.pi)
+    if use_range:
+        lg = lg - 0.5 * (meas[None, :, 6] - d) ** 2 / sr**2 - np.log(sr)
+        lg = lg - 0.5 * math.log(2 * math.pi)
+    eps, lu = meas[None, :, 9], meas[None, :, 10]
+    return np.logaddexp(np.log1p(-eps) + lg, np.log(eps) + lu).sum(axis=1)
+
+
+def _snapshot_sightings(site, markers, pose, views):
+    """The sightings the five cameras would make from ``pose``: every marker within R whose
+    projected tag lies inside a camera's image and faces it (noise-free corners)."""
+    from .marker_geometry import tag_centres
+    from .sighting import Sighting, project_tag_corners
+
+    centres = tag_centres(site.map, markers)
+    mm = site.marker_model
+    out = []
+    for k, mk in enumerate(markers):
+        if math.hypot(centres[k][0] - pose[0], centres[k][1] - pose[1]) > mm.R:
+            continue
+        b = math.atan2(pose[1] - centres[k][1], pose[0] - centres[k][0])
+        if math.cos(b - mk.theta) < 0.3:
+            continue  # the tag does not face the robot
+        for v in views:
+            q = project_tag_corners(v, pose, centres[k], mk.theta, mm.tag_size, mm.mount_height)
+            if q is None or q.min() < 0 or q[:, 0].max() >= v.width or q[:, 1].max() >= v.height:
+                continue
+            out.append(Sighting(mk.id, v.index, tuple(q.ravel())))
+    return out
+
+
+def run_geometric(ns=(5000,), ms=(25,), reps=40, kinds=SCENARIOS, model="range-bearing") -> list:
+    """One step (predict, geometric update, resample) of ``model``: numba vs plain numpy."""
+    from runtime.camera_models import thesis_rig
+
+    from .sighting import Observation, camera_views
+
+    views = camera_views(thesis_rig())
+    rows = []
+    for kind, m in [(k, m) for k in kinds for m in ms]:
+        site, markers = scenario(m, kind=kind)
+        ss = _snapshot_sightings(site, markers, site.start, views)
+        obs = Observation(tuple(ss), tuple(range(len(views))), views)
+        for n in ns:
+            cfg = load_filter_config(
+                {"base": model, "n_particles": n, "start_sigma": [0.3, 0.3, 0.1],
+                 "resample_when": "always"}
+            )  # fmt: skip
+            flt = ParticleFilter(cfg, site, markers, seed=1)
+            mdl = flt.models.markers
+            flt.update(obs)  # warm
+            ours, base = [], []
+            meas = mdl.measurement_rows(obs)
+            rng = np.random.default_rng(1)
+            for r in range(reps):
+                s = 1.0 if r % 2 == 0 else -1.0
+                c = time.thread_time()
+                flt.predict(0.1 * s, 0.05 * s)
+                flt.update(obs)
+                ours.append((time.thread_time() - c) * 1e3)
+                parts, w = flt.parts.copy(), flt.w.copy()
+                c = time.thread_time()
+                sample_motion_numpy(parts, 0.1 * s, 0.05 * s, cfg, rng)
+                ll = sighting_loglik_numpy(parts, meas, mdl.use_range)
+                w = w * np.exp(ll - ll.max())
+                w /= w.sum()
+                pos = (rng.random() + np.arange(len(w))) / len(w)
+                idx = np.minimum(np.searchsorted(np.cumsum(w), pos), len(w) - 1)
+                parts = parts[idx]
+                base.append((time.thread_time() - c) * 1e3)
+            o, b = statistics.median(ours), statistics.median(base)
+            rows.append({
+                "model": model, "scenario": kind, "n": n, "markers": m, "sightings": len(ss),
+                "ours_cpu_ms_median": round(o, 4), "numpy_cpu_ms_median": round(b, 4),
+                "speedup_cpu": round(b / o, 2),
+            })  # fmt: skip
+    return rows
+
+
 def run(ns=(1000, 5000, 20000), ms=(10, 25, 50), reps=40, progress=True, kinds=SCENARIOS) -> dict:
     fov = CameraFov.ring(5, 28.5)
     rows = []
@@ -195,8 +286,9 @@ def run(ns=(1000, 5000, 20000), ms=(10, 25, 50), reps=40, progress=True, kinds=S
         "config": "thesis (uniform visibility, fov rule with 5 cameras, low-variance resampling)",
         "threads": 1,
         "numba_warmup_s": round(compile_s, 3),
-        "goal": "N=5000, 25 markers: <= 1 ms median",
+        "goal": "N=5000, 25 markers: <= 1 ms median (spread), <= 2 ms (dense)",
         "rows": rows,
+        "geometric": run_geometric((5000,), (25,), reps, kinds),
     }
 
 
@@ -249,6 +341,13 @@ def main(argv=None) -> int:
             f"{r['numpy_cpu_ms_median']:>9.3f} {r['speedup_cpu']:>6.1f} | "
             f"{r['ours_wall_ms_median']:>10.3f} {r['numpy_wall_ms_median']:>10.3f} "
             f"{r['speedup_wall']:>6.1f}"
+        )
+    print("geometric models (predict + range-bearing update + resample), thread CPU ms:")
+    for r in out["geometric"]:
+        print(
+            f"{r['scenario']:>8} {r['n']:>6} {r['markers']:>7} sightings {r['sightings']:>3} | "
+            f"numba {r['ours_cpu_ms_median']:>7.3f}  numpy {r['numpy_cpu_ms_median']:>7.3f}  "
+            f"ratio {r['speedup_cpu']:>5.1f}"
         )
     print(out["goal"])
     return 0

@@ -21,47 +21,67 @@ def sighting_loglik(parts, cs, meas, use_range, out):
 
     ``meas`` (K, 11): marker x, y, camera yaw, lens offset, cos β, sin β, ρ, σ_b, σ_r,
     ε, log u (the uniform outlier density).  ``use_range`` False drops the range factor.
+    Everything that depends on the sighting only is computed once, before the particle loop;
+    per particle and sighting there is one square root and at most one exponential, and the product
+    of the mixtures is taken in linear space, renormalized before it could under- or overflow.
     """
     n = parts.shape[0]
     k_n = meas.shape[0]
+    cpsi = np.empty(k_n)
+    spsi = np.empty(k_n)
+    ub = np.empty(k_n)  # measured direction in the camera-heading frame, rotated: (cos, sin)
+    vb = np.empty(k_n)
+    hb = np.empty(k_n)  # 1 / (2 σ_b²)
+    hr = np.empty(k_n)  # 1 / (2 σ_r²)
+    peak = np.empty(k_n)  # (1 − ε) / (2π σ_b σ_r) (or / sqrt(2π) σ_b)
+    floor = np.empty(k_n)  # ε u
+    for k in range(k_n):
+        cpsi[k] = math.cos(meas[k, 2])
+        spsi[k] = math.sin(meas[k, 2])
+        ub[k] = meas[k, 4]
+        vb[k] = meas[k, 5]
+        sb = meas[k, 7]
+        hb[k] = 0.5 / (sb * sb)
+        lpk = math.log(1.0 - meas[k, 9]) - math.log(sb) - LOG_2PI_HALF
+        if use_range:
+            sr = meas[k, 8]
+            hr[k] = 0.5 / (sr * sr)
+            lpk += -math.log(sr) - LOG_2PI_HALF
+        else:
+            hr[k] = 0.0
+        peak[k] = math.exp(lpk)
+        floor[k] = math.exp(math.log(meas[k, 9]) + meas[k, 10])
     for i in range(n):
         x = parts[i, 0]
         y = parts[i, 1]
         c = cs[i, 0]
         s = cs[i, 1]
         acc = 0.0
+        prod = 1.0
         for k in range(k_n):
-            mx = meas[k, 0]
-            my = meas[k, 1]
-            cpsi = math.cos(meas[k, 2])
-            spsi = math.sin(meas[k, 2])
-            cc = c * cpsi - s * spsi  # camera heading
-            sc = s * cpsi + c * spsi
-            dx = mx - (x + meas[k, 3] * cc)
-            dy = my - (y + meas[k, 3] * sc)
+            cc = c * cpsi[k] - s * spsi[k]  # camera heading
+            sc = s * cpsi[k] + c * spsi[k]
+            dx = meas[k, 0] - (x + meas[k, 3] * cc)
+            dy = meas[k, 1] - (y + meas[k, 3] * sc)
             d = math.sqrt(dx * dx + dy * dy)
             if d < 1e-6:
                 d = 1e-6
-            ux = cc * meas[k, 4] - sc * meas[k, 5]  # measured direction, world frame
-            uy = sc * meas[k, 4] + cc * meas[k, 5]
-            cos_r = (ux * dx + uy * dy) / d
-            chord2 = 2.0 * (1.0 - cos_r)  # = r² + O(r⁴) for a bearing residual r
-            sb = meas[k, 7]
-            lg = -0.5 * chord2 / (sb * sb) - math.log(sb) - LOG_2PI_HALF
+            ux = cc * ub[k] - sc * vb[k]  # measured direction, world frame
+            uy = sc * ub[k] + cc * vb[k]
+            chord2 = 2.0 - 2.0 * (ux * dx + uy * dy) / d  # = r² + O(r⁴), residual r
+            q = chord2 * hb[k]
             if use_range:
-                sr = meas[k, 8]
                 er = meas[k, 6] - d
-                lg += -0.5 * er * er / (sr * sr) - math.log(sr) - LOG_2PI_HALF
-            eps = meas[k, 9]
-            lu = meas[k, 10]
-            # log((1-eps) e^lg + eps e^lu), computed stably
-            a = math.log(1.0 - eps) + lg
-            b = math.log(eps) + lu
-            if a > b:
-                acc += a + math.log1p(math.exp(b - a))
+                q += er * er * hr[k]
+            # exp(-q) under 1e-22 is nothing next to the outlier floor (>= 1e-6 ε u): skip it
+            if q < 50.0:
+                prod *= peak[k] * math.exp(-q) + floor[k]
             else:
-                acc += b + math.log1p(math.exp(a - b))
-        out[i] = acc
+                prod *= floor[k]
+            if prod < 1e-150 or prod > 1e150:
+                acc += math.log(prod)
+                prod = 1.0
+        out[i] = acc + math.log(prod)
     return out
 
 
