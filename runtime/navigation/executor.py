@@ -139,6 +139,8 @@ class Executor:
         self._alert = asyncio.Event()
         self._switches = None
         self._camera_views = None
+        self._lost = False
+        self.lost_events = 0  # times the filter said it was lost (Estimate.lost)
         create.listeners.append(self._on_create)
 
     # -- helpers -------------------------------------------------------------------------------
@@ -181,6 +183,13 @@ class Executor:
         )
         m = np.asarray(e.mean, dtype=float)
         self.estimate_log.append((t, float(m[0]), float(m[1]), float(m[2])))
+        lost = bool(getattr(e, "lost", False))
+        if lost != self._lost:
+            # say it when the filter gets lost (cloud split or spread) and when it recovers
+            self._lost = lost
+            self.lost_events += int(lost)
+            text = f"localization lost: {e.lost_reason}" if lost else "localization recovered"
+            self._log("warn" if lost else "info", text)
         if self.truth is not None:
             x, y, th = self.truth()
             self.bus.publish(GroundTruth(t, float(x), float(y), float(th)))
