@@ -131,8 +131,10 @@ class FilterConfig(BaseModel):
     recovery_reset: bool = False  # ROS amcl zeroes w_slow, w_fast after injecting; Thrun doesn't
 
     # --- the published estimate (estimate.py) ---------------------------------------------
-    # "mean": the whole cloud's weighted mean (the thesis); "mode": the dominant mode's
-    estimate: Literal["mean", "mode"] = "mean"
+    # "mode": the dominant mode's mean (default; the thesis does not say how it reads a pose off
+    # the cloud, and the weighted mean of a split cloud lies between its modes, often in a
+    # wall: docs/localization.md); "mean": the whole cloud's weighted mean
+    estimate: Literal["mean", "mode"] = "mode"
     mode_radius_m: float = Field(0.5, gt=0.0, le=10.0)
     lost_mode_weight: float = Field(0.6, ge=0.0, le=1.0)  # "lost": the mode holds less
     lost_spread_m: float = Field(1.0, gt=0.0, le=100.0)  # "lost": the mode is wider (RMS, m)
@@ -172,12 +174,8 @@ NAMED_CONFIGS: dict[str, dict] = {
     "dead-reckoning": {"use_markers": False, "use_bump": False},
     "histogram": {"kind": "histogram", "visibility": "binary"},
     # the tag's geometry (models/bearing.py, models/range_bearing.py): what the cameras measure
-    "range-bearing": {
-        "observation_model": "range-bearing",
-        "resample_when": "ess",
-        "estimate": "mode",
-    },
-    "bearing": {"observation_model": "bearing", "resample_when": "ess", "estimate": "mode"},
+    "range-bearing": {"observation_model": "range-bearing", "resample_when": "ess"},
+    "bearing": {"observation_model": "bearing", "resample_when": "ess"},
     # the ceiling of the accuracy benchmark: the simulator's true pose (simulation only)
     "oracle": {"kind": "oracle"},
 }

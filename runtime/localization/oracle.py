@@ -32,7 +32,7 @@ class OracleFilter:
         return UpdateInfo("oracle", n_particles=1)
 
     def update_markers(self, detected_ids, fov=None) -> UpdateInfo:
-        return UpdateInfo("markers", n_particles=1)
+        return UpdateInfo("markers", len(set(detected_ids or ())), n_particles=1)
 
     def update_bump(self, left: bool, right: bool) -> UpdateInfo:
         return UpdateInfo("bump", n_particles=1)

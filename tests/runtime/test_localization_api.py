@@ -35,8 +35,9 @@ MARKERS = [Marker(11, 3.0, 0.06, math.pi / 2), Marker(12, 5.0, 1.19, -math.pi / 
 def test_every_named_config_runs_a_step(name):
     site = corridor_site()
     flt = make_filter(
-        {"base": name, "n_particles": 300, "kld_n_min": 50, "hist_n_theta": 12}, site, MARKERS
-    )
+        {"base": name, "n_particles": 300, "kld_n_min": 50, "hist_n_theta": 12}, site, MARKERS,
+        truth=lambda: (site.start[0] + 0.5, site.start[1], 0.1),  # the oracle's "true pose"
+    )  # fmt: skip
     flt.reset(pose=site.start)
     flt.predict(0.5, 0.1)
     info = flt.update_markers([11], fov=CameraFov.ring(5, 28.5))

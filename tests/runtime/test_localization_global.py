@@ -59,6 +59,7 @@ def test_global_localization_in_a_symmetric_corridor_needs_a_marker():
         "n_particles": 10_000,
         "occupied_weight": 0.0,  # particles driving into walls die: the map's own information
         "use_bump": False,
+        "estimate": "mean",  # the spread asserted below is the whole cloud's
     }
     flt = make_filter(cfg, site, markers, seed=0)
     x = 1.0
