@@ -1,7 +1,7 @@
 """Accuracy benchmark: does each filter beat dead reckoning, and does the route get done?
 
-    python -m runtime.localization.accuracy [--json] [--seeds 1000-1009] [--jobs 2]
-    python -m runtime.localization.accuracy --engine fast --seeds 200-219   # quick, no frames
+    python -m runtime.localization.accuracy --closed-loop range-bearing --json   # the goals
+    python -m runtime.localization.accuracy --engine fast --json     # reference rows, quick
 
 For every placement (default: the bundled ``cd.yaml`` and ``uniform.yaml`` on the ECS site) and
 every seed it runs the thesis's waypoint procedure closed loop, once per *closed-loop* filter
@@ -198,8 +198,6 @@ def _robot_runs(loaded, filters, seeds, out_dir: Path, jobs: int, waypoints, pro
     finished runs are kept (a ``.NAME.done`` mark), so a rerun resumes."""
     import concurrent.futures as cf
 
-    from runtime.compare.outcomes import _robot_run
-
     out_dir.mkdir(parents=True, exist_ok=True)
     tasks = [(lab, pl, f, s) for lab, pl in loaded for f in filters for s in seeds]
 
@@ -222,6 +220,25 @@ def _robot_runs(loaded, filters, seeds, out_dir: Path, jobs: int, waypoints, pro
             out.setdefault(key, []).append((futs[fut][3], path))
             progress(f"robot-run {k + 1}/{len(tasks)} done ({key[0]} {key[1]})")
     return {key: [p for _, p in sorted(v)] for key, v in out.items()}
+
+
+def _robot_run(placement: str, seed: int, out_dir: str, name: str, extra: list[str]) -> str:
+    """One ``robot-run`` in a subprocess (not niced: the benchmark's own runs come first)."""
+    import os
+    import subprocess
+
+    cmd = [
+        sys.executable, "-c",
+        "import sys; from runtime.cli.run import main; sys.exit(main(sys.argv[1:]))",
+        "--placement", placement, "--seed", str(seed), "--out", out_dir, "--name", name,
+        "--rerun", "off", "--no-frames", "--quiet", *extra,
+    ]  # fmt: skip
+    p = subprocess.run(cmd, capture_output=True, text=True, env={**os.environ}, check=False)
+    mcap = Path(out_dir) / f"{name}.mcap"
+    if not mcap.is_file():
+        err = (p.stderr or "").strip().splitlines()
+        raise RuntimeError(f"robot-run {name} failed: {err[-1] if err else p.returncode}")
+    return str(mcap)
 
 
 def _fast_rows(pl, filt: str, seeds, waypoints) -> list[dict]:
