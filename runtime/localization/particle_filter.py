@@ -69,6 +69,7 @@ class ParticleFilter:
         self._free_u8 = occ.free.astype(np.uint8) if cfg.occupied_weight < 1.0 else None
         self.w_slow = 0.0
         self.w_fast = 0.0
+        self._fit = 1.0
         self.timing: dict[str, float] = {}
         self.reset()
 
@@ -135,6 +136,7 @@ class ParticleFilter:
             return info
         w_prev = self.w.copy()
         mean_lik = float(np.dot(w_prev, lik) / w_prev.sum())
+        self._fit = mean_lik / max(model.reference_likelihood(observation), 1e-300)
         self.w *= lik
         return self._finish(info, w_prev, mean_lik, t0)
 
@@ -175,8 +177,11 @@ class ParticleFilter:
         self._ess = resample.ess(self.w)
         info.ess = self._ess
         if cfg.recovery:
-            self.w_slow += cfg.recovery_alpha_slow * (mean_lik - self.w_slow)
-            self.w_fast += cfg.recovery_alpha_fast * (mean_lik - self.w_fast)
+            # the averages follow the fit (mean likelihood ÷ the model's reference), not the
+            # raw likelihood, whose scale changes with how many markers a snapshot holds
+            fit = self._fit
+            self.w_slow += cfg.recovery_alpha_slow * (fit - self.w_slow)
+            self.w_fast += cfg.recovery_alpha_fast * (fit - self.w_fast)
         self.timing["update"] = _ms(t0)
         t1 = time.perf_counter()
         if cfg.resample_when == "always" or self._ess < cfg.ess_threshold * self.n:
@@ -203,7 +208,10 @@ class ParticleFilter:
         self.parts, self.cs = resample.gather(self.parts, self.cs, idx)
         n = self.n
         if cfg.recovery and self.w_slow > 0.0:
-            p_inj = min(cfg.recovery_max_fraction, max(0.0, 1.0 - self.w_fast / self.w_slow))
+            # Thrun's max(0, 1 − w_fast/w_slow), with a dead band: only a real drop of the fit
+            # (below recovery_ratio of its long-term level) injects, not the jitter of tracking
+            ratio = self.w_fast / self.w_slow
+            p_inj = min(cfg.recovery_max_fraction, max(0.0, 1.0 - ratio / cfg.recovery_ratio))
             k = int(self.rng.binomial(n, p_inj)) if p_inj > 0.0 else 0
             if k > 0:
                 where = self.rng.choice(n, size=k, replace=False)

@@ -105,7 +105,7 @@ def spin_with_kidnap(name, seed=3):
     flt = make_filter({"base": name, "n_particles": 5000, "use_bump": False}, site, markers, seed)
     pose = np.array([2.0, 2.0, 0.0])
     flt.reset(pose=tuple(pose))
-    errors, injected = [], 0
+    errors, injected, early = [], 0, 0
     for k in range(32):
         if k == 8:
             pose = np.array([4.3, 3.7, 2.0])  # carried away; the filter is not told
@@ -113,8 +113,10 @@ def spin_with_kidnap(name, seed=3):
         flt.predict(0.0, 0.6)  # spinning in place, observing with five cameras
         info = flt.update_markers(truth.seen(pose), fov=fov)
         injected += info.injected if k >= 8 else 0
+        early += info.injected if k < 8 else 0
         e = flt.estimate()
         errors.append(math.hypot(e.mean[0] - pose[0], e.mean[1] - pose[1]))
+    spin_with_kidnap.early = early
     return np.array(errors), injected
 
 
@@ -124,6 +126,7 @@ def test_amcl_recovery_recovers_from_a_kidnapping(seed):
     assert np.max(err[:8]) < 0.3  # tracking before the kidnapping
     assert err[8] > 2.0  # then lost
     assert injected > 0
+    assert spin_with_kidnap.early == 0  # never while it was tracking
     # found again, to within the patch that 3-4 binary sectors leave when spinning in place
     # (no translation, so no position diffusion: seeds 0-9 give medians of 0.1-0.6 m)
     assert np.median(err[16:]) < 0.8

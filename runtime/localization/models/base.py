@@ -76,6 +76,13 @@ class ObservationModel:
         Returns None when the observation carries no evidence for this model (no update)."""
         raise NotImplementedError
 
+    def reference_likelihood(self, observation) -> float:
+        """The likelihood a particle at the true pose would typically get for the observation
+        of the last :meth:`likelihood` call.  Augmented MCL's averages (``amcl-recovery``)
+        track mean likelihood ÷ this, so a snapshot that simply contains more or fewer
+        sightings does not look like a drop in fit.  Default 1."""
+        return 1.0
+
 
 class MotionModel:
     """Moves particles by an odometry increment (d_lin m, d_ang rad), in place."""

@@ -71,6 +71,7 @@ class BearingModel(ObservationModel):
         self.tag_size = float(site.marker_model.tag_size)
         self.centres = tag_centres(site.map, context.markers)
         self.refused_total = 0
+        self._last_rows = None
 
     def measurement_rows(self, observation: Observation) -> np.ndarray:
         """(K, 11) kernel rows of the usable sightings; fills ``last_info``."""
@@ -117,8 +118,22 @@ class BearingModel(ObservationModel):
     def _range(self, rho: float) -> tuple[float, float]:
         return rho, 1.0  # unused without the range factor
 
+    def reference_likelihood(self, observation) -> float:
+        # per sighting the mixture at a typical inlier residual: half the Gaussian's peak
+        # (E exp(-χ²/2) over the residuals' χ²; 1/sqrt(2) for bearing only) plus the floor
+        rows = self._last_rows
+        if rows is None or len(rows) == 0:
+            return 1.0
+        sb, sr, eps, lu = rows[:, 7], rows[:, 8], rows[:, 9], rows[:, 10]
+        if self.use_range:
+            peak, typ = (1.0 - eps) / (2.0 * math.pi * sb * sr), 0.5
+        else:
+            peak, typ = (1.0 - eps) / (math.sqrt(2.0 * math.pi) * sb), 1.0 / math.sqrt(2.0)
+        return float(np.exp(np.sum(np.log(typ * peak + eps * np.exp(lu)))))
+
     def likelihood(self, particles, observation: Observation, cs=None):
         rows = self.measurement_rows(observation)
+        self._last_rows = rows
         if len(rows) == 0:
             return None
         if cs is None:

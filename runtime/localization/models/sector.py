@@ -66,6 +66,11 @@ class SectorModel(ObservationModel):
                 self._fov_cache[fov] = hit
         return hit
 
+    def reference_likelihood(self, observation) -> float:
+        # a well-placed particle sees each detected marker as visible: p(z=1|v=1) each, and
+        # the undetected ones as invisible (factor 1 with undetected_relative)
+        return float(self.cfg.p_z1_v1 ** self.last_info.used)
+
     def likelihood(self, particles, observation: Observation, cs=None):
         cfg = self.cfg
         idx = self.context.marker_index
