@@ -12,6 +12,7 @@ import math
 import sys
 from pathlib import Path
 
+from codec import cli_calibrate
 from codec.cli_parser import OneLineParser
 from codec.errors import InputError, one_line
 
@@ -26,6 +27,7 @@ EPILOG = """examples:
   rctag tune /tmp/set --plot tune.png
   rctag visibility /tmp/set --rate 0.9 --plot vis.png
   rctag bench --json
+  rctag calibrate-camera shots/*.png -o cam0.yaml --cols 9 --rows 6 --square-m 0.025
 """
 
 
@@ -165,6 +167,7 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--background", default="astronaut", help="a skimage.data photo name")
     m.add_argument("-o", "--output", help="write the annotated frame as PNG")
     m.add_argument("--json", action="store_true")
+    cli_calibrate.add_parser(sub)
     return p
 
 
@@ -404,6 +407,7 @@ COMMANDS = {
     "visibility": _cmd_visibility,
     "bench": _cmd_bench,
     "demo": _cmd_demo,
+    "calibrate-camera": cli_calibrate.run,
 }
 
 
