@@ -9,12 +9,13 @@ also returns the standard deviations of the intrinsics.  The result is a
 Refused, each with one :class:`~codec.errors.InputError` line:
 
 * photos of different sizes (the intrinsics belong to one frame size);
-* fewer than :data:`MIN_VIEWS` photos with the board found (a photo that cannot be read, or
-  where the board is not found, is reported and skipped);
-* a degenerate fit: non-finite numbers, intrinsics no real camera has
+* fewer than :data:`MIN_VIEWS` photos with the board found (a photo that cannot be read, that
+  shows no board, or that shows it where another photo did, is reported and skipped);
+* a degenerate fit: the board at one orientation in every view (normals within
+  :data:`MIN_NORMAL_SPREAD_DEG`, e.g. all square-on, where focal length and distance cannot be
+  told apart), non-finite numbers, intrinsics no real camera has
   (:func:`codec.calibration_file.intrinsics_problem`), or an fx so poorly determined
-  (its standard deviation above :data:`MAX_REL_STD_F` of it) that the views were too alike —
-  e.g. all taken square-on, where focal length and distance cannot be told apart.
+  (its standard deviation above :data:`MAX_REL_STD_F` of it) that the views were too alike.
 """
 
 from __future__ import annotations
@@ -43,6 +44,8 @@ MIN_VIEWS = 3
 MAX_PHOTOS = 2000
 _DIST_NAMES = ("k1", "k2", "p1", "p2", "k3")
 MAX_REL_STD_F = 0.05  # fx known to worse than 5 %: the views do not determine it
+MIN_NORMAL_SPREAD_DEG = 10.0  # views whose board normals all lie closer: a degenerate set
+SAME_POSE_PX = 2.0  # a view whose corners all lie this close to another view's: the same pose
 
 
 def calibrate_views(
@@ -58,8 +61,8 @@ def calibrate_views(
     if len(objects) < MIN_VIEWS:
         raise InputError(
             "<photos>",
-            f"the board was found in {len(objects)} photo(s); calibration needs at least "
-            f"{MIN_VIEWS} (more, at varied tilts, is better)",
+            f"{len(objects)} usable view(s) of the board ({len(skipped)} photo(s) skipped); "
+            f"calibration needs at least {MIN_VIEWS} (more, at varied tilts, is better)",
             "views",
         )
     obj = [np.asarray(o, dtype=np.float32).reshape(-1, 1, 3) for o in objects]
@@ -73,6 +76,15 @@ def calibrate_views(
         raise InputError(
             "<photos>", f"OpenCV could not calibrate: {_cv_message(exc)}", "views"
         ) from None
+    spread = _normal_spread_deg(rvecs)
+    if not spread >= MIN_NORMAL_SPREAD_DEG:  # NaN included
+        raise InputError(
+            "<photos>",
+            f"degenerate calibration: the board faces the camera at the same angle in every "
+            f"view (normals within {spread:.1f} deg), so focal length and distance cannot be "
+            "told apart; tilt it 20-45 deg in different directions",
+            "views",
+        )
     K = np.asarray(K, dtype=float)
     dist = np.asarray(dist, dtype=float).reshape(-1)[:5]
     fx, fy, cx, cy = K[0, 0], K[1, 1], K[0, 2], K[1, 2]
@@ -150,6 +162,12 @@ def calibrate_photos(
             say(f"{tag}: board not found")
             skipped.append((str(path), "board not found"))
             continue
+        twin = _same_pose(found, objects, images)
+        if twin is not None:
+            reason = f"same board pose as {one_line(sources[twin])} (adds nothing)"
+            say(f"{tag}: skipped: {reason}")
+            skipped.append((str(path), reason))
+            continue
         say(f"{tag}: {len(found[0])} corners")
         objects.append(found[0])
         images.append(found[1])
@@ -157,6 +175,28 @@ def calibrate_photos(
     if size is None:
         raise InputError("<photos>", f"none of the {n} photo(s) could be read", "photos")
     return calibrate_views(objects, images, size, sources, board, skipped)
+
+
+def _normal_spread_deg(rvecs) -> float:
+    """The largest angle between the board's normals in two views (Zhang's method needs the
+    board at different orientations: parallel boards add no constraint on the intrinsics)."""
+    normals = np.array([cv2.Rodrigues(np.asarray(r, dtype=float))[0][:, 2] for r in rvecs])
+    if not np.all(np.isfinite(normals)):
+        return float("nan")
+    cos = np.clip(normals @ normals.T, -1.0, 1.0)
+    return float(np.degrees(np.arccos(cos.min())))
+
+
+def _same_pose(found, objects, images) -> int | None:
+    """Index of an accepted view showing the board where this one does (every corner within
+    :data:`SAME_POSE_PX`), else None.  Copies of one photo would pass as independent views and
+    make a single pose, which cannot determine the intrinsics, look well measured."""
+    obj, img = found
+    for j, (o, i) in enumerate(zip(objects, images)):
+        same_grid = o.shape == obj.shape and np.array_equal(o, obj)
+        if same_grid and float(np.max(np.abs(i - img))) < SAME_POSE_PX:
+            return j
+    return None
 
 
 def format_calibration(cal: CameraCalibration) -> str:
