@@ -20,6 +20,10 @@ Numbers the thesis leaves open and we chose (all fields are configurable):
 * The default detector profile is the model name: the codec's per-camera detector parameters
   (thesis §3.3.3: σ, t_w, t_c estimated for each camera).
 * No lens distortion (``dist`` is all zero): the thesis does not calibrate its webcams.
+
+On hardware the intrinsics come from a calibration (``rctag calibrate-camera``, named per camera
+in ``robot.yaml``): :func:`with_intrinsics` returns the model with the measured fx, fy, cx, cy
+and distortion, and ``hfov`` then follows from the calibrated fx, 2·atan(width / 2 / fx).
 """
 
 from __future__ import annotations
@@ -45,27 +49,42 @@ class CameraModel:
     jpeg_quality: int = 80  # MJPG quality of the webcam stream
     detector_profile: str = ""  # codec.Detector profile; "" means "same as name"
     dist: tuple[float, float, float, float, float] = (0.0, 0.0, 0.0, 0.0, 0.0)
+    # Calibrated intrinsics in pixels (None: the nominal pinhole from hfov_deg, square pixels,
+    # the principal point at the image centre).  Set them with :func:`with_intrinsics`.
+    fx_px: float | None = None
+    fy_px: float | None = None
+    cx_px: float | None = None
+    cy_px: float | None = None
+
+    @property
+    def calibrated(self) -> bool:
+        """True when fx, fy, cx, cy come from a calibration, not from ``hfov_deg``."""
+        return self.fx_px is not None
 
     @property
     def hfov(self) -> float:
-        """Horizontal field of view in radians."""
+        """Horizontal field of view in radians (of the pinhole part, when calibrated)."""
+        if self.fx_px is not None:
+            return 2.0 * math.atan((self.width / 2.0) / self.fx_px)
         return math.radians(self.hfov_deg)
 
     @property
     def fx(self) -> float:
-        return (self.width / 2.0) / math.tan(self.hfov / 2.0)
+        if self.fx_px is not None:
+            return self.fx_px
+        return (self.width / 2.0) / math.tan(math.radians(self.hfov_deg) / 2.0)
 
     @property
     def fy(self) -> float:
-        return self.fx  # square pixels
+        return self.fy_px if self.fy_px is not None else self.fx  # nominal: square pixels
 
     @property
     def cx(self) -> float:
-        return (self.width - 1) / 2.0
+        return self.cx_px if self.cx_px is not None else (self.width - 1) / 2.0
 
     @property
     def cy(self) -> float:
-        return (self.height - 1) / 2.0
+        return self.cy_px if self.cy_px is not None else (self.height - 1) / 2.0
 
     @property
     def vfov(self) -> float:
@@ -86,7 +105,7 @@ class CameraModel:
             "name": self.name,
             "width": self.width,
             "height": self.height,
-            "hfov_deg": self.hfov_deg,
+            "hfov_deg": round(math.degrees(self.hfov), 6),
             "vfov_deg": round(math.degrees(self.vfov), 3),
             "fx": round(self.fx, 3),
             "fy": round(self.fy, 3),
@@ -98,6 +117,8 @@ class CameraModel:
             "exposure_s": self.exposure_s,
             "jpeg_quality": self.jpeg_quality,
             "detector_profile": self.profile,
+            "dist": list(self.dist),
+            "calibrated": self.calibrated,
         }
 
 
@@ -188,6 +209,37 @@ def with_height(model: CameraModel, mount_height: float) -> CameraModel:
     return replace(model, mount_height=float(mount_height))
 
 
+def with_intrinsics(
+    model: CameraModel,
+    width: int,
+    height: int,
+    fx: float,
+    fy: float,
+    cx: float,
+    cy: float,
+    dist: tuple[float, ...] = (0.0, 0.0, 0.0, 0.0, 0.0),
+) -> CameraModel:
+    """``model`` with calibrated intrinsics (pixels) for ``width``×``height`` frames.
+
+    ``hfov_deg`` is set to the calibrated angle of view too, so code that reads the field and
+    code that reads :attr:`CameraModel.hfov` agree.
+    """
+    d = tuple(float(v) for v in dist)
+    if len(d) != 5:
+        raise ValueError(f"dist must hold 5 coefficients (k1 k2 p1 p2 k3), got {len(d)}")
+    return replace(
+        model,
+        width=int(width),
+        height=int(height),
+        hfov_deg=math.degrees(2.0 * math.atan((width / 2.0) / float(fx))),
+        fx_px=float(fx),
+        fy_px=float(fy),
+        cx_px=float(cx),
+        cy_px=float(cy),
+        dist=d,  # type: ignore[arg-type]
+    )
+
+
 __all__ = [
     "LC310",
     "MLC3000",
@@ -198,4 +250,5 @@ __all__ = [
     "CameraRig",
     "thesis_rig",
     "with_height",
+    "with_intrinsics",
 ]

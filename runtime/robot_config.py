@@ -6,20 +6,36 @@ replace the device names.  See ``robot.example.yaml`` at the repository root.
 
 Validated with pydantic; a bad file raises :class:`codec.errors.InputError` naming the file, the
 field and the problem (``robot.yaml: cameras.2.model: unknown camera model 'C920' ...``).
+
+A camera may name its calibration file (``calibration: cam0.yaml``, relative to the robot file's
+folder, written by ``rctag calibrate-camera``).  :func:`load_robot_config` reads it with
+:func:`codec.calibration_file.load_camera_calibration` and copies the measured intrinsics into
+the camera's ``intrinsics`` field, so the rig (:meth:`RobotConfig.rig`) uses the calibrated fx,
+fy, cx, cy and distortion instead of the model's nominal ones, and a recording, which stores the
+validated config, replays with the same intrinsics without the calibration file beside it.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from pathlib import Path
 from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
+from codec.calibration_file import intrinsics_problem, load_camera_calibration
 from codec.errors import InputError
 from placement.validation import validate
 from placement.yaml_input import read_yaml
-from runtime.camera_models import MODELS, RIG_MODEL_ORDER, CameraMount, CameraRig
+from runtime.camera_models import (
+    MODELS,
+    RIG_MODEL_ORDER,
+    CameraModel,
+    CameraMount,
+    CameraRig,
+    with_intrinsics,
+)
 from runtime.navigation.executor import MotionParams
 from runtime.navigation.procedure import NavParams
 
@@ -45,6 +61,17 @@ class GyroSpec(BaseModel):
     reconnect_attempts: int = Field(20, ge=0, le=10_000)
 
 
+class Intrinsics(BaseModel):
+    """Calibrated pinhole intrinsics (pixels) and OpenCV's k1 k2 p1 p2 k3 distortion."""
+
+    model_config = _STRICT
+    fx: float
+    fy: float
+    cx: float
+    cy: float
+    dist: tuple[float, float, float, float, float] = (0.0, 0.0, 0.0, 0.0, 0.0)
+
+
 class CameraSpec(BaseModel):
     model_config = _STRICT
     device: str | int = Field(description="/dev/v4l/by-path/... or a V4L2 index")
@@ -54,6 +81,40 @@ class CameraSpec(BaseModel):
     width: int = Field(640, gt=0, le=4096)
     height: int = Field(480, gt=0, le=4096)
     fps: float = Field(30.0, gt=0.0, le=240.0)
+    calibration: str | None = Field(
+        None, min_length=1, max_length=4096, description="rctag calibrate-camera output"
+    )
+    intrinsics: Intrinsics | None = Field(
+        None, description="filled from `calibration` when the file is loaded; or typed in"
+    )
+
+    @field_validator("calibration")
+    @classmethod
+    def _calibration_path(cls, v: str | None) -> str | None:
+        if v is not None and (not v.strip() or "\0" in v):
+            raise ValueError("must be a file name (relative to the robot file's folder)")
+        return v
+
+    @model_validator(mode="after")
+    def _plausible_intrinsics(self):
+        k = self.intrinsics
+        if k is not None:
+            bad = intrinsics_problem(self.width, self.height, k.fx, k.fy, k.cx, k.cy, k.dist)
+            if bad is not None:
+                field = bad[0].replace("camera_matrix.", "").replace("distortion.", "dist.")
+                raise ValueError(f"intrinsics.{field}: {bad[1]}")
+        return self
+
+    def camera_model(self) -> CameraModel:
+        """This camera's model: the named one at this frame size, with the calibrated
+        intrinsics when there are any (else the nominal pinhole of the model's hfov_deg)."""
+        base = MODELS[self.model]
+        if (base.width, base.height) != (self.width, self.height):
+            base = replace(base, width=self.width, height=self.height)
+        k = self.intrinsics
+        if k is None:
+            return base
+        return with_intrinsics(base, self.width, self.height, k.fx, k.fy, k.cx, k.cy, k.dist)
 
     @field_validator("device")
     @classmethod
@@ -148,7 +209,7 @@ class RobotConfig(BaseModel):
     def rig(self) -> CameraRig:
         return CameraRig(
             tuple(
-                CameraMount(i, MODELS[c.model], math.radians(c.mount_yaw_deg), c.offset_m)
+                CameraMount(i, c.camera_model(), math.radians(c.mount_yaw_deg), c.offset_m)
                 for i, c in enumerate(self.cameras)
             )
         )
@@ -180,8 +241,36 @@ def load_robot_config(path: str | Path) -> RobotConfig:
     # nesting and ValueError on a 5000-digit integer (tracebacks, not one-line errors).
     data = read_yaml(path, "robot")
     cfg = validate(RobotConfig, data, path)
+    _load_calibrations(cfg, path)
     _check_detector(cfg, path)
     return cfg
+
+
+def _load_calibrations(cfg: RobotConfig, source: Path) -> None:
+    """Read each camera's calibration file into its ``intrinsics`` (the file wins over any
+    typed-in intrinsics).  A missing file is one line naming ``cameras.N.calibration``; a bad
+    one is the calibration loader's line (its file and field) saying which camera named it."""
+    for i, cam in enumerate(cfg.cameras):
+        if cam.calibration is None:
+            continue
+        where = f"cameras.{i}.calibration"
+        cal_path = source.parent / cam.calibration
+        if not cal_path.exists():
+            raise InputError(source, f"{cal_path}: calibration file not found", where)
+        try:
+            cal = load_camera_calibration(cal_path, cam.width, cam.height)
+        except InputError as err:
+            raise InputError(
+                err.source, f"{err.problem} (named by {source} {where})", err.field
+            ) from None
+        k = cal.camera_matrix
+        cfg.cameras[i] = cam.model_copy(
+            update={
+                "intrinsics": Intrinsics(
+                    fx=k.fx, fy=k.fy, cx=k.cx, cy=k.cy, dist=cal.distortion.as_tuple()
+                )
+            }
+        )
 
 
 def check_hardware_ports(cfg: RobotConfig, source) -> None:
