@@ -19,7 +19,13 @@ gyro:
   baud: 115200
   calibration_s: 2.0  # bias estimated while the robot stands still at start
 
-cameras:              # mount_yaw_deg: counter-clockwise from the robot's heading
+# mount_yaw_deg: counter-clockwise from the robot's heading.  Without a calibration a camera uses
+# its model's nominal pinhole (fx from the model's hfov_deg, principal point at the centre, no
+# distortion).  With `calibration: FILE` (from `rctag calibrate-camera`, relative to this file's
+# folder, made at the camera's width x height) the rig uses the measured fx, fy, cx, cy and
+# distortion, and the field of view follows from fx.  For example:
+#   - {device: 0, model: MLC3000, mount_yaw_deg: 0, calibration: cam0.yaml}
+cameras:
   - {device: /dev/v4l/by-path/pci-0000:00:14.0-usb-0:1.1:1.0-video-index0, model: MLC3000, mount_yaw_deg: 0}
   - {device: /dev/v4l/by-path/pci-0000:00:14.0-usb-0:1.2:1.0-video-index0, model: LC310, mount_yaw_deg: 72}
   - {device: /dev/v4l/by-path/pci-0000:00:14.0-usb-0:1.3:1.0-video-index0, model: MLC3000, mount_yaw_deg: 144}
