@@ -4,7 +4,8 @@ A board is flat (z = 0 in its own frame, metres).  Conventions follow OpenCV's:
 
 * **chessboard**: ``cols`` × ``rows`` are the *inner* corners (a 10×7-square board has 9×6),
   found with ``cv2.findChessboardCornersSB`` (sub-pixel by construction), falling back to
-  ``cv2.findChessboardCorners`` + ``cv2.cornerSubPix`` on photos the SB detector misses;
+  ``cv2.findChessboardCorners`` on photos the SB detector misses, on a copy of at most
+  :data:`DETECT_MAX_SIDE` px a side, then refined with ``cv2.cornerSubPix`` on the full photo;
 * **charuco**: ``cols`` × ``rows`` are the *squares*; the ArUco markers (``marker_m`` a side,
   ``dictionary`` such as ``DICT_5X5_100``) sit in the white squares and identify each inner
   corner, so a partly visible board still gives a usable view (``cv2.aruco.CharucoDetector``,
@@ -23,6 +24,7 @@ from codec.errors import InputError
 BOARD_TYPES = ("chessboard", "charuco")
 MAX_BOARD_SIDE = 64  # corners or squares a side: far above any printed board
 MIN_CHARUCO_CORNERS = 6  # fewer inner corners than this constrain a view too weakly
+DETECT_MAX_SIDE = 1024  # chessboard search image (the corners are refined at full size)
 
 
 @dataclass(frozen=True)
@@ -131,6 +133,17 @@ def chessboard_object_points(spec: BoardSpec) -> np.ndarray:
     return pts.astype(np.float32)
 
 
+def _refine_corners(gray: np.ndarray, corners: np.ndarray, cols: int) -> np.ndarray:
+    """``cv2.cornerSubPix`` with a window of about a third of the board's square in the photo
+    (a larger window would reach the next corner)."""
+    grid = corners.reshape(-1, cols, 2)
+    spacing = float(np.median(np.linalg.norm(np.diff(grid, axis=1), axis=2)))
+    half = int(np.clip(0.3 * spacing, 2, 25))
+    crit = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, 50, 1e-3)
+    pts = corners.reshape(-1, 1, 2).astype(np.float32)
+    return cv2.cornerSubPix(gray, pts, (half, half), (-1, -1), crit).reshape(-1, 2)
+
+
 class BoardDetector:
     """Finds the board in grey photos: (object points, image points) per view, or None."""
 
@@ -151,20 +164,35 @@ class BoardDetector:
 
     def _detect_chessboard(self, gray: np.ndarray):
         size = (self.spec.cols, self.spec.rows)
-        ok, corners = cv2.findChessboardCornersSB(gray, size, flags=cv2.CALIB_CB_ACCURACY)
-        if not ok:  # the exhaustive search is slower: only for photos the first pass missed
-            flags = cv2.CALIB_CB_EXHAUSTIVE | cv2.CALIB_CB_ACCURACY
-            ok, corners = cv2.findChessboardCornersSB(gray, size, flags=flags)
-        if not ok:
-            flags = cv2.CALIB_CB_ADAPTIVE_THRESH | cv2.CALIB_CB_NORMALIZE_IMAGE
-            ok, corners = cv2.findChessboardCorners(gray, size, flags=flags)
+        # The detectors' cost grows with the pixels, and most with no board in view (uniform
+        # noise: 0.5 s at 640x480 and over a minute at 1920x1080 with the exhaustive search),
+        # so they run on a copy of at most DETECT_MAX_SIDE px a side and the corners are then
+        # refined on the full photo.  The exhaustive search is never used for that reason.
+        scale = min(1.0, DETECT_MAX_SIDE / max(gray.shape[:2]))
+        work = gray
+        if scale < 1.0:
+            w, h = round(gray.shape[1] * scale), round(gray.shape[0] * scale)
+            work = cv2.resize(gray, (w, h), interpolation=cv2.INTER_AREA)
+            scale = w / gray.shape[1]
+        ok, corners = cv2.findChessboardCornersSB(work, size, flags=cv2.CALIB_CB_ACCURACY)
+        refine = scale < 1.0
+        if not ok:  # the classic detector finds some boards SB misses; FAST_CHECK rejects fast
+            flags = (
+                cv2.CALIB_CB_ADAPTIVE_THRESH
+                | cv2.CALIB_CB_NORMALIZE_IMAGE
+                | cv2.CALIB_CB_FAST_CHECK
+            )
+            ok, corners = cv2.findChessboardCorners(work, size, flags=flags)
             if not ok:
                 return None
-            crit = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, 50, 1e-3)
-            corners = cv2.cornerSubPix(gray, corners, (5, 5), (-1, -1), crit)
+            refine = True
         img = np.asarray(corners, dtype=np.float32).reshape(-1, 2)
         if img.shape[0] != self._obj.shape[0]:
             return None
+        if scale < 1.0:  # pixel centres sit at integers in both images
+            img = (img + 0.5) / scale - 0.5
+        if refine:
+            img = _refine_corners(gray, img, self.spec.cols)
         return self._obj.copy(), img
 
     def _detect_charuco(self, gray: np.ndarray):

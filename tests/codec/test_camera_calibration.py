@@ -208,3 +208,25 @@ def test_help_has_an_example(capsys):
     with pytest.raises(SystemExit):
         main(["calibrate-camera", "--help"])
     assert "rctag calibrate-camera cam0/*.png -o cam0.yaml" in capsys.readouterr().out
+
+
+def test_photos_larger_than_the_search_size_are_refined_at_full_size(tmp_path, capsys):
+    """1280x960 photos: the board is searched at 1024 px and refined on the full photo."""
+    k = TRUE_K * np.array([[2.0], [2.0], [1.0]])
+    renderer = ViewRenderer(k, TRUE_DIST, (1280, 960), supersample=1)
+    spec = make_board("chessboard", 9, 6, 0.025)
+    photos = _render_set(tmp_path / "big", renderer, spec, n=8, seed=4)
+    out = tmp_path / "cam.yaml"
+    assert main(["calibrate-camera", *photos, "-o", str(out), *CHESS]) == 0
+    cal = load_camera_calibration(out, 1280, 960)
+    assert abs(cal.camera_matrix.fx / k[0, 0] - 1) < 0.01
+    assert abs(cal.camera_matrix.cx - k[0, 2]) < 4.0 and cal.rms_reprojection_px < 0.5
+
+
+def test_photos_without_a_board_are_skipped(tmp_path, chess_photos, capsys):
+    noise = tmp_path / "noise.png"
+    cv2.imwrite(str(noise), np.random.default_rng(0).integers(0, 256, (480, 640), np.uint8))
+    out = tmp_path / "cam.yaml"
+    assert main(["calibrate-camera", str(noise), *chess_photos[:5], "-o", str(out), *CHESS]) == 0
+    assert f"{noise}: board not found" in capsys.readouterr().err
+    assert load_camera_calibration(out).skipped[0].reason == "board not found"
