@@ -8,7 +8,10 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
+import tempfile
+from pathlib import Path
 
 from codec.errors import InputError
 
@@ -75,6 +78,24 @@ def add_parser(sub) -> argparse.ArgumentParser:
     return c
 
 
+def _check_writable_folder(out: Path) -> None:
+    """Refuse an output whose folder cannot take a new file, before the photos are read: the
+    file is written last, after the (possibly long) calibration."""
+    folder = out.parent
+    while not folder.exists() and folder != folder.parent:
+        folder = folder.parent  # write_atomic creates the missing folders below this one
+    if not folder.is_dir():
+        raise InputError(out, f"{folder} is not a folder", "output")
+    try:
+        fd, probe = tempfile.mkstemp(prefix=f".{out.name}.", dir=folder)
+    except OSError as err:
+        raise InputError(
+            out, f"cannot write in {folder}: {err.strerror or err}", "output"
+        ) from None
+    os.close(fd)
+    os.unlink(probe)
+
+
 def run(a: argparse.Namespace) -> int:
     from codec.atomic import check_replaceable
     from codec.calibration_board import make_board
@@ -87,13 +108,17 @@ def run(a: argparse.Namespace) -> int:
     if not a.photos:
         raise InputError("<arg>", "no photos given", "photos")
     out = check_replaceable(a.output)  # before minutes of work
+    _check_writable_folder(out)
     print(f"calibrate-camera: {len(a.photos)} photo(s), {board.describe()}", file=sys.stderr)
 
     def progress(line: str) -> None:
         print(f"calibrate-camera: {line}", file=sys.stderr, flush=True)
 
     cal = calibrate_photos(a.photos, board, progress)
-    write_camera_calibration(out, cal)
+    try:
+        write_camera_calibration(out, cal)
+    except OSError as err:  # the folder changed under us, or the disk is full
+        raise InputError(out, f"cannot write: {err.strerror or err}", "output") from None
     if a.json:
         print(json.dumps({"output": str(out), **cal.to_yaml_dict(), "hfov_deg": cal.hfov_deg}))
     else:

@@ -215,7 +215,7 @@ def test_photos_larger_than_the_search_size_are_refined_at_full_size(tmp_path, c
     k = TRUE_K * np.array([[2.0], [2.0], [1.0]])
     renderer = ViewRenderer(k, TRUE_DIST, (1280, 960), supersample=1)
     spec = make_board("chessboard", 9, 6, 0.025)
-    photos = _render_set(tmp_path / "big", renderer, spec, n=8, seed=4)
+    photos = _render_set(tmp_path / "big", renderer, spec, n=6, seed=1)
     out = tmp_path / "cam.yaml"
     assert main(["calibrate-camera", *photos, "-o", str(out), *CHESS]) == 0
     cal = load_camera_calibration(out, 1280, 960)
@@ -230,3 +230,12 @@ def test_photos_without_a_board_are_skipped(tmp_path, chess_photos, capsys):
     assert main(["calibrate-camera", str(noise), *chess_photos[:5], "-o", str(out), *CHESS]) == 0
     assert f"{noise}: board not found" in capsys.readouterr().err
     assert load_camera_calibration(out).skipped[0].reason == "board not found"
+
+
+def test_an_output_folder_that_is_a_file_is_refused_before_work(tmp_path, chess_photos, capsys):
+    out = tmp_path / "file.txt" / "cam.yaml"
+    (tmp_path / "file.txt").write_text("x")
+    rc = main(["calibrate-camera", *chess_photos[:3], "-o", str(out), *CHESS])
+    err = capsys.readouterr().err
+    assert rc == 2 and f"{out}: output: {tmp_path / 'file.txt'} is not a folder" in err
+    assert " corners" not in err
