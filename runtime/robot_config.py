@@ -255,7 +255,11 @@ def _load_calibrations(cfg: RobotConfig, source: Path) -> None:
             continue
         where = f"cameras.{i}.calibration"
         cal_path = source.parent / cam.calibration
-        if not cal_path.exists():
+        try:
+            missing = not cal_path.exists()
+        except (OSError, ValueError):  # a name too long: the loader says what is wrong
+            missing = False
+        if missing:
             raise InputError(source, f"{cal_path}: calibration file not found", where)
         try:
             cal = load_camera_calibration(cal_path, cam.width, cam.height)

@@ -182,3 +182,13 @@ def test_bad_inline_intrinsics(tmp_path, extra, problem):
     robot = _robot(tmp_path, extra)
     text = _one_line_error(robot)
     assert text.startswith(f"{robot}: ") and problem in text, text
+
+
+@pytest.mark.parametrize(
+    "name, problem",
+    [("a" * 300, "File name too long"), ("/dev/null", "not a regular file"), (".", "directory")],
+)
+def test_calibration_names_that_are_no_file(tmp_path, name, problem):
+    robot = _robot(tmp_path, f", calibration: '{name}'")
+    text = _one_line_error(robot)
+    assert problem in text and f"(named by {robot} cameras.0.calibration)" in text, text
