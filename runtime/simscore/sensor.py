@@ -48,42 +48,10 @@ def _wrap(a):
 
 
 @nb.njit(cache=True)
-def _read_probability(free, ox, oy, res, mk, cams, half, midx, ds, angs, prob):
-    """P(read) per marker. ``cams`` (C, 3): world x, y, yaw of each delivering camera."""
-    m = mk.shape[0]
-    out = np.zeros(m)
-    for k in range(m):
-        miss = 1.0
-        mcx = (mk[k, 0] - ox) / res
-        mcy = (mk[k, 1] - oy) / res
-        los_known = False
-        los = False
-        for c in range(cams.shape[0]):
-            dx = mk[k, 0] - cams[c, 0]
-            dy = mk[k, 1] - cams[c, 1]
-            bearing = _wrap(math.atan2(dy, dx) - cams[c, 2])
-            if abs(bearing) > half[c]:
-                continue
-            dist = math.hypot(dx, dy)
-            view = math.degrees(_wrap(math.atan2(-dy, -dx) - mk[k, 2]))
-            p = _interp(ds, angs, prob[midx[c]], dist, view)
-            if p <= 0.0:
-                continue
-            if not los_known:
-                # from the marker (its own cell untested) to the first camera that could read it;
-                # the lenses sit a few cm from the robot centre, within the same free cells
-                los = _los(free, mcx, mcy, (cams[c, 0] - ox) / res, (cams[c, 1] - oy) / res)
-                los_known = True
-            if los:
-                miss *= 1.0 - p
-        out[k] = 1.0 - miss
-    return out
-
-
-@nb.njit(cache=True)
 def _read_probability_per_camera(free, ox, oy, res, mk, cams, half, midx, ds, angs, prob):
-    """P(read) per marker and camera, (M, C); the per-camera factors of
-    :func:`_read_probability`."""
+    """P(read) per marker and camera, (M, C).  ``cams`` (C, 3): world x, y, yaw of each
+    delivering camera; the line of sight is traced from the marker (its own cell untested) to
+    each camera that could read it."""
     m = mk.shape[0]
     out = np.zeros((m, cams.shape[0]))
     for k in range(m):
@@ -143,7 +111,11 @@ class FastSensor:
         if len(self.mk) == 0 or not cams:
             return np.zeros(len(self.mk))
         cp = np.array([self.rig.camera_pose(pose, i) for i in cams], dtype=np.float64)
-        return _read_probability(
+        # a marker is read when at least one camera reads it (independent cameras)
+        return 1.0 - np.prod(1.0 - self._per_camera(cp, cams), axis=1)
+
+    def _per_camera(self, cp: np.ndarray, cams: list[int]) -> np.ndarray:
+        return _read_probability_per_camera(
             self.free,
             self.ox,
             self.oy,
@@ -169,11 +141,7 @@ class FastSensor:
         if len(self.mk) == 0 or not cams:
             return [], []
         cp = np.array([self.rig.camera_pose(pose, i) for i in cams], dtype=np.float64)
-        p = _read_probability_per_camera(
-            self.free, self.ox, self.oy, self.res, self.mk,
-            np.ascontiguousarray(cp[:, [0, 1, 3]]), self.half[cams], self.midx[cams],
-            self.ds, self.angs, self.prob,
-        )  # fmt: skip
+        p = self._per_camera(cp, cams)
         hit = rng.random(p.shape) < p
         views, centres, mm = self._geometry()
         sightings = []
