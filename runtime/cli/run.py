@@ -212,9 +212,14 @@ def prepare(args):
     placement = load_placement(args.placement)
     robot = load_robot_config(args.robot) if args.robot else default_robot_config()
     sim = args.robot is None or args.sim
+    fcfg = load_filter_config(args.filter)
+    if fcfg.kind == "oracle" and not sim:
+        raise InputError(
+            str(args.filter), "the oracle reports the simulator's true pose: simulation only",
+            "--filter",
+        )  # fmt: skip
     if not sim:
         check_hardware_ports(robot, args.robot)
-    fcfg = load_filter_config(args.filter)
     sim_cfg = None
     if args.sim_config:
         if not sim:

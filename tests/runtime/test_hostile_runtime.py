@@ -160,6 +160,7 @@ def test_bad_arguments_are_one_line_exit_2(short_placement, tmp_path, capsys, no
     afile = _write(tmp_path, "afile", "x")
     out = tmp_path / "out"
     base = ["--placement", str(short_placement), "--quiet"]
+    hw_robot = _write(tmp_path, "r.yaml", ROBOT_OK + f"cameras: [{CAM0}]\n")
     cases = [
         (["--bogus"], ["robot-run: error:", "--bogus"]),
         (["--seed", "x"], ["--seed"]),
@@ -178,6 +179,7 @@ def test_bad_arguments_are_one_line_exit_2(short_placement, tmp_path, capsys, no
         (["--sim-config", _write(tmp_path, "s.yaml", "[" * 5000)], ["s.yaml", "YAML"]),
         (["--sim-config", _write(tmp_path, "t.yaml", "wheel: 3\n")], ["t.yaml", "wheel"]),
         (["--filter", "/dev/zero"], ["/dev/zero"]),
+        (["--filter", "oracle", "--robot", hw_robot], ["simulation only"]),
         (["--waypoints", "1"], ["--waypoints"]),
         (["--max-sim-s", "nan"], ["--max-sim-s"]),
         (["--status-every", "0"], ["--status-every", "positive"]),
