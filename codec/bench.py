@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
+from codec import corner_bench
 from codec.code_table import valid_ids
 from codec.detection import Detector
 from codec.synth import Effects, background_frame, scene, width_to_distance
@@ -143,6 +144,7 @@ def run(
     widths: tuple[int, ...] = WIDTHS,
     angles: tuple[int, ...] = ANGLES,
     repeat: int = 3,
+    corners: bool = True,
 ) -> dict:
     cv2.setNumThreads(1)
     out: dict = {
@@ -196,6 +198,14 @@ def run(
             "recall_goal_region": _rate(r.hits, lambda ww, aa: ww >= 24 and aa <= 60),
             "recall_all": _rate(r.hits, lambda ww, aa: True),
         }
+    # Corner accuracy and IPPE range error (codec.corner_bench), on the widths and angles of
+    # this run that the corner table covers.
+    if corners:
+        cw = tuple(w for w in widths if w in corner_bench.WIDTHS) or corner_bench.WIDTHS
+        ca = tuple(g for g in angles if g in corner_bench.ANGLES) or corner_bench.ANGLES
+        if progress:
+            print("bench: corner accuracy ...", file=sys.stderr)
+        out["corners"] = corner_bench.run(reps=3 * reps, seed=seed, widths=cw, angles=ca)
     a, b = out["rctag"], out["apriltag36h11"]
     out["speed_ratio_rctag_over_aruco"] = a["median_ms"] / b["median_ms"]
     cells = [(w, g) for w in widths for g in angles if w >= 24 and g <= 60]
@@ -208,6 +218,8 @@ def run(
         "recall_ge_aruco_in_goal_cells": not out["goal_cells_rctag_below_aruco"],
         "zero_false_positives": a["false_positives"] == 0,
     }
+    if corners:
+        out["goals"].update(out["corners"]["goals"])
     return out
 
 
@@ -269,4 +281,6 @@ def format_report(out: dict) -> str:
         lines.append(f"  {mode:10}{fp:6d}{rg:10.3f}{ra:10.3f}")
     goals = ", ".join(f"{k}={'yes' if v else 'NO'}" for k, v in out["goals"].items())
     lines.append(f"goals: {goals}")
+    if "corners" in out:
+        lines.append(corner_bench.format_report(out["corners"]))
     return "\n".join(lines)

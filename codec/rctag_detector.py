@@ -21,7 +21,10 @@
 7. try the 4 rotations, decode with ``reedsolo.RSCodec(3)``, reject bad codes, corrections
    that touch the 4 undrawn bits, and ties between two IDs;
 8. merge the detections of one tag found several times (scales, duplicate contours), keeping
-   the fewest corrections, then the finest scale.
+   the fewest corrections, then the finest scale;
+9. *the accepted tags' corners are re-measured from sub-pixel edge lines on the unblurred image
+   (:mod:`codec.corner_refine`): the contour corners are quantised to edge pixels and were
+   ~0.2 px inside the true square (``rctag bench`` corner table).
 
 Beyond the thesis, and why: Reed-Solomon is linear, so ID 0 is the all-black square and a flat
 dark quad decodes to it.  ID 0 is a bad code, but we also demand a real contrast between the
@@ -36,6 +39,7 @@ import numpy as np
 import reedsolo
 
 from codec.code_table import is_valid_id
+from codec.corner_refine import refine_corners
 from codec.encoding import BORDER, CELLS, GRID, N_BITS, word_to_bytes
 from codec.profiles import RCTagParams
 
@@ -413,9 +417,17 @@ class RCTagDetector:
     def _sample(self, img: np.ndarray, pts: np.ndarray) -> np.ndarray:
         """Bilinear samples of ``img`` at (N, M, 2) points -> (N, M) float32."""
         n, m = pts.shape[:2]
-        flat = pts.reshape(1, -1, 2).astype(np.float32)
-        vals = cv2.remap(
-            img, flat[..., 0], flat[..., 1], cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE
+        # One map row per quad: cv2.remap needs both map dimensions below 32767 (a single
+        # (1, n*m) row failed beyond 327 candidates of 100 samples).
+        flat = pts.astype(np.float32)
+        rows = max(1, -(-n // 30000))
+        vals = np.concatenate(
+            [
+                cv2.remap(
+                    img, f[..., 0], f[..., 1], cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE
+                )
+                for f in np.array_split(flat, rows)
+            ]
         )
         return vals.reshape(n, m).astype(np.float32)
 
@@ -473,7 +485,12 @@ class RCTagDetector:
                 second, blurred, gray.shape, pts[rest], H[rest], quads[rest], scales[rest]
             )
             dets += more
-        return _merge(dets)
+        dets = _merge(dets)
+        if p.edge_refine and dets:
+            refined = refine_corners(gray, np.array([d.corners for d in dets]))
+            for d, q in zip(dets, refined):
+                d.corners = q.astype(np.float32)
+        return dets
 
     def _read_cells(self, img, blurred, shape, pts, H, quads, scales) -> tuple[np.ndarray, list]:
         """Sample, threshold, check and decode every quad; (decoded mask, detections)."""

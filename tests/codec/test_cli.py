@@ -166,6 +166,8 @@ def test_bench_quick_json(capsys):
         assert set(out[fam]["recall_by_width"]) == {"24", "96"}
     assert out["rctag"]["false_positives"] == 0
     assert "speed_ratio_rctag_over_aruco" in out
+    assert set(out["corners"]["by_width"]) == {"24", "96"}
+    assert out["corners"]["summary"]["rctag"]["corner_rms_px"] > 0
 
 
 def test_demo_in_process(tmp_path, capsys):
