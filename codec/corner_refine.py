@@ -27,6 +27,9 @@ N_ALONG = 24  # profiles per side
 N_ACROSS = 25  # samples per profile
 _T = np.linspace(0.12, 0.88, N_ALONG)  # along the side, away from the rounded corners
 _S = np.linspace(-1.0, 1.0, N_ACROSS)  # across, in units of the half-width
+_NEXT = np.array([1, 2, 3, 0])
+_PREV = np.array([3, 0, 1, 2])
+_ROT = np.array([[0.0, -1.0], [1.0, 0.0]])  # d @ _ROT = (d_y, -d_x): the outward normal
 
 
 def refine_corners(gray: np.ndarray, quads: np.ndarray, min_contrast: float = 10.0) -> np.ndarray:
@@ -36,15 +39,13 @@ def refine_corners(gray: np.ndarray, quads: np.ndarray, min_contrast: float = 10
         return quads.copy()
     n = len(quads)
     a = quads
-    b = np.roll(quads, -1, axis=1)  # side k runs from corner k to corner k+1
-    d = b - a
-    length = np.linalg.norm(d, axis=2)  # (N, 4)
-    u = d / np.maximum(length, 1e-9)[..., None]
-    normal = np.stack([u[..., 1], -u[..., 0]], axis=-1)  # outward for clockwise (y down) quads
+    d = quads[:, _NEXT] - a  # side k runs from corner k to corner k+1
+    length = np.sqrt((d * d).sum(axis=2))  # (N, 4)
+    normal = (d @ _ROT) / np.maximum(length, 1e-9)[..., None]  # outward: clockwise, y down
     # Half-width of the profiles: 1.2 cells measured across the side (the border is 2 cells,
     # the quiet zone 2), at least 1.5 px so a blurred step still fits, at most 5 px.
     x, y = quads[..., 0], quads[..., 1]
-    area = 0.5 * np.abs((x * np.roll(y, -1, 1) - np.roll(x, -1, 1) * y).sum(axis=1))  # (N,)
+    area = 0.5 * np.abs((x * y[:, _NEXT] - x[:, _NEXT] * y).sum(axis=1))  # (N,)
     cell_across = area[:, None] / np.maximum(length, 1e-9) / CELLS
     half = np.clip(1.2 * cell_across, 1.5, 5.0)  # (N, 4)
     base = a[:, :, None, :] + _T[None, None, :, None] * d[:, :, None, :]  # (N, 4, A, 2)
@@ -52,10 +53,11 @@ def refine_corners(gray: np.ndarray, quads: np.ndarray, min_contrast: float = 10
     pts = base[:, :, :, None, :] + offs[:, :, None, :, None] * normal[:, :, None, None, :]
     # One map row per side: cv2.remap needs both map dimensions below 32767.
     flat = pts.reshape(n * 4, -1, 2).astype(np.float32)
+    parts = [flat] if len(flat) < 30000 else np.array_split(flat, -(-len(flat) // 30000))
     prof = np.concatenate(
         [
             cv2.remap(gray, m[..., 0], m[..., 1], cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
-            for m in np.array_split(flat, max(1, -(-len(flat) // 30000)))
+            for m in parts
         ]
     )
     prof = prof.reshape(n, 4, N_ALONG, N_ACROSS).astype(np.float64)
@@ -68,32 +70,43 @@ def refine_corners(gray: np.ndarray, quads: np.ndarray, min_contrast: float = 10
     frac = dark.sum(axis=-1) - 0.5 * (dark[..., 0] + dark[..., -1])
     offset = -half[..., None] + step[..., None] * frac  # crossing, along the outward normal
     ok = (contrast >= min_contrast) & (np.abs(offset) < half[..., None])
-    edge = base + offset[..., None] * normal[:, :, None, :]
+    edge = base + offset[..., None] * normal[:, :, None, :]  # (N, 4, A, 2)
+    # Total least squares line per side, vectorised; a second fit drops crossings more than
+    # 2.5 RMS (and 0.3 px) off the first line (a data cell or glare spot in a profile).
+    w = ok.astype(np.float64)
+    nrm, c = _fit_lines(edge, w)
+    res = np.abs((edge * nrm[:, :, None, :]).sum(axis=-1) - c[..., None])
+    rms = np.sqrt((w * res**2).sum(axis=-1) / np.maximum(w.sum(axis=-1), 1.0))
+    w = (ok & (res <= np.maximum(2.5 * rms, 0.3)[..., None])) * 1.0
+    nrm, c = _fit_lines(edge, w)
+    enough = (w.sum(axis=-1) >= N_ALONG // 2).all(axis=1)  # (N,)
+    # Corner k is where side k-1 meets side k.
+    n1, c1 = nrm[:, _PREV], c[:, _PREV]
+    det = n1[..., 0] * nrm[..., 1] - nrm[..., 0] * n1[..., 1]
+    safe = np.where(np.abs(det) < 1e-6, 1.0, det)
+    q = np.empty_like(quads)
+    q[..., 0] = (c1 * nrm[..., 1] - c * n1[..., 1]) / safe
+    q[..., 1] = (n1[..., 0] * c - nrm[..., 0] * c1) / safe
+    # A move of more than half a cell is not a refinement: keep the contour corners.
+    moved = np.sqrt(((q - quads) ** 2).sum(axis=2)).max(axis=1)
+    good = (
+        enough & (np.abs(det) >= 1e-6).all(axis=1) & (moved < 0.5 * cell_across.min(axis=1) + 0.5)
+    )
     out = quads.copy()
-    for i in range(n):
-        lines = np.empty((4, 3))
-        good = True
-        for k in range(4):
-            sel = ok[i, k]
-            if sel.sum() < N_ALONG // 2:
-                good = False
-                break
-            vx, vy, x0, y0 = cv2.fitLine(
-                edge[i, k][sel].astype(np.float32), cv2.DIST_HUBER, 0, 0.01, 0.01
-            ).reshape(4)
-            lines[k] = -vy, vx, -vy * x0 + vx * y0
-        if not good:
-            continue
-        q = np.empty((4, 2))
-        for k in range(4):  # corner k is where side k-1 meets side k
-            a1, b1, c1 = lines[k - 1]
-            a2, b2, c2 = lines[k]
-            det = a1 * b2 - a2 * b1
-            if abs(det) < 1e-6:
-                good = False
-                break
-            q[k] = (c1 * b2 - c2 * b1) / det, (a1 * c2 - a2 * c1) / det
-        # A move of more than half a cell is not a refinement: keep the contour corners.
-        if good and np.linalg.norm(q - quads[i], axis=1).max() < 0.5 * cell_across[i].min() + 0.5:
-            out[i] = q
+    out[good] = q[good]
     return out
+
+
+def _fit_lines(pts: np.ndarray, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Weighted total-least-squares lines ``n . p = c`` through (N, 4, A, 2) points."""
+    sw = np.maximum(w.sum(axis=-1), 1e-9)
+    mean = (pts * w[..., None]).sum(axis=2) / sw[..., None]  # (N, 4, 2)
+    d = pts - mean[:, :, None, :]
+    sxx = (w * d[..., 0] ** 2).sum(axis=-1)
+    syy = (w * d[..., 1] ** 2).sum(axis=-1)
+    sxy = (w * d[..., 0] * d[..., 1]).sum(axis=-1)
+    theta = 0.5 * np.arctan2(2 * sxy, sxx - syy)  # direction of largest spread
+    nrm = np.empty_like(mean)
+    nrm[..., 0] = -np.sin(theta)
+    nrm[..., 1] = np.cos(theta)
+    return nrm, (nrm * mean).sum(axis=-1)
