@@ -23,6 +23,7 @@ import cv2
 import numpy as np
 
 from codec import corner_bench
+from codec.clutter import SETS, clutter_frame
 from codec.code_table import valid_ids
 from codec.detection import Detector
 from codec.synth import Effects, background_frame, scene, width_to_distance
@@ -81,6 +82,49 @@ def make_frames(
         rng = np.random.default_rng([seed, 999, e])
         eff = Effects.random(rng, harsh=harsh)
         img, _ = scene(rng, None, 0, 1.0, 0.0, eff, background=background_frame(rng))
+        frames.append(Frame(img, None, None, None, None))
+    return frames
+
+
+SET_WIDTHS = (24, 32, 48, 64, 96)
+SET_ANGLES = (0, 30, 45, 60)
+
+
+def make_set_frames(
+    family: str,
+    name: str,
+    reps: int = 1,
+    n_empty: int = 8,
+    seed: int = 7,
+    harsh: float = 0.7,
+    widths: tuple[int, ...] = SET_WIDTHS,
+    angles: tuple[int, ...] = SET_ANGLES,
+) -> list[Frame]:
+    """Frames of one cluttered set (:mod:`codec.clutter`): tags on that set's backgrounds."""
+    ids = valid_ids()
+    salt = sum(map(ord, name))
+    frames = []
+    for width in widths:
+        for angle in angles:
+            for r in range(reps):
+                pick = np.random.default_rng([seed, salt, width, angle, r, 1])
+                tag_id = (
+                    int(ids[pick.integers(len(ids))])
+                    if family == "rctag"
+                    else int(pick.integers(587))
+                )
+                rng = np.random.default_rng([seed, salt, width, angle, r])
+                bg = clutter_frame(rng, name)
+                eff = Effects.random(rng, harsh=harsh)
+                sign = 1 if r % 2 == 0 else -1
+                img, corners = scene(
+                    rng, family, tag_id, width_to_distance(width), sign * angle, eff, background=bg
+                )
+                frames.append(Frame(img, tag_id, corners, width, angle))
+    for e in range(n_empty):
+        rng = np.random.default_rng([seed, salt, 999, e])
+        bg = clutter_frame(rng, name)
+        img, _ = scene(rng, None, 0, 1.0, 0.0, Effects.random(rng, harsh=harsh), background=bg)
         frames.append(Frame(img, None, None, None, None))
     return frames
 
@@ -145,6 +189,7 @@ def run(
     angles: tuple[int, ...] = ANGLES,
     repeat: int = 3,
     corners: bool = True,
+    sets: bool = True,
 ) -> dict:
     cv2.setNumThreads(1)
     out: dict = {
@@ -198,6 +243,10 @@ def run(
             "recall_goal_region": _rate(r.hits, lambda ww, aa: ww >= 24 and aa <= 60),
             "recall_all": _rate(r.hits, lambda ww, aa: True),
         }
+    if sets:
+        out["sets"] = run_sets(
+            jobs, reps, max(1, n_empty // 5), seed, harsh, widths, angles, repeat, progress
+        )
     # Corner accuracy and IPPE range error (codec.corner_bench), on the widths and angles of
     # this run that the corner table covers.
     if corners:
@@ -218,9 +267,64 @@ def run(
         "recall_ge_aruco_in_goal_cells": not out["goal_cells_rctag_below_aruco"],
         "zero_false_positives": a["false_positives"] == 0,
     }
+    if sets:
+        per = out["sets"]["per_set"].values()
+        out["goals"]["not_slower_than_aruco_every_set"] = all(v["speed_ratio"] <= 1 for v in per)
+        out["goals"]["cluttered_median_ms_le_4"] = out["sets"]["cluttered"]["rctag_median_ms"] <= 4
+        out["goals"]["recall_ge_aruco_every_set"] = all(
+            v["rctag"]["recall_goal_region"] >= v["apriltag36h11"]["recall_goal_region"]
+            for v in per
+        )
+        out["goals"]["zero_false_positives_every_set"] = all(
+            v["rctag"]["false_positives"] == 0 for v in per
+        )
     if corners:
         out["goals"].update(out["corners"]["goals"])
     return out
+
+
+def run_sets(
+    jobs: dict,
+    reps: int,
+    n_empty: int,
+    seed: int,
+    harsh: float,
+    widths: tuple[int, ...],
+    angles: tuple[int, ...],
+    repeat: int,
+    progress: bool,
+) -> dict:
+    """Both detectors on each cluttered set (:data:`codec.clutter.SETS`), interleaved per frame."""
+    sw = tuple(w for w in widths if 24 <= w <= 96) or widths
+    sa = tuple(g for g in angles if g <= 60) or angles
+    per_set: dict = {}
+    pooled: dict[str, list[float]] = {"rctag": [], "apriltag36h11": []}
+    for name in SETS:
+        if progress:
+            print(f"bench: cluttered set {name} ...", file=sys.stderr)
+        set_jobs = {
+            fam: (det, make_set_frames(fam, name, reps, n_empty, seed, harsh, sw, sa))
+            for fam, (det, _frames) in jobs.items()
+        }
+        res = evaluate_interleaved(set_jobs, repeat=repeat)
+        row: dict = {"frames": len(set_jobs["rctag"][1]), "empty_frames": n_empty}
+        for fam, r in res.items():
+            pooled[fam] += r.times_ms
+            row[fam] = {
+                "median_ms": float(np.median(r.times_ms)),
+                "p90_ms": float(np.percentile(r.times_ms, 90)),
+                "recall_goal_region": _rate(r.hits, lambda ww, aa: ww >= 24 and aa <= 60),
+                "false_positives": r.false_positives,
+            }
+        row["speed_ratio"] = row["rctag"]["median_ms"] / row["apriltag36h11"]["median_ms"]
+        per_set[name] = row
+    a, b = float(np.median(pooled["rctag"])), float(np.median(pooled["apriltag36h11"]))
+    return {
+        "widths_px": list(sw),
+        "angles_deg": list(sa),
+        "per_set": per_set,
+        "cluttered": {"rctag_median_ms": a, "aruco_median_ms": b, "speed_ratio": a / b},
+    }
 
 
 def format_report(out: dict) -> str:
@@ -279,6 +383,20 @@ def format_report(out: dict) -> str:
     for mode, m in out.get("modes", {}).items():
         fp, rg, ra = m["false_positives"], m["recall_goal_region"], m["recall_all"]
         lines.append(f"  {mode:10}{fp:6d}{rg:10.3f}{ra:10.3f}")
+    if "sets" in out:
+        lines.append("cluttered sets (median CPU ms rctag / aruco, ratio, recall >=24px <=60deg):")
+        for name, v in out["sets"]["per_set"].items():
+            x, y = v["rctag"], v["apriltag36h11"]
+            lines.append(
+                f"  {name:8}{x['median_ms']:8.2f}{y['median_ms']:8.2f}{v['speed_ratio']:7.2f}"
+                f"{x['recall_goal_region']:8.3f}{y['recall_goal_region']:7.3f}"
+                f"  fp {x['false_positives']}/{y['false_positives']}"
+            )
+        c = out["sets"]["cluttered"]
+        lines.append(
+            f"  {'all':8}{c['rctag_median_ms']:8.2f}{c['aruco_median_ms']:8.2f}"
+            f"{c['speed_ratio']:7.2f}"
+        )
     goals = ", ".join(f"{k}={'yes' if v else 'NO'}" for k, v in out["goals"].items())
     lines.append(f"goals: {goals}")
     if "corners" in out:

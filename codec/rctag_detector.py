@@ -34,13 +34,15 @@ ever accepted, whatever the code table says.
 
 from __future__ import annotations
 
+from functools import cache
+
 import cv2
 import numpy as np
 import reedsolo
 
-from codec.code_table import is_valid_id
+from codec.code_table import is_valid_id, valid_ids
 from codec.corner_refine import refine_corners
-from codec.encoding import BORDER, CELLS, GRID, N_BITS, word_to_bytes
+from codec.encoding import BORDER, CELLS, GRID, N_BITS, all_words, word_to_bytes
 from codec.profiles import RCTagParams
 
 _RS = reedsolo.RSCodec(3)
@@ -237,6 +239,31 @@ def _close_gaps(edges: np.ndarray) -> np.ndarray:
     return cv2.bitwise_or(edges, cv2.dilate(ends, _KERNEL))
 
 
+def _compact_enough(
+    contours: tuple, sel: np.ndarray, lens: np.ndarray, min_area: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Mask over ``sel``: contours enclosing at least ``min_area`` and compact enough to be a
+    quad seen up to ~85 degrees off axis, tested for all contours at once (no per-contour call);
+    and the contours' perimeters (``cv2.arcLength``), which the quad fit needs next.
+
+    A closed 8-connected contour of N points round a square encloses N²/16 (axis-aligned) to
+    N²/8 (at 45°), and ~N²/40 when the square is seen 75° off axis; text strokes, cracks and
+    thin slivers enclose far less.  We keep area >= N²/50.
+    """
+    n = lens[sel]
+    pts = np.concatenate([contours[i] for i in sel]).reshape(-1, 2).astype(np.float64)
+    ends = np.cumsum(n)
+    starts = ends - n
+    nxt = np.arange(1, len(pts) + 1)
+    nxt[ends - 1] = starts
+    x, y = pts[:, 0], pts[:, 1]
+    area = 0.5 * np.abs(np.add.reduceat(x * y[nxt] - x[nxt] * y, starts))
+    step = np.abs(pts[nxt] - pts)
+    # 8-connected steps are 1 or sqrt(2) long
+    peri = np.add.reduceat(np.where(step.sum(axis=1) > 1, np.sqrt(2.0), step.sum(axis=1)), starts)
+    return (area >= min_area) & (area >= n.astype(np.float64) ** 2 / 50.0), peri
+
+
 def _drop_minor_vertices(approx: np.ndarray, max_loss: float = 0.04) -> np.ndarray:
     """Remove vertices that cut a corner (blur clips acute corners into a short 5th side).
 
@@ -330,6 +357,10 @@ class RCTagDetector:
             lim = min_peri * s / np.sqrt(2.0)
             lens = np.array(list(map(len, contours)))
             sel = np.flatnonzero((hier[0, :, 3] >= 0) & (lens >= lim))
+            peri = np.empty(0)
+            if len(sel):
+                keep, peri = _compact_enough(contours, sel, lens, p.min_area * s * s)
+                sel, peri = sel[keep], peri[keep]
             # Loops broken by a 1-2 px gap have no hole: their outer contour runs round both
             # sides of the curve.  Their convex hull still gives the quad (sides fitted later to
             # the curve points near each hull side).
@@ -346,9 +377,9 @@ class RCTagDetector:
                 if len(approx) != 4 or abs(cv2.contourArea(approx)) < p.min_area * s * s:
                     continue
                 raw.append((c, approx.reshape(4, 2), s, True))
-            for i in sel:
+            for i, per in zip(sel, peri):
                 c = contours[i]
-                approx = self._quad_of(c, s)
+                approx = self._quad_of(c, s, per)
                 if approx is None and p.outer_fallback and cv2.contourArea(c) >= p.min_area * s * s:
                     # The hole of a small tag's outline can merge with the inner border edge;
                     # the loop's outer side (same edge pixels, other side) may still be a quad.
@@ -391,10 +422,11 @@ class RCTagDetector:
             return np.empty((0, 4, 2)), np.empty(0)
         return np.array(quads), np.array(scales)
 
-    def _quad_of(self, c: np.ndarray, s: float) -> np.ndarray | None:
+    def _quad_of(self, c: np.ndarray, s: float, peri: float | None = None) -> np.ndarray | None:
         """The 4 Douglas-Peucker vertices of a convex quad contour, or None."""
         p = self.p
-        peri = cv2.arcLength(c, True)
+        if peri is None:
+            peri = cv2.arcLength(c, True)
         approx = cv2.approxPolyDP(c, p.approx_eps * peri, True)
         # A tolerance relative to the perimeter collapses a quad seen steeply edge-on
         # (long and thin) to 2-3 vertices: retry finer before giving up.
@@ -420,13 +452,13 @@ class RCTagDetector:
         # One map row per quad: cv2.remap needs both map dimensions below 32767 (a single
         # (1, n*m) row failed beyond 327 candidates of 100 samples).
         flat = pts.astype(np.float32)
-        rows = max(1, -(-n // 30000))
+        parts = [flat] if n < 30000 else np.array_split(flat, -(-n // 30000))
         vals = np.concatenate(
             [
                 cv2.remap(
                     img, f[..., 0], f[..., 1], cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE
                 )
-                for f in np.array_split(flat, rows)
+                for f in parts
             ]
         )
         return vals.reshape(n, m).astype(np.float32)
@@ -448,7 +480,7 @@ class RCTagDetector:
         uses the adaptive threshold after refinement)."""
         border = vals[:, _BORDER_FLAT]
         data = vals[:, _DATA_FLAT]
-        bmax = np.percentile(border, 90, axis=1)
+        bmax = np.partition(border, 57, axis=1)[:, 57]  # ~90th percentile of the 64 cells
         dmax = data.max(axis=1)
         return (dmax - border.mean(axis=1) >= self.p.min_contrast) & (dmax > bmax)
 
@@ -559,11 +591,20 @@ class RCTagDetector:
         ``k`` is the number of clockwise quarter turns that took the tag to the observed grid,
         so the tag's top-left corner is quad corner ``k``.
         """
+        words = [
+            int((np.rot90(data_bits, k).reshape(-1).astype(np.uint64) << _SHIFTS).sum())
+            for k in range(4)  # undo k clockwise turns
+        ]
+        # An exact codeword needs no Reed-Solomon: valid codes are > 4 bits from every other
+        # code and rotation, so no other rotation can also read without corrections.
+        exact = _exact_words()
+        for k, word in enumerate(words):
+            tag_id = exact.get(word)
+            if tag_id is not None:
+                return tag_id, k, 0
         best = None
         ambiguous = False
-        for k in range(4):
-            g = np.rot90(data_bits, k)  # undo k clockwise turns
-            word = int((g.reshape(-1).astype(np.uint64) << _SHIFTS).sum())
+        for k, word in enumerate(words):
             cw = word_to_bytes(word)
             try:
                 msg, full, errata = _RS.decode(cw)
@@ -580,6 +621,13 @@ class RCTagDetector:
             elif ncorr == best[2] and tag_id != best[0]:
                 ambiguous = True
         return None if ambiguous else best
+
+
+@cache
+def _exact_words() -> dict[int, int]:
+    """36-bit word -> ID, for every valid ID (the error-free reads)."""
+    words = all_words()
+    return {int(words[i]): int(i) for i in valid_ids()}
 
 
 def _merge(dets: list) -> list:
