@@ -41,7 +41,10 @@ class RCTagParams:
     t_w: float = 0.3  # adaptive-threshold window side as a fraction of min(height, width)
     t_c: float = 0.0  # adaptive-threshold constant (gray levels): white = v > mean - t_c
     min_area: float = 200.0  # minimum quad area in full-resolution px² (thesis: 500)
-    scales: tuple[float, ...] = (1.0, 0.5, 0.25)
+    # Image scales searched (thesis: 1, 1/2, 1/4).  The 1/4 level found no tag that 1 and 1/2
+    # missed on any ``rctag bench`` set (48-200 px, up to 75 deg, harsh effects) and cost ~8 % of
+    # a frame, so the default drops it; the thesis profiles keep it.
+    scales: tuple[float, ...] = (1.0, 0.5)
     canny_low: float = 60.0
     canny_high: float = 180.0
     # Above this fraction of edge pixels (dense texture), Canny runs again with both thresholds
@@ -50,7 +53,7 @@ class RCTagParams:
     edge_density_step: float = 1.5
     dilate_below: float = 1.0  # 3x3-dilate Canny edges (closing corner gaps) at scales below this
     close_full_res: bool = True  # bridge curve-end gaps at the scales not 3x3-dilated
-    outer_fallback: bool = False  # try a loop's outer side when its hole side is not a quad
+    outer_fallback: bool = True  # try a loop's outer side when its hole side is not a quad
     open_loops: bool = False  # also try outlines broken by a small gap (convex hull of the curve)
     approx_eps: float = 0.06  # approxPolyDP tolerance as a fraction of the contour perimeter
     min_contrast: float = 20.0  # gray levels between white data cells and the black border
@@ -70,6 +73,7 @@ PROFILES: dict[str, RCTagParams] = {
         DEFAULTS,
         threshold="image",
         sample_blurred=True,
+        scales=(1.0, 0.5, 0.25),
         sigma=0.5,
         t_w=0.9,
         t_c=21.0,
@@ -79,6 +83,7 @@ PROFILES: dict[str, RCTagParams] = {
         DEFAULTS,
         threshold="image",
         sample_blurred=True,
+        scales=(1.0, 0.5, 0.25),
         sigma=0.3,
         t_w=0.1,
         t_c=7.0,

@@ -1,10 +1,11 @@
 """The RCTag detection pipeline (thesis §3.3.2, fig. 3.12), with our choices marked *.
 
 1. grayscale (done by the caller), Gaussian blur σ;
-2. Canny at scales 1, 1/2, 1/4, then contours (scaled back up).  *On dense texture the Canny
-   thresholds are raised (``max_edge_density``).  *Corner gaps in the edge loops are closed
-   (3x3 dilation at the coarse scales, end-point bridging at full resolution), and only the hole
-   side of closed loops is used: open texture curves have no hole;
+2. Canny at scales 1, 1/2 (*the thesis adds 1/4; its profiles keep it), then contours.  *On
+   dense texture the Canny thresholds are raised (``max_edge_density``).  *Corner gaps in the
+   edge loops are closed (3x3 dilation at the coarse scales, end-point bridging at full
+   resolution), and only the hole side of closed loops is used: open texture curves have no
+   hole;
 3. 4-corner convex polygons with area > ``min_area`` px² (full-resolution pixels; thesis: 500);
    *a 5th/6th vertex that only clips a corner is dropped;
 4. *a vectorised gate (inside each rough corner darker than outside), then the corners as
@@ -241,8 +242,8 @@ def _close_gaps(edges: np.ndarray) -> np.ndarray:
 
 def _compact_enough(
     contours: tuple, sel: np.ndarray, lens: np.ndarray, min_area: float
-) -> tuple[np.ndarray, np.ndarray]:
-    """Mask over ``sel``: contours enclosing at least ``min_area`` and compact enough to be a
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Masks over ``sel``: contours enclosing at least ``min_area``, and compact enough to be a
     quad seen up to ~85 degrees off axis, tested for all contours at once (no per-contour call);
     and the contours' perimeters (``cv2.arcLength``), which the quad fit needs next.
 
@@ -261,7 +262,7 @@ def _compact_enough(
     step = np.abs(pts[nxt] - pts)
     # 8-connected steps are 1 or sqrt(2) long
     peri = np.add.reduceat(np.where(step.sum(axis=1) > 1, np.sqrt(2.0), step.sum(axis=1)), starts)
-    return (area >= min_area) & (area >= n.astype(np.float64) ** 2 / 50.0), peri
+    return area >= min_area, area >= n.astype(np.float64) ** 2 / 50.0, peri
 
 
 def _drop_minor_vertices(approx: np.ndarray, max_loss: float = 0.04) -> np.ndarray:
@@ -357,10 +358,12 @@ class RCTagDetector:
             lim = min_peri * s / np.sqrt(2.0)
             lens = np.array(list(map(len, contours)))
             sel = np.flatnonzero((hier[0, :, 3] >= 0) & (lens >= lim))
-            peri = np.empty(0)
+            peris, outer_only = np.empty(0), sel[:0]
             if len(sel):
-                keep, peri = _compact_enough(contours, sel, lens, p.min_area * s * s)
-                sel, peri = sel[keep], peri[keep]
+                big, compact, peris = _compact_enough(contours, sel, lens, p.min_area * s * s)
+                if p.outer_fallback:
+                    outer_only = sel[big & ~compact]
+                sel, peris = sel[big & compact], peris[big & compact]
             # Loops broken by a 1-2 px gap have no hole: their outer contour runs round both
             # sides of the curve.  Their convex hull still gives the quad (sides fitted later to
             # the curve points near each hull side).
@@ -368,25 +371,30 @@ class RCTagDetector:
             if not p.open_loops:
                 open_sel = open_sel[:0]
             for i in open_sel:
-                c = contours[i]
-                hull = cv2.convexHull(c)
-                peri = cv2.arcLength(hull, True)
-                approx = cv2.approxPolyDP(hull, p.approx_eps * peri, True)
-                if len(approx) in (5, 6):
-                    approx = _drop_minor_vertices(approx)
-                if len(approx) != 4 or abs(cv2.contourArea(approx)) < p.min_area * s * s:
-                    continue
-                raw.append((c, approx.reshape(4, 2), s, True))
-            for i, per in zip(sel, peri):
+                approx = self._hull_quad(contours[i], s)
+                if approx is not None:
+                    raw.append((contours[i], approx, s, True))
+            tried: set[int] = set()  # outer sides already tried (a loop can have many holes)
+            for i, per in zip(sel, peris):
                 c = contours[i]
                 approx = self._quad_of(c, s, per)
-                if approx is None and p.outer_fallback and cv2.contourArea(c) >= p.min_area * s * s:
+                parent = int(hier[0, i, 3])
+                if approx is None and p.outer_fallback and parent not in tried:
                     # The hole of a small tag's outline can merge with the inner border edge;
                     # the loop's outer side (same edge pixels, other side) may still be a quad.
-                    c = contours[hier[0, i, 3]]
+                    tried.add(parent)
+                    c = contours[parent]
                     approx = self._quad_of(c, s)
                 if approx is not None:
                     raw.append((c, approx, s, False))
+            for i in outer_only:  # the hole is not even compact: only the outer side can be
+                parent = int(hier[0, i, 3])
+                if parent in tried:
+                    continue
+                tried.add(parent)
+                approx = self._quad_of(contours[parent], s)
+                if approx is not None:
+                    raw.append((contours[parent], approx, s, False))
         if not raw:
             return np.empty((0, 4, 2)), np.empty(0)
         # Cheap gate on the rough Douglas-Peucker corners, vectorised over all candidates: just
@@ -421,6 +429,17 @@ class RCTagDetector:
         if not quads:
             return np.empty((0, 4, 2)), np.empty(0)
         return np.array(quads), np.array(scales)
+
+    def _hull_quad(self, c: np.ndarray, s: float) -> np.ndarray | None:
+        """4 Douglas-Peucker vertices of the convex hull of ``c``, or None."""
+        p = self.p
+        hull = cv2.convexHull(c)
+        approx = cv2.approxPolyDP(hull, p.approx_eps * cv2.arcLength(hull, True), True)
+        if len(approx) in (5, 6):
+            approx = _drop_minor_vertices(approx)
+        if len(approx) != 4 or abs(cv2.contourArea(approx)) < p.min_area * s * s:
+            return None
+        return approx.reshape(4, 2)
 
     def _quad_of(self, c: np.ndarray, s: float, peri: float | None = None) -> np.ndarray | None:
         """The 4 Douglas-Peucker vertices of a convex quad contour, or None."""
