@@ -58,12 +58,17 @@ _BORDER_MASK[BORDER : BORDER + GRID, BORDER : BORDER + GRID] = False
 _BORDER_FLAT = _BORDER_MASK.reshape(-1)
 _DATA_FLAT = ~_BORDER_FLAT
 _KERNEL = np.ones((3, 3), np.uint8)
+_DP_POINTS = 128  # longer contours are thinned to about this many points for Douglas-Peucker
 # The hole side of a dilated Canny loop lies this far (px, at the contour's scale) inside the
 # edge: fitted sides are moved out by it.  Chosen on rendered tags; see
 # tests/codec/test_detect.py::test_corner_accuracy_on_clean_renders.
 HOLE_OFFSET = 1.5
 HOLE_OFFSET_UNDILATED = 0.0
-_SHIFTS = np.arange(N_BITS - 1, -1, -1, dtype=np.uint64)
+_POW2 = np.left_shift(1, np.arange(N_BITS - 1, -1, -1, dtype=np.int64))  # bit 0 is the MSB
+# _ROT_IDX[k]: flat indices such that np.rot90(grid, k).reshape(-1) == grid.reshape(-1)[idx]
+_ROT_IDX = np.array(
+    [np.rot90(np.arange(N_BITS).reshape(GRID, GRID), k).reshape(-1) for k in range(4)]
+)
 
 
 def square_to_quads(quads: np.ndarray) -> np.ndarray:
@@ -240,31 +245,6 @@ def _close_gaps(edges: np.ndarray) -> np.ndarray:
     return cv2.bitwise_or(edges, cv2.dilate(ends, _KERNEL))
 
 
-def _compact_enough(
-    contours: tuple, sel: np.ndarray, lens: np.ndarray, min_area: float
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Masks over ``sel``: contours enclosing at least ``min_area``, and compact enough to be a
-    quad seen up to ~85 degrees off axis, tested for all contours at once (no per-contour call);
-    and the contours' perimeters (``cv2.arcLength``), which the quad fit needs next.
-
-    A closed 8-connected contour of N points round a square encloses N²/16 (axis-aligned) to
-    N²/8 (at 45°), and ~N²/40 when the square is seen 75° off axis; text strokes, cracks and
-    thin slivers enclose far less.  We keep area >= N²/50.
-    """
-    n = lens[sel]
-    pts = np.concatenate([contours[i] for i in sel]).reshape(-1, 2).astype(np.float64)
-    ends = np.cumsum(n)
-    starts = ends - n
-    nxt = np.arange(1, len(pts) + 1)
-    nxt[ends - 1] = starts
-    x, y = pts[:, 0], pts[:, 1]
-    area = 0.5 * np.abs(np.add.reduceat(x * y[nxt] - x[nxt] * y, starts))
-    step = np.abs(pts[nxt] - pts)
-    # 8-connected steps are 1 or sqrt(2) long
-    peri = np.add.reduceat(np.where(step.sum(axis=1) > 1, np.sqrt(2.0), step.sum(axis=1)), starts)
-    return area >= min_area, area >= n.astype(np.float64) ** 2 / 50.0, peri
-
-
 def _drop_minor_vertices(approx: np.ndarray, max_loss: float = 0.04) -> np.ndarray:
     """Remove vertices that cut a corner (blur clips acute corners into a short 5th side).
 
@@ -358,12 +338,20 @@ class RCTagDetector:
             lim = min_peri * s / np.sqrt(2.0)
             lens = np.array(list(map(len, contours)))
             sel = np.flatnonzero((hier[0, :, 3] >= 0) & (lens >= lim))
-            peris, outer_only = np.empty(0), sel[:0]
-            if len(sel):
-                big, compact, peris = _compact_enough(contours, sel, lens, p.min_area * s * s)
-                if p.outer_fallback:
-                    outer_only = sel[big & ~compact]
-                sel, peris = sel[big & compact], peris[big & compact]
+            # Area and compactness before any Douglas-Peucker: a closed 8-connected contour of
+            # N points round a square encloses N²/16 (axis-aligned) to N²/8 (45°), ~N²/40 seen
+            # 75° off axis; text strokes, cracks and slivers far less.  Keep area >= N²/50.
+            # (cv2.contourArea per contour measured faster than one vectorised shoelace over
+            # all of them: the big contours dominate and C wins on them.)
+            min_a = p.min_area * s * s
+            areas = [abs(cv2.contourArea(contours[i])) for i in sel]
+            compact = [i for i, a in zip(sel, areas) if a >= min_a and a >= lens[i] ** 2 / 50.0]
+            outer_only = (
+                [i for i, a in zip(sel, areas) if min_a <= a < lens[i] ** 2 / 50.0]
+                if p.outer_fallback
+                else []
+            )
+            sel = compact
             # Loops broken by a 1-2 px gap have no hole: their outer contour runs round both
             # sides of the curve.  Their convex hull still gives the quad (sides fitted later to
             # the curve points near each hull side).
@@ -375,9 +363,9 @@ class RCTagDetector:
                 if approx is not None:
                     raw.append((contours[i], approx, s, True))
             tried: set[int] = set()  # outer sides already tried (a loop can have many holes)
-            for i, per in zip(sel, peris):
+            for i in sel:
                 c = contours[i]
-                approx = self._quad_of(c, s, per)
+                approx = self._quad_of(c, s)
                 parent = int(hier[0, i, 3])
                 if approx is None and p.outer_fallback and parent not in tried:
                     # The hole of a small tag's outline can merge with the inner border edge;
@@ -441,11 +429,15 @@ class RCTagDetector:
             return None
         return approx.reshape(4, 2)
 
-    def _quad_of(self, c: np.ndarray, s: float, peri: float | None = None) -> np.ndarray | None:
+    def _quad_of(self, c: np.ndarray, s: float) -> np.ndarray | None:
         """The 4 Douglas-Peucker vertices of a convex quad contour, or None."""
         p = self.p
-        if peri is None:
-            peri = cv2.arcLength(c, True)
+        if len(c) > 2 * _DP_POINTS:
+            # Douglas-Peucker on every k-th point of a long contour: the vertices are still
+            # contour points, the sides are fitted to all points later, and posters or windows
+            # (thousands of points) no longer dominate the frame.
+            c = np.ascontiguousarray(c[:: len(c) // _DP_POINTS])
+        peri = cv2.arcLength(c, True)
         approx = cv2.approxPolyDP(c, p.approx_eps * peri, True)
         # A tolerance relative to the perimeter collapses a quad seen steeply edge-on
         # (long and thin) to 2-3 vertices: retry finer before giving up.
@@ -610,10 +602,8 @@ class RCTagDetector:
         ``k`` is the number of clockwise quarter turns that took the tag to the observed grid,
         so the tag's top-left corner is quad corner ``k``.
         """
-        words = [
-            int((np.rot90(data_bits, k).reshape(-1).astype(np.uint64) << _SHIFTS).sum())
-            for k in range(4)  # undo k clockwise turns
-        ]
+        # the word read after undoing k clockwise turns, for k = 0..3, in one product
+        words = (data_bits.reshape(-1)[_ROT_IDX].astype(np.int64) @ _POW2).tolist()
         # An exact codeword needs no Reed-Solomon: valid codes are > 4 bits from every other
         # code and rotation, so no other rotation can also read without corrections.
         exact = _exact_words()
