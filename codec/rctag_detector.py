@@ -114,17 +114,14 @@ def _fit_quad(
     """
     keys = contour[:, 0].astype(np.int64) * 65536 + contour[:, 1]
     vk = approx[:, 0].astype(np.int64) * 65536 + approx[:, 1]
-    idx = []
-    for v in vk:
-        hit = np.flatnonzero(keys == v)
-        if hit.size == 0:
-            return None
-        idx.append(int(hit[0]))
-    idx.sort()
+    hits = keys[None, :] == vk[:, None]  # (4, N): where each vertex sits on the contour
+    if not hits.any(axis=1).all():
+        return None
+    idx = sorted(hits.argmax(axis=1).tolist())
     n = len(contour)
     pts = contour.astype(np.float32)
-    centre = approx.mean(axis=0)
-    lines = np.empty((4, 3))
+    cx, cy = approx.mean(axis=0).tolist()
+    lines = []
     for k in range(4):
         a, b = idx[k], idx[(k + 1) % 4]
         m = (b - a) % n
@@ -132,12 +129,12 @@ def _fit_quad(
             return None
         t = int(m * 0.15) if m >= 10 else 0
         sl = (np.arange(a + t, a + m - t) % n) if b <= a else slice(a + t, b - t)
-        vx, vy, x0, y0 = cv2.fitLine(pts[sl], cv2.DIST_L2, 0, 0.01, 0.01).reshape(4)
+        vx, vy, x0, y0 = cv2.fitLine(pts[sl], cv2.DIST_L2, 0, 0.01, 0.01).reshape(4).tolist()
         nx, ny = -vy, vx
         c = nx * x0 + ny * y0
-        if nx * centre[0] + ny * centre[1] > c:  # make the normal point outward
+        if nx * cx + ny * cy > c:  # make the normal point outward
             nx, ny, c = -nx, -ny, -c
-        lines[k] = nx, ny, c + offset
+        lines.append((nx, ny, c + offset))
     quad = _intersect(lines)
     if quad is None:
         return None
@@ -157,7 +154,7 @@ def _fit_quad_near(
     pts = contour.astype(np.float64)
     ap = approx.astype(np.float64)
     centre = ap.mean(axis=0)
-    lines = np.empty((4, 3))
+    lines = []
     for k in range(4):
         a, b = ap[k], ap[(k + 1) % 4]
         d = b - a
@@ -170,14 +167,16 @@ def _fit_quad_near(
         near = (t > 0.15) & (t < 0.85) & (dist < max(1.5, 0.06 * length))
         if near.sum() < 0.5 * 0.7 * length:  # the side must really be drawn, not just hull
             return None
-        vx, vy, x0, y0 = cv2.fitLine(
-            pts[near].astype(np.float32), cv2.DIST_L2, 0, 0.01, 0.01
-        ).reshape(4)
+        vx, vy, x0, y0 = (
+            cv2.fitLine(pts[near].astype(np.float32), cv2.DIST_L2, 0, 0.01, 0.01)
+            .reshape(4)
+            .tolist()
+        )
         nx, ny = -vy, vx
         c = nx * x0 + ny * y0
         if nx * centre[0] + ny * centre[1] > c:
             nx, ny, c = -nx, -ny, -c
-        lines[k] = nx, ny, c + offset
+        lines.append((nx, ny, c + offset))
     quad = _intersect(lines)
     if quad is None:
         return None
@@ -187,16 +186,17 @@ def _fit_quad_near(
     return quad
 
 
-def _intersect(lines: np.ndarray) -> np.ndarray | None:
-    quad = np.empty((4, 2))
+def _intersect(lines: list) -> np.ndarray | None:
+    """Corner k where line k-1 meets line k (lines as Python (a, b, c) with a x + b y = c)."""
+    quad = []
     for k in range(4):
         a1, b1, c1 = lines[k - 1]
         a2, b2, c2 = lines[k]
         det = a1 * b2 - a2 * b1
         if abs(det) < 1e-6:
             return None
-        quad[k] = (c1 * b2 - c2 * b1) / det, (a1 * c2 - a2 * c1) / det
-    return quad
+        quad.append(((c1 * b2 - c2 * b1) / det, (a1 * c2 - a2 * c1) / det))
+    return np.array(quad)
 
 
 def _project(H: np.ndarray, uv: np.ndarray) -> np.ndarray:
