@@ -372,7 +372,7 @@ class RCTagDetector:
                     # the loop's outer side (same edge pixels, other side) may still be a quad.
                     tried.add(parent)
                     c = contours[parent]
-                    approx = self._quad_of(c, s)
+                    approx = self._outer_quad(contours[parent], s)
                 if approx is not None:
                     raw.append((c, approx, s, False))
             for i in outer_only:  # the hole is not even compact: only the outer side can be
@@ -380,7 +380,7 @@ class RCTagDetector:
                 if parent in tried:
                     continue
                 tried.add(parent)
-                approx = self._quad_of(contours[parent], s)
+                approx = self._outer_quad(contours[parent], s)
                 if approx is not None:
                     raw.append((contours[parent], approx, s, False))
         if not raw:
@@ -428,6 +428,10 @@ class RCTagDetector:
         if len(approx) != 4 or abs(cv2.contourArea(approx)) < p.min_area * s * s:
             return None
         return approx.reshape(4, 2)
+
+    def _outer_quad(self, c: np.ndarray, s: float) -> np.ndarray | None:
+        """:meth:`_quad_of` for the outer side of a loop, if it is compact enough to be one."""
+        return self._quad_of(c, s) if abs(cv2.contourArea(c)) >= len(c) ** 2 / 50.0 else None
 
     def _quad_of(self, c: np.ndarray, s: float) -> np.ndarray | None:
         """The 4 Douglas-Peucker vertices of a convex quad contour, or None."""
