@@ -63,7 +63,7 @@ class RCTagParams:
     cell_samples: int = 1  # samples averaged per cell: 1 (thesis: the centre) or 5
     max_corrected: int = 1  # Reed-Solomon corrected bytes accepted (strict mode: 0)
     subpix: bool = True  # refine corners with cornerSubPix before sampling
-    edge_refine: bool = True  # final corners from sub-pixel edge lines (codec.corner_refine)
+    edge_refine: bool = True  # corners from sub-pixel edge lines (codec.corner_refine)
 
 
 DEFAULTS = RCTagParams()

@@ -11,7 +11,10 @@
 4. *a vectorised gate (inside each rough corner darker than outside), then the corners as
    intersections of lines fitted to the contour's sides; ``cv2.cornerSubPix`` only for quads
    from the coarse scales (at scale 1 the fitted corners measured more accurate); the
-   homography (closed form, vectorised);
+   homography (closed form, vectorised); *then every candidate that passes a contrast
+   precheck gets its corners re-measured from sub-pixel edge lines on the unblurred image
+   (:mod:`codec.corner_refine`): the contour corners are quantised to edge pixels and sat
+   ~0.2 px inside the true square (``rctag bench`` corner table);
 5. the threshold: the thesis's local-mean-C (``threshold="image"``: ``white = v > mean(window
    t_w) - t_c``, evaluated at the sample points from an integral image, which equals
    thresholding the whole frame), or *``"tag"`` (default): a two-cluster split of the tag's own
@@ -19,13 +22,11 @@
 6. sample the 10x10 cell centres (*from the unblurred image by default, re-read from the
    blurred one if that fails) and check the 64 border cells (*up to ``max_border_errors``
    may read white; strict mode: none);
-7. try the 4 rotations, decode with ``reedsolo.RSCodec(3)``, reject bad codes, corrections
-   that touch the 4 undrawn bits, and ties between two IDs;
+7. try the 4 rotations (*an exact codeword is found by table lookup), decode with
+   ``reedsolo.RSCodec(3)``, reject bad codes, corrections that touch the 4 undrawn bits, and
+   ties between two IDs;
 8. merge the detections of one tag found several times (scales, duplicate contours), keeping
-   the fewest corrections, then the finest scale;
-9. *the accepted tags' corners are re-measured from sub-pixel edge lines on the unblurred image
-   (:mod:`codec.corner_refine`): the contour corners are quantised to edge pixels and were
-   ~0.2 px inside the true square (``rctag bench`` corner table).
+   the fewest corrections, then the finest scale.
 
 Beyond the thesis, and why: Reed-Solomon is linear, so ID 0 is the all-black square and a flat
 dark quad decodes to it.  ID 0 is a bad code, but we also demand a real contrast between the
@@ -520,6 +521,13 @@ class RCTagDetector:
         if p.subpix and coarse.any():
             quads[coarse] = self._refine(gray, quads[coarse])
             H = square_to_quads(quads)
+        if p.edge_refine:
+            # Sub-pixel edge lines before the cells are read, not only for the final corners:
+            # on small steep tags (cells ~1.2 px wide) the contour corners' ~0.4 px error was
+            # enough to misread cells (office set, 24 px at 60°).  One vectorised batch, so it
+            # costs about the same for all candidates as for the accepted ones.
+            quads = refine_corners(gray, quads)
+            H = square_to_quads(quads)
         pts = _project(H, _UV)
         first = blurred if p.sample_blurred else gray
         found, dets = self._read_cells(first, blurred, gray.shape, pts, H, quads, scales)
@@ -532,12 +540,7 @@ class RCTagDetector:
                 second, blurred, gray.shape, pts[rest], H[rest], quads[rest], scales[rest]
             )
             dets += more
-        dets = _merge(dets)
-        if p.edge_refine and dets:
-            refined = refine_corners(gray, np.array([d.corners for d in dets]))
-            for d, q in zip(dets, refined):
-                d.corners = q.astype(np.float32)
-        return dets
+        return _merge(dets)
 
     def _read_cells(self, img, blurred, shape, pts, H, quads, scales) -> tuple[np.ndarray, list]:
         """Sample, threshold, check and decode every quad; (decoded mask, detections)."""
