@@ -141,8 +141,8 @@ def _fit_quad(
         return None
     # A corner far from every Douglas-Peucker vertex means a side was not straight: not a quad.
     side = np.sqrt(abs(cv2.contourArea(approx.astype(np.float32))))
-    d = np.linalg.norm(quad[:, None, :] - approx[None, :, :].astype(np.float64), axis=2).min(axis=1)
-    if d.max() > 0.25 * side + 2:
+    diff = quad[:, None, :] - approx[None, :, :]
+    if np.sqrt((diff * diff).sum(axis=2).min(axis=1).max()) > 0.25 * side + 2:
         return None
     return quad
 
@@ -345,10 +345,13 @@ class RCTagDetector:
             # (cv2.contourArea per contour measured faster than one vectorised shoelace over
             # all of them: the big contours dominate and C wins on them.)
             min_a = p.min_area * s * s
+            sel = sel.tolist()  # Python ints: numpy scalar arithmetic is slow in these loops
+            parents = hier[0, :, 3].tolist()
             areas = [abs(cv2.contourArea(contours[i])) for i in sel]
-            compact = [i for i, a in zip(sel, areas) if a >= min_a and a >= lens[i] ** 2 / 50.0]
+            floor = [len(contours[i]) ** 2 / 50.0 for i in sel]
+            compact = [i for i, a, f in zip(sel, areas, floor) if a >= min_a and a >= f]
             outer_only = (
-                [i for i, a in zip(sel, areas) if min_a <= a < lens[i] ** 2 / 50.0]
+                [i for i, a, f in zip(sel, areas, floor) if min_a <= a < f]
                 if p.outer_fallback
                 else []
             )
@@ -367,7 +370,7 @@ class RCTagDetector:
             for i in sel:
                 c = contours[i]
                 approx = self._quad_of(c, s)
-                parent = int(hier[0, i, 3])
+                parent = parents[i]
                 if approx is None and p.outer_fallback and parent not in tried:
                     # The hole of a small tag's outline can merge with the inner border edge;
                     # the loop's outer side (same edge pixels, other side) may still be a quad.
@@ -377,7 +380,7 @@ class RCTagDetector:
                 if approx is not None:
                     raw.append((c, approx, s, False))
             for i in outer_only:  # the hole is not even compact: only the outer side can be
-                parent = int(hier[0, i, 3])
+                parent = parents[i]
                 if parent in tried:
                     continue
                 tried.add(parent)
