@@ -66,3 +66,16 @@ def test_corner_table_compares_with_aruco():
         assert 0 < cell[m]["corner_rms_px"] < 1.5
     assert out["summary"]["rctag"]["range_err_median_pct_ge40"] < 5.0
     assert set(out["goals"]) == {"corner_rms_le_aruco", "range_err_le_5pct_ge40"}
+
+
+def test_small_steep_tags_on_cluttered_sets():
+    """24-32 px tags at 60 deg that only the outer-side fallback (an outline merged with data
+    edges) or the edge refinement before reading (cells ~1.2 px wide) recover."""
+    from codec.bench import make_set_frames
+
+    text = make_set_frames("rctag", "text", 2, 0)[14]
+    office = [make_set_frames("rctag", "office", 2, 0)[i] for i in (6, 15)]
+    cases = [(text, {"outer_fallback": False})] + [(f, {"edge_refine": False}) for f in office]
+    for frame, without in cases:
+        assert [d.tag_id for d in codec.Detector().detect(frame.image)] == [frame.tag_id]
+        assert codec.Detector(**without).detect(frame.image) == []
