@@ -148,8 +148,19 @@ class FilterConfig(BaseModel):
 
     # --- histogram filter (exact grid reference) --------------------------------------------
     hist_n_theta: int = Field(36, ge=4, le=720)
-    hist_max_states: int = Field(3_000_000, ge=1)
+    hist_max_states: int = Field(3_000_000, ge=1, le=20_000_000)  # ~100 bytes a state
     hist_quadrature: int = Field(5, ge=1, le=15)  # Gauss–Hermite nodes per noise dimension
+    # the state grid (histogram.py): cell size (None: the map's; else a multiple of it), which
+    # cells carry states ("all"; "free": those with some free map cell), an optional band
+    # around the route (only cells within hist_band_m of the polyline site.waypoints), and
+    # the probability under which a state is zeroed and skipped (1e-30: no denormals)
+    hist_cell_m: float | None = Field(None, gt=0.0, le=5.0)
+    hist_states: Literal["all", "free"] = "all"
+    hist_band_m: float | None = Field(None, gt=0.0, le=1000.0)
+    hist_prune: float = Field(1e-30, ge=0.0, le=1e-12)  # < 1 / hist_max_states: never all
+    # geometric models (observation_params with marker_sigma_m / camera_yaw_sigma_deg): add
+    # the spread of a pose uniform in its cell and heading bin to those noises
+    hist_cell_noise: bool = True
 
     @model_validator(mode="after")
     def _check(self):
@@ -176,7 +187,8 @@ NAMED_CONFIGS: dict[str, dict] = {
     "kld": {"visibility": "binary", "kld": True},
     "amcl-recovery": {"visibility": "binary", "recovery": True},
     "dead-reckoning": {"use_markers": False, "use_bump": False},
-    "histogram": {"kind": "histogram", "visibility": "binary"},
+    # the exact reference on a full site: states in free cells only (histogram.py)
+    "histogram": {"kind": "histogram", "visibility": "binary", "hist_states": "free"},
     # the tag's geometry (models/bearing.py, models/range_bearing.py): what the cameras measure
     "range-bearing": {"observation_model": "range-bearing", "resample_when": "ess"},
     "bearing": {"observation_model": "bearing", "resample_when": "ess"},
