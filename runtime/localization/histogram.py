@@ -197,7 +197,14 @@ def _move_table(thetas, xp, qp, xg, qg, d_lin, s_drift, cell, dtheta, k23):
                 keys.append(np.stack([kt.ravel(), kd.ravel(), rows, cols], axis=1)[w > 0.0])
                 ws.append(w[w > 0.0])
     key = np.concatenate(keys)
-    uniq, inv = np.unique(key, axis=0, return_inverse=True)  # sorted by bin first
+    lo = key.min(axis=0)
+    span = key.max(axis=0) - lo + 1
+    if float(np.prod(span.astype(np.float64))) < 2.0**62:  # one integer per key: fast unique
+        code = np.ravel_multi_index(tuple((key - lo).T), tuple(span))  # sorted by bin first
+        uniq_code, inv = np.unique(code, return_inverse=True)
+        uniq = np.column_stack(np.unravel_index(uniq_code, tuple(span))) + lo
+    else:  # a move of absurd length (the mass leaves the map anyway)
+        uniq, inv = np.unique(key, axis=0, return_inverse=True)
     w = np.bincount(inv.ravel(), weights=np.concatenate(ws), minlength=len(uniq))
     start = np.searchsorted(uniq[:, 0], np.arange(nt + 1)).astype(np.int64)
     return start, uniq[:, 1].copy(), uniq[:, 2].copy(), uniq[:, 3].copy(), w
@@ -309,6 +316,8 @@ class HistogramFilter:
         if cfg.hist_band_m is not None:
             X, Y = np.meshgrid(cx, cy)
             wps = np.asarray(site.waypoints, dtype=np.float64).reshape(-1, 2)
+            if len(wps) == 0:  # no route: the band is around the start
+                wps = np.asarray(site.start[:2], dtype=np.float64).reshape(1, 2)
             active &= _polyline_distance(X, Y, wps) <= cfg.hist_band_m
         n_cells = int(active.sum())
         if n_cells == 0:
