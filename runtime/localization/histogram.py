@@ -19,7 +19,8 @@ of its cells may carry states:
 The number of states is capped by ``hist_max_states`` before anything is allocated.  The
 belief is one float per state (active cell × heading bin); cell centres are kept per cell and
 the (x, y, θ) of a state are built only for the states of non-zero probability when a model or
-the estimate needs them, so memory is about 30 bytes a state at the peak of a predict.
+the estimate needs them: about 16 bytes a state at the peak of a predict, up to about 100 in
+an update whose support is every state (a ``uniform`` start).
 
 Heading bins rotate with the odometry: bin k is centred on ``phase + k Δθ``, a reset to a
 Gaussian centres bin 0 on the start heading and a turn of d_ang adds d_ang to ``phase``.  The
@@ -69,8 +70,27 @@ discretized model, and the discretized model differs from the continuous one by
   exactly known pose is its nearest state).
 
 Measured on ``recordings/sample/ecs-cd-s0.mcap`` (370 × 460 cells of 0.05 m: 6.1 M states
-with every cell, 1.32 M in free cells; ``python -m runtime.localization.histogram_bench``):
-see that module for the figures.
+with every cell, over the cap; 1.32 M in free cells; ``python -m
+runtime.localization.histogram_bench``, medians of 3 on the shared 2-core machine under load):
+
+=================================  =======  ========  =========  ===========
+config (36 bins unless said)        states   filter s  to truth   to PF 20 k
+=================================  =======  ========  =========  ===========
+``histogram`` (free, 0.05 m)        1.32 M     7.9     0.23 max   0.044 max
+same, ``hist_cell_m: 0.1``          0.34 M     2.6     0.23       0.051
+same, ``hist_n_theta: 72``          2.65 M    10.6     0.24       0.035
+range-bearing model                 1.32 M     3.1     0.09       0.023
+range-bearing, no cell noise        1.32 M     3.1     0.11       0.030
+=================================  =======  ========  =========  ===========
+
+("to truth": largest error of the estimate over the run, m; "to PF": largest distance to a
+20 000-particle filter with the same model, seed 1.)  The sector model's 0.23 m is the model's
+own error on this run (the particle filter with that model is within 0.05 m of it), not the
+grid's.  The predict's scatter took 38 ms for a 1 m move where the dense shift-and-add took
+4.1 s on the same 1.53 M-state belief (0.10 m cells, every cell a state; ×109, identical to
+1e-16).  ``robot-replay recordings/sample/ecs-cd-s0.mcap --filter histogram --filter
+range-bearing --filter thesis`` took 36 s of wall time in all but 10.4 s of CPU (load 13 on
+the 2 cores), 21 s of the wall time in the histogram's first run (numba's cache, the rasters).
 """
 
 from __future__ import annotations

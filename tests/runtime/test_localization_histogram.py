@@ -308,3 +308,16 @@ def test_the_histogram_replays_the_ecs_sample(config, pf_config, truth_bound, pf
     gap = np.hypot(*(pf.mean[:, :2] - run.mean[:, :2]).T)
     assert gap.max() <= pf_bound, gap
     assert run.spread.max() < 0.5  # the belief stayed one tight mode: it did track
+
+
+def test_robot_replay_runs_the_histogram_on_the_sample(capsys):
+    import json
+
+    from runtime.cli.replay import main
+
+    assert main([str(SAMPLE), "--filter", "histogram", "--filter", "thesis", "--json", "-q"]) == 0
+    rows = {r["filter"]: r for r in json.loads(capsys.readouterr().out)["filters"]}
+    hist = rows["histogram"]
+    assert hist["estimates"] == rows["thesis"]["estimates"] > 10
+    assert hist["ate_rmse_m"] < 0.2  # measured 0.130
+    assert len(hist["waypoints"]) == 2
