@@ -76,21 +76,23 @@ runtime.localization.histogram_bench``, medians of 3 on the shared 2-core machin
 =================================  =======  ========  =========  ===========
 config (36 bins unless said)        states   filter s  to truth   to PF 20 k
 =================================  =======  ========  =========  ===========
-``histogram`` (free, 0.05 m)        1.32 M     7.9     0.23 max   0.044 max
-same, ``hist_cell_m: 0.1``          0.34 M     2.6     0.23       0.051
-same, ``hist_n_theta: 72``          2.65 M    10.6     0.24       0.035
-range-bearing model                 1.32 M     3.1     0.09       0.023
-range-bearing, no cell noise        1.32 M     3.1     0.11       0.030
+``histogram`` (free, 0.05 m)        1.32 M     7.5     0.23 max   0.044 max
+same, ``hist_cell_m: 0.1``          0.34 M     1.9     0.23       0.051
+same, ``hist_n_theta: 72``          2.65 M     7.4     0.24       0.035
+range-bearing model                 1.32 M     1.7     0.09       0.023
+range-bearing, no cell noise        1.32 M     3.4     0.11       0.030
 =================================  =======  ========  =========  ===========
 
-("to truth": largest error of the estimate over the run, m; "to PF": largest distance to a
-20 000-particle filter with the same model, seed 1.)  The sector model's 0.23 m is the model's
-own error on this run (the particle filter with that model is within 0.05 m of it), not the
-grid's.  The predict's scatter took 38 ms for a 1 m move where the dense shift-and-add took
-4.1 s on the same 1.53 M-state belief (0.10 m cells, every cell a state; ×109, identical to
-1e-16).  ``robot-replay recordings/sample/ecs-cd-s0.mcap --filter histogram --filter
-range-bearing --filter thesis`` took 36 s of wall time in all but 10.4 s of CPU (load 13 on
-the 2 cores), 21 s of the wall time in the histogram's first run (numba's cache, the rasters).
+("filter s": time in the filter's calls for the 30 s run, which varied by 2x between runs of
+the benchmark on this machine; "to truth": largest error of the posterior mean over the run, m;
+"to PF": its largest distance to the posterior mean of a 20 000-particle filter with the same
+model, seed 1.)  The sector model's 0.23 m is the model's own error on this run (the particle
+filter with that model is within 0.05 m of it), not the grid's.  The predict's scatter took
+30 ms for a 1 m move where the dense shift-and-add took 2.3 s on the same 1.53 M-state belief
+(0.10 m cells, every cell a state; x77, x109 in another run; results equal to 1e-16).
+``robot-replay recordings/sample/ecs-cd-s0.mcap --filter histogram --filter range-bearing
+--filter thesis`` took 36 s of wall time in all but 10.4 s of CPU (load 13 on the 2 cores),
+21 s of the wall time in the histogram's first run (numba's cache, the rasters).
 """
 
 from __future__ import annotations
@@ -344,11 +346,17 @@ class HistogramFilter:
             field = "hist_band_m" if cfg.hist_band_m is not None else "hist_states"
             raise InputError("<filter config>", "no cell of the map carries a state", field)
         if n_cells * self.nt > cfg.hist_max_states:
+            hints = ["coarser cells (hist_cell_m)", "fewer headings (hist_n_theta)"]
+            if cfg.hist_states == "all":
+                hints.append("free cells only (hist_states: free)")
+            hints.append("a band around the route (hist_band_m)")
             raise InputError(
                 "<filter config>",
                 f"{n_cells} cells of {self.cell:g} m x {self.nt} headings = "
-                f"{n_cells * self.nt} states exceeds {cfg.hist_max_states}; use coarser cells "
-                "(hist_cell_m), free cells only (hist_states: free) or a band (hist_band_m)",
+                f"{n_cells * self.nt} states exceeds {cfg.hist_max_states}; use "
+                + ", ".join(hints[:-1])
+                + " or "
+                + hints[-1],
                 "hist_max_states",
             )
         self.cell_r, self.cell_c = (a.astype(np.int64) for a in np.nonzero(active))

@@ -9,8 +9,9 @@ through each histogram config, as ``robot-replay --filter`` does (build, reset, 
 calls).  Reported per config: states, the largest support (states of non-zero probability),
 the filter's time (median of ``--repeat`` replays, the first one also compiles or loads
 numba's cache), the error of the estimate to the ground truth, and its distance to a
-20 000-particle filter with the same observation model (``--pf-particles``): the particle
-filter converges to the same posterior, so that distance bounds the histogram's
+20 000-particle filter with the same observation model (``--pf-particles``; both report the
+posterior mean, ``estimate: mean``: the default mode estimate jumps between cells).  The
+particle filter converges to the same posterior, so that distance bounds the histogram's
 discretization error plus the particles' Monte Carlo error.
 
 Predict: one 1 m move with the default motion noise from a Gaussian belief (σ 0.1 m, 0.05 rad)
@@ -41,17 +42,26 @@ ROOT = Path(__file__).resolve().parents[2]
 SAMPLE = ROOT / "recordings" / "sample" / "ecs-cd-s0.mcap"
 ECS = ROOT / "placement" / "data" / "sites" / "ecs" / "site.yaml"
 
+# posterior means on both sides (estimate: mean): the mode estimate jumps between grid cells
+_MEAN = {"estimate": "mean"}
+_BINARY = {"base": "binary", **_MEAN}
+_RB = {"base": "range-bearing", **_MEAN}
 CONFIGS = {
-    "histogram": ("histogram", {"base": "binary"}),
-    "histogram 0.10 m": ({"base": "histogram", "hist_cell_m": 0.1}, {"base": "binary"}),
-    "histogram 72 bins": ({"base": "histogram", "hist_n_theta": 72}, {"base": "binary"}),
+    "histogram": ({"base": "histogram", **_MEAN}, _BINARY),
+    "histogram 0.10 m": ({"base": "histogram", "hist_cell_m": 0.1, **_MEAN}, _BINARY),
+    "histogram 72 bins": ({"base": "histogram", "hist_n_theta": 72, **_MEAN}, _BINARY),
     "histogram range-bearing": (
-        {"base": "histogram", "observation_model": "range-bearing"},
-        {"base": "range-bearing", "estimate": "mean"},
+        {"base": "histogram", "observation_model": "range-bearing", **_MEAN},
+        _RB,
     ),
     "histogram range-bearing, no cell noise": (
-        {"base": "histogram", "observation_model": "range-bearing", "hist_cell_noise": False},
-        {"base": "range-bearing", "estimate": "mean"},
+        {
+            "base": "histogram",
+            "observation_model": "range-bearing",
+            "hist_cell_noise": False,
+            **_MEAN,
+        },
+        _RB,
     ),
 }
 

@@ -217,6 +217,9 @@ def test_the_state_cap_is_checked_before_allocating_and_names_the_field(ecs_site
     with pytest.raises(InputError) as err:
         load_filter_config({"base": "histogram", "hist_max_states": 10**9})
     assert err.value.field == "hist_max_states"
+    with pytest.raises(InputError) as err:  # a band so thin that no cell centre is in it
+        make_filter({"base": "histogram", "hist_band_m": 1e-9}, ecs_site, [])
+    assert err.value.field == "hist_band_m"
 
 
 def test_sparse_state_sets_on_the_ecs_site(ecs_site):
@@ -280,9 +283,10 @@ def errors_to_truth(run, inputs):
     "config, pf_config, truth_bound, pf_bound",
     [
         # measured: error to truth <= 0.23 m; 20 000 particles within 0.05 m (4 seeds)
-        ("histogram", {"base": "binary"}, 0.30, 0.10),
+        ({"base": "histogram", "estimate": "mean"}, {"base": "binary", "estimate": "mean"},
+         0.30, 0.10),
         # measured: <= 0.09 m; particles within 0.023 m
-        ({"base": "histogram", "observation_model": "range-bearing"},
+        ({"base": "histogram", "observation_model": "range-bearing", "estimate": "mean"},
          {"base": "range-bearing", "estimate": "mean"}, 0.15, 0.05),
     ],
 )  # fmt: skip
@@ -303,7 +307,8 @@ def test_the_histogram_replays_the_ecs_sample(config, pf_config, truth_bound, pf
     assert {k: run.calls[k] for k in recorded} == recorded
     err = errors_to_truth(run, inputs)
     assert err.max() <= truth_bound, err
-    # the particle filter with the same model converges to the same posterior
+    # the particle filter with the same model converges to the same posterior (means compared:
+    # the mode estimate jumps between grid cells)
     pf = replay_filter(inputs, {**pf_config, "n_particles": 20_000}, seed=1)
     gap = np.hypot(*(pf.mean[:, :2] - run.mean[:, :2]).T)
     assert gap.max() <= pf_bound, gap
