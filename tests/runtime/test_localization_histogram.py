@@ -326,3 +326,12 @@ def test_robot_replay_runs_the_histogram_on_the_sample(capsys):
     assert hist["estimates"] == rows["thesis"]["estimates"] > 10
     assert hist["ate_rmse_m"] < 0.2  # measured 0.130
     assert len(hist["waypoints"]) == 2
+
+
+@pytest.mark.parametrize("argv", [["--repeat", "0"], ["--configs", "nope"], ["--dense-cell", "9"]])
+def test_histogram_bench_refuses_bad_arguments_in_one_line(capsys, argv):
+    from runtime.localization.histogram_bench import main
+
+    assert main([*argv, "-q"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and argv[0] in err, err
