@@ -121,6 +121,7 @@ from .sighting import Observation
 from .visibility import wrap
 
 CELL_NOISE_FIELDS = ("marker_sigma_m", "camera_yaw_sigma_deg")
+BAND_WORK_MAX = 500_000_000  # cells x route segments for the band's distances (~ seconds)
 
 
 def _nodes(n: int, sigma: float) -> tuple[np.ndarray, np.ndarray]:
@@ -336,11 +337,20 @@ class HistogramFilter:
         cx = occ.origin[0] + (np.arange(cols) + 0.5) * self.cell
         cy = occ.origin[1] + (np.arange(rows) + 0.5) * self.cell
         if cfg.hist_band_m is not None:
-            X, Y = np.meshgrid(cx, cy)
             wps = np.asarray(site.waypoints, dtype=np.float64).reshape(-1, 2)
             if len(wps) == 0:  # no route: the band is around the start
                 wps = np.asarray(site.start[:2], dtype=np.float64).reshape(1, 2)
-            active &= _polyline_distance(X, Y, wps) <= cfg.hist_band_m
+            rr, cc = np.nonzero(active)
+            if rr.size * len(wps) > BAND_WORK_MAX:  # the distance costs cells x segments
+                raise InputError(
+                    "<filter config>",
+                    f"a band around {len(wps)} waypoints over {rr.size} cells is over "
+                    f"{BAND_WORK_MAX:.0e} distance evaluations; use coarser cells (hist_cell_m) "
+                    "or free cells only (hist_states: free)",
+                    "hist_band_m",
+                )
+            near = _polyline_distance(cx[cc], cy[rr], wps) <= cfg.hist_band_m
+            active[rr[~near], cc[~near]] = False
         n_cells = int(active.sum())
         if n_cells == 0:
             field = "hist_band_m" if cfg.hist_band_m is not None else "hist_states"

@@ -86,6 +86,23 @@ def test_exact_and_particle_moments_agree(world, exact):
     assert exact.spread < 0.4
 
 
+def test_a_band_around_a_huge_route_is_refused_before_the_work():
+    from codec.errors import InputError
+
+    occ = OccupancyMap.from_free_mask(np.ones((500, 500), bool), 0.05)
+    route = np.column_stack([np.linspace(1, 20, 10_000), np.full(10_000, 5.0)])
+    site = Site("long", occ, route, (1.0, 5.0, 0.0))
+    with pytest.raises(InputError) as err:  # 250 000 cells x 10 000 waypoints
+        make_filter({"base": "histogram", "hist_band_m": 1.0, "use_markers": False}, site, [])
+    assert err.value.field == "hist_band_m"
+    flt = make_filter(
+        {"base": "histogram", "hist_band_m": 1.0, "hist_cell_m": 0.5, "use_markers": False},
+        Site("short", occ, route[::100], (1.0, 5.0, 0.0)), [],
+    )  # fmt: skip
+    # 0.5 m cells whose centre is within 1 m of the line y = 5 from x = 1 to 19.8: 4 rows x 41
+    assert sorted(set(flt.cell_y)) == [4.25, 4.75, 5.25, 5.75] and flt.n == 4 * 41 * 36
+
+
 def test_histogram_rejects_a_map_too_large():
     from codec.errors import InputError
 
