@@ -54,7 +54,9 @@ sight, which the models already propagate into range and bearing) and
 sub-degree bearing σ leaves the posterior on the few states that happen to fit best (on the
 sample its spread fell to 0.3–0.6 of the particle filter's): the centre value is a poor stand-in
 for the likelihood's integral over the state.  With it the update is the moment-matched
-(Gaussian) approximation of that integral.  The map prior (``occupied_weight``) and a
+(Gaussian) approximation of that integral.  The sector model's rasters (map cells) and the bump
+model (σ 0.08 m from the wall) vary little within a cell of 0.05–0.10 m and are not widened.
+The map prior (``occupied_weight``) and a
 ``uniform`` start use each cell's free fraction, the exact integral of the prior over the cell.
 
 What discretization error remains (so what "exact" means here): the posterior is exact for the
