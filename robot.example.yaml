@@ -11,7 +11,8 @@ create:
   baud: 57600
   mode: safe          # safe | full  (safe: the Create stops itself on a wheel drop)
   sensors: stream     # stream (148, every 15 ms) | query (149 polling)
-  reconnect_attempts: 20
+  reconnect_attempts: 20  # reopens of a lost serial link, 0.5 s apart, then the run ends (exit 1)
+  restart_attempts: 5     # Start + Stream again after each 1 s without a valid sensor frame
 
 gyro:
   enabled: true

@@ -50,6 +50,8 @@ class CreateSpec(BaseModel):
     mode: Literal["safe", "full"] = "safe"
     sensors: Literal["stream", "query"] = "stream"
     reconnect_attempts: int = Field(20, ge=0, le=10_000)
+    # Start + Stream re-sent after each second without a valid sensor frame, then the run ends.
+    restart_attempts: int = Field(5, ge=0, le=10_000)
 
 
 class GyroSpec(BaseModel):

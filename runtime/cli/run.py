@@ -376,6 +376,7 @@ def summary_dict(rep, name: str) -> dict:
         "counters": rep.counters,
         "timings": rep.timings,
         "interrupted": rep.interrupted,
+        "fault": rep.fault,
     }
 
 
@@ -475,6 +476,11 @@ def main(argv: list[str] | None = None) -> int:
         print(json.dumps(summary, indent=2, default=_json_default))
     else:
         print(format_table(summary))
+    if rep.fault:
+        # The devices failed (the run stopped the motors and closed its recording): that is
+        # a runtime error, not a run that failed as the thesis defines it.
+        print(f"robot-run: {rep.fault}", file=sys.stderr)
+        rc = 1
     if rep.interrupted:
         if "SIGTERM" in rep.interrupted:
             return 128 + signal.SIGTERM

@@ -9,7 +9,14 @@ corrupt ones.
 
 Motion is Drive (137) only: straight (radius 0x8000) or turn in place (radius ±1), the two
 motions of the thesis's navigation.  ``stop()`` sends Drive 0 and is safe to call at any time
-(it swallows a dead port: there is nothing else to do then).
+(it swallows a dead port: there is nothing else to do then).  The driver never drives blind: a
+non-zero Drive is refused (Drive 0 goes out instead) unless a valid sensor frame arrived within
+``fresh_s``, so no motion happens before the first frame nor while the data is stale.
+
+Silence: a Create that sends no valid frame for ``restart_after_s`` (it never answered, it
+stalled, or it reset to Off mode and dropped its stream) gets Start, Safe/Full and Stream again,
+at most ``restart_attempts`` times in a row; then ``lost`` is set with ``lost_reason`` and the
+run ends.  A lost serial link gets ``reconnect_attempts`` reopens, then the same.
 
 Sensor values are totals kept by the driver (``distance_mm_total``, ``angle_deg_total``) plus the
 latest frame; each frame is also published on the bus as :class:`runtime.messages.CreateSensors`
@@ -20,6 +27,7 @@ from __future__ import annotations
 
 import asyncio
 import logging
+import math
 import struct
 from collections.abc import Callable
 
@@ -33,6 +41,9 @@ log = logging.getLogger(__name__)
 # Bumps/wheel drops, distance, angle, battery (21-26) and the OI mode: 16 data bytes.
 SENSOR_IDS: tuple[int, ...] = (7, 19, 20, 21, 22, 23, 24, 25, 26, 35)
 QUERY_REPLY_LEN = sum(oi.packet_size(p) for p in SENSOR_IDS)
+# The fastest wheel (500 mm/s) and the fastest in-place turn it gives (2 * 500 / 258 rad/s).
+_MAX_MM_PER_S = oi.MAX_VELOCITY_MM_S
+_MAX_DEG_PER_S = math.degrees(2.0 * oi.MAX_VELOCITY_MM_S / oi.WHEEL_BASE_MM)
 
 
 class FixedStreamParser:
@@ -119,6 +130,9 @@ class CreateDriver:
         poll_period_s: float = 0.015,
         reconnect_attempts: int = 20,
         reconnect_period_s: float = 0.5,
+        fresh_s: float = 0.5,
+        restart_after_s: float = 1.0,
+        restart_attempts: int = 5,
     ) -> None:
         if mode not in ("safe", "full"):
             raise ValueError(f"mode must be safe or full, not {mode!r}")
@@ -148,7 +162,17 @@ class CreateDriver:
         self.velocity = 0
         self.radius = oi.RADIUS_STRAIGHT
         self.lost = False
+        self.lost_reason = ""
         self.reconnecting = False
+        self.fresh_s = float(fresh_s)
+        self.restart_after_s = float(restart_after_s)
+        self.restart_attempts = int(restart_attempts)
+        self.restarts = 0  # Start + Stream re-sent after silence, in all
+        self._silent_restarts = 0  # ... since the last valid frame
+        self._last_restart_t = -1.0
+        self._started_t = -1.0
+        self.blind_refusals = 0  # Drive commands refused for want of fresh sensor data
+        self._refusing = False
         self._tasks: list[asyncio.Task] = []
 
     # -- life cycle ------------------------------------------------------------------------
@@ -156,6 +180,7 @@ class CreateDriver:
         if not self.port.connected:
             self.port.open()
         self._init_sequence()
+        self._started_t = self.clock.now()
         if not self.polling:
             got = await self._wait_frames(self.stream_timeout_s)
             if not got:
@@ -163,6 +188,8 @@ class CreateDriver:
                 self.polling = True
                 self.port.write(oi.pause_resume_stream(False))
         self._tasks.append(asyncio.ensure_future(self._supervise()))
+        if self.polling and self.frames == 0:
+            await self._wait_frames(self.stream_timeout_s)  # the first replies to Query List
 
     def set_polling(self, on: bool, period_s: float | None = None) -> None:
         """Switch between Stream (148) and Query List (149) polling every ``period_s``.
@@ -232,12 +259,25 @@ class CreateDriver:
         self._query_buf.clear()
         self._query_pending = False
         values = oi.decode_sensors(SENSOR_IDS, reply)
-        # Query replies carry no checksum: reject values no Create can report.
-        if values[7] > 0x1F or values[35] > 3:
+        # Query replies carry no checksum: reject values no Create can report, so a device
+        # that sends only noise is never taken for one that answers.
+        if not self._plausible_reply(values):
             self.query_corrupt += 1
             return 0
         self._handle(values)
         return 1
+
+    def _plausible_reply(self, v: dict[int, int]) -> bool:
+        prev = self.last_frame_t if self.last_frame_t >= 0 else self._started_t
+        dt = max(0.0, self.clock.now() - prev) + 0.2
+        return (
+            v[7] <= 0x1F
+            and 1 <= v[35] <= 3  # an OI that answers was started: Passive, Safe or Full
+            and v[22] <= 20_000  # mV: the 14.4 V pack is below 18 V even on the charger
+            and v[25] <= v[26]  # charge <= capacity
+            and abs(v[19]) <= _MAX_MM_PER_S * dt
+            and abs(v[20]) <= _MAX_DEG_PER_S * dt
+        )
 
     @property
     def corrupt_frames(self) -> int:
@@ -264,6 +304,8 @@ class CreateDriver:
         self.frames += 1
         self.last = msg
         self.last_frame_t = msg.t
+        self._silent_restarts = 0
+        self._refusing = False
         self.distance_mm_total += msg.distance_mm
         self.angle_deg_total += msg.angle_deg
         if msg.wheel_drop and self.velocity:
@@ -274,8 +316,21 @@ class CreateDriver:
             fn(msg)
 
     # -- outgoing commands -----------------------------------------------------------------
+    def fresh(self) -> bool:
+        """A valid sensor frame arrived within ``fresh_s`` of clock time."""
+        return self.last_frame_t >= 0 and self.clock.now() - self.last_frame_t <= self.fresh_s
+
     def drive(self, velocity_mm_s: int, radius_mm: int) -> bool:
+        """Drive (137); a motion without fresh sensor data is refused and Drive 0 sent instead
+        (returns False): the robot never moves blind."""
         velocity_mm_s = int(max(-oi.MAX_VELOCITY_MM_S, min(oi.MAX_VELOCITY_MM_S, velocity_mm_s)))
+        if velocity_mm_s != 0 and not self.fresh():
+            self.blind_refusals += 1
+            if not self._refusing:
+                self._refusing = True
+                self._log("warn", "no fresh sensor data: motion refused, motors stopped")
+            self.drive(0, oi.RADIUS_STRAIGHT)
+            return False
         self.velocity, self.radius = velocity_mm_s, radius_mm
         ok = self.port.write(oi.drive(velocity_mm_s, radius_mm))
         if self.bus is not None:
@@ -298,12 +353,20 @@ class CreateDriver:
 
     # -- supervision: query polling and bounded reconnect --------------------------------------
     async def _supervise(self) -> None:
+        try:
+            await self._supervise_loop()
+        except CreateLost:
+            self.stop()  # ``lost`` and ``lost_reason`` tell the run; nobody awaits this task
+
+    async def _supervise_loop(self) -> None:
         while True:
-            # Streaming needs no timer here but the link check; polling asks every period.
+            # Streaming needs no timer here but the link and silence checks; polling asks
+            # every period.
             await sleep_aligned(self.clock, self.poll_period_s if self.polling else 0.1)
             if not self.port.connected:
                 await self._reconnect()
                 continue
+            self._check_silence()
             if self.polling:
                 if self._query_pending:
                     self.query_timeouts += 1
@@ -311,6 +374,33 @@ class CreateDriver:
                 self.port.read_available()  # flush stray bytes so the reply stays aligned
                 self._query_pending = True
                 self.port.write(oi.query_list(SENSOR_IDS))
+
+    def _check_silence(self) -> None:
+        """No valid frame for ``restart_after_s``: Start, mode and Stream again (bounded)."""
+        now = self.clock.now()
+        seen = max(self.last_frame_t, self._started_t)
+        if now - max(seen, self._last_restart_t) < self.restart_after_s:
+            return
+        if self._silent_restarts >= self.restart_attempts:
+            self.lost = True
+            self.lost_reason = (
+                f"{self.port.path}: no valid sensor data from the Create for {now - seen:.1f} s"
+                f" (Start and Stream re-sent {self._silent_restarts} times)"
+            )
+            self._log("error", self.lost_reason)
+            raise CreateLost(self.lost_reason)
+        self._silent_restarts += 1
+        self.restarts += 1
+        self._last_restart_t = now
+        self._log(
+            "warn",
+            f"no valid sensor data for {now - seen:.1f} s: Start and Stream again "
+            f"({self._silent_restarts}/{self.restart_attempts})",
+        )
+        self.stop()
+        self._query_pending = False
+        self._query_buf.clear()
+        self._init_sequence()
 
     async def _reconnect(self) -> None:
         self.reconnecting = True
@@ -320,13 +410,18 @@ class CreateDriver:
             if self.port.reopen():
                 self._query_pending = False
                 self._init_sequence()
+                self._last_restart_t = self.clock.now()  # the silence check starts afresh
                 self._log("info", f"serial link back after {attempt} attempt(s)")
                 self.reconnecting = False
                 return
         self.lost = True
         self.reconnecting = False
-        self._log("error", f"gave up reconnecting after {self.reconnect_attempts} attempts")
-        raise CreateLost(f"{self.port.path}: Create link lost: {self.port.last_error}")
+        self.lost_reason = (
+            f"{self.port.path}: serial link lost ({self.port.last_error}); "
+            f"gave up reconnecting after {self.reconnect_attempts} attempts"
+        )
+        self._log("error", self.lost_reason)
+        raise CreateLost(self.lost_reason)
 
     def _log(self, level: str, text: str) -> None:
         getattr(log, "warning" if level == "warn" else level)("create: %s", text)

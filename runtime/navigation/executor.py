@@ -213,7 +213,7 @@ class Executor:
         self.create.stop()
         while self.watchdog.stale:
             if self.create.lost:
-                raise RunAborted("the Create's serial link is lost")
+                raise RunAborted(self._lost_reason())
             await self.clock.sleep(0.05)
 
     def _check_abort(self) -> None:
@@ -222,7 +222,10 @@ class Executor:
             self.create.stop()
             raise RunAborted("wheel drop")
         if self.create.lost:
-            raise RunAborted("the Create's serial link is lost")
+            raise RunAborted(self._lost_reason())
+
+    def _lost_reason(self) -> str:
+        return getattr(self.create, "lost_reason", "") or "the Create's serial link is lost"
 
     async def _settle(self) -> None:
         self.create.stop()

@@ -89,6 +89,9 @@ class RunReport:
     timings: dict = field(default_factory=dict)
     estimates: list = field(default_factory=list)
     interrupted: str | None = None
+    # A device failure that ended the run (the Create silent or its link gone for good): a
+    # runtime error, not a run that failed as the thesis defines it.
+    fault: str | None = None
 
 
 def _median_ms(xs) -> float | None:
@@ -276,6 +279,8 @@ async def _run(opts: RunOptions, bus: Bus, sinks, rig, wall0: float) -> RunRepor
         mode=robot.create.mode,
         sensors=robot.create.sensors,
         reconnect_attempts=robot.create.reconnect_attempts,
+        fresh_s=robot.watchdog_s,
+        restart_attempts=robot.create.restart_attempts,
     )
     gyro = None
     if robot.gyro.enabled:
@@ -497,6 +502,8 @@ async def _run(opts: RunOptions, bus: Bus, sinks, rig, wall0: float) -> RunRepor
         "create_skipped_bytes": create.parser.stats.skipped_bytes,
         "create_reconnects": create.port.reconnects,
         "create_polling": create.polling,
+        "create_restarts": create.restarts,
+        "create_blind_refusals": create.blind_refusals,
         "gyro_samples": gyro.samples if gyro else 0,
         "gyro_bad_lines": gyro.errors if gyro else 0,
         "gyro_reconnects": gyro.port.reconnects if gyro else 0,
@@ -552,4 +559,5 @@ async def _run(opts: RunOptions, bus: Bus, sinks, rig, wall0: float) -> RunRepor
         timings=timings,
         estimates=list(executor.estimate_log),
         interrupted=", ".join(interrupted) or None,
+        fault=create.lost_reason if create.lost else None,
     )

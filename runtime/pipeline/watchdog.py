@@ -1,7 +1,10 @@
 """The sensor watchdog: no Create data for ``timeout_s`` of clock time -> motors stop (Drive 0).
 
-``stale`` stays true until data flows again; ``tripped`` tells the executor that the motors
-were stopped behind its back, so it re-sends its motion command once data is back.
+``stale`` is true from the start until the first frame arrives (no data is no data), and again
+from a trip until data flows again; ``tripped`` tells the executor that the motors were stopped
+behind its back, so it re-sends its motion command once data is back.  The driver itself refuses
+to drive without fresh data (:meth:`runtime.drivers.create.CreateDriver.drive`); the watchdog
+is the second layer, and what the executor waits on.
 """
 
 from __future__ import annotations
@@ -17,9 +20,10 @@ class Watchdog:
         self.bus = bus
         self.timeout_s = timeout_s
         self.period_s = period_s
-        self.stale = False
+        self.stale = True  # until the first valid frame
         self.tripped = False
         self.trips = 0
+        self._seen = False
 
     def check(self) -> bool:
         age = self.clock.now() - self.create.last_frame_t
@@ -40,11 +44,13 @@ class Watchdog:
                     )
         elif self.stale:
             self.stale = False
+            text = "sensor data back" if self._seen else "sensor data flowing"
+            self._seen = True
             if self.bus is not None:
-                self.bus.publish(LogLine(self.clock.now(), "info", "watchdog", "sensor data back"))
+                self.bus.publish(LogLine(self.clock.now(), "info", "watchdog", text))
         return self.stale
 
     async def run(self) -> None:
         while True:
-            await sleep_aligned(self.clock, self.period_s)
             self.check()
+            await sleep_aligned(self.clock, self.period_s)
