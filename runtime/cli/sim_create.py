@@ -103,9 +103,16 @@ def serve(args: argparse.Namespace, which: str) -> int:
         stop.set()
 
     old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
-    worker = threading.Thread(
-        target=run_realtime, args=(robot, stop, args.speed), name="robot-sim", daemon=True
-    )
+    failed: list[BaseException] = []
+
+    def serve_robot() -> None:
+        try:
+            run_realtime(robot, stop, args.speed)
+        except BaseException as err:  # noqa: BLE001 -- reported by the main thread, exit 1
+            failed.append(err)
+            stop.set()
+
+    worker = threading.Thread(target=serve_robot, name="robot-sim", daemon=True)
     worker.start()
     try:
         while not stop.is_set() and worker.is_alive():
@@ -116,5 +123,14 @@ def serve(args: argparse.Namespace, which: str) -> int:
         robot.close()
         for s, h in old.items():
             signal.signal(s, h)
+    if failed or worker.is_alive():
+        # A device that died (or hangs) must not look like a clean stop to whoever started it.
+        err = failed[0] if failed else None
+        cause = f"{type(err).__name__}: {err}" if err else "did not stop within 5 s"
+        print(
+            f"robot-sim {which}: the serving thread failed at sim time {robot.now:.3f} s: {cause}",
+            file=sys.stderr,
+        )
+        return 1
     print(f"robot-sim {which}: stopped at sim time {robot.now:.3f} s", file=sys.stderr)
     return 0

@@ -509,6 +509,10 @@ class FrameEncoder:
     """Precompiled encoder for one fixed list of packet ids (what a Stream or Query List asks
     for): one ``struct`` call per frame instead of one per packet.  Same bytes as
     :func:`stream_frame` / :func:`encode_packet` (values saturated, missing ones 0).
+
+    Only a stream frame is limited to 255 body bytes (its length is one byte); a Sensors or
+    Query List reply carries no length, so :meth:`data` takes any list (``149, 5, 6,6,6,6,6``
+    asks for 260 bytes, a legal command).
     """
 
     def __init__(self, packet_ids: Sequence[int], include_header: bool = True):
@@ -521,9 +525,8 @@ class FrameEncoder:
         for p in self.ids:
             fmt += "B" + "".join(PACKETS[s].fmt[1:] for s in members(p))
         self._body = struct.Struct(fmt)
-        if self._body.size > 255:
-            raise ValueError("stream body longer than 255 bytes")
-        self._head = bytes([STREAM_HEADER, self._body.size])
+        self.streamable = self._body.size <= 255
+        self._head = bytes([STREAM_HEADER, self._body.size & 0xFF])
         self._head_sum = sum(self._head) if include_header else self._body.size
 
     def _values(self, values: dict[int, int]) -> list[int]:
@@ -539,6 +542,8 @@ class FrameEncoder:
 
     def frame(self, values: dict[int, int]) -> bytes:
         """A whole stream frame ``[19][n][id][data]...[checksum]``."""
+        if not self.streamable:
+            raise ValueError(f"stream body of {self._body.size} bytes: at most 255")
         vals = iter(self._values(values))
         args = []
         for p in self.ids:

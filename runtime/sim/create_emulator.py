@@ -395,7 +395,10 @@ class CreateEmulator:
             enc = oi.FrameEncoder(key, oi.CHECKSUM_INCLUDES_HEADER)
             want = frozenset(enc.singles)
             got = (enc, want, tuple(s for s in (19, 20) if s in want))
-            if len(self._encoders) < 256:
+            # Cached: the few short lists a client streams or polls again and again.  A long
+            # one (up to 255 groups, 13 000 values) is built when asked, so the cache stays
+            # small whatever a client sends.
+            if len(self._encoders) < 256 and len(key) <= 32:
                 self._encoders[key] = got
         return got
 
