@@ -26,7 +26,7 @@ from numpy.typing import ArrayLike
 from codec.atomic import write_atomic
 from codec.errors import InputError
 from placement.image_header import ImageHeaderError, image_size
-from placement.yaml_input import read_bounded, read_yaml
+from placement.yaml_input import read_bounded, read_yaml, resolve_path
 
 FREE = 0
 OCCUPIED = 1
@@ -153,7 +153,7 @@ class OccupancyMap:
         image = meta["image"]
         if not isinstance(image, str) or not image or "\x00" in image:
             raise InputError(yaml_path, "must be a file name", "image")
-        img_path = (yaml_path.parent / image).resolve()
+        img_path = resolve_path(yaml_path.parent / image, yaml_path, "image")
         img = _read_image_bounded(img_path, yaml_path)
         if mode == "raw":
             p = img.astype(np.float64) / 100.0

@@ -33,7 +33,7 @@ from codec.errors import InputError
 from placement.occupancy import read_yaml
 from placement.site import MAX_COORD_M, Site, load_site, wall_distance
 from placement.validation import one_line, validate
-from placement.yaml_input import check_regular_file
+from placement.yaml_input import check_regular_file, resolve_path
 
 MAX_MARKERS = 4096
 MAX_THETA_RAD = 4.0 * math.pi
@@ -163,7 +163,7 @@ def load_placement(name: str | Path, check_walls: bool = True) -> Placement:
     """Load and validate a placement YAML, by path or by bundled name."""
     path = resolve_placement_path(name)
     spec = validate(PlacementSpec, read_yaml(path, "placement"), path)
-    site_path = (path.parent / spec.site).resolve()
+    site_path = resolve_path(path.parent / spec.site, path, "site")
     try:
         check_regular_file(site_path, "site")
     except InputError as err:
@@ -171,7 +171,9 @@ def load_placement(name: str | Path, check_walls: bool = True) -> Placement:
     site = load_site(site_path)
     markers = [Marker(m.id, m.x, m.y, m.theta) for m in spec.markers]
     check_markers(site, markers, path, check_walls=check_walls)
-    return Placement(site, markers, spec.provenance.model_dump(), path.resolve())
+    return Placement(
+        site, markers, spec.provenance.model_dump(), resolve_path(path, path, "placement")
+    )
 
 
 def check_markers(

@@ -31,7 +31,7 @@ from codec.atomic import write_atomic
 from codec.errors import InputError
 from placement.occupancy import FREE, OccupancyMap, read_yaml
 from placement.validation import validate
-from placement.yaml_input import check_regular_file
+from placement.yaml_input import check_regular_file, resolve_path
 
 MAX_WAYPOINTS = 10_000
 MAX_COORD_M = 1e6  # beyond this, cell indices overflow; no site is 1000 km across
@@ -141,7 +141,7 @@ def load_site(path: str | Path) -> Site:
     """Load and validate a site YAML. Errors name the file, the field and the problem."""
     path = Path(path)
     spec = validate(SiteSpec, read_yaml(path, "site"), path)
-    map_path = (path.parent / spec.map).resolve()
+    map_path = resolve_path(path.parent / spec.map, path, "map")
     try:
         check_regular_file(map_path, "map")
     except InputError as err:
@@ -157,7 +157,7 @@ def load_site(path: str | Path) -> Site:
         raise InputError(path, "start pose is not in free space", "start")
     mm = spec.marker_model
     model = MarkerModel(math.radians(mm.alpha_deg), mm.r, mm.R, mm.tag_size, mm.mount_height)
-    return Site(spec.name, occ, wps, start, model, path.resolve(), map_path)
+    return Site(spec.name, occ, wps, start, model, resolve_path(path, path, "site"), map_path)
 
 
 def wall_distance(occ: OccupancyMap) -> np.ndarray:

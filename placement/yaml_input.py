@@ -48,6 +48,18 @@ def check_regular_file(path: Path, what: str) -> None:
         raise InputError(path, f"{what} file is not a regular file (a device, pipe or socket)")
 
 
+def resolve_path(path: Path, source, field: str) -> Path:
+    """``path.resolve()``, or one InputError naming ``source`` and ``field`` when it cannot be
+    resolved: a symlink loop makes ``Path.resolve`` raise ``RuntimeError`` (Python 3.11-3.12)
+    or ``OSError`` (ELOOP, later versions)."""
+    try:
+        return Path(path).resolve()
+    except RuntimeError:
+        raise InputError(source, f"symlink loop: {path}", field) from None
+    except (OSError, ValueError) as err:
+        raise InputError(source, f"cannot resolve {path}: {_reason(err)}", field) from None
+
+
 def read_bounded(path: Path, limit: int, what: str) -> bytes:
     """The bytes of a regular file of at most ``limit`` bytes (checked while reading, too)."""
     path = Path(path)
@@ -142,6 +154,7 @@ __all__ = [
     "MAX_YAML_DEPTH",
     "MAX_YAML_NODES",
     "check_regular_file",
+    "resolve_path",
     "check_yaml_structure",
     "read_bounded",
     "read_yaml",

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -91,12 +92,14 @@ def run(args) -> dict:
     for flag, path, suffix in (("--rerun", args.rerun, ".rrd"), ("--out", args.out, ".mcap")):
         if path is not None and path.suffix != suffix:
             raise InputError(str(path), f"expected a {suffix} file name", flag)
-        if path is not None and path.resolve() == args.recording.resolve():
-            raise InputError(str(path), "would overwrite the recording", flag)
         if path is not None:
-            check_replaceable(path, flag)
-    if args.export_tum is not None and args.export_tum.exists() and not args.export_tum.is_dir():
-        raise InputError(args.export_tum, "exists and is not a directory", "--export-tum")
+            check_replaceable(path, flag)  # first: refuses a symlink loop before resolve()
+        # realpath, not resolve(): it never raises on a symlink loop
+        if path is not None and os.path.realpath(path) == os.path.realpath(args.recording):
+            raise InputError(str(path), "would overwrite the recording", flag)
+    tum = args.export_tum
+    if tum is not None and os.path.lexists(tum) and not tum.is_dir():  # lexists: a link loop
+        raise InputError(tum, "exists and is not a directory", "--export-tum")
     if not args.redetect and (args.family or args.profile or args.param):
         raise InputError("<arg>", "--family/--profile/--param need --redetect", "--redetect")
     specs = args.filter or [None]
