@@ -15,6 +15,7 @@ from pathlib import Path
 from codec import cli_calibrate
 from codec.cli_parser import OneLineParser
 from codec.errors import InputError, one_line
+from codec.image_input import quiet_opencv
 
 EPILOG = """examples:
   rctag demo                                   # render, warp into a photo, detect
@@ -413,6 +414,7 @@ COMMANDS = {
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    quiet_opencv()  # our one-line errors only, no OpenCV log lines around them
     try:
         return COMMANDS[args.cmd](args)
     except InputError as err:

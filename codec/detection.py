@@ -111,7 +111,16 @@ class Detector:
         each detection also gets ``rvec``/``tvec`` from ``cv2.solvePnP(SOLVEPNP_IPPE_SQUARE)``.
         """
         gray = as_gray(image, source)
-        dets = self._impl.detect(gray)
+        try:
+            dets = self._impl.detect(gray)
+        except cv2.error as err:
+            # OpenCV's own limits (remap samples every candidate's cells in one map of fewer
+            # than 32767 points: an image tiled with thousands of tags exceeds it).  Refused
+            # as this image's one-line error; the caller goes on with other images.
+            why = str(err).strip().splitlines()[-1]
+            if "SHRT_MAX" in why:
+                why = "too many tag candidates in one image for OpenCV's remap (32767 samples)"
+            raise InputError(source, f"cannot be processed: {why[:200]}") from None
         if camera_matrix is not None and tag_size is not None:
             obj = tag_object_points(float(tag_size))
             k = np.asarray(camera_matrix, dtype=np.float64)

@@ -14,6 +14,7 @@ import sys
 
 from codec.cli_parser import OneLineParser
 from codec.errors import InputError
+from codec.image_input import quiet_opencv
 from placement import commands
 
 # Shown in this order in --help; any other module in placement.commands follows, sorted.
@@ -73,6 +74,7 @@ def _register_plugins(sub) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
+    quiet_opencv()  # our one-line errors only, no OpenCV log lines around them
     parser = build_parser()
     try:
         args = parser.parse_args(argv)

@@ -25,7 +25,7 @@ from numpy.typing import ArrayLike
 
 from codec.atomic import write_atomic
 from codec.errors import InputError
-from placement.image_header import ImageHeaderError, image_size
+from codec.image_input import ImageHeaderError, decode_gray, image_header
 from placement.yaml_input import read_bounded, read_yaml, resolve_path
 
 FREE = 0
@@ -33,6 +33,8 @@ OCCUPIED = 1
 UNKNOWN = 2
 
 MAX_MAP_CELLS = 40_000_000  # bound on untrusted map images (e.g. 6000 x 6000)
+# The formats map_server maps come in (Pillow's names; PPM covers PBM/PGM/PPM).
+MAP_FORMATS = ("PPM", "PNG", "BMP", "JPEG")
 MAX_MAP_BYTES = 4 * MAX_MAP_CELLS  # an uncompressed 32-bit image of that size
 MIN_RESOLUTION = 1e-4  # m per cell; finer than this is a unit mistake, and overflows indices
 MAX_ORIGIN_M = 1e6
@@ -202,25 +204,26 @@ def _read_image_bounded(img_path: Path, yaml_path: Path) -> np.ndarray:
     except InputError as err:
         raise InputError(yaml_path, f"{err.problem} ({img_path})", "image") from None
     try:
-        fmt, w, h = image_size(data)
+        head = image_header(data)
+        if head.format not in MAP_FORMATS:
+            raise ImageHeaderError(f"{head.format} is not a PGM, PNG, BMP or JPEG image")
     except ImageHeaderError as err:
         raise InputError(
             yaml_path, f"map image {name} is not a readable image: {err}", "image"
         ) from None
+    w, h = head.width, head.height
     if w <= 0 or h <= 0 or w * h > MAX_MAP_CELLS:
         raise InputError(
             yaml_path,
-            f"map image {name} is {w} x {h} px ({fmt} header); the limit is {MAX_MAP_CELLS} cells",
+            f"map image {name} is {w} x {h} px ({head.format} header); the limit is "
+            f"{MAX_MAP_CELLS} cells",
             "image",
         )
-    # IMREAD_GRAYSCALE: 8 bits, one channel (16-bit and colour images are converted), so the
-    # decoded array is never more than MAX_MAP_CELLS bytes.
+    # IMREAD_GRAYSCALE inside: 8 bits, one channel (16-bit and colour images are converted),
+    # so the decoded array is never more than MAX_MAP_CELLS bytes.
     try:
-        img = cv2.imdecode(np.frombuffer(data, dtype=np.uint8), cv2.IMREAD_GRAYSCALE)
-    except cv2.error:
-        img = None
-    if img is None or img.shape != (h, w):
+        return decode_gray(data, img_path, max_pixels=MAX_MAP_CELLS)
+    except ImageHeaderError as err:
         raise InputError(
-            yaml_path, f"map image {name} is not a readable image (truncated or corrupt?)", "image"
-        )
-    return img
+            yaml_path, f"map image {name} is not a readable image: {err}", "image"
+        ) from None

@@ -12,6 +12,7 @@ from pathlib import Path
 from codec.atomic import check_replaceable
 from codec.cli_parser import OneLineParser
 from codec.errors import InputError
+from codec.image_input import quiet_opencv
 
 EPILOG = """examples:
   robot-replay recordings/sample/ecs-cd-s0.mcap                       # the live filter again
@@ -232,6 +233,7 @@ def _renamed(r, name):
 
 
 def main(argv: list[str] | None = None) -> int:
+    quiet_opencv()  # our one-line errors only, no OpenCV log lines around them
     parser = build_parser()
     try:
         args = parser.parse_args(argv)

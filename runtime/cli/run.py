@@ -18,6 +18,7 @@ import time
 from pathlib import Path
 
 from codec.errors import InputError
+from codec.image_input import quiet_opencv
 from runtime.cli.parser import OneLineParser
 from runtime.localization.config import DEFAULT_FILTER
 
@@ -424,6 +425,7 @@ def _json_default(o):
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    quiet_opencv()  # our one-line errors only, no OpenCV log lines around them
     if args.bench:
         from runtime.bench import main as bench_main
 

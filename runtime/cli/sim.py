@@ -12,6 +12,7 @@ import importlib
 import sys
 
 from codec.errors import InputError
+from codec.image_input import quiet_opencv
 from runtime.cli.parser import OneLineParser
 
 SUBCOMMANDS = [
@@ -74,6 +75,7 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    quiet_opencv()  # our one-line errors only, no OpenCV log lines around them
     argv = list(sys.argv[1:] if argv is None else argv)
     names = {_name(m) for m in SUBCOMMANDS}
     only = argv[0] if argv and argv[0] in names else None

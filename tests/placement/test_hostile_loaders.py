@@ -20,7 +20,7 @@ from hypothesis import strategies as st
 
 import codec
 from codec.errors import InputError
-from placement.image_header import ImageHeaderError, image_size
+from codec.image_input import ImageHeaderError, image_header
 from placement.occupancy import OccupancyMap
 from placement.placement_file import load_placement
 from placement.site import load_site
@@ -278,7 +278,7 @@ def _map_with(tmp: Path, image_name: str, data: bytes | None, extra: str = "") -
     [
         ("h.png", _png(100_000, 100_000, zlib.compress(b"\0" * 1000)), ["100000 x 100000"]),
         ("b.png", _png(7000, 7000, zlib.compress(b"\0" * 7001 * 7000, 1)), ["7000 x 7000"]),
-        ("z.png", _png(0, 0, b""), ["0 x 0"]),
+        ("z.png", _png(0, 0, b""), ["not a readable image"]),  # Pillow refuses a 0 x 0 header
         ("t.png", _png(10, 10, b"")[:30], ["not a readable image"]),
         ("h.pgm", b"P5\n100000 100000\n255\n" + b"\0" * 64, ["100000 x 100000"]),
         ("a.pgm", b"P2\n# comment\n100000 100000\n255\n0 0\n", ["100000 x 100000"]),
@@ -310,11 +310,12 @@ def test_image_header_sizes():
     for ext in (".png", ".pgm", ".bmp", ".jpg"):
         ok, buf = cv2.imencode(ext, img)
         assert ok
-        assert image_size(buf.tobytes())[1:] == (13, 7), ext
+        head = image_header(buf.tobytes())
+        assert (head.width, head.height) == (13, 7), ext
     with pytest.raises(ImageHeaderError):
-        image_size(b"P5\n")
+        image_header(b"P5\n")
     with pytest.raises(ImageHeaderError):
-        image_size(b"\xff\xd8\xff\xe0\x00")
+        image_header(b"\xff\xd8\xff\xe0\x00")
 
 
 @pytest.mark.parametrize(

@@ -1,0 +1,95 @@
+"""Images that used to crash ``rctag detect`` or talk past our one line.
+
+* a 33000 x 400 panorama (under the 40 MP bound) crashed in ``cv2.remap`` (sides < SHRT_MAX);
+* an image tiled with hundreds of tags crashed the same way (remap's map of every candidate's
+  samples): both are now one line for that file, and the other files are still read;
+* a half JPEG was read as grey and gave ``no tags`` with exit 0 (libjpeg's "Premature end of
+  JPEG file" on stderr); a half PNG or PGM, a float32 TIFF got OpenCV's log lines around ours.
+  Each is now "truncated image" / "unsupported pixel format" in one line, exit 2 at the end.
+"""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+import pytest
+
+import codec
+from codec.cli import main
+from codec.errors import InputError
+
+
+def _tiled(n: int) -> np.ndarray:
+    tag = cv2.resize(codec.render(42, size_px=40), (50, 50), interpolation=cv2.INTER_NEAREST)
+    tile = np.full((60, 60), 255, np.uint8)
+    tile[5:55, 5:55] = tag
+    return np.tile(tile, (n, n))
+
+
+@pytest.fixture()
+def good(tmp_path):
+    path = tmp_path / "good.png"
+    cv2.imwrite(str(path), _tiled(2))
+    return path
+
+
+def _detect(capfd, *paths):
+    rc = main(["detect", *map(str, paths)])
+    out, err = capfd.readouterr()
+    return rc, out, err.splitlines()
+
+
+def test_an_image_longer_than_opencv_can_remap_is_one_line(tmp_path, good, capfd):
+    wide = tmp_path / "wide.png"
+    cv2.imwrite(str(wide), np.full((400, 33000), 255, np.uint8))
+    rc, out, err = _detect(capfd, wide, good)
+    assert rc == 2
+    assert err[0] == f"{wide}: image 33000x400 is too long (max 32766 px a side)"
+    assert len(err) == 2 and "1 of 2" in err[1]
+    assert out.count("good.png: rctag 42") == 4  # the other file is still read
+    with pytest.raises(InputError, match="too long"):  # arrays are checked the same way
+        codec.Detector().detect(np.zeros((400, 33000), np.uint8))
+
+
+def test_an_image_with_too_many_tag_candidates_is_one_line(tmp_path, good, capfd):
+    crowd = tmp_path / "crowd.png"
+    cv2.imwrite(str(crowd), _tiled(20))  # 400 tags, 1200 x 1200 px
+    rc, out, err = _detect(capfd, crowd, good)
+    assert rc == 2
+    assert err[0].startswith(f"{crowd}: cannot be processed: too many tag candidates")
+    assert len(err) == 2 and "Traceback" not in "\n".join(err)
+    assert "good.png: rctag 42" in out
+
+
+def _half(data: bytes) -> bytes:
+    return data[: len(data) // 2]
+
+
+@pytest.mark.parametrize(
+    ("name", "words"),
+    [
+        ("half.jpg", "truncated image"),
+        ("half.png", "truncated image"),
+        ("half.pgm", "truncated image"),
+        ("float.tiff", "unsupported pixel format 'F'"),
+    ],
+)
+def test_truncated_and_undecodable_files_are_one_line_each(tmp_path, good, capfd, name, words):
+    img = (np.random.default_rng(0).random((120, 160)) * 255).astype(np.uint8)
+    path = tmp_path / name
+    if name == "float.tiff":
+        cv2.imwrite(str(path), img.astype(np.float32))
+    else:
+        ok, buf = cv2.imencode(path.suffix, img)
+        path.write_bytes(_half(buf.tobytes()))
+    rc, out, err = _detect(capfd, path, good)
+    assert rc == 2
+    assert err[0].startswith(f"{path}: {words}"), err
+    assert len(err) == 2, err  # ours, and the "1 of 2" summary: no library lines, no blank
+    assert "good.png: rctag 42" in out and name not in out
+
+
+def test_the_commands_silence_opencvs_logger(good, capfd):
+    cv2.utils.logging.setLogLevel(cv2.utils.logging.LOG_LEVEL_WARNING)
+    assert main(["detect", str(good)]) == 0
+    assert cv2.utils.logging.getLogLevel() == cv2.utils.logging.LOG_LEVEL_SILENT
