@@ -419,12 +419,11 @@ async def _run(opts: RunOptions, bus: Bus, sinks, rig, wall0: float) -> RunRepor
                 sim, clock, ports, bus, jobs, tick=opts.tick_s, realtime=opts.realtime
             )
             # Bus subscribers of the recorder/logger are ours to wait for; nothing else.
-            ticks = {"n": 0}
-
             def done() -> bool:
-                ticks["n"] += 1
-                if ticks["n"] % 200 == 0:
-                    status_tick()
+                # Every pump step: status_tick keeps to its wall-clock rate itself.  (Counting
+                # steps instead gave one line per 6-20 s with --realtime, where a step is one
+                # control period of sim time and takes that long in wall time.)
+                status_tick()
                 return main_task.done()
 
             pump_task = asyncio.ensure_future(pump.run(done, max_sim_s=opts.max_sim_s))
@@ -437,6 +436,9 @@ async def _run(opts: RunOptions, bus: Bus, sinks, rig, wall0: float) -> RunRepor
                 pump_task.result()  # raises PumpStalled
                 main_task.cancel()  # max_sim_s reached
                 interrupted.append(f"simulated time limit {opts.max_sim_s} s")
+                # Let it finish cancelling: result() of a task still cancelling raises
+                # InvalidStateError (``--max-sim-s`` ended a run in that one-line error).
+                await asyncio.wait({main_task}, timeout=5.0)
             elif not pump_task.done():
                 pump_task.cancel()
                 with contextlib.suppress(asyncio.CancelledError):
