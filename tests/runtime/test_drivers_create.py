@@ -210,3 +210,73 @@ def test_watchdog_stops_the_motors_when_sensor_data_stops_on_a_live_link():
     assert 0.5 <= quiet_s <= 0.5 + 0.05 + 0.05  # timeout, one watchdog period, the poll step
     assert velocity == 0
     assert abs(moved) < 0.002  # really stopped (it took the Drive 0); else 0.2 m in 1 s
+
+
+def test_no_motion_before_the_first_valid_frame_nor_while_data_is_stale():
+    """The driver itself refuses to drive blind: Drive 0 goes out instead."""
+    from runtime.protocols import create_oi as oi
+
+    async def body(create, clock, sim, bus):
+        drives = []
+        create.last_frame_t = -1.0  # as before any frame arrived
+        ok_blind = create.straight(200)
+        v_blind = create.velocity
+        await clock.sleep(0.1)  # frames flow again (the stream is on)
+        ok_fresh = create.straight(200)
+        v_fresh = create.velocity
+        create.port.write(oi.pause_resume_stream(False))  # the Create goes quiet
+        await clock.sleep(0.8)
+        ok_stale = create.straight(200)
+        drives.append(create.velocity)
+        return ok_blind, v_blind, ok_fresh, v_fresh, ok_stale, drives, create.blind_refusals
+
+    ok_blind, v_blind, ok_fresh, v_fresh, ok_stale, drives, refusals = run_with_create(
+        SimConfig(), body
+    )
+    assert (ok_blind, v_blind) == (False, 0)
+    assert (ok_fresh, v_fresh) == (True, 200)
+    assert ok_stale is False and drives == [0]
+    assert refusals == 2
+
+
+def test_a_create_gone_quiet_gets_start_and_stream_again_then_the_driver_gives_up():
+    from runtime.protocols import create_oi as oi
+
+    async def body(create, clock, sim, bus):
+        create.restart_attempts = 3
+        await clock.sleep(0.5)
+        n = create.frames
+        sim.create.mode = oi.Mode.OFF  # a brown-out reset: Off mode, the stream forgotten
+        sim.create.stream_ids = ()
+        await clock.sleep(2.0)
+        recovered = create.frames > n and create.restarts == 1 and not create.lost
+        # Now a Create that never answers: every restart is ignored.
+        sim.create.feed = lambda data: None
+        sim.create.stream_ids = ()
+        t0 = clock.now()
+        while not create.lost and clock.now() < t0 + 20:
+            await clock.sleep(0.1)
+        return recovered, create.lost, create.lost_reason, clock.now() - t0, create.restarts
+
+    recovered, lost, reason, took, restarts = run_with_create(SimConfig(), body)
+    assert recovered  # the reset Create streams again after one Start + Safe + Stream
+    assert lost and "no valid sensor data" in reason and "re-sent 3 times" in reason
+    assert restarts == 1 + 3
+    assert took < (3 + 1) * 1.0 + 0.5  # restart_after_s apart, then one more silent second
+
+
+def test_query_replies_that_no_create_could_send_are_not_taken_for_data():
+    import numpy as np
+
+    from runtime.drivers.create import QUERY_REPLY_LEN
+
+    async def body(create, clock, sim, bus):
+        rng = np.random.default_rng(5)
+        accepted = 0
+        for _ in range(2000):
+            create._query_pending = True
+            accepted += create._feed_query(rng.bytes(QUERY_REPLY_LEN))
+        return accepted, create.query_corrupt
+
+    accepted, corrupt = run_with_create(SimConfig(), body, sensors="query")
+    assert accepted == 0 and corrupt == 2000
