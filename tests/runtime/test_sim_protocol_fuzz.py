@@ -221,3 +221,25 @@ def test_a_crashed_serving_thread_is_exit_1_and_one_line(tmp_path, monkeypatch, 
         assert err[-1].startswith(f"robot-sim {which}: the serving thread failed")
         assert err[-1].endswith("RuntimeError: injected device fault")
         assert "Traceback" not in "\n".join(err)
+
+
+def test_robot_sim_gyro_takes_any_bytes_and_keeps_sending_samples(tmp_path):
+    """The Nano's sketch ignores its input; a flood of noise must change nothing."""
+    from runtime.protocols.gyro_line import LineReader
+
+    proc, path = _start_robot_sim(tmp_path, "gyro")
+    try:
+        with serial.Serial(path, 115200, timeout=0.2) as port:
+            rng = np.random.default_rng(3)
+            for _ in range(16):
+                port.write(rng.bytes(4096))
+            reader = LineReader()
+            samples = [k for k, _ in reader.feed(_read(port, 4000)) if k == "sample"]
+        assert len(samples) > 10  # after the 1.5 s boot, 100 lines a second
+        assert proc.poll() is None
+        proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0, err
