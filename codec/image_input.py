@@ -172,6 +172,8 @@ def load_image(path: str | Path) -> np.ndarray:
     if p.exists() and not p.is_file():
         raise InputError(p, "is not a regular file (a device, pipe or socket)")
     if not p.is_file():
+        if p.is_symlink():  # exists() follows links: a loop or a dangling link lands here
+            raise InputError(p, "is a symlink to nothing readable (dangling or a loop)")
         raise InputError(p, "no such image file")
     if p.stat().st_size > MAX_FILE_BYTES:
         raise InputError(p, f"file is larger than {MAX_FILE_BYTES // 2**20} MiB")

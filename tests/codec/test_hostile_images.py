@@ -93,3 +93,15 @@ def test_the_commands_silence_opencvs_logger(good, capfd):
     cv2.utils.logging.setLogLevel(cv2.utils.logging.LOG_LEVEL_WARNING)
     assert main(["detect", str(good)]) == 0
     assert cv2.utils.logging.getLogLevel() == cv2.utils.logging.LOG_LEVEL_SILENT
+
+
+def test_an_image_that_is_a_symlink_loop_says_so(tmp_path, good, capfd):
+    import os
+
+    os.symlink(tmp_path / "b.png", tmp_path / "a.png")
+    os.symlink(tmp_path / "a.png", tmp_path / "b.png")
+    rc, out, err = _detect(capfd, tmp_path / "a.png", good)
+    assert (
+        rc == 2
+        and err[0] == f"{tmp_path / 'a.png'}: is a symlink to nothing readable (dangling or a loop)"
+    )
