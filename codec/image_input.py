@@ -8,7 +8,12 @@ half JPEG with grey and say so only through libjpeg on stderr.  Then OpenCV deco
 
 from __future__ import annotations
 
+import contextlib
 import io
+import os
+import re
+import sys
+import tempfile
 import threading
 import warnings
 from dataclasses import dataclass
@@ -150,13 +155,55 @@ def decode_gray(data: bytes, source, max_pixels: int = MAX_PIXELS) -> np.ndarray
     if header.mode not in _DECODABLE_MODES and not sixteen:
         raise ImageHeaderError(f"unsupported pixel format {header.mode!r} ({header.format})")
     check_complete(data, header)
-    try:
-        img = cv2.imdecode(np.frombuffer(data, dtype=np.uint8), cv2.IMREAD_GRAYSCALE)
-    except cv2.error:
-        img = None
+    with _decoder_messages() as said:
+        try:
+            img = cv2.imdecode(np.frombuffer(data, dtype=np.uint8), cv2.IMREAD_GRAYSCALE)
+        except cv2.error:
+            img = None
     if img is None or img.shape != (h, w):
         raise ImageHeaderError("not a readable image (OpenCV could not decode it)")
+    if said:
+        # libjpeg/libpng warn on their own stderr and decode on (a damaged JPEG comes out with
+        # grey or smeared blocks): that is damaged data, reported in our one line.
+        raise ImageHeaderError(f"damaged image ({said[0][:160]})")
     return img
+
+
+_FD2_LOCK = threading.Lock()
+
+
+@contextlib.contextmanager
+def _decoder_messages():
+    """Collect what C decoders write to file descriptor 2 while decoding (a list of lines).
+
+    The libraries print straight to the descriptor, past Python and OpenCV's logger.  Other
+    threads' stderr output in that window is passed on afterwards, not lost.
+    """
+    lines: list[str] = []
+    with _FD2_LOCK, tempfile.TemporaryFile() as tmp:
+        try:
+            sys.stderr.flush()
+            saved = os.dup(2)
+        except (OSError, ValueError):  # no usable fd 2 (embedded use): nothing to collect
+            yield lines
+            return
+        os.dup2(tmp.fileno(), 2)
+        try:
+            yield lines
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            tmp.seek(0)
+            text = tmp.read(1 << 16).decode("utf-8", "replace")
+            for line in text.splitlines():
+                if _DECODER_SAYS.search(line):
+                    lines.append(line.strip())
+                elif line.strip():
+                    print(line, file=sys.stderr)
+
+
+# libjpeg's and libpng's warnings and errors ("Corrupt JPEG data: ...", "libpng warning: ...").
+_DECODER_SAYS = re.compile(r"JPEG|libpng|Premature end|Invalid|Corrupt|[Bb]ogus")
 
 
 def quiet_opencv() -> None:

@@ -105,3 +105,16 @@ def test_an_image_that_is_a_symlink_loop_says_so(tmp_path, good, capfd):
         rc == 2
         and err[0] == f"{tmp_path / 'a.png'}: is a symlink to nothing readable (dangling or a loop)"
     )
+
+
+def test_a_jpeg_damaged_in_the_middle_is_one_line_not_libjpegs(tmp_path, good, capfd):
+    img = (np.random.default_rng(0).random((200, 300)) * 255).astype(np.uint8)
+    data = bytearray(cv2.imencode(".jpg", img)[1].tobytes())
+    for i in range(800, 3000, 7):  # markers inside the scan: libjpeg warns and decodes on
+        data[i] = 0xFF if data[i - 1] != 0xFF else 0
+    path = tmp_path / "mid.jpg"
+    path.write_bytes(bytes(data))
+    rc, out, err = _detect(capfd, path, good)
+    assert rc == 2
+    assert err[0].startswith(f"{path}: damaged image (Corrupt JPEG data"), err
+    assert len(err) == 2, err
