@@ -91,9 +91,11 @@ def test_a_create_that_never_answers_ends_the_run_with_exit_1(run_against, mode)
     assert failures and "no valid sensor data" in failures[-1].detail["reason"]
 
 
-def test_a_silent_create_without_a_gyro_never_moves(run_against):
-    """The reported case: no gyro, a Create that sends nothing (Query List polling)."""
-    proc, dev, rec, s = run_against(create="silent", gyro_enabled=False)
+@pytest.mark.parametrize("mode", ["silent", "garbage"])
+def test_a_create_that_never_answers_without_a_gyro_never_moves(run_against, mode):
+    """The reported case: no gyro (so Query List polling, whose replies carry no checksum), a
+    Create that sends nothing or noise.  Before, it drove at 300 mm/s and never ended."""
+    proc, dev, rec, s = run_against(create=mode, gyro_enabled=False)
     assert proc.returncode == 1, proc.stderr
     assert "no valid sensor data" in proc.stderr.strip().splitlines()[-1]
     assert [v for _, v in dev.drives() if v != 0] == []
