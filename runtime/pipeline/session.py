@@ -418,6 +418,7 @@ async def _run(opts: RunOptions, bus: Bus, sinks, rig, wall0: float) -> RunRepor
             pump = LockstepPump(
                 sim, clock, ports, bus, jobs, tick=opts.tick_s, realtime=opts.realtime
             )
+
             # Bus subscribers of the recorder/logger are ours to wait for; nothing else.
             def done() -> bool:
                 # Every pump step: status_tick keeps to its wall-clock rate itself.  (Counting
