@@ -50,6 +50,7 @@ class HostileRobot:
         self.did_reset = False
         self.did_unplug = False
         self.t_first: float | None = None  # sim time of the first command received
+        self.fault_wall: float | None = None  # wall time (as in ``commands``) of the fault
         self._wall0 = time.monotonic()
         emu = self.sim.create
         self._create_tick, self._execute = emu.tick, emu._execute
@@ -97,6 +98,8 @@ class HostileRobot:
         if self.t_first is None and self.commands:
             self.t_first = now  # the fault times count from the client's first command
         late = self.t_first is not None and now >= self.t_first + self.at_s
+        if late and self.fault_wall is None:
+            self.fault_wall = time.monotonic() - self._wall0  # on the commands' clock
         if mode == "reset" and late and not self.did_reset:
             self.did_reset = True
             emu = self.sim.create

@@ -109,8 +109,9 @@ def test_a_create_that_stalls_mid_run_is_restarted_then_the_run_ends(run_against
     assert "no valid sensor data" in proc.stderr.strip().splitlines()[-1]
     moving = [t for t, v in dev.drives() if v != 0]
     assert moving  # it did drive before the stall ...
-    stall_wall = dev.t_first + AT_S  # the fake runs at wall-clock speed from its start
-    assert_never_blind(dev, rec, until=stall_wall + FRESH_S + 1.0)  # ... and not blind after
+    # ... and not blind after: nothing later than the freshness bound (plus a loaded machine's
+    # scheduling lag) after the last frame went out
+    assert_never_blind(dev, rec, until=dev.fault_wall + FRESH_S + 1.0)
     assert dev.starts() == 1 + 2
     assert_stopped_and_closed(dev, rec)
     assert len(rec.of_type(CreateSensors)) > 50
