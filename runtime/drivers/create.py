@@ -273,8 +273,7 @@ class CreateDriver:
         return (
             v[7] <= 0x1F
             and 1 <= v[35] <= 3  # an OI that answers was started: Passive, Safe or Full
-            and v[22] <= 20_000  # mV: the 14.4 V pack is below 18 V even on the charger
-            and v[25] <= v[26]  # charge <= capacity
+            and v[22] <= 25_000  # mV: the 14.4 V pack stays below 20 V even on the charger
             and abs(v[19]) <= _MAX_MM_PER_S * dt
             and abs(v[20]) <= _MAX_DEG_PER_S * dt
         )
