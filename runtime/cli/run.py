@@ -18,6 +18,7 @@ import time
 from pathlib import Path
 
 from codec.errors import InputError
+from codec.image_input import quiet_opencv
 from runtime.cli.parser import OneLineParser
 from runtime.localization.config import DEFAULT_FILTER
 
@@ -376,6 +377,7 @@ def summary_dict(rep, name: str) -> dict:
         "counters": rep.counters,
         "timings": rep.timings,
         "interrupted": rep.interrupted,
+        "fault": rep.fault,
     }
 
 
@@ -423,6 +425,7 @@ def _json_default(o):
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    quiet_opencv()  # our one-line errors only, no OpenCV log lines around them
     if args.bench:
         from runtime.bench import main as bench_main
 
@@ -475,6 +478,11 @@ def main(argv: list[str] | None = None) -> int:
         print(json.dumps(summary, indent=2, default=_json_default))
     else:
         print(format_table(summary))
+    if rep.fault:
+        # The devices failed (the run stopped the motors and closed its recording): that is
+        # a runtime error, not a run that failed as the thesis defines it.
+        print(f"robot-run: {rep.fault}", file=sys.stderr)
+        rc = 1
     if rep.interrupted:
         if "SIGTERM" in rep.interrupted:
             return 128 + signal.SIGTERM

@@ -89,6 +89,9 @@ class RunReport:
     timings: dict = field(default_factory=dict)
     estimates: list = field(default_factory=list)
     interrupted: str | None = None
+    # A device failure that ended the run (the Create silent or its link gone for good): a
+    # runtime error, not a run that failed as the thesis defines it.
+    fault: str | None = None
 
 
 def _median_ms(xs) -> float | None:
@@ -276,6 +279,8 @@ async def _run(opts: RunOptions, bus: Bus, sinks, rig, wall0: float) -> RunRepor
         mode=robot.create.mode,
         sensors=robot.create.sensors,
         reconnect_attempts=robot.create.reconnect_attempts,
+        fresh_s=robot.watchdog_s,
+        restart_attempts=robot.create.restart_attempts,
     )
     gyro = None
     if robot.gyro.enabled:
@@ -413,13 +418,13 @@ async def _run(opts: RunOptions, bus: Bus, sinks, rig, wall0: float) -> RunRepor
             pump = LockstepPump(
                 sim, clock, ports, bus, jobs, tick=opts.tick_s, realtime=opts.realtime
             )
-            # Bus subscribers of the recorder/logger are ours to wait for; nothing else.
-            ticks = {"n": 0}
 
+            # Bus subscribers of the recorder/logger are ours to wait for; nothing else.
             def done() -> bool:
-                ticks["n"] += 1
-                if ticks["n"] % 200 == 0:
-                    status_tick()
+                # Every pump step: status_tick keeps to its wall-clock rate itself.  (Counting
+                # steps instead gave one line per 6-20 s with --realtime, where a step is one
+                # control period of sim time and takes that long in wall time.)
+                status_tick()
                 return main_task.done()
 
             pump_task = asyncio.ensure_future(pump.run(done, max_sim_s=opts.max_sim_s))
@@ -432,6 +437,9 @@ async def _run(opts: RunOptions, bus: Bus, sinks, rig, wall0: float) -> RunRepor
                 pump_task.result()  # raises PumpStalled
                 main_task.cancel()  # max_sim_s reached
                 interrupted.append(f"simulated time limit {opts.max_sim_s} s")
+                # Let it finish cancelling: result() of a task still cancelling raises
+                # InvalidStateError (``--max-sim-s`` ended a run in that one-line error).
+                await asyncio.wait({main_task}, timeout=5.0)
             elif not pump_task.done():
                 pump_task.cancel()
                 with contextlib.suppress(asyncio.CancelledError):
@@ -497,6 +505,8 @@ async def _run(opts: RunOptions, bus: Bus, sinks, rig, wall0: float) -> RunRepor
         "create_skipped_bytes": create.parser.stats.skipped_bytes,
         "create_reconnects": create.port.reconnects,
         "create_polling": create.polling,
+        "create_restarts": create.restarts,
+        "create_blind_refusals": create.blind_refusals,
         "gyro_samples": gyro.samples if gyro else 0,
         "gyro_bad_lines": gyro.errors if gyro else 0,
         "gyro_reconnects": gyro.port.reconnects if gyro else 0,
@@ -552,4 +562,5 @@ async def _run(opts: RunOptions, bus: Bus, sinks, rig, wall0: float) -> RunRepor
         timings=timings,
         estimates=list(executor.estimate_log),
         interrupted=", ".join(interrupted) or None,
+        fault=create.lost_reason if create.lost else None,
     )
