@@ -118,6 +118,7 @@ class McapRecorder:
         trajectory_step_rad: float = math.radians(10.0),
         queue_size: int = 200_000,
         types: tuple[type, ...] = MESSAGE_TYPES,
+        writer=None,
     ) -> None:
         self.path = Path(path)
         self.site = site
@@ -149,6 +150,7 @@ class McapRecorder:
         self._traj: dict[str, list[tuple[int, float, float, float]]] = {}
         self._traj_sent_t: dict[str, float] = {}
         self._last_t = 0.0
+        self._tf_pending: dict[tuple[str, str], tuple[int, dict]] = {}
 
         comp = {
             "lz4": CompressionType.LZ4,
@@ -157,9 +159,14 @@ class McapRecorder:
         }
         if compression not in comp:
             raise ValueError(f"compression must be one of {sorted(comp)}, got {compression!r}")
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._file = open(self.path, "wb")  # noqa: SIM115 - closed in close()
-        self._w = Writer(self._file, chunk_size=chunk_size, compression=comp[compression])
+        # writer: anything with mcap.writer.Writer's methods instead of a file (the live
+        # Foxglove server, runtime.recording.foxglove_live), so both carry the same topics
+        self._file = None
+        if writer is None:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self._file = open(self.path, "wb")  # noqa: SIM115 - closed in close()
+            writer = Writer(self._file, chunk_size=chunk_size, compression=comp[compression])
+        self._w = writer
         self._w.start(profile="ros2", library=f"{PRODUCER}/{software_version()}")
         meta = {str(k): "" if v is None else str(v) for k, v in (metadata or {}).items()}
         meta.update(  # ours win: the reader relies on them
@@ -217,7 +224,7 @@ class McapRecorder:
         if self.closed or not (self._dirty or force):
             return
         self._w.flush()
-        if self.fsync:
+        if self.fsync and self._file is not None:
             os.fsync(self._file.fileno())
         self._dirty = False
         self._last_flush = time.monotonic()
@@ -281,7 +288,7 @@ class McapRecorder:
             tf = to_ros.transform(
                 ns, to_ros.ODOM_FRAME, to_ros.BASE_FRAME, m.x, m.y, 0.0, yaw_to_quat(m.theta)
             )
-            self.write(topics.TF, "tf2_msgs/TFMessage", {"transforms": [tf]}, ns)
+            self._write_tf(tf, ns)
             self._last_odom = m
         elif isinstance(m, CreateSensors):
             self.write(
@@ -345,7 +352,25 @@ class McapRecorder:
             tf = to_ros.transform(
                 ns, to_ros.MAP_FRAME, to_ros.ODOM_FRAME, mx, my, 0.0, yaw_to_quat(mth)
             )
+            self._write_tf(tf, ns)
+
+    def _write_tf(self, tf: dict, ns: int) -> None:
+        """Write a /tf transform one step late, keeping only the last one per stamp.
+
+        The pipeline can publish two odometries (or estimates) at the same run time, e.g. the
+        fuser's catch-up before a filter call at a bump; tf2 rejects a second transform with
+        the same frame pair and stamp (``TF_REPEATED_DATA``), so the latest value at a stamp
+        replaces the earlier one before either is written."""
+        key = (tf["header"]["frame_id"], tf["child_frame_id"])
+        pending = self._tf_pending.get(key)
+        if pending is not None and pending[0] != ns:
+            self.write(topics.TF, "tf2_msgs/TFMessage", {"transforms": [pending[1]]}, pending[0])
+        self._tf_pending[key] = (ns, tf)
+
+    def _flush_tf(self) -> None:
+        for ns, tf in self._tf_pending.values():
             self.write(topics.TF, "tf2_msgs/TFMessage", {"transforms": [tf]}, ns)
+        self._tf_pending.clear()
 
     def _append_traj(self, topic: str, ns: int, x: float, y: float, th: float) -> None:
         pts = self._traj.setdefault(topic, [])
@@ -409,11 +434,13 @@ class McapRecorder:
             return self.stats()
         self.drain()
         self._send_trajectories(self.ns(self._last_t), force=True)
+        self._flush_tf()
         self._w.finish()
-        self._file.flush()
-        if self.fsync:
-            os.fsync(self._file.fileno())
-        self._file.close()
+        if self._file is not None:
+            self._file.flush()
+            if self.fsync:
+                os.fsync(self._file.fileno())
+            self._file.close()
         self.closed = True
         return self.stats()
 
