@@ -26,6 +26,7 @@ EPILOG = """examples:
   robot-run --placement uniform.yaml --seed 3 --filter binary --out /tmp/runs
   robot-run --placement cd.yaml --waypoints 3 --rerun off --summary-json s.json
   robot-run --placement my.yaml --robot robot.yaml --measure   # real robot, hand measurements
+  robot-run --placement cd.yaml --realtime --foxglove   # live in Foxglove: ws://127.0.0.1:8765
 
 exit status: 0 the run finished (reaching every waypoint or failing as the thesis defines it),
 1 a runtime error, 2 bad input (nothing moved, nothing written), 130/143 interrupted.
@@ -84,6 +85,16 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="SINK",
         default=None,
         help="spawn | connect [URL] | off (default: save <name>.rrd beside the .mcap)",
+    )
+    p.add_argument(
+        "--foxglove",
+        nargs="?",
+        const="8765",
+        metavar="PORT",
+        help="also serve the run live to Foxglove (WebSocket, default port 8765)",
+    )
+    p.add_argument(
+        "--foxglove-host", default="127.0.0.1", help="address the Foxglove server listens on"
     )
     p.add_argument("--summary-json", help="write the run summary as JSON to this file")
     p.add_argument("--measure", action="store_true", help="hardware: ask for hand measurements")
@@ -249,6 +260,11 @@ def prepare(args):
         _check_output_file(Path(args.summary_json), "--summary-json")
     mcap = out / f"{name}.mcap"
     rerun, rrd, url = _rerun_choice(args, out / f"{name}.rrd")
+    live = None
+    if args.foxglove is not None:
+        from runtime.recording.foxglove_live import check_live_address
+
+        live = check_live_address(args.foxglove_host, args.foxglove)
     attachments = {
         "robot.yaml": _yaml_bytes(robot.model_dump(mode="json")),
         "filter.yaml": _yaml_bytes(fcfg.model_dump(mode="json")),
@@ -277,6 +293,7 @@ def prepare(args):
         max_sim_s=args.max_sim_s,
         route_limit=args.waypoints,
         record_frames=not args.no_frames,
+        foxglove=live,
     )
     return opts, name
 
@@ -432,6 +449,9 @@ def main(argv: list[str] | None = None) -> int:
     except OSError as err:  # checked in prepare(); this is a race or an odd file system
         print(f"{args.out}: --out: cannot create the folder ({err.strerror})", file=sys.stderr)
         return 2
+    if opts.foxglove is not None:
+        host, port = opts.foxglove
+        print(f"foxglove: ws://{host}:{port} (Foxglove: Open connection)", file=sys.stderr)
     status = None if args.quiet else StatusLine(plain_every_s=args.status_every)
     opts.status = status
     from runtime.pipeline.session import run_session

@@ -71,6 +71,7 @@ class RunOptions:
     record_frames: bool = True
     handle_signals: bool = True
     sink_mode: str = "process"  # process | thread: where the recorder and Rerun logger run
+    foxglove: tuple[str, int] | None = None  # (host, port): serve the run live to Foxglove
 
 
 @dataclass
@@ -157,6 +158,8 @@ def _start_sinks(opts: RunOptions, bus: Bus, site, rig) -> _Sinks:
             target = opts.rerun
         if target != "off":
             specs["rerun"] = (sk.make_rerun, (target, site, opts.placement, rig))
+    if opts.foxglove is not None:
+        specs["foxglove"] = (sk.make_foxglove, (*opts.foxglove, site, opts.placement, rig, meta))
     if not specs:
         return sinks
     sinks.mcap = "mcap" in specs or None

@@ -227,6 +227,12 @@ def make_rerun(sink, site, placement, rig):
     return RerunLogger(Bus(), sink, site, placement, rig)
 
 
+def make_foxglove(host, port, site, placement, rig, metadata):
+    from runtime.recording.foxglove_live import make_live_recorder
+
+    return make_live_recorder(host, port, site, placement, rig, metadata)
+
+
 def _child_main(r, w, res_w, specs) -> None:
     import signal
 
