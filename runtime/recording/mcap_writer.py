@@ -151,6 +151,7 @@ class McapRecorder:
         self._traj_sent_t: dict[str, float] = {}
         self._last_t = 0.0
         self._tf_pending: dict[tuple[str, str], tuple[int, dict]] = {}
+        self._frame_ns: dict[int, tuple[int, int]] = {}  # camera -> (last frame seq, its stamp)
 
         comp = {
             "lz4": CompressionType.LZ4,
@@ -276,6 +277,7 @@ class McapRecorder:
                 ns,
                 m.seq,
             )
+            self._frame_ns[m.camera] = (m.seq, ns)
         elif isinstance(m, GyroSample):
             self.write(topics.IMU, "sensor_msgs/Imu", to_ros.imu(m, ns), ns, m.seq)
             self.write(topics.GYRO_RAW, "rctag_msgs/GyroRaw", to_ros.gyro_raw(m, ns), ns, m.seq)
@@ -299,6 +301,16 @@ class McapRecorder:
         elif isinstance(m, TagDetections):
             msg = to_ros.tag_detections(m, ns)
             self.write(topics.TAG_DETECTIONS, "rctag_msgs/TagDetectionArray", msg, ns)
+            # stamped like the image it annotates, so Foxglove draws it on that image
+            seq, img_ns = self._frame_ns.get(m.camera, (None, ns))
+            ann_ns = img_ns if seq == m.frame_seq else ns
+            self.write(
+                topics.CAMERA_ANNOTATIONS.format(i=m.camera),
+                "foxglove_msgs/ImageAnnotations",
+                to_ros.image_annotations(m, ann_ns),
+                ann_ns,
+                m.frame_seq,
+            )
         elif isinstance(m, FilterEstimate):
             self._estimate(m, t, ns)
         elif isinstance(m, GroundTruth):

@@ -209,6 +209,56 @@ def tag_detections(m: TagDetections, ns: int) -> dict:
     }
 
 
+TAG_OUTLINE = {"r": 0.1, "g": 1.0, "b": 0.2, "a": 1.0}
+_CLEAR = {"r": 0.0, "g": 0.0, "b": 0.0, "a": 0.0}
+
+
+def image_annotations(m: TagDetections, ns: int) -> dict:
+    """``foxglove_msgs/ImageAnnotations`` of one camera image: each tag's outline (a closed
+    loop through its corners, the tag's own top-left first), a dot on that first corner (so the
+    tag's orientation shows) and its ID as text there.
+
+    OpenCV's corners are pixel-centre coordinates (0 = the first pixel's centre); Foxglove's
+    are from the top-left corner of the first pixel, hence the half pixel."""
+    ts = stamp(ns)
+    points, circles, texts = [], [], []
+    for d in m.detections:
+        c = np.asarray(d.corners, dtype=float).reshape(-1, 2)[:4] + 0.5
+        pts = [{"x": float(x), "y": float(y)} for x, y in c]
+        points.append(
+            {
+                "timestamp": ts,
+                "type": 2,  # LINE_LOOP
+                "points": pts,
+                "outline_color": TAG_OUTLINE,
+                "outline_colors": [],
+                "fill_color": _CLEAR,
+                "thickness": 2.0,
+            }
+        )
+        circles.append(
+            {
+                "timestamp": ts,
+                "position": pts[0],
+                "diameter": 6.0,
+                "thickness": 1.0,
+                "fill_color": TAG_OUTLINE,
+                "outline_color": TAG_OUTLINE,
+            }
+        )
+        texts.append(
+            {
+                "timestamp": ts,
+                "position": {"x": pts[0]["x"], "y": pts[0]["y"] - 6.0},
+                "text": str(int(d.tag_id)),
+                "font_size": 16.0,
+                "text_color": {"r": 1.0, "g": 1.0, "b": 1.0, "a": 1.0},
+                "background_color": {"r": 0.0, "g": 0.4, "b": 0.0, "a": 0.7},
+            }
+        )
+    return {"circles": circles, "points": points, "texts": texts}
+
+
 def estimate(m: FilterEstimate, ns: int) -> dict:
     x, y, th = (float(v) for v in np.asarray(m.mean, dtype=float)[:3])
     return {

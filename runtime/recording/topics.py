@@ -10,6 +10,7 @@ import re
 
 CAMERA_IMAGE = "/camera_{i}/image_raw/compressed"
 CAMERA_INFO = "/camera_{i}/camera_info"
+CAMERA_ANNOTATIONS = "/camera_{i}/tag_annotations"  # foxglove_msgs ImageAnnotations of the tags
 IMU = "/imu"
 GYRO_RAW = "/gyro/raw"
 ODOM = "/odom"
@@ -57,6 +58,7 @@ FILTER_SUFFIX: dict[str, str] = {
     "trajectory": "nav_msgs/msg/Path",
 }
 _CAMERA_RE = re.compile(r"^/camera_(\d{1,3})/(image_raw/compressed|camera_info)$")
+_ANNOTATIONS_RE = re.compile(r"^/camera_(\d{1,3})/tag_annotations$")
 _FILTER_RE = re.compile(
     r"^((?:/filters/[A-Za-z0-9_\-.]{1,64})?)/(estimate|particles|filter_state|trajectory)$"
 )
@@ -82,6 +84,8 @@ def expected_schema(topic: str) -> str | None:
         if m.group(2) == "camera_info":
             return "sensor_msgs/msg/CameraInfo"
         return "sensor_msgs/msg/CompressedImage"
+    if _ANNOTATIONS_RE.match(topic):
+        return "foxglove_msgs/msg/ImageAnnotations"
     f = filter_prefix_of(topic)
     if f:
         return FILTER_SUFFIX[f[1]]
