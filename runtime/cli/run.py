@@ -191,9 +191,15 @@ def _rerun_choice(args, default_rrd: Path):
     if kind == "off" and len(args.rerun) == 1:
         return "off", None, None
     if kind == "spawn" and len(args.rerun) == 1:
-        return "spawn", None, None
+        from runtime.recording.rerun_logger import spawn_problem
+
+        problem = spawn_problem()
+        if problem is not None:  # one line, up front; the run goes on and keeps its .rrd
+            print(f"robot-run: --rerun spawn: {problem}; saving {default_rrd}", file=sys.stderr)
+            return "file", default_rrd, None
+        return "spawn", default_rrd, None
     if kind == "connect" and len(args.rerun) <= 2:
-        return "connect", None, args.rerun[1] if len(args.rerun) == 2 else None
+        return "connect", default_rrd, args.rerun[1] if len(args.rerun) == 2 else None
     raise InputError("<arg>", f"expected spawn, connect [URL] or off, got {args.rerun}", "--rerun")
 
 

@@ -157,7 +157,9 @@ def _start_sinks(opts: RunOptions, bus: Bus, site, rig) -> _Sinks:
         else:
             target = opts.rerun
         if target != "off":
-            specs["rerun"] = (sk.make_rerun, (target, site, opts.placement, rig))
+            # spawn/connect keep the .rrd too (rrd_path set): the live view leaves its file
+            also = str(opts.rrd_path) if opts.rerun != "file" and opts.rrd_path else None
+            specs["rerun"] = (sk.make_rerun, (target, site, opts.placement, rig, also))
     if opts.foxglove is not None:
         specs["foxglove"] = (sk.make_foxglove, (*opts.foxglove, site, opts.placement, rig, meta))
     if not specs:

@@ -220,11 +220,11 @@ def make_mcap(path, site, placement, rig, attachments, metadata):
     )
 
 
-def make_rerun(sink, site, placement, rig):
+def make_rerun(sink, site, placement, rig, save_path=None):
     from runtime.bus import Bus
     from runtime.recording.rerun_logger import RerunLogger
 
-    return RerunLogger(Bus(), sink, site, placement, rig)
+    return RerunLogger(Bus(), sink, site, placement, rig, save_path=save_path)
 
 
 def make_foxglove(host, port, site, placement, rig, metadata):

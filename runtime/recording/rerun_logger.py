@@ -36,7 +36,10 @@ from __future__ import annotations
 
 import logging
 import math
+import os
 import re
+import shutil
+import sys
 import time
 from pathlib import Path
 
@@ -105,10 +108,41 @@ def parse_sink(sink: str) -> tuple[str, str | None]:
     raise ValueError(f"rerun sink must be save:PATH, spawn, connect[:URL] or off, got {sink!r}")
 
 
+SPAWN_URL = "rerun+http://127.0.0.1:9876/proxy"  # where rr.spawn's viewer listens
+
+
+def viewer_executable() -> str | None:
+    """The ``rerun`` viewer binary: on ``PATH``, or beside this Python (a venv's ``bin/`` that
+    is not on ``PATH`` when the tool is started as ``.venv/bin/robot-run``)."""
+    found = shutil.which("rerun")
+    if found:
+        return found
+    beside = Path(sys.executable).parent / ("rerun.exe" if os.name == "nt" else "rerun")
+    return str(beside) if beside.is_file() and os.access(beside, os.X_OK) else None
+
+
+def spawn_problem(env: dict | None = None) -> str | None:
+    """Why ``spawn`` cannot open a viewer window here, or None.
+
+    Checked up front: without a display the viewer process dies, and the SDK then waits for it
+    and for every flush until its timeouts (about 25 s) and keeps nothing."""
+    env = os.environ if env is None else env
+    if sys.platform.startswith(("linux", "freebsd", "openbsd", "netbsd")) and not (
+        env.get("DISPLAY") or env.get("WAYLAND_DISPLAY")
+    ):
+        return "no display (DISPLAY and WAYLAND_DISPLAY are unset)"
+    if viewer_executable() is None:
+        return "no rerun viewer found (the 'rerun' command of rerun-sdk is not on PATH)"
+    return None
+
+
 class RerunLogger:
     """Draw bus messages into a Rerun recording.  Use like :class:`McapRecorder`:
     construct, ``asyncio.create_task(logger.run())``, then cancel and ``close()``.
-    Without a bus, call :meth:`handle` directly (replay)."""
+    Without a bus, call :meth:`handle` directly (replay).
+
+    ``save_path`` with ``spawn``/``connect``: also write the ``.rrd`` there (both sinks get
+    every message), so a run watched live still leaves its file."""
 
     def __init__(
         self,
@@ -129,6 +163,7 @@ class RerunLogger:
         series_batch: int = 200,
         series_flush_s: float = 0.5,
         queue_size: int = 2_000,
+        save_path: str | Path | None = None,
     ) -> None:
         self.kind, self.target = parse_sink(sink)
         self.site = site
@@ -159,6 +194,7 @@ class RerunLogger:
         self._contacts: dict[str, bool] = {}
         self._last_t = 0.0
         self.rec: rr.RecordingStream | None = None
+        self.save_path: str | None = self.target if self.kind == "save" else None
         if self.kind == "off":
             return
         self.rec = rr.RecordingStream(application_id, recording_id=recording_id)
@@ -166,10 +202,20 @@ class RerunLogger:
         if self.kind == "save":
             Path(self.target).parent.mkdir(parents=True, exist_ok=True)
             self.rec.save(self.target)
-        elif self.kind == "spawn":
-            self.rec.spawn()
         else:
-            self.rec.connect_grpc(self.target)
+            url = self.target
+            if self.kind == "spawn":
+                problem = spawn_problem()
+                if problem is not None:
+                    raise RuntimeError(f"rerun spawn: {problem}")
+                rr.spawn(connect=False, executable_path=viewer_executable())
+                url = SPAWN_URL
+            self.save_path = None if save_path is None else str(save_path)
+            if self.save_path is not None:
+                Path(self.save_path).parent.mkdir(parents=True, exist_ok=True)
+                self.rec.set_sinks(rr.GrpcSink(url), rr.FileSink(self.save_path))
+            else:
+                self.rec.connect_grpc(url)
         self.rec.send_blueprint(blueprint, make_active=True, make_default=True)
         self._log_scene()
 
@@ -459,10 +505,11 @@ class RerunLogger:
         return {
             "sink": self.kind,
             "target": self.target,
+            "save_path": self.save_path,
             "logged": self.logged,
             "dropped": self.sub.dropped if self.sub is not None else 0,
             "error": self.error,
         }
 
 
-__all__ = ["CAMERAS", "RerunLogger", "TIMELINE", "parse_sink"]
+__all__ = ["CAMERAS", "RerunLogger", "TIMELINE", "parse_sink", "spawn_problem"]
