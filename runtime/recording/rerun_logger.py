@@ -1,4 +1,4 @@
-"""The Rerun logger: a bus subscriber drawing the run live (rerun-sdk 0.41 API).
+"""The Rerun logger: a bus subscriber drawing the run live (rerun-sdk 0.41 to 0.46 API).
 
 Sinks: ``save:PATH`` (an ``.rrd`` file; the runtime's default is the ``.mcap`` path with the
 suffix ``.rrd``), ``spawn`` (start a viewer), ``connect:URL`` (a running viewer's gRPC URL,
@@ -7,17 +7,20 @@ suffix ``.rrd``), ``spawn`` (start a viewer), ``connect:URL`` (a running viewer'
 Timeline ``run_time``: the run clock as a duration in seconds (``rr.set_time(...,
 duration=t)``), the same in the simulator (simulated seconds) and on hardware.
 
-Map view coordinates: metres with y *negated* — Rerun's 2-D views put +y downwards, so drawing
-``(x, -y)`` shows the map the right way up; the occupancy image is placed on it with a
-translation + scale transform.  Hovering shows negated y; the map's own frame is unchanged in
-the MCAP.
+The map is 3-D in ROS's conventions (REP 103), as ``rerun mcap convert`` of the MCAP shows
+it: ``map`` is right-handed with z up (x right, y up seen from above), in metres, the same
+numbers as the MCAP's map frame; the occupancy grid is a ``GridMap`` with ROS's cell values
+and RViz's map colours, as Rerun's importer draws ``/map``.  ``map/base_link`` follows the
+run's filter estimate (map→odom→base_link in the MCAP's ``/tf``); each camera hangs under it
+at its mount (``camera_<i>``: x forward, z up, like the MCAP's ``camera_i`` frame) with its
+pinhole, so the frames show as frustums on the robot and in their own 2-D views.
 
 Entity paths::
 
     map/grid, map/markers, map/markers/facing, map/markers/sectors, map/route, map/waypoints
     map/truth (arrow: position + heading), map/truth/trajectory
     map/filters/<name>/{estimate (arrow), covariance (2σ ellipse), particles, trajectory}
-    cameras/camera_<i>/image, cameras/camera_<i>/tags
+    map/base_link/camera_<i>/image (pinhole + frames), map/base_link/camera_<i>/image/tags
     plots/spread/<name>, plots/ess/<name>, plots/error/<name>, plots/gyro/rate_z,
     plots/odom/{speed, theta}
     events (navigation events and log lines)
@@ -82,9 +85,24 @@ def entity_name(name: str) -> str:
     return _NAME_RE.sub("_", str(name)) or "filter"
 
 
-def xy(x, y) -> np.ndarray:
-    """World metres → map-view coordinates (y negated, see the module doc)."""
-    return np.stack([np.asarray(x, dtype=np.float32), -np.asarray(y, dtype=np.float32)], axis=-1)
+def xyz(x, y, z: float = 0.0) -> np.ndarray:
+    """Map-frame metres as 3-D points (the map frame unchanged; ``z`` lifts a layer above the
+    grid so lines drawn on the floor stay visible)."""
+    x = np.asarray(x, dtype=np.float32)
+    return np.stack(
+        [x, np.asarray(y, dtype=np.float32), np.full_like(x, float(z), dtype=np.float32)], axis=-1
+    )
+
+
+def yaw_quat(theta: float) -> rr.Quaternion:
+    return rr.Quaternion(xyzw=[0.0, 0.0, math.sin(0.5 * theta), math.cos(0.5 * theta)])
+
+
+def heading(theta: float, length: float = 0.3) -> list[list[float]]:
+    return [[length * math.cos(theta), length * math.sin(theta), 0.0]]
+
+
+FLOOR_Z = 0.01  # route, trajectories, particles: just above the grid
 
 
 def weight_colors(w: np.ndarray) -> np.ndarray:
@@ -190,6 +208,7 @@ class RerunLogger:
         self._traj: dict[str, list[tuple[float, float]]] = {}
         self._traj_sent: dict[str, float] = {}
         self._truth: GroundTruth | None = None
+        self._base_filter: str | None = None  # the filter whose estimate carries base_link
         self._last_odom: Odometry | None = None
         self._contacts: dict[str, bool] = {}
         self._last_t = 0.0
@@ -269,60 +288,100 @@ class RerunLogger:
     def _log_scene(self) -> None:
         from placement.occupancy import FREE, OCCUPIED
 
+        self._log(MAP, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+        self._log_rig()
         if self.site is not None:
             occ = self.site.map
-            state = np.asarray(occ.state)[::-1]  # image row 0 = top = largest y
-            img = np.full(state.shape, 128, dtype=np.uint8)
-            img[state == FREE] = 235
-            img[state == OCCUPIED] = 20
-            rows = state.shape[0]
-            top = occ.origin[1] + rows * occ.resolution
+            state = np.asarray(occ.state)  # row 0 = bottom, like nav_msgs/OccupancyGrid
+            cells = np.full(state.shape, -1, dtype=np.int8)  # ROS: -1 unknown, 0 free, 100 wall
+            cells[state == FREE] = 0
+            cells[state == OCCUPIED] = 100
+            rows, cols = state.shape
             self._log(
                 f"{MAP}/grid",
-                rr.Transform3D(translation=[occ.origin[0], -top, 0.0], scale=occ.resolution),
+                rr.GridMap(
+                    data=cells.tobytes(),
+                    format=rr.components.ImageFormat(
+                        width=cols, height=rows, color_model="L", channel_datatype="U8"
+                    ),
+                    cell_size=float(occ.resolution),
+                    translation=[float(occ.origin[0]), float(occ.origin[1]), 0.0],
+                    colormap=rr.components.Colormap.RvizMap,
+                ),
                 static=True,
             )
-            self._log(f"{MAP}/grid", rr.Image(img, color_model="L", draw_order=-10.0), static=True)
             w = np.asarray(self.site.waypoints, dtype=float)
             self._log(
                 f"{MAP}/route",
-                rr.LineStrips2D([xy(w[:, 0], w[:, 1])], colors=[(120, 120, 255)], radii=0.01),
+                rr.LineStrips3D(
+                    [xyz(w[:, 0], w[:, 1], FLOOR_Z)], colors=[(120, 120, 255)], radii=0.01
+                ),
                 static=True,
             )
+            # waypoint numbers as everywhere: the start is 0, the waypoints 1..N-1
             self._log(
                 f"{MAP}/waypoints",
-                rr.Points2D(
-                    xy(w[:, 0], w[:, 1]),
+                rr.Points3D(
+                    xyz(w[:, 0], w[:, 1], FLOOR_Z),
                     radii=0.08,
                     colors=[(90, 90, 255)],
-                    labels=[f"W{i}" for i in range(len(w))],
+                    labels=["start"] + [str(i) for i in range(1, len(w))],
                 ),
                 static=True,
             )
         if self.placement is not None and self.placement.markers:
             mm = self.site.marker_model
             ms = self.placement.markers
-            pos = xy([m.x for m in ms], [m.y for m in ms])
+            z = float(mm.mount_height)  # the tags hang at the lenses' height, as in /markers
+            pos = xyz([m.x for m in ms], [m.y for m in ms], z)
             self._log(
                 f"{MAP}/markers",
-                rr.Points2D(
+                rr.Points3D(
                     pos, radii=0.06, colors=[(230, 40, 30)], labels=[str(m.id) for m in ms]
                 ),
                 static=True,
             )
-            vec = np.array([[0.3 * math.cos(m.theta), -0.3 * math.sin(m.theta)] for m in ms])
+            vec = np.array([heading(m.theta)[0] for m in ms])
             self._log(
                 f"{MAP}/markers/facing",
-                rr.Arrows2D(vectors=vec, origins=pos, colors=[(230, 40, 30)]),
+                rr.Arrows3D(vectors=vec, origins=pos, colors=[(230, 40, 30)]),
                 static=True,
             )
             strips = []
             for m in ms:
                 o = sector_outline(m.x, m.y, m.theta, mm.alpha, mm.r, mm.R)
-                strips.append(xy(o[:, 0], o[:, 1]))
+                strips.append(xyz(o[:, 0], o[:, 1], FLOOR_Z))
             self._log(
                 f"{MAP}/markers/sectors",
-                rr.LineStrips2D(strips, colors=[(60, 150, 255, 120)], radii=0.01),
+                rr.LineStrips3D(strips, colors=[(60, 150, 255, 120)], radii=0.01),
+                static=True,
+            )
+
+    def _log_rig(self) -> None:
+        """Each camera under ``map/base_link`` at its mount (the MCAP's ``/tf_static``), with
+        its pinhole: the frames are drawn on the robot in 3-D and in their own 2-D views."""
+        for cam in self.cameras.values():
+            mount = f"{MAP}/base_link/camera_{cam.index}"
+            self._log(
+                mount,
+                rr.Transform3D(
+                    translation=[
+                        cam.offset * math.cos(cam.yaw),
+                        cam.offset * math.sin(cam.yaw),
+                        cam.mount_height,
+                    ],
+                    quaternion=yaw_quat(cam.yaw),
+                ),
+                static=True,
+            )
+            self._log(
+                camera_path(cam.index),
+                rr.Pinhole(
+                    image_from_camera=np.asarray(cam.K, dtype=float).reshape(3, 3),
+                    resolution=[cam.width, cam.height],
+                    camera_xyz=rr.ViewCoordinates.FLU,  # the camera_i frame: x forward, z up
+                    image_plane_distance=0.25,
+                ),
                 static=True,
             )
 
@@ -384,8 +443,10 @@ class RerunLogger:
             self._flush_series()
 
     def _draw_tags(self, m: TagDetections) -> None:
+        # OpenCV's corners are pixel centres; Rerun's image space starts at the first pixel's
+        # top-left corner: half a pixel
         strips = [
-            np.vstack([c, c[:1]])
+            np.vstack([c, c[:1]]) + 0.5
             for c in (np.asarray(d.corners, float).reshape(4, 2) for d in m.detections)
         ]
         labels = [f"{d.tag_id}" for d in m.detections]
@@ -396,9 +457,11 @@ class RerunLogger:
 
     def _draw_truth(self, m: GroundTruth) -> None:
         # one arrow (position + heading + label): half the cost of a point plus an arrow
-        heading = [[0.3 * math.cos(m.theta), -0.3 * math.sin(m.theta)]]
-        arrow = rr.Arrows2D(
-            vectors=heading, origins=[xy(m.x, m.y)], colors=[TRUTH_COLOR], labels=["truth"]
+        arrow = rr.Arrows3D(
+            vectors=heading(m.theta),
+            origins=xyz([m.x], [m.y], FLOOR_Z),
+            colors=[TRUTH_COLOR],
+            labels=["truth"],
         )
         self._log(f"{MAP}/truth", arrow)
 
@@ -418,13 +481,21 @@ class RerunLogger:
         self._append_traj(f"{base}/trajectory", x, y)
         if not self._due(base, t, force=m.particles is not None):
             return
-        heading = [[0.3 * math.cos(th), -0.3 * math.sin(th)]]
-        arrow = rr.Arrows2D(vectors=heading, origins=[xy(x, y)], colors=[color], labels=[m.filter])
+        arrow = rr.Arrows3D(
+            vectors=heading(th), origins=xyz([x], [y], FLOOR_Z), colors=[color], labels=[m.filter]
+        )
         self._log(f"{base}/estimate", arrow)
+        if self._base_filter is None:
+            self._base_filter = name
+        if name == self._base_filter:  # the robot (and its cameras) where the filter puts it
+            self._log(
+                f"{MAP}/base_link",
+                rr.Transform3D(translation=[x, y, 0.0], quaternion=yaw_quat(th)),
+            )
         cov = np.asarray(m.cov, dtype=float).reshape(3, 3)[:2, :2]
         self._log(
             f"{base}/covariance",
-            rr.LineStrips2D([self._ellipse(x, y, cov)], colors=[color], radii=0.01),
+            rr.LineStrips3D([self._ellipse(x, y, cov)], colors=[color], radii=0.01),
         )
         last = self._last_particles.get(name)
         if (
@@ -437,7 +508,11 @@ class RerunLogger:
             w = np.ones(len(P)) if m.weights is None else np.asarray(m.weights, dtype=float)
             self._log(
                 f"{base}/particles",
-                rr.Points2D(xy(P[keep, 0], P[keep, 1]), radii=0.02, colors=weight_colors(w[keep])),
+                rr.Points3D(
+                    xyz(P[keep, 0], P[keep, 1], FLOOR_Z),
+                    radii=0.02,
+                    colors=weight_colors(w[keep]),
+                ),
             )
             self._last_particles[name] = t
         self._scalar(f"{PLOTS}/spread/{name}", t, float(m.spread))
@@ -452,7 +527,7 @@ class RerunLogger:
         vals = np.sqrt(np.clip(vals, 0.0, None)) * n_sigma
         a = np.linspace(0, 2 * math.pi, 25)
         pts = (vecs @ (vals[:, None] * np.stack([np.cos(a), np.sin(a)]))).T
-        return xy(x + pts[:, 0], y + pts[:, 1])
+        return xyz(x + pts[:, 0], y + pts[:, 1], FLOOR_Z)
 
     def _append_traj(self, path: str, x: float, y: float) -> None:
         pts = self._traj.setdefault(path, [])
@@ -469,7 +544,8 @@ class RerunLogger:
                 continue
             a = np.asarray(pts)
             color = TRUTH_COLOR if "/truth/" in path else self._filter_color(path.split("/")[2])
-            self._log(path, rr.LineStrips2D([xy(a[:, 0], a[:, 1])], colors=[color], radii=0.015))
+            strip = xyz(a[:, 0], a[:, 1], FLOOR_Z)
+            self._log(path, rr.LineStrips3D([strip], colors=[color], radii=0.015))
             self._traj_sent[path] = self._last_t
 
     # --- the bus loop ---------------------------------------------------------------------------

@@ -83,7 +83,9 @@ def test_live_logger_on_the_bus_writes_a_valid_rrd(tmp_path, world):
         "/plots/odom/theta",
         "/events",
     }
-    expected |= {f"/cameras/camera_{i}/{k}" for i in range(5) for k in ("image", "tags")}
+    expected |= {f"/map/base_link/camera_{i}/image" for i in range(5)}
+    expected |= {f"/map/base_link/camera_{i}/image/tags" for i in range(5)}
+    expected |= {"/map", "/map/base_link"} | {f"/map/base_link/camera_{i}" for i in range(5)}
     assert expected <= paths, sorted(expected - paths)
     # the blueprint: map, event log, five cameras and six time series
     bp = set(reader.store(store=reader.blueprints()[0]).schema().entity_paths())
@@ -92,6 +94,7 @@ def test_live_logger_on_the_bus_writes_a_valid_rrd(tmp_path, world):
     summary = reader.store().summary()
     assert "run_time" in summary  # our timeline
     assert "EncodedImage:blob" in summary and "Scalars:scalars" in summary
+    assert "GridMap:data" in summary and "Pinhole:image_from_camera" in summary
 
 
 def test_replay_feeds_several_filters_from_a_recording(tmp_path, world):
@@ -195,3 +198,49 @@ def test_cut_recording_redrawn_into_a_complete_rrd(tmp_path, world):
     assert "/map/filters/thesis/estimate" in _entity_paths(out)
     assert main([str(tmp_path / "nope.mcap")]) == 2
     assert not list(tmp_path.glob("*.tmp"))
+
+
+def _columns(rrd: Path, entity: str) -> dict:
+    """The last chunk's components (``Archetype:field`` -> values) logged at ``entity``."""
+    out: dict = {}
+    for ch in rc.RrdReader(rrd).store().stream():
+        if ch.entity_path == entity:
+            rb = ch.to_record_batch()
+            out.update({n: rb.column(n).to_pylist() for n in rb.schema.names if ":" in n})
+    return out
+
+
+def test_the_rrd_uses_ros_frames_like_rerun_mcap_convert(tmp_path, world):
+    """The map frame unchanged (x right, y up, z up: no y flip), base_link at the estimate,
+    the cameras on it, the grid as the importer draws /map; and the same MCAP converted by
+    Rerun's own importer puts /map in that frame too."""
+    site, placement = world
+    rrd = tmp_path / "ros.rrd"
+    logger = RerunLogger(None, f"save:{rrd}", site, placement)
+    est = FilterEstimate(1.0, "thesis", np.array([2.0, 3.0, 0.5]), np.eye(3) * 0.01, 10.0, 0.1)
+    logger.handle(est)
+    logger.close()
+    arrow = _columns(rrd, "/map/filters/thesis/estimate")
+    assert arrow["Arrows3D:origins"][0][0][:2] == pytest.approx([2.0, 3.0])
+    vx, vy, _ = arrow["Arrows3D:vectors"][0][0]
+    assert vx > 0 and vy > 0  # heading +0.5 rad points up and right, as in ROS
+    base = _columns(rrd, "/map/base_link")
+    assert base["Transform3D:translation"][0][0] == pytest.approx([2.0, 3.0, 0.0])
+    assert base["Transform3D:quaternion"][0][0][2] == pytest.approx(np.sin(0.25), abs=1e-6)
+    assert "Pinhole:image_from_camera" in _columns(rrd, "/map/base_link/camera_0/image")
+    grid = _columns(rrd, "/map/grid")
+    assert grid["GridMap:translation"][0][0] == pytest.approx([*site.map.origin, 0.0])
+    # Rerun's importer on our MCAP: /map in the same frame, at the same origin
+    mcap = tmp_path / "ros.mcap"
+    rec = McapRecorder(mcap, None, site, placement)
+    rec.handle(est)
+    rec.close()
+    conv = tmp_path / "conv.rrd"
+    res = subprocess.run(
+        [str(RERUN), "mcap", "convert", str(mcap), "-o", str(conv)],
+        capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert res.returncode == 0, res.stderr
+    imported = _columns(conv, "/map")
+    assert imported["GridMap:translation"][0][0] == pytest.approx(grid["GridMap:translation"][0][0])
+    assert imported["GridMap:cell_size"][0] == pytest.approx(grid["GridMap:cell_size"][0])
