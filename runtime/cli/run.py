@@ -370,9 +370,11 @@ def summary_dict(rep, name: str) -> dict:
         "mode": "sim" if rep.sim else "hardware",
         "waypoints": [
             {
-                "waypoint": w.index,
+                "waypoint": w.index,  # route index: 0 is the start, 1..N-1 the waypoints
                 "target": list(w.target),
-                "error_m": None if w.error_m is None else round(float(w.error_m), 4),
+                # simulation: from the ground truth; hardware: the operator's hand measurement
+                "true_distance_to_waypoint_m": _round(w.error_m),
+                "estimate_error_m": _estimate_error(w),
                 "bumps": w.bumps,
                 "legs": w.legs,
                 "observations": w.observations,
@@ -397,14 +399,32 @@ def summary_dict(rep, name: str) -> dict:
     }
 
 
+def _round(v) -> float | None:
+    return None if v is None else round(float(v), 4)
+
+
+def _estimate_error(w) -> float | None:
+    """The filter's estimate against the truth at the waypoint (simulation only)."""
+    if w.estimate is None or w.truth is None:
+        return None
+    return round(math.hypot(w.estimate[0] - w.truth[0], w.estimate[1] - w.truth[1]), 4)
+
+
 def format_table(summary: dict) -> str:
-    """Per-waypoint error and bumps, like the thesis's Tables E.1-E.6."""
-    rows = ["waypoint  error (m)  bumps  legs", "--------  ---------  -----  ----"]
+    """Per-waypoint distance and bumps, like the thesis's Tables E.1-E.6.
+
+    Waypoints are numbered by their route index, as in every output: 0 is the start (not a
+    waypoint), 1..N-1 the waypoints."""
+    head = "waypoint  to waypoint (m)  estimate error (m)  bumps  legs"
+    rows = [head, "  ".join("-" * len(c) for c in head.split("  "))]
     for w in summary["waypoints"]:
-        err = "-" if w["error_m"] is None else f"{w['error_m']:.2f}"
+        dist = w["true_distance_to_waypoint_m"]
+        err = "-" if dist is None else f"{dist:.2f}"
         if not summary["ok"] and w["waypoint"] == summary["failed_at"]:
             err = "Err" if "distance" in summary["reason"] else "-"
-        rows.append(f"{w['waypoint'] + 1:>8}  {err:>9}  {w['bumps']:>5}  {w['legs']:>4}")
+        est = "-" if w["estimate_error_m"] is None else f"{w['estimate_error_m']:.2f}"
+        label = "start" if w["waypoint"] == 0 else str(w["waypoint"])
+        rows.append(f"{label:>8}  {err:>15}  {est:>18}  {w['bumps']:>5}  {w['legs']:>4}")
     verdict = "completed" if summary["ok"] else f"FAILED: {summary['reason']}"
     rows.append("")
     rows.append(

@@ -63,12 +63,14 @@ def test_cli_run_writes_a_table_a_summary_and_a_recording_that_reads_back(
     )
     assert rc == 0
     text = capsys.readouterr().out
-    assert "waypoint  error (m)  bumps" in text and "completed" in text
+    assert "waypoint  to waypoint (m)  estimate error (m)  bumps" in text and "completed" in text
+    assert "   start" in text and "\n       1  " in text  # route index: the start is 0
     s = json.loads(summary_path.read_text())
     assert s["ok"] and s["reached"] == 2
     assert [w["waypoint"] for w in s["waypoints"]] == [0, 1]
-    assert s["waypoints"][0]["error_m"] == 0.0
-    assert 0.0 < s["waypoints"][1]["error_m"] < 0.5  # true distance from the waypoint
+    assert s["waypoints"][0]["true_distance_to_waypoint_m"] == 0.0
+    assert 0.0 < s["waypoints"][1]["true_distance_to_waypoint_m"] < 0.5
+    assert s["waypoints"][1]["estimate_error_m"] >= 0.0
     assert s["files"]["mcap"] == str(out / "e2e.mcap")
 
     rec = read_recording(out / "e2e.mcap")
