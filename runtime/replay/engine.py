@@ -50,6 +50,39 @@ def fov_of(rig, cameras):
     return CameraFov(tuple(m.yaw for m in ok), tuple(m.model.hfov / 2.0 for m in ok), None)
 
 
+def _warm_up(cfg, inputs: ReplayInputs, markers, seed: int) -> None:
+    """Compile the filter's numba kernels before the clock starts: one call of each kind the
+    recording makes, on a throwaway filter.  Otherwise the first filter of a process reports the
+    JIT's compile time as its runtime (1.36 s against 0.09 s for an identical second one).
+    The replayed filter is built afresh afterwards, so its results do not change."""
+    from runtime.localization import make_filter
+
+    filt = make_filter(cfg, inputs.site, markers, seed=seed)
+    filt.reset(inputs.start_pose)
+    done: set = set()
+    for s in inputs.steps:
+        kind = type(s)
+        if kind in done:
+            continue
+        if isinstance(s, Predict):
+            try:
+                filt.predict(s.d_lin, s.d_ang, angle_source=s.source)
+            except TypeError:
+                filt.predict(s.d_lin, s.d_ang)
+        elif isinstance(s, Bump):
+            filt.update_bump(s.left, s.right)
+        elif isinstance(s, Observe):
+            fov = fov_of(inputs.rig, s.cameras)
+            if fov is None:
+                continue
+            filt.update_markers(list(s.ids), fov)
+        elif isinstance(s, EstimatePoint):
+            filt.estimate()
+        done.add(kind)
+        if len(done) == 4:
+            break
+
+
 def replay_filter(
     inputs: ReplayInputs,
     config=None,
@@ -65,6 +98,7 @@ def replay_filter(
     cfg = inputs.filter_config if config is None else config
     seed = inputs.seed if seed is None else int(seed)
     markers = inputs.placement.markers if markers is None else markers
+    _warm_up(cfg, inputs, markers, seed)
     t_in = time.perf_counter()
     now = [0.0]
 

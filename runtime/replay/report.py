@@ -2,13 +2,18 @@
 
 Definitions (the thesis measures a run only at its waypoints, §5.4; we add trajectory figures):
 
-* **error at a waypoint** — simulation: the distance between the filter's position estimate and
-  the true position at the moment the live robot declared the waypoint reached (its
-  ``waypoint`` event).  Hardware: the truth is known only as the operator's hand measurement
-  ``m`` of the distance from the robot to the waypoint mark, so the filter's error is bracketed:
-  ``| |E − W| − m | ≤ error ≤ |E − W| + m`` (``error_low_m`` / ``error_high_m``).  The live
-  filter's own row also carries ``recorded_error_m``, the figure the live run recorded (true
-  distance robot → waypoint in simulation, the measurement on hardware: Tables E.1–E.6).
+Names say what each distance is: ``estimate_error_m`` is the filter's estimate against the
+truth; ``true_distance_to_waypoint_m`` is how far the robot really was from the waypoint mark.
+Waypoints are numbered by route index (0 is the start, 1..N-1 the waypoints), as in every output.
+
+* **estimate error at a waypoint** (``estimate_error_m``) — simulation: the distance between
+  the filter's position estimate and the true position at the moment the live robot declared
+  the waypoint reached (its ``waypoint`` event).  Hardware: the truth is known only as the
+  operator's hand measurement ``m`` of the distance from the robot to the waypoint mark, so
+  the filter's error is bracketed: ``| |E − W| − m | ≤ error ≤ |E − W| + m``
+  (``estimate_error_low_m`` / ``estimate_error_high_m``).  The live filter's own row also carries
+  ``true_distance_to_waypoint_m``, the figure the live run recorded (true distance robot →
+  waypoint in simulation, the measurement on hardware: Tables E.1–E.6).
 * **ATE RMSE** — :func:`runtime.replay.metrics.ate_rmse` over every estimate associated with a
   ground-truth pose within 50 ms (no alignment; the same number as ``evo_ape tum`` on the files
   ``--export-tum`` writes).  Hardware: not available (no ground truth).
@@ -18,8 +23,9 @@ Definitions (the thesis measures a run only at its waypoints, §5.4; we add traj
   counting the start like Tables E.1–E.6 do; only the waypoints the live run itself reached can
   count.  (Closed loop, a different filter would have steered elsewhere: this is what the
   filter's estimate would have been along the path the live robot actually drove.)
-* **runtime** — seconds inside the filter's own calls (construction included), and the ratio of
-  the recording's duration to it.
+* **runtime** — seconds inside the filter's own calls (construction included, JIT compilation
+  not: the kernels are warmed up before the clock starts), and the ratio of the recording's
+  duration to it.
 """
 
 from __future__ import annotations
@@ -33,6 +39,7 @@ from runtime.replay.inputs import ReplayInputs, truth_at
 from runtime.replay.metrics import associate, ate_rmse
 
 DEFAULT_REACH_M = 0.5
+ERR, ERR_LOW, ERR_HIGH = "estimate_error_m", "estimate_error_low_m", "estimate_error_high_m"
 ASSOCIATE_DT = 0.05
 # The reproduction contract: replaying with the live filter's config and seed gives the live
 # estimates within this bound (metres for x, y; radians for theta).  It is not 0 because the
@@ -72,25 +79,25 @@ def filter_report(
         if e is not None:
             row["estimate"] = [round(float(v), 4) for v in e]
         if live:
-            row["recorded_error_m"] = w.error_m
+            row["true_distance_to_waypoint_m"] = w.error_m
         tr = truth_at(inputs.truth, w.t) if sim else None
         if e is None:
-            row["error_m"] = None
+            row[ERR] = None
         elif tr is not None:
-            row["error_m"] = round(float(math.hypot(e[0] - tr[0], e[1] - tr[1])), 4)
+            row[ERR] = round(float(math.hypot(e[0] - tr[0], e[1] - tr[1])), 4)
         elif w.error_m is not None:
             d = math.hypot(e[0] - w.target[0], e[1] - w.target[1])
-            row["error_m"] = None
-            row["error_low_m"] = round(abs(d - w.error_m), 4)
-            row["error_high_m"] = round(d + w.error_m, 4)
+            row[ERR] = None
+            row[ERR_LOW] = round(abs(d - w.error_m), 4)
+            row[ERR_HIGH] = round(d + w.error_m, 4)
         else:
-            row["error_m"] = None
+            row[ERR] = None
         rows.append(row)
     reached = 0
     for r in rows:
-        err = r.get("error_m")
-        if err is None and "error_high_m" in r:
-            err = r["error_low_m"]  # hardware: reached unless even the best case is too far
+        err = r.get(ERR)
+        if err is None and ERR_HIGH in r:
+            err = r[ERR_LOW]  # hardware: reached unless even the best case is too far
         if err is None or err > reach_m:
             break
         reached += 1
@@ -103,7 +110,7 @@ def filter_report(
         tr = truth_at(inputs.truth, float(run.t[-1]))
         if tr is not None:
             final = float(math.hypot(run.mean[-1, 0] - tr[0], run.mean[-1, 1] - tr[1]))
-    errs = [r["error_m"] for r in rows if r.get("error_m") is not None and r["waypoint"] > 0]
+    errs = [r[ERR] for r in rows if r.get(ERR) is not None and r["waypoint"] > 0]
     dur = inputs.duration_s
     return {
         "filter": run.name,
@@ -111,10 +118,10 @@ def filter_report(
         "seed": run.seed,
         "estimates": int(len(run.t)),
         "waypoints": rows,
-        "mean_waypoint_error_m": round(float(np.mean(errs)), 4) if errs else None,
+        "mean_estimate_error_m": round(float(np.mean(errs)), 4) if errs else None,
         "ate_rmse_m": None if math.isnan(ate) else round(ate, 4),
         "ate_pairs": n_pairs,
-        "final_error_m": None if math.isnan(final) else round(final, 4),
+        "final_estimate_error_m": None if math.isnan(final) else round(final, 4),
         "reached": reached,
         "reach_m": reach_m,
         "runtime_s": round(run.runtime_s, 4),
@@ -136,8 +143,10 @@ def format_report(report: dict) -> str:
         lines.append("COUNTERFACTUAL, OPEN LOOP: " + report["counterfactual"]["note"])
     if report.get("redetect"):
         lines.append("re-detected: " + report["redetect"]["note"])
+    # columns as wide as the longest filter name, so no name is ever cut
+    name_w = max([22] + [len(r["filter"]) + 2 for r in report["filters"]])
     lines.append(
-        f"{'filter':<22}{'ATE m':>8}{'final m':>9}{'mean wp m':>10}{'reached':>9}"
+        f"{'filter':<{name_w}}{'ATE m':>8}{'final m':>9}{'mean wp m':>10}{'reached':>9}"
         f"{'runtime s':>11}{'x rec':>8}"
     )
 
@@ -146,29 +155,33 @@ def format_report(report: dict) -> str:
 
     for r in report["filters"]:
         lines.append(
-            f"{r['filter']:<22}{f(r['ate_rmse_m']):>8}{f(r['final_error_m']):>9}"
-            f"{f(r['mean_waypoint_error_m']):>10}"
+            f"{r['filter']:<{name_w}}{f(r['ate_rmse_m']):>8}{f(r['final_estimate_error_m']):>9}"
+            f"{f(r['mean_estimate_error_m']):>10}"
             f"{str(r['reached']) + '/' + str(len(r['waypoints'])):>9}"
             f"{f(r['runtime_s']):>11}{f(r['speedup_vs_recording'], '{:.0f}'):>8}"
         )
     if report["filters"] and report["filters"][0]["waypoints"]:
-        head = f"{'waypoint':>8} " + "".join(f"{r['filter'][:12]:>13}" for r in report["filters"])
-        lines.append("error at each waypoint (m; filter estimate vs truth):")
+        col_w = [max(13, len(r["filter"]) + 2) for r in report["filters"]]
+        head = f"{'waypoint':>8} " + "".join(
+            f"{r['filter']:>{w}}" for r, w in zip(report["filters"], col_w)
+        )
+        lines.append("estimate error at each waypoint (m; filter estimate vs truth):")
         lines.append(head)
         for k, w in enumerate(report["filters"][0]["waypoints"]):
             cells = []
             for r in report["filters"]:
                 row = r["waypoints"][k]
-                if row.get("error_m") is not None:
-                    cells.append(f"{row['error_m']:.3f}")
-                elif "error_low_m" in row:
-                    cells.append(f"{row['error_low_m']:.2f}-{row['error_high_m']:.2f}")
+                if row.get(ERR) is not None:
+                    cells.append(f"{row[ERR]:.3f}")
+                elif ERR_LOW in row:
+                    cells.append(f"{row[ERR_LOW]:.2f}-{row[ERR_HIGH]:.2f}")
                 else:
                     cells.append("-")
-            lines.append(f"{w['waypoint']:>8} " + "".join(f"{c:>13}" for c in cells))
+            label = "start" if w["waypoint"] == 0 else str(w["waypoint"])
+            lines.append(f"{label:>8} " + "".join(f"{c:>{cw}}" for c, cw in zip(cells, col_w)))
     lines.append(
-        f"reached = waypoints from the start with error <= {report['reach_m']} m (open loop: "
-        "along the path the live robot drove)"
+        f"reached = route points from the start (included) with estimate error <= "
+        f"{report['reach_m']} m (open loop: along the path the live robot drove)"
     )
     for r in report["filters"]:
         if r.get("reproduces_live") is None:
