@@ -144,6 +144,27 @@ def _plain(obj):
     return obj
 
 
+_SHADOW_NOTICES: set[str] = set()
+
+
+def _notice_shadowing(p: Path) -> None:
+    """One line on stderr (once per file and process) when a bare name such as ``cd.yaml``
+    finds a local file while a bundled placement has the same name: the user may mean either."""
+    import sys
+
+    if p.parent != Path("."):
+        return  # a path with a folder says which file it means
+    for cand in (BUNDLED_DIR / p.name, BUNDLED_DIR / f"{p.name}.yaml"):
+        if cand.is_file() and cand.resolve() != p.resolve() and str(p) not in _SHADOW_NOTICES:
+            _SHADOW_NOTICES.add(str(p))
+            print(
+                f"{one_line(str(p))}: using this local file, not the bundled placement of the "
+                f"same name ({cand})",
+                file=sys.stderr,
+            )
+            return
+
+
 def resolve_placement_path(name: str | Path) -> Path:
     """A path if it exists, else a bundled placement of that name (``cd.yaml`` or ``cd``)."""
     if not str(name) or "\x00" in str(name):
@@ -151,6 +172,7 @@ def resolve_placement_path(name: str | Path) -> Path:
     shown = one_line(str(name))  # a name from the command line may hold a newline
     p = Path(name)
     if p.is_file():
+        _notice_shadowing(p)
         return p
     for cand in (BUNDLED_DIR / p.name, BUNDLED_DIR / f"{p.name}.yaml"):
         if p.parent == Path(".") and cand.is_file():
