@@ -83,6 +83,11 @@ def register_compare(subparsers) -> None:
     p.add_argument("--engine", choices=("robot-run", "fast"), default="robot-run")
     p.add_argument("--seed", type=int, default=0, help="first run seed (--simulate)")
     p.add_argument("--waypoints", type=int, default=None, help="the first N waypoints only")
+    p.add_argument(
+        "--allow-mixed-sites",
+        action="store_true",
+        help="compare placements made for different sites (refused otherwise)",
+    )
     _common_args(p)
     p.set_defaults(func=run_compare)
 
@@ -133,6 +138,33 @@ def collect_runs(args, placements: dict, progress) -> dict[str, list[dict]]:
     return groups
 
 
+def site_key(site) -> str:
+    """A site's identity: its name, map cells and route (two sites named alike can differ)."""
+    import hashlib
+
+    import numpy as np
+
+    h = hashlib.sha1(str(site.name).encode())
+    h.update(np.ascontiguousarray(site.map.state).tobytes())
+    h.update(np.asarray(site.waypoints, dtype=float).round(3).tobytes())
+    return f"{site.name} ({h.hexdigest()[:8]})"
+
+
+def check_same_site(placements: dict, allow_mixed: bool) -> dict[str, str]:
+    """Each placement's site; one line of error when they differ and mixing is not allowed:
+    scores and outcomes on different floors do not compare."""
+    sites = {lab: site_key(pl.site) for lab, pl in placements.items()}
+    if len(set(sites.values())) > 1 and not allow_mixed:
+        listing = ", ".join(f"{lab}: {key}" for lab, key in sites.items())
+        raise InputError(
+            "<arg>",
+            f"placements from different sites ({listing}); pass --allow-mixed-sites to compare "
+            "them anyway",
+            "compare",
+        )
+    return sites
+
+
 def run_compare(args) -> int:
     from runtime.compare.report import compute, write_report
 
@@ -153,8 +185,11 @@ def run_compare(args) -> int:
         # label recordings by the bundled placements they match, then by --placements
         known = _load_placements([f"{b}.yaml" for b in BUNDLED])
         placements = {**known, **placements}
+    if args.simulate is not None:
+        check_same_site(placements, args.allow_mixed_sites)  # before any run is made
     groups = collect_runs(args, placements, progress)
     placements = {lab: placements[lab] for lab in groups}
+    sites = check_same_site(placements, args.allow_mixed_sites)
     rep = compute(
         groups,
         placements,
@@ -175,8 +210,8 @@ def run_compare(args) -> int:
         )
         for lab, o in rep["outcomes"].items():
             print(
-                f"  {lab:<14} runs {o['runs']:>3}  completed {o['completed']:>3}  reached "
-                f"{o['reached_mean']:.2f}  mean error "
+                f"  {lab:<14} site {sites[lab]}  runs {o['runs']:>3}  completed "
+                f"{o['completed']:>3}  reached {o['reached_mean']:.2f}  mean error "
                 + (f"{o['mean_waypoint_error_m']:.3f} m" if o["mean_waypoint_error_m"] else "-")
             )
     return 0

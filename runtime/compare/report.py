@@ -68,6 +68,7 @@ def compute(
         "placements": {
             lab: {
                 "markers": len(placements[lab].markers),
+                "site": str(getattr(placements[lab].site, "name", "") or ""),
                 "source": _display_path(getattr(placements[lab], "path", None)),
                 "provenance": dict(getattr(placements[lab], "provenance", {}) or {}),
             }
@@ -89,11 +90,13 @@ def markdown(rep: dict, title: str = "Placement comparison") -> str:
     if rep.get("intro"):
         L += [rep["intro"], ""]
     L += ["## Scores (lower is better)", ""]
-    L.append("| placement | markers | " + " | ".join(scorer_names) + " |")
-    L.append("|---|---:|" + "---:|" * len(scorer_names))
+    L.append("| placement | site | markers | " + " | ".join(scorer_names) + " |")
+    L.append("|---|---|---:|" + "---:|" * len(scorer_names))
     for p in labels:
         cells = [_f(sc.get(p, {}).get(s), "{:.4g}") for s in scorer_names]
-        L.append(f"| {p} | {rep['placements'][p]['markers']} | " + " | ".join(cells) + " |")
+        info = rep["placements"][p]
+        row = f"| {p} | {info.get('site', '')} | {info['markers']} | "
+        L.append(row + " | ".join(cells) + " |")
     L += [
         "",
         "g' (`set`), `thesis-count`, `adjacent`, `max-patch` in dm²; `sim` in metres: the mean "
@@ -147,7 +150,12 @@ def markdown(rep: dict, title: str = "Placement comparison") -> str:
             f"| {s} | {c('reached_mean')} | {c('mean_waypoint_error_m')} | "
             f"{c('penalized_score_m')} | {n} |"
         )
-    L += ["", "## Runs (Tables E.1–E.6: error at each waypoint in m, bumps in brackets)", ""]
+    L += [
+        "",
+        "## Runs (Tables E.1–E.6: the robot's true distance to each waypoint in m, bumps in "
+        "brackets; waypoint 0 is the start)",
+        "",
+    ]
     for p in labels:
         rows = rep["runs"][p]
         n_wp = out[p]["n_waypoints"]

@@ -33,7 +33,8 @@ def test_compare_simulated_small_set(tmp_path, capsys):
         assert (out / f).stat().st_size > 200
     assert (out / "reached.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     md = (out / "report.md").read_text()
-    assert "| uniform | 20 |" in md and "Tables E.1" in md
+    assert "| uniform | ecs | 20 |" in md and "Tables E.1" in md
+    assert rep["placements"]["uniform"]["site"] == "ecs"
 
 
 def test_compare_recordings_grouped_by_placement(tmp_path, capsys):
@@ -72,3 +73,15 @@ def test_experiment_smoke(tmp_path, capsys):
     assert (out / "placements" / "up-sim.yaml").is_file()
     g = rep["experiment"]["goal"]
     assert g["runs"] == 2 and "ci_completed_rate" in g
+
+
+def test_compare_refuses_placements_from_different_sites(tmp_path, capsys):
+    from runtime.pipeline.short_site import write_short_site
+
+    other = write_short_site(tmp_path / "short")
+    argv = ["compare", "--simulate", "1", "--engine", "fast", "--placements", "cd.yaml"]
+    argv += [str(other), "--sim-runs", "0", "-o", str(tmp_path / "rep"), "-q"]
+    assert place_main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--allow-mixed-sites" in err and "different sites" in err
+    assert not (tmp_path / "rep").exists()  # refused before any run
