@@ -125,13 +125,24 @@ def _contour_order(free: np.ndarray, valid: np.ndarray) -> np.ndarray:
     return np.concatenate(out) if out else np.zeros(0, np.int64)
 
 
-def edge_poses(occ: OccupancyMap, params: CandidateParams | None = None) -> np.ndarray:
-    """All candidate poses (before sampling), ``(n, 3)`` x, y, theta, in along-wall order."""
+EDGE_STEPS = 5  # the progress steps of edge_poses
+
+
+def edge_poses(
+    occ: OccupancyMap, params: CandidateParams | None = None, progress=None
+) -> np.ndarray:
+    """All candidate poses (before sampling), ``(n, 3)`` x, y, theta, in along-wall order.
+
+    ``progress(done, total)`` is called after each of its :data:`EDGE_STEPS` steps (on a large
+    real map, e.g. a 1674 × 1006 warehouse, the whole takes seconds)."""
     p = params or CandidateParams()
+    tick = progress or (lambda done, total: None)
     res = occ.resolution
     free = navigable_mask(occ, p)
+    tick(1, EDGE_STEPS)
     edges = inner_edges(free)
     walls = wall_mask(occ, p)
+    tick(2, EDGE_STEPS)
     # distance (cells) from every cell to the nearest real-wall cell
     dist_wall = ndi.distance_transform_edt(~walls) if walls.any() else np.full(free.shape, 1e9)
     near = dist_wall <= max(1.5, p.wall_gap_m / res)
@@ -142,7 +153,9 @@ def edge_poses(occ: OccupancyMap, params: CandidateParams | None = None) -> np.n
     )
     supported = support >= max(2.0, p.min_support_m / res)
     valid = edges & near & supported
+    tick(3, EDGE_STEPS)
     if not valid.any():
+        tick(EDGE_STEPS, EDGE_STEPS)
         return np.zeros((0, 3))
     # outward normal: away from the non-free cells in a disk around the cell, each weighted
     # by 1/distance (a straight wall gives exactly its perpendicular; corners the diagonal)
@@ -155,6 +168,7 @@ def edge_poses(occ: OccupancyMap, params: CandidateParams | None = None) -> np.n
     blocked = (~free).astype(np.float64)
     gx = ndi.correlate(blocked, kx, mode="constant", cval=1.0)
     gy = ndi.correlate(blocked, ky, mode="constant", cval=1.0)
+    tick(4, EDGE_STEPS)
     order = _contour_order(free, valid)
     rows, cols = np.divmod(order, free.shape[1])
     theta = np.arctan2(gy[rows, cols], gx[rows, cols])
@@ -167,6 +181,7 @@ def edge_poses(occ: OccupancyMap, params: CandidateParams | None = None) -> np.n
     ok &= np.hypot(gx[rows, cols], gy[rows, cols]) > 1e-9
     rows, cols, theta = rows[ok], cols[ok], theta[ok]
     x, y = occ.cell_to_world(rows, cols)
+    tick(EDGE_STEPS, EDGE_STEPS)
     return np.column_stack([np.atleast_1d(x), np.atleast_1d(y), theta]).astype(np.float64)
 
 
@@ -188,11 +203,12 @@ def candidate_poses(
     sample_fraction: float,
     seed: int | None = None,
     params: CandidateParams | None = None,
+    progress=None,
 ) -> np.ndarray:
     """Candidate marker poses ``(N, 3)``: x, y (m, cell centres), theta (rad, facing direction =
     the wall's outward normal into free space), uniformly sampled at ``sample_fraction`` along
     the walls.  Raises :class:`InputError` for a fraction outside (0, 1]."""
-    poses = edge_poses(occ, params)
+    poses = edge_poses(occ, params, progress)
     return poses[sample_uniform(len(poses), sample_fraction, seed)]
 
 

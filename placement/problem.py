@@ -66,6 +66,27 @@ def resample_map(occ: OccupancyMap, cell_size: float) -> OccupancyMap:
     return OccupancyMap(state, occ.resolution * factor, occ.origin, occ.source)
 
 
+def _visibility_in_blocks(occ, candidates, model, free, progress, blocks: int = 20):
+    """:func:`visibility_batch` in ``blocks`` pieces, reporting ``progress(done, total)`` after
+    each (the largest phase before an optimizer starts: minutes on a big real map).  The CSR
+    result is the same as one call's: each candidate's grid is independent of the others."""
+    n = len(candidates)
+    if progress is None or n <= blocks:
+        out = visibility_batch(occ, candidates, model, free)
+        if progress is not None:
+            progress(n, n)
+        return out
+    edges = np.linspace(0, n, blocks + 1).round().astype(np.int64)
+    ptrs, rows, cols = [np.zeros(1, np.int64)], [], []
+    for a, b in zip(edges[:-1], edges[1:]):
+        ip, r, c = visibility_batch(occ, candidates[a:b], model, free)
+        ptrs.append(np.asarray(ip[1:], dtype=np.int64) + ptrs[-1][-1])
+        rows.append(r)
+        cols.append(c)
+        progress(int(b), n)
+    return np.concatenate(ptrs), np.concatenate(rows), np.concatenate(cols)
+
+
 @dataclass
 class PlacementProblem:
     """Everything precomputed for scoring selections of candidate poses.
@@ -122,8 +143,11 @@ class PlacementProblem:
         seed: int | None = None,
         candidates: np.ndarray | None = None,
         cell_size: float | None = None,
+        progress=None,
     ) -> PlacementProblem:
-        """Build from a :class:`Site`; candidates sampled at ``sample_fraction`` unless given."""
+        """Build from a :class:`Site`; candidates sampled at ``sample_fraction`` unless given.
+
+        ``progress(done, total)``: called as the candidates' visibility grids are computed."""
         prob = cls.from_map(
             site.map,
             site.waypoints,
@@ -132,6 +156,7 @@ class PlacementProblem:
             seed=seed,
             candidates=candidates,
             cell_size=cell_size,
+            progress=progress,
         )
         prob.site = site
         return prob
@@ -146,6 +171,7 @@ class PlacementProblem:
         seed: int | None = None,
         candidates: np.ndarray | None = None,
         cell_size: float | None = None,
+        progress=None,
     ) -> PlacementProblem:
         model = model or MarkerModel()
         if cell_size is not None:
@@ -167,7 +193,7 @@ class PlacementProblem:
             rr, cc = fr + dr, fc + dc
             ok = (rr >= 0) & (rr < rows) & (cc >= 0) & (cc < cols)
             nbr[ok, d] = cell_index[rr[ok], cc[ok]]
-        indptr, vr, vc = visibility_batch(occ, candidates, model, free)
+        indptr, vr, vc = _visibility_in_blocks(occ, candidates, model, free, progress)
         vis_cells = cell_index[vr, vc].astype(np.int32)
         # bounding boxes of V ∪ the marker cell, plus a margin
         mr, mc = occ.world_to_cell(candidates[:, 0], candidates[:, 1])

@@ -198,15 +198,33 @@ def save_site_atomic(site, path: Path):
     return dataclasses.replace(site, path=final, map_path=final.with_name(final.stem + "_map.yaml"))
 
 
-def make_problem(site, poses):
-    """The :class:`PlacementProblem` of ``site`` with candidate poses ``(N, 3)``."""
+def make_problem(site, poses, progress: bool = False):
+    """The :class:`PlacementProblem` of ``site`` with candidate poses ``(N, 3)``; ``progress``
+    shows the visibility precompute on stderr."""
     import numpy as np
 
     from placement.problem import PlacementProblem
 
-    return PlacementProblem.from_site(
-        site, candidates=np.asarray(poses, dtype=float).reshape(-1, 3)
-    )
+    bar = Progress(f"visibility of {len(poses)} candidates", enabled=progress)
+    try:
+        return PlacementProblem.from_site(
+            site, candidates=np.asarray(poses, dtype=float).reshape(-1, 3), progress=bar
+        )
+    finally:
+        bar.close()
+
+
+def find_candidates(site, fraction, seed=None, progress: bool = False):
+    """:func:`placement.candidates.candidate_poses` on the site's map, with its steps shown on
+    stderr when ``progress`` (seconds on a large real map)."""
+    from placement.candidates import candidate_poses
+
+    rows, cols = site.map.shape
+    bar = Progress(f"wall-edge candidates on {rows}x{cols} cells", enabled=progress)
+    try:
+        return candidate_poses(site.map, fraction, seed=seed, progress=bar)
+    finally:
+        bar.close()
 
 
 def assign_tag_ids(k: int):

@@ -54,13 +54,13 @@ def run(args) -> int:
     if args.runs <= 0:
         raise InputError("<arg>", f"must be at least 1, got {args.runs}", "--runs")
 
-    from placement.candidates import candidate_poses
     from placement.site import load_site
 
     site = load_site(args.site)
-    poses = candidate_poses(site.map, frac, seed=args.sample_seed)
+    # the phases before the optimizer (long on a big real map) show progress too
+    poses = c.find_candidates(site, frac, seed=args.sample_seed, progress=not args.quiet)
     c.check_k(args.k, len(poses), str(args.site))
-    problem = c.make_problem(site, poses)
+    problem = c.make_problem(site, poses, progress=not args.quiet)
     placement, summary = optimize_to_placement(
         problem,
         site,
