@@ -348,6 +348,14 @@ class McapRecorder:
             w = np.ones(len(m.particles)) if m.weights is None else np.asarray(m.weights, float)
             weights = w[keep]
             self._last_particles_t[prefix] = t
+            pts = np.asarray(m.particles, dtype=float)[keep, :3].copy()
+            pts[:, 2] = 0.0  # theta is no height
+            self.write(
+                topics.PARTICLES_POINTS.format(prefix=prefix),
+                "sensor_msgs/PointCloud2",
+                to_ros.point_cloud(ns, pts, weights),
+                ns,
+            )
         self.write(
             topics.FILTER_STATE.format(prefix=prefix),
             "rctag_msgs/FilterState",
@@ -405,6 +413,10 @@ class McapRecorder:
                 self._traj_sent_t[topic] = self._last_t  # first one after a full period
                 continue
             self.write(topic, "nav_msgs/Path", to_ros.path(ns, pts), ns)
+            xyz = np.zeros((len(pts), 3))
+            xyz[:, :2] = [(x, y) for _, x, y, _ in pts]
+            cloud = to_ros.point_cloud(ns, xyz)
+            self.write(f"{topic}/points", "sensor_msgs/PointCloud2", cloud, ns)
             self._traj_sent_t[topic] = self._last_t
 
     # --- the bus loop ---------------------------------------------------------------------------

@@ -275,6 +275,34 @@ def particles(m: FilterEstimate, ns: int, max_particles: int) -> tuple[dict, np.
     return {"header": header(ns, MAP_FRAME), "poses": poses}, keep
 
 
+def point_cloud(ns: int, xyz: np.ndarray, weight: np.ndarray | None = None) -> dict:
+    """``sensor_msgs/PointCloud2`` of points in the map frame (x, y, z float32, and a
+    ``weight`` field when given): the form in which Rerun's MCAP importer draws points (it has
+    no conversion for ``PoseArray`` or ``nav_msgs/Path``), Foxglove too."""
+    pts = np.asarray(xyz, dtype=np.float32).reshape(-1, 3)
+    names = ["x", "y", "z"]
+    cols = [pts[:, 0], pts[:, 1], pts[:, 2]]
+    if weight is not None:
+        names.append("weight")
+        cols.append(np.asarray(weight, dtype=np.float32).reshape(-1))
+    data = np.ascontiguousarray(np.column_stack(cols).astype("<f4"))
+    step = 4 * len(names)
+    return {
+        "header": header(ns, MAP_FRAME),
+        "height": 1,
+        "width": len(pts),
+        "fields": [
+            {"name": n, "offset": 4 * i, "datatype": 7, "count": 1}  # FLOAT32
+            for i, n in enumerate(names)
+        ],
+        "is_bigendian": False,
+        "point_step": step,
+        "row_step": step * len(pts),
+        "data": data.tobytes(),
+        "is_dense": True,
+    }
+
+
 def filter_state(m: FilterEstimate, ns: int, weights: np.ndarray | None) -> dict:
     n = 0 if m.particles is None else len(m.particles)
     return {

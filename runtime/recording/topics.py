@@ -32,6 +32,9 @@ ESTIMATE = "{prefix}/estimate"
 PARTICLES = "{prefix}/particles"
 FILTER_STATE = "{prefix}/filter_state"
 TRAJECTORY = "{prefix}/trajectory"
+# the particles as a point cloud, which Rerun's MCAP importer draws (every trajectory, the
+# ground truth's too, also goes out as "<its topic>/points")
+PARTICLES_POINTS = "{prefix}/particles/points"
 
 FIXED: dict[str, str] = {
     IMU: "sensor_msgs/msg/Imu",

@@ -244,3 +244,27 @@ def test_the_rrd_uses_ros_frames_like_rerun_mcap_convert(tmp_path, world):
     imported = _columns(conv, "/map")
     assert imported["GridMap:translation"][0][0] == pytest.approx(grid["GridMap:translation"][0][0])
     assert imported["GridMap:cell_size"][0] == pytest.approx(grid["GridMap:cell_size"][0])
+
+
+def test_rerun_mcap_convert_draws_the_particles_and_trajectories_as_points(tmp_path, world):
+    site, placement = world
+    mcap = tmp_path / "pc.mcap"
+    rec = McapRecorder(mcap, None, site, placement)
+    msgs = list(synthetic.messages(12.0, cameras=1))
+    for m in msgs:
+        rec.handle(m)
+    rec.close()
+    conv = tmp_path / "pc.rrd"
+    res = subprocess.run(
+        [str(RERUN), "mcap", "convert", str(mcap), "-o", str(conv)],
+        capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert res.returncode == 0, res.stderr
+    parts = _columns(conv, "/particles/points")["Points3D:positions"]
+    last = [m for m in msgs if isinstance(m, FilterEstimate) and m.particles is not None][-1]
+    assert len(parts[-1]) == 300  # subsampled like /particles
+    xy = np.asarray(parts[-1])[:, :2]
+    assert np.all(np.abs(xy.mean(axis=0) - last.particles[:, :2].mean(axis=0)) < 0.1)
+    traj = _columns(conv, "/trajectory/points")["Points3D:positions"]
+    assert len(traj[-1]) > 10
+    assert "Points3D:positions" in _columns(conv, "/ground_truth/trajectory/points")
