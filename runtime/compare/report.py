@@ -122,7 +122,7 @@ def markdown(rep: dict, title: str = "Placement comparison") -> str:
         )
     L += [
         "",
-        "Waypoints reached count the start (row 1 of Tables E.1–E.6).  Mean waypoint error: "
+        "Waypoints reached count the start (first row of Tables E.1–E.6).  Mean waypoint error: "
         "over the waypoints each run reached, then over runs.",
         "",
         "![waypoints reached](reached.png)",
@@ -175,7 +175,7 @@ def markdown(rep: dict, title: str = "Placement comparison") -> str:
                     )
                 else:
                     cells.append(f"{w['error_m']:.2f} ({w['bumps']})")
-            L.append(f"| {i} | " + " | ".join(cells) + " |")
+            L.append(f"| {'start' if i == 0 else i} | " + " | ".join(cells) + " |")
         L.append("")
     if rep.get("extra_md"):
         L += [rep["extra_md"], ""]

@@ -34,11 +34,30 @@ def camera_path(i: int) -> str:
     return f"{MAP}/base_link/camera_{i}/image"
 
 
-def make_blueprint(camera_indices: list[int]) -> rrb.Blueprint:
+def map_eye(bounds: tuple[float, float, float, float] | None) -> rrb.EyeControls3D | None:
+    """Start the 3-D map seen from above and a little south, the whole site in view (x right,
+    y up on the screen, as a map is read); ``bounds`` = (x0, y0, x1, y1) in metres."""
+    if bounds is None:
+        return None
+    x0, y0, x1, y1 = bounds
+    cx, cy = 0.5 * (x0 + x1), 0.5 * (y0 + y1)
+    span = max(x1 - x0, y1 - y0, 1.0)
+    return rrb.EyeControls3D(
+        kind=rrb.Eye3DKind.Orbital,
+        position=[cx, cy - 0.25 * span, 1.1 * span],
+        look_target=[cx, cy, 0.0],
+        eye_up=[0.0, 0.0, 1.0],
+    )
+
+
+def make_blueprint(
+    camera_indices: list[int], map_bounds: tuple[float, float, float, float] | None = None
+) -> rrb.Blueprint:
     cams = [rrb.Spatial2DView(name=f"Camera {i}", origin=camera_path(i)) for i in camera_indices]
     plots = [rrb.TimeSeriesView(name=title, origin=f"{PLOTS}/{key}") for title, key in SERIES]
     left = rrb.Vertical(
-        rrb.Spatial3DView(name="Map", origin=MAP),  # the cameras' frustums on the robot too
+        # the cameras' frustums on the robot are in the map too
+        rrb.Spatial3DView(name="Map", origin=MAP, eye_controls=map_eye(map_bounds)),
         rrb.TextLogView(name="Events", origin=EVENTS),
         row_shares=[3, 1],
     )

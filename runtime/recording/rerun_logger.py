@@ -217,7 +217,13 @@ class RerunLogger:
         if self.kind == "off":
             return
         self.rec = rr.RecordingStream(application_id, recording_id=recording_id)
-        blueprint = make_blueprint(sorted(self.cameras))
+        bounds = None
+        if site is not None:
+            occ = site.map
+            x0, y0 = float(occ.origin[0]), float(occ.origin[1])
+            rows, cols = occ.state.shape
+            bounds = (x0, y0, x0 + cols * occ.resolution, y0 + rows * occ.resolution)
+        blueprint = make_blueprint(sorted(self.cameras), bounds)
         if self.kind == "save":
             Path(self.target).parent.mkdir(parents=True, exist_ok=True)
             self.rec.save(self.target)

@@ -35,6 +35,7 @@ def test_compare_simulated_small_set(tmp_path, capsys):
     md = (out / "report.md").read_text()
     assert "| uniform | ecs | 20 |" in md and "Tables E.1" in md
     assert rep["placements"]["uniform"]["site"] == "ecs"
+    assert "\n| start | " in md and "\n| 1 | " in md  # Table E rows by route index
 
 
 def test_compare_recordings_grouped_by_placement(tmp_path, capsys):
