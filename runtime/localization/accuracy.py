@@ -96,8 +96,8 @@ def replay_rows(recordings: list[str], filters, progress) -> dict[str, list[dict
                 {
                     "recording": Path(path).name,
                     "ate_rmse_m": rep["ate_rmse_m"],
-                    "mean_waypoint_error_m": rep["mean_waypoint_error_m"],
-                    "final_error_m": rep["final_error_m"],
+                    "mean_waypoint_error_m": rep["mean_estimate_error_m"],
+                    "final_error_m": rep["final_estimate_error_m"],
                 }
             )
         progress(f"replayed {k + 1}/{len(recordings)} recordings")
