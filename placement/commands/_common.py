@@ -135,12 +135,18 @@ class Progress:
 
     Call it as ``progress(done, total)``; extra positional/keyword arguments are ignored so it
     fits any optimizer's callback.  On a terminal it redraws one line; otherwise it prints a line
-    at most every ``every`` seconds (and at the end), so logs stay short.
+    at most every ``every`` seconds (and at the end), so logs stay short.  ``quiet_for`` keeps a
+    phase silent for its first seconds: one that ends sooner (or fails on bad input, whose
+    error must stay the only line) prints nothing.
     """
 
-    def __init__(self, label: str, enabled: bool = True, every: float | None = None):
+    def __init__(
+        self, label: str, enabled: bool = True, every: float | None = None, quiet_for: float = 0.0
+    ):
         self.label = label
         self.enabled = enabled
+        self.quiet_for = float(quiet_for)
+        self.shown = False
         self.tty = sys.stderr.isatty()
         self.every = every if every is not None else (0.2 if self.tty else 5.0)
         self.t0 = time.perf_counter()
@@ -154,6 +160,9 @@ class Progress:
         end = total is not None and done >= total
         if end and self.finished:
             return
+        if not self.shown and now - self.t0 < self.quiet_for:
+            return
+        self.shown = True
         if not end and now - self.last < self.every:
             return
         self.last = now
@@ -170,7 +179,7 @@ class Progress:
         self.finished = end
 
     def close(self) -> None:
-        if self.enabled and self.tty and not self.finished:
+        if self.enabled and self.tty and self.shown and not self.finished:
             sys.stderr.write("\n")
 
 
@@ -214,13 +223,18 @@ def make_problem(site, poses, progress: bool = False):
         bar.close()
 
 
+PHASE_QUIET_S = 2.0  # the candidates phase says nothing unless it runs longer (big real maps)
+
+
 def find_candidates(site, fraction, seed=None, progress: bool = False):
     """:func:`placement.candidates.candidate_poses` on the site's map, with its steps shown on
     stderr when ``progress`` (seconds on a large real map)."""
     from placement.candidates import candidate_poses
 
     rows, cols = site.map.shape
-    bar = Progress(f"wall-edge candidates on {rows}x{cols} cells", enabled=progress)
+    bar = Progress(
+        f"wall-edge candidates on {rows}x{cols} cells", enabled=progress, quiet_for=PHASE_QUIET_S
+    )
     try:
         return candidate_poses(site.map, fraction, seed=seed, progress=bar)
     finally:

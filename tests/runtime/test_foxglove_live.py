@@ -72,14 +72,14 @@ def _free_port() -> int:
 
 @pytest.mark.slow
 def test_robot_run_foxglove_streams_odom_live(tmp_path):
-    placement = write_short_site(tmp_path / "site")
     port = _free_port()
     cmd = [
-        sys.executable, "-m", "runtime.cli.run", "--placement", str(placement),
+        sys.executable, "-m", "runtime.cli.run", "--placement", "cd.yaml", "--waypoints", "3",
         "--out", str(tmp_path / "runs"), "--name", "live", "--rerun", "off", "--quiet",
         "--no-frames", "--realtime", "--foxglove", str(port),
     ]  # fmt: skip
-    # --realtime: the simulated run lasts long enough (tens of seconds) for a client to join
+    # --realtime on three ECS waypoints: about a minute, long enough for a client to join even
+    # when the recording process starts slowly on a busy machine
     proc = subprocess.Popen(
         cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
     )

@@ -75,7 +75,6 @@ def test_a_recorded_run_with_bumps_repeats_no_tf_stamp(tmp_path):
         max_sim_s=300.0,
         mcap_path=mcap,
         record_frames=False,
-        sink_mode="thread",
     )
     rep = asyncio.run(run_session(opts))
     assert rep.outcome.bumps >= 1

@@ -37,6 +37,7 @@ def test_text_report_headers_keep_long_filter_names_whole(capsys):
     assert rc == 0
     out = capsys.readouterr().out
     table = out[out.index("estimate error at each waypoint") :].splitlines()
+    live = out.split("live filter ", 1)[1].split(" ", 1)[0]  # the recording's own filter
     head = table[1].split()
-    assert head == ["waypoint", "thesis", "(live)", "dead-reckoning", "amcl-recovery"]
+    assert head == ["waypoint", live, "(live)", "dead-reckoning", "amcl-recovery"]
     assert table[2].split()[0] == "start" and table[3].split()[0] == "1"
