@@ -25,8 +25,9 @@ EPILOG = """examples:
 Filters: thesis, binary, gradient, kld, amcl-recovery, dead-reckoning, histogram, or a YAML
 file (a FilterConfig, optionally 'base: NAME' plus overrides).  Without --filter the live run's
 own config (attached to the recording) is replayed with its seed: the estimates reproduce the
-live run exactly.  'reached' counts the waypoints from the start whose error stays within
---reach-m (default 0.5 m), along the path the live robot drove (open loop).
+live run exactly.  'reached' counts the route points from the start (included) whose
+estimate error stays within --reach-m (default 0.5 m), along the path the live robot drove
+(open loop).  Waypoints are numbered by route index: 0 is the start.
 """
 
 
