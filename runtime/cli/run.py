@@ -27,6 +27,7 @@ EPILOG = """examples:
   robot-run --placement uniform.yaml --seed 3 --filter binary --out /tmp/runs
   robot-run --placement cd.yaml --waypoints 3 --rerun off --summary-json s.json
   robot-run --placement my.yaml --robot robot.yaml --measure   # real robot, hand measurements
+  robot-run --placement cd.yaml --realtime --foxglove   # live in Foxglove: ws://127.0.0.1:8765
 
 exit status: 0 the run finished (reaching every waypoint or failing as the thesis defines it),
 1 a runtime error, 2 bad input (nothing moved, nothing written), 130/143 interrupted.
@@ -85,6 +86,16 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="SINK",
         default=None,
         help="spawn | connect [URL] | off (default: save <name>.rrd beside the .mcap)",
+    )
+    p.add_argument(
+        "--foxglove",
+        nargs="?",
+        const="8765",
+        metavar="PORT",
+        help="also serve the run live to Foxglove (WebSocket, default port 8765)",
+    )
+    p.add_argument(
+        "--foxglove-host", default="127.0.0.1", help="address the Foxglove server listens on"
     )
     p.add_argument("--summary-json", help="write the run summary as JSON to this file")
     p.add_argument("--measure", action="store_true", help="hardware: ask for hand measurements")
@@ -181,9 +192,15 @@ def _rerun_choice(args, default_rrd: Path):
     if kind == "off" and len(args.rerun) == 1:
         return "off", None, None
     if kind == "spawn" and len(args.rerun) == 1:
-        return "spawn", None, None
+        from runtime.recording.rerun_logger import spawn_problem
+
+        problem = spawn_problem()
+        if problem is not None:  # one line, up front; the run goes on and keeps its .rrd
+            print(f"robot-run: --rerun spawn: {problem}; saving {default_rrd}", file=sys.stderr)
+            return "file", default_rrd, None
+        return "spawn", default_rrd, None
     if kind == "connect" and len(args.rerun) <= 2:
-        return "connect", None, args.rerun[1] if len(args.rerun) == 2 else None
+        return "connect", default_rrd, args.rerun[1] if len(args.rerun) == 2 else None
     raise InputError("<arg>", f"expected spawn, connect [URL] or off, got {args.rerun}", "--rerun")
 
 
@@ -255,6 +272,11 @@ def prepare(args):
         _check_output_file(Path(args.summary_json), "--summary-json")
     mcap = out / f"{name}.mcap"
     rerun, rrd, url = _rerun_choice(args, out / f"{name}.rrd")
+    live = None
+    if args.foxglove is not None:
+        from runtime.recording.foxglove_live import check_live_address
+
+        live = check_live_address(args.foxglove_host, args.foxglove)
     attachments = {
         "robot.yaml": _yaml_bytes(robot.model_dump(mode="json")),
         "filter.yaml": _yaml_bytes(fcfg.model_dump(mode="json")),
@@ -283,6 +305,7 @@ def prepare(args):
         max_sim_s=args.max_sim_s,
         route_limit=args.waypoints,
         record_frames=not args.no_frames,
+        foxglove=live,
     )
     return opts, name
 
@@ -353,9 +376,11 @@ def summary_dict(rep, name: str) -> dict:
         "mode": "sim" if rep.sim else "hardware",
         "waypoints": [
             {
-                "waypoint": w.index,
+                "waypoint": w.index,  # route index: 0 is the start, 1..N-1 the waypoints
                 "target": list(w.target),
-                "error_m": None if w.error_m is None else round(float(w.error_m), 4),
+                # simulation: from the ground truth; hardware: the operator's hand measurement
+                "true_distance_to_waypoint_m": _round(w.error_m),
+                "estimate_error_m": _estimate_error(w),
                 "bumps": w.bumps,
                 "legs": w.legs,
                 "observations": w.observations,
@@ -381,14 +406,32 @@ def summary_dict(rep, name: str) -> dict:
     }
 
 
+def _round(v) -> float | None:
+    return None if v is None else round(float(v), 4)
+
+
+def _estimate_error(w) -> float | None:
+    """The filter's estimate against the truth at the waypoint (simulation only)."""
+    if w.estimate is None or w.truth is None:
+        return None
+    return round(math.hypot(w.estimate[0] - w.truth[0], w.estimate[1] - w.truth[1]), 4)
+
+
 def format_table(summary: dict) -> str:
-    """Per-waypoint error and bumps, like the thesis's Tables E.1-E.6."""
-    rows = ["waypoint  error (m)  bumps  legs", "--------  ---------  -----  ----"]
+    """Per-waypoint distance and bumps, like the thesis's Tables E.1-E.6.
+
+    Waypoints are numbered by their route index, as in every output: 0 is the start (not a
+    waypoint), 1..N-1 the waypoints."""
+    head = "waypoint  to waypoint (m)  estimate error (m)  bumps  legs"
+    rows = [head, "  ".join("-" * len(c) for c in head.split("  "))]
     for w in summary["waypoints"]:
-        err = "-" if w["error_m"] is None else f"{w['error_m']:.2f}"
+        dist = w["true_distance_to_waypoint_m"]
+        err = "-" if dist is None else f"{dist:.2f}"
         if not summary["ok"] and w["waypoint"] == summary["failed_at"]:
             err = "Err" if "distance" in summary["reason"] else "-"
-        rows.append(f"{w['waypoint'] + 1:>8}  {err:>9}  {w['bumps']:>5}  {w['legs']:>4}")
+        est = "-" if w["estimate_error_m"] is None else f"{w['estimate_error_m']:.2f}"
+        label = "start" if w["waypoint"] == 0 else str(w["waypoint"])
+        rows.append(f"{label:>8}  {err:>15}  {est:>18}  {w['bumps']:>5}  {w['legs']:>4}")
     verdict = "completed" if summary["ok"] else f"FAILED: {summary['reason']}"
     rows.append("")
     rows.append(
@@ -440,6 +483,9 @@ def main(argv: list[str] | None = None) -> int:
     except OSError as err:  # checked in prepare(); this is a race or an odd file system
         print(f"{args.out}: --out: cannot create the folder ({err.strerror})", file=sys.stderr)
         return 2
+    if opts.foxglove is not None:
+        host, port = opts.foxglove
+        print(f"foxglove: ws://{host}:{port} (Foxglove: Open connection)", file=sys.stderr)
     status = None if args.quiet else StatusLine(plain_every_s=args.status_every)
     opts.status = status
     from runtime.pipeline.session import run_session

@@ -71,6 +71,7 @@ class RunOptions:
     record_frames: bool = True
     handle_signals: bool = True
     sink_mode: str = "process"  # process | thread: where the recorder and Rerun logger run
+    foxglove: tuple[str, int] | None = None  # (host, port): serve the run live to Foxglove
 
 
 @dataclass
@@ -159,7 +160,11 @@ def _start_sinks(opts: RunOptions, bus: Bus, site, rig) -> _Sinks:
         else:
             target = opts.rerun
         if target != "off":
-            specs["rerun"] = (sk.make_rerun, (target, site, opts.placement, rig))
+            # spawn/connect keep the .rrd too (rrd_path set): the live view leaves its file
+            also = str(opts.rrd_path) if opts.rerun != "file" and opts.rrd_path else None
+            specs["rerun"] = (sk.make_rerun, (target, site, opts.placement, rig, also))
+    if opts.foxglove is not None:
+        specs["foxglove"] = (sk.make_foxglove, (*opts.foxglove, site, opts.placement, rig, meta))
     if not specs:
         return sinks
     sinks.mcap = "mcap" in specs or None

@@ -118,6 +118,7 @@ class McapRecorder:
         trajectory_step_rad: float = math.radians(10.0),
         queue_size: int = 200_000,
         types: tuple[type, ...] = MESSAGE_TYPES,
+        writer=None,
     ) -> None:
         self.path = Path(path)
         self.site = site
@@ -149,6 +150,8 @@ class McapRecorder:
         self._traj: dict[str, list[tuple[int, float, float, float]]] = {}
         self._traj_sent_t: dict[str, float] = {}
         self._last_t = 0.0
+        self._tf_pending: dict[tuple[str, str], tuple[int, dict]] = {}
+        self._frame_ns: dict[int, tuple[int, int]] = {}  # camera -> (last frame seq, its stamp)
 
         comp = {
             "lz4": CompressionType.LZ4,
@@ -157,9 +160,14 @@ class McapRecorder:
         }
         if compression not in comp:
             raise ValueError(f"compression must be one of {sorted(comp)}, got {compression!r}")
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._file = open(self.path, "wb")  # noqa: SIM115 - closed in close()
-        self._w = Writer(self._file, chunk_size=chunk_size, compression=comp[compression])
+        # writer: anything with mcap.writer.Writer's methods instead of a file (the live
+        # Foxglove server, runtime.recording.foxglove_live), so both carry the same topics
+        self._file = None
+        if writer is None:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self._file = open(self.path, "wb")  # noqa: SIM115 - closed in close()
+            writer = Writer(self._file, chunk_size=chunk_size, compression=comp[compression])
+        self._w = writer
         self._w.start(profile="ros2", library=f"{PRODUCER}/{software_version()}")
         meta = {str(k): "" if v is None else str(v) for k, v in (metadata or {}).items()}
         meta.update(  # ours win: the reader relies on them
@@ -217,7 +225,7 @@ class McapRecorder:
         if self.closed or not (self._dirty or force):
             return
         self._w.flush()
-        if self.fsync:
+        if self.fsync and self._file is not None:
             os.fsync(self._file.fileno())
         self._dirty = False
         self._last_flush = time.monotonic()
@@ -269,6 +277,7 @@ class McapRecorder:
                 ns,
                 m.seq,
             )
+            self._frame_ns[m.camera] = (m.seq, ns)
         elif isinstance(m, GyroSample):
             self.write(topics.IMU, "sensor_msgs/Imu", to_ros.imu(m, ns), ns, m.seq)
             self.write(topics.GYRO_RAW, "rctag_msgs/GyroRaw", to_ros.gyro_raw(m, ns), ns, m.seq)
@@ -281,7 +290,7 @@ class McapRecorder:
             tf = to_ros.transform(
                 ns, to_ros.ODOM_FRAME, to_ros.BASE_FRAME, m.x, m.y, 0.0, yaw_to_quat(m.theta)
             )
-            self.write(topics.TF, "tf2_msgs/TFMessage", {"transforms": [tf]}, ns)
+            self._write_tf(tf, ns)
             self._last_odom = m
         elif isinstance(m, CreateSensors):
             self.write(
@@ -292,6 +301,16 @@ class McapRecorder:
         elif isinstance(m, TagDetections):
             msg = to_ros.tag_detections(m, ns)
             self.write(topics.TAG_DETECTIONS, "rctag_msgs/TagDetectionArray", msg, ns)
+            # stamped like the image it annotates, so Foxglove draws it on that image
+            seq, img_ns = self._frame_ns.get(m.camera, (None, ns))
+            ann_ns = img_ns if seq == m.frame_seq else ns
+            self.write(
+                topics.CAMERA_ANNOTATIONS.format(i=m.camera),
+                "foxglove_msgs/ImageAnnotations",
+                to_ros.image_annotations(m, ann_ns),
+                ann_ns,
+                m.frame_seq,
+            )
         elif isinstance(m, FilterEstimate):
             self._estimate(m, t, ns)
         elif isinstance(m, GroundTruth):
@@ -329,6 +348,14 @@ class McapRecorder:
             w = np.ones(len(m.particles)) if m.weights is None else np.asarray(m.weights, float)
             weights = w[keep]
             self._last_particles_t[prefix] = t
+            pts = np.asarray(m.particles, dtype=float)[keep, :3].copy()
+            pts[:, 2] = 0.0  # theta is no height
+            self.write(
+                topics.PARTICLES_POINTS.format(prefix=prefix),
+                "sensor_msgs/PointCloud2",
+                to_ros.point_cloud(ns, pts, weights),
+                ns,
+            )
         self.write(
             topics.FILTER_STATE.format(prefix=prefix),
             "rctag_msgs/FilterState",
@@ -345,7 +372,25 @@ class McapRecorder:
             tf = to_ros.transform(
                 ns, to_ros.MAP_FRAME, to_ros.ODOM_FRAME, mx, my, 0.0, yaw_to_quat(mth)
             )
+            self._write_tf(tf, ns)
+
+    def _write_tf(self, tf: dict, ns: int) -> None:
+        """Write a /tf transform one step late, keeping only the last one per stamp.
+
+        The pipeline can publish two odometries (or estimates) at the same run time, e.g. the
+        fuser's catch-up before a filter call at a bump; tf2 rejects a second transform with
+        the same frame pair and stamp (``TF_REPEATED_DATA``), so the latest value at a stamp
+        replaces the earlier one before either is written."""
+        key = (tf["header"]["frame_id"], tf["child_frame_id"])
+        pending = self._tf_pending.get(key)
+        if pending is not None and pending[0] != ns:
+            self.write(topics.TF, "tf2_msgs/TFMessage", {"transforms": [pending[1]]}, pending[0])
+        self._tf_pending[key] = (ns, tf)
+
+    def _flush_tf(self) -> None:
+        for ns, tf in self._tf_pending.values():
             self.write(topics.TF, "tf2_msgs/TFMessage", {"transforms": [tf]}, ns)
+        self._tf_pending.clear()
 
     def _append_traj(self, topic: str, ns: int, x: float, y: float, th: float) -> None:
         pts = self._traj.setdefault(topic, [])
@@ -368,6 +413,10 @@ class McapRecorder:
                 self._traj_sent_t[topic] = self._last_t  # first one after a full period
                 continue
             self.write(topic, "nav_msgs/Path", to_ros.path(ns, pts), ns)
+            xyz = np.zeros((len(pts), 3))
+            xyz[:, :2] = [(x, y) for _, x, y, _ in pts]
+            cloud = to_ros.point_cloud(ns, xyz)
+            self.write(f"{topic}/points", "sensor_msgs/PointCloud2", cloud, ns)
             self._traj_sent_t[topic] = self._last_t
 
     # --- the bus loop ---------------------------------------------------------------------------
@@ -409,11 +458,13 @@ class McapRecorder:
             return self.stats()
         self.drain()
         self._send_trajectories(self.ns(self._last_t), force=True)
+        self._flush_tf()
         self._w.finish()
-        self._file.flush()
-        if self.fsync:
-            os.fsync(self._file.fileno())
-        self._file.close()
+        if self._file is not None:
+            self._file.flush()
+            if self.fsync:
+                os.fsync(self._file.fileno())
+            self._file.close()
         self.closed = True
         return self.stats()
 

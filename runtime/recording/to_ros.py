@@ -209,6 +209,56 @@ def tag_detections(m: TagDetections, ns: int) -> dict:
     }
 
 
+TAG_OUTLINE = {"r": 0.1, "g": 1.0, "b": 0.2, "a": 1.0}
+_CLEAR = {"r": 0.0, "g": 0.0, "b": 0.0, "a": 0.0}
+
+
+def image_annotations(m: TagDetections, ns: int) -> dict:
+    """``foxglove_msgs/ImageAnnotations`` of one camera image: each tag's outline (a closed
+    loop through its corners, the tag's own top-left first), a dot on that first corner (so the
+    tag's orientation shows) and its ID as text there.
+
+    OpenCV's corners are pixel-centre coordinates (0 = the first pixel's centre); Foxglove's
+    are from the top-left corner of the first pixel, hence the half pixel."""
+    ts = stamp(ns)
+    points, circles, texts = [], [], []
+    for d in m.detections:
+        c = np.asarray(d.corners, dtype=float).reshape(-1, 2)[:4] + 0.5
+        pts = [{"x": float(x), "y": float(y)} for x, y in c]
+        points.append(
+            {
+                "timestamp": ts,
+                "type": 2,  # LINE_LOOP
+                "points": pts,
+                "outline_color": TAG_OUTLINE,
+                "outline_colors": [],
+                "fill_color": _CLEAR,
+                "thickness": 2.0,
+            }
+        )
+        circles.append(
+            {
+                "timestamp": ts,
+                "position": pts[0],
+                "diameter": 6.0,
+                "thickness": 1.0,
+                "fill_color": TAG_OUTLINE,
+                "outline_color": TAG_OUTLINE,
+            }
+        )
+        texts.append(
+            {
+                "timestamp": ts,
+                "position": {"x": pts[0]["x"], "y": pts[0]["y"] - 6.0},
+                "text": str(int(d.tag_id)),
+                "font_size": 16.0,
+                "text_color": {"r": 1.0, "g": 1.0, "b": 1.0, "a": 1.0},
+                "background_color": {"r": 0.0, "g": 0.4, "b": 0.0, "a": 0.7},
+            }
+        )
+    return {"circles": circles, "points": points, "texts": texts}
+
+
 def estimate(m: FilterEstimate, ns: int) -> dict:
     x, y, th = (float(v) for v in np.asarray(m.mean, dtype=float)[:3])
     return {
@@ -223,6 +273,34 @@ def particles(m: FilterEstimate, ns: int, max_particles: int) -> tuple[dict, np.
     keep = subsample_indices(len(p), max_particles)
     poses = [pose2d(a, b, c) for a, b, c in p[keep, :3]]
     return {"header": header(ns, MAP_FRAME), "poses": poses}, keep
+
+
+def point_cloud(ns: int, xyz: np.ndarray, weight: np.ndarray | None = None) -> dict:
+    """``sensor_msgs/PointCloud2`` of points in the map frame (x, y, z float32, and a
+    ``weight`` field when given): the form in which Rerun's MCAP importer draws points (it has
+    no conversion for ``PoseArray`` or ``nav_msgs/Path``), Foxglove too."""
+    pts = np.asarray(xyz, dtype=np.float32).reshape(-1, 3)
+    names = ["x", "y", "z"]
+    cols = [pts[:, 0], pts[:, 1], pts[:, 2]]
+    if weight is not None:
+        names.append("weight")
+        cols.append(np.asarray(weight, dtype=np.float32).reshape(-1))
+    data = np.ascontiguousarray(np.column_stack(cols).astype("<f4"))
+    step = 4 * len(names)
+    return {
+        "header": header(ns, MAP_FRAME),
+        "height": 1,
+        "width": len(pts),
+        "fields": [
+            {"name": n, "offset": 4 * i, "datatype": 7, "count": 1}  # FLOAT32
+            for i, n in enumerate(names)
+        ],
+        "is_bigendian": False,
+        "point_step": step,
+        "row_step": step * len(pts),
+        "data": data.tobytes(),
+        "is_dense": True,
+    }
 
 
 def filter_state(m: FilterEstimate, ns: int, weights: np.ndarray | None) -> dict:
