@@ -73,11 +73,11 @@ def _read_probability_per_camera(free, ox, oy, res, mk, cams, half, midx, ds, an
     return out
 
 
-# Pixel noise of a synthetic sighting's corners: 0.3 px (σ, each coordinate) gives bearing and
+# Pixel noise of a synthetic sighting's corners: 0.12 px (σ, each coordinate) gives bearing and
 # range errors of the size the renders through the detector show
 # (runtime/localization/data/sighting_noise.json; tests/runtime/test_localization_geometry.py
 # checks the match).
-CORNER_SIGMA_PX = 0.3
+CORNER_SIGMA_PX = 0.12
 
 
 class FastSensor:
