@@ -235,7 +235,9 @@ def _robot_run(placement: str, seed: int, out_dir: str, name: str, extra: list[s
     ]  # fmt: skip
     p = subprocess.run(cmd, capture_output=True, text=True, env={**os.environ}, check=False)
     mcap = Path(out_dir) / f"{name}.mcap"
-    if not mcap.is_file():
+    # 0: the route was done, 1: the run failed (a thesis outcome); anything else (a signal, a
+    # bad argument) is not a finished run, whatever part of a recording it left
+    if p.returncode not in (0, 1) or not mcap.is_file():
         err = (p.stderr or "").strip().splitlines()
         raise RuntimeError(f"robot-run {name} failed: {err[-1] if err else p.returncode}")
     return str(mcap)
