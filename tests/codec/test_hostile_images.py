@@ -1,8 +1,9 @@
 """Images that used to crash ``rctag detect`` or talk past our one line.
 
 * a 33000 x 400 panorama (under the 40 MP bound) crashed in ``cv2.remap`` (sides < SHRT_MAX);
+* the panorama is now one line for that file, and the other files are still read;
 * an image tiled with hundreds of tags crashed the same way (remap's map of every candidate's
-  samples): both are now one line for that file, and the other files are still read;
+  samples): the detector now splits its maps, so every tag is found;
 * a half JPEG was read as grey and gave ``no tags`` with exit 0 (libjpeg's "Premature end of
   JPEG file" on stderr); a half PNG or PGM, a float32 TIFF got OpenCV's log lines around ours.
   Each is now "truncated image" / "unsupported pixel format" in one line, exit 2 at the end.
@@ -51,13 +52,12 @@ def test_an_image_longer_than_opencv_can_remap_is_one_line(tmp_path, good, capfd
         codec.Detector().detect(np.zeros((400, 33000), np.uint8))
 
 
-def test_an_image_with_too_many_tag_candidates_is_one_line(tmp_path, good, capfd):
+def test_an_image_with_hundreds_of_tag_candidates_is_read_whole(tmp_path, good, capfd):
     crowd = tmp_path / "crowd.png"
-    cv2.imwrite(str(crowd), _tiled(20))  # 400 tags, 1200 x 1200 px
+    cv2.imwrite(str(crowd), _tiled(20))  # 400 tags, 1200 x 1200 px: > 32767 cell samples
     rc, out, err = _detect(capfd, crowd, good)
-    assert rc == 2
-    assert err[0].startswith(f"{crowd}: cannot be processed: too many tag candidates")
-    assert len(err) == 2 and "Traceback" not in "\n".join(err)
+    assert rc == 0 and err == []
+    assert out.count("crowd.png: rctag 42") == 400
     assert "good.png: rctag 42" in out
 
 
