@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import logging
 import threading
+import time
 
 from runtime.recording import topics
 
@@ -43,6 +44,7 @@ class FoxgloveWriter:
         port: int = DEFAULT_PORT,
         name: str = "rctag-robot",
         message_backlog_size: int | None = None,
+        start: bool = True,
     ) -> None:
         import foxglove
         from foxglove.websocket import ServerListener
@@ -59,9 +61,16 @@ class FoxgloveWriter:
 
         class _Listener(ServerListener):
             def on_subscribe(self, client, channel) -> None:
-                writer._resend_latched(channel.topic)
+                # the server may call this before the new subscription takes messages: re-send
+                # a little later, twice (a static message twice is harmless), off its thread
+                threading.Thread(
+                    target=writer._resend_latched_later, args=(channel.topic,), daemon=True
+                ).start()
 
-        self._server = foxglove.start_server(
+        self._server = None
+        self.host = host
+        self.port = int(port)
+        self._server_args = dict(
             name=name,
             host=host,
             port=int(port),
@@ -69,8 +78,17 @@ class FoxgloveWriter:
             server_listener=_Listener(),
             message_backlog_size=message_backlog_size,
         )
-        self.host = host
-        self.port = int(self._server.port)
+        if start:
+            self.start_server()
+
+    def start_server(self) -> None:
+        """Start listening.  Channels created before this are advertised to every client in
+        its first ``advertise``; one created while a client is connecting can be advertised to
+        it yet unknown to its subscription (seen on a busy machine), so the live recorder
+        declares its topics first."""
+        if self._server is None:
+            self._server = self._foxglove.start_server(**self._server_args)
+            self.port = int(self._server.port)
 
     @property
     def url(self) -> str:
@@ -125,6 +143,13 @@ class FoxgloveWriter:
         self.stop()
 
     # --- the server ---------------------------------------------------------------------------
+    def _resend_latched_later(self, topic: str, delays: tuple[float, ...] = (0.05, 0.5)) -> None:
+        for d in delays:
+            time.sleep(d)
+            if self._server is None:
+                return
+            self._resend_latched(topic)
+
     def _resend_latched(self, topic: str) -> None:
         with self._lock:
             last = self._latched.get(topic)
@@ -183,8 +208,8 @@ def make_live_recorder(host: str, port: int, site, placement, rig, metadata=None
     """A :class:`McapRecorder` whose output is a live Foxglove server instead of a file."""
     from runtime.recording.mcap_writer import McapRecorder
 
-    writer = FoxgloveWriter(host, port)
-    return McapRecorder(
+    writer = FoxgloveWriter(host, port, start=False)
+    rec = McapRecorder(
         writer.url,
         None,
         site,
@@ -197,6 +222,30 @@ def make_live_recorder(host: str, port: int, site, placement, rig, metadata=None
         trajectory_period_s=kw.pop("trajectory_period_s", 2.0),
         **kw,
     )
+    for topic, type_name in live_topics(rec.cameras):
+        rec._channel(topic, type_name)  # declared before the server starts (see start_server)
+    writer.start_server()
+    return rec
+
+
+def live_topics(cameras) -> list[tuple[str, str]]:
+    """Every topic a run writes (the live filter's, without a prefix), with its type."""
+    out = list(topics.FIXED.items())
+    for i in sorted(cameras):
+        out += [
+            (topics.CAMERA_IMAGE.format(i=i), "sensor_msgs/msg/CompressedImage"),
+            (topics.CAMERA_INFO.format(i=i), "sensor_msgs/msg/CameraInfo"),
+            (topics.CAMERA_ANNOTATIONS.format(i=i), "foxglove_msgs/msg/ImageAnnotations"),
+        ]
+    for suffix, type_name in topics.FILTER_SUFFIX.items():
+        out.append((f"/{suffix}", type_name))
+    cloud = "sensor_msgs/msg/PointCloud2"
+    out += [
+        (topics.PARTICLES_POINTS.format(prefix=""), cloud),
+        (f"{topics.TRAJECTORY.format(prefix='')}/points", cloud),
+        (f"{topics.GROUND_TRUTH_PATH}/points", cloud),
+    ]
+    return out
 
 
 __all__ = [
@@ -205,5 +254,6 @@ __all__ = [
     "SUBPROTOCOL",
     "FoxgloveWriter",
     "check_live_address",
+    "live_topics",
     "make_live_recorder",
 ]

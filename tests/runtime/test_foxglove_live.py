@@ -74,28 +74,29 @@ def _free_port() -> int:
 def test_robot_run_foxglove_streams_odom_live(tmp_path):
     port = _free_port()
     cmd = [
-        sys.executable, "-m", "runtime.cli.run", "--placement", "cd.yaml", "--waypoints", "3",
+        sys.executable, "-m", "runtime.cli.run", "--placement", "cd.yaml", "--waypoints", "4",
         "--out", str(tmp_path / "runs"), "--name", "live", "--rerun", "off", "--quiet",
         "--no-frames", "--realtime", "--foxglove", str(port),
     ]  # fmt: skip
-    # --realtime on three ECS waypoints: about a minute, long enough for a client to join even
-    # when the recording process starts slowly on a busy machine
+    # --realtime on four ECS route points: about 85 s, long enough for a client to join even
+    # when the recording process (which hosts the server) starts slowly on a busy machine
     proc = subprocess.Popen(
         cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
     )
     try:
         channels, got = asyncio.run(
-            receive(f"ws://127.0.0.1:{port}", {"/odom": 5, "/tf_static": 1}, deadline_s=120)
+            receive(f"ws://127.0.0.1:{port}", {"/odom": 5, "/tf_static": 1}, deadline_s=180)
         )
     finally:
         try:
-            out, err = proc.communicate(timeout=240)
+            out, err = proc.communicate(timeout=300)
         except subprocess.TimeoutExpired:
             proc.kill()
             out, err = proc.communicate()
     assert proc.returncode == 0, err
     assert f"foxglove: ws://127.0.0.1:{port}" in err
-    assert len(got["/odom"]) == 5
+    seen = {t: len(v) for t, v in got.items()}
+    assert len(got["/odom"]) == 5 and got["/tf_static"], (seen, sorted(channels), err[-2000:])
     stamps = [t for t, _ in got["/odom"]]
     assert stamps == sorted(stamps) and len(set(stamps)) == 5
     dec = cdr.decoder("nav_msgs/msg/Odometry")
