@@ -230,7 +230,9 @@ def prepare(args):
     placement = load_placement(args.placement)
     robot = load_robot_config(args.robot) if args.robot else default_robot_config()
     sim = args.robot is None or args.sim
-    fcfg = load_filter_config(args.filter)
+    from runtime.localization.model_set import with_resolved_params
+
+    fcfg = with_resolved_params(load_filter_config(args.filter))
     if fcfg.kind == "oracle" and not sim:
         raise InputError(
             str(args.filter), "the oracle reports the simulator's true pose: simulation only",

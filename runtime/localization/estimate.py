@@ -91,15 +91,26 @@ def weighted_stats(poses: np.ndarray, w: np.ndarray) -> tuple[np.ndarray, np.nda
 MODE_MAX_BINS = 128  # per axis: the mode search costs O(n + bins²) whatever the cloud's size
 
 
+def _taper(d2: np.ndarray, r: float) -> np.ndarray:
+    """1 within ``r``, a cosine taper to 0 at 1.5 r: a particle's share of the mode changes
+    smoothly with its position, so a last-bit difference in a particle (another CPU) moves the
+    mode's mean by a last-bit amount, not by a particle's weight (a hard radius would)."""
+    d = np.sqrt(d2)
+    t = np.clip((d - r) / (0.5 * r), 0.0, 1.0)
+    return 0.5 * (1.0 + np.cos(np.pi * t))
+
+
 def dominant_mode(
     poses: np.ndarray, w: np.ndarray, radius: float = 0.5, cell: float = 0.25
 ) -> tuple[np.ndarray, np.ndarray, float]:
     """(mean, cov, weight) of the heaviest cluster of a weighted particle cloud.
 
-    The x–y plane is binned (``cell`` m, coarser if the cloud is wide), the heaviest bin's
-    weighted centroid is moved twice to the weighted mean of the particles within ``radius`` of
-    it (mean shift with a flat kernel), and the mode is those particles.  A cloud with one
-    mode gives its mean; one split in two gives the heavier part, not the empty middle.
+    The x–y plane is binned (``cell`` m, coarser if the cloud is wide); from the heaviest bin's
+    weighted centroid a mean shift with a flat kernel of ``radius`` (tapered to 0 at 1.5×,
+    :func:`_taper`) runs to convergence, and the mode is the particles under the kernel,
+    weighted by it.  A cloud with one mode gives its mean; one split in two gives the heavier
+    part, not the empty middle.  Converging (rather than a fixed number of steps) makes the
+    result depend on the start bin only through which basin it lies in.
     """
     x, y = poses[:, 0], poses[:, 1]
     x0, x1, y0, y1 = float(x.min()), float(x.max()), float(y.min()), float(y.max())
@@ -114,16 +125,22 @@ def dominant_mode(
     r = max(radius, c)
     w0 = w[sel].sum()
     cx, cy = float(np.dot(w[sel], x[sel]) / w0), float(np.dot(w[sel], y[sel]) / w0)
-    for _ in range(2):
-        sel = (x - cx) ** 2 + (y - cy) ** 2 <= r * r
-        ws = w[sel].sum()
+    kw = w
+    for _ in range(50):
+        kw = w * _taper((x - cx) ** 2 + (y - cy) ** 2, r)
+        ws = kw.sum()
         if ws <= 0:
             break
-        cx, cy = float(np.dot(w[sel], x[sel]) / ws), float(np.dot(w[sel], y[sel]) / ws)
-    ws = float(w[sel].sum())
+        nxt, nyt = float(np.dot(kw, x) / ws), float(np.dot(kw, y) / ws)
+        done = abs(nxt - cx) + abs(nyt - cy) < 1e-12
+        cx, cy = nxt, nyt
+        if done:
+            break
+    kw = w * _taper((x - cx) ** 2 + (y - cy) ** 2, r)
+    ws = float(kw.sum())
     if ws <= 0.0:
         return weighted_stats(poses, w) + (1.0,)
-    mean, cov = weighted_stats(poses[sel], w[sel] / ws)
+    mean, cov = weighted_stats(poses, kw / ws)
     return mean, cov, ws
 
 

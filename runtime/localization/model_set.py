@@ -15,16 +15,19 @@ from .models.base import ModelContext
 from .models.registry import MOTION_GROUP, OBSERVATION_GROUP, model_class
 
 
-def _build(name: str, group: str, params: dict, ctx: ModelContext, field: str):
-    cls = model_class(name, group, field)
+def _validated(cls, params: dict, field: str):
     try:
-        cfg = cls.Config.model_validate(params or {})
+        return cls.Config.model_validate(params or {})
     except Exception as err:  # pydantic ValidationError: name the first bad field
         errs = getattr(err, "errors", lambda: [])()
         where = ".".join(str(v) for v in errs[0]["loc"]) if errs else ""
         msg = errs[0]["msg"] if errs else str(err)
         raise InputError("<filter config>", msg, f"{field}.{where}" if where else field) from None
-    return cls(cfg, ctx)
+
+
+def _build(name: str, group: str, params: dict, ctx: ModelContext, field: str):
+    cls = model_class(name, group, field)
+    return cls(_validated(cls, params, field), ctx)
 
 
 class ModelSet:
@@ -40,3 +43,17 @@ class ModelSet:
                 "observation_params",
             )  # fmt: skip
         self.bump = _build("bump", OBSERVATION_GROUP, {}, ctx, "use_bump") if cfg.use_bump else None
+
+
+def with_resolved_params(cfg: FilterConfig) -> FilterConfig:
+    """``cfg`` with its marker model's parameters filled in (defaults included), validated.
+
+    A recording attaches this, so a replay uses the parameters the live run used even after
+    the defaults change (the fitted noise of ``data/sighting_noise.json`` is refitted whenever
+    the detector changes); a bad ``observation_params`` is refused up front, naming the field.
+    """
+    if cfg.kind != "particle" and cfg.kind != "histogram":
+        return cfg
+    cls = model_class(cfg.observation_model, OBSERVATION_GROUP, "observation_model")
+    params = _validated(cls, cfg.observation_params, "observation_params").model_dump(mode="json")
+    return cfg.model_copy(update={"observation_params": params})

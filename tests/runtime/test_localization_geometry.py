@@ -294,3 +294,21 @@ def test_marker_sheets_sit_on_the_wall_face(ecs):
         assert (x - m.x) * nx + (y - m.y) * ny <= 1e-9
         assert not site.map.is_free_xy(x - 0.01 * nx, y - 0.01 * ny) or back == 0.0
 
+
+
+def test_a_run_records_the_models_parameters_not_just_their_name():
+    """A recording attaches the resolved parameters, so a replay still reproduces the live run
+    after the fitted defaults are refitted."""
+    from runtime.localization import load_filter_config
+    from runtime.localization.model_set import with_resolved_params
+
+    cfg = with_resolved_params(load_filter_config("range-bearing"))
+    p = cfg.observation_params
+    assert p["bearing_sigma_deg"] == RangeBearingConfig().bearing_sigma_deg
+    assert {"range_rel_bias", "marker_sigma_m", "outlier"} <= set(p)
+    again = with_resolved_params(load_filter_config(cfg.model_dump(mode="json")))
+    assert again.observation_params == p
+    with pytest.raises(InputError, match="observation_params.outlier"):
+        with_resolved_params(
+            load_filter_config({"base": "range-bearing", "observation_params": {"outlier": 2}})
+        )

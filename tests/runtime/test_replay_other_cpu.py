@@ -29,8 +29,8 @@ def test_replay_reproduces_with_generic_cpu_kernels(tmp_path):
     cmd = [sys.executable, "-m", "runtime.cli.replay", str(SAMPLE), "--json", "-q"]
     out = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=280)
     assert out.returncode == 0, out.stderr[-2000:]
-    rows = {r["filter"]: r for r in json.loads(out.stdout)["filters"]}
-    row = rows["thesis-replay"] if "thesis-replay" in rows else rows["thesis"]
+    rep = json.loads(out.stdout)
+    row = next(r for r in rep["filters"] if r["filter"] == rep["live_filter"])  # its replay
     assert row["max_abs_diff_vs_live"] <= REPRODUCE_TOL
     assert row["reproduces_live"] is True
     # the kernels really were compiled for the generic CPU, into the private cache
