@@ -35,8 +35,9 @@ Where the thesis is open we chose (and made configurable):
 Result of the full run (the committed ``runtime/sim/data/detection_table.npz``; camera lenses at
 0.11 m, tag centre at the site default 0.30 m, 15.5 cm tag): combined α = 30°, r = 0.70 m,
 R = 4.25 m (thesis 30°, 0.7 m, 4.5 m: 0%, 0%, −6%).  Per model: MLC3000 26°, 0.65 m, 3.88 m;
-LC310 35°, 0.75 m, 4.38 m.  The median per-distance half-width is ~65° for both: the rendered
-detector reads turned tags further than the thesis's did, except near r and R, so α depends on
+LC310 34°, 0.75 m, 4.60 m (table regenerated after the detector's sub-pixel corners).
+The median per-distance half-width is ~65° for both: the rendered detector reads turned
+tags further than the thesis's did, except near r and R, so α depends on
 the estimator above (the 80% coverage gives 40°).  R comes from the codec's 500 px² minimum
 quad area (the thesis's) at 640×480; r from the vertical field of view.
 """
