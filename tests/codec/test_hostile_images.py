@@ -2,7 +2,7 @@
 
 * a 33000 x 400 panorama (under the 40 MP bound) crashed in ``cv2.remap`` (sides < SHRT_MAX);
 * an image tiled with hundreds of tags crashed the same way (remap's map of every candidate's
-  samples): both are now one line for that file, and the other files are still read;
+  samples): the detector now reads it; the panorama is one line, the other files still read;
 * a half JPEG was read as grey and gave ``no tags`` with exit 0 (libjpeg's "Premature end of
   JPEG file" on stderr); a half PNG or PGM, a float32 TIFF got OpenCV's log lines around ours.
   Each is now "truncated image" / "unsupported pixel format" in one line, exit 2 at the end.
@@ -51,14 +51,25 @@ def test_an_image_longer_than_opencv_can_remap_is_one_line(tmp_path, good, capfd
         codec.Detector().detect(np.zeros((400, 33000), np.uint8))
 
 
-def test_an_image_with_too_many_tag_candidates_is_one_line(tmp_path, good, capfd):
+def test_an_image_tiled_with_hundreds_of_tags_is_read(tmp_path, good, capfd):
     crowd = tmp_path / "crowd.png"
-    cv2.imwrite(str(crowd), _tiled(20))  # 400 tags, 1200 x 1200 px
+    cv2.imwrite(str(crowd), _tiled(20))  # 400 tags, 1200 x 1200 px: crashed in cv2.remap
     rc, out, err = _detect(capfd, crowd, good)
-    assert rc == 2
-    assert err[0].startswith(f"{crowd}: cannot be processed: too many tag candidates")
-    assert len(err) == 2 and "Traceback" not in "\n".join(err)
-    assert "good.png: rctag 42" in out
+    assert rc == 0, err
+    assert out.count("crowd.png: rctag 42") == 400
+
+
+def test_an_opencv_failure_inside_the_detector_is_that_images_one_line(monkeypatch):
+    """The last guard (any OpenCV limit the checks before did not foresee): one InputError."""
+    det = codec.Detector()
+
+    def fail(gray):
+        raise cv2.error("OpenCV(5.1.0) imgwarp.cpp:1454: error: (-215:Assertion failed) "
+                        "dst.cols < SHRT_MAX in function 'remap'")  # fmt: skip
+
+    monkeypatch.setattr(det._impl, "detect", fail)
+    with pytest.raises(InputError, match="cannot be processed: too many tag candidates"):
+        det.detect(np.zeros((64, 64), np.uint8), source="x.png")
 
 
 def _half(data: bytes) -> bytes:
