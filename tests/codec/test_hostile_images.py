@@ -61,6 +61,19 @@ def test_an_image_with_hundreds_of_tag_candidates_is_read_whole(tmp_path, good, 
     assert "good.png: rctag 42" in out
 
 
+def test_an_opencv_failure_inside_the_detector_is_that_images_one_line(monkeypatch):
+    """The last guard (any OpenCV limit the checks before did not foresee): one InputError."""
+    det = codec.Detector()
+
+    def fail(gray):
+        raise cv2.error("OpenCV(5.1.0) imgwarp.cpp:1454: error: (-215:Assertion failed) "
+                        "dst.cols < SHRT_MAX in function 'remap'")  # fmt: skip
+
+    monkeypatch.setattr(det._impl, "detect", fail)
+    with pytest.raises(InputError, match="cannot be processed: too many tag candidates"):
+        det.detect(np.zeros((64, 64), np.uint8), source="x.png")
+
+
 def _half(data: bytes) -> bytes:
     return data[: len(data) // 2]
 
