@@ -14,6 +14,7 @@ import numpy as np
 
 from codec.errors import InputError
 from codec.image_input import as_gray
+from codec.rctag_detector import TooManyCandidates
 
 FAMILIES = ("rctag", "apriltag36h11")
 
@@ -113,6 +114,8 @@ class Detector:
         gray = as_gray(image, source)
         try:
             dets = self._impl.detect(gray)
+        except TooManyCandidates as err:
+            raise InputError(source, f"cannot be processed: {err}") from None
         except cv2.error as err:
             # OpenCV's own limits (remap samples every candidate's cells in one map of fewer
             # than 32767 points: an image tiled with thousands of tags exceeds it).  Refused

@@ -284,6 +284,13 @@ def _two_means(vals: np.ndarray, iters: int = 4) -> np.ndarray:
     return t
 
 
+
+MAX_CANDIDATES = 8192  # quads per image that go on to sampling; 400 tiled tags make 400
+
+
+class TooManyCandidates(RuntimeError):
+    """More candidate quads in one image than the detector reads (``MAX_CANDIDATES``)."""
+
 class RCTagDetector:
     def __init__(self, params: RCTagParams) -> None:
         self.p = params
@@ -511,6 +518,10 @@ class RCTagDetector:
         quads, scales = self.candidates(blurred)
         if len(quads) == 0:
             return []
+        if len(quads) > MAX_CANDIDATES:
+            # an image tiled with thousands of tags (or a hostile one): sampling, refining and
+            # decoding each would take minutes; refused, so a command goes on with other files
+            raise TooManyCandidates(f"{len(quads)} tag candidates (at most {MAX_CANDIDATES})")
         H = square_to_quads(quads)
         vals = self._sample(blurred, _project(H, _UV))
         keep = self._precheck(vals)

@@ -131,3 +131,19 @@ def test_a_jpeg_damaged_in_the_middle_is_one_line_not_libjpegs(tmp_path, good, c
     assert rc == 2
     assert err[0].startswith(f"{path}: damaged image (Corrupt JPEG data"), err
     assert len(err) == 2, err
+
+
+def test_an_image_with_more_candidates_than_the_detector_reads_is_one_line(
+    tmp_path, good, capfd, monkeypatch
+):
+    """A 6000 x 6000 image tiled with 10,000 tags ran for minutes; past MAX_CANDIDATES quads an
+    image is refused in one line (shown here with a small cap on the 400-tag image)."""
+    import codec.rctag_detector as rd
+
+    monkeypatch.setattr(rd, "MAX_CANDIDATES", 100)
+    crowd = tmp_path / "crowd.png"
+    cv2.imwrite(str(crowd), _tiled(20))
+    rc, out, err = _detect(capfd, crowd, good)
+    assert rc == 2 and "400 tag candidates (at most 100)" in err[0]
+    assert len(err) == 2 and "1 of 2" in err[1]
+    assert "good.png: rctag 42" in out  # the other file is still read
