@@ -14,12 +14,18 @@ writer closes a chunk only when it outgrows ``chunk_size``.  ``mcap`` ≥ 1.3 ha
 ``Writer.flush()`` — finish the open chunk (with its message indexes), write it out and flush
 the stream — so :meth:`McapRecorder.run` calls it from a timer every ``flush_period_s`` of
 *wall* time (default 1 s), and also from the message path when the timer is starved by a busy
-event loop.  Chunks therefore hold at most about one second of data; a file cut anywhere
-(no summary, no footer) keeps every chunk before the cut, which
+event loop.  A simulated run goes faster than the wall clock, so :meth:`McapRecorder.handle`
+also closes the chunk before a message that is ``flush_period_s`` of *run* time past the
+chunk's first one.  Chunks therefore hold at most about one second of data, in either time;
+a file cut anywhere (no summary, no footer) keeps every chunk before the cut, which
 :func:`runtime.recording.mcap_reader.read_recording` reads by a linear scan.  The header,
 metadata and attachments are written and flushed before the first message, so even a run killed
 in its first second stays identifiable and replayable.  ``fsync=True`` adds an ``os.fsync`` per
 flush, for power loss rather than process death.
+
+rosbag2: a file named ``<dir>/<dir>_0.mcap`` is the storage of a bag folder
+(:mod:`runtime.recording.rosbag2`), and the recorder keeps ``<dir>/metadata.yaml`` beside it:
+written once the header is on disk, rewritten with the final counts at :meth:`close`.
 
 We use ``mcap.writer.Writer`` directly (it has ``flush()``; the ``mcap_ros2`` writer wraps one
 but does not expose it) with our compiled CDR encoders (:mod:`runtime.recording.cdr`), which
@@ -52,11 +58,12 @@ from runtime.messages import (
     Odometry,
     TagDetections,
 )
-from runtime.recording import cdr, to_ros, topics
+from runtime.recording import cdr, rosbag2, to_ros, topics
 from runtime.recording.context import build_attachments, media_type
 from runtime.recording.geometry import compose, inverse, yaw_to_quat
 from runtime.recording.rig import camera_geometry
 from runtime.recording.ros2_msgs import ros_type, schema_text
+from runtime.recording.rosbag2 import is_bag_storage
 
 PRODUCER = "rctag-robot"
 METADATA_NAME = "rctag"
@@ -119,6 +126,7 @@ class McapRecorder:
         queue_size: int = 200_000,
         types: tuple[type, ...] = MESSAGE_TYPES,
         writer=None,
+        rosbag2: bool | None = None,
     ) -> None:
         self.path = Path(path)
         self.site = site
@@ -152,6 +160,15 @@ class McapRecorder:
         self._last_t = 0.0
         self._tf_pending: dict[tuple[str, str], tuple[int, dict]] = {}
         self._frame_ns: dict[int, tuple[int, int]] = {}  # camera -> (last frame seq, its stamp)
+        self._chunk_t0 = 0.0  # run time of the open chunk's first message
+        self._types: dict[str, str] = {}  # topic -> full ROS 2 type, for the bag metadata
+        self._first_ns: int | None = None
+        self._last_ns: int | None = None
+        self.bag_dir = (
+            self.path.parent
+            if (is_bag_storage(self.path) if rosbag2 is None else rosbag2)
+            else None
+        )
 
         comp = {
             "lz4": CompressionType.LZ4,
@@ -188,6 +205,7 @@ class McapRecorder:
             self._w.add_attachment(now, now, name, media_type(name), bytes(data))
         self._write_scene()
         self.flush(force=True)  # header, metadata and attachments reach the disk first
+        self._write_bag_metadata()
 
     # --- low-level writing --------------------------------------------------------------------
     def ns(self, t: float) -> int:
@@ -207,6 +225,7 @@ class McapRecorder:
             cid = self._w.register_channel(topic, "cdr", sid, qos)
             ch = (cid, self._encoders[full])
             self._channels[topic] = ch
+            self._types[topic] = full
         return ch
 
     def write(self, topic: str, type_name: str, msg: dict, ns: int, seq: int | None = None) -> None:
@@ -216,6 +235,10 @@ class McapRecorder:
             self._seq[topic] = seq + 1
         self._w.add_message(cid, ns, enc(msg), ns, int(seq) & 0xFFFFFFFF)
         self.counts[topic] = self.counts.get(topic, 0) + 1
+        if self._first_ns is None or ns < self._first_ns:
+            self._first_ns = ns
+        if self._last_ns is None or ns > self._last_ns:
+            self._last_ns = ns
         self._dirty = True
 
     def flush(self, force: bool = False) -> None:
@@ -259,6 +282,10 @@ class McapRecorder:
         if not math.isfinite(t):
             self.skipped += 1  # no timestamp to file it under
             return
+        if self._dirty and t - self._chunk_t0 >= self.flush_period_s:
+            self.flush()  # a chunk spans at most flush_period_s of run time (module doc)
+        if not self._dirty:
+            self._chunk_t0 = t
         ns = self.ns(t)
         self._last_t = max(self._last_t, t)
         if isinstance(m, CameraFrame):
@@ -466,11 +493,22 @@ class McapRecorder:
                 os.fsync(self._file.fileno())
             self._file.close()
         self.closed = True
+        self._write_bag_metadata()
         return self.stats()
+
+    def _write_bag_metadata(self) -> None:
+        if self.bag_dir is None or self._file is None:  # no file of ours (a live writer)
+            return
+        qos = topics.offered_qos_profiles
+        rows = [(t, self._types[t], qos(t), n) for t, n in self.counts.items()]
+        first = self._first_ns or 0
+        meta = rosbag2.metadata_dict(self.path.name, rows, first, self._last_ns or first)
+        rosbag2.write_metadata(self.bag_dir, meta)
 
     def stats(self) -> dict:
         return {
             "path": str(self.path),
+            "bag": None if self.bag_dir is None else str(self.bag_dir),
             "messages": sum(self.counts.values()),
             "topics": dict(sorted(self.counts.items())),
             "dropped": self.sub.dropped if self.sub is not None else 0,
