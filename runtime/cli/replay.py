@@ -4,6 +4,7 @@ settings, or other marker placements, and compare them against the truth."""
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import sys
@@ -41,7 +42,11 @@ def build_parser() -> argparse.ArgumentParser:
         epilog=EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("recording", type=Path, help="a robot-run .mcap (complete or cut by a crash)")
+    p.add_argument(
+        "recording",
+        type=Path,
+        help="a robot-run bag folder or .mcap (complete or cut by a crash)",
+    )
     p.add_argument(
         "--filter",
         action="append",
@@ -64,6 +69,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--detect-seed", type=int, default=0, help="seed of the counterfactual detection draws"
     )
+    p.add_argument(
+        "--force",
+        action="store_true",
+        help="use the placement/configs of attachments whose CRC fails (default: refuse)",
+    )
     p.add_argument("--quiet", "-q", action="store_true", help="no progress on stderr")
     return p
 
@@ -79,6 +89,17 @@ def _label(spec: str, used: set[str], live_name: str, live_default: bool) -> str
         name, k = f"{base}-{k}", k + 1
     used.add(name)
     return name
+
+
+def _recording_files(recording: Path) -> set[str]:
+    """The recording argument and, for a bag folder, its storage file (never overwritten)."""
+    from runtime.recording.rosbag2 import resolve_recording
+
+    # realpath, not resolve(): it never raises on a symlink loop
+    out = {os.path.realpath(recording)}
+    with contextlib.suppress(InputError, OSError):  # reported when the recording is read
+        out.add(os.path.realpath(resolve_recording(recording)))
+    return out
 
 
 def run(args) -> dict:
@@ -97,7 +118,7 @@ def run(args) -> dict:
         if path is not None:
             check_replaceable(path, flag)  # first: refuses a symlink loop before resolve()
         # realpath, not resolve(): it never raises on a symlink loop
-        if path is not None and os.path.realpath(path) == os.path.realpath(args.recording):
+        if path is not None and os.path.realpath(path) in _recording_files(args.recording):
             raise InputError(str(path), "would overwrite the recording", flag)
     tum = args.export_tum
     if tum is not None and os.path.lexists(tum) and not tum.is_dir():  # lexists: a link loop
@@ -111,7 +132,10 @@ def run(args) -> dict:
     want_images = args.redetect or args.rerun is not None or args.out is not None
     progress = (lambda s: print(s, file=sys.stderr)) if not args.quiet else (lambda s: None)
     progress(f"reading {args.recording} ...")
-    inputs = load_inputs(args.recording, include_images=want_images)
+    inputs = load_inputs(args.recording, include_images=want_images, force=args.force)
+    note = inputs.recording.integrity_note()
+    if note:
+        print(note, file=sys.stderr)  # always, even with --quiet: data was lost
     observations = None
     extra: dict = {}
     markers = None
@@ -122,6 +146,8 @@ def run(args) -> dict:
         "seed": inputs.seed,
         "duration_s": round(inputs.duration_s, 3),
         "truncated": inputs.truncated,
+        "damaged_chunks": inputs.recording.damaged_chunks,
+        "damaged_attachments": sorted(inputs.recording.damaged_attachments),
         "live_outcome": ("completed" if inputs.outcome["ok"] else inputs.outcome["reason"]),
         "reach_m": args.reach_m,
         "ground_truth": len(inputs.truth) > 0,

@@ -77,7 +77,14 @@ def register_compare(subparsers) -> None:
         epilog=COMPARE_EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("recordings", nargs="*", type=Path, help="robot-run recordings (.mcap)")
+    p.add_argument(
+        "recordings", nargs="*", type=Path, help="robot-run recordings (bag folders or .mcap)"
+    )
+    p.add_argument(
+        "--force",
+        action="store_true",
+        help="use placements from attachments whose CRC fails (default: refuse)",
+    )
     p.add_argument("--simulate", type=int, metavar="N", help="make N runs per placement")
     p.add_argument("--placements", nargs="+", metavar="P", help="placement files or names")
     p.add_argument("--engine", choices=("robot-run", "fast"), default="robot-run")
@@ -90,6 +97,16 @@ def register_compare(subparsers) -> None:
     )
     _common_args(p)
     p.set_defaults(func=run_compare)
+
+
+def _read_run(path, force: bool):
+    """One recording's run row; what its file lost to damage is said on stderr, always."""
+    from runtime.compare import outcomes
+
+    row, pl = outcomes.from_recording(path, force=force)
+    if row.get("integrity"):
+        print(row["integrity"], file=sys.stderr, flush=True)
+    return row, pl
 
 
 def collect_runs(args, placements: dict, progress) -> dict[str, list[dict]]:
@@ -122,12 +139,12 @@ def collect_runs(args, placements: dict, progress) -> dict[str, list[dict]]:
             paths, args.simulate, rec_dir, args.jobs, args.seed, extra, tick
         )
         for lab, path in sorted(recs):
-            row, _ = outcomes.from_recording(path)
+            row, _ = _read_run(path, False)
             row["placement"] = lab
             groups.setdefault(lab, []).append(row)
     else:
         for path in args.recordings:
-            row, pl = outcomes.from_recording(path)
+            row, pl = _read_run(path, getattr(args, "force", False))
             lab = _label_for(pl, placements)
             if lab not in placements:
                 placements[lab] = pl

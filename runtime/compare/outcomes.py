@@ -18,7 +18,6 @@ the full simulator: rendered cameras, the real detector, serial protocols over p
 from __future__ import annotations
 
 import concurrent.futures as cf
-import contextlib
 import hashlib
 import os
 import subprocess
@@ -26,7 +25,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from codec.errors import InputError
+from codec.errors import InputError, one_line
 
 
 def marker_key(markers) -> str:
@@ -35,45 +34,68 @@ def marker_key(markers) -> str:
     return hashlib.sha1(repr(rows).encode()).hexdigest()[:12]
 
 
-def from_recording(path: str | Path) -> tuple[dict, object]:
-    """(run row, placement) of one recording."""
+def from_recording(path: str | Path, force: bool = False) -> tuple[dict, object]:
+    """(run row, placement) of one recording.
+
+    Every number the run row takes from the recording is checked where it is read
+    (:mod:`runtime.recording.recorded_values`): the waypoint count against the site's route,
+    waypoint indices against that count, bumps and legs as bounded integers, errors as finite
+    non-negative numbers.  A recording with no readable run events is refused, not counted as
+    a run.  ``force`` uses a placement from a damaged attachment."""
     from runtime.messages import NavEvent
     from runtime.recording import load_run_context, read_recording
+    from runtime.recording.recorded_values import MAX_COUNT, recorded_float, recorded_int
 
     rec = read_recording(path, include_images=False)
+    src = str(path)
     with tempfile.TemporaryDirectory() as tmp:
-        site, placement, _, _ = load_run_context(rec, tmp)
+        site, placement, _, _ = load_run_context(rec, tmp, force=force)
         if placement is None:
-            raise InputError(str(path), "the recording has no placement attachment", "attachments")
+            raise InputError(src, "the recording has no placement attachment", "attachments")
         placement.markers  # noqa: B018 - loaded now, before the files go
-    n_wp = len(site.waypoints)
+    events = [m for m in rec.messages if isinstance(m, NavEvent)]
+    if not events:
+        note = f"; {rec.integrity_note()}" if rec.integrity_note() else ""
+        raise InputError(
+            src, f"the recording holds no readable run events ({rec.message_count} messages){note}"
+        )
+    n_site = len(site.waypoints)
+    n_wp = n_site
     rows: dict[int, dict] = {}
     bumps: dict[int, int] = {}
     ok, reason, failed_at = False, "recording ends before the run finished", -1
     legs = 0
-    for m in rec.messages:
-        if not isinstance(m, NavEvent):
-            continue
+    for m in events:
         d = m.detail
+        what = f"nav_events[{one_line(m.kind)[:20]} at t={m.t:.3f}]"
         if m.kind == "start":
-            with contextlib.suppress(TypeError, ValueError):
-                n_wp = int(d.get("waypoints", n_wp))
-        elif m.kind == "waypoint":
+            if "waypoints" in d:
+                n_wp = recorded_int(d["waypoints"], src, what + ".waypoints", 1, n_site)
+            continue
+        if m.kind not in ("waypoint", "bump", "leg", "done", "failure"):
+            continue
+        wp = recorded_int(m.waypoint, src, what + ".waypoint", -1, n_wp - 1)
+        if m.kind == "waypoint":
             err = d.get("error_m")
-            rows[m.waypoint] = {
-                "waypoint": int(m.waypoint),
-                "error_m": float(err) if isinstance(err, int | float) else None,
-                "bumps": int(d.get("bumps", 0) or 0),
-                "legs": int(d.get("legs", 0) or 0),
+            if wp < 0:
+                raise InputError(src, "a waypoint event without its waypoint", what)
+            rows[wp] = {
+                "waypoint": wp,
+                "error_m": None
+                if err is None
+                else recorded_float(err, src, what + ".error_m", 0.0, 1e6),
+                "bumps": recorded_int(d.get("bumps", 0), src, what + ".bumps", 0, MAX_COUNT),
+                "legs": recorded_int(d.get("legs", 0), src, what + ".legs", 0, MAX_COUNT),
             }
         elif m.kind == "bump":
-            bumps[m.waypoint] = max(bumps.get(m.waypoint, 0), int(d.get("count", 1) or 1))
+            count = recorded_int(d.get("count", 1), src, what + ".count", 0, MAX_COUNT)
+            bumps[wp] = max(bumps.get(wp, 0), count)
         elif m.kind == "leg":
             legs += 1
-        elif m.kind in ("done", "failure"):
+        else:
             ok = m.kind == "done"
-            reason = str(d.get("reason", ""))[:300]
-            failed_at = -1 if ok else int(m.waypoint)
+            reason = one_line(str(d.get("reason", "")))[:300]
+            failed_at = -1 if ok else wp
     if not ok:
         if failed_at < 0:
             failed_at = max(rows, default=-1) + 1
@@ -95,9 +117,11 @@ def from_recording(path: str | Path) -> tuple[dict, object]:
         "bumps": sum(w["bumps"] for w in wps),
         "legs": legs,
         "waypoints": wps,
-        "source": str(path),
+        "source": src,
         "filter": rec.metadata.get("filter", ""),
         "truncated": rec.truncated,
+        "damaged_chunks": rec.damaged_chunks,
+        "integrity": rec.integrity_note(),
     }
     return row, placement
 

@@ -93,19 +93,34 @@ def _safe_yaml(data: bytes, source: str, what: str) -> dict:
     return d
 
 
-def load_run_context(recording, tmpdir: str | Path):
+def load_run_context(recording, tmpdir: str | Path, force: bool = False):
     """(site, placement, robot_cfg, filter_cfg) from a recording's attachments.
 
     The files are written into ``tmpdir`` (the loaders take paths and resolve references); the
     returned site and placement point there.  ``robot_cfg`` and ``filter_cfg`` are the parsed
     YAML mappings (``{}`` when the recording has none).  Missing placement/site/map attachments
-    are an :class:`InputError` naming the recording.
+    are an :class:`InputError` naming the recording.  So is one whose CRC does not match (one
+    flipped bit can move a marker by a metre): ``force=True`` uses what the damaged record
+    still holds, if it parses.
     """
     from placement.placement_file import load_placement
     from placement.site import load_site
 
     src = str(recording.path)
-    att = recording.attachments
+    att = dict(recording.attachments)
+    damaged = getattr(recording, "damaged_attachments", {}) or {}
+    for name in (PLACEMENT, SITE, MAP_YAML, MAP_IMAGE, ROBOT, FILTER):
+        if name in damaged:
+            if not force:
+                raise InputError(
+                    src,
+                    f"attachment is damaged ({damaged[name]}); refusing to use it "
+                    "(--force uses it anyway)",
+                    f"attachments.{name}",
+                )
+            data = getattr(recording, "damaged_attachment_data", {}).get(name)
+            if data is not None:
+                att[name] = data
     tmpdir = Path(tmpdir)
     tmpdir.mkdir(parents=True, exist_ok=True)
     for name in (SITE, MAP_YAML, MAP_IMAGE):

@@ -105,6 +105,7 @@ class Recording:
     skipped_bytes: int = 0
     damage: list[str] = field(default_factory=list)  # where and why, the first few
     damaged_attachments: dict[str, str] = field(default_factory=dict)  # name -> why
+    damaged_attachment_data: dict[str, bytes] = field(default_factory=dict)  # for --force
     seed: int | None = None  # the run's seed from the metadata (checked: 0..2**31-1)
     file_path: Path | None = None  # the .mcap itself (``path`` may be a rosbag2 folder)
 
@@ -163,6 +164,7 @@ class _Raw:
     messages: list[tuple[Channel, Message]] = field(default_factory=list)
     attachments: dict[str, bytes] = field(default_factory=dict)
     damaged_attachments: dict[str, str] = field(default_factory=dict)  # name -> why
+    damaged_data: dict[str, bytes] = field(default_factory=dict)  # what a damaged one holds
     metadata: dict[str, dict[str, str]] = field(default_factory=dict)
     topic_counts: dict[str, int] = field(default_factory=dict)
     n_messages: int = 0
@@ -231,6 +233,7 @@ def _attachment_from_record(raw: _Raw, body: bytes, name_hint: str = "?") -> Non
     (stored,) = struct.unpack_from("<I", body, len(body) - 4)
     if stored and zlib.crc32(memoryview(body)[:-4]) != stored:
         raw.damaged_attachments[a.name] = "CRC mismatch"
+        raw.damaged_data[a.name] = bytes(a.data)
         return
     raw.attachments[a.name] = bytes(a.data)
 
@@ -705,6 +708,7 @@ def read_recording(
         skipped_bytes=raw.skipped_bytes,
         damage=list(raw.damage),
         damaged_attachments=dict(raw.damaged_attachments),
+        damaged_attachment_data=dict(raw.damaged_data),
         seed=seed,
         file_path=path,
     )

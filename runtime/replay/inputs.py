@@ -156,6 +156,13 @@ def _sightings(v, src: str, what: str) -> tuple:
     return tuple(out)
 
 
+def _waypoint(v, src: str, what: str, n: int | None, lo: int = 0) -> int:
+    """A recorded waypoint index, within the site's route."""
+    from runtime.recording.recorded_values import recorded_int
+
+    return recorded_int(v, src, what + ".waypoint", lo, (n if n is not None else 2**31) - 1)
+
+
 def _int_list(v, src: str, what: str, limit: int) -> tuple[int, ...]:
     if not isinstance(v, list) or len(v) > limit:
         raise InputError(src, f"expected a list of at most {limit} integers", what)
@@ -167,7 +174,17 @@ def _int_list(v, src: str, what: str, limit: int) -> tuple[int, ...]:
     return tuple(out)
 
 
-def extract_steps(recording, filter_name: str | None = None) -> tuple[list, list, dict]:
+def _bool(v, src: str, what: str) -> bool:
+    if v is None:
+        return False
+    if not isinstance(v, bool):
+        raise InputError(src, f"expected true or false, got {str(v)[:40]!r}", what)
+    return v
+
+
+def extract_steps(
+    recording, filter_name: str | None = None, n_waypoints: int | None = None
+) -> tuple[list, list, dict]:
     """(steps, waypoint events, outcome) from a recording's messages, in bus order."""
     src = str(recording.path)
     live_name = filter_name or recording.metadata.get("filter", "")
@@ -192,7 +209,13 @@ def extract_steps(recording, filter_name: str | None = None) -> tuple[list, list
                     )
                 )
             elif m.kind == "bump":
-                steps.append(Bump(m.t, bool(d.get("left")), bool(d.get("right"))))
+                steps.append(
+                    Bump(
+                        m.t,
+                        _bool(d.get("left"), src, what + ".left"),
+                        _bool(d.get("right"), src, what + ".right"),
+                    )
+                )
             elif m.kind == "observe":
                 steps.append(
                     Observe(
@@ -213,7 +236,7 @@ def extract_steps(recording, filter_name: str | None = None) -> tuple[list, list
                 wps.append(
                     WaypointEvent(
                         m.t,
-                        int(m.waypoint),
+                        _waypoint(m.waypoint, src, what, n_waypoints),
                         (_num(tgt[0], src, what), _num(tgt[1], src, what)),
                         None if err is None else _num(err, src, what + ".error_m", 0.0),
                         tuple(_num(v, src, what) for v in est)
@@ -225,7 +248,9 @@ def extract_steps(recording, filter_name: str | None = None) -> tuple[list, list
                 outcome = {
                     "ok": m.kind == "done",
                     "reason": str(d.get("reason", ""))[:500],
-                    "failed_at": -1 if m.kind == "done" else int(m.waypoint),
+                    "failed_at": -1
+                    if m.kind == "done"
+                    else _waypoint(m.waypoint, src, what, n_waypoints, -1),
                 }
         elif isinstance(m, FilterEstimate) and (not live_name or m.filter == live_name):
             steps.append(EstimatePoint(m.t, np.asarray(m.mean, dtype=float)))
@@ -234,22 +259,28 @@ def extract_steps(recording, filter_name: str | None = None) -> tuple[list, list
     return steps, wps, outcome
 
 
-def load_inputs(path: str | Path, include_images: bool = False) -> ReplayInputs:
-    """Read a recording and everything a replay needs; InputError for anything wrong."""
+def load_inputs(
+    path: str | Path, include_images: bool = False, force: bool = False
+) -> ReplayInputs:
+    """Read a recording and everything a replay needs; InputError for anything wrong.
+    ``force`` uses the placement and configs of damaged attachments (their CRC fails)."""
     from runtime.recording import load_run_context, read_recording
     from runtime.robot_config import RobotConfig, default_robot_config
 
     rec = read_recording(path, include_images=include_images)
     src = str(rec.path)
     tmp = tempfile.TemporaryDirectory(prefix="rctag-replay-")
-    site, placement, robot_cfg, filter_cfg = load_run_context(rec, tmp.name)
+    site, placement, robot_cfg, filter_cfg = load_run_context(rec, tmp.name, force=force)
     if robot_cfg:
         from placement.validation import validate
 
         robot = validate(RobotConfig, robot_cfg, f"{src}: attachments.robot.yaml")
     else:
         robot = default_robot_config()
-    steps, wps, outcome = extract_steps(rec)
+    mode = rec.metadata.get("mode", "sim")
+    if mode not in ("sim", "hardware"):
+        raise InputError(src, f"unknown run mode {mode[:40]!r}", "metadata.rctag.mode")
+    steps, wps, outcome = extract_steps(rec, n_waypoints=len(site.waypoints))
     if not any(isinstance(s, EstimatePoint) for s in steps):
         raise InputError(src, "the recording holds no filter estimates of its run", "nav_events")
     gts = [m for m in rec.messages if isinstance(m, GroundTruth)]
@@ -257,6 +288,13 @@ def load_inputs(path: str | Path, include_images: bool = False) -> ReplayInputs:
         np.array([(g.t, g.x, g.y, g.theta) for g in gts], dtype=float) if gts else np.zeros((0, 4))
     )
     if len(truth):
+        bad = ~np.isfinite(truth).all(axis=1)
+        if bad.any():
+            # NaN truth once made every waypoint error NaN, which no threshold rejects
+            t_bad = truth[int(np.argmax(bad)), 0]
+            raise InputError(
+                src, f"ground truth is not a finite pose (at t={t_bad:.3f})", "ground_truth"
+            )
         truth = truth[np.argsort(truth[:, 0], kind="stable")]
     seed = rec.seed if rec.seed is not None else 0
     return ReplayInputs(
@@ -268,7 +306,7 @@ def load_inputs(path: str | Path, include_images: bool = False) -> ReplayInputs:
         filter_config=filter_cfg or {"base": rec.metadata.get("filter", "thesis")},
         filter_name=rec.metadata.get("filter", "live"),
         seed=seed,
-        mode=rec.metadata.get("mode", "sim"),
+        mode=mode,
         steps=steps,
         waypoints=wps,
         truth=truth,

@@ -98,8 +98,8 @@ def filter_report(
         err = r.get(ERR)
         if err is None and ERR_HIGH in r:
             err = r[ERR_LOW]  # hardware: reached unless even the best case is too far
-        if err is None or err > reach_m:
-            break
+        if err is None or not math.isfinite(err) or err > reach_m:
+            break  # a non-finite error is invalid data, never a reached waypoint
         reached += 1
     ate = final = math.nan
     n_pairs = 0
