@@ -22,6 +22,8 @@ EPILOG = """examples:
   robot-replay rec.mcap --filter thesis --out rec-filters.mcap        # each under /filters/<name>
   robot-replay rec.mcap --redetect --profile LC310 --param t_c=7      # detect again, then filter
   robot-replay rec.mcap --placement uniform.yaml                      # counterfactual, open loop
+  robot-replay --recover cut.mcap -o fixed.mcap     # a crash-cut file -> complete, indexed MCAP
+  robot-replay --recover runs/cut-run -o fixed-run  # a bag folder -> a new bag folder
 
   evo_ape tum tum/ground_truth.tum tum/thesis.tum                     # same ATE as reported
 
@@ -55,7 +57,15 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--seed", type=int, default=None, help="filter seed (default: the live run's)")
     p.add_argument("--rerun", type=Path, metavar="OUT.rrd", help="write every filter to one .rrd")
-    p.add_argument("--out", type=Path, metavar="OUT.mcap", help="write a new MCAP with the filters")
+    p.add_argument(
+        "--out", "-o", type=Path, metavar="OUT.mcap", help="write a new MCAP with the filters"
+    )
+    p.add_argument(
+        "--recover",
+        action="store_true",
+        help="rewrite the readable part of a crash-cut recording into a complete, indexed "
+        "MCAP (-o FIXED.mcap) or bag folder (-o FOLDER); nothing is replayed",
+    )
     p.add_argument("--export-tum", type=Path, metavar="DIR", help="write TUM trajectories")
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     p.add_argument("--reach-m", type=float, default=0.5, help="reached-waypoint threshold (m)")
@@ -100,6 +110,27 @@ def _recording_files(recording: Path) -> set[str]:
     with contextlib.suppress(InputError, OSError):  # reported when the recording is read
         out.add(os.path.realpath(resolve_recording(recording)))
     return out
+
+
+def _recover(args) -> dict:
+    from runtime.recording.recover import recover
+
+    if args.out is None:
+        raise InputError("<arg>", "--recover needs -o FIXED.mcap (or a new bag folder)", "-o")
+    others = [
+        f
+        for f, v in (
+            ("--filter", args.filter),
+            ("--rerun", args.rerun),
+            ("--export-tum", args.export_tum),
+            ("--redetect", args.redetect),
+            ("--placement", args.placement),
+        )
+        if v
+    ]
+    if others:
+        raise InputError("<arg>", f"--recover takes no {others[0]}", "--recover")
+    return recover(args.recording, args.out)
 
 
 def run(args) -> dict:
@@ -267,7 +298,7 @@ def main(argv: list[str] | None = None) -> int:
     except SystemExit as stop:
         return int(stop.code or 0) if not isinstance(stop.code, str) else 2
     try:
-        report = run(args)
+        report = _recover(args) if args.recover else run(args)
     except InputError as err:
         print(str(err).splitlines()[0], file=sys.stderr)
         return 2
@@ -276,6 +307,14 @@ def main(argv: list[str] | None = None) -> int:
         return 130
     if args.json:
         print(json.dumps(report, indent=2, default=_json_default))
+    elif args.recover:
+        lost = report["damaged_chunks"]
+        print(
+            f"wrote {report['output']}: {report['messages']} messages on "
+            f"{len(report['topics'])} topics, {len(report['attachments'])} attachments"
+            + (" (the recording was cut short)" if report["was_cut"] else "")
+            + (f"; {lost} damaged chunk(s) skipped" if lost else "")
+        )
     else:
         from runtime.replay.report import format_report
 

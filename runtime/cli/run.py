@@ -2,7 +2,8 @@
 
 Without ``--robot`` the run uses the simulated thesis robot on the placement's site; with
 ``--robot robot.yaml`` the same code drives the real Create, gyro and webcams named in the file.
-Every run writes ``<out>/<name>.mcap`` (ROS 2 messages) and, by default, ``<out>/<name>.rrd``.
+Every run writes the rosbag2 bag ``<out>/<name>/`` (``metadata.yaml`` + ``<name>_0.mcap``, ROS 2
+messages) and, by default, ``<out>/<name>.rrd`` beside it.
 """
 
 from __future__ import annotations
@@ -272,7 +273,11 @@ def prepare(args):
     _check_out_dir(out, "--out")
     if args.summary_json:
         _check_output_file(Path(args.summary_json), "--summary-json")
-    mcap = out / f"{name}.mcap"
+    from runtime.recording.rosbag2 import bag_paths
+
+    bag, mcap = bag_paths(out, name)
+    if bag.exists() and not bag.is_dir():
+        raise InputError(bag, "exists and is not a folder (the run's bag goes there)", "--name")
     rerun, rrd, url = _rerun_choice(args, out / f"{name}.rrd")
     live = None
     if args.foxglove is not None:
@@ -399,7 +404,7 @@ def summary_dict(rep, name: str) -> dict:
         "sim_time_s": round(rep.sim_s, 3),
         "wall_time_s": round(rep.wall_s, 3),
         "realtime_factor": round(rep.realtime_factor, 2),
-        "files": {"mcap": rep.mcap_path, "rrd": rep.rrd_path},
+        "files": {"bag": _bag_of(rep.mcap_path), "mcap": rep.mcap_path, "rrd": rep.rrd_path},
         "dropped_messages": rep.drops,
         "counters": rep.counters,
         "timings": rep.timings,
@@ -417,6 +422,12 @@ def _estimate_error(w) -> float | None:
     if w.estimate is None or w.truth is None:
         return None
     return round(math.hypot(w.estimate[0] - w.truth[0], w.estimate[1] - w.truth[1]), 4)
+
+
+def _bag_of(mcap_path: str | None) -> str | None:
+    from runtime.recording.rosbag2 import is_bag_storage
+
+    return str(Path(mcap_path).parent) if mcap_path and is_bag_storage(mcap_path) else None
 
 
 def format_table(summary: dict) -> str:
@@ -468,6 +479,18 @@ def _json_default(o):
     return str(o)
 
 
+def _point_at_cut_recordings(out: Path, name: str) -> None:
+    """Say how to recover the recordings an earlier, killed run left cut in ``out``."""
+    from runtime.recording.recover import find_cut_recordings, recovered_name
+
+    for cut in [c for c in find_cut_recordings(out) if c.name != name][:5]:
+        print(
+            f"robot-run: {cut} was cut short (a killed run?); other tools need it whole: "
+            f"robot-replay --recover {cut} -o {recovered_name(cut)}",
+            file=sys.stderr,
+        )
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     quiet_opencv()  # our one-line errors only, no OpenCV log lines around them
@@ -488,6 +511,7 @@ def main(argv: list[str] | None = None) -> int:
     if opts.foxglove is not None:
         host, port = opts.foxglove
         print(f"foxglove: ws://{host}:{port} (Foxglove: Open connection)", file=sys.stderr)
+    _point_at_cut_recordings(Path(args.out), name)
     status = None if args.quiet else StatusLine(plain_every_s=args.status_every)
     opts.status = status
     from runtime.pipeline.session import run_session

@@ -153,11 +153,13 @@ def _robot_run(placement_path: str, seed: int, out_dir: str, name: str, extra: l
         check=False,
         preexec_fn=lambda: os.nice(10),  # noqa: PLW1509 - the machine is shared
     )
-    mcap = Path(out_dir) / f"{name}.mcap"
+    from runtime.recording.rosbag2 import bag_paths
+
+    bag, mcap = bag_paths(out_dir, name)
     if not mcap.is_file():
         err = (p.stderr or "").strip().splitlines()
         raise RuntimeError(f"robot-run {name} failed: {err[-1] if err else p.returncode}")
-    return str(mcap)
+    return str(bag)
 
 
 def simulate_robot_runs(
@@ -180,8 +182,8 @@ def simulate_robot_runs(
     def one(t):
         lab, p, s = t
         name = f"{lab}-s{s}"
-        existing = out_dir / f"{name}.mcap"
-        if existing.is_file() and (out_dir / f".{name}.done").is_file():
+        existing = out_dir / name  # the run's bag folder
+        if existing.is_dir() and (out_dir / f".{name}.done").is_file():
             return lab, str(existing)  # resumable: finished runs are kept
         path = _robot_run(p, s, str(out_dir), name, extra)
         (out_dir / f".{name}.done").write_text("ok\n")

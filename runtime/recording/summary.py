@@ -21,7 +21,12 @@ def summarize(rec: Recording) -> dict:
         "complete": not rec.truncated,
         "complete_chunks": rec.complete_chunks,
         "duration_s": round(rec.end_t, 3),
-        "messages": len(rec.messages),
+        "messages": rec.message_count,  # every topic: the sum of "topics"
+        "decoded_messages": len(rec.messages),  # those read back into bus messages
+        "damaged_chunks": rec.damaged_chunks,
+        "skipped_bytes": rec.skipped_bytes,
+        "damage": rec.damage,
+        "damaged_attachments": rec.damaged_attachments,
         "metadata": rec.metadata,
         "topics": rec.topic_counts,
         "attachments": {k: len(v) for k, v in sorted(rec.attachments.items())},
@@ -35,7 +40,7 @@ def main(argv: list[str] | None = None) -> int:
         description="Summarize an rctag-robot MCAP recording (also one cut short by a crash).",
         epilog="example: python -m runtime.recording.summary recordings/cd-thesis-s1.mcap --json",
     )
-    p.add_argument("recording", help="the .mcap file")
+    p.add_argument("recording", help="the .mcap file or its rosbag2 bag folder")
     p.add_argument("--json", action="store_true", help="machine-readable output")
     a = p.parse_args(argv)
     try:
@@ -51,6 +56,8 @@ def main(argv: list[str] | None = None) -> int:
         "complete" if s["complete"] else f"CUT SHORT ({s['complete_chunks']} complete chunks read)"
     )
     print(f"{s['path']}: {state}, {s['duration_s']:.1f} s of run time, {s['messages']} messages")
+    if rec.integrity_note():
+        print("  " + rec.integrity_note())
     # Names and values come from the file: escaped, so a hostile one cannot add lines or send
     # terminal escape sequences.
     meta = ", ".join(

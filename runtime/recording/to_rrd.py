@@ -62,14 +62,20 @@ def main(argv: list[str] | None = None) -> int:
         description="Draw an rctag-robot MCAP recording (also one cut short) into a Rerun .rrd.",
         epilog="example: python -m runtime.recording.to_rrd recordings/run.mcap -o run.rrd",
     )
-    p.add_argument("recording", help="the .mcap file")
+    p.add_argument("recording", help="the .mcap file or its rosbag2 bag folder")
     p.add_argument("-o", "--out", help="output .rrd (default: the recording's name + .rrd)")
     a = p.parse_args(argv)
     out = Path(a.out) if a.out else Path(a.recording).with_suffix(".rrd")
     try:
         _check_output(out, a.recording)  # before reading minutes of recording
         rec = read_recording(a.recording)
-        print(f"{len(rec.messages)} messages, {rec.end_t:.1f} s of run time", file=sys.stderr)
+        print(
+            f"{rec.message_count} messages ({len(rec.messages)} decoded), "
+            f"{rec.end_t:.1f} s of run time",
+            file=sys.stderr,
+        )
+        if rec.integrity_note():
+            print(rec.integrity_note(), file=sys.stderr)
         stats = recording_to_rrd(rec, out)
     except InputError as err:
         print(str(err), file=sys.stderr)
