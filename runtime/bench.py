@@ -16,6 +16,12 @@ Two measurements, each printed as medians with the baseline side by side:
    and published for the MCAP recorder.  Reports latency median/p95 (goal < 100 ms), detected
    frames per second, frames superseded before detection and recorder drops (goal 0).
    Baseline: detection inline on the event loop, as a naive pipeline would do it.
+
+3. **CDR codec in the run** (``--codec``): the simulated run of 1. with the recorder encoding
+   through our compiled codec (:mod:`runtime.recording.cdr`) and through ``mcap_ros2``'s
+   dynamic encoder (the same bytes), with the sinks in their own process (the default) and on
+   a thread of the run's process (where encoding competes with the event loop for the GIL).
+   Reports the real-time factor of each and the ratios fast / mcap_ros2.
 """
 
 from __future__ import annotations
@@ -37,6 +43,7 @@ EPILOG = """examples:
   python -m runtime.bench               # both benchmarks, a table
   python -m runtime.bench --json        # machine-readable
   python -m runtime.bench --waypoints 14 --skip-latency   # the whole 45 m route
+  python -m runtime.bench --codec --skip-speed --skip-latency   # our CDR codec vs mcap_ros2's
 """
 
 
@@ -45,12 +52,24 @@ def _pct(xs, q) -> float | None:
 
 
 # --- 1. simulated run speed -------------------------------------------------------------------
-def run_speed(waypoints: int, seed: int, max_batch: int | None, record: bool) -> dict:
+def run_speed(
+    waypoints: int,
+    seed: int,
+    max_batch: int | None,
+    record: bool,
+    codec: str = "fast",
+    sink_mode: str = "process",
+) -> dict:
+    import os
+
     from placement.placement_file import load_placement
     from runtime.lockstep import LockstepPump
     from runtime.pipeline.session import RunOptions, run_session
+    from runtime.recording.mcap_writer import CODEC_ENV
     from runtime.robot_config import default_robot_config
 
+    old_codec = os.environ.get(CODEC_ENV)
+    os.environ[CODEC_ENV] = codec  # read by the recorder, also in its spawned process
     original = LockstepPump.__init__
     if max_batch is not None:
 
@@ -71,11 +90,16 @@ def run_speed(waypoints: int, seed: int, max_batch: int | None, record: bool) ->
                 route_limit=waypoints,
                 handle_signals=False,
                 max_sim_s=7200.0,
+                sink_mode=sink_mode,
             )
             rep = asyncio.run(run_session(opts))
             sizes = {p.suffix: p.stat().st_size for p in Path(tmp).iterdir()}
     finally:
         LockstepPump.__init__ = original
+        if old_codec is None:
+            os.environ.pop(CODEC_ENV, None)
+        else:
+            os.environ[CODEC_ENV] = old_codec
     t = rep.timings
     run_wall = t["run_wall_s"]
     return {
@@ -273,6 +297,31 @@ def _positive(kind):
     return conv
 
 
+def codec_compare(waypoints: int, seed: int, repeat: int) -> dict:
+    """Real-time factor with each CDR codec and sink mode, alternated so load hits all alike."""
+    runs: dict[str, list[float]] = {}
+    drops: dict[str, list] = {}
+    for k in range(repeat):
+        for mode in ("process", "thread"):
+            for codec in ("mcap_ros2", "fast"):
+                key = f"{codec}/{mode}"
+                print(f"codec: simulated run {k + 1}/{repeat} ({key}) ...", file=sys.stderr)
+                r = run_speed(waypoints, seed, None, True, codec=codec, sink_mode=mode)
+                runs.setdefault(key, []).append(r["realtime_factor"])
+                drops.setdefault(key, []).append(r["dropped"])
+    med = {key: round(float(np.median(v)), 2) for key, v in runs.items()}
+    return {
+        "runs": {
+            key: {"realtime_factor": med[key], "runs": v, "dropped": drops[key]}
+            for key, v in runs.items()
+        },
+        "ratio_fast_over_mcap_ros2": {
+            mode: round(med[f"fast/{mode}"] / med[f"mcap_ros2/{mode}"], 3)
+            for mode in ("process", "thread")
+        },
+    }
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = OneLineParser(
         prog="python -m runtime.bench",
@@ -292,6 +341,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--skip-speed", action="store_true")
     p.add_argument("--skip-latency", action="store_true")
     p.add_argument("--skip-baseline", action="store_true", help="speed: skip the 1-tick baseline")
+    p.add_argument(
+        "--codec", action="store_true", help="also: the run with our CDR codec vs mcap_ros2's"
+    )
     return p
 
 
@@ -326,6 +378,8 @@ def main(argv: list[str] | None = None) -> int:
                 2,
             )
         out["speed"]["goal_realtime_factor"] = 30.0
+    if args.codec:
+        out["codec"] = codec_compare(args.waypoints, args.seed, args.repeat)
     if not args.skip_latency:
         print("latency: 5 cameras streaming ...", file=sys.stderr)
         out["latency"] = latency(args.latency_seconds, args.fps, args.workers)
@@ -355,6 +409,13 @@ def main(argv: list[str] | None = None) -> int:
             print(
                 f"  ratio ours/baseline: {s['ratio_ours_over_baseline']}x  (goal: >= 30x real time)"
             )
+    if "codec" in out:
+        c = out["codec"]
+        print(f"CDR codec in the simulated run (first {args.waypoints} waypoints), median of runs")
+        for key, r in c["runs"].items():
+            print(f"  {key:<22} real-time factor {r['realtime_factor']:6.2f}x {r['runs']}")
+        for mode, ratio in c["ratio_fast_over_mcap_ros2"].items():
+            print(f"  ratio fast/mcap_ros2, sinks in {mode}: {ratio}x")
     if "latency" in out:
         lt = out["latency"]
         print(

@@ -65,6 +65,7 @@ from runtime.recording.rig import camera_geometry
 from runtime.recording.ros2_msgs import ros_type, schema_text
 from runtime.recording.rosbag2 import is_bag_storage
 
+CODEC_ENV = "RCTAG_CDR_CODEC"  # "fast" (ours, default) or "mcap_ros2", for the run benchmark
 PRODUCER = "rctag-robot"
 METADATA_NAME = "rctag"
 FORMAT_VERSION = "1"
@@ -76,6 +77,31 @@ def software_version() -> str:
         return version("rctag-robot")
     except PackageNotFoundError:
         return "0+unknown"
+
+
+def _listify(obj):
+    """mcap_ros2's encoder takes lists, not numpy arrays."""
+    if isinstance(obj, dict):
+        return {k: _listify(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_listify(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    return obj
+
+
+def message_encoder(full_type: str, codec: str = "fast"):
+    """``dict -> CDR bytes`` for ``full_type``: our compiled codec (:mod:`runtime.recording.cdr`)
+    or, ``codec="mcap_ros2"``, mcap_ros2's dynamic encoder (the same bytes; the baseline of
+    ``python -m runtime.bench --codec``)."""
+    if codec == "mcap_ros2":
+        from mcap_ros2._dynamic import serialize_dynamic
+
+        enc = serialize_dynamic(full_type, schema_text(full_type))[full_type]
+        return lambda msg: enc(_listify(msg))
+    if codec != "fast":
+        raise ValueError(f"codec must be 'fast' or 'mcap_ros2', got {codec!r}")
+    return cdr.encoder(full_type)
 
 
 def sanitize_filter_name(name: str) -> str:
@@ -129,6 +155,7 @@ class McapRecorder:
         rosbag2: bool | None = None,
     ) -> None:
         self.path = Path(path)
+        self.codec = os.environ.get(CODEC_ENV, "fast") or "fast"
         self.site = site
         self.placement = placement
         self.cameras = {c.index: c for c in camera_geometry(rig)}
@@ -220,7 +247,7 @@ class McapRecorder:
                 text = schema_text(full)
                 sid = self._w.register_schema(full, "ros2msg", text.encode())
                 self._schemas[full] = sid
-                self._encoders[full] = cdr.encoder(full)
+                self._encoders[full] = message_encoder(full, self.codec)
             qos = {"offered_qos_profiles": topics.offered_qos_profiles(topic)}
             cid = self._w.register_channel(topic, "cdr", sid, qos)
             ch = (cid, self._encoders[full])
