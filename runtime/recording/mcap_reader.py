@@ -687,9 +687,10 @@ def read_recording(
     )
     try:
         messages = _convert(raw, _Decoders(raw, src), origin)
-    except (AttributeError, TypeError, KeyError, IndexError) as err:
+    except (AttributeError, TypeError, KeyError, IndexError, ValueError, RecursionError) as err:
         # A schema damaged inside a chunk without CRC can still parse, as another message
-        # type: its decoded fields then don't match what this reader maps.
+        # type: its decoded fields then don't match what this reader maps (a covariance that is
+        # not 3 × 3, a JSON detail nested 100,000 deep, ...).
         raise InputError(
             src, f"a message does not match the recording's own schema ({type(err).__name__})"
         ) from None
@@ -775,10 +776,13 @@ def _convert(raw: _Raw, dec: _Decoders, origin: int) -> list:
             if p is not None and len(s.weights) == len(p)
             else None
         )
+        mean = np.asarray(s.mean, dtype=float)
+        if mean.shape != (3,):
+            raise ValueError("a filter mean that is not (x, y, theta)")
         m = FilterEstimate(
             t=float(s.t),
             filter=str(s.filter),
-            mean=np.asarray(s.mean, dtype=float),
+            mean=mean,
             cov=np.asarray(s.cov, dtype=float).reshape(3, 3),
             ess=float(s.ess),
             spread=float(s.spread),

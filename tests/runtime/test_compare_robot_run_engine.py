@@ -19,7 +19,7 @@ def test_simulate_with_robot_run_makes_recordings_and_a_report(tmp_path, capsys)
         assert outcome["runs"] == 1 and outcome["reached"] == [2]
         assert 0.0 <= outcome["mean_waypoint_error_m"] < 1.0
     for name in names:
-        rec = read_recording(out / "recordings" / f"{name}-s0.mcap", include_images=False)
+        rec = read_recording(out / "recordings" / f"{name}-s0", include_images=False)
         assert not rec.truncated and rec.topic_counts.get("/ground_truth", 0) > 0
     for f in ("report.md", "report.json", "reached.png", "errors.png"):
         assert (out / f).stat().st_size > 0

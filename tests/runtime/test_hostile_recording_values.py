@@ -60,7 +60,7 @@ def rewrite(dst: Path, *, meta=None, nav=None, truth=None) -> Path:
                         "t": m.t,
                         "kind": m.kind,
                         "waypoint": wp,
-                        "detail_json": json.dumps(detail),
+                        "detail_json": detail if isinstance(detail, str) else json.dumps(detail),
                     }
                 else:
                     p = m.pose.position
@@ -142,6 +142,11 @@ def test_hostile_numbers_are_one_line_in_compare(tmp_path, capsys, name, kw, wor
             "predict-inf",
             {"nav": lambda k, wp, d: (wp, {**d, "d_lin": math.inf} if k == "predict" else d)},
             "d_lin: expected a finite number",
+        ),
+        (
+            "deep-json",
+            {"nav": lambda k, wp, d: (wp, "[" * 100_000 + "]" * 100_000 if k == "start" else d)},
+            "does not match the recording's own schema (RecursionError)",
         ),
         (
             "wp-index",

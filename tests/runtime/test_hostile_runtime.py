@@ -279,7 +279,7 @@ def test_a_run_that_fails_half_way_stops_the_motors_and_leaves_a_readable_mcap(
     assert rc == 1
     assert err.strip().splitlines()[-1] == "robot-run: RuntimeError: injected fault"
     assert not summary.exists()  # no summary of a run that did not finish
-    rec = read_recording(out / "half.mcap")
+    rec = read_recording(out / "half")  # the run's bag folder
     assert not rec.truncated  # closed properly on the way out
     assert rec.topic_counts.get("/odom", 0) > 10
     assert rec.topic_counts.get("/camera_0/image_raw/compressed", 0) >= 2

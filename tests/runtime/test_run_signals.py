@@ -88,7 +88,7 @@ def test_sigterm_stops_the_motors_and_kill9_keeps_the_recording(tmp_path):
     assert rc_term == 128 + signal.SIGTERM
 
     # SIGTERM: a complete, indexed MCAP whose last motor command is a stop.
-    rec = read_recording(tmp_path / "term.mcap", include_images=False)
+    rec = read_recording(tmp_path / "term", include_images=False)  # the bag folder
     assert not rec.truncated
     drives = rec.of_type(DriveCommand)
     assert any(d.velocity_mm_s != 0 for d in drives)
@@ -107,7 +107,7 @@ def test_sigterm_stops_the_motors_and_kill9_keeps_the_recording(tmp_path):
     assert "/map/grid" in set(reader.store().schema().entity_paths())
 
     # kill -9: no footer, but everything up to about the last second reads back.
-    rec = read_recording(tmp_path / "kill.mcap", include_images=False)
+    rec = read_recording(tmp_path / "kill", include_images=False)
     assert rec.truncated
     assert rec.end_t >= sim_at_kill - 1.0 * speed  # at most ~1 s of wall time lost
     assert rec.of_type(NavEvent)[0].kind == "start"

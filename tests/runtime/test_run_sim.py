@@ -71,9 +71,11 @@ def test_cli_run_writes_a_table_a_summary_and_a_recording_that_reads_back(
     assert s["waypoints"][0]["true_distance_to_waypoint_m"] == 0.0
     assert 0.0 < s["waypoints"][1]["true_distance_to_waypoint_m"] < 0.5
     assert s["waypoints"][1]["estimate_error_m"] >= 0.0
-    assert s["files"]["mcap"] == str(out / "e2e.mcap")
+    # a rosbag2 bag folder: metadata.yaml + e2e_0.mcap
+    assert s["files"]["mcap"] == str(out / "e2e" / "e2e_0.mcap")
+    assert s["files"]["bag"] == str(out / "e2e") and (out / "e2e" / "metadata.yaml").is_file()
 
-    rec = read_recording(out / "e2e.mcap")
+    rec = read_recording(out / "e2e")
     assert not rec.truncated
     for topic in (
         "/odom",
