@@ -3,7 +3,7 @@
 Without ``--robot`` the run uses the simulated thesis robot on the placement's site; with
 ``--robot robot.yaml`` the same code drives the real Create, gyro and webcams named in the file.
 Every run writes the rosbag2 bag ``<out>/<name>/`` (``metadata.yaml`` + ``<name>_0.mcap``, ROS 2
-messages) and, by default, ``<out>/<name>.rrd`` beside it.
+messages) and, by default, ``<out>/<name>.rrd`` and ``<out>/<name>.summary.json`` beside it.
 """
 
 from __future__ import annotations
@@ -98,7 +98,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--foxglove-host", default="127.0.0.1", help="address the Foxglove server listens on"
     )
-    p.add_argument("--summary-json", help="write the run summary as JSON to this file")
+    p.add_argument(
+        "--summary-json",
+        help="write the run summary as JSON to this file (default: <out>/<name>.summary.json)",
+    )
     p.add_argument("--measure", action="store_true", help="hardware: ask for hand measurements")
     p.add_argument("--waypoints", type=int, help="use only the first N waypoints of the route")
     p.add_argument("--sim-config", help="simulator YAML (physics, error model, fault injection)")
@@ -273,6 +276,10 @@ def prepare(args):
     _check_out_dir(out, "--out")
     if args.summary_json:
         _check_output_file(Path(args.summary_json), "--summary-json")
+    else:  # beside the bag and the .rrd (the folder may not exist yet: created before the run)
+        args.summary_json = str(out / f"{name}.summary.json")
+        if Path(args.summary_json).is_dir():
+            raise InputError(args.summary_json, "is a directory, not a file", "--summary-json")
     from runtime.recording.rosbag2 import bag_paths
 
     bag, mcap = bag_paths(out, name)
