@@ -92,7 +92,11 @@ def run_speed(
                 max_sim_s=7200.0,
                 sink_mode=sink_mode,
             )
+            import resource
+
+            kids0 = resource.getrusage(resource.RUSAGE_CHILDREN)
             rep = asyncio.run(run_session(opts))
+            kids1 = resource.getrusage(resource.RUSAGE_CHILDREN)  # the sinks' process, joined
             sizes = {p.suffix: p.stat().st_size for p in Path(tmp).iterdir()}
     finally:
         LockstepPump.__init__ = original
@@ -111,6 +115,11 @@ def run_speed(
         "startup_s": t["startup_s"],
         "realtime_factor": round(rep.sim_s / run_wall, 2),
         "run_cpu_s": t["run_cpu_s"],
+        "children_cpu_s": round(
+            kids1.ru_utime + kids1.ru_stime - kids0.ru_utime - kids0.ru_stime, 3
+        )
+        if record
+        else None,
         "sim_s_per_cpu_s": round(rep.sim_s / max(1e-9, t["run_cpu_s"]), 2),
         "stages_s": {
             "simulator_step": t.get("pump_step_s"),
@@ -300,6 +309,7 @@ def _positive(kind):
 def codec_compare(waypoints: int, seed: int, repeat: int) -> dict:
     """Real-time factor with each CDR codec and sink mode, alternated so load hits all alike."""
     runs: dict[str, list[float]] = {}
+    cpu: dict[str, list[float]] = {}
     drops: dict[str, list] = {}
     for k in range(repeat):
         for mode in ("process", "thread"):
@@ -308,11 +318,21 @@ def codec_compare(waypoints: int, seed: int, repeat: int) -> dict:
                 print(f"codec: simulated run {k + 1}/{repeat} ({key}) ...", file=sys.stderr)
                 r = run_speed(waypoints, seed, None, True, codec=codec, sink_mode=mode)
                 runs.setdefault(key, []).append(r["realtime_factor"])
+                # the recorder's CPU: in the sinks' process, or in the run's own (thread mode)
+                cpu.setdefault(key, []).append(
+                    r["children_cpu_s"] if mode == "process" else r["run_cpu_s"]
+                )
                 drops.setdefault(key, []).append(r["dropped"])
     med = {key: round(float(np.median(v)), 2) for key, v in runs.items()}
     return {
         "runs": {
-            key: {"realtime_factor": med[key], "runs": v, "dropped": drops[key]}
+            key: {
+                "realtime_factor": med[key],
+                "runs": v,
+                "cpu_s": cpu[key],
+                "cpu_s_median": round(float(np.median(cpu[key])), 3),
+                "dropped": drops[key],
+            }
             for key, v in runs.items()
         },
         "ratio_fast_over_mcap_ros2": {
@@ -413,7 +433,10 @@ def main(argv: list[str] | None = None) -> int:
         c = out["codec"]
         print(f"CDR codec in the simulated run (first {args.waypoints} waypoints), median of runs")
         for key, r in c["runs"].items():
-            print(f"  {key:<22} real-time factor {r['realtime_factor']:6.2f}x {r['runs']}")
+            print(
+                f"  {key:<22} real-time factor {r['realtime_factor']:6.2f}x {r['runs']}; "
+                f"CPU of the process that records {r['cpu_s_median']} s {r['cpu_s']}"
+            )
         for mode, ratio in c["ratio_fast_over_mcap_ros2"].items():
             print(f"  ratio fast/mcap_ros2, sinks in {mode}: {ratio}x")
     if "latency" in out:

@@ -74,6 +74,8 @@ MAX_IN_MEMORY_BYTES = 8 * 2**30
 MAX_RECORD_BYTES = 512 * 2**20
 MAX_ATTACHMENT_BYTES = 64 * 2**20
 MAX_ATTACHMENTS = 256
+MAX_CHANNELS = 4096  # and as many schemas: a run has about 40 topics
+MAX_SUMMARY_BYTES = 256 * 2**20  # the index section at the end of a complete file
 MAX_MESSAGES = 50_000_000
 
 # Topics decoded back into messages (the rest — /map, /tf, /imu, /odom, ... — are for tools).
@@ -239,6 +241,8 @@ def _attachment_from_record(raw: _Raw, body: bytes, name_hint: str = "?") -> Non
 
 
 def _add_channel(raw: _Raw, ch: Channel, wanted) -> None:
+    if ch.id not in raw.channels and len(raw.channels) >= MAX_CHANNELS:
+        raise InputError(raw.src, f"more than {MAX_CHANNELS} channels")
     raw.channels[ch.id] = ch
     raw.wanted[ch.id] = wanted(ch.topic)
 
@@ -344,6 +348,8 @@ def _read_chunk(raw: _Raw, chunk: Chunk, wanted) -> None:
                     raw.schemas[sch.id] = sch
                 else:
                     _add_channel(raw, Channel.read(_body_stream(data[body:end])), wanted)
+            except InputError:  # a limit (an InputError is a ValueError too)
+                raise
             except _RECORD_ERRORS as err:  # e.g. a name that is not UTF-8 (CRC 0 or absent)
                 raise _Damaged(f"{type(err).__name__} in a schema/channel record") from None
         pos = end
@@ -407,6 +413,12 @@ def _read_indexed(f, raw: _Raw, size: int, wanted) -> _Raw | None:
         f.seek(size - len(MAGIC))
         if f.read(len(MAGIC)) != MAGIC:
             return None
+        f.seek(size - len(MAGIC) - 29)  # the footer: opcode, length, summary start, ...
+        op, _length, summary_start = struct.unpack("<BQQ", f.read(17))
+        if op != Opcode.FOOTER or not 0 < summary_start < size:
+            return None
+        if size - summary_start > MAX_SUMMARY_BYTES:
+            return None  # an index that large is not ours: read the data section instead
         f.seek(0)
         reader = make_reader(f)
         summary = reader.get_summary()
@@ -427,14 +439,15 @@ def _read_indexed(f, raw: _Raw, size: int, wanted) -> _Raw | None:
         return None
     for idx in att_index:
         f.seek(idx.offset)
-        rec = f.read(idx.length) if 0 < idx.offset < size and idx.length < size else b""
+        fits = 0 < idx.offset < size and idx.length <= MAX_ATTACHMENT_BYTES + 2**16
+        rec = f.read(idx.length) if fits else b""
         if len(rec) < 13 or rec[0] != Opcode.ATTACHMENT or len(rec) != idx.length:
             raw.damaged_attachments[idx.name] = "the index points to no attachment record"
             continue
         _attachment_from_record(raw, rec[9:], idx.name)
     for idx in chunks:
         where = idx.chunk_start_offset
-        if not 0 < where < size or idx.chunk_length > MAX_RECORD_BYTES + 9:
+        if not 0 < where < size or idx.chunk_length > _max_chunk_record(raw):
             raw.damaged(where, "the chunk index points outside the file", 0)
             continue
         f.seek(where)
@@ -452,13 +465,20 @@ def _read_indexed(f, raw: _Raw, size: int, wanted) -> _Raw | None:
     return raw
 
 
-def _chunk_candidate(buf: bytes, p: int, size_left: int) -> bool:
+def _max_chunk_record(raw: _Raw) -> int:
+    """The largest chunk record worth reading: lz4 and zstd add well under 1/64 to data that
+    does not compress, so a bigger one cannot decompress within the per-chunk limit."""
+    lim = raw.limits.chunk_bytes
+    return min(MAX_RECORD_BYTES, lim + lim // 64 + 4096) + 9
+
+
+def _chunk_candidate(buf: bytes, p: int, size_left: int, max_record: int) -> bool:
     """Whether a Chunk record could start at ``buf[p]``: the opcode, a length that fits, and
     a header whose own lengths add up to it (a strong filter before the CRC check)."""
     if p + 9 + _CHUNK_HEAD.size > len(buf):
         return False
     op, length = _RECORD_HEAD.unpack_from(buf, p)
-    if op != Opcode.CHUNK or length + 9 > size_left or length > MAX_RECORD_BYTES:
+    if op != Opcode.CHUNK or length + 9 > size_left or length + 9 > max_record:
         return False
     start, end, _, _, clen = _CHUNK_HEAD.unpack_from(buf, p + 9)
     q = p + 9 + _CHUNK_HEAD.size
@@ -482,7 +502,7 @@ def _next_chunk(f, raw: _Raw, start: int, size: int) -> int | None:
             return None
         p = buf.find(b"\x06", 0, block)
         while p >= 0:
-            if _chunk_candidate(buf, p, size - (pos + p)):
+            if _chunk_candidate(buf, p, size - (pos + p), _max_chunk_record(raw)):
                 f.seek(pos + p)
                 head = f.read(9)
                 (length,) = struct.unpack_from("<Q", head, 1)
@@ -508,6 +528,7 @@ def _read_linear(f, raw: _Raw, size: int, wanted) -> _Raw:
         opcode, length = _RECORD_HEAD.unpack(f.read(9))
         end = pos + 9 + length
         bad = end > size or length > MAX_RECORD_BYTES or opcode not in _KNOWN_OPCODES
+        bad = bad or (opcode == Opcode.CHUNK and length + 9 > _max_chunk_record(raw))
         if not bad:
             body = f.read(length)
             try:

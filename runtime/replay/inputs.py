@@ -32,6 +32,7 @@ from runtime.messages import FilterEstimate, GroundTruth, NavEvent, TagDetection
 
 MAX_IDS_PER_OBSERVATION = 4096
 MAX_STEPS = 5_000_000
+MAX_RUN_S = 1e7  # run-time seconds (about 116 days): any real run is far shorter
 
 
 @dataclass(frozen=True)
@@ -196,6 +197,7 @@ def extract_steps(
         if isinstance(m, NavEvent):
             d = m.detail
             what = f"nav_events[{m.kind} at t={m.t:.3f}]"
+            _num(m.t, src, what + ".t", -MAX_RUN_S, MAX_RUN_S)  # estimates are looked up by t
             if m.kind == "predict":
                 src_name = d.get("source", "gyro")
                 if src_name not in ("gyro", "create"):
@@ -253,6 +255,7 @@ def extract_steps(
                     else _waypoint(m.waypoint, src, what, n_waypoints, -1),
                 }
         elif isinstance(m, FilterEstimate) and (not live_name or m.filter == live_name):
+            _num(m.t, src, f"filter_state[t={m.t:.3f}].t", -MAX_RUN_S, MAX_RUN_S)
             steps.append(EstimatePoint(m.t, np.asarray(m.mean, dtype=float)))
         if len(steps) > MAX_STEPS:
             raise InputError(src, f"more than {MAX_STEPS} filter steps")

@@ -241,3 +241,36 @@ def test_random_flips_never_lose_intact_later_chunks(tmp_path_factory, chunked, 
     later = Counter((type(m).__name__, m.t) for m in full.messages if m.t > 3.5)
     assert not later - Counter((type(m).__name__, m.t) for m in r.messages)
     assert r.damaged_chunks <= 1
+
+
+def test_a_flood_of_channel_records_is_refused(tmp_path):
+    """Channel definitions cost memory too: 5000 of them (a run has about 40) in one chunk."""
+    from mcap.records import Channel
+
+    b = RecordBuilder()
+    for i in range(5000):
+        Channel(id=i + 1, topic=f"/t{i}", message_encoding="cdr", schema_id=0, metadata={}).write(b)
+    data = b.end()
+    path = _mcap(tmp_path / "channels.mcap", [_chunk(len(data), "", data)])
+    with pytest.raises(InputError, match="more than 4096 channels"):
+        read_recording(path)
+
+
+def test_a_lying_attachment_index_reads_nothing_big(tmp_path, chunked):
+    """An attachment index entry claiming a multi-gigabyte record is a damaged attachment."""
+    import struct as st_
+
+    path, _idx, full = chunked
+    data = bytearray(path.read_bytes())
+    with open(path, "rb") as f:
+        s = make_reader(f).get_summary()
+    a = next(x for x in s.attachment_indexes if x.name == "site.yaml")
+    # the AttachmentIndex record: opcode 0x0A, length, offset, length, ... — find it by offset
+    needle = st_.pack("<QQ", a.offset, a.length)
+    at = data.rindex(needle)
+    data[at + 8 : at + 16] = st_.pack("<Q", 5 * 2**30)
+    bad = tmp_path / "lying.mcap"
+    bad.write_bytes(bytes(data))
+    r = read_recording(bad)
+    assert r.damaged_attachments == {"site.yaml": "the index points to no attachment record"}
+    assert r.message_count == full.message_count
