@@ -87,3 +87,24 @@ def test_cut_short_message_is_an_error():
         cdr.decoder("rctag_msgs/NavEvent")(data[:-6])
     with pytest.raises(cdr.CdrError):
         cdr.decoder("rctag_msgs/NavEvent")(b"\x01\x00" + data[2:])  # big-endian header
+
+
+def test_the_benchmark_baseline_codec_writes_the_same_file(tmp_path, monkeypatch):
+    """``python -m runtime.bench --codec`` compares our encoder with mcap_ros2's in a run: the
+    comparison is fair only if both write byte-identical recordings."""
+    from runtime.bus import Bus
+    from runtime.recording import McapRecorder, synthetic
+    from runtime.recording.mcap_writer import CODEC_ENV
+
+    site, placement = synthetic.make_site(tmp_path / "site")
+    files = []
+    for codec in ("fast", "mcap_ros2"):
+        monkeypatch.setenv(CODEC_ENV, codec)
+        path = tmp_path / f"{codec}.mcap"
+        rec = McapRecorder(path, Bus(), site, placement, time_origin_ns=0, compression="none")
+        assert rec.codec == codec
+        for m in synthetic.messages(1.0, cameras=1, n_particles=10):
+            rec.handle(m)
+        rec.close()
+        files.append(path.read_bytes())
+    assert files[0] == files[1]
