@@ -492,7 +492,8 @@ def _point_at_cut_recordings(out: Path, name: str) -> None:
 
     for cut in [c for c in find_cut_recordings(out) if c.name != name][:5]:
         print(
-            f"robot-run: {cut} was cut short (a killed run?); other tools need it whole: "
+            f"robot-run: {cut} is cut short (a killed run, or one still "
+            f"recording); to make it whole: "
             f"robot-replay --recover {cut} -o {recovered_name(cut)}",
             file=sys.stderr,
         )

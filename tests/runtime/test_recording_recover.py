@@ -87,7 +87,8 @@ def test_the_killed_run_is_a_cut_bag_that_robot_run_points_at(killed, capsys):
     _point_at_cut_recordings(out, "next-run")
     err = capsys.readouterr().err.strip().splitlines()
     assert err == [
-        f"robot-run: {bag} was cut short (a killed run?); other tools need it whole: "
+        f"robot-run: {bag} is cut short (a killed run, or one still "
+        f"recording); to make it whole: "
         f"robot-replay --recover {bag} -o {out / 'killed-recovered'}"
     ]
     # what the outside tools said before (mcap raises one of several types)
