@@ -13,7 +13,7 @@ from codec.errors import InputError
 BUNDLED = ("none", "uniform", "cd", "gh")
 
 COMPARE_EPILOG = """examples:
-  robot-place compare recordings/*.mcap -o report/               # grouped by placement
+  robot-place compare runs/*/ -o report/    # run bags of robot-run --out runs, by placement
   robot-place compare --simulate 5 --placements none.yaml uniform.yaml cd.yaml -o report/
   robot-place compare --simulate 20 --engine fast --placements uniform.yaml cd.yaml --json
 

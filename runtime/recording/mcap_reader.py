@@ -167,6 +167,7 @@ class _Raw:
     attachments: dict[str, bytes] = field(default_factory=dict)
     damaged_attachments: dict[str, str] = field(default_factory=dict)  # name -> why
     damaged_data: dict[str, bytes] = field(default_factory=dict)  # what a damaged one holds
+    attachment_times: dict[str, tuple[int, int]] = field(default_factory=dict)  # log, create
     metadata: dict[str, dict[str, str]] = field(default_factory=dict)
     topic_counts: dict[str, int] = field(default_factory=dict)
     n_messages: int = 0
@@ -238,6 +239,7 @@ def _attachment_from_record(raw: _Raw, body: bytes, name_hint: str = "?") -> Non
         raw.damaged_data[a.name] = bytes(a.data)
         return
     raw.attachments[a.name] = bytes(a.data)
+    raw.attachment_times[a.name] = (a.log_time, a.create_time)
 
 
 def _add_channel(raw: _Raw, ch: Channel, wanted) -> None:

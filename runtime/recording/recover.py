@@ -62,7 +62,8 @@ def _write(raw: _Raw, out: Path) -> dict[str, tuple[str, str, int]]:
         for name, data in raw.attachments.items():
             from runtime.recording.context import media_type
 
-            w.add_attachment(0, 0, name, media_type(name), data)
+            log_time, create_time = raw.attachment_times.get(name, (0, 0))
+            w.add_attachment(create_time, log_time, name, media_type(name), data)
         sids: dict[int, int] = {}
         cids: dict[int, int] = {}
         for ch, msg in raw.messages:
