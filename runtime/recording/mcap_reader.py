@@ -440,9 +440,11 @@ def _read_indexed(f, raw: _Raw, size: int, wanted) -> _Raw | None:
     except (McapError, struct.error, ValueError, EOFError, OSError, KeyError, IndexError):
         return None
     for idx in att_index:
-        f.seek(idx.offset)
         fits = 0 < idx.offset < size and idx.length <= MAX_ATTACHMENT_BYTES + 2**16
-        rec = f.read(idx.length) if fits else b""
+        rec = b""
+        if fits:  # (a seek past 2**63 is an OSError)
+            f.seek(idx.offset)
+            rec = f.read(idx.length)
         if len(rec) < 13 or rec[0] != Opcode.ATTACHMENT or len(rec) != idx.length:
             raw.damaged_attachments[idx.name] = "the index points to no attachment record"
             continue
