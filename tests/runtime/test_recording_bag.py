@@ -138,3 +138,24 @@ def test_a_hostile_bag_folder_is_one_line(tmp_path, text, words):
     with pytest.raises(InputError) as info:
         resolve_recording(folder)
     assert words in str(info.value) and len(str(info.value).splitlines()) == 1
+
+
+def test_robot_run_lays_out_a_bag_with_the_rrd_and_summary_beside_it(tmp_path):
+    from runtime.cli.run import build_parser, prepare
+
+    args = build_parser().parse_args(
+        ["--placement", "cd.yaml", "--out", str(tmp_path / "runs"), "--name", "r1"]
+    )
+    opts, name = prepare(args)
+    assert name == "r1" and opts.mcap_path == tmp_path / "runs" / "r1" / "r1_0.mcap"
+    assert opts.rrd_path == tmp_path / "runs" / "r1.rrd"
+    assert args.summary_json == str(tmp_path / "runs" / "r1.summary.json")
+    assert not (tmp_path / "runs").exists()  # nothing is written before the run
+    (tmp_path / "runs").mkdir()
+    (tmp_path / "runs" / "r1").write_text("a file where the bag goes")
+    with pytest.raises(InputError, match="exists and is not a folder"):
+        prepare(
+            build_parser().parse_args(
+                ["--placement", "cd.yaml", "--out", str(tmp_path / "runs"), "--name", "r1"]
+            )
+        )
