@@ -183,8 +183,11 @@ def chunked(tmp_path_factory, world):
 def test_recorder_closes_a_chunk_per_second_of_run_time(chunked):
     """A simulated run is faster than the wall clock: chunks still span at most ~1 s of it."""
     _, idx, full = chunked
-    spans = [(c.message_end_time - c.message_start_time) / 1e9 for c in idx]
-    assert len(idx) >= 6 and max(spans) < 1.01, spans
+    # each chunk ends at most ~1 s of run time after the one before (a message may carry an
+    # earlier stamp, e.g. a /tf written one step late, so spans are not the measure)
+    ends = [c.message_end_time / 1e9 for c in idx]
+    steps = [b - a for a, b in zip(ends, ends[1:])]
+    assert len(idx) >= 6 and max(steps) < 1.01, ends
 
 
 def _messages_in(path: Path, c) -> int:
