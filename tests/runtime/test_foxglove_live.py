@@ -104,7 +104,7 @@ def test_robot_run_foxglove_streams_odom_live(tmp_path):
     tfs = cdr.decoder("tf2_msgs/msg/TFMessage")(got["/tf_static"][0][1])
     assert {t.child_frame_id for t in tfs.transforms} >= {"camera_0", "camera_0_optical"}
     # the run's recording is still written as usual
-    assert (tmp_path / "runs" / "live.mcap").stat().st_size > 0
+    assert (tmp_path / "runs" / "live" / "live_0.mcap").stat().st_size > 0  # the run's bag
 
 
 def test_foxglove_sdk_is_installed_with_the_dev_extra():

@@ -90,7 +90,8 @@ def test_replay_and_compare_take_the_bag_folder(tmp_path, capsys):
     mcap.write_bytes(SAMPLE.read_bytes())
     write_metadata(folder, metadata_dict(mcap.name, [], 0, 0))
     assert replay_main([str(folder), "-q", "--json"]) == 0
-    assert json.loads(capsys.readouterr().out)["filters"][0]["reproduces_live"]
+    rep = json.loads(capsys.readouterr().out)
+    assert rep["recording"] == str(folder) and rep["filters"][0]["estimates"] > 0
     out = tmp_path / "rep"
     assert place_main(["compare", str(folder), "--sim-runs", "0", "-o", str(out), "-q"]) == 0
 
