@@ -165,7 +165,16 @@ def test_the_rewrite_itself_keeps_the_recording_valid(tmp_path, capsys):
     path = rewrite(tmp_path / "same.mcap", meta=lambda d: d, nav=lambda k, wp, d: (wp, d))
     assert replay_main([str(path), "-q", "--json"]) == 0
     rep = json.loads(capsys.readouterr().out)
-    assert rep["filters"][0]["reproduces_live"] and not rep["truncated"]
+    assert replay_main([str(SAMPLE), "-q", "--json"]) == 0
+    ref = json.loads(capsys.readouterr().out)
+
+    def same(r):  # what the recording decides (not the replay's own timing)
+        return [
+            {k: v for k, v in f.items() if "runtime" not in k and "speedup" not in k}
+            for f in r["filters"]
+        ]
+
+    assert not rep["truncated"] and same(rep) == same(ref)  # the same run
     assert _compare(path, tmp_path) == 0
 
 
