@@ -16,6 +16,12 @@ Two measurements, each printed as medians with the baseline side by side:
    and published for the MCAP recorder.  Reports latency median/p95 (goal < 100 ms), detected
    frames per second, frames superseded before detection and recorder drops (goal 0).
    Baseline: detection inline on the event loop, as a naive pipeline would do it.
+
+3. **CDR codec in the run** (``--codec``): the simulated run of 1. with the recorder encoding
+   through our compiled codec (:mod:`runtime.recording.cdr`) and through ``mcap_ros2``'s
+   dynamic encoder (the same bytes), with the sinks in their own process (the default) and on
+   a thread of the run's process (where encoding competes with the event loop for the GIL).
+   Reports the real-time factor of each and the ratios fast / mcap_ros2.
 """
 
 from __future__ import annotations
@@ -37,6 +43,7 @@ EPILOG = """examples:
   python -m runtime.bench               # both benchmarks, a table
   python -m runtime.bench --json        # machine-readable
   python -m runtime.bench --waypoints 14 --skip-latency   # the whole 45 m route
+  python -m runtime.bench --codec --skip-speed --skip-latency   # our CDR codec vs mcap_ros2's
 """
 
 
@@ -45,12 +52,24 @@ def _pct(xs, q) -> float | None:
 
 
 # --- 1. simulated run speed -------------------------------------------------------------------
-def run_speed(waypoints: int, seed: int, max_batch: int | None, record: bool) -> dict:
+def run_speed(
+    waypoints: int,
+    seed: int,
+    max_batch: int | None,
+    record: bool,
+    codec: str = "fast",
+    sink_mode: str = "process",
+) -> dict:
+    import os
+
     from placement.placement_file import load_placement
     from runtime.lockstep import LockstepPump
     from runtime.pipeline.session import RunOptions, run_session
+    from runtime.recording.mcap_writer import CODEC_ENV
     from runtime.robot_config import default_robot_config
 
+    old_codec = os.environ.get(CODEC_ENV)
+    os.environ[CODEC_ENV] = codec  # read by the recorder, also in its spawned process
     original = LockstepPump.__init__
     if max_batch is not None:
 
@@ -71,11 +90,20 @@ def run_speed(waypoints: int, seed: int, max_batch: int | None, record: bool) ->
                 route_limit=waypoints,
                 handle_signals=False,
                 max_sim_s=7200.0,
+                sink_mode=sink_mode,
             )
+            import resource
+
+            kids0 = resource.getrusage(resource.RUSAGE_CHILDREN)
             rep = asyncio.run(run_session(opts))
+            kids1 = resource.getrusage(resource.RUSAGE_CHILDREN)  # the sinks' process, joined
             sizes = {p.suffix: p.stat().st_size for p in Path(tmp).iterdir()}
     finally:
         LockstepPump.__init__ = original
+        if old_codec is None:
+            os.environ.pop(CODEC_ENV, None)
+        else:
+            os.environ[CODEC_ENV] = old_codec
     t = rep.timings
     run_wall = t["run_wall_s"]
     return {
@@ -87,6 +115,11 @@ def run_speed(waypoints: int, seed: int, max_batch: int | None, record: bool) ->
         "startup_s": t["startup_s"],
         "realtime_factor": round(rep.sim_s / run_wall, 2),
         "run_cpu_s": t["run_cpu_s"],
+        "children_cpu_s": round(
+            kids1.ru_utime + kids1.ru_stime - kids0.ru_utime - kids0.ru_stime, 3
+        )
+        if record
+        else None,
         "sim_s_per_cpu_s": round(rep.sim_s / max(1e-9, t["run_cpu_s"]), 2),
         "stages_s": {
             "simulator_step": t.get("pump_step_s"),
@@ -273,6 +306,42 @@ def _positive(kind):
     return conv
 
 
+def codec_compare(waypoints: int, seed: int, repeat: int) -> dict:
+    """Real-time factor with each CDR codec and sink mode, alternated so load hits all alike."""
+    runs: dict[str, list[float]] = {}
+    cpu: dict[str, list[float]] = {}
+    drops: dict[str, list] = {}
+    for k in range(repeat):
+        for mode in ("process", "thread"):
+            for codec in ("mcap_ros2", "fast"):
+                key = f"{codec}/{mode}"
+                print(f"codec: simulated run {k + 1}/{repeat} ({key}) ...", file=sys.stderr)
+                r = run_speed(waypoints, seed, None, True, codec=codec, sink_mode=mode)
+                runs.setdefault(key, []).append(r["realtime_factor"])
+                # the recorder's CPU: in the sinks' process, or in the run's own (thread mode)
+                cpu.setdefault(key, []).append(
+                    r["children_cpu_s"] if mode == "process" else r["run_cpu_s"]
+                )
+                drops.setdefault(key, []).append(r["dropped"])
+    med = {key: round(float(np.median(v)), 2) for key, v in runs.items()}
+    return {
+        "runs": {
+            key: {
+                "realtime_factor": med[key],
+                "runs": v,
+                "cpu_s": cpu[key],
+                "cpu_s_median": round(float(np.median(cpu[key])), 3),
+                "dropped": drops[key],
+            }
+            for key, v in runs.items()
+        },
+        "ratio_fast_over_mcap_ros2": {
+            mode: round(med[f"fast/{mode}"] / med[f"mcap_ros2/{mode}"], 3)
+            for mode in ("process", "thread")
+        },
+    }
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = OneLineParser(
         prog="python -m runtime.bench",
@@ -292,6 +361,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--skip-speed", action="store_true")
     p.add_argument("--skip-latency", action="store_true")
     p.add_argument("--skip-baseline", action="store_true", help="speed: skip the 1-tick baseline")
+    p.add_argument(
+        "--codec", action="store_true", help="also: the run with our CDR codec vs mcap_ros2's"
+    )
     return p
 
 
@@ -326,6 +398,8 @@ def main(argv: list[str] | None = None) -> int:
                 2,
             )
         out["speed"]["goal_realtime_factor"] = 30.0
+    if args.codec:
+        out["codec"] = codec_compare(args.waypoints, args.seed, args.repeat)
     if not args.skip_latency:
         print("latency: 5 cameras streaming ...", file=sys.stderr)
         out["latency"] = latency(args.latency_seconds, args.fps, args.workers)
@@ -355,6 +429,16 @@ def main(argv: list[str] | None = None) -> int:
             print(
                 f"  ratio ours/baseline: {s['ratio_ours_over_baseline']}x  (goal: >= 30x real time)"
             )
+    if "codec" in out:
+        c = out["codec"]
+        print(f"CDR codec in the simulated run (first {args.waypoints} waypoints), median of runs")
+        for key, r in c["runs"].items():
+            print(
+                f"  {key:<22} real-time factor {r['realtime_factor']:6.2f}x {r['runs']}; "
+                f"CPU of the process that records {r['cpu_s_median']} s {r['cpu_s']}"
+            )
+        for mode, ratio in c["ratio_fast_over_mcap_ros2"].items():
+            print(f"  ratio fast/mcap_ros2, sinks in {mode}: {ratio}x")
     if "latency" in out:
         lt = out["latency"]
         print(

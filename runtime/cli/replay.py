@@ -4,6 +4,7 @@ settings, or other marker placements, and compare them against the truth."""
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import sys
@@ -21,6 +22,8 @@ EPILOG = """examples:
   robot-replay rec.mcap --filter thesis --out rec-filters.mcap        # each under /filters/<name>
   robot-replay rec.mcap --redetect --profile LC310 --param t_c=7      # detect again, then filter
   robot-replay rec.mcap --placement uniform.yaml                      # counterfactual, open loop
+  robot-replay --recover cut.mcap -o fixed.mcap     # a crash-cut file -> complete, indexed MCAP
+  robot-replay --recover runs/cut-run -o fixed-run  # a bag folder -> a new bag folder
 
   evo_ape tum tum/ground_truth.tum tum/thesis.tum                     # same ATE as reported
 
@@ -41,7 +44,11 @@ def build_parser() -> argparse.ArgumentParser:
         epilog=EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("recording", type=Path, help="a robot-run .mcap (complete or cut by a crash)")
+    p.add_argument(
+        "recording",
+        type=Path,
+        help="a robot-run bag folder or .mcap (complete or cut by a crash)",
+    )
     p.add_argument(
         "--filter",
         action="append",
@@ -50,7 +57,15 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--seed", type=int, default=None, help="filter seed (default: the live run's)")
     p.add_argument("--rerun", type=Path, metavar="OUT.rrd", help="write every filter to one .rrd")
-    p.add_argument("--out", type=Path, metavar="OUT.mcap", help="write a new MCAP with the filters")
+    p.add_argument(
+        "--out", "-o", type=Path, metavar="OUT.mcap", help="write a new MCAP with the filters"
+    )
+    p.add_argument(
+        "--recover",
+        action="store_true",
+        help="rewrite the readable part of a crash-cut recording into a complete, indexed "
+        "MCAP (-o FIXED.mcap) or bag folder (-o FOLDER); nothing is replayed",
+    )
     p.add_argument("--export-tum", type=Path, metavar="DIR", help="write TUM trajectories")
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     p.add_argument("--reach-m", type=float, default=0.5, help="reached-waypoint threshold (m)")
@@ -63,6 +78,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--detect-seed", type=int, default=0, help="seed of the counterfactual detection draws"
+    )
+    p.add_argument(
+        "--force",
+        action="store_true",
+        help="use the placement/configs of attachments whose CRC fails (default: refuse)",
     )
     p.add_argument("--quiet", "-q", action="store_true", help="no progress on stderr")
     return p
@@ -81,6 +101,38 @@ def _label(spec: str, used: set[str], live_name: str, live_default: bool) -> str
     return name
 
 
+def _recording_files(recording: Path) -> set[str]:
+    """The recording argument and, for a bag folder, its storage file (never overwritten)."""
+    from runtime.recording.rosbag2 import resolve_recording
+
+    # realpath, not resolve(): it never raises on a symlink loop
+    out = {os.path.realpath(recording)}
+    with contextlib.suppress(InputError, OSError):  # reported when the recording is read
+        out.add(os.path.realpath(resolve_recording(recording)))
+    return out
+
+
+def _recover(args) -> dict:
+    from runtime.recording.recover import recover
+
+    if args.out is None:
+        raise InputError("<arg>", "--recover needs -o FIXED.mcap (or a new bag folder)", "-o")
+    others = [
+        f
+        for f, v in (
+            ("--filter", args.filter),
+            ("--rerun", args.rerun),
+            ("--export-tum", args.export_tum),
+            ("--redetect", args.redetect),
+            ("--placement", args.placement),
+        )
+        if v
+    ]
+    if others:
+        raise InputError("<arg>", f"--recover takes no {others[0]}", "--recover")
+    return recover(args.recording, args.out)
+
+
 def run(args) -> dict:
     from runtime.localization import load_filter_config
     from runtime.replay import counterfactual, redetect
@@ -97,7 +149,7 @@ def run(args) -> dict:
         if path is not None:
             check_replaceable(path, flag)  # first: refuses a symlink loop before resolve()
         # realpath, not resolve(): it never raises on a symlink loop
-        if path is not None and os.path.realpath(path) == os.path.realpath(args.recording):
+        if path is not None and os.path.realpath(path) in _recording_files(args.recording):
             raise InputError(str(path), "would overwrite the recording", flag)
     tum = args.export_tum
     if tum is not None and os.path.lexists(tum) and not tum.is_dir():  # lexists: a link loop
@@ -111,7 +163,10 @@ def run(args) -> dict:
     want_images = args.redetect or args.rerun is not None or args.out is not None
     progress = (lambda s: print(s, file=sys.stderr)) if not args.quiet else (lambda s: None)
     progress(f"reading {args.recording} ...")
-    inputs = load_inputs(args.recording, include_images=want_images)
+    inputs = load_inputs(args.recording, include_images=want_images, force=args.force)
+    note = inputs.recording.integrity_note()
+    if note:
+        print(note, file=sys.stderr)  # always, even with --quiet: data was lost
     observations = None
     extra: dict = {}
     markers = None
@@ -122,6 +177,8 @@ def run(args) -> dict:
         "seed": inputs.seed,
         "duration_s": round(inputs.duration_s, 3),
         "truncated": inputs.truncated,
+        "damaged_chunks": inputs.recording.damaged_chunks,
+        "damaged_attachments": sorted(inputs.recording.damaged_attachments),
         "live_outcome": ("completed" if inputs.outcome["ok"] else inputs.outcome["reason"]),
         "reach_m": args.reach_m,
         "ground_truth": len(inputs.truth) > 0,
@@ -241,7 +298,7 @@ def main(argv: list[str] | None = None) -> int:
     except SystemExit as stop:
         return int(stop.code or 0) if not isinstance(stop.code, str) else 2
     try:
-        report = run(args)
+        report = _recover(args) if args.recover else run(args)
     except InputError as err:
         print(str(err).splitlines()[0], file=sys.stderr)
         return 2
@@ -250,6 +307,14 @@ def main(argv: list[str] | None = None) -> int:
         return 130
     if args.json:
         print(json.dumps(report, indent=2, default=_json_default))
+    elif args.recover:
+        lost = report["damaged_chunks"]
+        print(
+            f"wrote {report['output']}: {report['messages']} messages on "
+            f"{len(report['topics'])} topics, {len(report['attachments'])} attachments"
+            + (" (the recording was cut short)" if report["was_cut"] else "")
+            + (f"; {lost} damaged chunk(s) skipped" if lost else "")
+        )
     else:
         from runtime.replay.report import format_report
 

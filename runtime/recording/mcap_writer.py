@@ -14,12 +14,18 @@ writer closes a chunk only when it outgrows ``chunk_size``.  ``mcap`` ≥ 1.3 ha
 ``Writer.flush()`` — finish the open chunk (with its message indexes), write it out and flush
 the stream — so :meth:`McapRecorder.run` calls it from a timer every ``flush_period_s`` of
 *wall* time (default 1 s), and also from the message path when the timer is starved by a busy
-event loop.  Chunks therefore hold at most about one second of data; a file cut anywhere
-(no summary, no footer) keeps every chunk before the cut, which
+event loop.  A simulated run goes faster than the wall clock, so :meth:`McapRecorder.handle`
+also closes the chunk before a message that is ``flush_period_s`` of *run* time past the
+chunk's first one.  Chunks therefore hold at most about one second of data, in either time;
+a file cut anywhere (no summary, no footer) keeps every chunk before the cut, which
 :func:`runtime.recording.mcap_reader.read_recording` reads by a linear scan.  The header,
 metadata and attachments are written and flushed before the first message, so even a run killed
 in its first second stays identifiable and replayable.  ``fsync=True`` adds an ``os.fsync`` per
 flush, for power loss rather than process death.
+
+rosbag2: a file named ``<dir>/<dir>_0.mcap`` is the storage of a bag folder
+(:mod:`runtime.recording.rosbag2`), and the recorder keeps ``<dir>/metadata.yaml`` beside it:
+written once the header is on disk, rewritten with the final counts at :meth:`close`.
 
 We use ``mcap.writer.Writer`` directly (it has ``flush()``; the ``mcap_ros2`` writer wraps one
 but does not expose it) with our compiled CDR encoders (:mod:`runtime.recording.cdr`), which
@@ -52,12 +58,14 @@ from runtime.messages import (
     Odometry,
     TagDetections,
 )
-from runtime.recording import cdr, to_ros, topics
+from runtime.recording import cdr, rosbag2, to_ros, topics
 from runtime.recording.context import build_attachments, media_type
 from runtime.recording.geometry import compose, inverse, yaw_to_quat
 from runtime.recording.rig import camera_geometry
 from runtime.recording.ros2_msgs import ros_type, schema_text
+from runtime.recording.rosbag2 import is_bag_storage
 
+CODEC_ENV = "RCTAG_CDR_CODEC"  # "fast" (ours, default) or "mcap_ros2", for the run benchmark
 PRODUCER = "rctag-robot"
 METADATA_NAME = "rctag"
 FORMAT_VERSION = "1"
@@ -69,6 +77,31 @@ def software_version() -> str:
         return version("rctag-robot")
     except PackageNotFoundError:
         return "0+unknown"
+
+
+def _listify(obj):
+    """mcap_ros2's encoder takes lists, not numpy arrays."""
+    if isinstance(obj, dict):
+        return {k: _listify(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_listify(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    return obj
+
+
+def message_encoder(full_type: str, codec: str = "fast"):
+    """``dict -> CDR bytes`` for ``full_type``: our compiled codec (:mod:`runtime.recording.cdr`)
+    or, ``codec="mcap_ros2"``, mcap_ros2's dynamic encoder (the same bytes; the baseline of
+    ``python -m runtime.bench --codec``)."""
+    if codec == "mcap_ros2":
+        from mcap_ros2._dynamic import serialize_dynamic
+
+        enc = serialize_dynamic(full_type, schema_text(full_type))[full_type]
+        return lambda msg: enc(_listify(msg))
+    if codec != "fast":
+        raise ValueError(f"codec must be 'fast' or 'mcap_ros2', got {codec!r}")
+    return cdr.encoder(full_type)
 
 
 def sanitize_filter_name(name: str) -> str:
@@ -119,8 +152,10 @@ class McapRecorder:
         queue_size: int = 200_000,
         types: tuple[type, ...] = MESSAGE_TYPES,
         writer=None,
+        rosbag2: bool | None = None,
     ) -> None:
         self.path = Path(path)
+        self.codec = os.environ.get(CODEC_ENV, "fast") or "fast"
         self.site = site
         self.placement = placement
         self.cameras = {c.index: c for c in camera_geometry(rig)}
@@ -152,6 +187,15 @@ class McapRecorder:
         self._last_t = 0.0
         self._tf_pending: dict[tuple[str, str], tuple[int, dict]] = {}
         self._frame_ns: dict[int, tuple[int, int]] = {}  # camera -> (last frame seq, its stamp)
+        self._chunk_t0 = 0.0  # run time of the open chunk's first message
+        self._types: dict[str, str] = {}  # topic -> full ROS 2 type, for the bag metadata
+        self._first_ns: int | None = None
+        self._last_ns: int | None = None
+        self.bag_dir = (
+            self.path.parent
+            if (is_bag_storage(self.path) if rosbag2 is None else rosbag2)
+            else None
+        )
 
         comp = {
             "lz4": CompressionType.LZ4,
@@ -188,6 +232,7 @@ class McapRecorder:
             self._w.add_attachment(now, now, name, media_type(name), bytes(data))
         self._write_scene()
         self.flush(force=True)  # header, metadata and attachments reach the disk first
+        self._write_bag_metadata()
 
     # --- low-level writing --------------------------------------------------------------------
     def ns(self, t: float) -> int:
@@ -202,11 +247,12 @@ class McapRecorder:
                 text = schema_text(full)
                 sid = self._w.register_schema(full, "ros2msg", text.encode())
                 self._schemas[full] = sid
-                self._encoders[full] = cdr.encoder(full)
+                self._encoders[full] = message_encoder(full, self.codec)
             qos = {"offered_qos_profiles": topics.offered_qos_profiles(topic)}
             cid = self._w.register_channel(topic, "cdr", sid, qos)
             ch = (cid, self._encoders[full])
             self._channels[topic] = ch
+            self._types[topic] = full
         return ch
 
     def write(self, topic: str, type_name: str, msg: dict, ns: int, seq: int | None = None) -> None:
@@ -216,6 +262,10 @@ class McapRecorder:
             self._seq[topic] = seq + 1
         self._w.add_message(cid, ns, enc(msg), ns, int(seq) & 0xFFFFFFFF)
         self.counts[topic] = self.counts.get(topic, 0) + 1
+        if self._first_ns is None or ns < self._first_ns:
+            self._first_ns = ns
+        if self._last_ns is None or ns > self._last_ns:
+            self._last_ns = ns
         self._dirty = True
 
     def flush(self, force: bool = False) -> None:
@@ -259,6 +309,10 @@ class McapRecorder:
         if not math.isfinite(t):
             self.skipped += 1  # no timestamp to file it under
             return
+        if self._dirty and t - self._chunk_t0 >= self.flush_period_s:
+            self.flush()  # a chunk spans at most flush_period_s of run time (module doc)
+        if not self._dirty:
+            self._chunk_t0 = t
         ns = self.ns(t)
         self._last_t = max(self._last_t, t)
         if isinstance(m, CameraFrame):
@@ -466,11 +520,22 @@ class McapRecorder:
                 os.fsync(self._file.fileno())
             self._file.close()
         self.closed = True
+        self._write_bag_metadata()
         return self.stats()
+
+    def _write_bag_metadata(self) -> None:
+        if self.bag_dir is None or self._file is None:  # no file of ours (a live writer)
+            return
+        qos = topics.offered_qos_profiles
+        rows = [(t, self._types[t], qos(t), n) for t, n in self.counts.items()]
+        first = self._first_ns or 0
+        meta = rosbag2.metadata_dict(self.path.name, rows, first, self._last_ns or first)
+        rosbag2.write_metadata(self.bag_dir, meta)
 
     def stats(self) -> dict:
         return {
             "path": str(self.path),
+            "bag": None if self.bag_dir is None else str(self.bag_dir),
             "messages": sum(self.counts.values()),
             "topics": dict(sorted(self.counts.items())),
             "dropped": self.sub.dropped if self.sub is not None else 0,
