@@ -205,12 +205,12 @@ def _robot_runs(loaded, filters, seeds, out_dir: Path, jobs: int, waypoints, pro
         lab, pl, f, s = t
         name = f"{lab}-{Path(f).stem}-s{s}" + (f"-w{waypoints}" if waypoints else "")
         mark = out_dir / f".{name}.done"
-        mcap = out_dir / f"{name}.mcap"
-        if not (mark.is_file() and mcap.is_file()):
+        bag = out_dir / name  # the run's rosbag2 folder
+        if not (mark.is_file() and bag.exists()):
             extra = ["--filter", f] + (["--waypoints", str(waypoints)] if waypoints else [])
-            mcap = Path(_robot_run(str(pl.path), s, str(out_dir), name, extra))
+            bag = Path(_robot_run(str(pl.path), s, str(out_dir), name, extra))
             mark.write_text("ok\n")
-        return (lab, f), str(mcap)
+        return (lab, f), str(bag)
 
     out: dict = {}
     with cf.ThreadPoolExecutor(max_workers=jobs) as ex:
@@ -233,14 +233,16 @@ def _robot_run(placement: str, seed: int, out_dir: str, name: str, extra: list[s
         "--placement", placement, "--seed", str(seed), "--out", out_dir, "--name", name,
         "--rerun", "off", "--no-frames", "--quiet", *extra,
     ]  # fmt: skip
+    from runtime.recording.rosbag2 import bag_paths
+
     p = subprocess.run(cmd, capture_output=True, text=True, env={**os.environ}, check=False)
-    mcap = Path(out_dir) / f"{name}.mcap"
+    bag, mcap = bag_paths(out_dir, name)
     # 0: the route was done, 1: the run failed (a thesis outcome); anything else (a signal, a
     # bad argument) is not a finished run, whatever part of a recording it left
     if p.returncode not in (0, 1) or not mcap.is_file():
         err = (p.stderr or "").strip().splitlines()
         raise RuntimeError(f"robot-run {name} failed: {err[-1] if err else p.returncode}")
-    return str(mcap)
+    return str(bag)
 
 
 def _fast_rows(pl, filt: str, seeds, waypoints) -> list[dict]:
