@@ -135,6 +135,7 @@ def _recover(args) -> dict:
 
 def run(args) -> dict:
     from runtime.localization import load_filter_config
+    from runtime.localization.model_set import with_resolved_params
     from runtime.replay import counterfactual, redetect
     from runtime.replay.engine import replay_filter
     from runtime.replay.inputs import load_inputs
@@ -220,8 +221,9 @@ def run(args) -> dict:
         )
         # the live filter's replay: its config, its seed and the recorded detections, whether it
         # was asked for implicitly or by name (--filter thesis on a thesis run)
-        same_cfg = cfg is None or (
-            load_filter_config(inputs.filter_config).model_dump() == cfg.model_dump()
+        same_cfg = cfg is None or (  # compared with the models' parameters filled in
+            with_resolved_params(load_filter_config(inputs.filter_config)).model_dump()
+            == with_resolved_params(cfg).model_dump()
         )
         is_live_replay = observations is None and same_cfg and args.seed in (None, inputs.seed)
         runs.append((r, live_default))
