@@ -54,7 +54,7 @@ def _run_against(tmp_path, placement_path, make, create="honest", gyro="honest",
         proc = subprocess.run(argv, capture_output=True, text=True, timeout=HANG_S)
     finally:
         dev.close()
-    rec = read_recording(tmp_path / "out" / "run.mcap", include_images=False)
+    rec = read_recording(tmp_path / "out" / "run", include_images=False)  # the run's bag folder
     s = json.loads(summary.read_text()) if summary.exists() else None
     return proc, dev, rec, s
 
