@@ -29,6 +29,7 @@ from runtime.recording import McapRecorder, read_recording, synthetic, to_ros
 from runtime.recording.limits import ENV_CHUNK, ENV_RATE, ENV_TOTAL
 
 ROOT = Path(__file__).resolve().parents[2]
+SAMPLE = ROOT / "recordings" / "sample" / "ecs-cd-s0.mcap"
 MAGIC = b"\x89MCAP0\r\n"
 OURS = {"producer": "rctag-robot", "time_origin_ns": "0"}
 
@@ -76,8 +77,12 @@ PEAK_SCRIPT = """
 import json, resource, sys
 from codec.errors import InputError
 from runtime.recording import read_recording
-out = {}
-for p in sys.argv[1:]:
+# read an honest recording first: whatever it loads lazily (a cold numba cache compiles
+# kernels, hundreds of MiB on a fresh clone) is in the baseline, not charged to the bombs
+read_recording(sys.argv[1])
+base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+out = {"base_mib": base}
+for p in sys.argv[2:]:
     try:
         r = read_recording(p)
         out[p] = {"damaged": r.damaged_chunks, "messages": r.message_count, "why": r.damage}
@@ -94,7 +99,7 @@ def test_decompression_bombs_stay_small(tmp_path):
     are skipped unread (over the per-chunk limit, which the report names)."""
     files = [_lz4_liar(tmp_path / "liar.mcap"), _zstd_gib(tmp_path / "gib.mcap")]
     res = subprocess.run(
-        [sys.executable, "-c", PEAK_SCRIPT, *map(str, files)],
+        [sys.executable, "-c", PEAK_SCRIPT, str(SAMPLE), *map(str, files)],
         capture_output=True,
         text=True,
         cwd=ROOT,
@@ -106,7 +111,8 @@ def test_decompression_bombs_stay_small(tmp_path):
     liar, gib = out[str(files[0])], out[str(files[1])]
     assert liar["damaged"] == 1 and "uncompressed size mismatch" in liar["why"][0], liar
     assert gib["damaged"] == 3 and all(ENV_CHUNK in w for w in gib["why"]), gib
-    assert out["peak_mib"] < 600, out  # the imports alone are about 150 MiB
+    # the bombs reached 1.7-4.5 GB; now reading them adds little to what an honest file needs
+    assert out["peak_mib"] - out["base_mib"] < 450, out
 
 
 def test_limits_come_from_the_environment(tmp_path, monkeypatch):
