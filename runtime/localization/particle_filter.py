@@ -143,7 +143,7 @@ class ParticleFilter:
     def update_markers(self, detected_ids, fov: CameraFov | None = None) -> UpdateInfo:
         """Weight by the IDs of one snapshot (no corners): z=1 for detected IDs, z=0 per the
         rule.  Only the ``sector`` model has evidence in IDs alone; see :meth:`update`."""
-        z, _unknown = parse_detections(detected_ids, self.id_index)  # refuses non-integer IDs
+        parse_detections(detected_ids, self.id_index)  # refuses non-integer IDs
         ids = tuple(sorted({int(i) for i in (detected_ids or ())}))
         return self.update(Observation(ids_only=ids, fov_value=fov or CameraFov.omnidirectional()))
 

@@ -40,16 +40,6 @@ class FilterRun:
     markers: list = field(default_factory=list)  # the markers the filter was told about
 
 
-def fov_of(rig, cameras):
-    """The field of view the live executor used for a snapshot (cameras that delivered)."""
-    from runtime.localization.fov import CameraFov
-
-    ok = [rig[i] for i in cameras if 0 <= i < len(rig.mounts)]
-    if not ok:
-        return None
-    return CameraFov(tuple(m.yaw for m in ok), tuple(m.model.hfov / 2.0 for m in ok), None)
-
-
 def _warm_up(cfg, inputs: ReplayInputs, markers, seed: int) -> None:
     """Compile the filter's numba kernels before the clock starts: one call of each kind the
     recording makes, on a throwaway filter.  Otherwise the first filter of a process reports the
@@ -57,25 +47,24 @@ def _warm_up(cfg, inputs: ReplayInputs, markers, seed: int) -> None:
     The replayed filter is built afresh afterwards, so its results do not change."""
     from runtime.localization import make_filter
 
-    filt = make_filter(cfg, inputs.site, markers, seed=seed)
+    filt = make_filter(cfg, inputs.site, markers, seed=seed, truth=lambda: inputs.start_pose)
     filt.reset(inputs.start_pose)
+    views = camera_views(inputs.rig)
     done: set = set()
     for s in inputs.steps:
         kind = type(s)
         if kind in done:
             continue
         if isinstance(s, Predict):
-            try:
-                filt.predict(s.d_lin, s.d_ang, angle_source=s.source)
-            except TypeError:
-                filt.predict(s.d_lin, s.d_ang)
+            filt.predict(s.d_lin, s.d_ang, angle_source=s.source)
         elif isinstance(s, Bump):
             filt.update_bump(s.left, s.right)
         elif isinstance(s, Observe):
-            fov = fov_of(inputs.rig, s.cameras)
-            if fov is None:
+            if not s.cameras:
                 continue
-            filt.update_markers(list(s.ids), fov)
+            # the same call the replay makes, so the model's own kernels compile here
+            filt.update(Observation(tuple(s.sightings), tuple(s.cameras), views,
+                                    ids_only=tuple(s.ids) if s.ids else None))  # fmt: skip
         elif isinstance(s, EstimatePoint):
             filt.estimate()
         done.add(kind)

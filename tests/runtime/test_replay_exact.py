@@ -103,3 +103,9 @@ def test_text_output_says_whether_the_replay_reproduced(capsys):
     assert main([str(SAMPLE), "--seed", "99", "--filter", "thesis", "-q"]) == 0
     # another seed is not the live filter's replay: nothing claims to reproduce it
     assert "reproduces the live run" not in capsys.readouterr().out
+
+
+def test_the_oracle_replays_from_the_recorded_ground_truth(capsys):
+    assert main([str(SAMPLE), "--filter", "oracle", "--json", "-q"]) == 0
+    row = json.loads(capsys.readouterr().out)["filters"][-1]
+    assert row["filter"] == "oracle" and row["ate_rmse_m"] == 0.0
