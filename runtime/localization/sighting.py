@@ -57,25 +57,17 @@ class CameraView:
         defines it (fx = (width / 2) / tan(hfov / 2))."""
         return math.atan((self.width / 2.0) / self.K[0])
 
-    @classmethod
-    def from_mount(cls, mount) -> CameraView:
-        """From a :class:`runtime.camera_models.CameraMount` (or anything shaped like one)."""
-        model = mount.model
-        return cls(
-            index=int(mount.index),
-            yaw=float(mount.yaw),
-            offset=float(getattr(mount, "offset", 0.0)),
-            mount_height=float(model.mount_height),
-            width=int(model.width),
-            height=int(model.height),
-            K=tuple(float(v) for v in np.asarray(model.K, dtype=float).reshape(-1)),
-            dist=tuple(float(v) for v in getattr(model, "dist", (0.0,) * 5)),
-        )
-
 
 def camera_views(rig) -> tuple[CameraView, ...]:
-    """Every camera of a :class:`runtime.camera_models.CameraRig` as a :class:`CameraView`."""
-    return tuple(CameraView.from_mount(m) for m in rig.mounts)
+    """Every camera of a rig as a :class:`CameraView`: the recorders' normalization of a rig
+    (:func:`runtime.recording.rig.camera_geometry`, calibrated intrinsics included), less the
+    names the models do not need."""
+    from runtime.recording.rig import camera_geometry
+
+    return tuple(
+        CameraView(g.index, g.yaw, g.offset, g.mount_height, g.width, g.height, g.K, g.dist)
+        for g in camera_geometry(rig)
+    )
 
 
 @dataclass(frozen=True)
