@@ -12,9 +12,9 @@ Public API::
 from codec.code_table import bad_ids, distance_histogram, is_valid_id, min_distances, valid_ids
 from codec.detection import FAMILIES, Detection, Detector
 from codec.encoding import N_IDS, encode
-from codec.errors import InputError
 from codec.profiles import DEFAULTS, PROFILES, RCTagParams
 from codec.render import render, render_apriltag
+from plumbing.errors import InputError
 
 __all__ = [
     "DEFAULTS",

@@ -5,7 +5,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from codec.errors import InputError
+from plumbing.errors import InputError
 
 
 class ArucoAprilTagDetector:

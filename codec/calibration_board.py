@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from codec.errors import InputError
+from plumbing.errors import InputError
 
 BOARD_TYPES = ("chessboard", "charuco")
 MAX_BOARD_SIDE = 64  # corners or squares a side: far above any printed board

@@ -20,7 +20,7 @@ calibration made with another tool can be typed in.  The loader treats the file 
 the bounded YAML reader (size, depth, alias expansion), pydantic with no NaN/inf and no unknown
 fields, then :func:`intrinsics_problem`, which also refuses what no real lens gives (a principal
 point outside the image, an angle of view above ~170° or below ~1°, fy/fx far from 1, huge
-distortion).  Every problem is one :class:`~codec.errors.InputError` naming the file and the
+distortion).  Every problem is one :class:`~plumbing.errors.InputError` naming the file and the
 field.  ``runtime.robot_config`` loads these files for the cameras of ``robot.yaml``.
 """
 
@@ -32,7 +32,7 @@ from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
-from codec.errors import InputError
+from plumbing.errors import InputError
 
 FORMAT = "rctag-camera-calibration/1"
 MAX_SIDE_PX = 16384
@@ -191,7 +191,7 @@ def load_camera_calibration(
     # placement's bounded reader and pydantic adapter, imported here so that importing codec
     # alone never pulls in placement (placement imports codec at its top).
     from placement.validation import validate
-    from placement.yaml_input import read_yaml
+    from plumbing.yaml_input import read_yaml
 
     path = Path(path)
     data = read_yaml(path, "camera calibration")
@@ -214,7 +214,7 @@ def write_camera_calibration(path: str | Path, cal: CameraCalibration) -> Path:
     """Write ``cal`` as YAML atomically (no half file on any failure)."""
     import yaml
 
-    from codec.atomic import write_atomic
+    from plumbing.atomic import write_atomic
 
     check_calibration(cal, path)
     text = "# written by rctag calibrate-camera: OpenCV pinhole model + k1 k2 p1 p2 k3\n"

@@ -6,7 +6,7 @@ k1 k2 p1 p2 k3 distortion to every view at once with ``cv2.calibrateCameraExtend
 also returns the standard deviations of the intrinsics.  The result is a
 :class:`codec.calibration_file.CameraCalibration`, the content of ``cam.yaml``.
 
-Refused, each with one :class:`~codec.errors.InputError` line:
+Refused, each with one :class:`~plumbing.errors.InputError` line:
 
 * photos of different sizes (the intrinsics belong to one frame size);
 * fewer than :data:`MIN_VIEWS` photos with the board found (a photo that cannot be read, that
@@ -38,7 +38,7 @@ from codec.calibration_file import (
     ViewInfo,
     intrinsics_problem,
 )
-from codec.errors import InputError, one_line
+from plumbing.errors import InputError, one_line
 
 MIN_VIEWS = 3
 MAX_PHOTOS = 2000

@@ -13,9 +13,9 @@ import sys
 from pathlib import Path
 
 from codec import cli_calibrate
-from codec.cli_parser import OneLineParser
-from codec.errors import InputError, one_line
 from codec.image_input import quiet_opencv
+from plumbing.cli_parser import OneLineParser
+from plumbing.errors import InputError, one_line
 
 EPILOG = """examples:
   rctag demo                                   # render, warp into a photo, detect
@@ -48,13 +48,13 @@ def _check_range(value: float, lo: float, hi: float, field: str, unit: str = "")
 
 def _check_output_file(path: str | Path, field: str = "output") -> Path:
     """An output path that is not a directory or a device (it may exist: it is replaced)."""
-    from codec.atomic import check_replaceable
+    from plumbing.atomic import check_replaceable
 
     return check_replaceable(path, field)
 
 
 def _write_image_or_fail(path: str | Path, image) -> Path:
-    from codec.atomic import write_image
+    from plumbing.atomic import write_image
 
     out = _check_output_file(path)
     try:

@@ -13,7 +13,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from codec.errors import InputError
+from plumbing.errors import InputError
 
 HELP = "camera intrinsics from board photos (cv2.calibrateCamera) -> cam.yaml"
 EPILOG = """Photograph the printed board 10-20 times with the camera to calibrate, at the resolution
@@ -97,10 +97,10 @@ def _check_writable_folder(out: Path) -> None:
 
 
 def run(a: argparse.Namespace) -> int:
-    from codec.atomic import check_replaceable
     from codec.calibration_board import make_board
     from codec.calibration_file import write_camera_calibration
     from codec.camera_calibration import calibrate_photos, format_calibration
+    from plumbing.atomic import check_replaceable
 
     if a.board == "chessboard" and (a.marker_m is not None or a.dictionary is not None):
         raise InputError("<arg>", "only for --board charuco", "marker-m/dictionary")

@@ -12,9 +12,9 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
-from codec.errors import InputError
 from codec.image_input import as_gray
 from codec.rctag_detector import TooManyCandidates
+from plumbing.errors import InputError
 
 FAMILIES = ("rctag", "apriltag36h11")
 

@@ -24,7 +24,7 @@ from functools import lru_cache
 import numpy as np
 import reedsolo
 
-from codec.errors import InputError
+from plumbing.errors import InputError
 
 N_IDS = 4096
 DATA_BITS = 12

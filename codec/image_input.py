@@ -22,7 +22,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from codec.errors import InputError
+from plumbing.errors import InputError
 
 MAX_PIXELS = 40_000_000  # 40 MP: far above any webcam, well below what would exhaust memory
 MAX_FILE_BYTES = 200 * 1024 * 1024

@@ -24,8 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
-from codec.atomic import write_atomic, write_image
-from codec.errors import InputError
+from plumbing.atomic import write_atomic, write_image
+from plumbing.errors import InputError
 
 LABELS_FILE = "labels.csv"
 COLUMNS = ("filename", "tag_id", "distance_m", "angle_deg")

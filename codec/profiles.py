@@ -31,7 +31,7 @@ import math
 import numbers
 from dataclasses import asdict, dataclass, fields, replace
 
-from codec.errors import InputError
+from plumbing.errors import InputError
 
 
 @dataclass(frozen=True)

@@ -14,7 +14,7 @@ import numpy as np
 
 from codec.code_table import is_valid_id
 from codec.encoding import CELLS, check_id_range, full_grid
-from codec.errors import InputError
+from plumbing.errors import InputError
 
 DEFAULT_QUIET_ZONE = 2.0  # cells; what the sheet prints and the simulator's walls show
 

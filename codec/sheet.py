@@ -13,9 +13,9 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from codec.atomic import write_atomic, write_image
-from codec.errors import InputError
 from codec.render import render
+from plumbing.atomic import write_atomic, write_image
+from plumbing.errors import InputError
 
 LETTER_IN = (8.5, 11.0)
 DPI = 300

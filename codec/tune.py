@@ -84,7 +84,7 @@ def plot(result: dict, path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from codec.atomic import write_atomic
+    from plumbing.atomic import write_atomic
 
     fig, axes = plt.subplots(1, 3, figsize=(12, 3.6))
     names = [

@@ -96,7 +96,7 @@ def plot(rows: list[dict], est: dict, path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from codec.atomic import write_atomic
+    from plumbing.atomic import write_atomic
 
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4))
     bd = est.get("by_distance", {})

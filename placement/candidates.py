@@ -43,8 +43,8 @@ import cv2
 import numpy as np
 from scipy import ndimage as ndi
 
-from codec.errors import InputError
 from placement.occupancy import FREE, OCCUPIED, OccupancyMap
+from plumbing.errors import InputError
 
 
 @dataclass(frozen=True)

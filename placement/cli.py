@@ -12,10 +12,10 @@ import importlib
 import pkgutil
 import sys
 
-from codec.cli_parser import OneLineParser
-from codec.errors import InputError
 from codec.image_input import quiet_opencv
 from placement import commands
+from plumbing.cli_parser import OneLineParser
+from plumbing.errors import InputError
 
 # Shown in this order in --help; any other module in placement.commands follows, sorted.
 ORDER = ("generate", "candidates", "optimize", "score", "render", "sweep", "bench", "reuleaux")

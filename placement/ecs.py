@@ -25,10 +25,10 @@ from pathlib import Path
 
 import numpy as np
 
-from codec.cli_parser import OneLineParser
-from codec.errors import InputError
 from placement.occupancy import OccupancyMap
 from placement.site import MarkerModel, Site
+from plumbing.cli_parser import OneLineParser
+from plumbing.errors import InputError
 
 RESOLUTION = 0.05
 WIDTH_M, HEIGHT_M = 23.0, 18.5

@@ -18,7 +18,7 @@ import multiprocessing
 import os
 from collections.abc import Iterator
 
-from codec.errors import InputError
+from plumbing.errors import InputError
 
 
 class InlineExecutor(cf.Executor):

@@ -23,10 +23,10 @@ import numpy as np
 import yaml
 from numpy.typing import ArrayLike
 
-from codec.atomic import write_atomic
-from codec.errors import InputError
 from codec.image_input import ImageHeaderError, decode_gray, image_header
-from placement.yaml_input import read_bounded, read_yaml, resolve_path
+from plumbing.atomic import write_atomic
+from plumbing.errors import InputError
+from plumbing.yaml_input import read_bounded, read_yaml, resolve_path
 
 FREE = 0
 OCCUPIED = 1

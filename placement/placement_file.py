@@ -28,12 +28,12 @@ import numpy as np
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
-from codec.atomic import write_atomic
-from codec.errors import InputError
 from placement.occupancy import read_yaml
 from placement.site import MAX_COORD_M, Site, load_site, wall_distance
 from placement.validation import one_line, validate
-from placement.yaml_input import check_regular_file, resolve_path
+from plumbing.atomic import write_atomic
+from plumbing.errors import InputError
+from plumbing.yaml_input import check_regular_file, resolve_path
 
 MAX_MARKERS = 4096
 MAX_THETA_RAD = 4.0 * math.pi

@@ -28,11 +28,11 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import ndimage as ndi
 
-from codec.errors import InputError
 from placement.candidates import candidate_poses
 from placement.occupancy import FREE, OCCUPIED, UNKNOWN, OccupancyMap
 from placement.site import MarkerModel, Site
 from placement.visibility import visibility_batch
+from plumbing.errors import InputError
 
 DM2_PER_M2 = 100.0
 BBOX_MARGIN = 2  # cells around V ∪ marker cell, see patches.add_eval

@@ -14,9 +14,9 @@ import numpy as np
 from scipy import ndimage as ndi
 from skimage.morphology import skeletonize
 
-from codec.errors import InputError
 from placement.candidates import navigable_mask
 from placement.occupancy import OccupancyMap
+from plumbing.errors import InputError
 
 
 def corridor_route(

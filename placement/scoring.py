@@ -31,7 +31,7 @@ from collections.abc import Callable, Sequence
 from importlib.metadata import entry_points
 from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
-from codec.errors import InputError
+from plumbing.errors import InputError
 
 if TYPE_CHECKING:
     from placement.problem import PlacementProblem

@@ -27,11 +27,11 @@ import numpy as np
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
-from codec.atomic import write_atomic
-from codec.errors import InputError
 from placement.occupancy import FREE, OccupancyMap, read_yaml
 from placement.validation import validate
-from placement.yaml_input import check_regular_file, resolve_path
+from plumbing.atomic import write_atomic
+from plumbing.errors import InputError
+from plumbing.yaml_input import check_regular_file, resolve_path
 
 MAX_WAYPOINTS = 10_000
 MAX_COORD_M = 1e6  # beyond this, cell indices overflow; no site is 1000 km across

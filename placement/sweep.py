@@ -32,7 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
-from codec.errors import InputError
+from plumbing.errors import InputError
 
 ALGORITHMS = ("up", "hc", "sa", "cd", "gh")
 DETERMINISTIC = ("up", "gh")

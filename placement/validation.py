@@ -11,7 +11,7 @@ from typing import TypeVar
 
 from pydantic import BaseModel, ValidationError
 
-from codec.errors import InputError, one_line
+from plumbing.errors import InputError, one_line
 
 M = TypeVar("M", bound=BaseModel)
 _MAX_FIELD_CHARS = 120
@@ -34,4 +34,4 @@ def validate(model: type[M], data: dict, source: str | Path) -> M:
         raise InputError(source, msg, field) from None
 
 
-__all__ = ["one_line", "validate"]  # one_line lives in codec.errors; re-exported
+__all__ = ["one_line", "validate"]  # one_line lives in plumbing.errors; re-exported

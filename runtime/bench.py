@@ -37,7 +37,7 @@ from pathlib import Path
 
 import numpy as np
 
-from runtime.cli.parser import OneLineParser
+from plumbing.cli_parser import OneLineParser
 
 EPILOG = """examples:
   python -m runtime.bench               # both benchmarks, a table

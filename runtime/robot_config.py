@@ -4,7 +4,7 @@
 :func:`default_robot_config` (the thesis robot, §5.2) on the simulator, whose ports and cameras
 replace the device names.  See ``robot.example.yaml`` at the repository root.
 
-Validated with pydantic; a bad file raises :class:`codec.errors.InputError` naming the file, the
+Validated with pydantic; a bad file raises :class:`plumbing.errors.InputError` naming the file, the
 field and the problem (``robot.yaml: cameras.2.model: unknown camera model 'C920' ...``).
 
 A camera may name its calibration file (``calibration: cam0.yaml``, relative to the robot file's
@@ -25,9 +25,9 @@ from typing import Literal
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from codec.calibration_file import intrinsics_problem, load_camera_calibration
-from codec.errors import InputError
 from placement.validation import validate
-from placement.yaml_input import read_yaml
+from plumbing.errors import InputError
+from plumbing.yaml_input import read_yaml
 from runtime.camera_models import (
     MODELS,
     RIG_MODEL_ORDER,

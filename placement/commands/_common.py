@@ -11,7 +11,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from codec.errors import InputError
+from plumbing.errors import InputError
 
 ALGORITHMS = ("up", "hc", "sa", "cd", "gh")
 # What ``--scorer all`` means: the built-in patch scorers, all fast.  Plug-in scorers (e.g. the
@@ -93,7 +93,7 @@ def parse_params(items: list[str] | None) -> dict:
 def check_output_dir(path: Path, flag: str = "-o") -> Path:
     """An output file path whose folder exists and which is not a directory or device (checked
     before the work, so a long optimization never ends in a refused output)."""
-    from codec.atomic import check_replaceable
+    from plumbing.atomic import check_replaceable
 
     path = Path(path)
     parent = path.parent if str(path.parent) else Path(".")
@@ -104,7 +104,7 @@ def check_output_dir(path: Path, flag: str = "-o") -> Path:
 
 def atomic_write_bytes(path: Path, data: bytes) -> Path:
     """Write to a temp file in the same folder, then rename: no half file on failure."""
-    from codec.atomic import write_atomic
+    from plumbing.atomic import write_atomic
 
     return write_atomic(path, lambda tmp: tmp.write_bytes(data), suffix=".tmp")
 
@@ -189,7 +189,7 @@ def save_site_atomic(site, path: Path):
     import dataclasses
     import shutil
 
-    from codec.atomic import check_replaceable
+    from plumbing.atomic import check_replaceable
 
     path = check_output_dir(Path(path))
     parent = path.parent if str(path.parent) else Path(".")

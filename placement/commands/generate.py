@@ -21,9 +21,9 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    from codec.errors import InputError
     from placement.commands._common import print_json, save_site_atomic
     from placement.hallway import generate_site
+    from plumbing.errors import InputError
 
     if args.seed < 0:
         raise InputError("<arg>", f"must be a non-negative map ID, got {args.seed}", "--seed")

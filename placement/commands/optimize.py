@@ -38,8 +38,8 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    from codec.errors import InputError
     from placement.commands import _common as c
+    from plumbing.errors import InputError
 
     alg = c.check_algorithm(args.algorithm)
     scorer = c.check_scorer(args.scorer)[0]
@@ -105,7 +105,7 @@ def optimize_to_placement(
         try:
             res = optimize(problem, alg, k, seed=seed + r, scorer=scorer, progress=bar, **params)
         except TypeError as err:  # an unknown --param
-            from codec.errors import InputError
+            from plumbing.errors import InputError
 
             raise InputError("<arg>", f"{alg}: {err}", "--param") from None
         finally:

@@ -29,10 +29,10 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    from codec.errors import InputError
     from placement.commands._common import check_fraction, check_output_dir
     from placement.placement_file import load_placement
     from placement.render import render_placement
+    from plumbing.errors import InputError
 
     if args.output.suffix.lower() != ".png":
         raise InputError(args.output, "the output must be a .png file", "-o")

@@ -28,10 +28,10 @@ def register(subparsers) -> None:
 def run(args) -> int:
     import math
 
-    from codec.errors import InputError
     from placement.commands._common import print_json
     from placement.reuleaux import check
     from placement.site import MarkerModel
+    from plumbing.errors import InputError
 
     if not 0 < args.alpha <= 180:
         raise InputError("<arg>", f"must be in (0, 180], got {args.alpha}", "--alpha")

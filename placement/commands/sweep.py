@@ -25,7 +25,7 @@ MAX_WORKERS = 256  # local processes; more only thrash (and 1e5 spawns hang the 
 
 def parse_maps(spec: str) -> tuple[int, ...]:
     """``0-29``, ``3``, ``0,4,7-9`` -> sorted unique map IDs."""
-    from codec.errors import InputError
+    from plumbing.errors import InputError
 
     out: set[int] = set()
     try:
@@ -68,10 +68,10 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    from codec.errors import InputError
     from placement.commands import _common as c
     from placement.executors import make_executor
     from placement.sweep import SweepConfig, finding_lines, run_sweep, summarize, write_reports
+    from plumbing.errors import InputError
 
     maps = parse_maps(args.maps)
     algs = tuple(a.strip() for a in args.algorithms.split(",") if a.strip())

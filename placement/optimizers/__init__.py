@@ -29,9 +29,9 @@ from typing import Any
 
 import numpy as np
 
-from codec.errors import InputError
 from placement.problem import PlacementProblem
 from placement.scoring import DEFAULT_SCORER, Scorer, evaluator_for, get_scorer
+from plumbing.errors import InputError
 
 ALGORITHMS = ("up", "hc", "sa", "cd", "gh")
 

@@ -10,10 +10,10 @@ import os
 import sys
 from pathlib import Path
 
-from codec.atomic import check_replaceable
-from codec.cli_parser import OneLineParser
-from codec.errors import InputError
 from codec.image_input import quiet_opencv
+from plumbing.atomic import check_replaceable
+from plumbing.cli_parser import OneLineParser
+from plumbing.errors import InputError
 
 EPILOG = """examples:
   robot-replay recordings/sample/ecs-cd-s0.mcap                       # the live filter again

@@ -18,9 +18,9 @@ import sys
 import time
 from pathlib import Path
 
-from codec.errors import InputError
 from codec.image_input import quiet_opencv
-from runtime.cli.parser import OneLineParser
+from plumbing.cli_parser import OneLineParser
+from plumbing.errors import InputError
 from runtime.localization.config import DEFAULT_FILTER
 
 EPILOG = """examples:

@@ -11,9 +11,9 @@ import argparse
 import importlib
 import sys
 
-from codec.errors import InputError
 from codec.image_input import quiet_opencv
-from runtime.cli.parser import OneLineParser
+from plumbing.cli_parser import OneLineParser
+from plumbing.errors import InputError
 
 SUBCOMMANDS = [
     "runtime.cli.sim_create",

@@ -138,7 +138,7 @@ def render_bench(frames: int = 100) -> dict:
 
 
 def run(args) -> int:
-    from codec.errors import InputError
+    from plumbing.errors import InputError
 
     if not 1 <= args.frames <= 100_000:
         raise InputError("<arg>", f"must be 1..100000, got {args.frames}", "frames")

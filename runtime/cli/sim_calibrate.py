@@ -9,7 +9,7 @@ import os
 import sys
 from pathlib import Path
 
-from codec.errors import InputError
+from plumbing.errors import InputError
 
 EPILOG = """examples:
   robot-sim calibrate                       # full grid (minutes), prints the maps, saves table

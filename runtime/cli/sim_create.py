@@ -54,7 +54,7 @@ def register(subparsers) -> None:
 def check_port_dir(port_dir: Path) -> None:
     """Make sure ``--port-dir`` is (or can be made) a writable folder whose ``create`` and
     ``gyro`` entries, if any, are our old device symlinks: never replace a user's file."""
-    from codec.errors import InputError
+    from plumbing.errors import InputError
 
     if port_dir.exists() and not port_dir.is_dir():
         raise InputError("--port-dir", f"{port_dir} exists and is not a folder")
@@ -74,7 +74,7 @@ def check_port_dir(port_dir: Path) -> None:
 
 def serve(args: argparse.Namespace, which: str) -> int:
     """Build the SimRobot, print the device path, pace it to the wall clock until a signal."""
-    from codec.errors import InputError
+    from plumbing.errors import InputError
     from runtime.sim.config import load_sim_config
     from runtime.sim.default_world import default_site_and_placement
     from runtime.sim.realtime import run_realtime

@@ -30,7 +30,7 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    from codec.errors import InputError
+    from plumbing.errors import InputError
     from runtime.sim.config import load_sim_config
     from runtime.sim.drift import drift_run, summarize
 

@@ -9,7 +9,7 @@ import os
 import sys
 from pathlib import Path
 
-from codec.errors import InputError
+from plumbing.errors import InputError
 
 EPILOG = """examples:
   robot-sim render --placement cd.yaml --pose 6 2.5 0 -o frame.png

@@ -8,7 +8,7 @@ import json
 import sys
 from pathlib import Path
 
-from codec.errors import InputError
+from plumbing.errors import InputError
 
 BUNDLED = ("none", "uniform", "cd", "gh")
 

@@ -25,7 +25,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from codec.errors import InputError, one_line
+from plumbing.errors import InputError, one_line
 
 
 def marker_key(markers) -> str:

@@ -14,7 +14,7 @@ robot, the replay tool and the simulation-based placement scorer run the very sa
 Named configs (``NAMED_CONFIGS``): ``thesis`` (uniform visibility 1/ν, low-variance resampling
 after every update), ``binary``, ``gradient`` (App. A), ``kld`` (Fox 2003), ``amcl-recovery``
 (augmented MCL), ``dead-reckoning`` (odometry only), ``histogram`` (exact grid filter). Every
-knob is a field of :class:`FilterConfig`; bad values raise ``codec.errors.InputError`` naming
+knob is a field of :class:`FilterConfig`; bad values raise ``plumbing.errors.InputError`` naming
 the field.
 
 Choices where the thesis is open (all configurable, details in the module docstrings):

@@ -36,8 +36,8 @@ from pathlib import Path
 
 import numpy as np
 
-from codec.cli_parser import OneLineParser
-from codec.errors import InputError
+from plumbing.cli_parser import OneLineParser
+from plumbing.errors import InputError
 
 from .config import DEFAULT_FILTER
 

@@ -293,7 +293,7 @@ def run(ns=(1000, 5000, 20000), ms=(10, 25, 50), reps=40, progress=True, kinds=S
 
 
 def main(argv=None) -> int:
-    from runtime.cli.parser import OneLineParser
+    from plumbing.cli_parser import OneLineParser
 
     ap = OneLineParser(
         prog="python -m runtime.localization.bench",

@@ -8,7 +8,7 @@ A config is a flat mapping. A dict or YAML file may start from a named base and 
     ess_threshold: 0.5
 
 Every field, its meaning and the choice made where the thesis is open is documented on
-:class:`FilterConfig`. Bad values raise :class:`codec.errors.InputError` naming the field.
+:class:`FilterConfig`. Bad values raise :class:`plumbing.errors.InputError` naming the field.
 """
 
 from __future__ import annotations
@@ -19,9 +19,9 @@ from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from codec.errors import InputError
 from placement.occupancy import read_yaml
 from placement.validation import validate
+from plumbing.errors import InputError
 
 MAX_PARTICLES = 2_000_000
 

@@ -5,8 +5,8 @@ from __future__ import annotations
 from collections.abc import Callable
 from pathlib import Path
 
-from codec.errors import InputError
 from placement.site import Site
+from plumbing.errors import InputError
 
 from .config import FilterConfig, load_filter_config
 

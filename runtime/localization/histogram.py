@@ -106,10 +106,10 @@ import numpy as np
 from numba import njit
 from numpy.polynomial.hermite_e import hermegauss
 
-from codec.errors import InputError
 from placement.occupancy import OccupancyMap
 from placement.problem import resample_map
 from placement.site import Site
+from plumbing.errors import InputError
 
 from . import motion
 from .config import FilterConfig

@@ -33,7 +33,7 @@ from pathlib import Path
 import numpy as np
 from numba import njit
 
-from codec.errors import InputError
+from plumbing.errors import InputError
 
 from . import motion
 from .histogram import _nodes
@@ -212,7 +212,7 @@ def format_text(res: dict) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from codec.cli_parser import OneLineParser
+    from plumbing.cli_parser import OneLineParser
 
     p = OneLineParser(
         prog="python -m runtime.localization.histogram_bench",

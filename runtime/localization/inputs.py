@@ -3,7 +3,7 @@
 Defined behaviour for bad input (documented in the package docstring):
 
 * NaN/inf odometry, a non-finite or non-positive ``noise_scale``, an unknown ``angle_source``:
-  :class:`codec.errors.InputError` (a ValueError) naming the argument; the filter is unchanged.
+  :class:`plumbing.errors.InputError` (a ValueError) naming the argument; the filter is unchanged.
   ``predict`` takes increments, not rates, so there is no dt to be zero or negative.
 * A detection of an unknown marker ID: ignored, reported in ``UpdateInfo.unknown_ids`` and
   logged as a warning. A non-integer ID: InputError.
@@ -19,7 +19,7 @@ import numbers
 
 import numpy as np
 
-from codec.errors import InputError
+from plumbing.errors import InputError
 
 log = logging.getLogger("runtime.localization")
 

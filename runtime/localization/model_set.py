@@ -8,7 +8,7 @@ model's ``Config``); ``motion_model`` the motion model (``odometry``); ``use_bum
 
 from __future__ import annotations
 
-from codec.errors import InputError
+from plumbing.errors import InputError
 
 from .config import FilterConfig
 from .models.base import ModelContext

@@ -30,7 +30,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from codec.cli_parser import OneLineParser
+from plumbing.cli_parser import OneLineParser
 from runtime.bus import Bus
 from runtime.messages import (
     CameraFrame,

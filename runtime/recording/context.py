@@ -20,7 +20,7 @@ from pathlib import Path
 
 import yaml
 
-from codec.errors import InputError
+from plumbing.errors import InputError
 
 PLACEMENT, SITE, MAP_YAML, MAP_IMAGE = "placement.yaml", "site.yaml", "map.yaml", "map.pgm"
 ROBOT, FILTER = "robot.yaml", "filter.yaml"
@@ -71,9 +71,9 @@ def build_attachments(site, placement) -> dict[str, bytes]:
 
 def _safe_yaml(data: bytes, source: str, what: str) -> dict:
     """A YAML attachment (untrusted: it came with the recording) parsed with the same bounds as
-    every other untrusted YAML (:mod:`placement.yaml_input`: size, nesting depth, alias
+    every other untrusted YAML (:mod:`plumbing.yaml_input`: size, nesting depth, alias
     expansion), so a billion-laughs or 5000-deep attachment is one InputError line."""
-    from placement.yaml_input import MAX_YAML_BYTES, check_yaml_structure
+    from plumbing.yaml_input import MAX_YAML_BYTES, check_yaml_structure
 
     if len(data) > MAX_YAML_BYTES:
         raise InputError(source, f"YAML attachment is larger than {MAX_YAML_BYTES} bytes", what)
@@ -149,7 +149,7 @@ def load_run_context(recording, tmpdir: str | Path, force: bool = False):
             placement = None
             site = load_site(tmpdir / SITE)
     except InputError as err:
-        # The loaders (bounded YAML, see placement.yaml_input) name the temporary copy; the
+        # The loaders (bounded YAML, see plumbing.yaml_input) name the temporary copy; the
         # user knows the recording, so name it and the attachment instead.
         name = Path(err.source).name if Path(err.source).parent == tmpdir else err.source
         field = f"attachments.{name}" + (f": {err.field}" if err.field else "")

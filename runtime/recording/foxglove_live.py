@@ -174,7 +174,7 @@ def check_live_address(host: str, port_text: str) -> tuple[str, int]:
     import importlib.util
     import socket
 
-    from codec.errors import InputError
+    from plumbing.errors import InputError
 
     if importlib.util.find_spec("foxglove") is None:
         raise InputError(

@@ -23,7 +23,7 @@ import math
 import os
 from dataclasses import dataclass
 
-from codec.errors import InputError
+from plumbing.errors import InputError
 
 ENV_CHUNK = "RCTAG_REC_MAX_CHUNK_MIB"
 ENV_TOTAL = "RCTAG_REC_MAX_TOTAL_GIB"

@@ -46,7 +46,7 @@ from mcap.reader import make_reader
 from mcap.records import Attachment, Channel, Chunk, Header, Message, Metadata, Schema
 from mcap_ros2.decoder import DecoderFactory
 
-from codec.errors import InputError
+from plumbing.errors import InputError
 from runtime.messages import (
     CameraFrame,
     CreateSensors,
@@ -668,7 +668,7 @@ def read_recording(
     path = resolve_recording(given)
     src = str(given)
     limits = ReadLimits.from_env() if limits is None else limits
-    from placement.yaml_input import check_regular_file
+    from plumbing.yaml_input import check_regular_file
 
     check_regular_file(path, "recording")  # not found / a directory / a device: one line
     size = path.stat().st_size

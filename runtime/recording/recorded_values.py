@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 
-from codec.errors import InputError
+from plumbing.errors import InputError
 
 MAX_SEED = 2**31 - 1  # what robot-run accepts (numpy seeds are non-negative)
 MAX_COUNT = 1_000_000  # bumps, legs, observations of one waypoint: far beyond any real run

@@ -18,8 +18,8 @@ from pathlib import Path
 
 from mcap.writer import CompressionType, Writer
 
-from codec.atomic import check_replaceable, write_atomic
-from codec.errors import InputError
+from plumbing.atomic import check_replaceable, write_atomic
+from plumbing.errors import InputError
 from runtime.recording import rosbag2
 from runtime.recording.limits import ReadLimits
 from runtime.recording.mcap_reader import (
@@ -34,7 +34,7 @@ MAX_SCANNED = 2000  # entries of an output folder looked at for cut recordings
 
 
 def _read_raw(path: Path, src: str) -> _Raw:
-    from placement.yaml_input import check_regular_file
+    from plumbing.yaml_input import check_regular_file
 
     check_regular_file(path, "recording")
     size = path.stat().st_size

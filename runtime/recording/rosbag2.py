@@ -18,7 +18,7 @@ from pathlib import Path
 
 import yaml
 
-from codec.errors import InputError
+from plumbing.errors import InputError
 
 METADATA_FILE = "metadata.yaml"
 VERSION = 8  # rosbag2 Iron/Jazzy; offered_qos_profiles is a YAML string in this version
@@ -107,7 +107,7 @@ def resolve_recording(path: str | Path) -> Path:
     meta = path / METADATA_FILE
     if not meta.is_file():
         raise InputError(path, f"a folder without {METADATA_FILE}: not a rosbag2 bag", "recording")
-    from placement.yaml_input import read_yaml
+    from plumbing.yaml_input import read_yaml
 
     info = read_yaml(meta, "bag metadata").get("rosbag2_bagfile_information")
     where = f"{METADATA_FILE}: rosbag2_bagfile_information"

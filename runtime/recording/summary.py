@@ -10,8 +10,8 @@ from __future__ import annotations
 import json
 import sys
 
-from codec.cli_parser import OneLineParser
-from codec.errors import InputError, one_line
+from plumbing.cli_parser import OneLineParser
+from plumbing.errors import InputError, one_line
 from runtime.recording.mcap_reader import Recording, read_recording
 
 

@@ -14,9 +14,9 @@ import sys
 import tempfile
 from pathlib import Path
 
-from codec.atomic import check_replaceable
-from codec.cli_parser import OneLineParser
-from codec.errors import InputError
+from plumbing.atomic import check_replaceable
+from plumbing.cli_parser import OneLineParser
+from plumbing.errors import InputError
 from runtime.recording.context import load_run_context
 from runtime.recording.mcap_reader import Recording, read_recording
 from runtime.recording.rerun_logger import RerunLogger

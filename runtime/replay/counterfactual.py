@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from codec.errors import InputError
+from plumbing.errors import InputError
 from runtime.replay.inputs import ReplayInputs
 
 NOTE = (

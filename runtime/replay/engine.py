@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from codec.errors import InputError
+from plumbing.errors import InputError
 from runtime.localization.sighting import Observation, camera_views
 from runtime.replay.inputs import Bump, EstimatePoint, Observe, Predict, ReplayInputs, truth_at
 

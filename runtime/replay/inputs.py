@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from codec.errors import InputError
+from plumbing.errors import InputError
 from runtime.messages import FilterEstimate, GroundTruth, NavEvent, TagDetections
 
 MAX_IDS_PER_OBSERVATION = 4096

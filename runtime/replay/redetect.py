@@ -16,7 +16,7 @@ import time
 import cv2
 import numpy as np
 
-from codec.errors import InputError
+from plumbing.errors import InputError
 from runtime.localization.sighting import Sighting
 from runtime.messages import CameraFrame
 from runtime.replay.inputs import Observe, ReplayInputs

@@ -167,7 +167,7 @@ def load_sim_config(path: str | Path | None) -> SimConfig:
     data = read_yaml(Path(path), "sim config")
     if "sim" in data:
         if not isinstance(data["sim"], dict):
-            from codec.errors import InputError
+            from plumbing.errors import InputError
 
             raise InputError(path, "must be a mapping of simulator settings", "sim")
         data = data["sim"]

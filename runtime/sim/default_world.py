@@ -12,9 +12,9 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from codec.errors import InputError
 from placement.occupancy import OccupancyMap
 from placement.site import MarkerModel, Site, load_site
+from plumbing.errors import InputError
 
 if TYPE_CHECKING:
     from placement.placement_file import Placement

@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from codec.errors import InputError
+from plumbing.errors import InputError
 
 DEFAULT_PATH = Path(__file__).parent / "data" / "detection_table.npz"
 MAX_TABLE_BYTES = 20_000_000

@@ -155,8 +155,8 @@ def run(frames: int = 600, seed: int = 7, progress=None) -> dict:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from codec.atomic import write_atomic
-    from codec.cli_parser import OneLineParser
+    from plumbing.atomic import write_atomic
+    from plumbing.cli_parser import OneLineParser
 
     p = OneLineParser(
         prog="python -m runtime.sim.sighting_noise",

@@ -11,7 +11,7 @@ from codec.calibration_file import (
     load_camera_calibration,
     write_camera_calibration,
 )
-from codec.errors import InputError
+from plumbing.errors import InputError
 
 GOOD = """image_width: 640
 image_height: 480

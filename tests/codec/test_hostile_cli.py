@@ -17,8 +17,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from codec.cli import main
-from codec.cli_parser import OneLineParser
-from codec.errors import InputError, one_line
+from plumbing.cli_parser import OneLineParser
+from plumbing.errors import InputError, one_line
 
 
 @pytest.mark.parametrize(

@@ -17,7 +17,7 @@ import pytest
 
 import codec
 from codec.cli import main
-from codec.errors import InputError
+from plumbing.errors import InputError
 
 
 def _tiled(n: int) -> np.ndarray:

@@ -7,7 +7,6 @@ import math
 import numpy as np
 import pytest
 
-from codec.errors import InputError
 from placement.bundled_maps import bundled_maps
 from placement.candidates import candidate_poses, edge_poses, inner_edges
 from placement.occupancy import FREE, OCCUPIED, UNKNOWN, OccupancyMap
@@ -15,6 +14,7 @@ from placement.optimizers import optimize
 from placement.problem import PlacementProblem, resample_map
 from placement.routes import corridor_route
 from placement.site import wall_distance
+from plumbing.errors import InputError
 
 MAPS = bundled_maps()
 

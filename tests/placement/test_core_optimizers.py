@@ -8,7 +8,6 @@ import math
 import numpy as np
 import pytest
 
-from codec.errors import InputError
 from placement.occupancy import OccupancyMap
 from placement.optimizers import budget, exhaustive, optimize
 from placement.optimizers.gh import compare_lazy
@@ -17,6 +16,7 @@ from placement.optimizers.up import placements
 from placement.problem import PlacementProblem
 from placement.scoring import get_scorer
 from placement.site import MarkerModel
+from plumbing.errors import InputError
 
 
 @pytest.fixture(scope="module")

@@ -10,7 +10,6 @@ import pytest
 from scipy import ndimage as ndi
 
 import placement.scoring as scoring
-from codec.errors import InputError
 from placement.hallway import generate_site
 from placement.occupancy import OccupancyMap
 from placement.problem import PlacementProblem
@@ -18,6 +17,7 @@ from placement.scorers import compare_set_vs_count, thesis_count_scipy, waypoint
 from placement.scorers.set_scorer import SetEvaluator
 from placement.scoring import available_scorers, get_scorer
 from placement.site import MarkerModel
+from plumbing.errors import InputError
 
 
 def brute_force_score(problem: PlacementProblem, indices) -> float:

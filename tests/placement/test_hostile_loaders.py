@@ -19,12 +19,12 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import codec
-from codec.errors import InputError
 from codec.image_input import ImageHeaderError, image_header
 from placement.occupancy import OccupancyMap
 from placement.placement_file import load_placement
 from placement.site import load_site
-from placement.yaml_input import check_yaml_structure, read_yaml
+from plumbing.errors import InputError
+from plumbing.yaml_input import check_yaml_structure, read_yaml
 
 # A nine-fold alias chain: 9**9 (387 million) strings once expanded, 600 bytes on disk.
 BOMB = 'a0: &a0 ["x","x","x","x","x","x","x","x","x"]\n' + "".join(

@@ -2,9 +2,9 @@
 import numpy as np
 import pytest
 
-from codec.errors import InputError
 from placement.bundled_maps import bundled_map
 from placement.occupancy import FREE, OCCUPIED, UNKNOWN, OccupancyMap
+from plumbing.errors import InputError
 
 
 @pytest.mark.parametrize("name", ["intel", "aces", "csail", "depot", "warehouse"])

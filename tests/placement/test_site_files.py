@@ -7,10 +7,10 @@ import pytest
 import yaml
 
 import codec
-from codec.errors import InputError
 from placement.occupancy import OccupancyMap
 from placement.placement_file import load_placement
 from placement.site import load_site
+from plumbing.errors import InputError
 
 RES = 0.1
 

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from codec.errors import InputError
+from plumbing.errors import InputError
 from runtime.clock import SimClock, WallClock
 from runtime.drivers.camera import SimCameraDevice, ThreadedCamera
 from runtime.robot_config import load_robot_config

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from codec.errors import InputError
+from plumbing.errors import InputError
 from runtime.localization.config import load_filter_config
 
 

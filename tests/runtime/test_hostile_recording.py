@@ -14,7 +14,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from codec.errors import InputError
+from plumbing.errors import InputError
 from runtime.bus import Bus
 from runtime.recording import McapRecorder, load_run_context, read_recording, synthetic
 

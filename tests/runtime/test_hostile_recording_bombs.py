@@ -22,7 +22,7 @@ from mcap.reader import make_reader
 from mcap.records import Chunk, DataEnd, Header, Metadata
 from mcap.stream_reader import breakup_chunk
 
-from codec.errors import InputError
+from plumbing.errors import InputError
 from runtime.bus import Bus
 from runtime.messages import NavEvent
 from runtime.recording import McapRecorder, read_recording, synthetic, to_ros
@@ -75,7 +75,7 @@ def _zstd_gib(path: Path, n: int = 3) -> Path:
 
 PEAK_SCRIPT = """
 import json, resource, sys
-from codec.errors import InputError
+from plumbing.errors import InputError
 from runtime.recording import read_recording
 # read an honest recording first: whatever it loads lazily (a cold numba cache compiles
 # kernels, hundreds of MiB on a fresh clone) is in the baseline, not charged to the bombs

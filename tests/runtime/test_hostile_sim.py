@@ -20,7 +20,7 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from codec.errors import InputError
+from plumbing.errors import InputError
 from runtime.cli import sim as sim_cli
 from runtime.protocols import create_oi as oi
 from runtime.protocols.gyro_line import LineReader, banner_lines, parse_banner

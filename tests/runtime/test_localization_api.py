@@ -6,10 +6,10 @@ import math
 import numpy as np
 import pytest
 
-from codec.errors import InputError
 from placement.occupancy import OccupancyMap
 from placement.placement_file import Marker
 from placement.site import Site
+from plumbing.errors import InputError
 from runtime.localization import (
     NAMED_CONFIGS,
     CameraFov,

@@ -12,8 +12,8 @@ import cv2
 import numpy as np
 import pytest
 
-from codec.errors import InputError
 from placement.placement_file import load_placement
+from plumbing.errors import InputError
 from runtime.camera_models import thesis_rig
 from runtime.localization import make_filter
 from runtime.localization.estimate import dominant_mode, make_estimate

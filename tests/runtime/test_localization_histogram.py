@@ -87,7 +87,7 @@ def test_exact_and_particle_moments_agree(world, exact):
 
 
 def test_a_band_around_a_huge_route_is_refused_before_the_work():
-    from codec.errors import InputError
+    from plumbing.errors import InputError
 
     occ = OccupancyMap.from_free_mask(np.ones((500, 500), bool), 0.05)
     route = np.column_stack([np.linspace(1, 20, 10_000), np.full(10_000, 5.0)])
@@ -104,7 +104,7 @@ def test_a_band_around_a_huge_route_is_refused_before_the_work():
 
 
 def test_histogram_rejects_a_map_too_large():
-    from codec.errors import InputError
+    from plumbing.errors import InputError
 
     occ = OccupancyMap.from_free_mask(np.ones((500, 500), bool), 0.05)
     site = Site("big", occ, np.array([[1.0, 1.0]]), (1.0, 1.0, 0.0))
@@ -219,7 +219,7 @@ def ecs_site():
 
 
 def test_the_state_cap_is_checked_before_allocating_and_names_the_field(ecs_site):
-    from codec.errors import InputError
+    from plumbing.errors import InputError
 
     with pytest.raises(InputError) as err:
         make_filter({"base": "histogram", "hist_states": "all"}, ecs_site, [])

@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from codec.errors import InputError
+from plumbing.errors import InputError
 from runtime.bus import Bus
 from runtime.recording import McapRecorder, read_recording, synthetic
 from runtime.recording.rosbag2 import bag_paths, resolve_recording

@@ -19,7 +19,7 @@ from mcap_ros2._dynamic import serialize_dynamic
 from mcap_ros2.decoder import DecoderFactory
 from mcap_ros2.writer import Writer as Ros2Writer
 
-from codec.errors import InputError
+from plumbing.errors import InputError
 from runtime.bus import Bus
 from runtime.messages import (
     CameraFrame,

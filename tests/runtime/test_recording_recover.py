@@ -16,7 +16,7 @@ from pathlib import Path
 import pytest
 from mcap.reader import make_reader
 
-from codec.errors import InputError
+from plumbing.errors import InputError
 from runtime.recording import read_recording
 from runtime.recording.recover import find_cut_recordings, is_cut, recover
 

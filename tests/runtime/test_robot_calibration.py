@@ -12,8 +12,8 @@ from codec.board_views import varied_poses
 from codec.calibration_board import chessboard_object_points, make_board
 from codec.calibration_file import load_camera_calibration, write_camera_calibration
 from codec.camera_calibration import calibrate_views
-from codec.errors import InputError
 from placement.validation import validate
+from plumbing.errors import InputError
 from runtime.camera_models import MLC3000, with_intrinsics
 from runtime.recording.rig import camera_geometry
 from runtime.robot_config import RobotConfig, load_robot_config

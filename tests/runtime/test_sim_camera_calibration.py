@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from codec.errors import InputError
+from plumbing.errors import InputError
 from runtime.sim.calibrate import THESIS, CalibrationConfig, calibrate, estimate_sector
 from runtime.sim.detection_table import DEFAULT_PATH, DetectionTable
 

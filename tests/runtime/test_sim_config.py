@@ -5,7 +5,7 @@ from pathlib import Path
 import pytest
 
 import runtime.sim as sim_pkg
-from codec.errors import InputError
+from plumbing.errors import InputError
 from runtime.cli import sim as sim_cli
 from runtime.sim.config import SimConfig, load_sim_config
 

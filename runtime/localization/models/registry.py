@@ -2,7 +2,7 @@
 ``rctag_robot.motion_models`` (``pyproject.toml``), the mechanism the scorers use too.
 
 A plug-in that fails to import is named in one warning line on the ``runtime.localization``
-logger and is left out; asking for it by name then gives one :class:`~codec.errors.InputError`
+logger and is left out; asking for it by name then gives one :class:`~plumbing.errors.InputError`
 line that says why.
 """
 
@@ -12,7 +12,7 @@ import logging
 from functools import cache
 from importlib.metadata import entry_points
 
-from codec.errors import InputError
+from plumbing.errors import InputError
 
 OBSERVATION_GROUP = "rctag_robot.observation_models"
 MOTION_GROUP = "rctag_robot.motion_models"

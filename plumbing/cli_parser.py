@@ -3,8 +3,8 @@
 argparse's default ``error`` prints the whole usage block and then the message; the project's
 rule is one line per bad input (``prog: error: ... (see prog --help)``), exit status 2.
 ``add_subparsers`` builds the subcommand parsers with the same class, so they inherit it.
-It lives in ``codec`` (the bottom of the dependency order) so ``rctag``, ``robot-place`` and the
-``runtime`` commands share it; ``runtime.cli.parser`` re-exports it.
+It lives in ``plumbing`` (below every domain package) so ``rctag``, ``robot-place`` and the
+``runtime`` commands share it.
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ from __future__ import annotations
 import argparse
 from typing import NoReturn
 
-from codec.errors import one_line
+from plumbing.errors import one_line
 
 
 class OneLineParser(argparse.ArgumentParser):

@@ -3,7 +3,7 @@
 Every command catches :class:`InputError` at its top level and prints ``str(err)`` as a single
 line, then exits with status 2.  The message always names the source (a file path or ``<arg>``),
 the field path inside it (when there is one) and what is wrong, so a user never sees a traceback
-for their own mistake.  ``placement`` and ``runtime`` raise this same type.
+for their own mistake.  ``codec``, ``placement`` and ``runtime`` raise this same type.
 
 Sources, fields and problems often quote the hostile input itself (a file name with a newline,
 a YAML key holding ``\\x1b[2J``), so ``str(err)`` escapes control characters in all three: the

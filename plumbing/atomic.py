@@ -7,7 +7,7 @@ import tempfile
 from collections.abc import Callable
 from pathlib import Path
 
-from codec.errors import InputError
+from plumbing.errors import InputError
 
 
 def write_atomic(

@@ -23,7 +23,7 @@ from pathlib import Path
 
 import yaml
 
-from codec.errors import InputError
+from plumbing.errors import InputError
 
 MAX_YAML_BYTES = 1_000_000
 MAX_YAML_DEPTH = 64
