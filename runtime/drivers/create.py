@@ -227,9 +227,13 @@ class CreateDriver:
             await self.clock.sleep(0.005)
         return self.frames > n0
 
-    async def close(self) -> None:
+    def cancel_tasks(self) -> None:
+        """Cancel the driver's own background tasks (the link supervisor); the port stays open."""
         for t in self._tasks:
             t.cancel()
+
+    async def close(self) -> None:
+        self.cancel_tasks()
         self.stop()
         if self.port.connected and not self.polling:
             self.port.write(oi.stream([]))

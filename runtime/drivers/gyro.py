@@ -104,9 +104,13 @@ class GyroDriver:
         )
         self._tasks.append(asyncio.ensure_future(self._supervise()))
 
-    async def close(self) -> None:
+    def cancel_tasks(self) -> None:
+        """Cancel the driver's own background tasks (the link supervisor); the port stays open."""
         for t in self._tasks:
             t.cancel()
+
+    async def close(self) -> None:
+        self.cancel_tasks()
         self.port.close()
 
     def poll(self) -> int:

@@ -465,5 +465,10 @@ class Executor:
             self.clock.now(),
         )
 
+    def interrupted(self, reason: str) -> RunOutcome:
+        """The outcome of a run stopped from outside (a signal, a time limit) where it stands:
+        failed at the current waypoint, with that waypoint's bumps on its row."""
+        return self._outcome(False, reason, self.nav.state.waypoint)
+
     def _log(self, level: str, text: str) -> None:
         self.bus.publish(LogLine(self.clock.now(), level, "executor", text))

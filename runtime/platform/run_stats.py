@@ -1,0 +1,116 @@
+"""The run's counters and timings for the run summary, collected as the run goes.
+
+:class:`RunStats` is a tap on the bus (it sees every message published, in order) and hears the
+two moments of the run loop (:meth:`RunStats.loop_started`, :meth:`RunStats.loop_ended`).  What
+the bus carries is counted from the messages: everything published, the Create's sensor frames,
+the gyro's samples, the frame-to-detection latencies and the filter's own step times.  What never
+crosses the bus (bytes the parser skipped, reconnects, watchdog trips, camera failures, the
+detector's and encoder's times measured in the worker threads) is read from the devices' public
+counters at the end, in :meth:`RunStats.counters` and :meth:`RunStats.timings`.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Iterable
+
+import numpy as np
+
+from runtime.messages import CreateSensors, FilterEstimate, GyroSample, TagDetections
+
+FILTER_STAGES = ("predict", "update", "resample", "estimate")
+
+
+def median_ms(xs) -> float | None:
+    """The median of durations in seconds, in milliseconds (None for no durations)."""
+    return round(float(np.median(xs)) * 1000.0, 3) if len(xs) else None
+
+
+class RunStats:
+    def __init__(
+        self,
+        wall0: float | None = None,
+        wall: Callable[[], float] = time.perf_counter,
+        cpu: Callable[[], float] = time.process_time,
+    ) -> None:
+        self._wall, self._cpu = wall, cpu
+        self.wall0 = wall() if wall0 is None else wall0  # the run's start (before any setup)
+        self.published = 0
+        self.create_frames = 0
+        self.gyro_samples = 0
+        self.latency_s: list[float] = []  # capture to detection, per frame (wall clock)
+        self.filter_ms: dict[str, list[float]] = {k: [] for k in FILTER_STAGES}
+        self._loop = None  # (wall, cpu) when the run loop started
+        self._loop_end = None
+
+    # -- events --------------------------------------------------------------------------------
+    def tap(self, msg) -> None:
+        """A bus tap: called with every message published."""
+        self.published += 1
+        if isinstance(msg, CreateSensors):
+            self.create_frames += 1
+        elif isinstance(msg, GyroSample):
+            self.gyro_samples += 1
+        elif isinstance(msg, TagDetections):
+            self.latency_s.append(msg.latency_s)
+        elif isinstance(msg, FilterEstimate):
+            for key in FILTER_STAGES:
+                if key in msg.timing_ms:
+                    self.filter_ms[key].append(msg.timing_ms[key])
+
+    def loop_started(self) -> None:
+        self._loop = (self._wall(), self._cpu())
+
+    def loop_ended(self) -> None:
+        self._loop_end = (self._wall(), self._cpu())
+
+    # -- figures -------------------------------------------------------------------------------
+    def wall_s(self) -> float:
+        """Wall seconds since the run started, setup and shutdown included."""
+        return self._wall() - self.wall0
+
+    def loop_wall_s(self) -> float:
+        """Wall seconds of the run loop (up to now if it has not ended)."""
+        end = self._loop_end[0] if self._loop_end is not None else self._wall()
+        return end - self._loop[0]
+
+    def counters(self, create, gyro, watchdog, observer, cameras: Iterable) -> dict:
+        cameras = list(cameras)
+        return {
+            "create_frames": self.create_frames,
+            "create_corrupt_frames": create.corrupt_frames,
+            "create_skipped_bytes": create.parser.stats.skipped_bytes,
+            "create_reconnects": create.port.reconnects,
+            "create_polling": create.polling,
+            "create_restarts": create.restarts,
+            "create_blind_refusals": create.blind_refusals,
+            "gyro_samples": self.gyro_samples,
+            "gyro_bad_lines": gyro.errors if gyro else 0,
+            "gyro_reconnects": gyro.port.reconnects if gyro else 0,
+            "watchdog_trips": watchdog.trips,
+            "snapshots": observer.snapshots,
+            "frames": sum(c.frames for c in cameras),
+            "camera_failures": {c.index: c.failures for c in cameras if c.failures},
+            "camera_reopens": {c.index: c.reopens for c in cameras if c.reopens},
+            "bus_published": self.published,
+        }
+
+    def timings(self, observer, scheduler: dict) -> dict:
+        """Wall and CPU times of the run, medians of the per-step times, then ``scheduler``'s
+        figures (the platform's :meth:`~runtime.platform.base.Platform.timings`)."""
+        cpu_end = self._loop_end[1] if self._loop_end is not None else self._cpu()
+        out = {
+            "startup_s": round(self._loop[0] - self.wall0, 3),
+            "run_wall_s": round(self.loop_wall_s(), 3),
+            # CPU seconds of this process (all its threads) in the run loop: what the run costs
+            # independently of how busy the machine is.
+            "run_cpu_s": round(cpu_end - self._loop[1], 3),
+            "detect_ms_median": median_ms(observer.detect_s),
+            "encode_ms_median": median_ms(observer.encode_s),
+            "frame_to_detection_ms_median": median_ms(self.latency_s),
+        }
+        for key, xs in self.filter_ms.items():
+            if xs:
+                out[f"filter_{key}_ms_median"] = round(float(np.median(xs)), 3)
+        out.update(scheduler)
+        return out
