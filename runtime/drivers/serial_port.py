@@ -35,7 +35,7 @@ class CountingSerial:
         self.generation = 0  # bumps on every (re)open so the pump can rebase its counters
         self.last_error: str = ""
         # Hardware mode registers the fd with the event loop on every (re)open: see
-        # runtime.pipeline.session.  Called as on_open(fd) / on_close(fd).
+        # runtime.platform.hardware.  Called as on_open(fd) / on_close(fd).
         self.on_open: list = []
         self.on_close: list = []
 
