@@ -184,7 +184,9 @@ def _platform(opts: RunOptions, rig, bus: Bus, jobs: JobPool) -> Platform:
     return HardwarePlatform(opts.robot, measure=opts.measure)
 
 
-def _drivers(robot: RobotConfig, platform: Platform, bus: Bus):
+def _drivers(
+    robot: RobotConfig, platform: Platform, bus: Bus
+) -> tuple[CreateDriver, GyroDriver | None]:
     """The Create's driver and the gyro's (None if the robot has none), on the platform's ports."""
     create = CreateDriver(
         platform.serial_port("create", robot.create.baud),
@@ -229,7 +231,7 @@ def _detectors(robot: RobotConfig) -> list:
 
 async def _start_heading(gyro: GyroDriver | None, create: CreateDriver, clock, bus: Bus) -> list:
     """Start the heading source: the calibrated gyro, else the Create's angle.  Returns the
-    background task that switches to the Create's angle whenever the gyro is lost."""
+    background task that has the Create report its angle slowly while the gyro is unhealthy."""
     if gyro is None:
         create.set_polling(True, 0.1)  # no gyro at all: the Create's angle, reported slowly
         return []
@@ -244,12 +246,14 @@ async def _start_heading(gyro: GyroDriver | None, create: CreateDriver, clock, b
 
 def _status_reporter(status, nav: Navigator, clock, executor: Executor) -> Callable[[], None]:
     """``status()`` for the platform's run loop: calls ``status`` at most twice per wall second."""
+    if status is None:
+        return lambda: None
     t0 = time.perf_counter()  # the status line's speed: simulated s per wall s of the run
     last = [0.0]
 
     def tick() -> None:
         now = time.perf_counter()
-        if status is None or now - last[0] < 0.5:
+        if now - last[0] < 0.5:
             return
         last[0] = now
         st = nav.state
