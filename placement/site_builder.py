@@ -1,0 +1,283 @@
+"""A site from a user's ROS map and route: read the route CSV, check it, build the :class:`Site`.
+
+``robot-place site MAP.yaml --route FILE.csv -o site.yaml`` (:mod:`placement.commands.site`)
+is a thin shell around :func:`build_site`.  The route is checked against what the robot and the
+thesis procedure (§5.4, ``runtime/navigation/procedure.py``) need:
+
+* every waypoint lies on the map, in free space, at least the robot's radius from any non-free
+  cell (unknown counts as a wall: the robot must not be put down on a map's blank area);
+* every leg is **reachable**: its two ends lie in the same connected piece of the free space
+  shrunk by the robot's radius (the configuration space, 8-connected), i.e. a path exists;
+* every leg is **straight-drivable**: the procedure drives a straight line from waypoint to
+  waypoint, so the segment itself must stay in that configuration space (a leg around a corner
+  needs a waypoint at the corner);
+* no leg is longer than ``max_leg_m`` (5 m by default): the procedure fails a run when, after
+  its first metre toward a waypoint, the estimate is more than 4 m from it.  ``split_legs``
+  cuts long legs into equal pieces instead.
+
+Route CSV: one waypoint per row, ``x,y`` in map metres (the map frame of the YAML's origin);
+an optional header row ``x,y``; blank rows and rows starting with ``#`` are skipped.  Errors name
+the CSV's row number as an editor shows it (1 = the first line).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from scipy import ndimage as ndi
+
+from codec.errors import InputError
+from placement.occupancy import FREE, OccupancyMap
+from placement.site import MAX_WAYPOINTS, MarkerModel, Site
+from placement.yaml_input import read_bounded
+
+MAX_ROUTE_BYTES = 1_000_000  # 10 000 rows of "x,y" are ~200 kB
+ROBOT_RADIUS_M = 0.17  # the Create's bumper radius (runtime FilterConfig.robot_radius)
+MAX_LEG_M = 5.0  # longer legs break the procedure's 4 m rule after the first metre
+SPLIT_LEG_M = 4.0  # the thesis route's longest legs (ECS: 2.3–4.0 m)
+
+
+@dataclass(frozen=True)
+class Route:
+    """Waypoints (W, 2) m and, for each, where it came from (a CSV row, or a label)."""
+
+    xy: np.ndarray
+    rows: tuple[str, ...]
+
+
+def read_route_csv(path: str | Path) -> Route:
+    """Parse a route CSV (see the module docstring); every problem is one InputError naming the
+    file and the row."""
+    path = Path(path)
+    raw = read_bounded(path, MAX_ROUTE_BYTES, "route CSV")
+    try:
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError as err:
+        raise InputError(path, f"route CSV is not UTF-8 text (byte {err.start})") from None
+    if "\x00" in text:
+        raise InputError(path, "route CSV contains NUL bytes (a binary file?)")
+    pts: list[tuple[float, float]] = []
+    rows: list[str] = []
+    reader = csv.reader(io.StringIO(text, newline=""))
+    try:
+        for line in reader:
+            n = reader.line_num
+            cells = [c.strip() for c in line]
+            if not cells or all(c == "" for c in cells) or cells[0].startswith("#"):
+                continue
+            if not pts and [c.lower() for c in cells] == ["x", "y"]:
+                continue  # the header
+            field = f"row {n}"
+            if len(cells) != 2:
+                raise InputError(path, f"expected 2 columns x,y, got {len(cells)}", field)
+            xy = []
+            for name, c in zip(("x", "y"), cells):
+                try:
+                    v = float(c)
+                except ValueError:
+                    raise InputError(path, f"{name} is not a number: {c[:40]!r}", field) from None
+                if not math.isfinite(v):
+                    raise InputError(path, f"{name} is not finite: {c[:40]!r}", field)
+                xy.append(v)
+            if len(pts) >= MAX_WAYPOINTS:
+                raise InputError(path, f"more than {MAX_WAYPOINTS} waypoints", field)
+            pts.append((xy[0], xy[1]))
+            rows.append(field)
+    except csv.Error as err:
+        raise InputError(path, f"malformed CSV: {err}", f"row {reader.line_num}") from None
+    if len(pts) < 2:
+        raise InputError(path, f"a route needs at least 2 waypoints, found {len(pts)}")
+    return Route(np.asarray(pts, dtype=np.float64), tuple(rows))
+
+
+def config_space(occ: OccupancyMap, radius_m: float) -> np.ndarray:
+    """Cells whose centre is at least ``radius_m`` from every non-free cell's centre."""
+    free = occ.state == FREE
+    return free & (ndi.distance_transform_edt(free) * occ.resolution >= radius_m)
+
+
+def _segment_blocked(occ: OccupancyMap, cspace: np.ndarray, a, b) -> tuple[float, float] | None:
+    """The first point of segment a→b outside ``cspace`` (sampled every half cell), or None."""
+    length = math.hypot(b[0] - a[0], b[1] - a[1])
+    n = max(2, int(math.ceil(length / (0.5 * occ.resolution))) + 1)
+    t = np.linspace(0.0, 1.0, n)
+    x = a[0] + (b[0] - a[0]) * t
+    y = a[1] + (b[1] - a[1]) * t
+    r, c = occ.world_to_cell(x, y)
+    ok = occ.in_bounds(r, c)
+    inside = np.zeros(n, bool)
+    inside[ok] = cspace[r[ok], c[ok]]
+    bad = np.flatnonzero(~inside)
+    if bad.size == 0:
+        return None
+    return float(x[bad[0]]), float(y[bad[0]])
+
+
+def split_long_legs(route: Route, max_leg_m: float = SPLIT_LEG_M) -> Route:
+    """Cut every leg longer than ``max_leg_m`` into equal pieces (new waypoints on the leg)."""
+    out, rows = [route.xy[0]], [route.rows[0]]
+    for i in range(1, len(route.xy)):
+        a, b = route.xy[i - 1], route.xy[i]
+        pieces = max(1, int(math.ceil(float(np.hypot(*(b - a))) / max_leg_m - 1e-9)))
+        for k in range(1, pieces):
+            out.append(a + (b - a) * (k / pieces))
+            rows.append(f"{route.rows[i]} (split {k}/{pieces})")
+        out.append(b)
+        rows.append(route.rows[i])
+    return Route(np.asarray(out), tuple(rows))
+
+
+def check_route(
+    occ: OccupancyMap,
+    route: Route,
+    source: str | Path,
+    radius_m: float = ROBOT_RADIUS_M,
+    max_leg_m: float = MAX_LEG_M,
+) -> None:
+    """Raise one InputError (``source``, the row, the problem) for the first bad waypoint or leg."""
+    free = occ.state == FREE
+    if not free.any():
+        raise InputError(occ.source, "the map has no free space (an empty or all-unknown map)")
+    cspace = config_space(occ, radius_m)
+    x0, y0 = occ.origin
+    x1, y1 = x0 + occ.width_m, y0 + occ.height_m
+    r, c = occ.world_to_cell(route.xy[:, 0], route.xy[:, 1])
+    r, c = np.atleast_1d(r), np.atleast_1d(c)
+    for i, (x, y) in enumerate(route.xy):
+        row = route.rows[i]
+        if not (x0 <= x < x1 and y0 <= y < y1):
+            raise InputError(
+                source,
+                f"waypoint ({x:g}, {y:g}) is off the map, which spans x {x0:g}..{x1:g}, "
+                f"y {y0:g}..{y1:g} m",
+                row,
+            )
+        if not free[r[i], c[i]]:
+            raise InputError(source, f"waypoint ({x:g}, {y:g}) is not in free space", row)
+        if not cspace[r[i], c[i]]:
+            raise InputError(
+                source,
+                f"waypoint ({x:g}, {y:g}) is closer than the robot's radius "
+                f"({radius_m:g} m) to a wall or unknown space",
+                row,
+            )
+    labels, _ = ndi.label(cspace, structure=np.ones((3, 3), bool))
+    for i in range(1, len(route.xy)):
+        a, b = route.xy[i - 1], route.xy[i]
+        leg = f"{route.rows[i - 1]} -> {route.rows[i]}"
+        if labels[r[i - 1], c[i - 1]] != labels[r[i], c[i]]:
+            raise InputError(
+                source,
+                f"waypoint ({b[0]:g}, {b[1]:g}) is unreachable from ({a[0]:g}, {a[1]:g}): no "
+                f"path through free space wide enough for the robot ({radius_m:g} m radius)",
+                route.rows[i],
+            )
+        hit = _segment_blocked(occ, cspace, a, b)
+        if hit is not None:
+            raise InputError(
+                source,
+                f"the straight leg {leg} passes within the robot's radius of a wall near "
+                f"({hit[0]:.2f}, {hit[1]:.2f}); the robot drives straight between waypoints: "
+                "add a waypoint where the path bends",
+                route.rows[i],
+            )
+        length = float(np.hypot(*(b - a)))
+        if length > max_leg_m:
+            raise InputError(
+                source,
+                f"the leg {leg} is {length:.2f} m long; legs over {max_leg_m:g} m fail the "
+                "procedure's 4 m rule: add waypoints or use --split-legs",
+                route.rows[i],
+            )
+
+
+def _pull_string(occ, cspace, pts: np.ndarray, max_leg_m: float) -> list[np.ndarray]:
+    """Vertices of a polyline through ``pts`` (a grid path, metres) whose straight pieces stay
+    in ``cspace`` and are at most ``max_leg_m`` long: from each vertex, the farthest reachable
+    path point."""
+    out = [pts[0]]
+    i = 0
+    while i < len(pts) - 1:
+        # path points are at least a cell apart: none beyond this many is within max_leg_m
+        j_max = min(len(pts) - 1, i + int(max_leg_m / occ.resolution) + 1)
+        best = i + 1
+        for j in range(j_max, i, -1):
+            if float(np.hypot(*(pts[j] - pts[i]))) > max_leg_m:
+                continue
+            if _segment_blocked(occ, cspace, pts[i], pts[j]) is None:
+                best = j
+                break
+        out.append(pts[best])
+        i = best
+    return out
+
+
+def auto_route(
+    occ: OccupancyMap, n: int = 15, radius_m: float = ROBOT_RADIUS_M, source: str = "auto"
+) -> Route:
+    """A drivable corridor route over the map's main free space: ``n`` corridor points spread
+    by farthest-point sampling (:func:`placement.routes.corridor_route`), joined by shortest
+    grid paths through the configuration space, pulled straight into legs of at most
+    :data:`SPLIT_LEG_M`.  Deterministic."""
+    from skimage.graph import route_through_array
+
+    from placement.routes import corridor_route
+
+    cspace = config_space(occ, radius_m)
+    if not cspace.any():
+        raise InputError(occ.source, "the map has no free space wide enough for the robot")
+    anchors = corridor_route(occ, n)
+    cost = np.where(cspace, 1.0, 1e9)  # finite costs; a path through 1e9 cells is refused
+    pts = [anchors[0]]
+    for a, b in zip(anchors[:-1], anchors[1:]):
+        ra, ca = occ.world_to_cell(a[0], a[1])
+        rb, cb = occ.world_to_cell(b[0], b[1])
+        path, total = route_through_array(cost, (ra, ca), (rb, cb), fully_connected=True)
+        if total >= 1e9:
+            continue  # an anchor the robot cannot reach: skip it
+        cells = np.asarray(path)
+        x, y = occ.cell_to_world(cells[:, 0], cells[:, 1])
+        legs = _pull_string(occ, cspace, np.column_stack([x, y]), SPLIT_LEG_M)
+        pts.extend(legs[1:])
+    xy = [pts[0]]
+    for p in pts[1:]:  # drop repeats (a skipped anchor, a zero-length join)
+        if float(np.hypot(*(p - xy[-1]))) > 1e-9:
+            xy.append(p)
+    if len(xy) < 2:
+        raise InputError(occ.source, "found no corridor route through the map's free space")
+    return Route(np.asarray(xy), tuple(f"auto waypoint {i}" for i in range(len(xy))))
+
+
+def build_site(
+    occ: OccupancyMap,
+    route: Route,
+    source: str | Path,
+    name: str = "site",
+    radius_m: float = ROBOT_RADIUS_M,
+    split_legs: bool = False,
+    marker_model: MarkerModel | None = None,
+) -> Site:
+    """The checked :class:`Site` for ``route`` on ``occ`` (raises InputError naming ``source``)."""
+    if split_legs:
+        route = split_long_legs(route)
+    check_route(occ, route, source, radius_m)
+    wps = route.xy
+    return Site(name, occ, wps, Site.default_start(wps), marker_model or MarkerModel())
+
+
+__all__ = [
+    "MAX_LEG_M",
+    "ROBOT_RADIUS_M",
+    "Route",
+    "auto_route",
+    "build_site",
+    "check_route",
+    "config_space",
+    "read_route_csv",
+    "split_long_legs",
+]
