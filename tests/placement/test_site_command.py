@@ -1,0 +1,231 @@
+"""``robot-place site``: a site from a real map and a route CSV that the placement commands
+accept, the auto route, and every kind of bad input as one line, exit 2, no site written."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from placement.bundled_maps import bundled_map
+from placement.cli import main
+from placement.occupancy import OccupancyMap
+from placement.site import load_site
+from placement.site_builder import check_route, read_route_csv
+
+# a U through the ACES building (bundled SLAM map): the west hallway east, the middle corridor
+# south, the south hallway east; 17 route points, 54.9 m
+ACES_ROUTE = """x,y
+# west hallway
+11.0,31.1
+14.5,31.1
+18.0,31.05
+21.5,31.0
+25.0,30.95
+28.7,30.6
+28.8,27.0
+28.9,23.5
+28.9,20.0
+28.8,16.5
+28.6,13.0
+28.5,9.5
+28.5,7.4
+31.9,7.2
+35.5,6.9
+39.0,6.8
+42.5,6.75
+"""
+
+
+def run_cli(argv, capsys) -> tuple[int, str, str]:
+    rc = main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    return rc, out, err
+
+
+def test_aces_site_is_accepted_by_the_placement_commands(tmp_path, capsys):
+    csv = tmp_path / "route.csv"
+    csv.write_text(ACES_ROUTE)
+    site_yaml = tmp_path / "aces-u.yaml"
+    rc, out, err = run_cli(["site", bundled_map("aces"), "--route", csv, "-o", site_yaml], capsys)
+    assert rc == 0, err
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "aces-u.yaml",
+        "aces-u_map.pgm",
+        "aces-u_map.yaml",
+        "route.csv",
+    ]
+    site = load_site(site_yaml)
+    assert site.name == "aces-u"
+    np.testing.assert_allclose(site.waypoints, read_route_csv(csv).xy)
+    assert site.start[:2] == (11.0, 31.1) and site.start[2] == pytest.approx(0.0)
+    # the map copy is the same grid
+    np.testing.assert_array_equal(site.map.state, OccupancyMap.load(bundled_map("aces")).state)
+    rc, out, err = run_cli(["candidates", site_yaml, "--sample", "0.05"], capsys)
+    assert rc == 0, err
+    placement = tmp_path / "gh.yaml"
+    argv = ["optimize", site_yaml, "-a", "gh", "-k", "6", "--sample", "0.05", "--scorer", "ekf"]
+    rc, out, err = run_cli([*argv, "-o", placement, "-q"], capsys)
+    assert rc == 0, err
+    rc, out, err = run_cli(["score", placement, "--scorer", "ekf", "--json"], capsys)
+    assert rc == 0, err
+    import json
+
+    ekf = json.loads(out)["scores"]["ekf"]
+    assert 0.0 < ekf < 1.0  # six markers along 55 m: well below dead reckoning's metres
+    rc, out, err = run_cli(["render", placement, "-o", tmp_path / "gh.png", "--dpi", "30"], capsys)
+    assert rc == 0, err
+
+
+def test_auto_route_on_a_real_map_is_drivable(tmp_path, capsys):
+    site_yaml = tmp_path / "intel.yaml"
+    argv = ["site", bundled_map("intel"), "--route", "auto", "--waypoints", "6", "--json"]
+    rc, out, err = run_cli([*argv, "-o", site_yaml], capsys)
+    assert rc == 0, err
+    site = load_site(site_yaml)
+    legs = np.hypot(*np.diff(site.waypoints, axis=0).T)
+    assert len(site.waypoints) >= 6 and legs.max() <= 4.0 + 1e-9 and legs.min() > 0
+    from placement.site_builder import Route
+
+    rows = tuple(f"wp {i}" for i in range(len(site.waypoints)))
+    check_route(site.map, Route(site.waypoints, rows), "again")  # raises if not drivable
+
+
+# --- bad input ------------------------------------------------------------------------------
+def corridor_map(tmp_path: Path) -> Path:
+    """Two parallel corridors 1 m wide (y 1..2 and y 4..5, x 0.5..9.5) not connected, a pillar
+    in the first at x 5; 0.05 m cells, 10 x 6 m."""
+    free = np.zeros((120, 200), bool)
+    free[20:40, 10:190] = True
+    free[80:100, 10:190] = True
+    free[20:40, 98:102] = False  # a pillar across the first corridor's middle... leaves no gap
+    free[20:26, 98:102] = True  # ...except a gap at y 1.0..1.3: too narrow for the robot
+    path = tmp_path / "map.yaml"
+    OccupancyMap.from_free_mask(free, 0.05).save(path)
+    return path
+
+
+def site_error(tmp_path, capsys, route_text, map_path=None, extra=()):
+    map_path = map_path or corridor_map(tmp_path)
+    csv = tmp_path / "route.csv"
+    if route_text is not None:
+        csv.write_text(route_text) if isinstance(route_text, str) else csv.write_bytes(route_text)
+    out_dir = tmp_path / "out"
+    out_dir.mkdir(exist_ok=True)
+    rc, out, err = run_cli(
+        ["site", map_path, "--route", csv, "-o", out_dir / "s.yaml", *extra], capsys
+    )
+    assert rc == 2, (out, err)
+    assert err.count("\n") == 1 and "Traceback" not in err, err
+    assert list(out_dir.iterdir()) == [], "a failed command wrote a file"
+    return err.strip()
+
+
+@pytest.mark.parametrize(
+    "row, problem",
+    [
+        ("abc,1.5", "x is not a number: 'abc'"),
+        ("2.0,", "y is not a number: ''"),
+        ("nan,1.5", "x is not finite"),
+        ("2.0,inf", "y is not finite"),
+        ("1e999,1.5", "x is not finite"),
+        ("2.0,1.5,7", "expected 2 columns"),
+        ("-40,1.5", "is off the map"),
+        ("2.0,600", "is off the map"),
+    ],
+)
+def test_route_values(tmp_path, capsys, row, problem):
+    err = site_error(tmp_path, capsys, f"x,y\n1.0,1.5\n{row}\n3.0,1.5\n")
+    assert err.startswith(f"{tmp_path / 'route.csv'}: row 3: "), err
+    assert problem in err
+
+
+def test_waypoint_in_a_wall(tmp_path, capsys):
+    err = site_error(tmp_path, capsys, "1.0,1.5\n3.0,3.0\n")  # between the corridors
+    assert err == f"{tmp_path / 'route.csv'}: row 2: waypoint (3, 3) is not in free space"
+
+
+def test_waypoint_against_a_wall(tmp_path, capsys):
+    err = site_error(tmp_path, capsys, "1.0,1.5\n3.0,1.05\n")  # 5 cm from the wall
+    assert "row 2: waypoint (3, 1.05) is closer than the robot's radius" in err
+
+
+def test_unreachable_leg_to_the_other_corridor(tmp_path, capsys):
+    err = site_error(tmp_path, capsys, "1.0,1.5\n1.0,4.5\n")
+    assert err.startswith(f"{tmp_path / 'route.csv'}: row 2: waypoint (1, 4.5) is unreachable")
+
+
+def test_unreachable_leg_through_a_gap_too_narrow(tmp_path, capsys):
+    # the pillar leaves a 0.3 m gap: free, but the 0.34 m wide robot cannot pass
+    err = site_error(tmp_path, capsys, "3.0,1.5\n6.0,1.5\n")
+    assert "row 2: waypoint (6, 1.5) is unreachable from (3, 1.5)" in err
+
+
+def test_straight_leg_through_a_wall_and_too_long(tmp_path, capsys):
+    # an L: a corridor along x (y 0.5..1.5, x 0.5..8.5) and one up from its end (x 7.5..8.5)
+    free = np.zeros((180, 180), bool)
+    free[10:30, 10:170] = True
+    free[10:170, 150:170] = True
+    m = tmp_path / "l.yaml"
+    OccupancyMap.from_free_mask(free, 0.05).save(m)
+    err = site_error(tmp_path, capsys, "1.0,1.0\n4.5,1.0\n8.0,4.0\n", map_path=m)  # a shortcut
+    assert "row 3: the straight leg row 2 -> row 3 passes within the robot's radius" in err
+    err = site_error(tmp_path, capsys, "x,y\n0.8,1.0\n8.0,1.0\n", map_path=m)
+    assert err.endswith("row 3: the leg row 2 -> row 3 is 7.20 m long; legs over 5 m fail "
+                        "the procedure's 4 m rule: add waypoints or use --split-legs")  # fmt: skip
+    site_yaml = tmp_path / "split.yaml"
+    rc, out, err = run_cli(
+        ["site", m, "--route", tmp_path / "route.csv", "--split-legs", "-o", site_yaml], capsys
+    )
+    assert rc == 0, err
+    np.testing.assert_allclose(load_site(site_yaml).waypoints[:, 0], [0.8, 4.4, 8.0])  # 2 x 3.6 m
+
+
+def test_route_file_problems(tmp_path, capsys):
+    csv = tmp_path / "route.csv"
+    assert "route CSV file not found" in site_error(tmp_path, capsys, None)
+    assert "a route needs at least 2 waypoints, found 0" in site_error(tmp_path, capsys, "")
+    assert "found 1" in site_error(tmp_path, capsys, "x,y\n1.0,1.5\n")
+    assert f"{csv}: route CSV is not UTF-8 text" in site_error(tmp_path, capsys, b"\xff\xfe1,2\n")
+    assert "NUL bytes" in site_error(tmp_path, capsys, b"1.0,1.5\x00\n2.0,1.5\n")
+    big = "1.0,1.5\n" * 200_000
+    assert "larger than" in site_error(tmp_path, capsys, big)
+
+
+def test_unreadable_and_empty_maps(tmp_path, capsys):
+    ok_route = "1.0,1.5\n2.0,1.5\n"
+    missing = tmp_path / "nope.yaml"
+    assert f"{missing}: map file not found" in site_error(tmp_path, capsys, ok_route, missing)
+    bad_yaml = tmp_path / "bad.yaml"
+    bad_yaml.write_text("image: [unclosed\n")
+    assert f"{bad_yaml}: malformed YAML" in site_error(tmp_path, capsys, ok_route, bad_yaml)
+    empty_yaml = tmp_path / "empty.yaml"
+    empty_yaml.write_text("")
+    assert f"{empty_yaml}: " in site_error(tmp_path, capsys, ok_route, empty_yaml)
+    # an image that is not one
+    m = corridor_map(tmp_path)
+    (tmp_path / "map.pgm").write_bytes(b"P5 garbage")
+    assert "is not a readable image" in site_error(tmp_path, capsys, ok_route, m)
+    # the image is missing
+    (tmp_path / "map.pgm").unlink()
+    assert "map image file not found" in site_error(tmp_path, capsys, ok_route, m)
+    # a map with no free cell at all (all unknown)
+    blank = tmp_path / "blank.yaml"
+    OccupancyMap(np.full((40, 40), 2, np.uint8), 0.05, (0.0, 0.0)).save(blank)
+    err = site_error(tmp_path, capsys, ok_route, blank)
+    assert f"{blank}: the map has no free space" in err
+    if os.geteuid() != 0:  # root reads anything
+        locked = tmp_path / "locked.yaml"
+        locked.write_text("image: map.pgm\n")
+        locked.chmod(0)
+        assert "cannot be read" in site_error(tmp_path, capsys, ok_route, locked)
+
+
+def test_bad_arguments(tmp_path, capsys):
+    route = "1.0,1.5\n2.0,1.5\n"
+    err = site_error(tmp_path, capsys, route, extra=["--robot-radius", "nan"])
+    assert err.startswith("<arg>: --robot-radius:")
+    err = site_error(tmp_path, capsys, route, extra=["--waypoints", "0"])
+    assert err.startswith("<arg>: --waypoints:")
