@@ -1,0 +1,40 @@
+"""Smoke test: robot-run drives the simulated robot on a site made by ``robot-place site`` from a
+real SLAM map (the bundled ACES map), with markers placed by ``robot-place optimize``.
+
+The whole chain a user with their own map goes through: map + route CSV -> site -> placement
+-> a simulated run (rendered frames, the real detector, the default filter) that reaches its
+waypoint."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from placement.bundled_maps import bundled_map
+from placement.cli import main as place_main
+from runtime.cli.run import main as run_main
+
+ROUTE = "x,y\n11.0,31.1\n14.5,31.1\n18.0,31.05\n"  # the ACES west hallway, eastward
+
+
+@pytest.mark.slow
+def test_robot_run_on_a_site_made_from_the_aces_map(tmp_path, capsys):
+    (tmp_path / "route.csv").write_text(ROUTE)
+    site = tmp_path / "aces-west.yaml"
+    argv = ["site", str(bundled_map("aces")), "--route", str(tmp_path / "route.csv")]
+    assert place_main([*argv, "-o", str(site)]) == 0
+    placement = tmp_path / "gh.yaml"
+    argv = ["optimize", str(site), "-a", "gh", "-k", "4", "--sample", "0.05", "--scorer", "ekf"]
+    assert place_main([*argv, "-o", str(placement), "-q"]) == 0
+    capsys.readouterr()
+    summary = tmp_path / "s.json"
+    rc = run_main(
+        ["--placement", str(placement), "--waypoints", "2", "--rerun", "off", "--quiet",
+         "--no-frames", "--out", str(tmp_path / "runs"), "--summary-json", str(summary)]
+    )  # fmt: skip
+    assert rc == 0, capsys.readouterr().err
+    s = json.loads(summary.read_text())
+    assert s["ok"] and s["reached"] == 2, s["reason"]
+    assert s["waypoints"][1]["true_distance_to_waypoint_m"] < 0.5
+    assert s["counters"]["snapshots"] > 0
