@@ -12,6 +12,7 @@ from __future__ import annotations
 from pathlib import Path
 
 MAPS_DIR = Path(__file__).parent / "data" / "maps"
+ROUTES_DIR = Path(__file__).parent / "data" / "routes"
 NAMES = ("intel", "aces", "csail", "depot", "warehouse")
 
 
@@ -20,6 +21,17 @@ def bundled_map(name: str) -> Path:
     if name not in NAMES:
         raise KeyError(f"no bundled map {name!r}; choose one of {', '.join(NAMES)}")
     return MAPS_DIR / f"{name}.yaml"
+
+
+def bundled_route(name: str) -> Path:
+    """Path of a bundled route CSV for ``robot-place site``, e.g. ``bundled_route("aces-u")``:
+    a U through the ACES building (west hallway east, the middle corridor south, the south
+    hallway east; 17 route points, 54.9 m)."""
+    path = ROUTES_DIR / f"{name}.csv"
+    if not path.is_file():
+        names = sorted(p.stem for p in ROUTES_DIR.glob("*.csv"))
+        raise KeyError(f"no bundled route {name!r}; choose one of {', '.join(names)}")
+    return path
 
 
 def bundled_maps() -> list[Path]:

@@ -33,7 +33,7 @@ from scipy import ndimage as ndi
 
 from codec.errors import InputError
 from placement.occupancy import FREE, OccupancyMap
-from placement.site import MAX_WAYPOINTS, MarkerModel, Site
+from placement.site import MAX_COORD_M, MAX_WAYPOINTS, MarkerModel, Site
 from placement.yaml_input import read_bounded
 
 MAX_ROUTE_BYTES = 1_000_000  # 10 000 rows of "x,y" are ~200 kB
@@ -83,6 +83,8 @@ def read_route_csv(path: str | Path) -> Route:
                     raise InputError(path, f"{name} is not a number: {c[:40]!r}", field) from None
                 if not math.isfinite(v):
                     raise InputError(path, f"{name} is not finite: {c[:40]!r}", field)
+                if abs(v) > MAX_COORD_M:
+                    raise InputError(path, f"{name} = {v:g} is beyond +-{MAX_COORD_M:g} m", field)
                 xy.append(v)
             if len(pts) >= MAX_WAYPOINTS:
                 raise InputError(path, f"more than {MAX_WAYPOINTS} waypoints", field)
@@ -146,17 +148,20 @@ def check_route(
     cspace = config_space(occ, radius_m)
     x0, y0 = occ.origin
     x1, y1 = x0 + occ.width_m, y0 + occ.height_m
-    r, c = occ.world_to_cell(route.xy[:, 0], route.xy[:, 1])
-    r, c = np.atleast_1d(r), np.atleast_1d(c)
-    for i, (x, y) in enumerate(route.xy):
-        row = route.rows[i]
+    for i, (x, y) in enumerate(route.xy):  # first, so that cell indices cannot overflow
         if not (x0 <= x < x1 and y0 <= y < y1):
             raise InputError(
                 source,
                 f"waypoint ({x:g}, {y:g}) is off the map, which spans x {x0:g}..{x1:g}, "
                 f"y {y0:g}..{y1:g} m",
-                row,
+                route.rows[i],
             )
+    r, c = occ.world_to_cell(route.xy[:, 0], route.xy[:, 1])
+    r, c = np.atleast_1d(r), np.atleast_1d(c)
+    # a point on the far edge can round onto the cell past it
+    r, c = np.minimum(r, occ.shape[0] - 1), np.minimum(c, occ.shape[1] - 1)
+    for i, (x, y) in enumerate(route.xy):
+        row = route.rows[i]
         if not free[r[i], c[i]]:
             raise InputError(source, f"waypoint ({x:g}, {y:g}) is not in free space", row)
         if not cspace[r[i], c[i]]:

@@ -38,6 +38,23 @@ def register(subparsers) -> None:
     p.set_defaults(func=run)
 
 
+def _refuse_overwriting_inputs(output: Path, inputs: list[Path], map_yaml: Path) -> None:
+    """The site YAML and its map copy must not replace the map or the route they are made from
+    (``-o map.yaml`` would turn the user's map into a site file)."""
+    from codec.errors import InputError
+    from placement.yaml_input import read_yaml
+
+    image = read_yaml(map_yaml, "map").get("image")
+    if isinstance(image, str):
+        inputs = [*inputs, map_yaml.parent / image]
+    out = output.parent / output.stem
+    targets = [output, out.with_name(out.name + "_map.yaml"), out.with_name(out.name + "_map.pgm")]
+    seen = {p.resolve() for p in inputs if p.exists()}
+    for t in targets:
+        if t.exists() and t.resolve() in seen:
+            raise InputError(output, f"would overwrite the input file {t}", "-o")
+
+
 def run(args) -> int:
     import math
 
@@ -61,6 +78,10 @@ def run(args) -> int:
         raise InputError("<arg>", "must be 1..200 characters", "--name")
     check_output_dir(args.output)  # before the work: a bad -o never costs a route search
     occ = OccupancyMap.load(args.map)
+    inputs = [args.map, Path(occ.source)]
+    if args.route != "auto":
+        inputs.append(Path(args.route))
+    _refuse_overwriting_inputs(args.output, inputs, args.map)
     if args.route == "auto":
         route = auto_route(occ, args.waypoints, radius)
         source = f"{args.map} (auto route)"

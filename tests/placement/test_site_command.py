@@ -9,34 +9,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from placement.bundled_maps import bundled_map
+from placement.bundled_maps import bundled_map, bundled_route
 from placement.cli import main
 from placement.occupancy import OccupancyMap
 from placement.site import load_site
 from placement.site_builder import check_route, read_route_csv
 
-# a U through the ACES building (bundled SLAM map): the west hallway east, the middle corridor
-# south, the south hallway east; 17 route points, 54.9 m
-ACES_ROUTE = """x,y
-# west hallway
-11.0,31.1
-14.5,31.1
-18.0,31.05
-21.5,31.0
-25.0,30.95
-28.7,30.6
-28.8,27.0
-28.9,23.5
-28.9,20.0
-28.8,16.5
-28.6,13.0
-28.5,9.5
-28.5,7.4
-31.9,7.2
-35.5,6.9
-39.0,6.8
-42.5,6.75
-"""
+ACES_ROUTE = bundled_route("aces-u").read_text()  # 17 route points, 54.9 m
 
 
 def run_cli(argv, capsys) -> tuple[int, str, str]:
@@ -134,6 +113,7 @@ def site_error(tmp_path, capsys, route_text, map_path=None, extra=()):
         ("2.0,1.5,7", "expected 2 columns"),
         ("-40,1.5", "is off the map"),
         ("2.0,600", "is off the map"),
+        ("-1e308,1.5", "x = -1e+308 is beyond +-1e+06 m"),
     ],
 )
 def test_route_values(tmp_path, capsys, row, problem):
@@ -229,3 +209,21 @@ def test_bad_arguments(tmp_path, capsys):
     assert err.startswith("<arg>: --robot-radius:")
     err = site_error(tmp_path, capsys, route, extra=["--waypoints", "0"])
     assert err.startswith("<arg>: --waypoints:")
+
+
+def test_output_never_replaces_an_input(tmp_path, capsys):
+    m = corridor_map(tmp_path)
+    csv = tmp_path / "route.csv"
+    csv.write_text("1.0,1.5\n2.0,1.5\n")
+    before = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
+    for out in (m, csv, tmp_path / "map.yaml"):
+        rc, _, err = run_cli(["site", m, "--route", csv, "-o", out], capsys)
+        assert rc == 2 and "-o: would overwrite the input file" in err, err
+    # "map.yaml" as the site's stem "map" would write map_map.yaml: fine; but a map called
+    # s_map.yaml is what -o s.yaml writes beside it
+    s_map = tmp_path / "s_map.yaml"
+    s_map.write_text(m.read_text())
+    rc, _, err = run_cli(["site", s_map, "--route", csv, "-o", tmp_path / "s.yaml"], capsys)
+    assert rc == 2 and f"would overwrite the input file {s_map}" in err, err
+    for name, data in before.items():
+        assert (tmp_path / name).read_bytes() == data
