@@ -6,12 +6,15 @@ from placement.commands._common import add_subparser
 
 EPILOG = """scorers: set (g' of eq. 3.15, patches = same set of markers), thesis-count (the thesis's
 labelling by overlap count), adjacent (waypoint patch + adjacent patches, §6.2), max-patch
-(largest patch, §6.2), and any registered plug-in (e.g. sim).  'all' = the four built-ins
-(plug-ins only by name: a simulation scorer takes minutes).  Lower is better.
+(largest patch, §6.2), ekf (the default filter's expected position sigma along the route, m;
+also ekf-max, ekf-waypoints, ekf-fail), and any registered plug-in (e.g. sim).  'all' = the
+four patch scorers (the others only by name: a simulation scorer takes minutes).  Lower is
+better.
 
 examples:
   robot-place score cd.yaml                        # bundled ECS placement, the 'set' scorer
   robot-place score my.yaml --scorer all --json
+  robot-place score gh.yaml --scorer ekf
 """
 
 
