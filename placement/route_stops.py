@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from codec.errors import InputError
+from plumbing.errors import InputError
 
 MAX_STOPS = 100_000  # ~100 km of route at 1 m: bounds the arrays a hostile site can ask for
 

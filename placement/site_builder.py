@@ -31,10 +31,10 @@ from pathlib import Path
 import numpy as np
 from scipy import ndimage as ndi
 
-from codec.errors import InputError
 from placement.occupancy import FREE, OccupancyMap
 from placement.site import MAX_COORD_M, MAX_WAYPOINTS, MarkerModel, Site
-from placement.yaml_input import read_bounded
+from plumbing.errors import InputError
+from plumbing.yaml_input import read_bounded
 
 MAX_ROUTE_BYTES = 1_000_000  # 10 000 rows of "x,y" are ~200 kB
 ROBOT_RADIUS_M = 0.17  # the Create's bumper radius (runtime FilterConfig.robot_radius)

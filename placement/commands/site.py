@@ -41,8 +41,8 @@ def register(subparsers) -> None:
 def _refuse_overwriting_inputs(output: Path, inputs: list[Path], map_yaml: Path) -> None:
     """The site YAML and its map copy must not replace the map or the route they are made from
     (``-o map.yaml`` would turn the user's map into a site file)."""
-    from codec.errors import InputError
-    from placement.yaml_input import read_yaml
+    from plumbing.errors import InputError
+    from plumbing.yaml_input import read_yaml
 
     image = read_yaml(map_yaml, "map").get("image")
     if isinstance(image, str):
@@ -58,7 +58,6 @@ def _refuse_overwriting_inputs(output: Path, inputs: list[Path], map_yaml: Path)
 def run(args) -> int:
     import math
 
-    from codec.errors import InputError
     from placement.commands._common import check_output_dir, print_json, save_site_atomic
     from placement.occupancy import OccupancyMap
     from placement.site_builder import (
@@ -67,6 +66,7 @@ def run(args) -> int:
         build_site,
         read_route_csv,
     )
+    from plumbing.errors import InputError
 
     radius = ROBOT_RADIUS_M if args.robot_radius is None else args.robot_radius
     if not (math.isfinite(radius) and 0.0 < radius <= 5.0):
