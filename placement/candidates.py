@@ -212,9 +212,48 @@ def candidate_poses(
     return poses[sample_uniform(len(poses), sample_fraction, seed)]
 
 
+PHASE_QUIET_S = 2.0  # the candidates phase says nothing unless it runs longer (big real maps)
+
+
+def find_candidates(site, fraction: float, seed: int | None = None, progress: bool = False):
+    """:func:`candidate_poses` on the site's map, with its steps shown on stderr when
+    ``progress`` (seconds on a large real map)."""
+    from plumbing.progress import ProgressLine
+
+    rows, cols = site.map.shape
+    bar = ProgressLine(
+        f"wall-edge candidates on {rows}x{cols} cells", enabled=progress, quiet_for=PHASE_QUIET_S
+    )
+    try:
+        return candidate_poses(site.map, fraction, seed=seed, progress=bar)
+    finally:
+        bar.close()
+
+
+def grid_poses(site, poses) -> np.ndarray:
+    """Marker poses with x, y snapped to the centre of their map cell (theta unchanged).
+
+    The score lives on the grid (§3.2: markers are grid points), and the line-of-sight trace
+    from a point exactly at a cell centre passes exactly through cell corners; a placement file
+    stores x, y rounded to 0.1 mm, which moves them by ~1e-15 m and can flip those corner cases.
+    :mod:`placement.visibility` now snaps every marker origin itself, so scoring needs no call
+    to this any more; it stays for callers that want the snapped coordinates themselves
+    (``runtime.compare.scores`` imports it).
+    """
+    p = np.array(poses, dtype=float).reshape(-1, 3)
+    if len(p):
+        r, c = site.map.world_to_cell(p[:, 0], p[:, 1])
+        x, y = site.map.cell_to_world(r, c)
+        p[:, 0], p[:, 1] = x, y
+    return p
+
+
 __all__ = [
     "CandidateParams",
+    "PHASE_QUIET_S",
     "candidate_poses",
+    "find_candidates",
+    "grid_poses",
     "edge_poses",
     "inner_edges",
     "navigable_mask",

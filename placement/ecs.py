@@ -168,25 +168,26 @@ def write(out_dir: str | Path = BUNDLED_DIR) -> Path:
 def write_placements(
     site_yaml: str | Path = BUNDLED_DIR / "site.yaml", out_dir: str | Path = PLACEMENTS_DIR
 ) -> list[Path]:
-    """Regenerate cd/gh/uniform/none.yaml with ``robot-place optimize`` (deterministic seeds)."""
-    from placement.cli import main as robot_place
+    """Regenerate cd/gh/uniform/none.yaml as ``robot-place optimize SITE -k K --sample SAMPLE``
+    makes them (deterministic seeds)."""
+    from placement.candidates import find_candidates
+    from placement.optimized_placement import optimize_to_placement
     from placement.placement_file import Placement
+    from placement.problem import make_problem
     from placement.site import load_site
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    common = [str(site_yaml), "-k", str(K), "--sample", str(SAMPLE), "--quiet"]
-    jobs = {
-        "cd.yaml": ["--algorithm", "cd", "--seed", "0", "--runs", str(CD_RUNS)],
-        "gh.yaml": ["--algorithm", "gh"],
-        "uniform.yaml": ["--algorithm", "up"],
-    }
+    jobs = {"cd.yaml": ("cd", CD_RUNS), "gh.yaml": ("gh", 1), "uniform.yaml": ("up", 1)}
     out = []
-    for name, extra in jobs.items():
-        rc = robot_place(["optimize", *common, *extra, "-o", str(out_dir / name)])
-        if rc != 0:
-            raise RuntimeError(f"robot-place optimize failed for {name}")
-        out.append(out_dir / name)
+    for name, (alg, runs) in jobs.items():
+        site = load_site(site_yaml)
+        poses = find_candidates(site, SAMPLE)
+        problem = make_problem(site, poses)
+        placement, _ = optimize_to_placement(
+            problem, site, poses, alg, K, 0, runs, "set", {}, SAMPLE, None, progress=False
+        )
+        out.append(placement.save(out_dir / name))
     none = Placement(
         load_site(site_yaml),
         [],

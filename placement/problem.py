@@ -314,4 +314,18 @@ def _snap_waypoints(occ, free, cell_index, wps) -> np.ndarray:
     return cell_index[r, c].astype(np.int32)
 
 
-__all__ = ["DM2_PER_M2", "PlacementProblem", "resample_map"]
+def make_problem(site: Site, poses, progress: bool = False) -> PlacementProblem:
+    """The :class:`PlacementProblem` of ``site`` with candidate poses ``(N, 3)``; ``progress``
+    shows the visibility precompute on stderr."""
+    from plumbing.progress import ProgressLine
+
+    bar = ProgressLine(f"visibility of {len(poses)} candidates", enabled=progress)
+    try:
+        return PlacementProblem.from_site(
+            site, candidates=np.asarray(poses, dtype=float).reshape(-1, 3), progress=bar
+        )
+    finally:
+        bar.close()
+
+
+__all__ = ["DM2_PER_M2", "PlacementProblem", "make_problem", "resample_map"]

@@ -148,7 +148,7 @@ def render_site(
     fig.savefig(buf, format="png")
     data = buf.getvalue()
     if path is not None:
-        from placement.commands._common import atomic_write_bytes
+        from plumbing.atomic import atomic_write_bytes
 
         atomic_write_bytes(Path(path), data)
     return data

@@ -162,9 +162,10 @@ def result_path(out_dir: Path, task: Task) -> Path:
 
 
 def _atomic_json(path: Path, obj) -> None:
-    from placement.commands._common import _json_default, atomic_write_text
+    from plumbing.atomic import atomic_write_text
+    from plumbing.json_default import json_default
 
-    text = json.dumps(obj, indent=1, sort_keys=True, default=_json_default)
+    text = json.dumps(obj, indent=1, sort_keys=True, default=json_default)
     atomic_write_text(path, text + "\n")
 
 
@@ -469,7 +470,7 @@ def plot(summary: dict) -> bytes:
 
 
 def write_reports(out_dir: str | Path, summary: dict, extra: dict | None = None) -> list[Path]:
-    from placement.commands._common import atomic_write_bytes, atomic_write_text
+    from plumbing.atomic import atomic_write_bytes, atomic_write_text
 
     out_dir = Path(out_dir)
     files = []

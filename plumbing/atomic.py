@@ -1,4 +1,9 @@
-"""Atomic file output: write to a temporary file beside the target, then rename over it."""
+"""Atomic file output: write to a temporary file beside the target, then rename over it.
+
+Every file a command writes goes through :func:`write_atomic`, so a failed or killed command
+leaves either the old file or the new one, never half of one, and never renames over a
+directory or a device node.
+"""
 
 from __future__ import annotations
 
@@ -29,11 +34,38 @@ def write_atomic(
     tmp_path = Path(tmp)
     try:
         writer(tmp_path)
+        # mkstemp makes the file 0600; give it the mode a plain open() would have given.
+        os.chmod(tmp_path, 0o666 & ~_umask())
         os.replace(tmp_path, path)
     except BaseException:
         tmp_path.unlink(missing_ok=True)
         raise
     return path
+
+
+def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
+    """``data`` written to ``path`` through :func:`write_atomic`."""
+    return write_atomic(path, lambda tmp: tmp.write_bytes(data), suffix=".tmp")
+
+
+def atomic_write_text(path: str | Path, text: str) -> Path:
+    """``text`` written to ``path`` as UTF-8 through :func:`write_atomic`."""
+    return atomic_write_bytes(path, text.encode("utf-8"))
+
+
+def _umask() -> int:
+    """The process's umask: read from /proc on Linux, else set and set straight back (a
+    moment in which another thread's new file would get 0o022)."""
+    try:
+        with open("/proc/self/status", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except (OSError, ValueError, IndexError):
+        pass
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
 
 
 def check_replaceable(path: str | Path, field: str = "output") -> Path:

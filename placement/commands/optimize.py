@@ -38,13 +38,17 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
+    from placement.candidates import find_candidates
     from placement.commands import _common as c
+    from placement.optimized_placement import optimize_to_placement
+    from placement.problem import make_problem
     from plumbing.errors import InputError
+    from plumbing.params import parse_params
 
     alg = c.check_algorithm(args.algorithm)
     scorer = c.check_scorer(args.scorer)[0]
     frac = c.check_fraction(args.sample)
-    params = c.parse_params(args.param)
+    params = parse_params(args.param)
     c.check_output_dir(args.output)
     if args.k <= 0:
         c.check_k(args.k, 0)
@@ -58,9 +62,9 @@ def run(args) -> int:
 
     site = load_site(args.site)
     # the phases before the optimizer (long on a big real map) show progress too
-    poses = c.find_candidates(site, frac, seed=args.sample_seed, progress=not args.quiet)
+    poses = find_candidates(site, frac, seed=args.sample_seed, progress=not args.quiet)
     c.check_k(args.k, len(poses), str(args.site))
-    problem = c.make_problem(site, poses, progress=not args.quiet)
+    problem = make_problem(site, poses, progress=not args.quiet)
     placement, summary = optimize_to_placement(
         problem,
         site,
@@ -86,60 +90,3 @@ def run(args) -> int:
             + (f", best of {args.runs} runs (seed {summary['seed']})" if args.runs > 1 else "")
         )
     return 0
-
-
-def optimize_to_placement(
-    problem, site, poses, alg, k, seed, runs, scorer, params, frac, sample_seed, progress=True
-):
-    """Run ``runs`` seeded optimizations, keep the best, and build the :class:`Placement`."""
-    from placement.commands import _common as c
-    from placement.optimizers import optimize
-    from placement.placement_file import Marker, Placement, check_markers
-
-    best = None
-    run_scores = []
-    total_s = 0.0
-    for r in range(runs):
-        label = f"{alg} k={k}" + (f" run {r + 1}/{runs}" if runs > 1 else "")
-        bar = c.Progress(label, enabled=progress)
-        try:
-            res = optimize(problem, alg, k, seed=seed + r, scorer=scorer, progress=bar, **params)
-        except TypeError as err:  # an unknown --param
-            from plumbing.errors import InputError
-
-            raise InputError("<arg>", f"{alg}: {err}", "--param") from None
-        finally:
-            bar.close()
-        run_scores.append(float(res.score))
-        total_s += float(res.seconds)
-        if best is None or res.score < best.score:
-            best = res
-    idx = sorted(int(i) for i in best.indices)
-    ids = c.assign_tag_ids(len(idx))
-    markers = [
-        Marker(tag, float(poses[i, 0]), float(poses[i, 1]), float(poses[i, 2]))
-        for tag, i in zip(ids, idx)
-    ]
-    # Never write a file that the loader would refuse.
-    check_markers(site, markers, "<optimizer output>")
-    prov = {
-        "algorithm": alg,
-        "params": dict(best.params or {}),
-        "seed": int(best.seed),
-        "sample_fraction": frac,
-        "sample_seed": sample_seed,
-        "score": float(best.score),
-        "scorer": scorer,
-        "k": len(idx),
-        "candidates": len(poses),
-        "candidate_indices": idx,
-        "evaluations": int(best.evaluations),
-        "seconds": round(float(best.seconds), 4),
-        "stats": dict(getattr(best, "stats", None) or {}),
-    }
-    if runs > 1:
-        prov["runs"] = runs
-        prov["run_seeds"] = list(range(seed, seed + runs))
-        prov["run_scores"] = run_scores
-    summary = dict(prov, site=site.name, total_seconds=round(total_s, 4))
-    return Placement(site, markers, prov), summary

@@ -29,7 +29,7 @@ def register(subparsers) -> None:
 def score_placement(placement, names: list[str]) -> dict[str, float]:
     import numpy as np
 
-    from placement.commands._common import make_problem
+    from placement.problem import make_problem
     from placement.scoring import get_scorer
 
     # No snapping here: placement.visibility puts every marker on its cell centre itself.

@@ -72,6 +72,7 @@ def run(args) -> int:
     from placement.executors import make_executor
     from placement.sweep import SweepConfig, finding_lines, run_sweep, summarize, write_reports
     from plumbing.errors import InputError
+    from plumbing.progress import ProgressLine
 
     maps = parse_maps(args.maps)
     algs = tuple(a.strip() for a in args.algorithms.split(",") if a.strip())
@@ -100,7 +101,7 @@ def run(args) -> int:
         scorer=scorer,
         k_override=args.k,
     )
-    bar = c.Progress("sweep", enabled=not args.quiet)
+    bar = ProgressLine("sweep", enabled=not args.quiet)
     with make_executor(args.workers, args.dask, args.dask_timeout) as ex:
         result = run_sweep(config, args.output, ex, progress=bar)
     bar.close()

@@ -14,6 +14,8 @@ from codec.image_input import quiet_opencv
 from plumbing.atomic import check_replaceable
 from plumbing.cli_parser import OneLineParser
 from plumbing.errors import InputError
+from plumbing.json_default import json_default
+from plumbing.params import parse_params
 
 EPILOG = """examples:
   robot-replay recordings/sample/ecs-cd-s0.mcap                       # the live filter again
@@ -186,7 +188,7 @@ def run(args) -> dict:
     }
     if args.redetect:
         observations, info = redetect.redetect(
-            inputs, args.family, args.profile, redetect.parse_params(args.param)
+            inputs, args.family, args.profile, parse_params(args.param)
         )
         report["redetect"] = info
         extra["redetect"] = info["note"]
@@ -308,7 +310,7 @@ def main(argv: list[str] | None = None) -> int:
         print("robot-replay: interrupted", file=sys.stderr)
         return 130
     if args.json:
-        print(json.dumps(report, indent=2, default=_json_default))
+        print(json.dumps(report, indent=2, default=json_default))
     elif args.recover:
         lost = report["damaged_chunks"]
         print(
@@ -322,16 +324,6 @@ def main(argv: list[str] | None = None) -> int:
 
         print(format_report(report))
     return 0
-
-
-def _json_default(o):
-    import numpy as np
-
-    if isinstance(o, np.generic):
-        return o.item()
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    return str(o)
 
 
 if __name__ == "__main__":

@@ -19,8 +19,11 @@ import time
 from pathlib import Path
 
 from codec.image_input import quiet_opencv
+from plumbing.atomic import atomic_write_text
 from plumbing.cli_parser import OneLineParser
 from plumbing.errors import InputError
+from plumbing.json_default import json_default
+from plumbing.progress import ProgressLine
 from runtime.localization.config import DEFAULT_FILTER
 
 EPILOG = """examples:
@@ -324,58 +327,24 @@ def prepare(args):
     return opts, name
 
 
-class StatusLine:
-    """The live status line on stderr.
+def status_text(s: dict) -> str:
+    """robot-run's live status line (on a terminal redrawn in place, see
+    :class:`plumbing.progress.ProgressLine`)."""
+    # In the first moments the ratio of two tiny times is noise (5000x on hardware).
+    speed = s["sim_s"] / s["wall_s"] if s["wall_s"] >= 0.25 else 0.0
+    return (
+        f"waypoint {s['waypoint']}/{s['waypoints'] - 1}  legs {s['legs']}  bumps {s['bumps']}"
+        f"  observations {s['observations']}  {s['action']:<8}  sim {s['sim_s']:7.1f} s"
+        f"  ({speed:4.1f}x real time)"
+    )
 
-    On a terminal it is one line rewritten in place (``\\r``).  Anywhere else (CI logs, pipes,
-    files) carriage returns would pile every update into one huge line, so it prints a plain
-    line instead, at most every ``plain_every_s`` wall seconds and whenever the waypoint changes
-    (so a log still shows each waypoint).
-    """
 
-    def __init__(self, stream=None, tty: bool | None = None, plain_every_s: float = 5.0) -> None:
-        self.stream = sys.stderr if stream is None else stream
-        if tty is None:
-            isatty = getattr(self.stream, "isatty", None)
-            try:
-                tty = bool(isatty()) if isatty else False
-            except (OSError, ValueError):  # a closed or odd stream
-                tty = False
-        self.tty = tty
-        self.plain_every_s = plain_every_s
-        self.width = 0
-        self._last_plain: float | None = None
-        self._last_waypoint = None
-        self._clock = time.monotonic
-
-    def __call__(self, s: dict) -> None:
-        # In the first moments the ratio of two tiny times is noise (5000x on hardware).
-        speed = s["sim_s"] / s["wall_s"] if s["wall_s"] >= 0.25 else 0.0
-        text = (
-            f"waypoint {s['waypoint']}/{s['waypoints'] - 1}  legs {s['legs']}  bumps {s['bumps']}"
-            f"  observations {s['observations']}  {s['action']:<8}  sim {s['sim_s']:7.1f} s"
-            f"  ({speed:4.1f}x real time)"
-        )
-        if not self.tty:
-            now = self._clock()
-            new_waypoint = s["waypoint"] != self._last_waypoint
-            due = self._last_plain is None or now - self._last_plain >= self.plain_every_s
-            if new_waypoint or due:
-                self._last_plain = now
-                self._last_waypoint = s["waypoint"]
-                self.stream.write(text.rstrip() + "\n")
-                self.stream.flush()
-            return
-        pad = max(0, self.width - len(text))
-        self.width = len(text)
-        self.stream.write("\r" + text + " " * pad)
-        self.stream.flush()
-
-    def end(self) -> None:
-        if self.width:
-            self.stream.write("\n")
-            self.stream.flush()
-            self.width = 0
+def status_line(plain_every_s: float = 5.0, **kw) -> tuple:
+    """``(callback, line)``: the session calls ``callback(status)``; on a terminal every update
+    is drawn, elsewhere one plain line every ``plain_every_s`` seconds and one per new
+    waypoint (so a log still shows each waypoint); ``line.close()`` ends it."""
+    line = ProgressLine(tty_every=0.0, plain_every=plain_every_s, **kw)
+    return (lambda s: line.show(status_text(s), key=s["waypoint"])), line
 
 
 def summary_dict(rep, name: str) -> dict:
@@ -467,25 +436,6 @@ def format_table(summary: dict) -> str:
     return "\n".join(rows)
 
 
-def _write_json_atomic(path: Path, data: dict) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(data, indent=2, default=_json_default) + "\n", encoding="utf-8")
-    tmp.replace(path)
-
-
-def _json_default(o):
-    try:
-        import numpy as np
-
-        if isinstance(o, np.generic):
-            return o.item()
-        if isinstance(o, np.ndarray):
-            return o.tolist()
-    except ImportError:  # pragma: no cover
-        pass
-    return str(o)
-
-
 def _point_at_cut_recordings(out: Path, name: str) -> None:
     """Say how to recover the recordings an earlier, killed run left cut in ``out``."""
     from runtime.recording.recover import find_cut_recordings, recovered_name
@@ -520,42 +470,47 @@ def main(argv: list[str] | None = None) -> int:
         host, port = opts.foxglove
         print(f"foxglove: ws://{host}:{port} (Foxglove: Open connection)", file=sys.stderr)
     _point_at_cut_recordings(Path(args.out), name)
-    status = None if args.quiet else StatusLine(plain_every_s=args.status_every)
-    opts.status = status
+    status = None
+    if not args.quiet:
+        opts.status, status = status_line(args.status_every)
     from runtime.pipeline.session import run_session
 
     try:
         rep = asyncio.run(run_session(opts))
     except KeyboardInterrupt:
         if status:
-            status.end()
+            status.close()
         print("robot-run: interrupted", file=sys.stderr)
         return 130
     except InputError as err:
         if status:
-            status.end()
+            status.close()
         print(str(err), file=sys.stderr)
         return 2
     except Exception as err:  # noqa: BLE001 -- report runtime failures in one line
         if status:
-            status.end()
+            status.close()
         print(f"robot-run: {type(err).__name__}: {err}", file=sys.stderr)
         if os.environ.get("ROBOT_RUN_DEBUG"):
             raise
         return 1
     if status:
-        status.end()
+        status.close()
     summary = summary_dict(rep, name)
     rc = 0
     if args.summary_json:
+        text = json.dumps(summary, indent=2, default=json_default) + "\n"
         try:
-            _write_json_atomic(Path(args.summary_json), summary)
+            atomic_write_text(Path(args.summary_json), text)
             summary["files"]["summary"] = args.summary_json
-        except OSError as err:  # checked before the run; the recording is already safe
+        except InputError as err:  # checked before the run; the recording is already safe
+            print(f"{args.summary_json}: --summary-json: {err.problem}", file=sys.stderr)
+            rc = 1
+        except OSError as err:
             print(f"{args.summary_json}: --summary-json: {err.strerror}", file=sys.stderr)
             rc = 1
     if args.json:
-        print(json.dumps(summary, indent=2, default=_json_default))
+        print(json.dumps(summary, indent=2, default=json_default))
     else:
         print(format_table(summary))
     if rep.fault:

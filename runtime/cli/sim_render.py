@@ -5,10 +5,10 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 import sys
 from pathlib import Path
 
+from plumbing.atomic import write_atomic
 from plumbing.errors import InputError
 
 EPILOG = """examples:
@@ -125,15 +125,11 @@ def run(args) -> int:
         import codec
 
         detections = codec.Detector("rctag", profile=mount.model.profile).detect(frame)
-    # temp file then rename: never a half-written image
-    tmp = out.with_name(f".{out.stem}.tmp{os.getpid()}{out.suffix}")
-    try:
+    def _write(tmp: Path) -> None:  # through a temporary file: never a half-written image
         if not cv2.imwrite(str(tmp), frame):
             raise InputError(out, "could not write the image", "output")
-        os.replace(tmp, out)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
+
+    write_atomic(out, _write)
     visible = [
         {
             "id": t.tag_id,

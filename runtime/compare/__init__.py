@@ -1,5 +1,9 @@
 """Comparing placements by how the robot did: ``robot-place compare`` and ``experiment``.
 
+* :mod:`.options` — the typed arguments of :func:`.comparison.compare` and
+  :func:`.experiment.run_experiment`;
+* :mod:`.comparison` — ``compare`` as a library call: runs grouped by placement, the report;
+* :mod:`.runs` — the run rows of a comparison, from recordings or simulated runs;
 * :mod:`.outcomes` — run rows from recordings, ``robot-run`` subprocesses, or the fast
   closed-loop simulator;
 * :mod:`.scores` — every scorer's value for a placement;
@@ -7,6 +11,6 @@
 * :mod:`.plots` — figs. 5.5 and 5.6;
 * :mod:`.report` — Markdown + PNG + JSON;
 * :mod:`.experiment` — the thesis experiment in simulation, and the goal test;
-* :mod:`.commands` — the two subcommands, registered into ``robot-place`` through the
-  ``rctag_robot.place_commands`` entry points.
+* :mod:`.commands` — the two subcommands (parsing and printing only), registered into
+  ``robot-place`` through the ``rctag_robot.place_commands`` entry points.
 """

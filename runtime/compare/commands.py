@@ -1,16 +1,20 @@
 """``robot-place compare`` and ``robot-place experiment``, registered from ``runtime`` through
-the entry-point group ``rctag_robot.place_commands`` (``placement`` never imports ``runtime``)."""
+the entry-point group ``rctag_robot.place_commands`` (``placement`` never imports ``runtime``).
+
+CLI only: each command parses its arguments into typed options
+(:mod:`runtime.compare.options`), calls the library
+(:func:`runtime.compare.comparison.compare`, :func:`runtime.compare.experiment.run_experiment`)
+and prints what it returns."""
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import sys
 from pathlib import Path
 
-from plumbing.errors import InputError
-
-BUNDLED = ("none", "uniform", "cd", "gh")
+from runtime.compare.options import ENGINES, CompareOptions, ExperimentOptions
 
 COMPARE_EPILOG = """examples:
   robot-place compare runs/*/ -o report/    # run bags of robot-run --out runs, by placement
@@ -32,31 +36,6 @@ def _progress(enabled: bool):
             print(msg, file=sys.stderr, flush=True)
 
     return p
-
-
-def _load_placements(paths: list[str]) -> dict[str, object]:
-    from placement.placement_file import load_placement
-
-    out = {}
-    for p in paths:
-        pl = load_placement(p)
-        lab = Path(p).stem
-        k, base = 2, lab
-        while lab in out:
-            lab, k = f"{base}-{k}", k + 1
-        out[lab] = pl
-    return out
-
-
-def _label_for(pl, known: dict[str, object]) -> str:
-    from runtime.compare.outcomes import marker_key
-
-    key = marker_key(pl.markers)
-    for lab, other in known.items():
-        if marker_key(other.markers) == key:
-            return lab
-    prov = getattr(pl, "provenance", {}) or {}
-    return f"{prov.get('algorithm', 'placement')}-{key[:6]}"
 
 
 def _common_args(p) -> None:
@@ -87,7 +66,7 @@ def register_compare(subparsers) -> None:
     )
     p.add_argument("--simulate", type=int, metavar="N", help="make N runs per placement")
     p.add_argument("--placements", nargs="+", metavar="P", help="placement files or names")
-    p.add_argument("--engine", choices=("robot-run", "fast"), default="robot-run")
+    p.add_argument("--engine", choices=ENGINES, default="robot-run")
     p.add_argument("--seed", type=int, default=0, help="first run seed (--simulate)")
     p.add_argument("--waypoints", type=int, default=None, help="the first N waypoints only")
     p.add_argument(
@@ -99,127 +78,24 @@ def register_compare(subparsers) -> None:
     p.set_defaults(func=run_compare)
 
 
-def _read_run(path, force: bool):
-    """One recording's run row; what its file lost to damage is said on stderr, always."""
-    from runtime.compare import outcomes
-
-    row, pl = outcomes.from_recording(path, force=force)
-    if row.get("integrity"):
-        print(row["integrity"], file=sys.stderr, flush=True)
-    return row, pl
+def _options(cls, args: argparse.Namespace):
+    """``cls`` (a dataclass of options) filled from the parsed arguments of the same names."""
+    return cls(**{f.name: getattr(args, f.name) for f in dataclasses.fields(cls)})
 
 
-def collect_runs(args, placements: dict, progress) -> dict[str, list[dict]]:
-    """Groups of run rows per placement label (recordings, or --simulate)."""
-    from runtime.compare import outcomes
+def _print_json(rep: dict) -> None:
+    from plumbing.json_default import json_default
 
-    groups: dict[str, list[dict]] = {}
-    if args.simulate is not None:
-        if args.engine == "fast":
-            for lab, pl in placements.items():
-                progress(f"simulating {args.simulate} fast runs of {lab} ...")
-                rows, _ = outcomes.fast_runs(
-                    pl.site,
-                    pl.markers,
-                    args.simulate,
-                    args.seed,
-                    args.workers,
-                    route_limit=args.waypoints,
-                )
-                groups[lab] = rows
-            return groups
-        rec_dir = args.output / "recordings"
-        extra = ["--waypoints", str(args.waypoints)] if args.waypoints else []
-        paths = [(lab, str(pl.path)) for lab, pl in placements.items()]
-
-        def tick(done, total):
-            progress(f"robot-run {done}/{total}")
-
-        recs = outcomes.simulate_robot_runs(
-            paths, args.simulate, rec_dir, args.jobs, args.seed, extra, tick
-        )
-        for lab, path in sorted(recs):
-            row, _ = _read_run(path, False)
-            row["placement"] = lab
-            groups.setdefault(lab, []).append(row)
-    else:
-        for path in args.recordings:
-            row, pl = _read_run(path, getattr(args, "force", False))
-            lab = _label_for(pl, placements)
-            if lab not in placements:
-                placements[lab] = pl
-            row["placement"] = lab
-            groups.setdefault(lab, []).append(row)
-    for rows in groups.values():
-        rows.sort(key=lambda r: r["seed"])
-    return groups
-
-
-def site_key(site) -> str:
-    """A site's identity: its name, map cells and route (two sites named alike can differ)."""
-    import hashlib
-
-    import numpy as np
-
-    h = hashlib.sha1(str(site.name).encode())
-    h.update(np.ascontiguousarray(site.map.state).tobytes())
-    h.update(np.asarray(site.waypoints, dtype=float).round(3).tobytes())
-    return f"{site.name} ({h.hexdigest()[:8]})"
-
-
-def check_same_site(placements: dict, allow_mixed: bool) -> dict[str, str]:
-    """Each placement's site; one line of error when they differ and mixing is not allowed:
-    scores and outcomes on different floors do not compare."""
-    sites = {lab: site_key(pl.site) for lab, pl in placements.items()}
-    if len(set(sites.values())) > 1 and not allow_mixed:
-        listing = ", ".join(f"{lab}: {key}" for lab, key in sites.items())
-        raise InputError(
-            "<arg>",
-            f"placements from different sites ({listing}); pass --allow-mixed-sites to compare "
-            "them anyway",
-            "compare",
-        )
-    return sites
+    print(json.dumps(rep, indent=1, default=json_default))
 
 
 def run_compare(args) -> int:
-    from runtime.compare.report import compute, write_report
+    from runtime.compare.comparison import compare
 
-    if args.simulate is None and not args.recordings:
-        raise InputError("<arg>", "give recordings, or --simulate N", "compare")
-    if args.simulate is not None and args.recordings:
-        raise InputError("<arg>", "recordings and --simulate exclude each other", "--simulate")
-    if args.simulate is not None and not 1 <= args.simulate <= 1000:
-        raise InputError("<arg>", f"must be in 1..1000, got {args.simulate}", "--simulate")
-    if args.sim_runs < 0:
-        raise InputError("<arg>", "must be >= 0", "--sim-runs")
-    if args.output.exists() and not args.output.is_dir():
-        raise InputError(str(args.output), "not a directory", "--output")
-    progress = _progress(not args.quiet)
-    names = args.placements or ([f"{b}.yaml" for b in BUNDLED[:3]] if args.simulate else [])
-    placements = _load_placements(names)
-    if args.simulate is None:
-        # label recordings by the bundled placements they match, then by --placements
-        known = _load_placements([f"{b}.yaml" for b in BUNDLED])
-        placements = {**known, **placements}
-    if args.simulate is not None:
-        check_same_site(placements, args.allow_mixed_sites)  # before any run is made
-    groups = collect_runs(args, placements, progress)
-    placements = {lab: placements[lab] for lab in groups}
-    sites = check_same_site(placements, args.allow_mixed_sites)
-    rep = compute(
-        groups,
-        placements,
-        args.sim_runs,
-        workers=args.workers,
-        progress=progress,
-        route_limit=args.waypoints,
-    )
-    rep = write_report(rep, args.output)
+    result = compare(_options(CompareOptions, args), _progress(not args.quiet))
+    rep, groups, sites = result.report, result.groups, result.sites
     if args.json:
-        from runtime.compare.report import _json_default
-
-        print(json.dumps(rep, indent=1, default=_json_default))
+        _print_json(rep)
     else:
         print(
             f"wrote {rep['files']['markdown']} ({len(groups)} placements, "
@@ -259,7 +135,7 @@ def register_experiment(subparsers) -> None:
     )
     p.add_argument("--runs", type=int, default=5, help="runs per placement (thesis: 5)")
     p.add_argument("--goal-runs", type=int, default=20, help="runs for the goal test (>= 20)")
-    p.add_argument("--engine", choices=("fast", "robot-run"), default="fast")
+    p.add_argument("--engine", choices=sorted(ENGINES), default="fast")
     p.add_argument("--opt-runs", type=int, default=8, help="sim-scorer runs while optimizing")
     p.add_argument(
         "--opt-evals", type=int, default=24, help="sim-score evaluations of the hill climb (0: off)"
@@ -273,20 +149,9 @@ def register_experiment(subparsers) -> None:
 def run_experiment_cmd(args) -> int:
     from runtime.compare.experiment import run_experiment
 
-    for flag, v, lo in (
-        ("--runs", args.runs, 1),
-        ("--goal-runs", args.goal_runs, 2),
-        ("--opt-runs", args.opt_runs, 1),
-        ("--sim-runs", args.sim_runs, 0),
-        ("--opt-evals", args.opt_evals, 0),
-    ):
-        if v < lo:
-            raise InputError("<arg>", f"must be at least {lo}, got {v}", flag)
-    rep = run_experiment(args, _progress(not args.quiet))
+    rep = run_experiment(_options(ExperimentOptions, args), _progress(not args.quiet))
     if args.json:
-        from runtime.compare.report import _json_default
-
-        print(json.dumps(rep, indent=1, default=_json_default))
+        _print_json(rep)
     else:
         print(rep["summary_text"])
     return 0

@@ -29,11 +29,14 @@ from __future__ import annotations
 
 import math
 import os
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
+from runtime.compare.options import ExperimentOptions
 from runtime.compare.report import compute, write_report
+from runtime.compare.runs import simulated_runs
 from runtime.compare.scores import CHEAP_SCORERS, patch_scores
 from runtime.compare.stats import aggregate, paired_ci, run_mean_error
 from runtime.simscore.score import run_score
@@ -79,22 +82,8 @@ def route_coverage(placement, step_m: float = 0.25) -> dict:
     return {"mean": float(np.mean(ps)) if ps else 0.0, "longest_gap_m": best}
 
 
-def _runs(args, placements: dict, seed0: int, n: int, out_dir: Path, progress) -> dict:
-    from types import SimpleNamespace
-
-    from runtime.compare.commands import collect_runs
-
-    ns = SimpleNamespace(
-        simulate=n,
-        engine=args.engine,
-        seed=seed0,
-        workers=args.workers,
-        output=out_dir,
-        waypoints=getattr(args, "waypoints", None),
-        jobs=args.jobs,
-        recordings=[],
-    )
-    return collect_runs(ns, placements, progress)
+def _runs(opts: ExperimentOptions, placements: dict, seed0: int, n: int, progress) -> dict:
+    return simulated_runs(opts.simulation(n, seed0), placements, opts.output, progress)
 
 
 def sim_hill_climb(problem, start: list[int], scorer, evals: int, seed: int = 0):
@@ -120,7 +109,7 @@ def sim_hill_climb(problem, start: list[int], scorer, evals: int, seed: int = 0)
 
 
 def _placement_from(problem, site, poses, idx, score, evals, accepted, opt_runs):
-    from placement.commands._common import assign_tag_ids
+    from placement.optimized_placement import assign_tag_ids
     from placement.placement_file import Marker, Placement, check_markers
 
     ids = assign_tag_ids(len(idx))
@@ -155,9 +144,9 @@ def optimize_placements(
 ) -> dict:
     """``up-sim`` and ``gh-<scorer>`` placements (saved under ``out_dir/placements``)."""
     from placement.candidates import candidate_poses
-    from placement.commands._common import make_problem
-    from placement.commands.optimize import optimize_to_placement
+    from placement.optimized_placement import optimize_to_placement
     from placement.placement_file import load_placement
+    from placement.problem import make_problem
     from runtime.simscore import ENV_ROUTE, ENV_RUNS, ENV_SEED, ENV_WORKERS
 
     pdir = out_dir / "placements"
@@ -248,35 +237,38 @@ def _ci_text(name: str, ci: dict, unit: str) -> str:
     )
 
 
-def run_experiment(args, progress) -> dict:
+def run_experiment(opts: ExperimentOptions, progress: Callable[[str], None]) -> dict:
+    """Steps 1-4 of the module doc; returns the report's JSON, with ``summary_text`` (what
+    the command prints)."""
     from placement.placement_file import load_placement
 
-    out_dir = Path(args.output)
+    opts.check()
+    out_dir = Path(opts.output)
     out_dir.mkdir(parents=True, exist_ok=True)
     thesis = {n: load_placement(f"{n}.yaml") for n in ("none", "uniform", "cd")}
     site = thesis["uniform"].site
-    progress(f"step 1: none, uniform, cd x {args.runs} runs ({args.engine}) ...")
-    groups = _runs(args, thesis, args.seed, args.runs, out_dir, progress)
+    progress(f"step 1: none, uniform, cd x {opts.runs} runs ({opts.engine}) ...")
+    groups = _runs(opts, thesis, opts.seed, opts.runs, progress)
     progress("step 2: optimizing ...")
     opt = optimize_placements(
         site,
         out_dir,
-        args.opt_runs,
+        opts.opt_runs,
         progress,
-        args.workers,
-        getattr(args, "waypoints", None),
-        getattr(args, "opt_evals", 0),
+        opts.workers,
+        opts.waypoints,
+        opts.opt_evals,
     )
     ours = opt["placements"]
-    groups.update(_runs(args, ours, args.seed, args.runs, out_dir, progress))
+    groups.update(_runs(opts, ours, opts.seed, opts.runs, progress))
     placements = {**thesis, **ours}
     rep = compute(
         groups,
         placements,
-        args.sim_runs,
-        workers=args.workers,
+        opts.sim_runs,
+        workers=opts.workers,
         progress=progress,
-        route_limit=args.waypoints,
+        route_limit=opts.waypoints,
     )
     out = rep["outcomes"]
 
@@ -302,13 +294,12 @@ def run_experiment(args, progress) -> dict:
         cand = min(ours, key=lambda lab: rep["scores"][lab]["sim"])
     else:
         cand = min(ours, key=lambda lab: out[lab]["penalized_score_m"])
-    progress(f"step 3: goal test, {cand} vs uniform x {args.goal_runs} runs (fresh seeds) ...")
+    progress(f"step 3: goal test, {cand} vs uniform x {opts.goal_runs} runs (fresh seeds) ...")
     goal_groups = _runs(
-        args,
+        opts,
         {cand: ours[cand], "uniform": thesis["uniform"]},
-        GOAL_SEED + args.seed,
-        args.goal_runs,
-        out_dir,
+        GOAL_SEED + opts.seed,
+        opts.goal_runs,
         progress,
     )
     a, b = goal_groups[cand], goal_groups["uniform"]
@@ -325,8 +316,8 @@ def run_experiment(args, progress) -> dict:
     )
     goal = {
         "candidate": cand,
-        "runs": args.goal_runs,
-        "seeds": [GOAL_SEED + args.seed, GOAL_SEED + args.seed + args.goal_runs - 1],
+        "runs": opts.goal_runs,
+        "seeds": [GOAL_SEED + opts.seed, GOAL_SEED + opts.seed + opts.goal_runs - 1],
         "candidate_outcome": {
             k: ga[k]
             for k in ("completed", "reached_mean", "mean_waypoint_error_m", "penalized_score_m")
@@ -354,7 +345,7 @@ def run_experiment(args, progress) -> dict:
         "## The thesis's ordering",
         "",
         "The thesis (§5.4, fig. 5.6) found uniform better than cd, and cd no better than none.",
-        f"In this simulation ({args.runs} runs each, engine `{args.engine}`): none: {o('none')}; "
+        f"In this simulation ({opts.runs} runs each, engine `{opts.engine}`): none: {o('none')}; "
         f"uniform: {o('uniform')}; cd: {o('cd')}.",
         "",
         f"- uniform better than cd: **{'yes' if u_over_cd else 'no'}**",
@@ -364,7 +355,7 @@ def run_experiment(args, progress) -> dict:
         + " the thesis's ordering (ranked by mean waypoints reached, ties by penalized score).",
         _ci_text("penalized mean waypoint error, uniform − cd", ci_u_cd, " m"),
         _ci_text("penalized mean waypoint error, cd − none", ci_cd_none, " m"),
-        f"- with {args.runs} runs per placement these differences are within the run-to-run "
+        f"- with {opts.runs} runs per placement these differences are within the run-to-run "
         "noise when the CIs include 0: the ordering is then a tendency, as the thesis's own "
         "five runs were.",
         "",
@@ -397,19 +388,19 @@ def run_experiment(args, progress) -> dict:
         f"most like the sim scorer (Spearman: "
         + ", ".join(f"{s} {v:+.2f}" for s, v in opt["cheap_vs_sim_spearman"].items())
         + ").",
-        f"- `up-sim`: UP's shifts ranked by `--scorer sim` (M = {args.opt_runs}, seeds "
+        f"- `up-sim`: UP's shifts ranked by `--scorer sim` (M = {opts.opt_runs}, seeds "
         f"{OPT_SEED}..); sim score {opt['up_sim_score']:.3f} m.",
         *(
             [
                 f"- `hc-sim`: first-choice hill climbing on the sim score from `up-sim`, "
-                f"{opt['hc_evals']} evaluations (M = {args.opt_runs}, the same seeds), "
+                f"{opt['hc_evals']} evaluations (M = {opts.opt_runs}, the same seeds), "
                 f"{opt['hc_accepted_swaps']} swaps kept; sim score {opt['hc_sim_score']:.3f} m."
             ]
             if "hc_evals" in opt
             else []
         ),
         "",
-        f"## Goal test: {cand} vs uniform, {args.goal_runs} runs each (seeds "
+        f"## Goal test: {cand} vs uniform, {opts.goal_runs} runs each (seeds "
         f"{goal['seeds'][0]}..{goal['seeds'][1]}, the same worlds for both)",
         "",
         f"- {cand}: {ga['completed']}/{ga['runs']} completed, {ga['reached_mean']:.2f} waypoints "
@@ -442,10 +433,10 @@ def run_experiment(args, progress) -> dict:
         head = ""
     rep["intro"] = (
         f"Simulated reproduction of the thesis experiment on the ECS site; engine "
-        f"`{args.engine}`, {args.runs} runs per placement, seeds {args.seed}.."
-        f"{args.seed + args.runs - 1} (the same simulated worlds for every placement).  "
-        f"Command: `robot-place experiment --runs {args.runs} --goal-runs {args.goal_runs} "
-        f"--engine {args.engine} --opt-runs {args.opt_runs} --sim-runs {args.sim_runs}`"
+        f"`{opts.engine}`, {opts.runs} runs per placement, seeds {opts.seed}.."
+        f"{opts.seed + opts.runs - 1} (the same simulated worlds for every placement).  "
+        f"Command: `robot-place experiment --runs {opts.runs} --goal-runs {opts.goal_runs} "
+        f"--engine {opts.engine} --opt-runs {opts.opt_runs} --sim-runs {opts.sim_runs}`"
         + (f", code at commit {head}" if head else "")
         + ".  The runs are deterministic for a given code version (seeded); changes to the "
         "filter, the navigator or the simulator shift the individual runs."
@@ -474,7 +465,7 @@ def run_experiment(args, progress) -> dict:
     rep["summary_text"] = (
         f"wrote {rep['files']['markdown']}\n"
         f"thesis ordering reproduced: uniform > cd {u_over_cd}, cd <= none {cd_not_over_none}\n"
-        f"goal ({cand} vs uniform, {args.goal_runs} runs): {'met' if goal_met else 'not met'}; "
+        f"goal ({cand} vs uniform, {opts.goal_runs} runs): {'met' if goal_met else 'not met'}; "
         f"penalized error diff {ci_err.get('diff')}, "
         f"CI [{ci_err.get('low')}, {ci_err.get('high')}]; "
         f"completed diff {ci_done.get('diff')}, CI [{ci_done.get('low')}, {ci_done.get('high')}]"

@@ -14,19 +14,17 @@ from __future__ import annotations
 
 import json
 import math
-import os
 from pathlib import Path
 
+from plumbing.atomic import atomic_write_text
+from plumbing.json_default import json_default
 from runtime.compare import plots
 from runtime.compare.scores import CHEAP_SCORERS, patch_scores, sim_score
 from runtime.compare.stats import aggregate, correlations
 
 
 def _write_text(path: Path, text: str) -> str:
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    tmp.write_text(text, encoding="utf-8")
-    tmp.replace(path)
-    return str(path)
+    return str(atomic_write_text(path, text))
 
 
 def _f(v, fmt="{:.3f}") -> str:
@@ -193,19 +191,9 @@ def write_report(rep: dict, out_dir: Path, title: str = "Placement comparison") 
     files["markdown"] = _write_text(out_dir / "report.md", markdown(rep, title))
     rep = dict(rep, files=files)
     files["json"] = _write_text(
-        out_dir / "report.json", json.dumps(rep, indent=1, default=_json_default) + "\n"
+        out_dir / "report.json", json.dumps(rep, indent=1, default=json_default) + "\n"
     )
     return rep
-
-
-def _json_default(o):
-    import numpy as np
-
-    if isinstance(o, np.generic):
-        return o.item()
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    return str(o)
 
 
 def _display_path(path) -> str:

@@ -17,7 +17,7 @@ CHEAP_SCORERS = ("set", "thesis-count", "adjacent", "max-patch")
 
 
 def patch_scores(placement, scorers=CHEAP_SCORERS) -> dict[str, float]:
-    from placement.commands._common import grid_poses
+    from placement.candidates import grid_poses
     from placement.problem import PlacementProblem
     from placement.scoring import get_scorer
 

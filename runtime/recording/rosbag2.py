@@ -12,12 +12,11 @@ it reads the folder's ``metadata.yaml`` (bounded, untrusted) and returns the ``.
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 import yaml
 
+from plumbing.atomic import write_atomic
 from plumbing.errors import InputError
 
 METADATA_FILE = "metadata.yaml"
@@ -87,15 +86,8 @@ def write_metadata(bag_dir: str | Path, meta: dict) -> Path:
     """Write ``metadata.yaml`` atomically (a crash never leaves half of it)."""
     bag_dir = Path(bag_dir)
     path = bag_dir / METADATA_FILE
-    fd, tmp = tempfile.mkstemp(prefix=".metadata.", suffix=".yaml", dir=bag_dir)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            yaml.safe_dump(meta, f, sort_keys=False, default_flow_style=False)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
+    text = yaml.safe_dump(meta, sort_keys=False, default_flow_style=False)
+    return write_atomic(path, lambda tmp: tmp.write_text(text, encoding="utf-8"))
 
 
 def resolve_recording(path: str | Path) -> Path:

@@ -9,12 +9,11 @@ complete ``.rrd``.  Written to a temporary file and renamed, so a failure leaves
 
 from __future__ import annotations
 
-import os
 import sys
 import tempfile
 from pathlib import Path
 
-from plumbing.atomic import check_replaceable
+from plumbing.atomic import check_replaceable, write_atomic
 from plumbing.cli_parser import OneLineParser
 from plumbing.errors import InputError
 from runtime.recording.context import load_run_context
@@ -28,20 +27,16 @@ def recording_to_rrd(recording: Recording, out: str | Path, rig=None) -> dict:
     _check_output(out, recording.path)
     with tempfile.TemporaryDirectory() as tmp:
         site, placement, _robot, _filter = load_run_context(recording, tmp)
-        # The temporary .rrd sits beside the output (same file system, so the rename is atomic)
-        # under a unique name; any failure removes it, so no half file is ever left.
-        fd, tmp_name = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent)
-        os.close(fd)
-        tmp_rrd = Path(tmp_name)
-        try:
+        stats: dict = {}
+
+        def _draw(tmp_rrd: Path) -> None:
             run_id = recording.metadata.get("run_id") or None
             logger = RerunLogger(None, f"save:{tmp_rrd}", site, placement, rig, recording_id=run_id)
             for m in recording.messages:
                 logger.handle(m)
-            stats = logger.close()
-            os.replace(tmp_rrd, out)
-        finally:
-            tmp_rrd.unlink(missing_ok=True)
+            stats.update(logger.close())
+
+        write_atomic(out, _draw, suffix=".tmp")  # a failure leaves no half file
     return stats
 
 

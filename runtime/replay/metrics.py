@@ -19,6 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
+from plumbing.atomic import write_atomic
+
 
 def associate(t_est: np.ndarray, t_ref: np.ndarray, max_dt: float = 0.05) -> tuple:
     """Indices (i_est, i_ref) pairing each estimate with the nearest reference time (<= max_dt)."""
@@ -55,10 +57,9 @@ def write_tum(path: str | Path, t, x, y, theta) -> Path:
     t, x, y, theta = (np.asarray(v, dtype=float) for v in (t, x, y, theta))
     qz, qw = np.sin(theta / 2.0), np.cos(theta / 2.0)
     rows = np.column_stack([t, x, y, np.zeros_like(t), np.zeros_like(t), np.zeros_like(t), qz, qw])
-    tmp = path.with_name(path.name + ".tmp")
-    np.savetxt(tmp, rows, fmt="%.9f", header="timestamp tx ty tz qx qy qz qw")
-    tmp.replace(path)
-    return path
+    return write_atomic(
+        path, lambda tmp: np.savetxt(tmp, rows, fmt="%.9f", header="timestamp tx ty tz qx qy qz qw")
+    )
 
 
 def read_tum(path: str | Path) -> np.ndarray:

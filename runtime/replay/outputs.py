@@ -12,21 +12,16 @@ renamed when complete.
 
 from __future__ import annotations
 
-import contextlib
-import os
 from pathlib import Path
 
 import numpy as np
 
+from plumbing.atomic import write_atomic
 from runtime.messages import FilterEstimate
 from runtime.recording.context import FILTER, ROBOT
 from runtime.replay.engine import FilterRun
 from runtime.replay.inputs import ReplayInputs
 from runtime.replay.metrics import write_tum
-
-
-def _tmp_for(path: Path) -> Path:
-    return path.with_name(f".{path.name}.{os.getpid()}.tmp{path.suffix}")
 
 
 def merged_messages(inputs: ReplayInputs, runs: list[FilterRun]) -> list:
@@ -77,24 +72,21 @@ def write_tum_dir(directory: Path, inputs: ReplayInputs, runs: list[FilterRun]) 
 def write_rrd(path: Path, inputs: ReplayInputs, runs: list[FilterRun]) -> str:
     from runtime.recording.rerun_logger import RerunLogger
 
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = _tmp_for(path)
-    logger = RerunLogger(None, f"save:{tmp}", inputs.site, inputs.placement, inputs.rig)
-    try:
-        for m in merged_messages(inputs, runs):
-            logger.handle(m)
-    finally:
-        logger.close()
-    tmp.replace(path)
-    return str(path)
+    def _write(tmp: Path) -> None:
+        logger = RerunLogger(None, f"save:{tmp}", inputs.site, inputs.placement, inputs.rig)
+        try:
+            for m in merged_messages(inputs, runs):
+                logger.handle(m)
+        finally:
+            logger.close()
+
+    return str(write_atomic(path, _write))
 
 
 def write_mcap(path: Path, inputs: ReplayInputs, runs: list[FilterRun], extra_meta: dict) -> str:
     from runtime.recording import McapRecorder
     from runtime.recording.context import build_attachments
 
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = _tmp_for(path)
     rec = inputs.recording
     generated = set(build_attachments(inputs.site, inputs.placement))
     attachments = {k: v for k, v in rec.attachments.items() if k not in generated}
@@ -107,28 +99,25 @@ def write_mcap(path: Path, inputs: ReplayInputs, runs: list[FilterRun], extra_me
         if k not in ("producer", "software_version", "format_version", "time_origin_ns")
     }
     meta.update({k: str(v) for k, v in extra_meta.items()})
-    w = McapRecorder(
-        tmp,
-        None,
-        inputs.site,
-        inputs.placement,
-        inputs.rig,
-        attachments=attachments,
-        metadata=meta,
-        estimate_prefix="/filters/{filter}",
-        time_origin_ns=rec.time_origin_ns,
-    )
-    try:
-        for m in merged_messages(inputs, runs):
-            w.handle(m)
-    except BaseException:
-        w.close()
-        with contextlib.suppress(OSError):
-            tmp.unlink()
-        raise
-    w.close()
-    tmp.replace(path)
-    return str(path)
+    def _write(tmp: Path) -> None:
+        w = McapRecorder(
+            tmp,
+            None,
+            inputs.site,
+            inputs.placement,
+            inputs.rig,
+            attachments=attachments,
+            metadata=meta,
+            estimate_prefix="/filters/{filter}",
+            time_origin_ns=rec.time_origin_ns,
+        )
+        try:
+            for m in merged_messages(inputs, runs):
+                w.handle(m)
+        finally:
+            w.close()
+
+    return str(write_atomic(path, _write))
 
 
 def particle_stride(n_estimates: int, keep: int = 400) -> int:

@@ -21,7 +21,6 @@ from runtime.localization.sighting import Sighting
 from runtime.messages import CameraFrame
 from runtime.replay.inputs import Observe, ReplayInputs
 
-MAX_PARAMS = 32
 MAX_PIXELS = 4096 * 4096  # a recorded frame claiming more is not decoded (untrusted input)
 
 
@@ -45,21 +44,6 @@ def jpeg_size(data: bytes) -> tuple[int, int] | None:
             return w, h
         i += 2 + seg
     return None
-
-
-def parse_params(items: list[str] | None) -> dict:
-    out: dict = {}
-    for it in items or []:
-        if "=" not in it or len(out) >= MAX_PARAMS:
-            raise InputError("<arg>", f"expected NAME=VALUE, got {it!r}", "--param")
-        k, v = it.split("=", 1)
-        import yaml
-
-        try:
-            out[k.strip()] = yaml.safe_load(v)
-        except yaml.YAMLError:
-            out[k.strip()] = v
-    return out
 
 
 def redetect(

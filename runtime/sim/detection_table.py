@@ -26,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
+from plumbing.atomic import write_atomic
 from plumbing.errors import InputError
 
 DEFAULT_PATH = Path(__file__).parent / "data" / "detection_table.npz"
@@ -94,19 +95,17 @@ class DetectionTable:
 
     # --- files ---------------------------------------------------------------------------
     def save(self, path: str | Path = DEFAULT_PATH) -> Path:
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(path.name + ".tmp.npz")
-        np.savez_compressed(
-            tmp,
-            models=np.array(self.models, dtype="U32"),
-            distances=self.distances,
-            angles_deg=self.angles_deg,
-            prob=self.prob,
-            meta=np.array(json.dumps(self.meta, sort_keys=True)),
-        )
-        tmp.replace(path)
-        return path
+        def _write(tmp: Path) -> None:
+            np.savez_compressed(  # the .npz suffix of tmp: numpy would append one otherwise
+                tmp,
+                models=np.array(self.models, dtype="U32"),
+                distances=self.distances,
+                angles_deg=self.angles_deg,
+                prob=self.prob,
+                meta=np.array(json.dumps(self.meta, sort_keys=True)),
+            )
+
+        return write_atomic(path, _write, suffix=".npz")
 
     @classmethod
     def load(cls, path: str | Path = DEFAULT_PATH) -> DetectionTable:

@@ -16,10 +16,10 @@ ECS = Path(__file__).resolve().parents[2] / "placement" / "data" / "sites" / "ec
 
 
 def test_optimize_reports_the_candidate_and_visibility_phases(tmp_path, capsys, monkeypatch):
-    from placement.commands import _common
+    from placement import candidates
 
     # the candidates phase speaks only once it has run 2 s (a big real map); here at once
-    monkeypatch.setattr(_common, "PHASE_QUIET_S", 0.0)
+    monkeypatch.setattr(candidates, "PHASE_QUIET_S", 0.0)
     out = tmp_path / "gh.yaml"
     rc = main(["optimize", str(ECS), "-a", "gh", "-k", "4", "--sample", "0.05", "-o", str(out)])
     assert rc == 0

@@ -86,3 +86,28 @@ def test_compare_refuses_placements_from_different_sites(tmp_path, capsys):
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "--allow-mixed-sites" in err and "different sites" in err
     assert not (tmp_path / "rep").exists()  # refused before any run
+
+
+def test_compare_is_a_library_call_with_typed_options(tmp_path):
+    """No argparse namespace: the options dataclass in, the report, groups and sites out; bad
+    options are the same one-line InputError the command prints."""
+    import pytest
+
+    from plumbing.errors import InputError
+    from runtime.compare.comparison import compare
+    from runtime.compare.options import CompareOptions, ExperimentOptions
+
+    said = []
+    res = compare(
+        CompareOptions(recordings=[SAMPLE], sim_runs=0, output=tmp_path / "rep"), said.append
+    )
+    (lab,) = res.groups
+    assert res.report["outcomes"][lab]["runs"] == 1 and res.sites[lab].startswith("ecs (")
+    assert Path(res.report["files"]["markdown"]).is_file()
+    for bad, field in ((CompareOptions(), "compare"),
+                       (CompareOptions(simulate=0), "--simulate"),
+                       (CompareOptions(simulate=1, engine="warp"), "--engine"),
+                       (ExperimentOptions(goal_runs=1), "--goal-runs")):  # fmt: skip
+        with pytest.raises(InputError) as err:
+            bad.check()
+        assert err.value.field == field

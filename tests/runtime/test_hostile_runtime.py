@@ -11,7 +11,7 @@ import json
 import pytest
 
 from runtime.cli import run as run_cli
-from runtime.cli.run import StatusLine, main
+from runtime.cli.run import main, status_line
 from runtime.messages import DriveCommand
 from runtime.pipeline.short_site import write_short_site
 from runtime.recording import read_recording
@@ -222,10 +222,10 @@ def test_bench_arguments_are_one_line_errors(capsys):
 
 def test_status_line_is_plain_and_rate_limited_when_not_a_terminal():
     stream = io.StringIO()
-    status = StatusLine(stream, tty=None, plain_every_s=5.0)  # StringIO.isatty() is False
-    assert status.tty is False
     now = {"t": 0.0}
-    status._clock = lambda: now["t"]
+    # StringIO.isatty() is False
+    status, line = status_line(5.0, stream=stream, tty=None, clock=lambda: now["t"])
+    assert line.tty is False
 
     def tick(waypoint, t):
         now["t"] = t
@@ -236,7 +236,7 @@ def test_status_line_is_plain_and_rate_limited_when_not_a_terminal():
         tick(0, k * 0.1)
     tick(1, 10.05)  # a new waypoint is always shown
     tick(1, 10.1)
-    status.end()
+    line.close()
     text = stream.getvalue()
     assert "\r" not in text
     lines = text.splitlines()
@@ -246,12 +246,12 @@ def test_status_line_is_plain_and_rate_limited_when_not_a_terminal():
 
 def test_status_line_rewrites_in_place_on_a_terminal():
     stream = io.StringIO()
-    status = StatusLine(stream, tty=True)
+    status, line = status_line(stream=stream, tty=True)
     s = dict(waypoint=0, waypoints=3, legs=0, bumps=0, observations=0, action="Turn",
              sim_s=1.0, wall_s=0.5)  # fmt: skip
     status(s)
     status(s)
-    status.end()
+    line.close()
     text = stream.getvalue()
     assert text.count("\r") == 2 and text.endswith("\n") and text.count("\n") == 1
 
