@@ -3,7 +3,10 @@ function-level imports included), and ``plumbing`` imports nothing of the produc
 
 Every module is parsed with :mod:`ast` (nothing is imported), so an import inside a function
 counts as much as one at the top: it runs as soon as that function does, and a cycle through it
-is still a knot a reader has to untie.  ``python tests/test_imports.py`` prints the figures.
+is still a knot a reader has to untie.  An edge goes to the module an import names, not to
+the packages above it (``import a.b`` also runs ``a/__init__``, but a package that re-exports
+its modules is not a cycle with each of them).  ``python tests/test_imports.py [ROOT]`` prints
+the figures.
 """
 
 from __future__ import annotations
