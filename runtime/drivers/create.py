@@ -287,6 +287,11 @@ class CreateDriver:
         s = self.parser.stats
         return s.bad_checksum + s.bad_body + self.query_corrupt
 
+    def accept(self, values: dict[int, int]) -> None:
+        """One decoded sensor frame (packet id -> value).  The fast engine hands its frames
+        here directly, without encoding and parsing the bytes."""
+        self._handle(values)
+
     def _handle(self, v: dict[int, int]) -> None:
         bits = v[7]
         msg = CreateSensors(

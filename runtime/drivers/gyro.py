@@ -119,14 +119,19 @@ class GyroDriver:
             return 0
         n = 0
         for kind, item in self.reader.feed(data):
-            if kind == "sample":
-                self._sample(item)
-                n += 1
-            elif kind == "banner":
-                self.banner = item
-                self.lsb_per_dps = item.lsb_per_dps
-                self._prev = None  # the Nano rebooted: its t_us restarted
+            n += self.accept(item) if kind in ("sample", "banner") else 0
         return n
+
+    def accept(self, item: gl.GyroSample | gl.Banner) -> int:
+        """One parsed line (a sample or the banner); returns 1 for a sample.  The fast engine
+        hands its samples here directly, without printing and parsing the lines."""
+        if isinstance(item, gl.Banner):
+            self.banner = item
+            self.lsb_per_dps = item.lsb_per_dps
+            self._prev = None  # the Nano rebooted: its t_us restarted
+            return 0
+        self._sample(item)
+        return 1
 
     def _sample(self, s: gl.GyroSample) -> None:
         now = self.clock.now()

@@ -25,6 +25,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -41,6 +42,7 @@ from runtime.navigation.procedure import (
     Snapshot,
     Turn,
 )
+from runtime.protocols import create_oi as oi
 
 
 @dataclass(frozen=True)
@@ -48,7 +50,7 @@ class MotionParams:
     drive_mm_s: int = 300
     creep_mm_s: int = 80
     slow_zone_m: float = 0.10
-    turn_wheel_mm_s: int = 120  # wheel speed of an in-place turn: ω = 2v / 258 mm ≈ 53 °/s
+    turn_wheel_mm_s: int = 120  # wheel speed of an in-place turn: ω = 2v / wheel base ≈ 53 °/s
     turn_creep_mm_s: int = 40
     turn_slow_zone_deg: float = 10.0
     control_period_s: float = 0.03  # two Create stream periods
@@ -67,6 +69,32 @@ def observation_of(snapshot, views) -> Observation:
         for d in td.detections
     )
     return Observation(sightings, tuple(int(c) for c in snapshot.cameras_ok), tuple(views))
+
+
+def _turn_rate(wheel_mm_s: float) -> float:
+    """Yaw rate (rad/s) of an in-place turn at this wheel speed: 2v / wheel base."""
+    return 2.0 * wheel_mm_s / oi.WHEEL_BASE_MM
+
+
+def _drive_rate(wheel_mm_s: float) -> float:
+    """Forward speed (m/s) of a straight drive at this wheel speed."""
+    return wheel_mm_s / 1000.0
+
+
+@dataclass(frozen=True)
+class _Motion:
+    """One turn or drive, as :meth:`Executor._move` carries it out."""
+
+    label: str  # for the timeout warning
+    total: Callable[[], float]  # the odometry total it is closed on (rad or m)
+    remaining: Callable[[float], float]  # what is left to go at that total
+    size: float  # |angle| or |distance|
+    cruise_mm_s: int
+    creep_mm_s: int
+    slow_zone: float  # rad or m before the end where it creeps
+    rate: Callable[[float], float]  # progress per second at a wheel speed (mm/s)
+    command: Callable[[int], object]  # send the motion at a wheel speed (mm/s)
+    bumps: str  # "new": a switch closing during it, "any": any pressed, "none": ignored
 
 
 class RunAborted(RuntimeError):
@@ -141,6 +169,7 @@ class Executor:
         self._camera_views = None
         self._lost = False
         self.lost_events = 0  # times the filter said it was lost (Estimate.lost)
+        self._mean: np.ndarray | None = None  # the last published estimate's mean, while valid
         create.listeners.append(self._on_create)
 
     # -- helpers -------------------------------------------------------------------------------
@@ -182,6 +211,7 @@ class Executor:
             )
         )
         m = np.asarray(e.mean, dtype=float)
+        self._mean = m  # the filter's estimate until its next predict/update
         self.estimate_log.append((t, float(m[0]), float(m[1]), float(m[2])))
         lost = bool(getattr(e, "lost", False))
         if lost != self._lost:
@@ -203,6 +233,7 @@ class Executor:
         if d_lin == 0.0 and d_ang == 0.0:
             return
         source = "create" if create_angle else "gyro"
+        self._mean = None
         self.filter.predict(d_lin, d_ang, angle_source=source)
         self._event("predict", self.nav.state.waypoint, d_lin=d_lin, d_ang=d_ang, source=source)
 
@@ -233,12 +264,52 @@ class Executor:
 
     # -- motions -------------------------------------------------------------------------------
     async def turn(self, angle: float) -> MotionResult:
+        """Turn in place by ``angle`` (rad, CCW positive), closed on the odometry's yaw."""
         mp = self.motion
-        start = self.odom.ang_total
-        target = start + angle
         ccw = angle > 0
-        omega = 2.0 * mp.turn_wheel_mm_s / 258.0
-        timeout = mp.timeout_factor * abs(angle) / omega + 2.0
+        target = self.odom.ang_total + angle
+        return await self._move(
+            _Motion(
+                f"turn of {math.degrees(angle):.1f} deg",
+                lambda: self.odom.ang_total,
+                lambda total: (target - total) * (1 if ccw else -1),
+                abs(angle),
+                mp.turn_wheel_mm_s,
+                mp.turn_creep_mm_s,
+                math.radians(mp.turn_slow_zone_deg),
+                _turn_rate,
+                lambda speed: self.create.turn(speed, ccw),
+                "new",
+            )
+        )
+
+    async def drive(self, distance: float, stop_on_bump: bool = True) -> MotionResult:
+        """Drive straight by ``distance`` (m, negative backwards), closed on the odometry."""
+        mp = self.motion
+        sign = 1.0 if distance >= 0 else -1.0
+        start = self.odom.lin_total
+        return await self._move(
+            _Motion(
+                f"drive of {distance:.2f} m",
+                lambda: self.odom.lin_total,
+                lambda total: abs(distance) - (total - start) * sign,
+                abs(distance),
+                mp.drive_mm_s,
+                mp.creep_mm_s,
+                mp.slow_zone_m,
+                _drive_rate,
+                lambda speed: self.create.straight(int(sign * speed)),
+                "any" if stop_on_bump else "none",
+            )
+        )
+
+    async def _move(self, m: _Motion) -> MotionResult:
+        """The one motion loop of turns and drives: cruise, creep for the last ``slow_zone``,
+        stop ``lead`` early for the command latency, abort on a bump or a timeout, settle."""
+        mp = self.motion
+        start = m.total()
+        cruise_rate = m.rate(m.cruise_mm_s)
+        timeout = mp.timeout_factor * m.size / cruise_rate + 2.0
         t0 = self.clock.now()
         bl = br = False
         cmd = None
@@ -249,73 +320,36 @@ class Executor:
         while True:
             self._check_abort()
             await self._wait_fresh()
-            remaining = (target - self.odom.ang_total) * (1 if ccw else -1)
+            remaining = m.remaining(m.total())
             last = self.create.last
-            if last is not None:
+            if m.bumps == "new" and last is not None:
                 held = (held[0] and last.bump_left, held[1] and last.bump_right)
                 new_l, new_r = last.bump_left and not held[0], last.bump_right and not held[1]
                 if new_l or new_r:
                     bl, br = new_l, new_r
                     break
-            speed = mp.turn_wheel_mm_s
-            if remaining < math.radians(mp.turn_slow_zone_deg):
-                speed = mp.turn_creep_mm_s
-            lead = (2.0 * speed / 258.0) * mp.control_period_s * 0.5
-            if remaining <= lead:
-                break
-            if self.clock.now() - t0 > timeout:
-                self._log("warn", f"turn of {math.degrees(angle):.1f} deg timed out")
-                break
-            if cmd != (speed, ccw) or (self.watchdog is not None and self.watchdog.tripped):
-                self.create.turn(speed, ccw)
-                cmd = (speed, ccw)
-                if self.watchdog is not None:
-                    self.watchdog.tripped = False
-            cruise = (remaining - math.radians(mp.turn_slow_zone_deg)) / omega * 0.8
-            if speed == mp.turn_wheel_mm_s and cruise > 2 * mp.control_period_s:
-                await self._cruise(min(cruise, mp.max_cruise_sleep_s))
-            else:
-                await sleep_aligned(self.clock, mp.control_period_s)
-        await self._settle()
-        return MotionResult(self.odom.ang_total - start, bl, br)
-
-    async def drive(self, distance: float, stop_on_bump: bool = True) -> MotionResult:
-        mp = self.motion
-        start = self.odom.lin_total
-        sign = 1.0 if distance >= 0 else -1.0
-        timeout = mp.timeout_factor * abs(distance) / (mp.drive_mm_s / 1000.0) + 2.0
-        t0 = self.clock.now()
-        bl = br = False
-        cmd = None
-        while True:
-            self._check_abort()
-            await self._wait_fresh()
-            done = (self.odom.lin_total - start) * sign
-            remaining = abs(distance) - done
-            last = self.create.last
-            if stop_on_bump and last is not None and (last.bump_left or last.bump_right):
+            elif m.bumps == "any" and last is not None and (last.bump_left or last.bump_right):
                 bl, br = last.bump_left, last.bump_right
                 break
-            speed = mp.drive_mm_s if remaining > mp.slow_zone_m else mp.creep_mm_s
-            lead = speed / 1000.0 * mp.control_period_s * 0.5
+            speed = m.cruise_mm_s if remaining > m.slow_zone else m.creep_mm_s
+            lead = m.rate(speed) * mp.control_period_s * 0.5
             if remaining <= lead:
                 break
             if self.clock.now() - t0 > timeout:
-                self._log("warn", f"drive of {distance:.2f} m timed out")
+                self._log("warn", f"{m.label} timed out")
                 break
-            v = int(sign * speed)
-            if cmd != v or (self.watchdog is not None and self.watchdog.tripped):
-                self.create.straight(v)
-                cmd = v
+            if cmd != speed or (self.watchdog is not None and self.watchdog.tripped):
+                m.command(speed)
+                cmd = speed
                 if self.watchdog is not None:
                     self.watchdog.tripped = False
-            cruise = (remaining - mp.slow_zone_m) / (mp.drive_mm_s / 1000.0) * 0.8
-            if speed == mp.drive_mm_s and cruise > 2 * mp.control_period_s:
+            cruise = (remaining - m.slow_zone) / cruise_rate * 0.8
+            if speed == m.cruise_mm_s and cruise > 2 * mp.control_period_s:
                 await self._cruise(min(cruise, mp.max_cruise_sleep_s))
             else:
                 await sleep_aligned(self.clock, mp.control_period_s)
         await self._settle()
-        return MotionResult(self.odom.lin_total - start, bl, br)
+        return MotionResult(m.total() - start, bl, br)
 
     async def snapshot(self, index: int) -> None:
         await self.clock.sleep(self.motion.camera_settle_s)
@@ -329,6 +363,7 @@ class Executor:
             self._event("observe", self.nav.state.waypoint, snapshot=index, ids=[], cameras=[])
             self._publish_estimate()
             return
+        self._mean = None
         info = self.filter.update(obs)
         detail = dict(
             snapshot=index,
@@ -384,7 +419,12 @@ class Executor:
                     return self._outcome(
                         action.ok, action.reason, -1 if action.ok else action.waypoint
                     )
-                est = np.asarray(self.filter.estimate().mean, dtype=float)
+                # The navigator's view: the estimate published after the filter's last call
+                # (estimate() is a pure summary; computing it twice cost a range-bearing run
+                # ~14 ms per action).
+                est = self._mean
+                if est is None:
+                    est = np.asarray(self.filter.estimate().mean, dtype=float)
         except RunAborted as err:
             self.create.stop()
             self._event("failure", self.nav.state.waypoint, reason=str(err))
@@ -395,6 +435,7 @@ class Executor:
     def _after_motion(self, r: MotionResult) -> None:
         self._predict()
         if r.bumped:
+            self._mean = None
             self.filter.update_bump(r.bump_left, r.bump_right)
             self._event(
                 "bump",

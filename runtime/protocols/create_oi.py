@@ -50,6 +50,9 @@ from enum import IntEnum
 
 BAUD = 57600
 WHEEL_BASE_MM = 258.0  # the OI manual's figure for the angle computation
+# The same in metres: the one wheel base of the robot model (the simulator's nominal body,
+# the executor's turn rate, the Create's angle report all use it).
+WHEEL_BASE_M = WHEEL_BASE_MM / 1000.0
 MAX_VELOCITY_MM_S = 500
 MAX_RADIUS_MM = 2000
 STREAM_PERIOD_S = 0.015  # the Create streams every 15 ms

@@ -43,6 +43,8 @@ from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from runtime.protocols.create_oi import WHEEL_BASE_M
+
 # NaN passes every ge/le bound (all comparisons are false), so it is refused outright.
 _STRICT = ConfigDict(extra="forbid", allow_inf_nan=False)
 
@@ -142,7 +144,7 @@ class SimConfig(BaseModel):
     tick_s: float = Field(0.005, gt=0.0, le=0.1, description="base physics tick")
     robot_radius_m: float = Field(0.17, gt=0.0, le=2.0)
     max_speed_m_s: float = Field(0.5, gt=0.0, le=5.0)
-    wheel_base_m: float = Field(0.258, gt=0.0, le=2.0)
+    wheel_base_m: float = Field(WHEEL_BASE_M, gt=0.0, le=2.0)
     # Hand placement of the robot at the start pose (drawn once per run).
     start_heading_sigma_deg: float = Field(1.5, ge=0.0, le=180.0)
     start_position_sigma_m: float = Field(0.0, ge=0.0, le=10.0)

@@ -120,6 +120,9 @@ class CreateEmulator:
         self.commands_seen = 0
         self._applied = (0, 0)
         self._encoders: dict[tuple, tuple] = {}
+        # Unframed delivery (the fast engine): a list that receives each stream frame's packet
+        # values (the dict a driver decodes from the frame) instead of the frame's bytes.
+        self.unframed: list | None = None
 
     # --- input ------------------------------------------------------------------------------
     def feed(self, data: bytes) -> None:
@@ -150,10 +153,14 @@ class CreateEmulator:
         streaming = self.stream_ids and not self.stream_paused and self.mode != Mode.OFF
         nxt = self._next_stream
         if streaming and (nxt is None or self.now + 1e-9 >= nxt):
-            frame = self._stream_frame()
-            if self.frame_filter is not None:
-                frame = self.frame_filter(frame)
-            out += frame
+            if self.unframed is not None:
+                enc, want, consume = self._encoder(self.stream_ids)
+                self.unframed.append(self.sensor_values(consume, want))
+            else:
+                frame = self._stream_frame()
+                if self.frame_filter is not None:
+                    frame = self.frame_filter(frame)
+                out += frame
             # First frame at the end of the tick that started the stream, then every period.
             period = self.config.stream_period_s
             nxt = self.now + period if nxt is None else nxt + period

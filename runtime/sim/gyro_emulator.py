@@ -50,6 +50,10 @@ class GyroEmulator:
         self.lines_sent = 0
         self._walk_dt = -1.0
         self._walk_step = 0.0
+        # Unframed delivery (the fast engine): a list that receives the banner and samples as
+        # parsed objects (gl.Banner, gl.GyroSample) instead of the printed lines.  The sensor
+        # model, the sample timing and the quantisation are the same either way.
+        self.unframed: list | None = None
 
     def reset(self, now: float) -> None:
         """DTR reset: reboot the Nano (the ITG-3200 keeps its state -- it is not reset)."""
@@ -96,8 +100,11 @@ class GyroEmulator:
             if end + 1e-9 < self.reset_at + c.boot_delay_s:
                 return b""
             self.booted = True
-            for line in gl.banner_lines(c.rate_hz):
-                out += line
+            if self.unframed is not None:
+                self.unframed.append(gl.parse_banner(gl.banner_lines(c.rate_hz)[0].strip()))
+            else:
+                for line in gl.banner_lines(c.rate_hz):
+                    out += line
             self._next_sample = end + self.period
             self._rate_int = 0.0
             self._int_time = 0.0
@@ -111,10 +118,14 @@ class GyroEmulator:
             raw = max(-32768, min(32767, raw))
             temp = gl.temp_c_to_raw(self.temperature_c(end) + c.temp_noise_c * self._noise())
             t_us = int(round((end - self.reset_at) * 1e6))
-            line = gl.format_line(gl.GyroSample(self.seq % gl.SEQ_MODULO, t_us, raw, temp))
-            if self.line_filter is not None:
-                line = self.line_filter(line)
-            out += line
+            sample = gl.GyroSample(self.seq % gl.SEQ_MODULO, t_us % gl.T_US_MODULO, raw, temp)
+            if self.unframed is not None:
+                self.unframed.append(sample)
+            else:
+                line = gl.format_line(sample)
+                if self.line_filter is not None:
+                    line = self.line_filter(line)
+                out += line
             self.seq += 1
             self.lines_sent += 1
             self._next_sample += self.period

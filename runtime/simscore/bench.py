@@ -8,6 +8,15 @@ warm workers: the executor lives as long as the scorer, as in an optimizer), bes
 baseline of one *rendered* ``robot-run`` of the same placement would cost (its summary's
 ``wall_time_s`` when a recording summary is given with ``--baseline-summary``), and the
 standard error of the score for each M in ``--noise``.  Goal: M = 20 in ≤ 10 s.
+
+    python -m runtime.simscore.bench --engines [--placements cd.yaml uniform.yaml]
+                                     [--seeds 100,101] [--filter range-bearing] [--json]
+
+runs both engines (``robot-run``'s full simulator and the fast engine) on the same seeds and
+placements, in this process, and prints per placement and engine the runs completed, the
+waypoints reached, the mean waypoint error, the median wall time per run, the differences
+fast − robot-run with their standard errors, and the per-run wall-time ratio (goal: the fast
+engine ≥ 20× faster).  The default seeds were never used to tune either engine.
 """
 
 from __future__ import annotations
@@ -18,6 +27,7 @@ import math
 import statistics
 import sys
 import time
+from pathlib import Path
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -32,7 +42,14 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--workers", type=int, default=None, help="worker processes (default: CPUs)")
     p.add_argument("--noise", default="5,10,20", help="M values for the standard-error table")
     p.add_argument("--json", action="store_true")
+    p.add_argument("--engines", action="store_true", help="compare robot-run and the fast engine")
+    p.add_argument("--placements", nargs="+", default=["cd.yaml", "uniform.yaml"])
+    p.add_argument("--seeds", default="100,101", help="--engines: run seeds (comma list)")
+    p.add_argument("--filter", default="range-bearing", help="--engines: the filter of both")
+    p.add_argument("--waypoints", type=int, default=None, help="--engines: first N waypoints")
     args = p.parse_args(argv)
+    if args.engines:
+        return engines_main(args)
 
     from placement.placement_file import load_placement
     from runtime.simscore import SimScorer
@@ -96,6 +113,59 @@ def main(argv: list[str] | None = None) -> int:
         print(f"score {out['score']:.3f} m +- {out['stderr']:.3f} (stderr); run-score sd {sd:.3f}")
         for n in noise:
             print(f"  M={n['M']:>3}: stderr {n['stderr']:.3f} m")
+    return 0
+
+
+def engines_main(args) -> int:
+    """``--engines``: both engines on the same placements and seeds, figures and ratio."""
+    from placement.placement_file import load_placement
+    from runtime.simscore import agreement
+
+    seeds = [int(v) for v in args.seeds.split(",") if v.strip()]
+    out: dict = {"seeds": seeds, "filter": args.filter, "placements": {}, "goal_ratio": 20.0}
+    walls: dict[str, list[float]] = {e: [] for e in agreement.ENGINES}
+    for name in args.placements:
+        pl = load_placement(name)
+        rows = {}
+        for engine in agreement.ENGINES:
+            print(f"  {name}: {engine} x {len(seeds)} ...", file=sys.stderr, flush=True)
+            rows[engine] = agreement.run_engine(
+                engine, pl, seeds, args.filter, route_limit=args.waypoints
+            )
+            walls[engine] += [r["wall_s"] for r in rows[engine]]
+        out["placements"][name] = {
+            "engines": {e: agreement.summarize(r) for e, r in rows.items()},
+            "fast_minus_robot_run": agreement.compare(rows["fast"], rows["robot-run"]),
+            "runs": {e: [{k: r[k] for k in ("seed", "ok", "reached", "sim_s", "wall_s")}
+                         for r in rs] for e, rs in rows.items()},
+        }  # fmt: skip
+    med = {e: statistics.median(w) for e, w in walls.items()}
+    out["wall_s_median"] = med
+    out["speed_ratio"] = med["robot-run"] / med["fast"] if med["fast"] > 0 else math.nan
+    if args.json:
+        print(json.dumps(out, indent=2))
+        return 0
+    print(f"engines on {', '.join(args.placements)}; seeds {seeds}; filter {args.filter}")
+    head = f"  {'placement':<14}{'engine':<11}{'completed':>10}{'reached':>9}{'err m':>8}"
+    print(head + f"{'wall s':>9}")
+    for path, r in out["placements"].items():
+        name = Path(path).stem[:13]
+        for e, sm in r["engines"].items():
+            print(
+                f"  {name:<14}{e:<11}{sm['completed']:>6}/{sm['runs']:<3}"
+                f"{sm['reached_mean']:>9.2f}{sm['mean_waypoint_error_m']:>8.3f}"
+                f"{sm['wall_s_median']:>9.1f}"
+            )
+        c = r["fast_minus_robot_run"]
+        print(
+            f"  {name:<14}fast-robot  reached {c['reached_diff']:+.2f}"
+            f" +- {c['reached_diff_se']:.2f}"
+            f", error {c['error_diff_m']:+.3f} +- {c['error_diff_se_m']:.3f} m"
+        )
+    print(
+        f"per-run wall time: robot-run {med['robot-run']:.1f} s, fast {med['fast']:.2f} s: "
+        f"fast is {out['speed_ratio']:.1f}x faster (goal >= 20x)"
+    )
     return 0
 
 

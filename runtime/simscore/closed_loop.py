@@ -1,51 +1,58 @@
-"""A fast closed-loop simulation of the thesis's waypoint procedure (no ptys, no rendering).
+"""The fast engine: ``robot-run``'s robot with a detection model in place of cameras + detector.
 
-What is real and what is modelled:
+One call of :func:`simulate_run` is one run of the waypoint procedure, driven by the same
+runtime code as ``robot-run`` (:func:`runtime.pipeline.session.run_session`):
 
-* **real**: the navigator's decision logic (:class:`runtime.navigation.procedure.Navigator`),
-  the localization filter (:func:`runtime.localization.make_filter`, any config), the world
-  physics (:class:`runtime.sim.world.World`: wheels, slip, wall contact, bumpers) with the same
-  :class:`~runtime.sim.config.SimConfig` error model as ``robot-run``;
-* **modelled**: the cameras + detector are the fast sensor model (:mod:`.sensor`, the
-  calibrated detection table); the serial protocols are skipped — odometry is the encoder travel
-  (the Create's distance) and the heading change is the gyro model of
-  :mod:`runtime.sim.gyro_emulator` integrated directly (scale error, the bias left after the
-  start-up calibration, thermal drift, white noise); the motion control is
-  :class:`~runtime.navigation.executor.Executor`'s (cruise, creep zone, lead, settle, timeouts)
-  evaluated every ``control_period_s`` on the same :class:`MotionParams`.
+* the :class:`~runtime.navigation.procedure.Navigator`, the
+  :class:`~runtime.navigation.executor.Executor` (its one motion loop, its dispatch of the
+  navigator's actions, its filter calls), the :class:`~runtime.pipeline.odometry.OdometryFuser`,
+  the Create and gyro drivers (the gyro's bias calibration and integration), the watchdog and
+  the gyro fallback, the :class:`~runtime.lockstep.LockstepPump` and the
+  :class:`~runtime.clock.SimClock`, with the robot file's parameters
+  (:func:`runtime.robot_config.default_robot_config` unless given);
+* the world and the device models: :class:`~runtime.simscore.fast_robot.FastRobot` holds the
+  simulator's World, Create emulator and gyro emulator, seeded as ``robot-run`` seeds them.
 
-The physics steps at ``physics_dt`` (default 10 ms, the live simulator uses 5 ms): at 0.3 m/s
-that is 3 mm per step, below the bumper travel, so contacts are found as in ``robot-run``.
+What differs, and only this:
 
-One call of :func:`simulate_run` is one run of the procedure; its result has the per-waypoint
-error (true distance to the waypoint when the robot declared it reached), bumps per leg, and
-the failure, as the live run's summary does.
+* the sensor path: :class:`~runtime.simscore.observer.FastObserver` draws each snapshot from
+  the detection model (:class:`~runtime.simscore.sensor.FastSensor`, the table fitted through
+  the renderer and the real detector) instead of rendering five frames and detecting tags;
+* the serial framing: stream frames and gyro lines reach the drivers as decoded values
+  (:mod:`runtime.simscore.fast_robot`), not as bytes through pseudo-terminals;
+* the physics step: ``physics_dt`` (default 30 ms, one control period; the Create's stream
+  frame comes once per step, so every 30 ms instead of 15 ms) instead of the full simulator's
+  5 ms; the gyro is still sampled every 10 ms.
+
+``tests/runtime/test_engines_agree.py`` checks that the two engines agree statistically on
+waypoints reached and waypoint error; ``python -m runtime.simscore.bench --engines`` reports
+both and the speed ratio.
 """
 
 from __future__ import annotations
 
-import math
+import asyncio
+import contextlib
 import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from runtime.localization.sighting import Observation, camera_views
-from runtime.navigation.executor import MotionParams
-from runtime.navigation.procedure import (
-    Arrived,
-    Drive,
-    Finished,
-    MotionResult,
-    Navigator,
-    NavParams,
-    Snapshot,
-    Turn,
-)
+from runtime.bus import Bus
+from runtime.clock import SimClock
+from runtime.drivers.create import CreateDriver
+from runtime.drivers.gyro import GyroDriver
+from runtime.lockstep import LockstepPump, PumpedPort
+from runtime.navigation.executor import Executor, MotionParams, RunOutcome
+from runtime.navigation.procedure import Navigator, NavParams
+from runtime.pipeline.odometry import OdometryFuser, angle_fallback
+from runtime.pipeline.watchdog import Watchdog
 from runtime.sim.config import SimConfig
-from runtime.sim.world import NormalStream, World
+from runtime.simscore.fast_robot import FastRobot, UnframedLink
+from runtime.simscore.observer import FastObserver
 
-WHEEL_BASE_NOMINAL = 0.258
+DEFAULT_PHYSICS_DT = 0.03
+MAX_BATCH_S = 0.1  # the pump steps at most this far between wake-ups (robot-run: 20 x 5 ms)
 
 
 @dataclass
@@ -102,130 +109,54 @@ class SimRunResult:
         }
 
 
-class _Gyro:
-    """Integrated heading from the gyro model, as the driver delivers it after calibration."""
+class _TimedFilter:
+    """The filter, with the wall time spent in it summed (the benchmark's ``filter_s``)."""
 
-    def __init__(self, cfg, rng: np.random.Generator, calibration_s: float = 2.0) -> None:
-        self.cfg = cfg
-        self.rng = rng
-        self.scale = 1.0 + (rng.normal(0.0, cfg.scale_sigma) if cfg.scale_sigma else 0.0)
-        # The driver averages `calibration_s` of samples standing still: what is left of the
-        # offset is the noise of that mean.
-        n = max(1, int(calibration_s * cfg.rate_hz))
-        self.bias_dps = rng.normal(0.0, cfg.noise_dps / math.sqrt(n)) if cfg.noise_dps else 0.0
-        self.t = 0.0
-        self._normal = NormalStream(rng)
-        self._dt = -1.0
+    def __init__(self, filt) -> None:
+        self._f = filt
+        self.seconds = 0.0
 
-    def measure(self, dtheta: float, dt: float) -> float:
-        c = self.cfg
-        if dt != self._dt:  # the per-step constants (dt is the physics step: nearly always one)
-            self._dt = dt
-            self._walk = c.bias_walk_dps_per_sqrt_s * math.sqrt(dt)
-            self._white = c.noise_dps * math.sqrt(dt / c.rate_hz)
-            self._decay = math.exp(-dt / c.temp_tau_s)
-        self.t += dt
-        # thermal offset c·ΔT·(1 − e^{−t/τ}), updated by its exact one-step recursion
-        self._cool = getattr(self, "_cool", 1.0) * self._decay
-        warm = c.temp_coeff_dps_per_c * c.temp_rise_c * (1.0 - self._cool)
-        if self._walk:
-            self.bias_dps += self._walk * self._normal()
-        noise = self._white * self._normal() if self._white else 0.0
-        return dtheta * self.scale + math.radians((self.bias_dps + warm) * dt + noise)
+    def _timed(self, fn, *a, **kw):
+        t0 = time.perf_counter()
+        try:
+            return fn(*a, **kw)
+        finally:
+            self.seconds += time.perf_counter() - t0
+
+    def predict(self, *a, **kw):
+        return self._timed(self._f.predict, *a, **kw)
+
+    def update(self, *a, **kw):
+        return self._timed(self._f.update, *a, **kw)
+
+    def update_bump(self, *a, **kw):
+        return self._timed(self._f.update_bump, *a, **kw)
+
+    def estimate(self):
+        return self._timed(self._f.estimate)
+
+    def __getattr__(self, name):
+        return getattr(self._f, name)
 
 
-class _Robot:
-    """World + odometry (encoder distance, gyro heading) + motion control."""
-
-    def __init__(self, site, sim_cfg: SimConfig, motion: MotionParams, rng, physics_dt: float):
-        self.world = World(site.map, site.start, sim_cfg, rng)
-        self.gyro = _Gyro(sim_cfg.gyro, rng)
-        self.mp = motion
-        self.dt = physics_dt
-        self.t = 0.0
-        self.lin_total = 0.0
-        self.ang_total = 0.0
-        self._mark = (0.0, 0.0)
-
-    def _advance(self, duration: float) -> None:
-        w = self.world
-        n = max(1, int(round(duration / self.dt)))
-        for _ in range(n):
-            th0 = w.theta
-            w.step(self.dt)
-            self.lin_total += 0.5 * (w.enc_left + w.enc_right)
-            self.ang_total += self.gyro.measure(w.theta - th0, self.dt)
-            self.t += self.dt
-
-    def _command(self, left: float, right: float) -> None:
-        self.world.set_wheel_command(left, right)
-
-    def settle(self) -> None:
-        self._command(0.0, 0.0)
-        self._advance(self.mp.settle_s)
-
-    def take_delta(self) -> tuple[float, float]:
-        d = (self.lin_total - self._mark[0], self.ang_total - self._mark[1])
-        self._mark = (self.lin_total, self.ang_total)
-        return d
-
-    def turn(self, angle: float) -> MotionResult:
-        mp, w = self.mp, self.world
-        start = self.ang_total
-        target = start + angle
-        ccw = angle > 0
-        omega = 2.0 * mp.turn_wheel_mm_s / 258.0
-        timeout = mp.timeout_factor * abs(angle) / omega + 2.0
-        t0 = self.t
-        held = (w.bump_left, w.bump_right)
-        bl = br = False
-        while True:
-            remaining = (target - self.ang_total) * (1 if ccw else -1)
-            held = (held[0] and w.bump_left, held[1] and w.bump_right)
-            new_l, new_r = w.bump_left and not held[0], w.bump_right and not held[1]
-            if new_l or new_r:
-                bl, br = new_l, new_r
-                break
-            speed = mp.turn_wheel_mm_s
-            if remaining < math.radians(mp.turn_slow_zone_deg):
-                speed = mp.turn_creep_mm_s
-            lead = (2.0 * speed / 258.0) * mp.control_period_s * 0.5
-            if remaining <= lead or self.t - t0 > timeout:
-                break
-            v = speed / 1000.0
-            self._command(-v, v) if ccw else self._command(v, -v)
-            self._advance(mp.control_period_s)
-        self.settle()
-        return MotionResult(self.ang_total - start, bl, br)
-
-    def drive(self, distance: float, stop_on_bump: bool) -> MotionResult:
-        mp, w = self.mp, self.world
-        start = self.lin_total
-        sign = 1.0 if distance >= 0 else -1.0
-        timeout = mp.timeout_factor * abs(distance) / (mp.drive_mm_s / 1000.0) + 2.0
-        t0 = self.t
-        bl = br = False
-        while True:
-            remaining = abs(distance) - (self.lin_total - start) * sign
-            if stop_on_bump and (w.bump_left or w.bump_right):
-                bl, br = w.bump_left, w.bump_right
-                break
-            speed = mp.drive_mm_s if remaining > mp.slow_zone_m else mp.creep_mm_s
-            lead = speed / 1000.0 * mp.control_period_s * 0.5
-            if remaining <= lead or self.t - t0 > timeout:
-                break
-            v = sign * speed / 1000.0
-            self._command(v, v)
-            self._advance(mp.control_period_s)
-        self.settle()
-        return MotionResult(self.lin_total - start, bl, br)
-
-
-def fov_for(rig):
-    from runtime.localization.fov import CameraFov
-
-    return CameraFov(
-        tuple(m.yaw for m in rig.mounts), tuple(m.model.hfov / 2.0 for m in rig.mounts), None
+def _result(outcome: RunOutcome, n_waypoints: int, sim_s: float, wall_s: float, filter_s: float):
+    records = [
+        WaypointOutcome(r.index, r.error_m, r.bumps, r.legs, r.estimate, r.truth)
+        for r in outcome.waypoints
+    ]
+    return SimRunResult(
+        ok=bool(outcome.ok),
+        reason=outcome.reason,
+        failed_at=int(outcome.failed_at),
+        reached=sum(1 for r in records if r.error_m is not None),
+        n_waypoints=n_waypoints,
+        waypoints=records,
+        bumps=outcome.bumps,
+        legs=outcome.legs,
+        observations=outcome.observations,
+        sim_s=sim_s,
+        wall_s=wall_s,
+        filter_s=filter_s,
     )
 
 
@@ -238,117 +169,125 @@ def simulate_run(
     sim_cfg: SimConfig | None = None,
     nav: NavParams | None = None,
     motion: MotionParams | None = None,
-    physics_dt: float = 0.03,
+    physics_dt: float = DEFAULT_PHYSICS_DT,
     max_sim_s: float = 3600.0,
     waypoints=None,
     route_limit: int | None = None,
     world_hook: dict | None = None,
+    robot=None,
+    filter_name: str = "fast",
 ) -> SimRunResult:
-    """One closed-loop run; ``filt`` must already be reset at the site's start.  ``world_hook``
-    (a dict) receives the simulated world as ``"world"`` (the oracle filter reads its pose)."""
+    """One run; ``filt`` must already be reset at the site's start.  ``world_hook`` (a dict)
+    receives the simulated robot as ``"world"`` (its ``truth_pose()``: the oracle filter).
+    ``robot``: a :class:`~runtime.robot_config.RobotConfig` (default: the thesis robot, as
+    ``robot-run``'s)."""
     wall0 = time.perf_counter()
+    if robot is None:
+        from runtime.robot_config import default_robot_config
+
+        robot = default_robot_config()
     ss = np.random.SeedSequence([int(seed), 0x5C0E])
-    world_rng, sense_rng = (np.random.Generator(np.random.SFC64(s)) for s in ss.spawn(2))
-    robot = _Robot(site, sim_cfg or SimConfig(), motion or MotionParams(), world_rng, physics_dt)
+    sense_rng = np.random.Generator(np.random.SFC64(ss.spawn(2)[1]))
+    sim = FastRobot(site, None, sim_cfg or SimConfig(), seed=int(seed), physics_dt=physics_dt)
     if world_hook is not None:
-        world_hook["world"] = robot.world
+        world_hook["world"] = sim
     wps = site.waypoints if waypoints is None else waypoints
     if route_limit is not None:
         wps = wps[: max(2, int(route_limit))]
-    navigator = Navigator(wps, nav or NavParams())
-    views = camera_views(rig)
-    all_cams = list(range(len(rig.mounts)))
-    records: list[WaypointOutcome] = []
-    filter_s = 0.0
-
-    changed = [True]  # the estimate only changes after a filter call
-
-    def predict() -> None:
-        nonlocal filter_s
-        d_lin, d_ang = robot.take_delta()
-        if d_lin == 0.0 and d_ang == 0.0:
-            return
-        t0 = time.perf_counter()
-        filt.predict(d_lin, d_ang)
-        filter_s += time.perf_counter() - t0
-        changed[0] = True
-
-    last_est = [None]
-
-    def estimate() -> np.ndarray:
-        nonlocal filter_s
-        if not changed[0] and last_est[0] is not None:
-            return last_est[0]
-        t0 = time.perf_counter()
-        m = np.asarray(filt.estimate().mean, dtype=float)
-        filter_s += time.perf_counter() - t0
-        changed[0] = False
-        last_est[0] = m
-        return m
-
-    est = estimate()
-    result = None
-    finished = None
-    while True:
-        if robot.t > max_sim_s:
-            finished = Finished(
-                False, f"simulated time limit {max_sim_s} s", navigator.state.waypoint
+    timed = _TimedFilter(filt)
+    loop = asyncio.new_event_loop()
+    try:
+        outcome, n_wp, sim_s = loop.run_until_complete(
+            _run(
+                sim, robot, timed, sensor, rig, sense_rng, wps, nav, motion, max_sim_s, filter_name
             )
-            break
-        action = navigator.next(est, result)
-        result = None
-        if isinstance(action, Turn):
-            result = robot.turn(action.angle)
-        elif isinstance(action, Drive):
-            result = robot.drive(action.distance, stop_on_bump=action.distance > 0)
-        elif isinstance(action, Snapshot):
-            robot._advance(robot.mp.camera_settle_s)
-            predict()
-            _ids, sightings = sensor.read_sightings(sense_rng, robot.world.truth_pose(), all_cams)
-            t0 = time.perf_counter()
-            filt.update(Observation(tuple(sightings), tuple(all_cams), views))
-            filter_s += time.perf_counter() - t0
-            changed[0] = True
-        elif isinstance(action, Arrived):
-            i = action.waypoint
-            ws = navigator.state.stats[i]
-            tx, ty, tth = robot.world.truth_pose()
-            tgt = navigator.waypoints[i]
-            err = 0.0 if i == 0 else math.hypot(tx - tgt[0], ty - tgt[1])
-            records.append(
-                WaypointOutcome(
-                    i, err, ws.bumps, ws.legs, tuple(float(v) for v in est), (tx, ty, tth)
-                )
-            )
-        elif isinstance(action, Finished):
-            finished = action
-            break
-        if isinstance(action, Turn | Drive):
-            predict()
-            if result.bumped:
-                t0 = time.perf_counter()
-                filt.update_bump(result.bump_left, result.bump_right)
-                filter_s += time.perf_counter() - t0
-                changed[0] = True
-        est = estimate()
-    st = navigator.state
-    failed_at = -1 if finished.ok else int(finished.waypoint)
-    seen = any(r.index == failed_at for r in records)
-    if not finished.ok and 0 <= failed_at < len(st.stats) and not seen:
-        ws = st.stats[failed_at]
-        records.append(WaypointOutcome(failed_at, None, ws.bumps, ws.legs))
-    reached = sum(1 for r in records if r.error_m is not None)
-    return SimRunResult(
-        ok=bool(finished.ok),
-        reason=finished.reason,
-        failed_at=failed_at,
-        reached=reached,
-        n_waypoints=len(navigator.waypoints),
-        waypoints=records,
-        bumps=st.bumps,
-        legs=st.legs,
-        observations=st.observations,
-        sim_s=robot.t,
-        wall_s=time.perf_counter() - wall0,
-        filter_s=filter_s,
+        )
+    finally:
+        loop.close()
+    return _result(outcome, n_wp, sim_s, time.perf_counter() - wall0, timed.seconds)
+
+
+async def _run(sim, robot, filt, sensor, rig, sense_rng, wps, nav, motion, max_sim_s, name):
+    """The runtime side, wired as :func:`runtime.pipeline.session.run_session` wires it for a
+    simulated run (no recorders, no status line, no signal handlers)."""
+    clock = SimClock()
+    bus = Bus()
+    create = CreateDriver(
+        sim.create_serial,
+        clock,
+        None,
+        mode=robot.create.mode,
+        sensors=robot.create.sensors,
+        reconnect_attempts=robot.create.reconnect_attempts,
+        fresh_s=robot.watchdog_s,
+        restart_attempts=robot.create.restart_attempts,
     )
+    gyro = None
+    if robot.gyro.enabled:
+        gyro = GyroDriver(
+            sim.gyro_serial,
+            clock,
+            None,
+            calibration_s=robot.gyro.calibration_s,
+            reconnect_attempts=robot.gyro.reconnect_attempts,
+        )
+    odom = OdometryFuser(gyro, None)
+    create.listeners.append(odom.on_create)
+    watchdog = Watchdog(create, clock, None, timeout_s=robot.watchdog_s)
+    observer = FastObserver(sensor, sim, clock, sense_rng, robot.detector.family)
+    navigator = Navigator(wps, nav or robot.navigation.params())
+    executor = Executor(
+        navigator,
+        create,
+        odom,
+        filt,
+        observer,
+        clock,
+        bus,
+        rig,
+        filter_name=name,
+        motion=motion or robot.motion.params(),
+        truth=sim.truth_pose,
+        watchdog=watchdog,
+        publish_particles_every=1 << 30,  # particles are for the recording only
+    )
+    background: list[asyncio.Task] = []
+
+    async def main() -> RunOutcome:
+        await create.start()
+        background.append(asyncio.ensure_future(watchdog.run()))
+        if gyro is not None:
+            try:
+                await gyro.start()
+            except TimeoutError:
+                gyro.calibrated = True  # as robot-run: the Create's angle takes over
+            background.append(asyncio.ensure_future(angle_fallback(gyro, create, clock)))
+        else:
+            create.set_polling(True, 0.1)
+        return await executor.run()
+
+    create_link = UnframedLink(sim.create.unframed, create.accept)
+    ports = [PumpedPort("create", sim.create_serial, lambda: create_link.poll() + create.poll())]
+    if gyro is not None:
+        gyro_link = UnframedLink(sim.gyro.unframed, gyro.accept)
+        ports.append(PumpedPort("gyro", sim.gyro_serial, gyro_link.poll))
+    batch = max(1, int(round(MAX_BATCH_S / sim.tick_s)))
+    pump = LockstepPump(sim, clock, ports, bus, None, tick=sim.tick_s, max_batch=batch)
+    main_task = asyncio.ensure_future(main())
+    pump_task = asyncio.ensure_future(pump.run(main_task.done, max_sim_s=max_sim_s))
+    try:
+        await asyncio.wait({main_task, pump_task}, return_when=asyncio.FIRST_COMPLETED)
+        if main_task.done():
+            outcome = main_task.result()
+        else:
+            pump_task.result()  # raises PumpStalled
+            main_task.cancel()
+            with contextlib.suppress(asyncio.CancelledError):
+                await main_task
+            reason = f"simulated time limit {max_sim_s} s"
+            outcome = executor._outcome(False, reason, navigator.state.waypoint)
+    finally:
+        for t in [pump_task, *background, *create._tasks, *(gyro._tasks if gyro else [])]:
+            t.cancel()
+        await asyncio.gather(pump_task, *background, return_exceptions=True)
+    return outcome, len(navigator.waypoints), clock.now()

@@ -1,0 +1,134 @@
+"""The two engines side by side: ``robot-run``'s full simulator and the fast engine, same seeds.
+
+Both engines run the same runtime code (:mod:`runtime.simscore.closed_loop`); they differ in
+the sensor path (rendered frames + the detector against the fitted detection model), the serial
+framing and the physics step.  A seed draws the same world errors in both (wheel radii, wheel
+base, the start pose, the gyro's scale and bias), so their runs are paired.
+
+:func:`run_engine` gives run rows of one shape for either engine; :func:`summarize` the
+figures per engine (waypoints reached, runs completed, mean waypoint error, wall time per
+run); :func:`compare` the differences with their standard error.  Used by
+``python -m runtime.simscore.bench --engines`` and ``tests/runtime/test_engines_agree.py``.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import math
+import statistics
+import time
+
+ENGINES = ("robot-run", "fast")
+
+
+def _robot_run_row(pl, seed: int, filter_config: str, route_limit, max_sim_s: float) -> dict:
+    from runtime.pipeline.session import RunOptions, run_session
+    from runtime.robot_config import default_robot_config
+
+    opts = RunOptions(
+        placement=pl,
+        robot=default_robot_config(),
+        filter_config=filter_config,
+        filter_name=filter_config,
+        seed=int(seed),
+        rerun="off",
+        handle_signals=False,
+        max_sim_s=max_sim_s,
+        route_limit=route_limit,
+        record_frames=False,
+    )
+    t0 = time.perf_counter()
+    rep = asyncio.run(run_session(opts))
+    wall = time.perf_counter() - t0
+    o = rep.outcome
+    wps = [{"waypoint": w.index, "error_m": w.error_m} for w in o.waypoints]
+    n = len(pl.site.waypoints) if route_limit is None else min(len(pl.site.waypoints), route_limit)
+    return {
+        "seed": int(seed),
+        "ok": bool(o.ok),
+        "reached": sum(1 for w in wps if w["error_m"] is not None),
+        "n_waypoints": n,
+        "waypoints": wps,
+        "sim_s": round(rep.sim_s, 3),
+        "wall_s": round(wall, 3),
+    }
+
+
+def run_engine(
+    engine: str,
+    pl,
+    seeds: list[int],
+    filter_config: str = "range-bearing",
+    route_limit: int | None = None,
+    max_sim_s: float = 3600.0,
+) -> list[dict]:
+    """Run rows (``seed``, ``ok``, ``reached``, ``waypoints``, ``sim_s``, ``wall_s``) of one
+    engine on placement ``pl``, one per seed, in this process."""
+    if engine == "robot-run":
+        return [_robot_run_row(pl, s, filter_config, route_limit, max_sim_s) for s in seeds]
+    if engine != "fast":
+        raise ValueError(f"engine must be one of {ENGINES}, not {engine!r}")
+    from runtime.simscore.runs import markers_tuple, run_batch
+
+    opts: dict = {"max_sim_s": float(max_sim_s)}
+    if route_limit is not None:
+        opts["route_limit"] = int(route_limit)
+    # the first run builds the filter and compiles kernels: a warm-up that is not timed
+    run_batch(pl.site, markers_tuple(pl.markers), [seeds[0]], filter_config, {**opts})
+    return run_batch(pl.site, markers_tuple(pl.markers), list(seeds), filter_config, opts)
+
+
+def _run_error(row: dict) -> float | None:
+    """Mean true distance to the waypoints the run reached (the start excluded)."""
+    wps = row["waypoints"]
+    errs = [w["error_m"] for w in wps if w["waypoint"] > 0 and w["error_m"] is not None]
+    return statistics.fmean(errs) if errs else None
+
+
+def summarize(rows: list[dict]) -> dict:
+    errs = [
+        w["error_m"]
+        for r in rows
+        for w in r["waypoints"]
+        if w["waypoint"] > 0 and w["error_m"] is not None
+    ]
+    walls = [r["wall_s"] for r in rows]
+    return {
+        "runs": len(rows),
+        "completed": sum(1 for r in rows if r["ok"]),
+        "reached_mean": statistics.fmean(r["reached"] for r in rows) if rows else math.nan,
+        "mean_waypoint_error_m": statistics.fmean(errs) if errs else math.nan,
+        "wall_s_median": statistics.median(walls) if walls else math.nan,
+        "sim_s_median": statistics.median(r["sim_s"] for r in rows) if rows else math.nan,
+    }
+
+
+def _diff(a: list[float], b: list[float]) -> tuple[float, float]:
+    """Difference of the means and its (Welch) standard error."""
+    d = statistics.fmean(a) - statistics.fmean(b)
+    va = statistics.variance(a) / len(a) if len(a) > 1 else 0.0
+    vb = statistics.variance(b) / len(b) if len(b) > 1 else 0.0
+    return d, math.sqrt(va + vb)
+
+
+def compare(fast: list[dict], robot: list[dict]) -> dict:
+    """fast − robot-run: waypoints reached and the per-run mean waypoint error (means over
+    the runs, each with its standard error), and the wall-time ratio of the medians."""
+    d_reached, se_reached = _diff([r["reached"] for r in fast], [r["reached"] for r in robot])
+    ef = [e for e in map(_run_error, fast) if e is not None]
+    er = [e for e in map(_run_error, robot) if e is not None]
+    d_err, se_err = _diff(ef, er) if ef and er else (math.nan, math.nan)
+    sf, sr = summarize(fast), summarize(robot)
+    return {
+        "reached_diff": d_reached,
+        "reached_diff_se": se_reached,
+        "error_diff_m": d_err,
+        "error_diff_se_m": se_err,
+        "completed": (sf["completed"], sr["completed"]),
+        "speed_ratio": sr["wall_s_median"] / sf["wall_s_median"]
+        if sf["wall_s_median"] > 0
+        else math.nan,
+    }
+
+
+__all__ = ["ENGINES", "compare", "run_engine", "summarize"]
