@@ -15,11 +15,14 @@ EPILOG = """examples:
   robot-sim calibrate                       # full grid (minutes), prints the maps, saves table
   robot-sim calibrate --json --plot cal.png
   robot-sim calibrate --quick --no-save     # coarse grid, a quick look
+  robot-sim calibrate --validate 60 --json  # how well the saved table fits fresh renders
 
 The full grid is distances 0.3-6 m (0.1 m steps to 1 m, then 0.25 m) x view angles -80..80
 (10 degree steps) x both camera models, 6 frames per point (half artificial, half natural
 light).  The estimate (alpha, r, R) is compared with the thesis's 30 deg, 0.7 m, 4.5 m.
 The table (runtime/sim/data/detection_table.npz by default) is the fast sensor model.
+--validate N renders N random (distance, view angle) points per camera model off the grid
+(--frames each, default 6) and compares the read rates with the table's probabilities.
 """
 
 QUICK_DISTANCES = (0.5, 0.7, 0.9, 1.5, 2.5, 3.5, 4.0, 4.5, 5.5)
@@ -51,6 +54,12 @@ def register(subparsers) -> None:
     p.add_argument("--table", default=None, help="where to save the table (.npz)")
     p.add_argument("--no-save", action="store_true", help="do not save the table")
     p.add_argument("--plot", default="calibration.png", help="PNG of the maps ('' for none)")
+    p.add_argument(
+        "--validate",
+        type=int,
+        metavar="N",
+        help="check the saved table on N random points per model instead of calibrating",
+    )
     p.set_defaults(func=run)
 
 
@@ -97,6 +106,8 @@ def run(args) -> int:
             raise InputError("<arg>", f"must be 0..3 m, got {args.tag_height}", "tag-height")
         kw["tag_height"] = args.tag_height
     table_path = Path(args.table) if args.table else DEFAULT_PATH
+    if args.validate is not None:
+        return _validate(args, table_path)
     if args.plot and Path(args.plot).suffix.lower() != ".png":
         raise InputError(args.plot, "the plot must be a .png file", "plot")
     # The outputs are checked now, not after minutes of rendering.
@@ -122,4 +133,30 @@ def run(args) -> int:
         if args.plot:
             print(f"plot: {args.plot}")
     sys.stdout.flush()
+    return 0
+
+
+def _validate(args, table_path: Path) -> int:
+    from runtime.sim.calibrate import stderr_progress, validate
+    from runtime.sim.detection_table import DetectionTable
+
+    if not 1 <= args.validate <= 10_000:
+        raise InputError("<arg>", f"must be 1..10000, got {args.validate}", "validate")
+    table = DetectionTable.load(table_path)
+    res = validate(table, args.validate, args.frames or 6, args.seed + 1, progress=stderr_progress)
+    res["table"] = str(table_path)
+    if args.json:
+        print(json.dumps(res))
+        return 0
+    print(f"{table_path}: {args.validate} points per model, {res['frames']} frames each")
+    for name, st in [*res["models"].items(), ("pooled", res["pooled"])]:
+        print(
+            f"  {name:<8} |p - rate| {st['mae']:.3f}"
+            f" (sampling alone {st['mae_from_sampling_alone']:.3f})"
+            f", Brier {st['brier']:.3f} (no skill {st['brier_no_skill']:.3f})"
+        )
+    print("  reliability (pooled): p bin, mean p, read rate, frames")
+    for r in res["pooled"]["reliability"]:
+        lo, hi = r["p_bin"]
+        print(f"    {lo:.1f}-{hi:.1f}  {r['mean_p']:.3f}  {r['read_rate']:.3f}  {r['frames']}")
     return 0

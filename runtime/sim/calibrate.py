@@ -248,59 +248,158 @@ def _calibration_scene(cfg: CalibrationConfig, tag_id: int):
     return scene
 
 
+class _Bench:
+    """The calibration room, one camera model's renderer and detector: one frame at a time."""
+
+    X0, Y0 = 1.5, 8.0  # the lens, looking along +x at the tag
+
+    def __init__(self, cfg: CalibrationConfig, tag_id: int, seed_offset: int = 0) -> None:
+        self.cfg, self.tag_id = cfg, tag_id
+        self.scene = _calibration_scene(cfg, tag_id)
+        self.base_tag = self.scene.tags[0]
+        self.base_light = self.scene.light.copy()
+        self.seed_offset = seed_offset
+
+    def camera(self, mi: int, name: str):
+        import codec
+        from runtime.sim.camera_render import CameraRenderer
+
+        model = self.cfg.model(name)
+        det = codec.Detector("rctag", profile=model.profile)
+        ren = CameraRenderer(self.scene, model, seed=self.cfg.seed * 1000 + mi + self.seed_offset)
+        return ren, det
+
+    def read(self, ren, det, rng, d: float, a: float, k: int) -> bool:
+        """Frame ``k`` of a tag at distance ``d`` turned by view angle ``a`` (deg): read?
+        Odd frames are natural light (a log-uniform overall level), with a small pose jitter."""
+        cfg = self.cfg
+        th = math.pi + math.radians(a)
+        normal = np.array([math.cos(th), math.sin(th)])
+        g = 1.0
+        if k % 2 == 1:
+            lo, hi = cfg.natural_gain
+            g = float(math.exp(rng.uniform(math.log(lo), math.log(hi))))
+        self.scene.light[...] = self.base_light * g
+        self.scene.set_tags(
+            [
+                replace(
+                    self.base_tag,
+                    center=np.array([self.X0 + d, self.Y0, cfg.tag_height]),
+                    normal=normal,
+                    right=np.array([-normal[1], normal[0]]),
+                    gain=g,
+                )
+            ]
+        )
+        jx, jy = rng.uniform(-cfg.jitter_xy, cfg.jitter_xy, 2)
+        jyaw = math.radians(rng.uniform(-cfg.jitter_yaw_deg, cfg.jitter_yaw_deg))
+        frame = ren.render(self.X0 + jx, self.Y0 + jy, jyaw)
+        return any(dd.tag_id == self.tag_id for dd in det.detect(frame))
+
+    def restore(self) -> None:
+        self.scene.light[...] = self.base_light
+
+
 def calibrate(cfg: CalibrationConfig = CalibrationConfig(), progress=None) -> CalibrationResult:
     """Render and detect over the grid; returns the rate maps."""
     import codec
-    from runtime.sim.camera_render import CameraRenderer
 
     tag_id = int(codec.valid_ids()[7])
-    scene = _calibration_scene(cfg, tag_id)
-    base_tag = scene.tags[0]
-    base_light = scene.light.copy()
-    x0, y0 = 1.5, 8.0
+    bench = _Bench(cfg, tag_id)
     dists, angs = cfg.distances, cfg.angles_deg
     total = len(cfg.models) * len(dists) * len(angs)
     done = 0
     rates: dict[str, np.ndarray] = {}
     for mi, name in enumerate(cfg.models):
-        model = cfg.model(name)
-        det = codec.Detector("rctag", profile=model.profile)
-        ren = CameraRenderer(scene, model, seed=cfg.seed * 1000 + mi)
+        ren, det = bench.camera(mi, name)
         rng = np.random.default_rng([cfg.seed, mi, 99])
         rate = np.zeros((len(dists), len(angs)))
         for i, d in enumerate(dists):
             for j, a in enumerate(angs):
-                th = math.pi + math.radians(a)
-                normal = np.array([math.cos(th), math.sin(th)])
-                hits = 0
-                for k in range(cfg.frames):
-                    g = 1.0
-                    if k % 2 == 1:  # natural light: log-uniform overall level
-                        lo, hi = cfg.natural_gain
-                        g = float(math.exp(rng.uniform(math.log(lo), math.log(hi))))
-                    scene.light[...] = base_light * g
-                    scene.set_tags(
-                        [
-                            replace(
-                                base_tag,
-                                center=np.array([x0 + d, y0, cfg.tag_height]),
-                                normal=normal,
-                                right=np.array([-normal[1], normal[0]]),
-                                gain=g,
-                            )
-                        ]
-                    )
-                    jx, jy = rng.uniform(-cfg.jitter_xy, cfg.jitter_xy, 2)
-                    jyaw = math.radians(rng.uniform(-cfg.jitter_yaw_deg, cfg.jitter_yaw_deg))
-                    frame = ren.render(x0 + jx, y0 + jy, jyaw)
-                    hits += any(dd.tag_id == tag_id for dd in det.detect(frame))
+                hits = sum(bench.read(ren, det, rng, d, a, k) for k in range(cfg.frames))
                 rate[i, j] = hits / cfg.frames
                 done += 1
                 if progress:
                     progress(done, total, name, d, a)
         rates[name] = rate
-    scene.light[...] = base_light
+    bench.restore()
     return CalibrationResult(cfg, rates, tag_id)
+
+
+def validate(
+    table: DetectionTable,
+    points: int = 60,
+    frames: int = 6,
+    seed: int = 1,
+    cfg: CalibrationConfig = CalibrationConfig(),
+    progress=None,
+) -> dict:
+    """How well the table predicts the renderer + detector away from its grid.
+
+    ``points`` random (distance, view angle) per camera model, uniform over the table's range
+    (0.3-6 m, ±80°), ``frames`` fresh frames each (other renderer seeds and jitter than the
+    calibration's): the observed read rate against the table's interpolated probability.
+    Reported per model and pooled: the mean absolute error |p − rate|, the part of it that
+    ``frames`` Bernoulli draws alone would give (the same statistic simulated from the
+    predictions), the Brier score of the per-frame reads against p and against the pooled
+    read rate (a model that knows nothing), and a reliability table (p in tenths: mean p,
+    observed rate, frames)."""
+    import codec
+
+    tag_id = int(codec.valid_ids()[7])
+    bench = _Bench(cfg, tag_id, seed_offset=7919 * (seed + 1))
+    rng = np.random.default_rng([seed, 4242])
+    rows = []  # model, d, a, p, hits
+    total = len(table.models) * points
+    for mi, name in enumerate(table.models):
+        ren, det = bench.camera(mi, name)
+        lo_d, hi_d = float(table.distances[0]), float(table.distances[-1])
+        lo_a, hi_a = float(table.angles_deg[0]), float(table.angles_deg[-1])
+        for k in range(points):
+            d = float(rng.uniform(lo_d, hi_d))
+            a = float(rng.uniform(lo_a, hi_a))
+            p = float(table.probability(name, d, math.radians(a)))
+            hits = sum(bench.read(ren, det, rng, d, a, f) for f in range(frames))
+            rows.append((name, d, a, p, hits))
+            if progress:
+                progress(mi * points + k + 1, total, name, d, a)
+    bench.restore()
+
+    def stats(sel) -> dict:
+        p = np.array([r[3] for r in sel])
+        hits = np.array([r[4] for r in sel], dtype=float)
+        rate = hits / frames
+        sim = np.random.default_rng(0).binomial(frames, np.repeat(p[None], 200, 0)) / frames
+        base = hits.sum() / (frames * len(sel))
+        # per-frame Brier: hits frames with outcome 1, the rest 0
+        brier = float(np.sum(hits * (1 - p) ** 2 + (frames - hits) * p**2) / (frames * len(sel)))
+        brier0 = float(base * (1 - base))
+        rel = []
+        for b in range(10):
+            m = (p >= b / 10) & ((p < (b + 1) / 10) | (b == 9))
+            if m.any():
+                rel.append(
+                    {
+                        "p_bin": [b / 10, (b + 1) / 10],
+                        "mean_p": round(float(p[m].mean()), 3),
+                        "read_rate": round(float(hits[m].sum() / (frames * m.sum())), 3),
+                        "frames": int(frames * m.sum()),
+                    }
+                )
+        return {
+            "points": len(sel),
+            "mae": round(float(np.mean(np.abs(p - rate))), 4),
+            "mae_from_sampling_alone": round(float(np.mean(np.abs(p[None] - sim))), 4),
+            "brier": round(brier, 4),
+            "brier_no_skill": round(brier0, 4),
+            "reliability": rel,
+        }
+
+    out = {"points_per_model": points, "frames": frames, "seed": seed, "models": {}}
+    for name in table.models:
+        out["models"][name] = stats([r for r in rows if r[0] == name])
+    out["pooled"] = stats(rows)
+    return out
 
 
 def stderr_progress(done: int, total: int, name: str, d: float, a: float) -> None:

@@ -18,12 +18,17 @@ def ecs():
 
 
 def test_good_placement_beats_bad(ecs):
-    """Markers along the route vs no markers vs all markers in one dead end (same worlds)."""
+    """Markers along the route vs no markers vs all markers in one dead end (same worlds).
+
+    With the default filter (range-bearing), whose sightings correct the pose.  The thesis
+    filter's binary observations do not separate these on six waypoints and three runs of the
+    engine's robot (robot-run's: the gyro drifts as it warms up after its start-up
+    calibration, and these runs' errors are dead reckoning's either way)."""
     site = ecs.site
     # a bad placement: every marker in the first metres of the route, behind the start
     dead_end = [m for m in ecs.markers if m.x < 7.0 and m.y < 5.0]
     assert dead_end
-    sc = SimScorer(runs=3, workers=0, route_limit=6)
+    sc = SimScorer(runs=3, workers=0, route_limit=6, filter="range-bearing")
     _, good = sc.evaluate_markers(site, ecs.markers)
     _, none = sc.evaluate_markers(site, [])
     _, dead = sc.evaluate_markers(site, dead_end)
