@@ -1,10 +1,11 @@
 """The simulation-based placement scorer (thesis §6.2, last paragraphs): ``--scorer sim``.
 
-A placement's score is how the robot does with it: the mean waypoint error over M closed-loop
-simulated runs of the waypoint procedure (real filter, real navigator logic, the simulator's
-world physics, the calibrated fast sensor model instead of rendering — :mod:`.closed_loop`),
-with unreached waypoints of failed runs counted as a penalty (:mod:`.score`).  Lower is better,
-in metres.
+A placement's score is how the robot does with it: the mean waypoint error over M simulated
+runs of the waypoint procedure by the fast engine (:mod:`.closed_loop`: ``robot-run``'s own
+runtime — navigator, executor, drivers, odometry, filter — on the simulator's world and device
+models, with the fitted detection model instead of rendered frames and the detector), with
+unreached waypoints of failed runs counted as a penalty (:mod:`.score`).  Lower is better, in
+metres.
 
 Registered for ``placement`` through the entry-point group ``rctag_robot.scorers``
 (``sim = "runtime.simscore:factory"`` in ``pyproject.toml``), so ``robot-place optimize ...

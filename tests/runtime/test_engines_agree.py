@@ -18,7 +18,8 @@ Tolerances, and why:
   errors are bimodal on this route (about 1-4 cm, or 15-20 cm when the first leg ends short of
   the waypoint), so the standard error is a few centimetres; the 1 cm floor is for what the
   engines do differently on purpose: synthetic sightings against rendered ones and a 30 ms
-  physics step against 5 ms.  At the time of writing the two means were 5.4 and 5.7 cm.
+  physics step against 5 ms.  At the time of writing the means were 5.5 cm (fast) and 5.7 cm
+  (robot-run), the difference −0.2 ± 2.7 cm.
 """
 
 from __future__ import annotations
