@@ -147,6 +147,8 @@ class GyroDriver:
         self._prev = s
         self.samples += 1
         self.last_sample_t = now
+        if self.bus is None and not self.listeners:
+            return  # nobody reads the message (the fast engine)
         msg = GyroSample(now, s.seq, rate if self.calibrated else 0.0, s.raw_z, s.temperature_c)
         if self.bus is not None:
             self.bus.publish(msg)

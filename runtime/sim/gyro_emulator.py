@@ -76,11 +76,14 @@ class GyroEmulator:
 
     def measured_dps(self, true_dps: float, now: float) -> float:
         """One sample's rate in deg/s (before quantisation); advances the noise stream."""
+        return self._measured(true_dps, self.temperature_c(now))
+
+    def _measured(self, true_dps: float, temp_c: float) -> float:
         c = self.config
         return (
             true_dps * (1.0 + self.scale_err)
             + self.bias_dps
-            + c.temp_coeff_dps_per_c * (self.temperature_c(now) - c.temp_start_c)
+            + c.temp_coeff_dps_per_c * (temp_c - c.temp_start_c)
             + c.noise_dps * self._noise()
         )
 
@@ -113,10 +116,11 @@ class GyroEmulator:
         self._int_time += dt
         if end + 1e-9 >= self._next_sample:
             mean = self._rate_int / self._int_time if self._int_time > 0 else 0.0
-            dps = self.measured_dps(mean, end)
+            temp_c = self.temperature_c(end)
+            dps = self._measured(mean, temp_c)
             raw = int(round(dps * gl.LSB_PER_DPS))
             raw = max(-32768, min(32767, raw))
-            temp = gl.temp_c_to_raw(self.temperature_c(end) + c.temp_noise_c * self._noise())
+            temp = gl.temp_c_to_raw(temp_c + c.temp_noise_c * self._noise())
             t_us = int(round((end - self.reset_at) * 1e6))
             sample = gl.GyroSample(self.seq % gl.SEQ_MODULO, t_us % gl.T_US_MODULO, raw, temp)
             if self.unframed is not None:

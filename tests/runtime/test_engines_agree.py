@@ -15,8 +15,8 @@ Tolerances, and why:
 * waypoints reached: the means over the runs within 1/3 waypoint (two waypoints in 18).
 * mean waypoint error (per run, over its reached waypoints 1 and 2): the difference of the
   means within 3 standard errors (Welch, from the two samples of six) plus 1 cm.  The per-run
-  errors are bimodal on this route (about 1-4 cm, or 15-20 cm when the first leg ends short of
-  the waypoint), so the standard error is a few centimetres; the 1 cm floor is for what the
+  errors are bimodal on this route (about 1-4 cm, or 15-20 cm at the first waypoint in some
+  runs, in both engines), so the standard error is a few centimetres; the 1 cm floor is for what the
   engines do differently on purpose: synthetic sightings against rendered ones and a 30 ms
   physics step against 5 ms.  At the time of writing the means were 5.5 cm (fast) and 5.7 cm
   (robot-run), the difference −0.2 ± 2.7 cm.
