@@ -284,10 +284,12 @@ async def _run(sim, robot, filt, sensor, rig, sense_rng, wps, nav, motion, max_s
             main_task.cancel()
             with contextlib.suppress(asyncio.CancelledError):
                 await main_task
-            reason = f"simulated time limit {max_sim_s} s"
-            outcome = executor._outcome(False, reason, navigator.state.waypoint)
+            outcome = executor.interrupted(f"simulated time limit {max_sim_s} s")
     finally:
-        for t in [pump_task, *background, *create._tasks, *(gyro._tasks if gyro else [])]:
+        for t in [pump_task, *background]:
             t.cancel()
+        create.cancel_tasks()
+        if gyro is not None:
+            gyro.cancel_tasks()
         await asyncio.gather(pump_task, *background, return_exceptions=True)
     return outcome, len(navigator.waypoints), clock.now()
