@@ -50,6 +50,10 @@ class GyroEmulator:
         self.lines_sent = 0
         self._walk_dt = -1.0
         self._walk_step = 0.0
+        # Unframed delivery (the fast engine): a list that receives the banner and samples as
+        # parsed objects (gl.Banner, gl.GyroSample) instead of the printed lines.  The sensor
+        # model, the sample timing and the quantisation are the same either way.
+        self.unframed: list | None = None
 
     def reset(self, now: float) -> None:
         """DTR reset: reboot the Nano (the ITG-3200 keeps its state -- it is not reset)."""
@@ -72,11 +76,14 @@ class GyroEmulator:
 
     def measured_dps(self, true_dps: float, now: float) -> float:
         """One sample's rate in deg/s (before quantisation); advances the noise stream."""
+        return self._measured(true_dps, self.temperature_c(now))
+
+    def _measured(self, true_dps: float, temp_c: float) -> float:
         c = self.config
         return (
             true_dps * (1.0 + self.scale_err)
             + self.bias_dps
-            + c.temp_coeff_dps_per_c * (self.temperature_c(now) - c.temp_start_c)
+            + c.temp_coeff_dps_per_c * (temp_c - c.temp_start_c)
             + c.noise_dps * self._noise()
         )
 
@@ -96,8 +103,11 @@ class GyroEmulator:
             if end + 1e-9 < self.reset_at + c.boot_delay_s:
                 return b""
             self.booted = True
-            for line in gl.banner_lines(c.rate_hz):
-                out += line
+            if self.unframed is not None:
+                self.unframed.append(gl.parse_banner(gl.banner_lines(c.rate_hz)[0].strip()))
+            else:
+                for line in gl.banner_lines(c.rate_hz):
+                    out += line
             self._next_sample = end + self.period
             self._rate_int = 0.0
             self._int_time = 0.0
@@ -106,15 +116,20 @@ class GyroEmulator:
         self._int_time += dt
         if end + 1e-9 >= self._next_sample:
             mean = self._rate_int / self._int_time if self._int_time > 0 else 0.0
-            dps = self.measured_dps(mean, end)
+            temp_c = self.temperature_c(end)
+            dps = self._measured(mean, temp_c)
             raw = int(round(dps * gl.LSB_PER_DPS))
             raw = max(-32768, min(32767, raw))
-            temp = gl.temp_c_to_raw(self.temperature_c(end) + c.temp_noise_c * self._noise())
+            temp = gl.temp_c_to_raw(temp_c + c.temp_noise_c * self._noise())
             t_us = int(round((end - self.reset_at) * 1e6))
-            line = gl.format_line(gl.GyroSample(self.seq % gl.SEQ_MODULO, t_us, raw, temp))
-            if self.line_filter is not None:
-                line = self.line_filter(line)
-            out += line
+            sample = gl.GyroSample(self.seq % gl.SEQ_MODULO, t_us % gl.T_US_MODULO, raw, temp)
+            if self.unframed is not None:
+                self.unframed.append(sample)
+            else:
+                line = gl.format_line(sample)
+                if self.line_filter is not None:
+                    line = self.line_filter(line)
+                out += line
             self.seq += 1
             self.lines_sent += 1
             self._next_sample += self.period
