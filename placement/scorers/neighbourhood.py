@@ -29,16 +29,21 @@ class AdjacentScorer:
 
     def score(self, problem: PlacementProblem, indices: Sequence[int]) -> float:
         labels, areas = label_patches(problem, indices)
-        a = labels[:, None].repeat(4, axis=1)
-        ok = problem.nbr >= 0
-        b = np.where(ok, labels[np.where(ok, problem.nbr, 0)], -1)
-        diff = ok & (a != b)
-        pairs = np.unique(np.stack([a[diff], b[diff]], axis=1), axis=0)
-        total = 0
         wl = labels[problem.wp_cells]
-        for lw in wl:
-            nb = pairs[pairs[:, 0] == lw, 1] if len(pairs) else np.zeros(0, np.int64)
-            total += int(areas[lw] + areas[nb].sum())
+        # only the edges leaving a waypoint's patch matter: keep those, then de-duplicate the
+        # (patch, neighbour) pairs as one int64 code each (a 1-D sort, not np.unique(axis=0)
+        # on rows, which was most of an optimizer's time on this scorer)
+        at_wp = np.zeros(areas.size, bool)
+        at_wp[wl] = True
+        ok = problem.nbr >= 0
+        nb = labels[np.where(ok, problem.nbr, 0)]
+        a = np.broadcast_to(labels[:, None], nb.shape)
+        edge = ok & (a != nb) & at_wp[a]
+        codes = np.unique(a[edge].astype(np.int64) * areas.size + nb[edge])
+        src, dst = np.divmod(codes, areas.size)
+        # per waypoint patch: its area plus the areas of its distinct neighbours
+        nb_area = np.bincount(src, weights=areas[dst], minlength=areas.size)
+        total = int(areas[wl].sum() + nb_area[wl].sum())
         return float(total) * problem.cell_area_dm2
 
 

@@ -6,6 +6,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import njit
 from numpy.typing import ArrayLike
 
 
@@ -100,6 +101,44 @@ def _taper(d2: np.ndarray, r: float) -> np.ndarray:
     return 0.5 * (1.0 + np.cos(np.pi * t))
 
 
+@njit(cache=True)
+def _mean_shift(x, y, w, cx, cy, r, max_steps=50):
+    """Mean shift of the tapered flat kernel (:func:`_taper`) from (cx, cy) to convergence.
+
+    One pass over the particles per step, with no temporaries: in numpy each step allocated
+    five arrays of N, and the search cost more than the filter update it follows (measured:
+    ~40 ms of a 5000-particle estimate under load).  Not ``fastmath``: replay reproduces it."""
+    r15 = 1.5 * r
+    for _ in range(max_steps):
+        ws = 0.0
+        sx = 0.0
+        sy = 0.0
+        for i in range(x.shape[0]):
+            dx = x[i] - cx
+            dy = y[i] - cy
+            d2 = dx * dx + dy * dy
+            if d2 >= r15 * r15:
+                continue
+            d = math.sqrt(d2)
+            if d <= r:
+                k = w[i]
+            else:
+                k = w[i] * 0.5 * (1.0 + math.cos(math.pi * (d - r) / (0.5 * r)))
+            ws += k
+            sx += k * x[i]
+            sy += k * y[i]
+        if ws <= 0.0:
+            break
+        nxt = sx / ws
+        nyt = sy / ws
+        done = abs(nxt - cx) + abs(nyt - cy) < 1e-12
+        cx = nxt
+        cy = nyt
+        if done:
+            break
+    return cx, cy
+
+
 def dominant_mode(
     poses: np.ndarray, w: np.ndarray, radius: float = 0.5, cell: float = 0.25
 ) -> tuple[np.ndarray, np.ndarray, float]:
@@ -125,17 +164,8 @@ def dominant_mode(
     r = max(radius, c)
     w0 = w[sel].sum()
     cx, cy = float(np.dot(w[sel], x[sel]) / w0), float(np.dot(w[sel], y[sel]) / w0)
-    kw = w
-    for _ in range(50):
-        kw = w * _taper((x - cx) ** 2 + (y - cy) ** 2, r)
-        ws = kw.sum()
-        if ws <= 0:
-            break
-        nxt, nyt = float(np.dot(kw, x) / ws), float(np.dot(kw, y) / ws)
-        done = abs(nxt - cx) + abs(nyt - cy) < 1e-12
-        cx, cy = nxt, nyt
-        if done:
-            break
+    xs, ys, ws_ = (np.ascontiguousarray(v, dtype=np.float64) for v in (x, y, w))
+    cx, cy = _mean_shift(xs, ys, ws_, cx, cy, r)
     kw = w * _taper((x - cx) ** 2 + (y - cy) ** 2, r)
     ws = float(kw.sum())
     if ws <= 0.0:
