@@ -50,6 +50,8 @@ class HostileRobot:
         self.did_reset = False
         self.did_unplug = False
         self.t_first: float | None = None  # sim time of the first command received
+        self.t_moving: float | None = None  # sim time the first moving Drive was seen
+        self._moved = False
         self.fault_wall: float | None = None  # wall time (as in ``commands``) of the fault
         self._wall0 = time.monotonic()
         emu = self.sim.create
@@ -88,6 +90,8 @@ class HostileRobot:
     # -- the modes --------------------------------------------------------------------------
     def _log_command(self, cmd: bytes, out: bytearray) -> None:
         self.commands.append((time.monotonic() - self._wall0, bytes(cmd)))
+        if cmd[0] == Opcode.DRIVE and len(cmd) >= 3 and (cmd[1] or cmd[2]):
+            self._moved = True
         n = len(out)
         self._execute(cmd, out)
         if self.create_mode == "bad_checksum" and cmd[0] in (Opcode.SENSORS, Opcode.QUERY_LIST):
@@ -97,7 +101,12 @@ class HostileRobot:
         mode = self.create_mode
         if self.t_first is None and self.commands:
             self.t_first = now  # the fault times count from the client's first command
-        late = self.t_first is not None and now >= self.t_first + self.at_s
+        if self.t_moving is None and self._moved:
+            self.t_moving = now
+        # a stall counts from the first motion, so that it comes mid-drive however long the
+        # client's start-up took on a loaded machine (gyro calibration, the first snapshot)
+        start = self.t_moving if mode == "stall" else self.t_first
+        late = start is not None and now >= start + self.at_s
         if late and self.fault_wall is None:
             self.fault_wall = time.monotonic() - self._wall0  # on the commands' clock
         if mode == "reset" and late and not self.did_reset:
@@ -147,6 +156,16 @@ class HostileRobot:
 def hostile_robot():
     """``hostile_robot(site, placement, create=..., gyro=..., at_s=...)`` -> a served
     :class:`HostileRobot`, closed after the test."""
+    yield from _hostile_robots()
+
+
+@pytest.fixture(scope="module")
+def hostile_robot_module():
+    """:func:`hostile_robot` for a module's runs made together (closed after the module)."""
+    yield from _hostile_robots()
+
+
+def _hostile_robots():
     made: list[HostileRobot] = []
 
     def make(*args, **kw) -> HostileRobot:

@@ -11,6 +11,7 @@ noise, is survived (exit 0, the route completed).
 import json
 import subprocess
 import sys
+from concurrent.futures import ThreadPoolExecutor
 
 import pytest
 import yaml
@@ -26,14 +27,53 @@ AT_S = 5.0  # stall / reset / unplug: seconds after the first command, the robot
 FRESH_S = 0.5  # the watchdog's (and the driver's) freshness bound, robot.yaml default
 
 
+# Every case is a real-time hardware run that mostly waits (on the watchdog, restarts and
+# reconnects), so the cases run together, a few at a time, before the first test reads its
+# own: the suite pays for the slowest wave, not for the sum of ten runs.
+CASES = {
+    "never-silent": dict(create="silent"),
+    "never-garbage": dict(create="garbage"),
+    "never-bad_checksum": dict(create="bad_checksum"),
+    "no-gyro-silent": dict(create="silent", gyro_enabled=False),
+    "no-gyro-garbage": dict(create="garbage", gyro_enabled=False),
+    "stall": dict(create="stall"),
+    "reset": dict(create="reset"),
+    "unplug": dict(create="unplug"),
+    "gyro-silent": dict(gyro="silent"),
+    "gyro-garbage": dict(gyro="garbage"),
+}
+AT_ONCE = 4  # runs at a time: each is mostly asleep, but a start-up takes a core for seconds
+
+
 @pytest.fixture(scope="module")
 def short_placement(tmp_path_factory):
     return write_short_site(tmp_path_factory.mktemp("site"), route_x=(0.8, 1.8))
 
 
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory, short_placement, hostile_robot_module):
+    """Case name -> (proc, dev, rec, summary), or the exception its run raised."""
+
+    def one(name):
+        tmp = tmp_path_factory.mktemp(name)
+        try:
+            return _run_against(tmp, short_placement, hostile_robot_module, **CASES[name])
+        except Exception as e:  # reported by the case's own test, not by the others
+            return e
+
+    with ThreadPoolExecutor(AT_ONCE) as pool:
+        return dict(zip(CASES, pool.map(one, CASES)))
+
+
 @pytest.fixture
-def run_against(tmp_path, short_placement, hostile_robot):
-    return lambda **kw: _run_against(tmp_path, short_placement, hostile_robot, **kw)
+def run_against(runs):
+    def get(name):
+        r = runs[name]
+        if isinstance(r, Exception):
+            raise r
+        return r
+
+    return get
 
 
 def _run_against(tmp_path, placement_path, make, create="honest", gyro="honest", gyro_enabled=True):
@@ -77,7 +117,7 @@ def assert_stopped_and_closed(dev, rec):
 
 @pytest.mark.parametrize("mode", ["silent", "garbage", "bad_checksum"])
 def test_a_create_that_never_answers_ends_the_run_with_exit_1(run_against, mode):
-    proc, dev, rec, s = run_against(create=mode)
+    proc, dev, rec, s = run_against(f"never-{mode}")
     assert proc.returncode == 1, proc.stderr
     last = proc.stderr.strip().splitlines()[-1]
     assert last.startswith("robot-run: ") and "no valid sensor data" in last, proc.stderr
@@ -95,7 +135,7 @@ def test_a_create_that_never_answers_ends_the_run_with_exit_1(run_against, mode)
 def test_a_create_that_never_answers_without_a_gyro_never_moves(run_against, mode):
     """The reported case: no gyro (so Query List polling, whose replies carry no checksum), a
     Create that sends nothing or noise.  Before, it drove at 300 mm/s and never ended."""
-    proc, dev, rec, s = run_against(create=mode, gyro_enabled=False)
+    proc, dev, rec, s = run_against(f"no-gyro-{mode}")
     assert proc.returncode == 1, proc.stderr
     assert "no valid sensor data" in proc.stderr.strip().splitlines()[-1]
     assert [v for _, v in dev.drives() if v != 0] == []
@@ -104,7 +144,7 @@ def test_a_create_that_never_answers_without_a_gyro_never_moves(run_against, mod
 
 
 def test_a_create_that_stalls_mid_run_is_restarted_then_the_run_ends(run_against):
-    proc, dev, rec, s = run_against(create="stall")
+    proc, dev, rec, s = run_against("stall")
     assert proc.returncode == 1, proc.stderr
     assert "no valid sensor data" in proc.stderr.strip().splitlines()[-1]
     moving = [t for t, v in dev.drives() if v != 0]
@@ -118,7 +158,7 @@ def test_a_create_that_stalls_mid_run_is_restarted_then_the_run_ends(run_against
 
 
 def test_a_create_that_resets_mid_run_gets_start_and_stream_and_the_run_goes_on(run_against):
-    proc, dev, rec, s = run_against(create="reset")
+    proc, dev, rec, s = run_against("reset")
     assert dev.did_reset
     assert proc.returncode == 0, proc.stderr
     assert s["ok"] is True, s["reason"]
@@ -127,7 +167,7 @@ def test_a_create_that_resets_mid_run_gets_start_and_stream_and_the_run_goes_on(
 
 
 def test_a_pulled_cable_ends_with_serial_link_lost_and_exit_1(run_against):
-    proc, dev, rec, s = run_against(create="unplug")
+    proc, dev, rec, s = run_against("unplug")
     assert dev.did_unplug
     assert proc.returncode == 1, proc.stderr
     last = proc.stderr.strip().splitlines()[-1]
@@ -137,7 +177,7 @@ def test_a_pulled_cable_ends_with_serial_link_lost_and_exit_1(run_against):
 
 @pytest.mark.parametrize("mode", ["silent", "garbage"])
 def test_a_silent_or_noisy_gyro_is_survived_on_the_creates_angle(run_against, mode):
-    proc, dev, rec, s = run_against(gyro=mode)
+    proc, dev, rec, s = run_against(f"gyro-{mode}")
     assert proc.returncode == 0, proc.stderr
     assert s["ok"] is True, s["reason"]
     assert s["counters"]["gyro_samples"] == 0
