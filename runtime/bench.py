@@ -173,8 +173,7 @@ async def _stream(frames, seconds: float, fps: float, inline: bool, workers: int
     from runtime.camera_models import RIG_MODEL_ORDER, thesis_rig
     from runtime.messages import CameraFrame, TagDetections
     from runtime.pipeline.jobs import JobPool
-    from runtime.pipeline.sinks import ThreadedSink
-    from runtime.recording import McapRecorder
+    from runtime.pipeline.sinks import RecordingSinks, make_mcap
 
     rig = thesis_rig()
     from placement.placement_file import load_placement
@@ -191,8 +190,8 @@ async def _stream(frames, seconds: float, fps: float, inline: bool, workers: int
     pending: dict[int, tuple] = {}
     busy = [False] * n_cams
     with tempfile.TemporaryDirectory() as tmp:
-        rec = McapRecorder(Path(tmp) / "lat.mcap", Bus(), pl.site, pl, rig)
-        sink = ThreadedSink(rec, "mcap", flush_period_s=1.0)
+        spec = (make_mcap, (Path(tmp) / "lat.mcap", pl.site, pl, rig, {}, {}))
+        sink = RecordingSinks({"mcap": spec}, "thread")
         bus.taps.append(sink.tap)
 
         def work(i, frame):
@@ -256,7 +255,7 @@ async def _stream(frames, seconds: float, fps: float, inline: bool, workers: int
             t.cancel()
         probe.cancel()
         jobs.shutdown()
-        stats = sink.close()
+        stats = sink.close()["mcap"]
     produced = detected[0] + superseded[0]
     return {
         "mode": "inline on the event loop" if inline else f"worker pool ({workers} threads)",
@@ -269,7 +268,7 @@ async def _stream(frames, seconds: float, fps: float, inline: bool, workers: int
         "event_loop_lag_ms_p95": _pct(io_gaps, 95),
         "event_loop_lag_ms_max": _pct(io_gaps, 100),
         "recorder_messages": stats.get("messages"),
-        "recorder_dropped": sink.dropped + int(stats.get("dropped", 0) or 0),
+        "recorder_dropped": sink.dropped,
     }
 
 

@@ -2,8 +2,9 @@
 
 Subscribers get their own bounded asyncio queue per subscription.  A full queue drops the
 *oldest* message and counts the drop (``Subscription.dropped``), so a slow sink (say, the Rerun
-logger) can never stall device I/O; the recorder subscribes with a large queue and reports any
-drop in the run summary.
+logger) can never stall device I/O.  ``taps`` are synchronous callbacks on every message: the
+recording sinks are fed through one (:mod:`runtime.pipeline.sinks`), which queues and never
+blocks.
 
 ``Bus.idle()`` is true when every queue is empty and no subscriber is mid-message; the simulator's
 lock-step pump uses it to decide when simulated time may advance.

@@ -3,7 +3,8 @@
 Every message has ``t``: seconds on the run's clock (simulated time in the simulator, wall time on
 hardware, both starting near 0 at the start of the run).  The MCAP recorder maps each type to a
 ROS 2 message on a rosbag2-style topic; the Rerun logger draws them; the replay tool reads them
-back from a recording and publishes them again, so both sinks are plain bus subscribers.
+back from a recording.  Each type's mapping is one declaration in
+:mod:`runtime.recording.message_table`.
 
 Angles are radians, distances metres, unless a field name says otherwise.
 """

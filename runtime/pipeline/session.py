@@ -34,7 +34,7 @@ from runtime.navigation.procedure import Navigator
 from runtime.pipeline.jobs import JobPool
 from runtime.pipeline.observer import Observer
 from runtime.pipeline.odometry import OdometryFuser, angle_fallback
-from runtime.pipeline.sinks import ProcessSinks, ThreadedSink
+from runtime.pipeline.sinks import RecordingSinks
 from runtime.pipeline.watchdog import Watchdog
 from runtime.platform import HardwarePlatform, Platform, RunStats, SimPlatform
 from runtime.robot_config import RobotConfig
@@ -110,10 +110,7 @@ class _Sinks:
             except Exception as err:  # noqa: BLE001 -- a sink failing must not hide the run
                 log.error("closing the %s sink failed: %s", getattr(t, "name", "?"), err)
                 continue
-            if isinstance(t, ProcessSinks):
-                self.stats.update(st)
-            else:
-                self.stats[t.name] = st
+            self.stats.update(st)
 
     def dropped(self) -> dict:
         out = {}
@@ -160,16 +157,9 @@ def _start_sinks(opts: RunOptions, bus: Bus, site, rig) -> _Sinks:
         return sinks
     sinks.mcap = "mcap" in specs or None
     sinks.rerun = "rerun" in specs or None
-    if opts.sink_mode == "process":
-        ps = ProcessSinks(specs)
-        bus.taps.append(ps.tap)
-        sinks.threads.append(ps)
-        return sinks
-    for name, (factory, args) in specs.items():
-        obj = factory(*args)
-        t = ThreadedSink(obj, name, flush_period_s=1.0 if name == "mcap" else None)
-        bus.taps.append(t.tap)
-        sinks.threads.append(t)
+    rs = RecordingSinks(specs, opts.sink_mode)
+    bus.taps.append(rs.tap)
+    sinks.threads.append(rs)
     return sinks
 
 

@@ -31,7 +31,6 @@ import cv2
 import numpy as np
 
 from plumbing.cli_parser import OneLineParser
-from runtime.bus import Bus
 from runtime.messages import (
     CameraFrame,
     CreateSensors,
@@ -90,7 +89,7 @@ def _write_ours(path: Path, msgs, site, placement) -> float:
     from runtime.recording import McapRecorder
 
     t0 = time.perf_counter()
-    rec = McapRecorder(path, Bus(), site, placement)
+    rec = McapRecorder(path, site, placement)
     second = 0.0
     for m in msgs:
         if m.t >= second + 1.0:  # a chunk per recorded second, as on the wall clock live
@@ -117,15 +116,16 @@ def _write_baseline(path: Path, msgs, site, placement) -> float:
     from mcap_ros2.writer import Writer
 
     from runtime.recording.mcap_writer import McapRecorder
-    from runtime.recording.ros2_msgs import ros_type, schema_text
+    from runtime.recording.ros2_msgs import schema_text
 
     captured: list[tuple[str, str, dict, int]] = []
 
     class _Capture(McapRecorder):  # reuse our message → ROS dict mapping, skip our encoder
-        def write(self, topic, type_name, msg, ns, seq=None):
-            captured.append((topic, type_name, _listify(msg), ns))
+        def write(self, topic, msg, ns, seq=None, name=None):
+            name = topic.template if name is None else name
+            captured.append((name, topic.ros_type, _listify(msg), ns))
 
-    cap = _Capture(path.with_suffix(".tmp"), Bus(), site, placement)
+    cap = _Capture(path.with_suffix(".tmp"), site, placement)
     for m in msgs:
         cap.handle(m)
     cap.close()
@@ -136,8 +136,7 @@ def _write_baseline(path: Path, msgs, site, placement) -> float:
         for topic, type_name, msg, ns in captured:
             s = schemas.get(type_name)
             if s is None:
-                full = ros_type(type_name)
-                s = schemas[type_name] = w.register_msgdef(full, schema_text(full))
+                s = schemas[type_name] = w.register_msgdef(type_name, schema_text(type_name))
             w.write_message(topic, s, msg, log_time=ns)
         w.finish()
     return time.perf_counter() - t0
@@ -149,7 +148,7 @@ def _rerun(path: Path, msgs, site, placement, naive: bool) -> float:
 
     kw = {"draw_period_s": 0.0, "series_batch": 1, "camera_period_s": 0.0} if naive else {}
     t0 = time.perf_counter()
-    logger = RerunLogger(None, f"save:{path}", site, placement, **kw)
+    logger = RerunLogger(f"save:{path}", site, placement, **kw)
     for m in msgs:
         logger.handle(m)
     logger.close()
@@ -160,11 +159,12 @@ def _cdr_codec(n: int = 2000) -> dict[str, float]:
     """µs per nav_msgs/Odometry message: our compiled codec vs mcap_ros2's dynamic one."""
     from mcap_ros2._dynamic import generate_dynamic, serialize_dynamic
 
-    from runtime.recording import cdr, to_ros
+    from runtime.recording import cdr
+    from runtime.recording.kinds.odometry import odometry
     from runtime.recording.ros2_msgs import schema_text
 
     name = "nav_msgs/msg/Odometry"
-    msg = to_ros.odometry(Odometry(1.0, 1.5, -2.0, 0.3, 0.01, 0.001, "gyro"), 10**18, 0.015)
+    msg = odometry(Odometry(1.0, 1.5, -2.0, 0.3, 0.01, 0.001, "gyro"), 10**18, 0.015)
     ref_enc = serialize_dynamic(name, schema_text(name))[name]
     ref_dec = generate_dynamic(name, schema_text(name))[name]
     enc, dec = cdr.encoder(name), cdr.decoder(name)

@@ -13,6 +13,9 @@ recording with ``mcap_ros2`` and compare), decoding is checked against ``mcap_ro
 too.  Semantics follow ``mcap_ros2``: a missing field takes the definition's default (or 0 / ""
 / False), fixed-size arrays are padded or truncated, ``uint8[]`` accepts ``bytes``.
 
+The reader gets the decoders through :class:`DecoderFactory`, ``mcap``'s extension point for
+message decoding, in front of ``mcap_ros2``'s.
+
 Decoded messages are :class:`types.SimpleNamespace` objects with the field names as attributes
 (``uint8[]`` as ``bytes``, other arrays as lists), like ``mcap_ros2``'s generated classes.
 """
@@ -22,7 +25,10 @@ from __future__ import annotations
 import struct
 from types import SimpleNamespace
 
-from runtime.recording.ros2_msgs import DEFINITIONS, short_type
+from mcap.decoder import DecoderFactory as McapDecoderFactory
+from mcap.records import Schema
+
+from runtime.recording.ros2_msgs import DEFINITIONS, schema_text, short_type
 
 _PRIM = {
     "bool": ("?", 1),
@@ -492,4 +498,31 @@ def decoder(type_name: str):
     return decode
 
 
-__all__ = ["CdrError", "decoder", "encoder"]
+class DecoderFactory(McapDecoderFactory):
+    """``mcap``'s decoder factory for our own recordings: our compiled decoder for a ``cdr``
+    channel whose ``ros2msg`` schema is exactly the definition we write today; None otherwise
+    (another format version, a type we do not know), so the next factory (``mcap_ros2``'s
+    generic one) reads it.  Use it first in ``decoder_factories``, as with
+    ``mcap.reader.make_reader``."""
+
+    def decoder_for(self, message_encoding: str, schema: Schema | None):
+        if schema is None or message_encoding != "cdr" or schema.encoding != "ros2msg":
+            return None
+        if short_type(schema.name) not in DEFINITIONS:
+            return None
+        if schema.data != _schema_bytes(schema.name):
+            return None
+        return decoder(schema.name)
+
+
+def _schema_bytes(name: str) -> bytes:
+    text = _SCHEMAS.get(name)
+    if text is None:
+        text = _SCHEMAS[name] = schema_text(name).encode()
+    return text
+
+
+_SCHEMAS: dict[str, bytes] = {}
+
+
+__all__ = ["CdrError", "DecoderFactory", "decoder", "encoder"]

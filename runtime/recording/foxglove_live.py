@@ -1,10 +1,11 @@
 """Live view in Foxglove: the recording's topics served on a Foxglove WebSocket server.
 
 The server is ``foxglove-sdk``'s (``foxglove.start_server``); what it publishes is exactly what
-the MCAP recorder writes, because the recorder itself produces it: :class:`FoxgloveWriter`
-stands in for ``mcap.writer.Writer`` under :class:`~runtime.recording.mcap_writer.McapRecorder`
-(same ``ros2msg`` schema texts, same ``cdr`` bytes, same topics, ``log_time`` on the same run
-clock).  Attachments and metadata have no place in the live protocol and are dropped.
+the MCAP recorder writes (the message table's topics), because the recorder itself produces
+it: :class:`FoxgloveWriter` stands in for ``mcap.writer.Writer`` under
+:class:`~runtime.recording.mcap_writer.McapRecorder` (same ``ros2msg`` schema texts, same
+``cdr`` bytes, same topics, ``log_time`` on the same run clock).  Attachments and metadata have
+no place in the live protocol and are dropped.
 
 Latched topics (``/tf_static``, ``/map``, ``/markers``, ``/route``: ROS 2 transient-local) are
 written once when the run starts, before any viewer connects; the server re-sends the last
@@ -23,7 +24,7 @@ import logging
 import threading
 import time
 
-from runtime.recording import topics
+from runtime.recording import message_table
 
 log = logging.getLogger(__name__)
 DEFAULT_HOST = "127.0.0.1"
@@ -130,7 +131,7 @@ class FoxgloveWriter:
         self, channel_id: int, log_time: int, data: bytes, publish_time: int, sequence: int = 0
     ) -> None:
         topic = self._topics[channel_id]
-        if topic in topics.LATCHED:
+        if topic in message_table.LATCHED:
             with self._lock:
                 self._latched[topic] = (bytes(data), int(log_time))
         self._channels[channel_id].log(bytes(data), log_time=int(log_time))
@@ -211,7 +212,6 @@ def make_live_recorder(host: str, port: int, site, placement, rig, metadata=None
     writer = FoxgloveWriter(host, port, start=False)
     rec = McapRecorder(
         writer.url,
-        None,
         site,
         placement,
         rig,
@@ -222,30 +222,10 @@ def make_live_recorder(host: str, port: int, site, placement, rig, metadata=None
         trajectory_period_s=kw.pop("trajectory_period_s", 2.0),
         **kw,
     )
-    for topic, type_name in live_topics(rec.cameras):
-        rec._channel(topic, type_name)  # declared before the server starts (see start_server)
+    for topic, name in message_table.run_topics(rec.cameras):
+        rec.declare(topic, name)  # declared before the server starts (see start_server)
     writer.start_server()
     return rec
-
-
-def live_topics(cameras) -> list[tuple[str, str]]:
-    """Every topic a run writes (the live filter's, without a prefix), with its type."""
-    out = list(topics.FIXED.items())
-    for i in sorted(cameras):
-        out += [
-            (topics.CAMERA_IMAGE.format(i=i), "sensor_msgs/msg/CompressedImage"),
-            (topics.CAMERA_INFO.format(i=i), "sensor_msgs/msg/CameraInfo"),
-            (topics.CAMERA_ANNOTATIONS.format(i=i), "foxglove_msgs/msg/ImageAnnotations"),
-        ]
-    for suffix, type_name in topics.FILTER_SUFFIX.items():
-        out.append((f"/{suffix}", type_name))
-    cloud = "sensor_msgs/msg/PointCloud2"
-    out += [
-        (topics.PARTICLES_POINTS.format(prefix=""), cloud),
-        (f"{topics.TRAJECTORY.format(prefix='')}/points", cloud),
-        (f"{topics.GROUND_TRUTH_PATH}/points", cloud),
-    ]
-    return out
 
 
 __all__ = [
@@ -254,6 +234,5 @@ __all__ = [
     "SUBPROTOCOL",
     "FoxgloveWriter",
     "check_live_address",
-    "live_topics",
     "make_live_recorder",
 ]

@@ -11,11 +11,12 @@ a second, that loses at most about the last second of the run.  Both paths parse
 our own record loop, which counts the messages of topics we do not decode (``/imu``, ``/tf``,
 ...) without copying them.
 
-The reverse mapping (ROS 2 → :mod:`runtime.messages`) uses our exact companion topics where the
-standard message would lose information: ``/gyro/raw`` for :class:`GyroSample`, ``/odom/delta``
-for :class:`Odometry`, ``.../filter_state`` (+ ``.../particles``) for :class:`FilterEstimate`.
-Camera frames get width/height from the ``camera_info`` of the same frame and their snapshot
-index from that frame's tag detections.
+The reverse mapping (ROS 2 → :mod:`runtime.messages`) is the message table's
+(:mod:`runtime.recording.message_table`): each kind names the topics it reads back (our exact
+companion topics where the standard message would lose information, e.g. ``/gyro/raw``,
+``/odom/delta``, ``.../filter_state``) and its ``from_ros``.  Messages are decoded through
+``mcap``'s decoder factories: our compiled codec first (:class:`runtime.recording.cdr.
+DecoderFactory`), ``mcap_ros2``'s for any schema that is not exactly ours.
 
 Untrusted input: the file size, each record's length, each attachment, the decompressed bytes
 of each chunk and of all of them, and the messages per topic (by the recording's duration) are
@@ -32,41 +33,25 @@ damaged attachment is listed in ``damaged_attachments`` and left out of ``attach
 from __future__ import annotations
 
 import io
-import json
 import struct
 import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
 from mcap.data_stream import ReadDataStream
 from mcap.exceptions import McapError
 from mcap.opcode import Opcode
 from mcap.reader import make_reader
 from mcap.records import Attachment, Channel, Chunk, Header, Message, Metadata, Schema
-from mcap_ros2.decoder import DecoderFactory
+from mcap_ros2.decoder import DecoderFactory as Ros2DecoderFactory
 
 from plumbing.errors import InputError
-from runtime.messages import (
-    CameraFrame,
-    CreateSensors,
-    DriveCommand,
-    FilterEstimate,
-    GroundTruth,
-    GyroSample,
-    LogLine,
-    NavEvent,
-    Odometry,
-    TagDetection,
-    TagDetections,
-)
-from runtime.recording import cdr, topics
-from runtime.recording.geometry import quat_to_yaw
+from runtime.messages import FilterEstimate
+from runtime.recording import cdr, message_table
+from runtime.recording.kinds.base import Later, ReadContext
 from runtime.recording.limits import ENV_CHUNK, ENV_RATE, ENV_TOTAL, ReadLimits
 from runtime.recording.mcap_writer import METADATA_NAME, PRODUCER
 from runtime.recording.recorded_values import MAX_SEED, metadata_int
-from runtime.recording.ros2_msgs import DEFINITIONS, schema_text, short_type
-from runtime.recording.to_ros import LEVEL_NAMES
 
 MAGIC = b"\x89MCAP0\r\n"
 MAX_FILE_BYTES = 64 * 2**30
@@ -77,18 +62,6 @@ MAX_ATTACHMENTS = 256
 MAX_CHANNELS = 4096  # and as many schemas: a run has about 40 topics
 MAX_SUMMARY_BYTES = 256 * 2**20  # the index section at the end of a complete file
 MAX_MESSAGES = 50_000_000
-
-# Topics decoded back into messages (the rest — /map, /tf, /imu, /odom, ... — are for tools).
-_DECODED_FIXED = {
-    topics.GYRO_RAW,
-    topics.ODOM_DELTA,
-    topics.CREATE_STATE,
-    topics.DRIVE,
-    topics.TAG_DETECTIONS,
-    topics.GROUND_TRUTH,
-    topics.NAV_EVENTS,
-    topics.ROSOUT,
-}
 
 
 @dataclass
@@ -577,38 +550,31 @@ def _read_linear(f, raw: _Raw, size: int, wanted) -> _Raw:
 
 # --- decoding ---------------------------------------------------------------------------------
 def _wanted(topic: str) -> bool:
-    if topic in _DECODED_FIXED or topics.camera_of(topic) is not None:
-        return True
-    f = topics.filter_prefix_of(topic)
-    return f is not None and f[1] in ("filter_state", "particles")
+    return message_table.reader_of(topic) is not None
 
 
 class _Decoders:
+    """One decoder per channel, from the first of ``mcap``'s decoder factories that has one."""
+
     def __init__(self, raw: _Raw, src: str) -> None:
         self.raw = raw
         self.src = src
-        self.factory = DecoderFactory()
+        self.factories = (cdr.DecoderFactory(), Ros2DecoderFactory())
         self.cache: dict[int, object] = {}
 
-    @staticmethod
-    def _fast(ch: Channel, schema: Schema | None):
-        """Our compiled decoder when the file's schema is exactly our current definition."""
-        if schema is None or ch.message_encoding != "cdr" or schema.encoding != "ros2msg":
-            return None
-        if short_type(schema.name) not in DEFINITIONS:
-            return None
-        if schema.data != schema_text(schema.name).encode():
-            return None  # another format version: mcap_ros2's generic decoder reads it
-        return cdr.decoder(schema.name)
+    def _decoder_for(self, ch: Channel):
+        schema = self.raw.schemas.get(ch.schema_id)
+        for factory in self.factories:
+            dec = factory.decoder_for(ch.message_encoding, schema)
+            if dec is not None:
+                return dec
+        return None
 
     def decode(self, ch: Channel, msg: Message):
         dec = self.cache.get(ch.id)
         if dec is None:
-            schema = self.raw.schemas.get(ch.schema_id)
             try:
-                dec = self._fast(ch, schema) or self.factory.decoder_for(
-                    ch.message_encoding, schema
-                )
+                dec = self._decoder_for(ch)
             except Exception as err:  # noqa: BLE001
                 raise InputError(self.src, f"bad schema: {err}", ch.topic) from None
             if dec is None:
@@ -639,7 +605,7 @@ def _check_ours(raw: _Raw, src: str) -> dict[str, str]:
             f"'{PRODUCER}'; producer: {found or 'none'}, library: {lib or 'none'})",
         )
     for ch in raw.channels.values():
-        exp = topics.expected_schema(ch.topic)
+        exp = message_table.expected_schema(ch.topic)
         if exp is None:
             continue
         schema = raw.schemas.get(ch.schema_id)
@@ -683,9 +649,7 @@ def read_recording(
         )
 
     def wanted(topic: str) -> bool:
-        if not include_images and topics.camera_of(topic) is not None:
-            return False
-        return _wanted(topic)
+        return message_table.reader_of(topic, include_images) is not None
 
     try:
         f = open(path, "rb")  # noqa: SIM115 - closed below
@@ -741,142 +705,22 @@ def read_recording(
 
 
 def _convert(raw: _Raw, dec: _Decoders, origin: int) -> list:
-    def t_of(ns: int) -> float:
-        return (ns - origin) / 1e9
-
-    out: list[tuple[int, object]] = []  # (position in the file, message)
-    infos: dict[tuple[int, int], tuple[int, int]] = {}  # (camera, seq) -> (width, height)
-    snapshots: dict[tuple[int, int], int] = {}
-    frames: list[tuple[int, int, Message, object]] = []
-    particles: dict[tuple[str, int], np.ndarray] = {}
-    states: list[tuple[int, str, Message, object]] = []
-    kinds: dict[int, tuple[int | None, tuple[str, str] | None]] = {}  # per channel, parsed once
-    for order, (ch, msg) in enumerate(raw.messages):
-        topic = ch.topic
-        kind = kinds.get(ch.id)
-        if kind is None:
-            kind = kinds[ch.id] = (topics.camera_of(topic), topics.filter_prefix_of(topic))
-        cam, f = kind
-        if cam is not None:
-            ros = dec.decode(ch, msg)
-            if topic.endswith("camera_info"):
-                infos[(cam, msg.sequence)] = (int(ros.width), int(ros.height))
-            else:
-                frames.append((order, cam, msg, ros))
+    """Each wanted message through its kind's ``from_ros``, in file order; what a kind can only
+    build once the whole file is read (:class:`Later`) is built at the end, in its place."""
+    ctx = ReadContext(origin)
+    out: list = []
+    routes: dict[int, tuple | None] = {}  # per channel, looked up once
+    for ch, msg in raw.messages:
+        route = routes.get(ch.id, False)
+        if route is False:
+            route = routes[ch.id] = message_table.reader_of(ch.topic)
+        if route is None:
             continue
-        if f is not None:
-            ros = dec.decode(ch, msg)
-            if f[1] == "particles":
-                p = [(p.position.x, p.position.y, quat_to_yaw(p.orientation)) for p in ros.poses]
-                particles[(f[0], msg.log_time)] = np.asarray(p, dtype=float).reshape(-1, 3)
-            else:
-                states.append((order, f[0], msg, ros))
-            continue
-        ros = dec.decode(ch, msg)
-        m = _simple(topic, msg, ros, t_of)
+        kind, topic, params = route
+        m = kind.from_ros(ctx, topic, params, msg, dec.decode(ch, msg))
         if m is not None:
-            out.append((order, m))
-            if isinstance(m, TagDetections):
-                snapshots[(m.camera, m.frame_seq)] = m.snapshot
-    for order, cam, msg, ros in frames:
-        w, h = infos.get((cam, msg.sequence), (0, 0))
-        m = CameraFrame(
-            t=t_of(msg.log_time),
-            camera=cam,
-            seq=msg.sequence,
-            jpeg=bytes(ros.data),
-            width=w,
-            height=h,
-            snapshot=snapshots.get((cam, msg.sequence), -1),
-        )
-        out.append((order, m))
-    for order, prefix, msg, s in states:
-        try:
-            timing = json.loads(s.timing_ms_json) if s.timing_ms_json else {}
-        except json.JSONDecodeError:
-            timing = {}
-        p = particles.get((prefix, msg.log_time))
-        w = (
-            np.asarray(s.weights, dtype=float)
-            if p is not None and len(s.weights) == len(p)
-            else None
-        )
-        mean = np.asarray(s.mean, dtype=float)
-        if mean.shape != (3,):
-            raise ValueError("a filter mean that is not (x, y, theta)")
-        m = FilterEstimate(
-            t=float(s.t),
-            filter=str(s.filter),
-            mean=mean,
-            cov=np.asarray(s.cov, dtype=float).reshape(3, 3),
-            ess=float(s.ess),
-            spread=float(s.spread),
-            particles=p,
-            weights=w,
-            timing_ms=timing if isinstance(timing, dict) else {},
-        )
-        out.append((order, m))
-    out.sort(key=lambda x: x[0])
-    return [m for _, m in out]
-
-
-def _simple(topic: str, msg: Message, r, t_of):
-    if topic == topics.GYRO_RAW:
-        return GyroSample(
-            float(r.t), int(r.seq), float(r.rate_z), int(r.raw_z), float(r.temperature_c)
-        )
-    if topic == topics.ODOM_DELTA:
-        return Odometry(float(r.t), r.x, r.y, r.theta, r.d_lin, r.d_ang, str(r.angle_source))
-    if topic == topics.CREATE_STATE:
-        return CreateSensors(
-            t=float(r.t),
-            bump_left=bool(r.bump_left),
-            bump_right=bool(r.bump_right),
-            wheel_drop=bool(r.wheel_drop),
-            distance_mm=int(r.distance_mm),
-            angle_deg=int(r.angle_deg),
-            oi_mode=int(r.oi_mode),
-            battery_charge_mah=int(r.battery_charge_mah),
-            battery_capacity_mah=int(r.battery_capacity_mah),
-            voltage_mv=int(r.voltage_mv),
-            current_ma=int(r.current_ma),
-            temperature_c=int(r.temperature_c),
-            corrupt_frames=int(r.corrupt_frames),
-        )
-    if topic == topics.DRIVE:
-        return DriveCommand(float(r.t), int(r.velocity_mm_s), int(r.radius_mm))
-    if topic == topics.TAG_DETECTIONS:
-        dets = tuple(
-            TagDetection(
-                tag_id=int(d.tag_id),
-                family=str(d.family),
-                corners=np.asarray(d.corners, dtype=np.float32).reshape(4, 2),
-                corrected_bytes=int(d.corrected_bytes),
-                quality=float(d.quality),
-            )
-            for d in r.detections
-        )
-        return TagDetections(
-            float(r.t), int(r.camera), int(r.frame_seq), dets, int(r.snapshot), float(r.latency_s)
-        )
-    if topic == topics.GROUND_TRUTH:
-        p = r.pose
-        return GroundTruth(
-            t_of(msg.log_time), p.position.x, p.position.y, quat_to_yaw(p.orientation)
-        )
-    if topic == topics.NAV_EVENTS:
-        try:
-            detail = json.loads(r.detail_json) if r.detail_json else {}
-        except json.JSONDecodeError:
-            detail = {}
-        return NavEvent(
-            float(r.t), str(r.kind), int(r.waypoint), detail if isinstance(detail, dict) else {}
-        )
-    if topic == topics.ROSOUT:
-        return LogLine(
-            t_of(msg.log_time), LEVEL_NAMES.get(int(r.level), "info"), str(r.name), str(r.msg)
-        )
-    return None
+            out.append(m)
+    return [m.make() if isinstance(m, Later) else m for m in out]
 
 
 __all__ = ["Recording", "read_recording"]

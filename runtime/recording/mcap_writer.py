@@ -1,6 +1,13 @@
-"""The MCAP recorder: a bus subscriber that writes the run as ROS 2 messages, rosbag2-style.
+"""The MCAP recorder: writes the run's bus messages as ROS 2 messages, rosbag2-style.
 
-Layout (see :mod:`runtime.recording.topics`): ``ros2`` profile, ``ros2msg`` schemas holding the
+What it writes for each message type is the message table's
+(:mod:`runtime.recording.message_table`): :meth:`McapRecorder.handle` looks the message's kind
+up and calls its ``to_ros``, which writes through the recorder's services (:meth:`write`,
+:meth:`write_tf`, :meth:`append_traj`, :meth:`send_trajectories`).  Live, the recorder is fed
+by the sinks' host (:mod:`runtime.pipeline.sinks`: a bus tap, then the recorder's own process
+or thread); replay calls :meth:`handle` directly.
+
+Layout: ``ros2`` profile, ``ros2msg`` schemas holding the
 full concatenated definitions (:mod:`runtime.recording.ros2_msgs`), ``cdr`` message encoding,
 chunked, lz4 (default) or uncompressed chunks — zstd buys nothing on JPEG frames.
 
@@ -12,11 +19,11 @@ Default origin: the wall clock when the recorder starts (tools then show real da
 Crash safety (issue 6 §4, "kill -9 loses at most about the last second"): the Python ``mcap``
 writer closes a chunk only when it outgrows ``chunk_size``.  ``mcap`` ≥ 1.3 has the supported
 ``Writer.flush()`` — finish the open chunk (with its message indexes), write it out and flush
-the stream — so :meth:`McapRecorder.run` calls it from a timer every ``flush_period_s`` of
-*wall* time (default 1 s), and also from the message path when the timer is starved by a busy
-event loop.  A simulated run goes faster than the wall clock, so :meth:`McapRecorder.handle`
-also closes the chunk before a message that is ``flush_period_s`` of *run* time past the
-chunk's first one.  Chunks therefore hold at most about one second of data, in either time;
+the stream — which the sinks' host calls through :meth:`McapRecorder.flush` at most a second of
+*wall* time after the oldest unflushed message (its :class:`FlushPolicy`).  A simulated run
+goes faster than the wall clock, so :meth:`McapRecorder.handle` also closes the chunk before a
+message that is ``flush_period_s`` of *run* time past the chunk's first one (the same policy
+on the run clock).  Chunks therefore hold at most about one second of data, in either time;
 a file cut anywhere (no summary, no footer) keeps every chunk before the cut, which
 :func:`runtime.recording.mcap_reader.read_recording` reads by a linear scan.  The header,
 metadata and attachments are written and flushed before the first message, so even a run killed
@@ -34,7 +41,6 @@ write exactly the bytes ``mcap_ros2``'s encoder writes, 20–50× faster.
 
 from __future__ import annotations
 
-import asyncio
 import math
 import os
 import re
@@ -45,24 +51,16 @@ from pathlib import Path
 import numpy as np
 from mcap.writer import CompressionType, Writer
 
-from runtime.messages import (
-    MESSAGE_TYPES,
-    CameraFrame,
-    CreateSensors,
-    DriveCommand,
-    FilterEstimate,
-    GroundTruth,
-    GyroSample,
-    LogLine,
-    NavEvent,
-    Odometry,
-    TagDetections,
-)
-from runtime.recording import cdr, rosbag2, to_ros, topics
+from runtime.recording import cdr, message_table, rosbag2
 from runtime.recording.context import build_attachments, media_type
-from runtime.recording.geometry import compose, inverse, yaw_to_quat
+from runtime.recording.flush_policy import FlushPolicy
+from runtime.recording.kinds import scene
+from runtime.recording.kinds.base import Topic
+from runtime.recording.kinds.odometry import TF
+from runtime.recording.kinds.ros import path as ros_path
+from runtime.recording.kinds.ros import point_cloud
 from runtime.recording.rig import camera_geometry
-from runtime.recording.ros2_msgs import ros_type, schema_text
+from runtime.recording.ros2_msgs import schema_text
 from runtime.recording.rosbag2 import is_bag_storage
 
 CODEC_ENV = "RCTAG_CDR_CODEC"  # "fast" (ours, default) or "mcap_ros2", for the run benchmark
@@ -109,12 +107,12 @@ def sanitize_filter_name(name: str) -> str:
 
 
 class McapRecorder:
-    """Record every bus message into one MCAP file.
+    """Record bus messages into one MCAP file.
 
-    Construct it before the run starts (it subscribes and writes the header, metadata,
-    attachments and the static scene immediately), ``task = asyncio.create_task(rec.run())``,
-    and at the end ``task.cancel()`` then ``rec.close()`` — ``close()`` drains what is still
-    queued, writes the final trajectories and the summary.
+    Construct it before the run starts (it writes the header, metadata, attachments and the
+    static scene immediately), feed it with :meth:`handle`, :meth:`flush` it now and then (the
+    sinks' host does both), and :meth:`close` it at the end: the final trajectories, the
+    summary and the footer.
 
     ``estimate_prefix``: topic prefix of filter estimates; ``""`` gives ``/estimate``,
     ``/particles``, ``/filter_state``, ``/trajectory``; a template with ``{filter}`` (e.g.
@@ -131,7 +129,6 @@ class McapRecorder:
     def __init__(
         self,
         path: str | Path,
-        bus,
         site,
         placement=None,
         rig=None,
@@ -149,8 +146,6 @@ class McapRecorder:
         trajectory_period_s: float = 10.0,
         trajectory_step_m: float = 0.05,
         trajectory_step_rad: float = math.radians(10.0),
-        queue_size: int = 200_000,
-        types: tuple[type, ...] = MESSAGE_TYPES,
         writer=None,
         rosbag2: bool | None = None,
     ) -> None:
@@ -160,7 +155,7 @@ class McapRecorder:
         self.placement = placement
         self.cameras = {c.index: c for c in camera_geometry(rig)}
         self.estimate_prefix = estimate_prefix
-        self.flush_period_s = float(flush_period_s)
+        self.drives_tf = "{filter}" not in estimate_prefix  # the run's own filter: map→odom
         self.fsync = fsync
         self.particles_period_s = float(particles_period_s)
         self.particles_max = int(particles_max)
@@ -168,26 +163,22 @@ class McapRecorder:
         self.trajectory_step_m = float(trajectory_step_m)
         self.trajectory_step_rad = float(trajectory_step_rad)
         self.origin_ns = time.time_ns() if time_origin_ns is None else int(time_origin_ns)
-        # bus=None: no subscription; feed handle() directly (replay, tests)
-        self.sub = bus.subscribe("mcap", types, maxsize=queue_size) if bus is not None else None
         self.counts: dict[str, int] = {}
         self.flushes = 0
         self.skipped = 0
         self.closed = False
+        self.memo: dict = {}  # what the kinds remember between messages (message_table)
         self._dirty = False
-        self._last_flush = time.monotonic()
+        self._chunks = FlushPolicy(flush_period_s)  # on the run clock: a chunk spans ≤ 1 s
         self._schemas: dict[str, int] = {}
         self._encoders: dict[str, object] = {}
         self._channels: dict[str, tuple[int, object]] = {}
         self._seq: dict[str, int] = {}
-        self._last_odom: Odometry | None = None
-        self._last_particles_t: dict[str, float] = {}
-        self._traj: dict[str, list[tuple[int, float, float, float]]] = {}
+        # topic -> (Path topic, points topic, its poses); see append_traj
+        self._traj: dict[str, tuple[Topic, Topic, str, list[tuple[int, float, float, float]]]] = {}
         self._traj_sent_t: dict[str, float] = {}
         self._last_t = 0.0
         self._tf_pending: dict[tuple[str, str], tuple[int, dict]] = {}
-        self._frame_ns: dict[int, tuple[int, int]] = {}  # camera -> (last frame seq, its stamp)
-        self._chunk_t0 = 0.0  # run time of the open chunk's first message
         self._types: dict[str, str] = {}  # topic -> full ROS 2 type, for the bag metadata
         self._first_ns: int | None = None
         self._last_ns: int | None = None
@@ -230,38 +221,49 @@ class McapRecorder:
         now = self.origin_ns
         for name, data in files.items():
             self._w.add_attachment(now, now, name, media_type(name), bytes(data))
-        self._write_scene()
+        scene.write_scene(self, site, placement, self.ns(0.0))
         self.flush(force=True)  # header, metadata and attachments reach the disk first
         self._write_bag_metadata()
+
+    @property
+    def flush_period_s(self) -> float:
+        return self._chunks.period_s
 
     # --- low-level writing --------------------------------------------------------------------
     def ns(self, t: float) -> int:
         return max(0, self.origin_ns + int(round(float(t) * 1e9)))
 
-    def _channel(self, topic: str, type_name: str):
-        ch = self._channels.get(topic)
+    def declare(self, topic: Topic, name: str | None = None):
+        """Register ``topic``'s channel (and its schema) if new; returns (channel id, encoder)."""
+        name = topic.template if name is None else name
+        ch = self._channels.get(name)
         if ch is None:
-            full = ros_type(type_name)
+            full = topic.ros_type
             sid = self._schemas.get(full)
             if sid is None:
                 text = schema_text(full)
                 sid = self._w.register_schema(full, "ros2msg", text.encode())
                 self._schemas[full] = sid
                 self._encoders[full] = message_encoder(full, self.codec)
-            qos = {"offered_qos_profiles": topics.offered_qos_profiles(topic)}
-            cid = self._w.register_channel(topic, "cdr", sid, qos)
+            qos = {"offered_qos_profiles": message_table.offered_qos_profiles(name)}
+            cid = self._w.register_channel(name, "cdr", sid, qos)
             ch = (cid, self._encoders[full])
-            self._channels[topic] = ch
-            self._types[topic] = full
+            self._channels[name] = ch
+            self._types[name] = full
         return ch
 
-    def write(self, topic: str, type_name: str, msg: dict, ns: int, seq: int | None = None) -> None:
-        cid, enc = self._channel(topic, type_name)
+    def write(
+        self, topic: Topic, msg: dict, ns: int, seq: int | None = None, name: str | None = None
+    ) -> None:
+        """Write one ROS message on ``topic`` (``name``: its concrete name, for a template)."""
+        name = topic.template if name is None else name
+        ch = self._channels.get(name)
+        cid, enc = ch if ch is not None else self.declare(topic, name)
         if seq is None:
-            seq = self._seq.get(topic, 0)
-            self._seq[topic] = seq + 1
+            seq = self._seq.get(name, 0)
+            self._seq[name] = seq + 1
         self._w.add_message(cid, ns, enc(msg), ns, int(seq) & 0xFFFFFFFF)
-        self.counts[topic] = self.counts.get(topic, 0) + 1
+        self.counts[name] = self.counts.get(name, 0) + 1
         if self._first_ns is None or ns < self._first_ns:
             self._first_ns = ns
         if self._last_ns is None or ns > self._last_ns:
@@ -278,24 +280,8 @@ class McapRecorder:
         if self.fsync and self._file is not None:
             os.fsync(self._file.fileno())
         self._dirty = False
-        self._last_flush = time.monotonic()
+        self._chunks.flushed()
         self.flushes += 1
-
-    # --- the static scene ---------------------------------------------------------------------
-    def _write_scene(self) -> None:
-        ns = self.ns(0.0)
-        cams = list(self.cameras.values())
-        if cams:
-            self.write(topics.TF_STATIC, "tf2_msgs/TFMessage", to_ros.tf_static(cams, ns), ns)
-        if self.site is None:
-            return
-        self.write(
-            topics.MAP, "nav_msgs/OccupancyGrid", to_ros.occupancy_grid(self.site.map, ns), ns
-        )
-        self.write(topics.ROUTE, "nav_msgs/Path", to_ros.route(self.site, ns), ns)
-        if self.placement is not None:
-            arr = to_ros.marker_array(self.placement, self.site.marker_model, ns)
-            self.write(topics.MARKERS, "visualization_msgs/MarkerArray", arr, ns)
 
     # --- bus messages ---------------------------------------------------------------------------
     def prefix_for(self, filter_name: str) -> str:
@@ -304,131 +290,22 @@ class McapRecorder:
         return self.estimate_prefix
 
     def handle(self, m) -> None:
-        """Write one bus message (synchronous; also usable without a bus, e.g. by replay)."""
+        """Write one bus message: its kind's ``to_ros`` (:mod:`runtime.recording.message_table`)."""
         t = float(m.t)
         if not math.isfinite(t):
             self.skipped += 1  # no timestamp to file it under
             return
-        if self._dirty and t - self._chunk_t0 >= self.flush_period_s:
+        if self._dirty and self._chunks.due(t):
             self.flush()  # a chunk spans at most flush_period_s of run time (module doc)
-        if not self._dirty:
-            self._chunk_t0 = t
+        self._chunks.wrote(t)
         ns = self.ns(t)
         self._last_t = max(self._last_t, t)
-        if isinstance(m, CameraFrame):
-            cam = self.cameras.get(m.camera)
-            self.write(
-                topics.CAMERA_INFO.format(i=m.camera),
-                "sensor_msgs/CameraInfo",
-                to_ros.camera_info(cam, m, ns),
-                ns,
-                m.seq,
-            )
-            self.write(
-                topics.CAMERA_IMAGE.format(i=m.camera),
-                "sensor_msgs/CompressedImage",
-                to_ros.compressed_image(m, ns),
-                ns,
-                m.seq,
-            )
-            self._frame_ns[m.camera] = (m.seq, ns)
-        elif isinstance(m, GyroSample):
-            self.write(topics.IMU, "sensor_msgs/Imu", to_ros.imu(m, ns), ns, m.seq)
-            self.write(topics.GYRO_RAW, "rctag_msgs/GyroRaw", to_ros.gyro_raw(m, ns), ns, m.seq)
-        elif isinstance(m, Odometry):
-            dt = t - self._last_odom.t if self._last_odom is not None else 0.0
-            self.write(topics.ODOM, "nav_msgs/Odometry", to_ros.odometry(m, ns, dt), ns)
-            self.write(
-                topics.ODOM_DELTA, "rctag_msgs/OdometryDelta", to_ros.odometry_delta(m, ns), ns
-            )
-            tf = to_ros.transform(
-                ns, to_ros.ODOM_FRAME, to_ros.BASE_FRAME, m.x, m.y, 0.0, yaw_to_quat(m.theta)
-            )
-            self._write_tf(tf, ns)
-            self._last_odom = m
-        elif isinstance(m, CreateSensors):
-            self.write(
-                topics.CREATE_STATE, "rctag_msgs/CreateState", to_ros.create_state(m, ns), ns
-            )
-        elif isinstance(m, DriveCommand):
-            self.write(topics.DRIVE, "rctag_msgs/DriveCommand", to_ros.drive_command(m, ns), ns)
-        elif isinstance(m, TagDetections):
-            msg = to_ros.tag_detections(m, ns)
-            self.write(topics.TAG_DETECTIONS, "rctag_msgs/TagDetectionArray", msg, ns)
-            # stamped like the image it annotates, so Foxglove draws it on that image
-            seq, img_ns = self._frame_ns.get(m.camera, (None, ns))
-            ann_ns = img_ns if seq == m.frame_seq else ns
-            self.write(
-                topics.CAMERA_ANNOTATIONS.format(i=m.camera),
-                "foxglove_msgs/ImageAnnotations",
-                to_ros.image_annotations(m, ann_ns),
-                ann_ns,
-                m.frame_seq,
-            )
-        elif isinstance(m, FilterEstimate):
-            self._estimate(m, t, ns)
-        elif isinstance(m, GroundTruth):
-            self.write(
-                topics.GROUND_TRUTH, "geometry_msgs/PoseStamped", to_ros.ground_truth(m, ns), ns
-            )
-            self._append_traj(topics.GROUND_TRUTH_PATH, ns, m.x, m.y, m.theta)
-        elif isinstance(m, NavEvent):
-            self.write(topics.NAV_EVENTS, "rctag_msgs/NavEvent", to_ros.nav_event(m, ns), ns)
-            if m.kind in ("waypoint", "failure", "done"):
-                self._send_trajectories(ns, force=True)
-        elif isinstance(m, LogLine):
-            self.write(topics.ROSOUT, "rcl_interfaces/Log", to_ros.log(m, ns), ns)
-        self._send_trajectories(ns)
-        if self._dirty and time.monotonic() - self._last_flush >= self.flush_period_s:
-            self.flush()
+        kind = message_table.kind_of(type(m))
+        if kind is not None:
+            kind.to_ros(self, m, ns)
+        self.send_trajectories(ns)
 
-    def _estimate(self, m: FilterEstimate, t: float, ns: int) -> None:
-        prefix = self.prefix_for(m.filter)
-        self.write(
-            topics.ESTIMATE.format(prefix=prefix),
-            "geometry_msgs/PoseWithCovarianceStamped",
-            to_ros.estimate(m, ns),
-            ns,
-        )
-        weights = None
-        last = self._last_particles_t.get(prefix)
-        if (
-            m.particles is not None
-            and len(m.particles)
-            and (last is None or t - last >= self.particles_period_s)
-        ):
-            arr, keep = to_ros.particles(m, ns, self.particles_max)
-            self.write(topics.PARTICLES.format(prefix=prefix), "geometry_msgs/PoseArray", arr, ns)
-            w = np.ones(len(m.particles)) if m.weights is None else np.asarray(m.weights, float)
-            weights = w[keep]
-            self._last_particles_t[prefix] = t
-            pts = np.asarray(m.particles, dtype=float)[keep, :3].copy()
-            pts[:, 2] = 0.0  # theta is no height
-            self.write(
-                topics.PARTICLES_POINTS.format(prefix=prefix),
-                "sensor_msgs/PointCloud2",
-                to_ros.point_cloud(ns, pts, weights),
-                ns,
-            )
-        self.write(
-            topics.FILTER_STATE.format(prefix=prefix),
-            "rctag_msgs/FilterState",
-            to_ros.filter_state(m, ns, weights),
-            ns,
-        )
-        x, y, th = (float(v) for v in np.asarray(m.mean, dtype=float)[:3])
-        self._append_traj(topics.TRAJECTORY.format(prefix=prefix), ns, x, y, th)
-        if "{filter}" not in self.estimate_prefix:
-            odom = (0.0, 0.0, 0.0)
-            if self._last_odom is not None:
-                odom = (self._last_odom.x, self._last_odom.y, self._last_odom.theta)
-            mx, my, mth = compose((x, y, th), inverse(odom))
-            tf = to_ros.transform(
-                ns, to_ros.MAP_FRAME, to_ros.ODOM_FRAME, mx, my, 0.0, yaw_to_quat(mth)
-            )
-            self._write_tf(tf, ns)
-
-    def _write_tf(self, tf: dict, ns: int) -> None:
+    def write_tf(self, tf: dict, ns: int) -> None:
         """Write a /tf transform one step late, keeping only the last one per stamp.
 
         The pipeline can publish two odometries (or estimates) at the same run time, e.g. the
@@ -438,16 +315,25 @@ class McapRecorder:
         key = (tf["header"]["frame_id"], tf["child_frame_id"])
         pending = self._tf_pending.get(key)
         if pending is not None and pending[0] != ns:
-            self.write(topics.TF, "tf2_msgs/TFMessage", {"transforms": [pending[1]]}, pending[0])
+            self.write(TF, {"transforms": [pending[1]]}, pending[0])
         self._tf_pending[key] = (ns, tf)
 
     def _flush_tf(self) -> None:
         for ns, tf in self._tf_pending.values():
-            self.write(topics.TF, "tf2_msgs/TFMessage", {"transforms": [tf]}, ns)
+            self.write(TF, {"transforms": [tf]}, ns)
         self._tf_pending.clear()
 
-    def _append_traj(self, topic: str, ns: int, x: float, y: float, th: float) -> None:
-        pts = self._traj.setdefault(topic, [])
+    def append_traj(
+        self, path: Topic, points: Topic, prefix: str, ns: int, x: float, y: float, th: float
+    ) -> None:
+        """Grow the trajectory on ``path`` (under ``prefix``), thinned to one pose per
+        ``trajectory_step_m`` or ``trajectory_step_rad``; it goes out as a ``nav_msgs/Path``
+        and again as points on ``points`` (:meth:`send_trajectories`)."""
+        name = path.name(prefix=prefix)
+        entry = self._traj.get(name)
+        if entry is None:
+            entry = self._traj[name] = (path, points, points.name(prefix=prefix), [])
+        pts = entry[3]
         if pts:
             _, px, py, pth = pts[-1]
             dth = abs(math.remainder(th - pth, math.tau))
@@ -458,60 +344,26 @@ class McapRecorder:
                 return
         pts.append((ns, x, y, th))
 
-    def _send_trajectories(self, ns: int, force: bool = False) -> None:
-        for topic, pts in self._traj.items():
-            sent = self._traj_sent_t.get(topic)
+    def send_trajectories(self, ns: int, force: bool = False) -> None:
+        """Re-send every trajectory every ``trajectory_period_s`` of run time (or now)."""
+        for name, (path, points, points_name, pts) in self._traj.items():
+            sent = self._traj_sent_t.get(name)
             if not force and sent is not None and self._last_t - sent < self.trajectory_period_s:
                 continue
             if sent is None and not force:
-                self._traj_sent_t[topic] = self._last_t  # first one after a full period
+                self._traj_sent_t[name] = self._last_t  # first one after a full period
                 continue
-            self.write(topic, "nav_msgs/Path", to_ros.path(ns, pts), ns)
+            self.write(path, ros_path(ns, pts), ns, None, name)
             xyz = np.zeros((len(pts), 3))
             xyz[:, :2] = [(x, y) for _, x, y, _ in pts]
-            cloud = to_ros.point_cloud(ns, xyz)
-            self.write(f"{topic}/points", "sensor_msgs/PointCloud2", cloud, ns)
-            self._traj_sent_t[topic] = self._last_t
-
-    # --- the bus loop ---------------------------------------------------------------------------
-    async def _flush_timer(self) -> None:
-        while True:
-            await asyncio.sleep(self.flush_period_s / 2)
-            if self._dirty and time.monotonic() - self._last_flush >= self.flush_period_s:
-                self.flush()
-
-    async def run(self) -> None:
-        """Consume the subscription until cancelled, flushing at least once per second."""
-        if self.sub is None:
-            raise RuntimeError("McapRecorder.run() needs a bus; without one call handle()")
-        timer = asyncio.create_task(self._flush_timer())
-        try:
-            while True:
-                m = await self.sub.get()
-                try:
-                    self.handle(m)
-                finally:
-                    self.sub.done()
-        finally:
-            timer.cancel()
-
-    def drain(self) -> int:
-        """Write everything still queued (synchronously); returns how many messages."""
-        n = 0
-        if self.sub is None:
-            return n
-        while not self.sub.queue.empty():
-            self.handle(self.sub.queue.get_nowait())
-            n += 1
-        self.sub.done()
-        return n
+            self.write(points, point_cloud(ns, xyz), ns, None, points_name)
+            self._traj_sent_t[name] = self._last_t
 
     def close(self) -> dict:
-        """Drain the queue, write final trajectories, summary and footer; returns stats."""
+        """Write the final trajectories, the summary and the footer; returns stats."""
         if self.closed:
             return self.stats()
-        self.drain()
-        self._send_trajectories(self.ns(self._last_t), force=True)
+        self.send_trajectories(self.ns(self._last_t), force=True)
         self._flush_tf()
         self._w.finish()
         if self._file is not None:
@@ -526,7 +378,7 @@ class McapRecorder:
     def _write_bag_metadata(self) -> None:
         if self.bag_dir is None or self._file is None:  # no file of ours (a live writer)
             return
-        qos = topics.offered_qos_profiles
+        qos = message_table.offered_qos_profiles
         rows = [(t, self._types[t], qos(t), n) for t, n in self.counts.items()]
         first = self._first_ns or 0
         meta = rosbag2.metadata_dict(self.path.name, rows, first, self._last_ns or first)
@@ -538,7 +390,6 @@ class McapRecorder:
             "bag": None if self.bag_dir is None else str(self.bag_dir),
             "messages": sum(self.counts.values()),
             "topics": dict(sorted(self.counts.items())),
-            "dropped": self.sub.dropped if self.sub is not None else 0,
             "flushes": self.flushes,
             "skipped": self.skipped,
         }

@@ -35,7 +35,7 @@ def recording_to_rrd(recording: Recording, out: str | Path, rig=None) -> dict:
         tmp_rrd = Path(tmp_name)
         try:
             run_id = recording.metadata.get("run_id") or None
-            logger = RerunLogger(None, f"save:{tmp_rrd}", site, placement, rig, recording_id=run_id)
+            logger = RerunLogger(f"save:{tmp_rrd}", site, placement, rig, recording_id=run_id)
             for m in recording.messages:
                 logger.handle(m)
             stats = logger.close()

@@ -79,7 +79,7 @@ def write_rrd(path: Path, inputs: ReplayInputs, runs: list[FilterRun]) -> str:
 
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = _tmp_for(path)
-    logger = RerunLogger(None, f"save:{tmp}", inputs.site, inputs.placement, inputs.rig)
+    logger = RerunLogger(f"save:{tmp}", inputs.site, inputs.placement, inputs.rig)
     try:
         for m in merged_messages(inputs, runs):
             logger.handle(m)
@@ -109,7 +109,6 @@ def write_mcap(path: Path, inputs: ReplayInputs, runs: list[FilterRun], extra_me
     meta.update({k: str(v) for k, v in extra_meta.items()})
     w = McapRecorder(
         tmp,
-        None,
         inputs.site,
         inputs.placement,
         inputs.rig,

@@ -15,7 +15,6 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from plumbing.errors import InputError
-from runtime.bus import Bus
 from runtime.recording import McapRecorder, load_run_context, read_recording, synthetic
 
 BOMB = "a: &a [x, x, x, x, x, x, x, x, x]\n" + "".join(
@@ -32,7 +31,7 @@ def world(tmp_path_factory):
 
 def _record(path, world, attachments: dict[str, bytes]):
     site, placement = world
-    rec = McapRecorder(path, Bus(), site, placement, attachments=attachments)
+    rec = McapRecorder(path, site, placement, attachments=attachments)
     for m in synthetic.messages(0.5, n_particles=20):
         rec.handle(m)
     rec.close()
@@ -155,7 +154,7 @@ def plain_recording(tmp_path_factory, world):
     path = tmp_path_factory.mktemp("plain") / "p.mcap"
     # A fixed time origin: the same bytes every run, so the derandomized fuzz is repeatable.
     rec = McapRecorder(
-        path, Bus(), site, placement, compression="none", time_origin_ns=1_700_000_000_000_000_000
+        path, site, placement, compression="none", time_origin_ns=1_700_000_000_000_000_000
     )
     for m in synthetic.messages(1.5, cameras=1, n_particles=30):
         rec.handle(m)
@@ -200,7 +199,6 @@ def test_summary_text_escapes_names_from_the_file(tmp_path, world, capsys):
     path = tmp_path / "r.mcap"
     rec = McapRecorder(
         path,
-        Bus(),
         site,
         placement,
         attachments={"evil\n\x1b[2J.yaml": b"a: 1\n"},

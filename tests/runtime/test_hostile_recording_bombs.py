@@ -23,9 +23,9 @@ from mcap.records import Chunk, DataEnd, Header, Metadata
 from mcap.stream_reader import breakup_chunk
 
 from plumbing.errors import InputError
-from runtime.bus import Bus
 from runtime.messages import NavEvent
-from runtime.recording import McapRecorder, read_recording, synthetic, to_ros
+from runtime.recording import McapRecorder, read_recording, synthetic
+from runtime.recording.kinds.nav_event import NAV_EVENTS, nav_event
 from runtime.recording.limits import ENV_CHUNK, ENV_RATE, ENV_TOTAL
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -118,7 +118,7 @@ def test_decompression_bombs_stay_small(tmp_path):
 def test_limits_come_from_the_environment(tmp_path, monkeypatch):
     path = tmp_path / "r.mcap"
     site, placement = synthetic.make_site(tmp_path / "site")
-    rec = McapRecorder(path, Bus(), site, placement)
+    rec = McapRecorder(path, site, placement)
     for m in synthetic.messages(2.0, cameras=1, n_particles=10):
         rec.handle(m)
     rec.close()
@@ -139,11 +139,11 @@ def test_limits_come_from_the_environment(tmp_path, monkeypatch):
 def _flood(path: Path, world, n: int) -> Path:
     """``n`` tiny /nav_events within one second of run time (the 3,000,000-event case, scaled)."""
     site, placement = world
-    rec = McapRecorder(path, Bus(), site, placement, time_origin_ns=0, flush_period_s=1e9)
+    rec = McapRecorder(path, site, placement, time_origin_ns=0, flush_period_s=1e9)
     ev = NavEvent(0.5, "predict", 0, {"d_lin": 0.0, "d_ang": 0.0, "source": "gyro"})
-    rec.write("/nav_events", "rctag_msgs/NavEvent", to_ros.nav_event(ev, 5 * 10**8), 5 * 10**8)
-    cid, enc = rec._channel("/nav_events", "rctag_msgs/NavEvent")
-    data = enc(to_ros.nav_event(ev, 5 * 10**8))
+    rec.write(NAV_EVENTS, nav_event(ev, 5 * 10**8), 5 * 10**8)
+    cid, enc = rec.declare(NAV_EVENTS)
+    data = enc(nav_event(ev, 5 * 10**8))
     for i in range(n):
         rec._w.add_message(cid, 5 * 10**8 + i, data, 5 * 10**8 + i, i)
     rec.close()
@@ -170,7 +170,7 @@ def test_a_message_flood_is_refused_by_the_recordings_own_duration(tmp_path, wor
 def _chunked(path: Path, world, seconds: float = 6.0) -> Path:
     """A complete, indexed recording; the recorder closes a chunk per second of run time."""
     site, placement = world
-    rec = McapRecorder(path, Bus(), site, placement, time_origin_ns=0)
+    rec = McapRecorder(path, site, placement, time_origin_ns=0)
     for m in synthetic.messages(seconds, cameras=2, n_particles=30):
         rec.handle(m)
     rec.close()

@@ -17,9 +17,10 @@ from mcap.writer import CompressionType, Writer
 
 from placement.cli import main as place_main
 from runtime.cli.replay import main as replay_main
-from runtime.recording import cdr, read_recording, to_ros
+from runtime.recording import cdr, read_recording
 from runtime.recording.context import load_run_context
 from runtime.recording.geometry import quat_to_yaw
+from runtime.recording.kinds.ros import pose2d
 
 SAMPLE = Path(__file__).resolve().parents[2] / "recordings" / "sample" / "ecs-cd-s0.mcap"
 
@@ -66,7 +67,7 @@ def rewrite(dst: Path, *, meta=None, nav=None, truth=None) -> Path:
                     p = m.pose.position
                     d = {
                         "header": head_d,
-                        "pose": to_ros.pose2d(*truth((p.x, p.y, quat_to_yaw(m.pose.orientation)))),
+                        "pose": pose2d(*truth((p.x, p.y, quat_to_yaw(m.pose.orientation)))),
                     }
                 data = cdr.encoder(schema.name)(d)
             w.add_message(cids[ch.id], msg.log_time, data, msg.publish_time, msg.sequence)

@@ -16,7 +16,7 @@ from runtime.recording.ros2_msgs import schema_text
 def test_every_camera_image_has_its_annotations_with_outline_and_id(tmp_path):
     site, placement = synthetic.make_site(tmp_path / "site")
     msgs = list(synthetic.messages(3.0, cameras=3))
-    rec = McapRecorder(tmp_path / "r.mcap", None, site, placement, time_origin_ns=0)
+    rec = McapRecorder(tmp_path / "r.mcap", site, placement, time_origin_ns=0)
     for m in msgs:
         rec.handle(m)
     rec.close()

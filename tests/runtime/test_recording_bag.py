@@ -12,7 +12,6 @@ import pytest
 import yaml
 
 from plumbing.errors import InputError
-from runtime.bus import Bus
 from runtime.recording import McapRecorder, read_recording, synthetic
 from runtime.recording.rosbag2 import bag_paths, resolve_recording
 
@@ -25,7 +24,7 @@ def bag(tmp_path_factory):
     site, placement = synthetic.make_site(tmp_path_factory.mktemp("site"))
     out = tmp_path_factory.mktemp("runs")
     folder, mcap = bag_paths(out, "run-1")
-    rec = McapRecorder(mcap, Bus(), site, placement, metadata={"seed": 3})
+    rec = McapRecorder(mcap, site, placement, metadata={"seed": 3})
     assert yaml.safe_load((folder / "metadata.yaml").read_text())  # there from the start
     for m in synthetic.messages(2.0, cameras=2, n_particles=20):
         rec.handle(m)

@@ -92,7 +92,6 @@ def test_cut_short_message_is_an_error():
 def test_the_benchmark_baseline_codec_writes_the_same_file(tmp_path, monkeypatch):
     """``python -m runtime.bench --codec`` compares our encoder with mcap_ros2's in a run: the
     comparison is fair only if both write byte-identical recordings."""
-    from runtime.bus import Bus
     from runtime.recording import McapRecorder, synthetic
     from runtime.recording.mcap_writer import CODEC_ENV
 
@@ -101,7 +100,7 @@ def test_the_benchmark_baseline_codec_writes_the_same_file(tmp_path, monkeypatch
     for codec in ("fast", "mcap_ros2"):
         monkeypatch.setenv(CODEC_ENV, codec)
         path = tmp_path / f"{codec}.mcap"
-        rec = McapRecorder(path, Bus(), site, placement, time_origin_ns=0, compression="none")
+        rec = McapRecorder(path, site, placement, time_origin_ns=0, compression="none")
         assert rec.codec == codec
         for m in synthetic.messages(1.0, cameras=1, n_particles=10):
             rec.handle(m)

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-import asyncio
+import functools
 import os
 import signal
 import subprocess
@@ -32,6 +32,7 @@ from runtime.messages import (
     Odometry,
     TagDetections,
 )
+from runtime.pipeline.sinks import RecordingSinks
 from runtime.recording import McapRecorder, load_run_context, read_recording, synthetic
 from runtime.recording.ros2_msgs import schema_text
 
@@ -43,43 +44,39 @@ def world(tmp_path_factory):
     return synthetic.make_site(tmp_path_factory.mktemp("site"))
 
 
-def record(path, world, msgs, **kw) -> McapRecorder:
-    """Publish ``msgs`` on a bus with the recorder running as a task, then close it."""
+def record(path, world, msgs, mode="thread", **kw) -> dict:
+    """Publish ``msgs`` on a bus whose tap feeds the recorder through the sinks' host, as
+    ``robot-run`` does (``mode``: where the host runs); returns the recorder's stats and the
+    host's drops."""
     site, placement = world
-
-    async def main():
-        bus = Bus()
-        rec = McapRecorder(
-            path,
-            bus,
-            site,
-            placement,
-            attachments={
-                "robot.yaml": b"ports: {create: /dev/ttyUSB0}\n",
-                "filter.yaml": b"n: 500\n",
-            },
-            metadata={"run_id": "test-1", "seed": 7},
-            **kw,
-        )
-        task = asyncio.create_task(rec.run())
-        for i, m in enumerate(msgs):
-            bus.publish(m)
-            if i % 50 == 0:
-                await asyncio.sleep(0)
-        while not bus.idle():
-            await asyncio.sleep(0)
-        task.cancel()
-        rec.close()
-        return rec
-
-    return asyncio.run(main())
+    factory = functools.partial(
+        McapRecorder,
+        path,
+        site,
+        placement,
+        attachments={
+            "robot.yaml": b"ports: {create: /dev/ttyUSB0}\n",
+            "filter.yaml": b"n: 500\n",
+        },
+        metadata={"run_id": "test-1", "seed": 7},
+        **kw,
+    )
+    sinks = RecordingSinks({"mcap": (factory, ())}, mode)
+    bus = Bus()
+    bus.taps.append(sinks.tap)
+    for m in msgs:
+        bus.publish(m)
+    stats = sinks.close()["mcap"]
+    assert stats["handle_errors"] == 0
+    return {**stats, "dropped": sinks.dropped}
 
 
 @pytest.fixture(scope="module")
 def recorded(tmp_path_factory, world):
     path = tmp_path_factory.mktemp("rec") / "run.mcap"
     msgs = list(synthetic.messages(6.0))
-    rec = record(path, world, msgs, time_origin_ns=1_700_000_000_000_000_000)
+    # the run's default: the recorder in its own process
+    rec = record(path, world, msgs, "process", time_origin_ns=1_700_000_000_000_000_000)
     return path, msgs, rec
 
 
@@ -87,7 +84,7 @@ def test_round_trip_values_and_counts(recorded):
     path, sent, rec = recorded
     r = read_recording(path)
     assert not r.truncated and r.complete_chunks >= 1
-    assert rec.sub.dropped == 0
+    assert rec["dropped"] == 0
     got = Counter(type(m).__name__ for m in r.messages)
     assert got == Counter(type(m).__name__ for m in sent)
     assert r.metadata["producer"] == "rctag-robot" and r.metadata["seed"] == "7"
@@ -173,7 +170,7 @@ def test_topics_and_counts(recorded):
         assert c[topic] >= 1
     assert c["/nav_events"] == sum(isinstance(m, NavEvent) for m in sent)
     assert c["/rosout"] == sum(isinstance(m, LogLine) for m in sent)
-    assert c == rec.stats()["topics"]
+    assert c == rec["topics"]
 
 
 def test_independent_reader_sees_valid_ros2_mcap(recorded):
@@ -234,7 +231,7 @@ def test_independent_reader_sees_valid_ros2_mcap(recorded):
                 )
             if ch.topic == "/camera_0/image_raw/compressed":
                 assert ros.format == "jpeg" and ros.data[:2] == b"\xff\xd8"
-        assert dict(n) == rec.stats()["topics"]
+        assert dict(n) == rec["topics"]
         for i in range(5):
             assert ("base_link", f"camera_{i}") in tf_frames
         assert {("map", "odom"), ("odom", "base_link")} <= tf_frames
@@ -292,7 +289,7 @@ def test_truncated_files_keep_every_complete_chunk(tmp_path, world):
     """Cut the bytes at several points: everything in the chunks before the cut is read."""
     site, placement = world
     path = tmp_path / "full.mcap"
-    rec = McapRecorder(path, Bus(), site, placement, time_origin_ns=0)
+    rec = McapRecorder(path, site, placement, time_origin_ns=0)
     sent = list(synthetic.messages(5.0))
     second = 0
     for m in sent:  # flush once per simulated second, as the wall-clock timer would
@@ -325,44 +322,41 @@ def test_recorder_flushes_on_wall_clock_timer(tmp_path, world):
     site, placement = world
     path = tmp_path / "live.mcap"
 
-    async def main():
-        bus = Bus()
-        rec = McapRecorder(path, bus, site, placement, flush_period_s=0.3)
-        task = asyncio.create_task(rec.run())
-        bus.publish(GyroSample(0.5, 1, 0.25, 10, 30.0))
-        await asyncio.sleep(0.8)
-        r = read_recording(path)  # no footer yet
-        task.cancel()
-        rec.close()
-        return r
-
-    r = asyncio.run(main())
+    factory = functools.partial(McapRecorder, path, site, placement)
+    sinks = RecordingSinks({"mcap": (factory, ())}, "thread", flush_s=0.3)
+    bus = Bus()
+    bus.taps.append(sinks.tap)
+    bus.publish(GyroSample(0.5, 1, 0.25, 10, 30.0))
+    time.sleep(0.8)
+    r = read_recording(path)  # no footer yet
+    sinks.close()
     assert r.truncated and r.of_type(GyroSample) == [GyroSample(0.5, 1, 0.25, 10, 30.0)]
 
 
+# the recorder on the run's sink host, in the process that is killed (thread mode)
 KILL_SCRIPT = """
-import asyncio, sys, time
+import functools, sys, time
 from runtime.bus import Bus
 from runtime.messages import GyroSample, CameraFrame
+from runtime.pipeline.sinks import RecordingSinks
 from runtime.recording import McapRecorder, synthetic
 site, placement = synthetic.make_site(sys.argv[2])
 frame = synthetic.jpeg(320, 240)
-async def main():
-    bus = Bus()
-    rec = McapRecorder(sys.argv[1], bus, site, placement)
-    asyncio.create_task(rec.run())
-    t0 = time.monotonic()
-    k = 0
-    while True:
-        t = time.monotonic() - t0
-        bus.publish(GyroSample(t, k, 0.1, 5, 30.0))
-        if k % 5 == 0:
-            bus.publish(CameraFrame(t, 0, k, frame, 320, 240))
-        if k % 10 == 0:
-            print(f"t={t:.3f}", flush=True)
-        k += 1
-        await asyncio.sleep(0.01)
-asyncio.run(main())
+rec = functools.partial(McapRecorder, sys.argv[1], site, placement)
+sinks = RecordingSinks({"mcap": (rec, ())}, "thread")
+bus = Bus()
+bus.taps.append(sinks.tap)
+t0 = time.monotonic()
+k = 0
+while True:
+    t = time.monotonic() - t0
+    bus.publish(GyroSample(t, k, 0.1, 5, 30.0))
+    if k % 5 == 0:
+        bus.publish(CameraFrame(t, 0, k, frame, 320, 240))
+    if k % 10 == 0:
+        print(f"t={t:.3f}", flush=True)
+    k += 1
+    time.sleep(0.01)
 """
 
 
@@ -468,7 +462,7 @@ def test_damaged_bytes_never_crash_the_reader(tmp_path, world):
 
     site, placement = world
     path = tmp_path / "ok.mcap"
-    rec = McapRecorder(path, Bus(), site, placement)
+    rec = McapRecorder(path, site, placement)
     second = 0
     for m in synthetic.messages(3.0, cameras=2, n_particles=50):
         if m.t >= second + 1:
@@ -509,7 +503,7 @@ def test_summary_command(recorded, tmp_path, capsys):
     path, _, rec = recorded
     assert main([str(path), "--json"]) == 0
     s = json.loads(capsys.readouterr().out)
-    assert s["complete"] and s["topics"] == rec.stats()["topics"] and s["filters"] == {"thesis": 12}
+    assert s["complete"] and s["topics"] == rec["topics"] and s["filters"] == {"thesis": 12}
     bad = tmp_path / "x.mcap"
     bad.write_text("hello")
     assert main([str(bad)]) == 2

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-import asyncio
+import functools
 import subprocess
 import sys
 from pathlib import Path
@@ -13,6 +13,7 @@ import rerun.chunk as rc
 
 from runtime.bus import Bus
 from runtime.messages import FilterEstimate
+from runtime.pipeline.sinks import RecordingSinks
 from runtime.recording import McapRecorder, read_recording, synthetic
 from runtime.recording.rerun_logger import RerunLogger, parse_sink, weight_colors
 
@@ -38,25 +39,20 @@ def _verify(rrd: Path) -> None:
     assert "verified without error" in res.stdout + res.stderr
 
 
-def test_live_logger_on_the_bus_writes_a_valid_rrd(tmp_path, world):
+def test_live_logger_fed_like_a_run_writes_a_valid_rrd(tmp_path, world):
+    """The run's path: a bus tap feeds the logger through the sinks' host."""
     site, placement = world
     rrd = tmp_path / "run.rrd"
-
-    async def main():
-        bus = Bus()
-        logger = RerunLogger(bus, f"save:{rrd}", site, placement, recording_id="test-run")
-        task = asyncio.create_task(logger.run())
-        for i, m in enumerate(synthetic.messages(3.0)):
-            bus.publish(m)
-            if i % 20 == 0:
-                await asyncio.sleep(0)
-        while not bus.idle():
-            await asyncio.sleep(0)
-        task.cancel()
-        return logger.close()
-
-    stats = asyncio.run(main())
-    assert stats["dropped"] == 0 and stats["logged"] > 100
+    factory = functools.partial(
+        RerunLogger, f"save:{rrd}", site, placement, recording_id="test-run"
+    )
+    sinks = RecordingSinks({"rerun": (factory, ())}, "thread")
+    bus = Bus()
+    bus.taps.append(sinks.tap)
+    for m in synthetic.messages(3.0):
+        bus.publish(m)
+    stats = sinks.close()["rerun"]
+    assert sinks.dropped == 0 and stats["handle_errors"] == 0 and stats["logged"] > 100
     _verify(rrd)
     reader = rc.RrdReader(rrd)
     assert reader.recordings()[0].recording_id == "test-run"
@@ -101,13 +97,13 @@ def test_replay_feeds_several_filters_from_a_recording(tmp_path, world):
     """Replay's path: messages read back from an MCAP, two filters side by side in one .rrd."""
     site, placement = world
     mcap = tmp_path / "run.mcap"
-    rec = McapRecorder(mcap, None, site, placement)
+    rec = McapRecorder(mcap, site, placement)
     for m in synthetic.messages(2.0, cameras=2):
         rec.handle(m)
     rec.close()
     recording = read_recording(mcap)
     rrd = tmp_path / "replay.rrd"
-    logger = RerunLogger(None, f"save:{rrd}", site, placement)
+    logger = RerunLogger(f"save:{rrd}", site, placement)
     for m in recording.messages:
         logger.handle(m)
         if isinstance(m, FilterEstimate):  # a second filter, as replay would produce
@@ -123,7 +119,7 @@ def test_replay_feeds_several_filters_from_a_recording(tmp_path, world):
 
 def test_off_sink_writes_nothing_and_bad_sinks_are_rejected(tmp_path, world):
     site, placement = world
-    logger = RerunLogger(Bus(), "off", site, placement)
+    logger = RerunLogger("off", site, placement)
     for m in synthetic.messages(0.5, cameras=1):
         logger.handle(m)
     assert logger.close()["logged"] == 0
@@ -147,7 +143,7 @@ def test_high_rate_streams_are_thinned(tmp_path, world):
     from runtime.messages import GyroSample
 
     site, placement = world
-    logger = RerunLogger(None, f"save:{tmp_path / 'gyro.rrd'}", site, placement)
+    logger = RerunLogger(f"save:{tmp_path / 'gyro.rrd'}", site, placement)
     before = logger.logged
     for k in range(100):
         logger.handle(GyroSample(k * 0.01, k, 0.1, 0, 30.0))
@@ -160,7 +156,7 @@ def test_streaming_cameras_are_thinned_with_their_tags(tmp_path, world):
     from runtime.messages import CameraFrame, TagDetection, TagDetections
 
     site, placement = world
-    logger = RerunLogger(None, f"save:{tmp_path / 'cams.rrd'}", site, placement)
+    logger = RerunLogger(f"save:{tmp_path / 'cams.rrd'}", site, placement)
     jpg = synthetic.jpeg(64, 48)
     corners = np.array([[1, 1], [9, 1], [9, 9], [1, 9]], np.float32)
     before = logger.logged
@@ -180,7 +176,7 @@ def test_cut_recording_redrawn_into_a_complete_rrd(tmp_path, world):
 
     site, placement = world
     mcap = tmp_path / "run.mcap"
-    rec = McapRecorder(mcap, None, site, placement, metadata={"run_id": "crashed-run"})
+    rec = McapRecorder(mcap, site, placement, metadata={"run_id": "crashed-run"})
     for m in synthetic.messages(2.0, cameras=2):
         if m.t >= 1.0 and not rec.flushes > 1:
             rec.flush()
@@ -216,7 +212,7 @@ def test_the_rrd_uses_ros_frames_like_rerun_mcap_convert(tmp_path, world):
     Rerun's own importer puts /map in that frame too."""
     site, placement = world
     rrd = tmp_path / "ros.rrd"
-    logger = RerunLogger(None, f"save:{rrd}", site, placement)
+    logger = RerunLogger(f"save:{rrd}", site, placement)
     est = FilterEstimate(1.0, "thesis", np.array([2.0, 3.0, 0.5]), np.eye(3) * 0.01, 10.0, 0.1)
     logger.handle(est)
     logger.close()
@@ -232,7 +228,7 @@ def test_the_rrd_uses_ros_frames_like_rerun_mcap_convert(tmp_path, world):
     assert grid["GridMap:translation"][0][0] == pytest.approx([*site.map.origin, 0.0])
     # Rerun's importer on our MCAP: /map in the same frame, at the same origin
     mcap = tmp_path / "ros.mcap"
-    rec = McapRecorder(mcap, None, site, placement)
+    rec = McapRecorder(mcap, site, placement)
     rec.handle(est)
     rec.close()
     conv = tmp_path / "conv.rrd"
@@ -249,7 +245,7 @@ def test_the_rrd_uses_ros_frames_like_rerun_mcap_convert(tmp_path, world):
 def test_rerun_mcap_convert_draws_the_particles_and_trajectories_as_points(tmp_path, world):
     site, placement = world
     mcap = tmp_path / "pc.mcap"
-    rec = McapRecorder(mcap, None, site, placement)
+    rec = McapRecorder(mcap, site, placement)
     msgs = list(synthetic.messages(12.0, cameras=1))
     for m in msgs:
         rec.handle(m)

@@ -40,7 +40,7 @@ def repeated(stamps: dict) -> dict:
 
 def test_two_odometries_and_estimates_at_one_time_give_one_transform_each(tmp_path):
     site, placement = synthetic.make_site(tmp_path / "site")
-    rec = McapRecorder(tmp_path / "r.mcap", None, site, placement, time_origin_ns=0)
+    rec = McapRecorder(tmp_path / "r.mcap", site, placement, time_origin_ns=0)
     est = dict(cov=np.eye(3) * 0.01, ess=100.0, spread=0.1)
     msgs = [
         Odometry(1.0, 0.10, 0.0, 0.0, 0.10, 0.0, "gyro"),

@@ -11,7 +11,6 @@ from pathlib import Path
 
 import rerun as rr
 
-from runtime.bus import Bus
 from runtime.pipeline.short_site import write_short_site
 from runtime.recording import synthetic
 from runtime.recording.rerun_logger import RerunLogger, spawn_problem
@@ -60,7 +59,7 @@ def test_connect_with_a_save_path_streams_and_writes_the_rrd(tmp_path):
     url = viewer.serve_grpc(grpc_port=port)
     site, placement = synthetic.make_site(tmp_path / "site")
     rrd = tmp_path / "live.rrd"
-    logger = RerunLogger(Bus(), f"connect:{url}", site, placement, save_path=rrd)
+    logger = RerunLogger(f"connect:{url}", site, placement, save_path=rrd)
     for m in synthetic.messages(1.0, cameras=1):
         logger.handle(m)
     stats = logger.close()

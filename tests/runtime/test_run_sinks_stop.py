@@ -2,11 +2,11 @@
 
 import queue
 
-from runtime.pipeline.sinks import _STOP, ProcessSinks
+from runtime.pipeline.sinks import _STOP, RecordingSinks
 
 
-def _sender_with(items) -> ProcessSinks:
-    ps = ProcessSinks.__new__(ProcessSinks)  # only the queue logic; no child process
+def _sender_with(items) -> RecordingSinks:
+    ps = RecordingSinks.__new__(RecordingSinks)  # only the queue logic; no sinks, no thread
     ps.q = queue.SimpleQueue()
     for it in items:
         ps.q.put(it)
