@@ -92,7 +92,7 @@ class RunReport:
 
 class _Sinks:
     """The recorder and the Rerun logger (either may be missing): in a child process
-    (``sink_mode="process"``, the default) or each on its own thread (``"thread"``)."""
+    (``sink_mode="process"``, the default) or on a thread (``"thread"``)."""
 
     def __init__(self) -> None:
         self.mcap = None  # truthy when an MCAP is being written

@@ -68,8 +68,13 @@ class Out(Protocol):
     """The recorder's services a kind's ``to_ros`` writes through
     (:class:`runtime.recording.mcap_writer.McapRecorder`)."""
 
-    cameras: dict
+    cameras: dict  # camera index -> CameraGeometry (the rig)
     memo: dict  # what kinds remember between messages, under their own keys
+    drives_tf: bool  # the run's own filter: its estimates give /tf map→odom
+    particles_period_s: float
+    particles_max: int
+
+    def prefix_for(self, filter_name: str) -> str: ...
 
     def write(
         self, topic: Topic, msg: dict, ns: int, seq: int | None = None, name: str | None = None
