@@ -13,9 +13,10 @@ from pathlib import Path
 
 import pytest
 
+from runtime.bus import Bus
 from runtime.pipeline.short_site import write_short_site
+from runtime.pipeline.sinks import RecordingSinks, make_foxglove
 from runtime.recording import cdr, synthetic
-from runtime.recording.foxglove_live import make_live_recorder
 from runtime.recording.ros2_msgs import schema_text
 
 sys.path.insert(0, str(Path(__file__).parent))
@@ -24,31 +25,36 @@ from foxglove_client import receive  # noqa: E402
 ROOT = Path(__file__).resolve().parents[2]
 
 
-def feed_until(rec, stop: threading.Event, seconds: float = 600.0) -> None:
+def feed_until(bus: Bus, stop: threading.Event, seconds: float = 600.0) -> None:
     """Publish synthetic messages (looping over a 2 s stream) until ``stop`` is set."""
     msgs = list(synthetic.messages(2.0, cameras=2))
     n = 0
     while not stop.is_set() and n < 200:  # bounded: 200 loops
         for m in msgs:
-            rec.handle(m)
+            bus.publish(m)
         n += 1
         stop.wait(0.05)
 
 
 def test_a_client_subscribes_and_decodes_odom_and_the_latched_map(tmp_path):
+    """Fed as robot-run feeds it: a bus tap, the sinks' host."""
     site, placement = synthetic.make_site(tmp_path / "site")
-    rec = make_live_recorder("127.0.0.1", 0, site, placement, None)
+    port = _free_port()
+    spec = (make_foxglove, ("127.0.0.1", port, site, placement, None, {}))
+    sinks = RecordingSinks({"foxglove": spec}, "thread")
+    bus = Bus()
+    bus.taps.append(sinks.tap)
     stop = threading.Event()
-    feeder = threading.Thread(target=feed_until, args=(rec, stop), daemon=True)
+    feeder = threading.Thread(target=feed_until, args=(bus, stop), daemon=True)
     feeder.start()
     try:
         channels, got = asyncio.run(
-            receive(rec._w.url, {"/odom": 3, "/map": 1, "/tf": 2}, deadline_s=60)
+            receive(f"ws://127.0.0.1:{port}", {"/odom": 3, "/map": 1, "/tf": 2}, deadline_s=60)
         )
     finally:
         stop.set()
         feeder.join(10)
-        rec.close()
+        sinks.close()
     odom = channels["/odom"]
     assert odom["encoding"] == "cdr" and odom["schemaEncoding"] == "ros2msg"
     assert odom["schemaName"] == "nav_msgs/msg/Odometry"
