@@ -73,7 +73,7 @@ def write_rrd(path: Path, inputs: ReplayInputs, runs: list[FilterRun]) -> str:
     from runtime.recording.rerun_logger import RerunLogger
 
     def _write(tmp: Path) -> None:
-        logger = RerunLogger(None, f"save:{tmp}", inputs.site, inputs.placement, inputs.rig)
+        logger = RerunLogger(f"save:{tmp}", inputs.site, inputs.placement, inputs.rig)
         try:
             for m in merged_messages(inputs, runs):
                 logger.handle(m)
@@ -102,7 +102,6 @@ def write_mcap(path: Path, inputs: ReplayInputs, runs: list[FilterRun], extra_me
     def _write(tmp: Path) -> None:
         w = McapRecorder(
             tmp,
-            None,
             inputs.site,
             inputs.placement,
             inputs.rig,
