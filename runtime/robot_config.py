@@ -284,7 +284,8 @@ def check_hardware_ports(cfg: RobotConfig, source) -> None:
 
     Checked before anything is recorded or moved, so a typo or an unplugged cable is one
     line naming the field (exit 2), not a recording with a SerialException.  Cameras are not
-    checked: a missing camera is a fault the run survives (logged and retried, issue 6 §2).
+    checked: a missing camera is a fault the run survives (logged and retried by
+    runtime/drivers/camera.py).
     """
     import stat
 

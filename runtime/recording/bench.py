@@ -2,7 +2,7 @@
 
 ``python -m runtime.recording.bench [--seconds 5] [--repeat 3] [--json]``
 
-Workload: the hardware rates of issue 6 §8 — five cameras at 640×480 and 30 fps (real JPEG
+Workload: the robot's hardware rates — five cameras at 640×480 and 30 fps (real JPEG
 frames), gyro at 100 Hz, Create state and odometry at 67 Hz, one filter estimate with 500
 particles at 10 Hz.  Figures are medians over ``--repeat`` runs:
 

@@ -16,7 +16,7 @@ run clock; the origin is stored in the ``rctag`` metadata record so the reader g
 Default origin: the wall clock when the recorder starts (tools then show real dates).  Pass
 ``time_origin_ns=0`` for byte-identical recordings of identical simulated runs.
 
-Crash safety (issue 6 §4, "kill -9 loses at most about the last second"): the Python ``mcap``
+Crash safety ("kill -9 loses at most about the last second"): the Python ``mcap``
 writer closes a chunk only when it outgrows ``chunk_size``.  ``mcap`` ≥ 1.3 has the supported
 ``Writer.flush()`` — finish the open chunk (with its message indexes), write it out and flush
 the stream — which the sinks' host calls through :meth:`McapRecorder.flush` at most a second of
