@@ -18,6 +18,7 @@ class ArucoAprilTagDetector:
                     "<arg>", f"unknown aruco DetectorParameters field {name!r}", "params"
                 )
             setattr(dp, name, value)
+        self.params = dict(params)
         if strict:
             dp.errorCorrectionRate = 0.0
         self.detector = cv2.aruco.ArucoDetector(self.dictionary, dp)
@@ -59,3 +60,11 @@ def _quad_contrast(gray: np.ndarray, quad: np.ndarray) -> float:
         return 0.0
     lo, hi = np.percentile(vals, [10, 90])
     return float(hi - lo)
+
+
+def family(
+    profile: str | None = None, strict: bool = False, **params: object
+) -> ArucoAprilTagDetector:
+    """The ``apriltag36h11`` detector family (:data:`codec.detection.DETECTOR_FAMILIES`);
+    ``profile`` names an RCTag profile and does not apply."""
+    return ArucoAprilTagDetector(strict=strict, **params)

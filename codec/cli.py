@@ -13,6 +13,7 @@ import sys
 from pathlib import Path
 
 from codec import cli_calibrate
+from codec.detection import DETECTOR_FAMILIES
 from codec.image_input import quiet_opencv
 from plumbing.cli_parser import OneLineParser
 from plumbing.errors import InputError, one_line
@@ -96,7 +97,7 @@ def build_parser() -> argparse.ArgumentParser:
         "detect", help="detect tags in images", epilog="example: rctag detect a.png --json"
     )
     d.add_argument("images", nargs="+")
-    d.add_argument("--family", choices=("rctag", "apriltag36h11"), default="rctag")
+    d.add_argument("--family", choices=DETECTOR_FAMILIES.declared(), default="rctag")
     d.add_argument("--profile", choices=("MLC3000", "LC310"), default=None)
     d.add_argument("--strict", action="store_true", help="accept no corrected bytes/bits")
     d.add_argument("--json", action="store_true", help="one JSON object per image")
@@ -208,11 +209,7 @@ def _cmd_detect(a: argparse.Namespace) -> int:
     from codec.detection import Detector
     from codec.image_input import load_image
 
-    det = (
-        Detector(a.family, profile=a.profile, strict=a.strict)
-        if a.family == "rctag"
-        else Detector(a.family, strict=a.strict)
-    )
+    det = Detector(a.family, profile=a.profile, strict=a.strict)
     k = _camera(a.camera) if a.camera else None
     if (k is None) != (a.tag_size is None):
         raise InputError("<arg>", "--camera and --tag-size go together", "camera")

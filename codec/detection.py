@@ -7,7 +7,9 @@ of the bit grid at the top).  This is also OpenCV ArUco's order, so both familie
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import cv2
 import numpy as np
@@ -15,8 +17,18 @@ import numpy as np
 from codec.image_input import as_gray
 from codec.rctag_detector import TooManyCandidates
 from plumbing.errors import InputError
+from plumbing.registry import Registry
 
-FAMILIES = ("rctag", "apriltag36h11")
+FAMILY_GROUP = "rctag_robot.detector_families"
+# A family is ``make(profile=None, strict=False, **params)`` returning an object with
+# ``detect(gray) -> list[Detection]`` (and its resolved ``params``).  The two built-ins, then
+# the plug-ins of the entry-point group (plumbing.registry).
+DETECTOR_FAMILIES: Registry[Callable[..., Any]] = Registry(
+    FAMILY_GROUP,
+    "family",
+    {"rctag": "codec.rctag_detector:family", "apriltag36h11": "codec.apriltag_detector:family"},
+)
+FAMILIES: tuple[str, ...] = DETECTOR_FAMILIES.builtins
 
 
 @dataclass
@@ -61,7 +73,8 @@ class Detector:
     ``Detector("rctag", profile="LC310", strict=True, t_c=5).detect(img)``.
     ``profile`` and ``**params`` apply to ``rctag`` (see :mod:`codec.profiles`); for
     ``apriltag36h11`` ``params`` set attributes of ``cv2.aruco.DetectorParameters``.
-    ``strict`` accepts no corrected bytes (rctag) / bits (AprilTag).
+    ``strict`` accepts no corrected bytes (rctag) / bits (AprilTag).  ``family`` is a name of
+    :data:`DETECTOR_FAMILIES` (the built-ins or a plug-in).
     """
 
     def __init__(
@@ -71,24 +84,12 @@ class Detector:
         strict: bool = False,
         **params: object,
     ) -> None:
-        if family not in FAMILIES:
-            raise InputError(
-                "<arg>", f"unknown family {family!r} (known: {', '.join(FAMILIES)})", "family"
-            )
+        make = DETECTOR_FAMILIES.get(family, field="family")
         self.family = family
         self.strict = strict
         self._args = (family, profile, strict, dict(params))
-        if family == "rctag":
-            from codec.profiles import make_params
-            from codec.rctag_detector import RCTagDetector
-
-            self.params = make_params(profile, strict=strict, **params)
-            self._impl = RCTagDetector(self.params)
-        else:
-            from codec.apriltag_detector import ArucoAprilTagDetector
-
-            self.params = params
-            self._impl = ArucoAprilTagDetector(strict=strict, **params)
+        self._impl = make(profile, strict, **params)
+        self.params = getattr(self._impl, "params", params)
 
     # Picklable (for process pools): rebuild the OpenCV objects on the other side.
     def __getstate__(self) -> dict:

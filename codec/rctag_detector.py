@@ -293,7 +293,7 @@ class TooManyCandidates(RuntimeError):
 
 class RCTagDetector:
     def __init__(self, params: RCTagParams) -> None:
-        self.p = params
+        self.p = self.params = params
 
     # -- stage 1-3: candidate quads -------------------------------------------------------
     def candidates(self, blurred: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -673,3 +673,11 @@ def _merge(dets: list) -> list:
             continue
         out.append(d)
     return out
+
+
+def family(profile: str | None = None, strict: bool = False, **params: object) -> RCTagDetector:
+    """The ``rctag`` detector family (:data:`codec.detection.DETECTOR_FAMILIES`): a profile of
+    :mod:`codec.profiles` with ``params`` overrides."""
+    from codec.profiles import make_params
+
+    return RCTagDetector(make_params(profile, strict=strict, **params))

@@ -11,11 +11,15 @@ import argparse
 import importlib
 import pkgutil
 import sys
+from collections.abc import Callable
+from typing import Any
 
 from codec.image_input import quiet_opencv
 from placement import commands
 from plumbing.cli_parser import OneLineParser
 from plumbing.errors import InputError
+from plumbing.registry import Registry, reason
+from plumbing.registry import log as plugin_log
 
 # Shown in this order in --help; any other module in placement.commands follows, sorted.
 ORDER = ("generate", "candidates", "optimize", "score", "render", "sweep", "bench", "reuleaux")
@@ -54,23 +58,39 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 PLUGIN_GROUP = "rctag_robot.place_commands"
+# Subcommands other packages provide (``compare``, ``experiment`` from ``runtime``): each entry
+# point names a ``register(subparsers)``.  Loaded by name only, so ``placement`` never imports
+# ``runtime``.
+PLACE_COMMANDS: Registry[Callable[[Any], None]] = Registry(PLUGIN_GROUP, "robot-place command")
 
 
 def _register_plugins(sub) -> None:
-    """Subcommands other packages provide (``compare``, ``experiment`` from ``runtime``), through
-    the entry-point group ``rctag_robot.place_commands``: each names a ``register(subparsers)``.
-    Loaded by name only, so ``placement`` never imports ``runtime``; a broken plugin is skipped.
-    """
-    from importlib.metadata import entry_points
-
+    """Add the plug-in subcommands.  One that fails to load (or to register) is named in one
+    warning line and stays a subcommand that says why in one error line (exit 2), so the
+    built-ins, ``--help`` and the other plug-ins keep working."""
     known = set(sub.choices)
-    for ep in sorted(entry_points(group=PLUGIN_GROUP), key=lambda e: e.name):
-        if ep.name in known:
+    broken = PLACE_COMMANDS.broken()
+    for name in PLACE_COMMANDS.names():
+        if name in known:
             continue
         try:
-            ep.load()(sub)
-        except Exception:  # noqa: BLE001 - the built-in commands must keep working
-            continue
+            PLACE_COMMANDS.get(name)(sub)
+        except Exception as err:  # its own bug: the registry's one warning line, then as broken
+            broken[name] = reason(err)
+            plugin_log.warning("%s: %s %r failed to register: %s", PLUGIN_GROUP,
+                               PLACE_COMMANDS.kind, name, broken[name])  # fmt: skip
+    for name, why in sorted(broken.items()):
+        if name not in set(sub.choices):
+            p = sub.add_parser(name, help=f"(unavailable: {why})", add_help=False)
+            p.add_argument("rest", nargs=argparse.REMAINDER)
+            p.set_defaults(func=_unavailable(name, why))
+
+
+def _unavailable(name: str, why: str) -> Callable[[argparse.Namespace], int]:
+    def run(args: argparse.Namespace) -> int:
+        raise InputError("<arg>", f"{PLACE_COMMANDS.kind} {name!r} is unavailable: {why}", name)
+
+    return run
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -21,17 +21,18 @@ Built-in scorers (:mod:`placement.scorers`):
 
 Plugins: a distribution can register more scorers through the entry-point group
 ``rctag_robot.scorers``; each entry point names a factory ``f(**opts) -> Scorer``.  The
-registry loads them lazily (``importlib.metadata``), so ``placement`` never imports the
-package that provides them (e.g. a simulation scorer living in ``runtime``).
+registry (:class:`plumbing.registry.Registry`, the one mechanism of every extension point)
+loads them by name on first use, so ``placement`` never imports the package that provides them
+(e.g. a simulation scorer living in ``runtime``); one that fails to load is named in one
+warning line, and asking for it gives one error line that says why.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from importlib.metadata import entry_points
 from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
-from plumbing.errors import InputError
+from plumbing.registry import Registry
 
 if TYPE_CHECKING:
     from placement.problem import PlacementProblem
@@ -79,54 +80,40 @@ def evaluator_for(scorer: Scorer, problem: PlacementProblem) -> Evaluator:
     return make(problem) if callable(make) else GenericEvaluator(scorer, problem)
 
 
-_REGISTRY: dict[str, Callable[..., Scorer]] = {}
-_BUILTINS_LOADED = False
-_PLUGINS_LOADED = False
+# The built-ins, then the plug-ins of the entry-point group (plumbing.registry).
+SCORERS: Registry[Callable[..., Scorer]] = Registry(
+    ENTRY_POINT_GROUP,
+    "scorer",
+    {
+        "set": "placement.scorers.set_scorer:SetScorer",
+        "thesis-count": "placement.scorers.count:ThesisCountScorer",
+        "adjacent": "placement.scorers.neighbourhood:AdjacentScorer",
+        "max-patch": "placement.scorers.neighbourhood:MaxPatchScorer",
+    },
+)
 
 
 def register_scorer(name: str, factory: Callable[..., Scorer]) -> None:
-    """Register ``factory(**opts) -> Scorer`` under ``name`` (replaces an existing one)."""
-    _REGISTRY[name] = factory
-
-
-def _load() -> None:
-    global _BUILTINS_LOADED, _PLUGINS_LOADED
-    if not _BUILTINS_LOADED:
-        _BUILTINS_LOADED = True
-        import placement.scorers  # noqa: F401  (registers the built-ins)
-    if not _PLUGINS_LOADED:
-        _PLUGINS_LOADED = True
-        for ep in entry_points(group=ENTRY_POINT_GROUP):
-            if ep.name in _REGISTRY:
-                continue
-            try:
-                factory = ep.load()
-            except Exception:  # a broken plugin must not break the built-ins
-                continue
-            _REGISTRY[ep.name] = factory
+    """Register ``factory(**opts) -> Scorer`` under ``name`` in this process (replaces an
+    existing one); a distribution declares an entry point instead."""
+    SCORERS.register(name, factory)
 
 
 def available_scorers() -> list[str]:
-    """Names of all registered scorers (built-ins and plugins), sorted."""
-    _load()
-    return sorted(_REGISTRY)
+    """Names of all registered scorers (built-ins and plugins), sorted.  One that failed to load
+    is not among them (its warning line named it; :func:`get_scorer` says why)."""
+    return sorted(SCORERS.names())
 
 
 def get_scorer(name: str | Scorer = DEFAULT_SCORER, **opts: Any) -> Scorer:
     """The scorer registered as ``name`` (a Scorer instance passes through).
 
-    Raises :class:`InputError` naming the available scorers for an unknown name.
+    Raises :class:`InputError` naming the known scorers for an unknown name, or the reason for
+    a plug-in that failed to load.
     """
     if not isinstance(name, str):
         return name
-    _load()
-    if name not in _REGISTRY:
-        raise InputError(
-            "<arg>",
-            f"unknown scorer {name!r} (available: {', '.join(available_scorers())})",
-            "scorer",
-        )
-    return _REGISTRY[name](**opts)
+    return SCORERS.get(name, field="scorer")(**opts)
 
 
 def score(problem: PlacementProblem, indices: Sequence[int], scorer: str = DEFAULT_SCORER) -> float:
@@ -139,6 +126,7 @@ __all__ = [
     "ENTRY_POINT_GROUP",
     "Evaluator",
     "GenericEvaluator",
+    "SCORERS",
     "Scorer",
     "available_scorers",
     "evaluator_for",

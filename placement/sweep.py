@@ -32,9 +32,9 @@ from pathlib import Path
 
 import numpy as np
 
+from placement.algorithms import ALGORITHMS
 from plumbing.errors import InputError
 
-ALGORITHMS = ("up", "hc", "sa", "cd", "gh")
 DETERMINISTIC = ("up", "gh")
 RESULT_VERSION = 1
 

@@ -77,6 +77,7 @@ class Intrinsics(BaseModel):
 class CameraSpec(BaseModel):
     model_config = _STRICT
     device: str | int = Field(description="/dev/v4l/by-path/... or a V4L2 index")
+    driver: str = Field("v4l2", description="camera driver that opens `device` (plug-ins too)")
     model: str
     mount_yaw_deg: float = Field(ge=-360.0, le=360.0)
     offset_m: float = Field(0.12, ge=0.0, le=1.0)
@@ -125,6 +126,16 @@ class CameraSpec(BaseModel):
             raise ValueError(f"a V4L2 index must be 0..1023, got {v}")
         if isinstance(v, str) and (not v.strip() or "\0" in v):
             raise ValueError("must be a device path or a V4L2 index")
+        return v
+
+    @field_validator("driver")
+    @classmethod
+    def _known_driver(cls, v: str) -> str:
+        from runtime.drivers.camera import CAMERA_DRIVERS
+
+        problem = CAMERA_DRIVERS.problem(v)
+        if problem is not None:
+            raise ValueError(problem)
         return v
 
     @field_validator("model")

@@ -11,9 +11,9 @@ import sys
 import tempfile
 from pathlib import Path
 
+from placement.algorithms import OPTIMIZERS
 from plumbing.errors import InputError
 
-ALGORITHMS = ("up", "hc", "sa", "cd", "gh")
 # What ``--scorer all`` means: the built-in patch scorers, all fast.  Plug-in scorers (e.g. the
 # simulation scorer ``sim``, minutes per call) are used only when named.
 BUILTIN_SCORERS = ("set", "thesis-count", "adjacent", "max-patch")
@@ -47,22 +47,19 @@ def check_k(k: int, n_candidates: int, source: str = "<arg>") -> int:
 
 
 def check_algorithm(name: str) -> str:
-    if name not in ALGORITHMS:
-        raise InputError(
-            "<arg>",
-            f"unknown algorithm {name!r} (choose from {', '.join(ALGORITHMS)})",
-            "--algorithm",
-        )
+    OPTIMIZERS.get(name, field="--algorithm")  # unknown, or a plug-in that failed to load
     return name
 
 
 def check_scorer(name: str, allow_all: bool = False) -> list[str]:
     """A scorer name, or ``all`` when allowed; returns the list of names to use."""
-    from placement.scoring import available_scorers
+    from placement.scoring import SCORERS, available_scorers
 
     names = list(available_scorers())
     if allow_all and name == "all":
         return [n for n in BUILTIN_SCORERS if n in names]
+    if name in SCORERS.broken():  # a plug-in that failed to load: say why, not "unknown"
+        raise InputError("<arg>", str(SCORERS.problem(name)), "--scorer")
     if name not in names:
         extra = ", all" if allow_all else ""
         raise InputError(

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from placement.commands._common import ALGORITHMS, add_subparser
+from placement.algorithms import OPTIMIZERS
+from placement.commands._common import add_subparser
 
 EPILOG = """algorithms (thesis §4.1): up = uniform placement with modulo shifts, hc = first-choice
 hill climbing with restarts, sa = simulated annealing, cd = coordinate descent, gh = greedy.
@@ -21,7 +22,7 @@ examples:
 def register(subparsers) -> None:
     p = add_subparser(subparsers, "optimize", "choose k marker poses on a site", EPILOG)
     p.add_argument("site", type=Path, help="site YAML")
-    p.add_argument("--algorithm", "-a", required=True, metavar="|".join(ALGORITHMS))
+    p.add_argument("--algorithm", "-a", required=True, metavar="|".join(OPTIMIZERS.declared()))
     p.add_argument("-k", type=int, required=True, help="number of markers")
     p.add_argument("--seed", type=int, default=0, help="seed of the (first) run (default 0)")
     p.add_argument("--runs", type=int, default=1, help="keep the best of this many seeded runs")

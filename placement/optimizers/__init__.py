@@ -29,11 +29,10 @@ from typing import Any
 
 import numpy as np
 
+from placement.algorithms import ALGORITHMS, ENTRY_POINT_GROUP, OPTIMIZERS, algorithms
 from placement.problem import PlacementProblem
 from placement.scoring import DEFAULT_SCORER, Scorer, evaluator_for, get_scorer
 from plumbing.errors import InputError
-
-ALGORITHMS = ("up", "hc", "sa", "cd", "gh")
 
 Progress = Callable[[int, int], None]
 # What every algorithm module's ``run(problem, k, seed, scorer, progress, **params)`` returns:
@@ -161,21 +160,14 @@ def optimize(
     progress: Progress | None = None,
     **params: Any,
 ) -> OptimizeResult:
-    """Choose ``k`` of the problem's candidates with ``algorithm`` (up|hc|sa|cd|gh).
+    """Choose ``k`` of the problem's candidates with ``algorithm`` (up|hc|sa|cd|gh or a
+    plug-in of :data:`placement.algorithms.OPTIMIZERS`).
 
     ``progress(done, total)`` is called now and then with evaluation counts.  ``params`` go to
     the algorithm (see its module).  Raises :class:`InputError` for an unknown algorithm or
     scorer, or ``k`` outside 1..N.
     """
-    from placement.optimizers import cd, gh, hc, sa, up
-
-    algos = {"up": up.run, "hc": hc.run, "sa": sa.run, "cd": cd.run, "gh": gh.run}
-    if algorithm not in algos:
-        raise InputError(
-            "<arg>",
-            f"unknown algorithm {algorithm!r} (choose from {', '.join(ALGORITHMS)})",
-            "algorithm",
-        )
+    fn = OPTIMIZERS.get(algorithm, field="algorithm")
     n = problem.n_candidates
     if isinstance(k, bool) or not isinstance(k, int | np.integer):
         raise InputError("<arg>", f"k must be an integer, got {k!r}", "k")
@@ -184,7 +176,6 @@ def optimize(
         raise InputError("<arg>", f"k must be at least 1, got {k}", "k")
     if k > n:
         raise InputError("<arg>", f"k = {k} is more than the {n} candidate poses", "k")
-    fn = algos[algorithm]
     accepted = list(inspect.signature(fn).parameters)[5:]
     for key in params:
         if key not in accepted:
@@ -232,4 +223,13 @@ def exhaustive(
     return best, best_s
 
 
-__all__ = ["ALGORITHMS", "OptimizeResult", "budget", "exhaustive", "optimize"]
+__all__ = [
+    "ALGORITHMS",
+    "ENTRY_POINT_GROUP",
+    "OPTIMIZERS",
+    "OptimizeResult",
+    "algorithms",
+    "budget",
+    "exhaustive",
+    "optimize",
+]

@@ -1,8 +1,13 @@
 """Webcams: one reader per camera that keeps the newest frame, and the simulator's cameras.
 
-Hardware (:class:`ThreadedCamera`): ``cv2.VideoCapture(device, cv2.CAP_V4L2)`` in MJPG with
-``CAP_PROP_BUFFERSIZE = 1``, read continuously by one thread per camera so a grab always gets a
-fresh frame instead of one that sat in the driver's queue.  ``grab(after_t)`` waits for a frame
+Hardware (:class:`ThreadedCamera`): a camera *driver* opens the device, by default ``v4l2``:
+``cv2.VideoCapture(device, cv2.CAP_V4L2)`` in MJPG with ``CAP_PROP_BUFFERSIZE = 1``; the capture
+is read continuously by one thread per camera so a grab always gets a fresh frame instead of
+one that sat in the driver's queue.  Drivers are named in :data:`CAMERA_DRIVERS` (the
+entry-point group ``rctag_robot.camera_drivers``, :mod:`plumbing.registry`): each is
+``open(device, width, height, fps)`` returning a capture with ``read() -> (ok, frame)`` and
+``release()`` like ``cv2.VideoCapture``, or None when the device does not open; a robot file's
+camera picks one with ``driver:``.  ``grab(after_t)`` waits for a frame
 captured after ``after_t`` (the moment the robot stopped), so the five frames of an observation
 are taken close together.
 
@@ -24,6 +29,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+
+from plumbing.registry import Registry
 
 log = logging.getLogger(__name__)
 
@@ -51,6 +58,12 @@ def open_v4l2(device: str | int, width: int, height: int, fps: float):
     cap.set(cv2.CAP_PROP_FPS, fps)
     cap.set(cv2.CAP_PROP_BUFFERSIZE, 1)
     return cap
+
+
+CAMERA_DRIVER_GROUP = "rctag_robot.camera_drivers"
+CAMERA_DRIVERS: Registry[Callable[..., object]] = Registry(
+    CAMERA_DRIVER_GROUP, "camera driver", {"v4l2": "runtime.drivers.camera:open_v4l2"}
+)
 
 
 class CameraHealth:
@@ -157,7 +170,7 @@ class ThreadedCamera(CameraHealth):
         height: int = 480,
         fps: float = 30.0,
         reopen_period_s: float = 1.0,
-        opener: Callable | None = None,
+        opener: Callable | str = "v4l2",
         on_log=None,
     ) -> None:
         super().__init__(index, on_log)
@@ -165,7 +178,10 @@ class ThreadedCamera(CameraHealth):
         self.clock = clock
         self.width, self.height, self.fps = width, height, fps
         self.reopen_period_s = reopen_period_s
-        self.opener = opener or open_v4l2
+        # a driver's name (CAMERA_DRIVERS), or the open function itself
+        if isinstance(opener, str):
+            opener = CAMERA_DRIVERS.get(opener, field="driver")
+        self.opener = opener
         self._lock = threading.Lock()
         self._newest: Grab | None = None
         self._stop = threading.Event()

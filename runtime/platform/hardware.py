@@ -60,7 +60,9 @@ class HardwarePlatform:
     def cameras(self, on_log: Callable[[str, str], None]) -> list[ThreadedCamera]:
         devs = []
         for i, c in enumerate(self.robot.cameras):
-            cam = ThreadedCamera(i, c.device, self.clock, c.width, c.height, c.fps, on_log=on_log)
+            cam = ThreadedCamera(
+                i, c.device, self.clock, c.width, c.height, c.fps, opener=c.driver, on_log=on_log
+            )
             cam.start()
             devs.append(cam)
         return devs

@@ -3,13 +3,11 @@
 from __future__ import annotations
 
 import math
-from importlib.metadata import EntryPoint
 
 import numpy as np
 import pytest
 from scipy import ndimage as ndi
 
-import placement.scoring as scoring
 from placement.hallway import generate_site
 from placement.occupancy import OccupancyMap
 from placement.problem import PlacementProblem
@@ -136,22 +134,12 @@ def test_alternative_scorers_bound_the_set_score(hall):
     assert get_scorer("max-patch").score(hall, []) == hall.n_cells * hall.cell_area_dm2
 
 
-def test_registry_unknown_name_and_entry_point_plugins(monkeypatch):
+def test_registry_names_the_known_scorers_for_an_unknown_one():
+    """(Plug-ins through real entry points: tests/test_plugins.py.)"""
     names = available_scorers()
     assert {"set", "thesis-count", "adjacent", "max-patch"} <= set(names)
-    with pytest.raises(InputError, match="available: .*max-patch"):
+    with pytest.raises(InputError, match="known: .*max-patch"):
         get_scorer("nope")
-    ep = EntryPoint(
-        name="plugin-max",
-        value="placement.scorers.neighbourhood:MaxPatchScorer",
-        group=scoring.ENTRY_POINT_GROUP,
-    )
-    broken = EntryPoint(name="broken", value="no_such_module:f", group=scoring.ENTRY_POINT_GROUP)
-    monkeypatch.setattr(scoring, "entry_points", lambda group: [ep, broken])
-    monkeypatch.setattr(scoring, "_PLUGINS_LOADED", False)
-    monkeypatch.setattr(scoring, "_REGISTRY", dict(scoring._REGISTRY))
-    assert "plugin-max" in available_scorers() and "broken" not in available_scorers()
-    assert get_scorer("plugin-max").name == "max-patch"
 
 
 def test_swap_evaluation_equals_full_evaluation_on_random_swaps(hall):
