@@ -35,6 +35,7 @@ from __future__ import annotations
 import math
 import zlib
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import cv2
 import numpy as np
@@ -369,41 +370,66 @@ def _atlas_sample(atlas, level, idx, fu, fv):
     return atlas[level, idx, iv, iu]
 
 
+class WallScene(NamedTuple):
+    """What the background pass reads of a scene: grid, light field, textures, wall features.
+    Built once per renderer (a NamedTuple, so numba takes it as one typed argument)."""
+
+    solid: np.ndarray  # uint8 (rows, cols), 1 = wall
+    resolution: float  # m per grid cell
+    origin_x: float  # world x, y of the grid's cell (0, 0) corner
+    origin_y: float
+    wall_height: float
+    light: np.ndarray  # light-field gain (rows, cols) of light_cell-sized cells
+    light_x: float  # world x, y of the light field's corner
+    light_y: float
+    light_cell: float
+    wall_tex: np.ndarray  # power-of-two square textures
+    floor_tex: np.ndarray
+    atlas: np.ndarray  # (levels, items, n, n) poster / board / box mip atlas
+    seed: int  # of the wall features
+    bin_len: float  # m of wall per feature slot
+    line_quantum: float
+    probs: np.ndarray  # p_door, p_window, p_poster, p_board, p_boxes
+    clutter: bool
+    doors: bool
+    windows: bool
+    max_depth: float
+
+
+class CameraView(NamedTuple):
+    """One frame's camera: world pose (x, y, z, yaw) and pinhole intrinsics (pixels)."""
+
+    x: float
+    y: float
+    z: float
+    yaw: float
+    fx: float
+    fy: float
+    cx: float
+    cy: float
+
+
+class FrameBuffers(NamedTuple):
+    """The background pass's outputs, allocated once per renderer."""
+
+    rad: np.ndarray  # float32 (H, W) radiance
+    tint: np.ndarray  # uint8 (H, W) surface tint index
+    depth: np.ndarray  # float64 (W,) wall depth per column
+    wincount: np.ndarray  # int64 (W,) window pixels per column (glare veil)
+
+
 @njit(cache=True, fastmath=True)
-def _render_background(
-    solid,
-    res,
-    ox,
-    oy,
-    cam_x,
-    cam_y,
-    cam_z,
-    yaw,
-    fx,
-    fy,
-    cx,
-    cy,
-    wall_h,
-    light,
-    lox,
-    loy,
-    lcell,
-    wall_tex,
-    floor_tex,
-    atlas,
-    seed,
-    bin_len,
-    lquant,
-    probs,
-    clutter,
-    doors,
-    windows,
-    max_depth,
-    rad,
-    tint,
-    depth,
-    wincount,
-):
+def _render_background(scene: WallScene, view: CameraView, out: FrameBuffers) -> None:
+    solid, res, ox, oy = scene.solid, scene.resolution, scene.origin_x, scene.origin_y
+    cam_x, cam_y, cam_z, yaw = view.x, view.y, view.z, view.yaw
+    fx, fy, cx, cy = view.fx, view.fy, view.cx, view.cy
+    wall_h, light, lcell = scene.wall_height, scene.light, scene.light_cell
+    lox, loy = scene.light_x, scene.light_y
+    wall_tex, floor_tex, atlas = scene.wall_tex, scene.floor_tex, scene.atlas
+    seed, bin_len, lquant, probs = scene.seed, scene.bin_len, scene.line_quantum, scene.probs
+    clutter, doors, windows = scene.clutter, scene.doors, scene.windows
+    max_depth = scene.max_depth
+    rad, tint, depth, wincount = out.rad, out.tint, out.depth, out.wincount
     H, W = rad.shape
     fxw, fyw = math.cos(yaw), math.sin(yaw)  # forward
     lxw, lyw = -fyw, fxw  # left
@@ -652,7 +678,16 @@ class CameraRenderer:
         r2 = ((xx - model.cx) ** 2 + (yy - model.cy) ** 2) / (model.cx**2 + model.cy**2)
         self._vign = (1.0 - 0.18 * r2).astype(np.float32)  # mild cos^4-like fall-off
         c = scene.cfg
-        self._probs = np.array([c.p_door, c.p_window, c.p_poster, c.p_board, c.p_boxes])
+        probs = np.array([c.p_door, c.p_window, c.p_poster, c.p_board, c.p_boxes])
+        self._walls = WallScene(
+            scene.solid, float(scene.resolution), float(scene.origin[0]), float(scene.origin[1]),
+            float(c.wall_height), scene.light, float(scene.light_origin[0]),
+            float(scene.light_origin[1]), float(scene.light_cell), scene.wall_tex,
+            scene.floor_tex, scene.atlas, int(scene.seed), float(c.bin_len),
+            float(c.line_quantum), probs, bool(c.clutter), bool(c.doors), bool(c.windows),
+            float(c.max_depth),
+        )  # fmt: skip
+        self._buffers = FrameBuffers(self._rad, self._tint, self._depth, self._win)
         self.last_exposure: float | None = None
 
     def render(
@@ -674,40 +709,9 @@ class CameraRenderer:
         s, m = self.scene, self.model
         cz = m.mount_height if cam_z is None else float(cam_z)
         c = s.cfg
-        _render_background(
-            s.solid,
-            s.resolution,
-            s.origin[0],
-            s.origin[1],
-            float(cam_x),
-            float(cam_y),
-            cz,
-            float(cam_yaw),
-            m.fx,
-            m.fy,
-            m.cx,
-            m.cy,
-            c.wall_height,
-            s.light,
-            s.light_origin[0],
-            s.light_origin[1],
-            s.light_cell,
-            s.wall_tex,
-            s.floor_tex,
-            s.atlas,
-            s.seed,
-            c.bin_len,
-            c.line_quantum,
-            self._probs,
-            c.clutter,
-            c.doors,
-            c.windows,
-            c.max_depth,
-            self._rad,
-            self._tint,
-            self._depth,
-            self._win,
-        )
+        view = CameraView(float(cam_x), float(cam_y), float(cz), float(cam_yaw),
+                          m.fx, m.fy, m.cx, m.cy)  # fmt: skip
+        _render_background(self._walls, view, self._buffers)
         rad = self._rad
         infos = self._draw_tags(float(cam_x), float(cam_y), cz, float(cam_yaw))
         # Motion blur: horizontal image shift during the exposure.
@@ -872,20 +876,3 @@ def _sheet_corners(tg: TagSprite, a: float, b: float) -> np.ndarray:
         ]
     )
 
-
-def render_view(
-    scene: Scene,
-    rig,
-    robot_pose,
-    camera_index: int,
-    *,
-    velocity=(0.0, 0.0),
-    seed: int = 0,
-    jpeg: bool = True,
-    with_info: bool = False,
-):
-    """One-shot helper: render camera ``camera_index`` of ``rig`` at robot pose (x, y, θ)."""
-    mount = rig[camera_index]
-    x, y, z, yaw = rig.camera_pose(robot_pose, camera_index)
-    r = CameraRenderer(scene, mount.model, seed=seed, jpeg=jpeg)
-    return r.render(x, y, yaw, velocity=velocity, mount_yaw=mount.yaw, cam_z=z, with_info=with_info)
