@@ -55,7 +55,7 @@ class Detection:
             "corrected_bytes": int(self.corrected_bytes),
             "quality": round(float(self.quality), 2),
         }
-        if self.rvec is not None:
+        if self.rvec is not None and self.tvec is not None:
             d["rvec"] = [float(v) for v in np.ravel(self.rvec)]
             d["tvec"] = [float(v) for v in np.ravel(self.tvec)]
         return d
@@ -97,7 +97,7 @@ class Detector:
 
     def __setstate__(self, state: dict) -> None:
         family, profile, strict, params = state["args"]
-        self.__init__(family, profile, strict, **params)
+        Detector.__init__(self, family, profile, strict, **params)
 
     def detect(
         self,

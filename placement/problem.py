@@ -178,10 +178,11 @@ class PlacementProblem:
             if not (math.isfinite(cell_size) and cell_size > 0):
                 raise InputError("<arg>", f"must be a positive size in m, got {cell_size}", "cell")
             occ = resample_map(occ, cell_size)
+        sampled: float | None = sample_fraction  # None: the candidates were given
         if candidates is None:
             candidates = candidate_poses(occ, sample_fraction, seed)
         else:
-            sample_fraction = None
+            sampled = None
         candidates = np.asarray(candidates, dtype=np.float64).reshape(-1, 3)
         free = occ.state == FREE
         rows, cols = occ.shape
@@ -227,7 +228,7 @@ class PlacementProblem:
             vis_cells=vis_cells,
             bbox=bbox,
             wp_cells=wp_cells,
-            sample_fraction=sample_fraction,
+            sample_fraction=sampled,
             seed=seed,
         )
 

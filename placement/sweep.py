@@ -29,6 +29,7 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -79,7 +80,7 @@ class Task:
 
 
 def tasks(config: SweepConfig) -> list[Task]:
-    out = []
+    out: list[Task] = []
     for m in config.maps:
         for a in config.algorithms:
             n = 1 if a in DETERMINISTIC else config.runs
@@ -252,10 +253,10 @@ def run_sweep(
     try:
         while True:
             while len(pending) < window:
-                t = next(it, None)
-                if t is None:
+                nxt = next(it, None)
+                if nxt is None:
                     break
-                pending[ex.submit(run_task, t, config)] = t
+                pending[ex.submit(run_task, nxt, config)] = nxt
             if not pending:
                 break
             finished, _ = cf.wait(pending, return_when=cf.FIRST_COMPLETED)
@@ -290,7 +291,7 @@ def summarize(results: Iterable[dict], algorithms: Iterable[str] = ALGORITHMS) -
     maps = sorted(ks)
     rows = []
     for m in maps:
-        row = {"map_id": m, "k": ks[m]}
+        row: dict[str, Any] = {"map_id": m, "k": ks[m]}
         for a in algs:
             rs = by.get((m, a), [])
             sc = np.array([r["score"] for r in rs], float)

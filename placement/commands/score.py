@@ -27,7 +27,6 @@ def register(subparsers) -> None:
 
 
 def score_placement(placement, names: list[str]) -> dict[str, float]:
-    import numpy as np
 
     from placement.problem import make_problem
     from placement.scoring import get_scorer
@@ -35,7 +34,7 @@ def score_placement(placement, names: list[str]) -> dict[str, float]:
     # No snapping here: placement.visibility puts every marker on its cell centre itself.
     poses = placement.poses()
     problem = make_problem(placement.site, poses)
-    idx = np.arange(len(poses), dtype=np.int64)
+    idx = list(range(len(poses)))
     return {n: float(get_scorer(n).score(problem, idx)) for n in names}
 
 

@@ -72,7 +72,8 @@ class Run:
         progress,
     ):
         self.problem = problem
-        self.ev = evaluator_for(scorer, problem)
+        # Any: the optional fast paths (add_many, swap_*) are looked up on it by name
+        self.ev: Any = evaluator_for(scorer, problem)
         self.evaluations = 0
         self.budget = max(1, int(budget))
         self.progress = progress
@@ -115,7 +116,7 @@ class Run:
         self._cur = [int(i) for i in current]
         begin = getattr(self.ev, "swap_begin", None)
         self._native = callable(begin)
-        if self._native:
+        if callable(begin):
             return float(begin(self._cur))
         return self.ev.full(self._cur)
 
@@ -215,7 +216,8 @@ def exhaustive(
     if math.comb(n, k) > 2_000_000:
         raise ValueError(f"C({n}, {k}) is too many for exhaustive search")
     ev = evaluator_for(get_scorer(scorer), problem)
-    best, best_s = None, math.inf
+    best: list[int] = []
+    best_s = math.inf
     for comb in combinations(range(n), k):
         s = ev.full(list(comb))
         if s < best_s:

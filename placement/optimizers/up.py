@@ -28,7 +28,8 @@ def run(
     n = problem.n_candidates
     shifts = placements(n, k)
     r = Run(problem, scorer, len(shifts), progress)
-    best, best_s, best_shift = None, math.inf, 0
+    best: list[int] = shifts[0]
+    best_s, best_shift = math.inf, 0
     for s, sel in enumerate(shifts):
         u = r.full(sel)
         if u < best_s:

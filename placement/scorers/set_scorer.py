@@ -158,7 +158,7 @@ class SetEvaluator:
             p.vis_indptr, p.vis_cells, np.asarray(self._cur, np.int64), p.n_cells, words
         )
         self._cur_base = self._base_from_sig()
-        self._pending = None
+        self._pending: tuple[int, int, int] | None = None
         return self._cur_base.score_cells() * p.cell_area_dm2
 
     def _base_from_sig(self) -> Base:
@@ -200,6 +200,7 @@ class SetEvaluator:
         return float(total) * p.cell_area_dm2
 
     def swap_commit(self, accept: bool) -> None:
+        assert self._pending is not None, "swap_commit without swap_try"
         slot, old, new = self._pending
         self._pending = None
         if accept:
