@@ -26,6 +26,8 @@ gyro:
 # folder, made at the camera's width x height) the rig uses the measured fx, fy, cx, cy and
 # distortion, and the field of view follows from fx.  For example:
 #   - {device: 0, model: MLC3000, mount_yaw_deg: 0, calibration: cam0.yaml}
+# `driver:` names the camera driver that opens `device` (default v4l2: OpenCV's V4L2 capture in
+# MJPG; others plug in through the entry-point group rctag_robot.camera_drivers).
 cameras:
   - {device: /dev/v4l/by-path/pci-0000:00:14.0-usb-0:1.1:1.0-video-index0, model: MLC3000, mount_yaw_deg: 0}
   - {device: /dev/v4l/by-path/pci-0000:00:14.0-usb-0:1.2:1.0-video-index0, model: LC310, mount_yaw_deg: 72}
