@@ -2,9 +2,10 @@
 
 The thesis's five come first, in its order (the sweep's columns); then the plug-ins of the
 entry-point group ``rctag_robot.optimizers`` (:class:`plumbing.registry.Registry`).  Each
-member is a ``run(problem, k, seed, scorer, progress, **params) -> RunResult`` that counts its
-evaluations through :class:`placement.optimizers.Run`; its keyword parameters are its
-``--param`` names.  :func:`placement.optimizers.optimize` runs one by name.
+member is a ``run(job, **params) -> RunResult``: ``job`` (:class:`placement.optimizers.Job`)
+holds the problem, ``k``, the seed, the scorer and the progress callback, and makes the
+:class:`placement.optimizers.Run` that counts the evaluations; the keyword parameters are the
+algorithm's ``--param`` names.  :func:`placement.optimizers.optimize` runs one by name.
 
 This module imports no optimizer: ``robot-place --help`` and the argument checks stay fast, and
 a member's module is imported when the registry is first asked for names.

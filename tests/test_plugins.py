@@ -36,7 +36,6 @@ PLUGIN_SOURCE = '''
 import numpy as np
 
 from codec.detection import Detection
-from placement.optimizers import Run
 from runtime.localization.models.base import ModelConfig, ObservationModel
 
 
@@ -52,10 +51,10 @@ class MarkerCount:
         return self.weight * len(indices)
 
 
-def every_other(problem, k, seed, scorer, progress, stride=2):
+def every_other(job, stride=2):
     """Optimizer: candidates 0, stride, 2*stride, ..."""
-    run = Run(problem, scorer, 1, progress)
-    sel = list(range(0, k * stride, stride))
+    run = job.counter(1)
+    sel = list(range(0, job.k * stride, stride))
     run.full(sel)
     run.done()
     return sel, {"stride": stride}, run

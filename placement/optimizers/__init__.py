@@ -35,8 +35,8 @@ from placement.scoring import DEFAULT_SCORER, Scorer, evaluator_for, get_scorer
 from plumbing.errors import InputError
 
 Progress = Callable[[int, int], None]
-# What every algorithm module's ``run(problem, k, seed, scorer, progress, **params)`` returns:
-# the chosen candidate indices, its parameters and statistics, and the Run that counted them.
+# What every algorithm's ``run(job, **params)`` returns: the chosen candidate indices, its
+# parameters and statistics, and the Run that counted them.
 RunResult = tuple[list[int], dict[str, Any], "Run"]
 
 
@@ -139,6 +139,36 @@ class Run:
             self.progress(self.budget, self.budget)
 
 
+@dataclass(frozen=True)
+class Job:
+    """What every optimizer is asked (its ``run(job, **params)``): choose ``k`` of the
+    problem's candidates, minimizing ``scorer``, seeded by ``seed``; ``progress(done, total)``
+    is called now and then through the :class:`Run` that :meth:`counter` makes."""
+
+    problem: PlacementProblem
+    k: int
+    seed: int
+    scorer: Scorer
+    progress: Progress | None = None
+
+    @property
+    def n(self) -> int:
+        """The number of candidate poses."""
+        return self.problem.n_candidates
+
+    def rng(self) -> np.random.Generator:
+        return np.random.default_rng(self.seed)
+
+    def counter(self, budget: int) -> Run:
+        """The evaluation bookkeeping of this job, for a run of about ``budget`` evaluations."""
+        return Run(self.problem, self.scorer, budget, self.progress)
+
+
+def random_selection(rng: np.random.Generator, n: int, k: int) -> list[int]:
+    """``k`` distinct uniform random indices in 0..n-1 (a random start placement)."""
+    return [int(i) for i in rng.choice(n, k, replace=False)]
+
+
 def random_other(rng: np.random.Generator, n: int, taken: set[int]) -> int:
     """A uniform random index in 0..n-1 not in ``taken`` (rejection; len(taken) < n)."""
     while True:
@@ -177,7 +207,7 @@ def optimize(
         raise InputError("<arg>", f"k must be at least 1, got {k}", "k")
     if k > n:
         raise InputError("<arg>", f"k = {k} is more than the {n} candidate poses", "k")
-    accepted = list(inspect.signature(fn).parameters)[5:]
+    accepted = list(inspect.signature(fn).parameters)[1:]  # after the job
     for key in params:
         if key not in accepted:
             raise InputError(
@@ -187,7 +217,7 @@ def optimize(
             )
     sc = get_scorer(scorer)
     t0 = time.perf_counter()
-    sel, info, run = fn(problem, k, int(seed), sc, progress, **params)
+    sel, info, run = fn(Job(problem, k, int(seed), sc, progress), **params)
     seconds = time.perf_counter() - t0
     used = {key: v for key, v in info.items() if key in accepted}
     stats = {key: v for key, v in info.items() if key not in accepted}
@@ -229,7 +259,9 @@ __all__ = [
     "ALGORITHMS",
     "ENTRY_POINT_GROUP",
     "OPTIMIZERS",
+    "Job",
     "OptimizeResult",
+    "Run",
     "algorithms",
     "budget",
     "exhaustive",

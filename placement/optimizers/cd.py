@@ -15,23 +15,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from placement.optimizers import Progress, Run, RunResult, budget
-from placement.problem import PlacementProblem
-from placement.scoring import Scorer
+from placement.optimizers import Job, RunResult, budget, random_selection
 
 
-def run(
-    problem: PlacementProblem,
-    k: int,
-    seed: int,
-    scorer: Scorer,
-    progress: Progress | None,
-    sweeps: int = 1,
-) -> RunResult:
-    n = problem.n_candidates
-    rng = np.random.default_rng(seed)
-    r = Run(problem, scorer, budget(k, n) * sweeps + 1, progress)
-    cur = [int(i) for i in rng.choice(n, k, replace=False)]
+def run(job: Job, sweeps: int = 1) -> RunResult:
+    n, k = job.n, job.k
+    rng = job.rng()
+    r = job.counter(budget(k, n) * sweeps + 1)
+    cur = random_selection(rng, n, k)
     u_c = r.full(cur)
     for _ in range(sweeps):
         for slot in range(k):

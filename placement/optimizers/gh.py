@@ -19,23 +19,12 @@ import heapq
 
 import numpy as np
 
-from placement.optimizers import Progress, Run, RunResult
-from placement.problem import PlacementProblem
-from placement.scoring import Scorer
+from placement.optimizers import Job, Run, RunResult
 
 
-def run(
-    problem: PlacementProblem,
-    k: int,
-    seed: int,
-    scorer: Scorer,
-    progress: Progress | None,
-    lazy: bool = False,
-    reuse: bool = True,
-) -> RunResult:
-    n = problem.n_candidates
-    total = sum(n - t for t in range(k))
-    r = Run(problem, scorer, total, progress)
+def run(job: Job, lazy: bool = False, reuse: bool = True) -> RunResult:
+    n, k = job.n, job.k
+    r = job.counter(sum(n - t for t in range(k)))
     sel = _lazy(r, n, k) if lazy else _plain(r, n, k, reuse)
     r.done()
     return sel, {"lazy": lazy, "reuse": reuse}, r

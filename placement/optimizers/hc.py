@@ -13,26 +13,15 @@ poses" → k.  We also keep a restart placement as the global best if it happens
 
 from __future__ import annotations
 
-import numpy as np
-
-from placement.optimizers import Progress, Run, RunResult, budget, random_other
-from placement.problem import PlacementProblem
-from placement.scoring import Scorer
+from placement.optimizers import Job, RunResult, budget, random_other, random_selection
 
 
-def run(
-    problem: PlacementProblem,
-    k: int,
-    seed: int,
-    scorer: Scorer,
-    progress: Progress | None,
-    restart_fraction: float = 0.10,
-) -> RunResult:
-    n = problem.n_candidates
+def run(job: Job, restart_fraction: float = 0.10) -> RunResult:
+    n, k = job.n, job.k
     m = budget(k, n)
-    rng = np.random.default_rng(seed)
-    r = Run(problem, scorer, m + 1, progress)
-    cur = [int(i) for i in rng.choice(n, k, replace=False)]
+    rng = job.rng()
+    r = job.counter(m + 1)
+    cur = random_selection(rng, n, k)
     u_c = r.swap_begin(cur)
     best, u_g = list(cur), u_c
     no_change = 0
@@ -42,7 +31,7 @@ def run(
         if no_change > limit:
             no_change = 0
             restarts += 1
-            cur = [int(i) for i in rng.choice(n, k, replace=False)]
+            cur = random_selection(rng, n, k)
             u_c = r.swap_begin(cur)
             if u_c < u_g:
                 best, u_g = list(cur), u_c

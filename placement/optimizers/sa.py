@@ -19,11 +19,7 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
-from placement.optimizers import Progress, Run, RunResult, budget, random_other
-from placement.problem import PlacementProblem
-from placement.scoring import Scorer
+from placement.optimizers import Job, RunResult, budget, random_other, random_selection
 
 
 def temperature(i: int, m: int, t0: float = 0.5, decay: float = 2 * math.log(2)) -> float:
@@ -32,22 +28,18 @@ def temperature(i: int, m: int, t0: float = 0.5, decay: float = 2 * math.log(2))
 
 
 def run(
-    problem: PlacementProblem,
-    k: int,
-    seed: int,
-    scorer: Scorer,
-    progress: Progress | None,
+    job: Job,
     t0: float = 0.5,
     decay: float = 2 * math.log(2),
     acceptance: str = "thesis",
 ) -> RunResult:
     if acceptance not in ("thesis", "metropolis"):
         raise ValueError("acceptance must be 'thesis' or 'metropolis'")
-    n = problem.n_candidates
+    n, k = job.n, job.k
     m = budget(k, n)
-    rng = np.random.default_rng(seed)
-    r = Run(problem, scorer, m + 1, progress)
-    cur = [int(i) for i in rng.choice(n, k, replace=False)]
+    rng = job.rng()
+    r = job.counter(m + 1)
+    cur = random_selection(rng, n, k)
     u_c = r.swap_begin(cur)
     scale = max(abs(u_c), 1e-9)
     best, u_g = list(cur), u_c

@@ -12,9 +12,7 @@ import math
 
 import numpy as np
 
-from placement.optimizers import Progress, Run, RunResult
-from placement.problem import PlacementProblem
-from placement.scoring import Scorer
+from placement.optimizers import Job, RunResult
 
 
 def placements(n: int, k: int) -> list[list[int]]:
@@ -22,12 +20,9 @@ def placements(n: int, k: int) -> list[list[int]]:
     return [sorted(set(((base + s) % n).tolist())) for s in range(math.ceil(n / k))]
 
 
-def run(
-    problem: PlacementProblem, k: int, seed: int, scorer: Scorer, progress: Progress | None
-) -> RunResult:
-    n = problem.n_candidates
-    shifts = placements(n, k)
-    r = Run(problem, scorer, len(shifts), progress)
+def run(job: Job) -> RunResult:
+    shifts = placements(job.n, job.k)
+    r = job.counter(len(shifts))
     best: list[int] = shifts[0]
     best_s, best_shift = math.inf, 0
     for s, sel in enumerate(shifts):
