@@ -54,6 +54,26 @@ def _same(sig, a, b, mask):
     return True
 
 
+@nb.njit(cache=True, inline="always")
+def _flood(sig, mask, nbr, labels, queue, seed, start, pid):
+    """Label the patch of cell ``seed`` (cells with the same signature, 4-connected) ``pid``,
+    breadth-first through ``queue[start:]``; returns the end of the queued cells (so the patch
+    is ``queue[start:end]``).  ``labels`` is -1 where no patch was labelled yet."""
+    labels[seed] = pid
+    queue[start] = seed
+    head, top = start, start + 1
+    while head < top:
+        c = queue[head]
+        head += 1
+        for d in range(4):
+            n = nbr[c, d]
+            if n >= 0 and labels[n] < 0 and _same(sig, c, n, mask):
+                labels[n] = pid
+                queue[top] = n
+                top += 1
+    return top
+
+
 @nb.njit(cache=True)
 def flood_waypoints(sig, mask, nbr, wp, cell_patch, stack):
     """Patches holding the waypoints (flood fill from each, identical masked signature).
@@ -74,21 +94,9 @@ def flood_waypoints(sig, mask, nbr, wp, cell_patch, stack):
             continue
         pid = n_p
         n_p += 1
-        cell_patch[s] = pid
-        start = top_all
-        stack[top_all] = s
-        top_all += 1
-        head = start
-        while head < top_all:
-            c = stack[head]
-            head += 1
-            for d in range(4):
-                n = nbr[c, d]
-                if n >= 0 and cell_patch[n] < 0 and _same(sig, c, n, mask):
-                    cell_patch[n] = pid
-                    stack[top_all] = n
-                    top_all += 1
-        areas[pid] = top_all - start
+        end = _flood(sig, mask, nbr, cell_patch, stack, s, top_all, pid)
+        areas[pid] = end - top_all
+        top_all = end
         wp_patch[i] = pid
     return areas[:n_p].copy(), wp_patch, top_all
 
@@ -106,22 +114,7 @@ def label_all(sig, mask, nbr):
             continue
         pid = n_p
         n_p += 1
-        labels[s] = pid
-        top = 0
-        stack[top] = s
-        top += 1
-        cnt = 0
-        while top > 0:
-            top -= 1
-            c = stack[top]
-            cnt += 1
-            for d in range(4):
-                n = nbr[c, d]
-                if n >= 0 and labels[n] < 0 and _same(sig, c, n, mask):
-                    labels[n] = pid
-                    stack[top] = n
-                    top += 1
-        areas[pid] = cnt
+        areas[pid] = _flood(sig, mask, nbr, labels, stack, s, 0, pid)
     return labels, areas[:n_p].copy()
 
 
