@@ -41,6 +41,16 @@ def _wrap(a):
     return a
 
 
+@nb.njit(cache=True, inline="always")
+def _axis(c, x0, d):
+    """One axis of the grid walk from ``x0`` (in cell ``c``) along ``d``: the segment fraction
+    per cell step and the fraction at the first cell border (1e30 when ``d`` is 0)."""
+    if d == 0.0:
+        return 1e30, 1e30
+    t_step = abs(1.0 / d)
+    return t_step, ((c + 1 - x0) if d > 0 else (x0 - c)) * t_step
+
+
 @nb.njit(cache=True)
 def _los(free, x0, y0, x1, y1):
     """True when the segment (x0, y0)->(x1, y1) (cell units: col, row) crosses only free cells.
@@ -56,20 +66,8 @@ def _los(free, x0, y0, x1, y1):
     dy = y1 - y0
     stepx = 1 if dx > 0 else -1
     stepy = 1 if dy > 0 else -1
-    if dx != 0.0:
-        tdx = abs(1.0 / dx)
-        nx = (cx + 1 - x0) if dx > 0 else (x0 - cx)
-        tmx = nx * tdx
-    else:
-        tdx = 1e30
-        tmx = 1e30
-    if dy != 0.0:
-        tdy = abs(1.0 / dy)
-        ny = (cy + 1 - y0) if dy > 0 else (y0 - cy)
-        tmy = ny * tdy
-    else:
-        tdy = 1e30
-        tmy = 1e30
+    tdx, tmx = _axis(cx, x0, dx)
+    tdy, tmy = _axis(cy, y0, dy)
     guard = abs(ex - cx) + abs(ey - cy) + 2
     while (cx != ex or cy != ey) and guard > 0:
         guard -= 1

@@ -270,6 +270,17 @@ def _hash(a, b, c, d, seed):
     return float(h >> np.uint64(11)) / 9007199254740992.0
 
 
+@njit(cache=True, inline="always")
+def _axis(cell, g, d, res):
+    """One axis of the DDA from grid coordinate ``g`` (in ``cell``) along ``d``: the cell step,
+    the ray parameter per cell and at the first cell border (1e30 when ``d`` is 0)."""
+    if d > 0:
+        return 1, res / d, (cell + 1 - g) * res / d
+    if d < 0:
+        return -1, -res / d, (g - cell) * res / (-d)
+    return 1, 1e30, 1e30
+
+
 @njit(cache=True)
 def _cast(solid, res, ox, oy, px, py, dx, dy, tmax):
     """DDA through the grid. Returns (t, side, step, row, col); t in units of (dx, dy)."""
@@ -280,31 +291,8 @@ def _cast(solid, res, ox, oy, px, py, dx, dy, tmax):
     r = int(math.floor(gy))
     if r < 0 or r >= rows or c < 0 or c >= cols or solid[r, c]:
         return 0.0, 0, 1, r, c
-    inf = 1e30
-    if dx > 0:
-        stepx = 1
-        tdx = res / dx
-        tx = (c + 1 - gx) * res / dx
-    elif dx < 0:
-        stepx = -1
-        tdx = -res / dx
-        tx = (gx - c) * res / (-dx)
-    else:
-        stepx = 1
-        tdx = inf
-        tx = inf
-    if dy > 0:
-        stepy = 1
-        tdy = res / dy
-        ty = (r + 1 - gy) * res / dy
-    elif dy < 0:
-        stepy = -1
-        tdy = -res / dy
-        ty = (gy - r) * res / (-dy)
-    else:
-        stepy = 1
-        tdy = inf
-        ty = inf
+    stepx, tdx, tx = _axis(c, gx, dx, res)
+    stepy, tdy, ty = _axis(r, gy, dy, res)
     while True:
         if tx < ty:
             t = tx
