@@ -130,12 +130,7 @@ def _fit_quad(
             return None
         t = int(m * 0.15) if m >= 10 else 0
         sl = (np.arange(a + t, a + m - t) % n) if b <= a else slice(a + t, b - t)
-        vx, vy, x0, y0 = cv2.fitLine(pts[sl], cv2.DIST_L2, 0, 0.01, 0.01).reshape(4).tolist()
-        nx, ny = -vy, vx
-        c = nx * x0 + ny * y0
-        if nx * cx + ny * cy > c:  # make the normal point outward
-            nx, ny, c = -nx, -ny, -c
-        lines.append((nx, ny, c + offset))
+        lines.append(_outward_line(pts[sl], cx, cy, offset))
     quad = _intersect(lines)
     if quad is None:
         return None
@@ -145,6 +140,19 @@ def _fit_quad(
     if np.sqrt((diff * diff).sum(axis=2).min(axis=1).max()) > 0.25 * side + 2:
         return None
     return quad
+
+
+def _outward_line(
+    points: np.ndarray, cx: float, cy: float, offset: float
+) -> tuple[float, float, float]:
+    """The line ``cv2.fitLine`` fits to ``points`` as ``(nx, ny, c)`` with ``nx·x + ny·y = c``,
+    its normal pointing away from the inside point ``(cx, cy)``, pushed ``offset`` px out."""
+    vx, vy, x0, y0 = cv2.fitLine(points, cv2.DIST_L2, 0, 0.01, 0.01).reshape(4).tolist()
+    nx, ny = -vy, vx
+    c = nx * x0 + ny * y0
+    if nx * cx + ny * cy > c:  # make the normal point outward
+        nx, ny, c = -nx, -ny, -c
+    return nx, ny, c + offset
 
 
 def _fit_quad_near(
@@ -168,16 +176,7 @@ def _fit_quad_near(
         near = (t > 0.15) & (t < 0.85) & (dist < max(1.5, 0.06 * length))
         if near.sum() < 0.5 * 0.7 * length:  # the side must really be drawn, not just hull
             return None
-        vx, vy, x0, y0 = (
-            cv2.fitLine(pts[near].astype(np.float32), cv2.DIST_L2, 0, 0.01, 0.01)
-            .reshape(4)
-            .tolist()
-        )
-        nx, ny = -vy, vx
-        c = nx * x0 + ny * y0
-        if nx * centre[0] + ny * centre[1] > c:
-            nx, ny, c = -nx, -ny, -c
-        lines.append((nx, ny, c + offset))
+        lines.append(_outward_line(pts[near].astype(np.float32), centre[0], centre[1], offset))
     quad = _intersect(lines)
     if quad is None:
         return None
