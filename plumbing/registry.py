@@ -20,6 +20,7 @@ message.  The others go on working; asking for the broken one by name raises one
 from __future__ import annotations
 
 import logging
+import threading
 from collections.abc import Mapping
 from importlib.metadata import EntryPoint, entry_points
 from typing import Any, Generic, TypeVar
@@ -52,6 +53,7 @@ class Registry(Generic[T]):
         self._found: dict[str, T] | None = None
         self._broken: dict[str, str] = {}
         self._added: dict[str, T] = {}
+        self._lock = threading.RLock()  # detector threads may ask at once: one load, one warning
 
     # --- loading ------------------------------------------------------------------------------
     def _points(self) -> list[EntryPoint]:
@@ -61,6 +63,12 @@ class Registry(Generic[T]):
     def _load(self) -> dict[str, T]:
         if self._found is not None:
             return self._found
+        with self._lock:
+            if self._found is None:
+                self._found, self._broken = self._load_all()
+            return self._found
+
+    def _load_all(self) -> tuple[dict[str, T], dict[str, str]]:
         found: dict[str, T] = {}
         broken: dict[str, str] = {}
         values: dict[str, str] = {}
@@ -77,8 +85,7 @@ class Registry(Generic[T]):
                 broken[ep.name] = reason(err)
                 self._warn(ep, "failed to load", broken[ep.name])
         found.update(self._added)
-        self._found, self._broken = found, broken
-        return found
+        return found, broken
 
     def _warn(self, ep: EntryPoint, what: str, why: str) -> None:
         """The one warning line: group, kind, name, ``module:attr``, what happened and why."""
