@@ -200,22 +200,20 @@ def visibility_cells(
     return _visibility_cells_free(free, occ, x, y, theta, model)
 
 
+def _sector_in_cells(occ: OccupancyMap, x, y, theta, model) -> tuple:
+    """The kernels' sector arguments: marker origin (col, row), heading, half-angle and the
+    annulus radii, in cell units.  ``theta`` stays an array for a batch of poses."""
+    mx, my = _marker_cell_units(occ, x, y)
+    heading = float(theta) if np.ndim(theta) == 0 else theta
+    res = occ.resolution
+    return mx, my, heading, float(model.alpha), model.r / res, model.R / res
+
+
 def _visibility_cells_free(free, occ, x, y, theta, model):
     cap = _capacity(model, occ.resolution)
     out_r = np.empty(cap, np.int32)
     out_c = np.empty(cap, np.int32)
-    mx, my = _marker_cell_units(occ, x, y)
-    n = _sector_cells(
-        free,
-        mx,
-        my,
-        float(theta),
-        float(model.alpha),
-        model.r / occ.resolution,
-        model.R / occ.resolution,
-        out_r,
-        out_c,
-    )
+    n = _sector_cells(free, *_sector_in_cells(occ, x, y, theta, model), out_r, out_c)
     return out_r[:n].copy(), out_c[:n].copy()
 
 
@@ -251,17 +249,9 @@ def visibility_batch(
     if free is None:
         free = occ.state == FREE
     free = np.ascontiguousarray(free, dtype=np.bool_)
-    mx, my = _marker_cell_units(occ, poses[:, 0], poses[:, 1])
-    return _batch(
-        free,
-        mx,
-        my,
-        np.ascontiguousarray(poses[:, 2]),
-        float(model.alpha),
-        model.r / occ.resolution,
-        model.R / occ.resolution,
-        _capacity(model, occ.resolution),
-    )
+    theta = np.ascontiguousarray(poses[:, 2])
+    sector = _sector_in_cells(occ, poses[:, 0], poses[:, 1], theta, model)
+    return _batch(free, *sector, _capacity(model, occ.resolution))
 
 
 @nb.njit(cache=True)
@@ -308,17 +298,11 @@ def visible_mask_for_points(
     if free is None:
         free = occ.state == FREE
     free = np.ascontiguousarray(free, dtype=np.bool_)
-    mx, my = _marker_cell_units(occ, x, y)
     qx = (px.ravel() - occ.origin[0]) / occ.resolution
     qy = (py.ravel() - occ.origin[1]) / occ.resolution
     out = _points_visible(
         free,
-        mx,
-        my,
-        float(theta),
-        float(model.alpha),
-        model.r / occ.resolution,
-        model.R / occ.resolution,
+        *_sector_in_cells(occ, x, y, theta, model),
         np.ascontiguousarray(qx),
         np.ascontiguousarray(qy),
     )
