@@ -16,7 +16,7 @@ from plumbing.errors import InputError
 
 
 def write_atomic(
-    path: str | Path, writer: Callable[[Path], None], suffix: str | None = None
+    path: str | Path, writer: Callable[[Path], object], suffix: str | None = None
 ) -> Path:
     """Call ``writer(tmp_path)`` and move the result to ``path``; on failure no file is left.
 
