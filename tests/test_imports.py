@@ -30,15 +30,10 @@ CLI_MODULE = re.compile(r"(^|\.)(commands|cli)(\.|$)|(^|\.)cli_[a-z_]*$")
 # entry-point registry mechanism in their own change; a registry found through entry points has
 # no import edge to its members, so each entry then goes (a stale entry fails below).
 ALLOWED_CYCLES: list[frozenset[str]] = [
-    # Detector.__init__ picks the family's class lazily; both families build codec.detection's
-    # Detection records.
-    frozenset({"codec.detection", "codec.apriltag_detector", "codec.rctag_detector"}),
-    # optimize() maps names to the algorithm modules, which take Run, RunResult, Progress and
-    # budget from the package.
-    frozenset({"placement.optimizers"} | {f"placement.optimizers.{a}" for a in
-                                           ("up", "hc", "sa", "cd", "gh")}),  # fmt: skip
-    # scoring._load() imports the built-ins, which call scoring.register_scorer.
-    frozenset({"placement.scoring", "placement.scorers"}),
+    # codec.detection catches the RCTag detector's TooManyCandidates; the detector builds
+    # codec.detection's Detection records (lazily).  The families themselves are registry
+    # entries (names, not imports), as are the optimizers and the scorers.
+    frozenset({"codec.detection", "codec.rctag_detector"}),
 ]
 
 

@@ -148,8 +148,8 @@ def throwaway(tmp_path, monkeypatch):
 
 @pytest.fixture(scope="module")
 def ecs_problem():
-    from placement.commands._common import make_problem
     from placement.placement_file import load_placement
+    from placement.problem import make_problem
 
     pl = load_placement("cd.yaml")
     return pl, make_problem(pl.site, pl.poses())
