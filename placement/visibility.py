@@ -41,6 +41,16 @@ def _wrap(a):
     return a
 
 
+@nb.njit(cache=True, inline="always")
+def _axis(c, x0, d):
+    """One axis of the grid walk from ``x0`` (in cell ``c``) along ``d``: the segment fraction
+    per cell step and the fraction at the first cell border (1e30 when ``d`` is 0)."""
+    if d == 0.0:
+        return 1e30, 1e30
+    t_step = abs(1.0 / d)
+    return t_step, ((c + 1 - x0) if d > 0 else (x0 - c)) * t_step
+
+
 @nb.njit(cache=True)
 def _los(free, x0, y0, x1, y1):
     """True when the segment (x0, y0)->(x1, y1) (cell units: col, row) crosses only free cells.
@@ -56,20 +66,8 @@ def _los(free, x0, y0, x1, y1):
     dy = y1 - y0
     stepx = 1 if dx > 0 else -1
     stepy = 1 if dy > 0 else -1
-    if dx != 0.0:
-        tdx = abs(1.0 / dx)
-        nx = (cx + 1 - x0) if dx > 0 else (x0 - cx)
-        tmx = nx * tdx
-    else:
-        tdx = 1e30
-        tmx = 1e30
-    if dy != 0.0:
-        tdy = abs(1.0 / dy)
-        ny = (cy + 1 - y0) if dy > 0 else (y0 - cy)
-        tmy = ny * tdy
-    else:
-        tdy = 1e30
-        tmy = 1e30
+    tdx, tmx = _axis(cx, x0, dx)
+    tdy, tmy = _axis(cy, y0, dy)
     guard = abs(ex - cx) + abs(ey - cy) + 2
     while (cx != ex or cy != ey) and guard > 0:
         guard -= 1
@@ -202,22 +200,20 @@ def visibility_cells(
     return _visibility_cells_free(free, occ, x, y, theta, model)
 
 
+def _sector_in_cells(occ: OccupancyMap, x, y, theta, model) -> tuple:
+    """The kernels' sector arguments: marker origin (col, row), heading, half-angle and the
+    annulus radii, in cell units.  ``theta`` stays an array for a batch of poses."""
+    mx, my = _marker_cell_units(occ, x, y)
+    heading = float(theta) if np.ndim(theta) == 0 else theta
+    res = occ.resolution
+    return mx, my, heading, float(model.alpha), model.r / res, model.R / res
+
+
 def _visibility_cells_free(free, occ, x, y, theta, model):
     cap = _capacity(model, occ.resolution)
     out_r = np.empty(cap, np.int32)
     out_c = np.empty(cap, np.int32)
-    mx, my = _marker_cell_units(occ, x, y)
-    n = _sector_cells(
-        free,
-        mx,
-        my,
-        float(theta),
-        float(model.alpha),
-        model.r / occ.resolution,
-        model.R / occ.resolution,
-        out_r,
-        out_c,
-    )
+    n = _sector_cells(free, *_sector_in_cells(occ, x, y, theta, model), out_r, out_c)
     return out_r[:n].copy(), out_c[:n].copy()
 
 
@@ -253,17 +249,9 @@ def visibility_batch(
     if free is None:
         free = occ.state == FREE
     free = np.ascontiguousarray(free, dtype=np.bool_)
-    mx, my = _marker_cell_units(occ, poses[:, 0], poses[:, 1])
-    return _batch(
-        free,
-        mx,
-        my,
-        np.ascontiguousarray(poses[:, 2]),
-        float(model.alpha),
-        model.r / occ.resolution,
-        model.R / occ.resolution,
-        _capacity(model, occ.resolution),
-    )
+    theta = np.ascontiguousarray(poses[:, 2])
+    sector = _sector_in_cells(occ, poses[:, 0], poses[:, 1], theta, model)
+    return _batch(free, *sector, _capacity(model, occ.resolution))
 
 
 @nb.njit(cache=True)
@@ -310,17 +298,11 @@ def visible_mask_for_points(
     if free is None:
         free = occ.state == FREE
     free = np.ascontiguousarray(free, dtype=np.bool_)
-    mx, my = _marker_cell_units(occ, x, y)
     qx = (px.ravel() - occ.origin[0]) / occ.resolution
     qy = (py.ravel() - occ.origin[1]) / occ.resolution
     out = _points_visible(
         free,
-        mx,
-        my,
-        float(theta),
-        float(model.alpha),
-        model.r / occ.resolution,
-        model.R / occ.resolution,
+        *_sector_in_cells(occ, x, y, theta, model),
         np.ascontiguousarray(qx),
         np.ascontiguousarray(qy),
     )

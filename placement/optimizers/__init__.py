@@ -29,15 +29,14 @@ from typing import Any
 
 import numpy as np
 
+from placement.algorithms import ALGORITHMS, ENTRY_POINT_GROUP, OPTIMIZERS, algorithms
 from placement.problem import PlacementProblem
 from placement.scoring import DEFAULT_SCORER, Scorer, evaluator_for, get_scorer
 from plumbing.errors import InputError
 
-ALGORITHMS = ("up", "hc", "sa", "cd", "gh")
-
 Progress = Callable[[int, int], None]
-# What every algorithm module's ``run(problem, k, seed, scorer, progress, **params)`` returns:
-# the chosen candidate indices, its parameters and statistics, and the Run that counted them.
+# What every algorithm's ``run(job, **params)`` returns: the chosen candidate indices, its
+# parameters and statistics, and the Run that counted them.
 RunResult = tuple[list[int], dict[str, Any], "Run"]
 
 
@@ -73,7 +72,8 @@ class Run:
         progress,
     ):
         self.problem = problem
-        self.ev = evaluator_for(scorer, problem)
+        # Any: the optional fast paths (add_many, swap_*) are looked up on it by name
+        self.ev: Any = evaluator_for(scorer, problem)
         self.evaluations = 0
         self.budget = max(1, int(budget))
         self.progress = progress
@@ -116,7 +116,7 @@ class Run:
         self._cur = [int(i) for i in current]
         begin = getattr(self.ev, "swap_begin", None)
         self._native = callable(begin)
-        if self._native:
+        if callable(begin):
             return float(begin(self._cur))
         return self.ev.full(self._cur)
 
@@ -137,6 +137,36 @@ class Run:
     def done(self) -> None:
         if self.progress is not None:
             self.progress(self.budget, self.budget)
+
+
+@dataclass(frozen=True)
+class Job:
+    """What every optimizer is asked (its ``run(job, **params)``): choose ``k`` of the
+    problem's candidates, minimizing ``scorer``, seeded by ``seed``; ``progress(done, total)``
+    is called now and then through the :class:`Run` that :meth:`counter` makes."""
+
+    problem: PlacementProblem
+    k: int
+    seed: int
+    scorer: Scorer
+    progress: Progress | None = None
+
+    @property
+    def n(self) -> int:
+        """The number of candidate poses."""
+        return self.problem.n_candidates
+
+    def rng(self) -> np.random.Generator:
+        return np.random.default_rng(self.seed)
+
+    def counter(self, budget: int) -> Run:
+        """The evaluation bookkeeping of this job, for a run of about ``budget`` evaluations."""
+        return Run(self.problem, self.scorer, budget, self.progress)
+
+
+def random_selection(rng: np.random.Generator, n: int, k: int) -> list[int]:
+    """``k`` distinct uniform random indices in 0..n-1 (a random start placement)."""
+    return [int(i) for i in rng.choice(n, k, replace=False)]
 
 
 def random_other(rng: np.random.Generator, n: int, taken: set[int]) -> int:
@@ -161,21 +191,14 @@ def optimize(
     progress: Progress | None = None,
     **params: Any,
 ) -> OptimizeResult:
-    """Choose ``k`` of the problem's candidates with ``algorithm`` (up|hc|sa|cd|gh).
+    """Choose ``k`` of the problem's candidates with ``algorithm`` (up|hc|sa|cd|gh or a
+    plug-in of :data:`placement.algorithms.OPTIMIZERS`).
 
     ``progress(done, total)`` is called now and then with evaluation counts.  ``params`` go to
     the algorithm (see its module).  Raises :class:`InputError` for an unknown algorithm or
     scorer, or ``k`` outside 1..N.
     """
-    from placement.optimizers import cd, gh, hc, sa, up
-
-    algos = {"up": up.run, "hc": hc.run, "sa": sa.run, "cd": cd.run, "gh": gh.run}
-    if algorithm not in algos:
-        raise InputError(
-            "<arg>",
-            f"unknown algorithm {algorithm!r} (choose from {', '.join(ALGORITHMS)})",
-            "algorithm",
-        )
+    fn = OPTIMIZERS.get(algorithm, field="algorithm")
     n = problem.n_candidates
     if isinstance(k, bool) or not isinstance(k, int | np.integer):
         raise InputError("<arg>", f"k must be an integer, got {k!r}", "k")
@@ -184,8 +207,7 @@ def optimize(
         raise InputError("<arg>", f"k must be at least 1, got {k}", "k")
     if k > n:
         raise InputError("<arg>", f"k = {k} is more than the {n} candidate poses", "k")
-    fn = algos[algorithm]
-    accepted = list(inspect.signature(fn).parameters)[5:]
+    accepted = list(inspect.signature(fn).parameters)[1:]  # after the job
     for key in params:
         if key not in accepted:
             raise InputError(
@@ -195,7 +217,7 @@ def optimize(
             )
     sc = get_scorer(scorer)
     t0 = time.perf_counter()
-    sel, info, run = fn(problem, k, int(seed), sc, progress, **params)
+    sel, info, run = fn(Job(problem, k, int(seed), sc, progress), **params)
     seconds = time.perf_counter() - t0
     used = {key: v for key, v in info.items() if key in accepted}
     stats = {key: v for key, v in info.items() if key not in accepted}
@@ -224,7 +246,8 @@ def exhaustive(
     if math.comb(n, k) > 2_000_000:
         raise ValueError(f"C({n}, {k}) is too many for exhaustive search")
     ev = evaluator_for(get_scorer(scorer), problem)
-    best, best_s = None, math.inf
+    best: list[int] = []
+    best_s = math.inf
     for comb in combinations(range(n), k):
         s = ev.full(list(comb))
         if s < best_s:
@@ -232,4 +255,15 @@ def exhaustive(
     return best, best_s
 
 
-__all__ = ["ALGORITHMS", "OptimizeResult", "budget", "exhaustive", "optimize"]
+__all__ = [
+    "ALGORITHMS",
+    "ENTRY_POINT_GROUP",
+    "OPTIMIZERS",
+    "Job",
+    "OptimizeResult",
+    "Run",
+    "algorithms",
+    "budget",
+    "exhaustive",
+    "optimize",
+]
