@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import asyncio
 import importlib.util
+import signal
 import socket
 import subprocess
 import sys
@@ -84,8 +85,10 @@ def test_robot_run_foxglove_streams_odom_live(tmp_path):
         "--out", str(tmp_path / "runs"), "--name", "live", "--rerun", "off", "--quiet",
         "--no-frames", "--realtime", "--foxglove", str(port),
     ]  # fmt: skip
-    # --realtime on four ECS route points: about 85 s, long enough for a client to join even
-    # when the recording process (which hosts the server) starts slowly on a busy machine
+    # --realtime on four ECS route points (about 85 s): long enough for a client to join even
+    # when the recording process (which hosts the server) starts slowly on a busy machine.
+    # Once the client has what it waits for, the run is stopped as an operator would stop it
+    # (SIGTERM), so the test does not wait out the route.
     proc = subprocess.Popen(
         cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
     )
@@ -94,12 +97,14 @@ def test_robot_run_foxglove_streams_odom_live(tmp_path):
             receive(f"ws://127.0.0.1:{port}", {"/odom": 5, "/tf_static": 1}, deadline_s=180)
         )
     finally:
+        if proc.poll() is None:
+            proc.send_signal(signal.SIGTERM)
         try:
             out, err = proc.communicate(timeout=300)
         except subprocess.TimeoutExpired:
             proc.kill()
             out, err = proc.communicate()
-    assert proc.returncode == 0, err
+    assert proc.returncode in (0, 128 + signal.SIGTERM), err
     assert f"foxglove: ws://127.0.0.1:{port}" in err
     seen = {t: len(v) for t, v in got.items()}
     assert len(got["/odom"]) == 5 and got["/tf_static"], (seen, sorted(channels), err[-2000:])

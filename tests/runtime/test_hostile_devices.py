@@ -42,7 +42,7 @@ CASES = {
     "gyro-silent": dict(gyro="silent"),
     "gyro-garbage": dict(gyro="garbage"),
 }
-AT_ONCE = 4  # runs at a time: each is mostly asleep, but a start-up takes a core for seconds
+AT_ONCE = 5  # runs at a time: each is mostly asleep, but a start-up takes a core for seconds
 
 
 @pytest.fixture(scope="module")
