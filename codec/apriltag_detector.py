@@ -24,7 +24,7 @@ class ArucoAprilTagDetector:
         self.detector = cv2.aruco.ArucoDetector(self.dictionary, dp)
 
     def detect(self, gray: np.ndarray) -> list:
-        from codec.detection import Detection
+        from codec.detection_record import Detection
 
         corners, ids, _rej = self.detector.detectMarkers(gray)
         out = []

@@ -557,7 +557,7 @@ class RCTagDetector:
 
     def _read_cells(self, img, blurred, shape, pts, H, quads, scales) -> tuple[np.ndarray, list]:
         """Sample, threshold, check and decode every quad; (decoded mask, detections)."""
-        from codec.detection import Detection
+        from codec.detection_record import Detection
 
         p = self.p
         if p.cell_samples > 1:

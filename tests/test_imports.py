@@ -25,16 +25,10 @@ PACKAGES = ("plumbing", "codec", "placement", "runtime")
 # ``plumbing.cli_parser``: the parser class every command shares is plumbing, not a command.
 CLI_MODULE = re.compile(r"(^|\.)(commands|cli)(\.|$)|(^|\.)cli_[a-z_]*$")
 
-# Cycles left for now: one frozenset of module names each, with the reason beside it.  All three
-# are the extension registries (detector families, optimizers, scorers), which move to one
-# entry-point registry mechanism in their own change; a registry found through entry points has
-# no import edge to its members, so each entry then goes (a stale entry fails below).
-ALLOWED_CYCLES: list[frozenset[str]] = [
-    # codec.detection catches the RCTag detector's TooManyCandidates; the detector builds
-    # codec.detection's Detection records (lazily).  The families themselves are registry
-    # entries (names, not imports), as are the optimizers and the scorers.
-    frozenset({"codec.detection", "codec.rctag_detector"}),
-]
+# Cycles allowed, one frozenset of module names each with its reason beside it: none is left
+# (the extension registries name their members instead of importing them, and the detector
+# families build codec.detection_record.Detection without importing codec.detection).
+ALLOWED_CYCLES: list[frozenset[str]] = []
 
 
 def module_files(root: Path = ROOT) -> dict[str, Path]:
