@@ -117,8 +117,22 @@ EXPERIMENT_EPILOG = """The thesis experiment (§5.4, Tables E.1-E.6, figs. 5.5-5
   3. the goal test: the project's placement vs uniform over --goal-runs runs each (paired
      seeds), with bootstrap 95% CIs of the differences in mean waypoint error and completed runs.
 
+--design [two-sites|FILE] runs a declared experiment instead: sites (k fixed per site),
+placements built by the optimizers, filters, engines, paired seeds, a held-out test of the best
+cheap scorer's placement against uniform (runtime/compare/two_sites.yaml: ECS and a site made
+from the bundled ACES map; robot-run and fast; range-bearing and thesis filters).  It prints
+the plan (runs per engine, how many are cached, estimated hours), then builds the placements
+into -o, makes every missing run (each cached in -o/runs/ as soon as it finishes, with the code
+and settings fingerprint: a rerun skips finished runs; runs from other code are refused unless
+--rerun-stale), and writes report.md, report.json and scorers.png, also from a partial cache.
+
 examples:
   robot-place experiment -o docs/experiment                       # fast engine (default)
+  robot-place experiment --design --dry-run -o exp/               # the plan only
+  robot-place experiment --design --phase main --jobs 2 -o exp/   # main runs (resumable)
+  robot-place experiment --design --phase held-out --jobs 2 -o exp/
+  robot-place experiment --design --report-only -o exp/           # report from the cache
+  robot-place experiment --design --engines fast --seeds 2 --waypoints 3 -o /tmp/x  # smoke
   robot-place experiment --runs 5 --goal-runs 20 --engine robot-run -o exp/   # full simulator
   robot-place experiment --runs 2 --goal-runs 3 --sim-runs 2 -o /tmp/exp      # smoke test
 """
@@ -141,12 +155,29 @@ def register_experiment(subparsers) -> None:
         "--opt-evals", type=int, default=24, help="sim-score evaluations of the hill climb (0: off)"
     )
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--waypoints", type=int, default=None, help=argparse.SUPPRESS)
+    p.add_argument("--waypoints", type=int, default=None, help="the first N waypoints only")
+    d = p.add_argument_group("declared experiment (--design)")
+    d.add_argument("--design", nargs="?", const="two-sites", default=None, metavar="FILE",
+                   help="run a declared experiment (default design: two-sites)")
+    d.add_argument("--engines", nargs="+", choices=ENGINES, help="override the design's engines")
+    d.add_argument("--seeds", type=int, help="override the design's paired seeds per placement")
+    d.add_argument("--held-out-seeds", type=int, help="override the held-out seeds")
+    d.add_argument("--phase", choices=("main", "held-out", "all"), default="all")
+    d.add_argument("--dry-run", action="store_true", help="print the plan only")
+    d.add_argument("--report-only", action="store_true", help="the report from the cache only")
+    d.add_argument("--rerun-stale", action="store_true",
+                   help="make cached runs from other code or settings again")
+    d.add_argument("--keep-recordings", action="store_true", help="keep robot-run's recordings")
+    d.add_argument("--held-out-placement", metavar="NAME",
+                   help="the held-out candidate (default: chosen from the main runs)")
+    d.add_argument("--nice", type=int, default=0, help="niceness of the robot-run processes")
     _common_args(p)
     p.set_defaults(func=run_experiment_cmd)
 
 
 def run_experiment_cmd(args) -> int:
+    if args.design is not None:
+        return _run_study(args)
     from runtime.compare.experiment import run_experiment
 
     rep = run_experiment(_options(ExperimentOptions, args), _progress(not args.quiet))
@@ -155,3 +186,35 @@ def run_experiment_cmd(args) -> int:
     else:
         print(rep["summary_text"])
     return 0
+
+
+def _run_study(args) -> int:
+    import shlex
+
+    from runtime.compare.options import StudyOptions
+    from runtime.compare.study import run_study
+
+    opts = StudyOptions(
+        design=args.design,
+        output=args.output,
+        engines=args.engines,
+        seeds=args.seeds,
+        held_out_seeds=args.held_out_seeds,
+        jobs=args.jobs,
+        waypoints=args.waypoints,
+        phase=args.phase,
+        dry_run=args.dry_run,
+        report_only=args.report_only,
+        rerun_stale=args.rerun_stale,
+        keep_recordings=args.keep_recordings,
+        held_out_placement=args.held_out_placement,
+        nice=args.nice,
+        command=shlex.join(["robot-place", *sys.argv[1:]]),
+    )
+    say = _progress(not args.quiet)
+    rep = run_study(opts, say if not opts.dry_run else (lambda m: None))
+    if args.json and not opts.dry_run:
+        _print_json({k: v for k, v in rep.items() if k != "summary_text"})
+    else:
+        print(rep["summary_text"])
+    return 1 if rep.get("errors") else 0

@@ -100,10 +100,59 @@ class ExperimentOptions:
         return Simulation(runs, self.engine, seed, self.workers, self.jobs, self.waypoints)
 
 
+PHASES = ("main", "held-out", "all")
+
+
+@dataclass(frozen=True)
+class StudyOptions:
+    """A declared experiment (:mod:`runtime.compare.study`): the ``design`` (``two-sites`` or
+    a YAML file), the report folder ``output`` (its ``runs/`` is the run cache), overrides of
+    the design's ``engines``, ``seeds`` and ``held_out_seeds``, ``jobs`` runs at a time,
+    ``waypoints`` (the first N of each route only: smoke tests), the ``phase`` to run,
+    ``dry_run`` (the plan only), ``report_only`` (the report from the cache, nothing run),
+    ``rerun_stale`` (make cached runs from other code again), ``held_out_placement`` (skip
+    the choice), ``nice`` (robot-run's niceness), ``command`` (for the report)."""
+
+    design: str | None = None
+    output: Path = Path("experiment")
+    engines: list[str] | None = None
+    seeds: int | None = None
+    held_out_seeds: int | None = None
+    jobs: int = 2
+    waypoints: int | None = None
+    phase: str = "all"
+    dry_run: bool = False
+    report_only: bool = False
+    rerun_stale: bool = False
+    keep_recordings: bool = False
+    held_out_placement: str | None = None
+    nice: int = 0
+    command: str = ""
+
+    def check(self) -> None:
+        for e in self.engines or []:
+            _check_engine(e)
+        if self.phase not in PHASES:
+            raise InputError("<arg>", f"unknown phase {self.phase!r} (choose from "
+                             f"{', '.join(PHASES)})", "--phase")  # fmt: skip
+        for flag, v, lo, hi in (("--seeds", self.seeds, 1, 1000),
+                                ("--held-out-seeds", self.held_out_seeds, 2, 1000),
+                                ("--jobs", self.jobs, 1, 64),
+                                ("--waypoints", self.waypoints, 2, 1000),
+                                ("--nice", self.nice, 0, 19)):  # fmt: skip
+            if v is not None and not lo <= v <= hi:
+                raise InputError("<arg>", f"must be in {lo}..{hi}, got {v}", flag)
+        if self.output.exists() and not self.output.is_dir():
+            raise InputError(str(self.output), "not a directory", "--output")
+        if self.dry_run and self.report_only:
+            raise InputError("<arg>", "--dry-run and --report-only exclude each other",
+                             "--dry-run")  # fmt: skip
+
+
 def _check_engine(engine: str) -> None:
     if engine not in ENGINES:
         raise InputError("<arg>", f"unknown engine {engine!r} (choose from {', '.join(ENGINES)})",
                          "--engine")
 
 
-__all__ = ["ENGINES", "CompareOptions", "ExperimentOptions", "Simulation"]
+__all__ = ["ENGINES", "PHASES", "CompareOptions", "ExperimentOptions", "Simulation", "StudyOptions"]
