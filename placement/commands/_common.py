@@ -14,9 +14,10 @@ from pathlib import Path
 from placement.algorithms import OPTIMIZERS
 from plumbing.errors import InputError
 
-# What ``--scorer all`` means: the built-in patch scorers, all fast.  Plug-in scorers (e.g. the
+# What ``--scorer all`` means: the built-in patch scorers and ``ekf`` (the default filter's
+# expected position sigma), all fast (``ekf``: 0.01-0.02 ms on ECS).  Other plug-ins (e.g. the
 # simulation scorer ``sim``, minutes per call) are used only when named.
-BUILTIN_SCORERS = ("set", "thesis-count", "adjacent", "max-patch")
+BUILTIN_SCORERS = ("set", "thesis-count", "adjacent", "max-patch", "ekf")
 
 
 def add_subparser(subparsers, name: str, help: str, epilog: str) -> argparse.ArgumentParser:

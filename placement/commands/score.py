@@ -8,8 +8,8 @@ EPILOG = """scorers: set (g' of eq. 3.15, patches = same set of markers), thesis
 labelling by overlap count), adjacent (waypoint patch + adjacent patches, §6.2), max-patch
 (largest patch, §6.2), ekf (the default filter's expected position sigma along the route, m;
 also ekf-max, ekf-waypoints, ekf-fail), and any registered plug-in (e.g. sim).  'all' = the
-four patch scorers (the others only by name: a simulation scorer takes minutes).  Lower is
-better.
+four patch scorers and ekf (the others only by name: a simulation scorer takes minutes).
+Lower is better.
 
 examples:
   robot-place score cd.yaml                        # bundled ECS placement, the 'set' scorer

@@ -87,7 +87,8 @@ def test_score_all_scorers_on_a_bundled_name_from_any_folder(tmp_path, monkeypat
     rc, stdout, _ = run(capsys, "score", "uniform.yaml", "--scorer", "all", "--json")
     assert rc == 0
     data = json.loads(stdout)
-    assert list(data["scores"]) == ["set", "thesis-count", "adjacent", "max-patch"]
+    assert list(data["scores"]) == ["set", "thesis-count", "adjacent", "max-patch", "ekf"]
+    assert 0.0 < data["scores"]["ekf"] < 1.0  # metres of expected position sigma
     assert data["scores"]["set"] == pytest.approx(data["provenance"]["score"])
     rc, stdout, _ = run(capsys, "score", "cd")
     assert rc == 0 and "set" in stdout and "= recorded score" in stdout
