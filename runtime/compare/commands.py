@@ -188,9 +188,29 @@ def run_experiment_cmd(args) -> int:
     return 0
 
 
-def _run_study(args) -> int:
+def _study_command(args) -> str:
+    """The command line of a declared experiment, rebuilt from its parsed options (what the
+    report names; the same runs whatever order the flags came in)."""
     import shlex
 
+    cmd = ["robot-place", "experiment", "--design", str(args.design)]
+    if args.engines:
+        cmd += ["--engines", *args.engines]
+    for flag, v in (("--seeds", args.seeds), ("--held-out-seeds", args.held_out_seeds),
+                    ("--waypoints", args.waypoints), ("--held-out-placement",
+                    args.held_out_placement)):  # fmt: skip
+        if v is not None:
+            cmd += [flag, str(v)]
+    if args.phase != "all":
+        cmd += ["--phase", args.phase]
+    for flag, on in (("--report-only", args.report_only), ("--rerun-stale", args.rerun_stale)):
+        if on:
+            cmd.append(flag)
+    cmd += ["--jobs", str(args.jobs), "-o", str(args.output)]
+    return shlex.join(cmd)
+
+
+def _run_study(args) -> int:
     from runtime.compare.options import StudyOptions
     from runtime.compare.study import run_study
 
@@ -209,7 +229,7 @@ def _run_study(args) -> int:
         keep_recordings=args.keep_recordings,
         held_out_placement=args.held_out_placement,
         nice=args.nice,
-        command=shlex.join(["robot-place", *sys.argv[1:]]),
+        command=_study_command(args),
     )
     say = _progress(not args.quiet)
     rep = run_study(opts, say if not opts.dry_run else (lambda m: None))
