@@ -104,8 +104,29 @@ def _estimate(d: Design, census: Census, todo: list[Task], jobs: int, waypoints,
     return {e: s / max(1, jobs) for e, s in total.items()}, per
 
 
+OPT_RUN_S = 60.0  # one CD run with the set scorer, k=24, on the ACES site (measured: 56 s)
+
+
+def _build_estimate(d: Design, unbuilt: list[str], jobs: int) -> float:
+    """Rough wall seconds to build and score the unbuilt placements: CD/HC/SA runs at
+    :data:`OPT_RUN_S` each, the hill climb's and the sim score's fast runs at the design's
+    per-run figure, ``jobs`` at a time."""
+    total = 0.0
+    for item in unbuilt:
+        site, lab = item.split("/", 1)
+        fast = d.estimate_s.get("fast", {}).get(site, 10.0)
+        alg, scorer = split_placement(lab)
+        if alg in ("cd", "hc", "sa"):  # the ekf scorer's CD run took 0.4 s there
+            total += d.optimizer_runs * (2.0 if scorer.startswith("ekf") else OPT_RUN_S)
+        elif alg == "hc-sim":
+            total += d.hc_sim.evaluations * d.hc_sim.runs * fast / max(1, jobs)
+        if "sim" in d.scorers:
+            total += d.sim.runs * fast / max(1, jobs)
+    return total
+
+
 def _plan_text(d, opts, census_main, census_ho, est, per, unbuilt, held_note) -> str:
-    L = [f"plan ({opts.output}, {opts.jobs} jobs):"]
+    L = [f"plan ({opts.output}, {opts.jobs} jobs, phase {opts.phase}):"]
     for phase, cen in (("main", census_main), ("held-out", census_ho)):
         if cen is None:
             continue
@@ -122,8 +143,9 @@ def _plan_text(d, opts, census_main, census_ho, est, per, unbuilt, held_note) ->
     for (e, site), (v, src) in sorted(per.items()):
         L.append(f"  per run  {e:<9} {site}: {_f(v)} s wall ({src})")
     for e, s in est.items():
-        L.append(f"  estimate {e:<9} {_f(s / 3600, 2)} h wall")
+        L.append(f"  estimate {e:<9} {_f(s / 3600, 2)} h wall for its runs")
     if unbuilt:
+        b = _build_estimate(d, unbuilt, opts.jobs)
         h = d.hc_sim
         L.append(
             "  placements to build: "
@@ -133,6 +155,7 @@ def _plan_text(d, opts, census_main, census_ho, est, per, unbuilt, held_note) ->
                 if any("hc-sim" in u for u in unbuilt)
                 else ""
             )
+            + f"; roughly {_f(b / 3600, 2)} h with their scores"
         )
     return "\n".join(L)
 
@@ -238,7 +261,10 @@ def run_study(opts: StudyOptions, say: Say) -> dict:
     phases = {"main": todo, "held-out": todo_ho, "all": todo + todo_ho}
     est, per = _estimate(d, census_main, phases[opts.phase], opts.jobs, wp, n_wp)
     unbuilt = [f"{s}/{lab}" for s in d.sites for lab in d.placements if (s, lab) not in placements]
-    held_note = "" if chosen else (f"{len(ho)} runs; the candidate is chosen after the main runs")
+    held_note = ""
+    if not chosen:
+        per_e = ", ".join(f"{e} {sum(1 for t in ho if t.engine == e)}" for e in d.engines)
+        held_note = f"{len(ho)} runs ({per_e}); the candidate is chosen after the main runs"
     plan = _plan_text(d, opts, census_main, census_ho, est, per, unbuilt, held_note)
     say(plan)
     if opts.dry_run:

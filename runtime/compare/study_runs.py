@@ -130,6 +130,8 @@ def _robot_run(ctx: RunContext, task: Task) -> tuple[dict | None, float, float, 
         lines = err_text.strip().splitlines()
         return None, wall, cpu, f"robot-run exit {p.returncode}: {lines[-1] if lines else ''}"
     row, _ = from_recording(bag)
+    if row.get("filter") and row["filter"] != task.filter:  # never file a run under another
+        return None, wall, cpu, f"the recording's filter is {row['filter']!r}, not {task.filter!r}"
     if not ctx.keep_recordings:
         shutil.rmtree(bag, ignore_errors=True)
     return row, wall, cpu, ""
