@@ -134,3 +134,28 @@ def test_bad_design_is_one_line_and_exit_2(tmp_path, capsys, edit, field):
     design.write_text(DESIGN.replace(*edit))
     rc, _, err = _run(["--design", str(design), "--dry-run", "-o", str(tmp_path / "x")], capsys)
     assert rc == 2 and err.count("\n") == 1 and f"{design}: {field}:" in err
+
+
+def test_code_fingerprint_follows_behaviour_files_not_report_files(tmp_path, monkeypatch):
+    from runtime.compare import fingerprint as fpm
+
+    for rel in ("runtime/navigation/procedure.py", "runtime/compare/report.py", "codec/a.npz",
+                "docs/x.md", "placement/commands/score.py"):  # fmt: skip
+        (tmp_path / rel).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / rel).write_text("v1")
+    monkeypatch.setattr(fpm, "ROOT", tmp_path)
+    h = fpm.code_hash.__wrapped__
+    base = h()
+    for rel in ("runtime/compare/report.py", "docs/x.md", "placement/commands/score.py"):
+        (tmp_path / rel).write_text("v2")
+        assert h() == base, rel  # reporting, docs, CLI: the runs are the same
+    for rel in ("runtime/navigation/procedure.py", "codec/a.npz"):
+        (tmp_path / rel).write_text("v2")
+        assert h() != base, rel  # what a run does, or the data it loads
+        base = h()
+    settings = fpm.run_settings("fast", "thesis", "ecs (x)", None)
+    assert fpm.config_hash(settings) != fpm.config_hash(dict(settings, waypoints=3))
+    assert (
+        settings["filter_config"]
+        != fpm.run_settings("fast", "range-bearing", "e", None)["filter_config"]
+    )
