@@ -5,9 +5,10 @@ simulator, detector and detection model, and the same behaviour-relevant setting
 
 * ``code``: a SHA-256 over the contents of every file of the four packages (``codec``,
   ``placement``, ``runtime``, ``plumbing``: sources and the data they load: fitted detection
-  tables, bundled maps and sites), except the files that only *report* on runs
-  (:data:`REPORT_ONLY`: this package's statistics, plots and report, and the ``robot-place``
-  command modules).  A commit that changes only docs, tests or the report keeps the code
+  tables, bundled maps and sites), except the files that only build placements or *report* on
+  runs (:data:`REPORT_ONLY`: this package's statistics, plots and report, and the
+  ``robot-place`` command modules); Python sources count by their syntax tree without
+  docstrings.  A commit that changes only docs, tests, comments or the report keeps the code
   fingerprint, so a cache survives it; any change to what a run does (committed or not) gives
   a new one.
 * ``config``: a SHA-256 of the run's settings (engine, the resolved filter configuration, the
@@ -71,8 +72,33 @@ def code_hash() -> str:
             ):
                 continue
             h.update(rel.encode() + b"\0")
-            h.update(hashlib.sha256(path.read_bytes()).digest())
+            h.update(hashlib.sha256(_behaviour_bytes(path)).digest())
     return h.hexdigest()[:16]
+
+
+def _behaviour_bytes(path: Path) -> bytes:
+    """A file's bytes; for Python source its syntax tree without docstrings (comments are not
+    in the tree), so a reworded comment or docstring keeps the fingerprint."""
+    data = path.read_bytes()
+    if path.suffix != ".py":
+        return data
+    import ast
+
+    try:
+        tree = ast.parse(data)
+    except (SyntaxError, ValueError):
+        return data
+    for node in ast.walk(tree):
+        body = getattr(node, "body", None)
+        if (
+            isinstance(body, list)
+            and body
+            and isinstance(body[0], ast.Expr)
+            and isinstance(body[0].value, ast.Constant)
+            and isinstance(body[0].value.value, str)
+        ):
+            node.body = body[1:] or [ast.Pass()]
+    return ast.dump(tree).encode()
 
 
 @functools.lru_cache(maxsize=1)

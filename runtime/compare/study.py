@@ -346,6 +346,7 @@ def run_study(opts: StudyOptions, say: Say) -> dict:
     rep["summary_text"] = (
         f"wrote {rep['files']['markdown']}: {rep['present']} of {rep['expected']} runs"
         + (f", {rep['missing']} missing" if rep["missing"] else "")
+        + (f", {rep['stale']} from other code left out" if rep["stale"] else "")
         + (
             f"; {len(errors)} run(s) failed with a runtime error:\n  " + "\n  ".join(errors)
             if errors

@@ -34,6 +34,13 @@ def _diff(ci: dict, fmt="{:+.3f}") -> str:
     )
 
 
+def _gaps(rep: dict) -> str:
+    parts = [f"{rep['missing']} missing"] if rep["missing"] else []
+    if rep["stale"]:
+        parts.append(f"{rep['stale']} from other code or settings left out")
+    return f" ({', '.join(parts)})" if parts else ""
+
+
 def scatter_png(rep: dict, path: Path) -> str | None:
     """Each scorer's value against the mean waypoint error (primary engine, first filter)."""
     import matplotlib
@@ -53,6 +60,7 @@ def scatter_png(rep: dict, path: Path) -> str | None:
     fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.4 * rows), squeeze=False)
     markers = "os^vD*"
     for ax, s in zip(axes.flat, scorers):
+        all_x = []
         for k, site in enumerate(rep["sites"]):
             xs, ys, labs = [], [], []
             for lab, o in outs.get(site, {}).items():
@@ -62,19 +70,23 @@ def scatter_png(rep: dict, path: Path) -> str | None:
                     xs.append(x)
                     ys.append(y)
                     labs.append(lab)
+            all_x += xs
             ax.scatter(xs, ys, marker=markers[k % len(markers)], label=site)
             for x, y, lab in zip(xs, ys, labs):
                 ax.annotate(lab, (x, y), fontsize=6, alpha=0.7)
         c = rep["correlations"].get(eng, {}).get(filt, {}).get(s, {}).get("mean_waypoint_error_m")
         rho = _f(c.get("spearman") if c else None, "{:+.2f}")
         ax.set_title(f"{s}: ρ = {rho}", fontsize=9)
-        ax.set_xlabel(s, fontsize=8)
+        if all_x and min(all_x) > 0 and max(all_x) / min(all_x) > 50:
+            ax.set_xscale("log")  # the dm² scores of a big real map span decades
+        ax.set_xlabel(s + (" (log)" if ax.get_xscale() == "log" else ""), fontsize=8)
         ax.set_ylabel("mean waypoint error (m)", fontsize=8)
         ax.grid(alpha=0.3)
     for ax in list(axes.flat)[len(scorers) :]:
         ax.axis("off")
     axes.flat[0].legend(fontsize=7)
     fig.suptitle(f"scorers vs outcome ({eng}, filter {filt})", fontsize=10)
+    fig.tight_layout()
     return _save(fig, path)
 
 
@@ -88,13 +100,11 @@ def build(rep: dict) -> str:
         + f".  Design: `{rep['design_file']}`.",
         "",
         f"**Runs in the cache: {rep['present']} of {rep['expected']}"
-        + (f" ({rep['missing']} missing" if rep["missing"] else "")
-        + (f", {rep['stale']} from other code left out" if rep["stale"] else "")
-        + (")" if rep["missing"] or rep["stale"] else "")
+        + _gaps(rep)
         + ".**"
         + (
             "  This report is partial: its figures will change as the runs come in."
-            if rep["missing"]
+            if rep["missing"] or rep["stale"]
             else ""
         ),
         "",

@@ -159,3 +159,17 @@ def test_code_fingerprint_follows_behaviour_files_not_report_files(tmp_path, mon
         settings["filter_config"]
         != fpm.run_settings("fast", "range-bearing", "e", None)["filter_config"]
     )
+
+
+def test_code_fingerprint_ignores_comments_and_docstrings(tmp_path, monkeypatch):
+    from runtime.compare import fingerprint as fpm
+
+    src = tmp_path / "runtime" / "x.py"
+    src.parent.mkdir(parents=True)
+    src.write_text('"""Doc."""\n\ndef f():\n    """What f does."""\n    return 1  # one\n')
+    monkeypatch.setattr(fpm, "ROOT", tmp_path)
+    base = fpm.code_hash.__wrapped__()
+    src.write_text('"""Other doc."""\n\ndef f():\n    """Reworded."""\n    return 1  # uno\n')
+    assert fpm.code_hash.__wrapped__() == base
+    src.write_text('"""Doc."""\n\ndef f():\n    return 2\n')
+    assert fpm.code_hash.__wrapped__() != base
