@@ -11,8 +11,9 @@
   filter it built; each run's cost is the worker's CPU time for it (the first run of an item
   carries the filter's set-up).
 
-A run that ends in a runtime error (exit status 1, no recording) is not cached: it is named
-in one line and counted, and a rerun tries it again.
+A run that ends in a runtime error (exit status 1, no recording) is tried again once (the
+lock-step run is deterministic in its seed); if it fails again it is not cached: it is named in
+one line and counted, and a rerun of the command tries it again.
 """
 
 from __future__ import annotations
@@ -45,6 +46,7 @@ class RunContext:
     nice: int = 0
     scratch: Path = Path(".")
     keep_recordings: bool = False
+    retries: int = 1  # a robot-run that ends in a runtime error is tried again this often
 
 
 @dataclass
@@ -78,7 +80,7 @@ def _hours(s: float) -> str:
 
 
 # --- robot-run ---------------------------------------------------------------------------------
-def _robot_run(ctx: RunContext, task: Task) -> tuple[dict | None, float, float, str]:
+def _robot_run(ctx: RunContext, task: Task) -> tuple[dict | None, float, float, str, int]:
     from runtime.compare.outcomes import from_recording
     from runtime.recording.rosbag2 import bag_paths
 
@@ -128,18 +130,26 @@ def _robot_run(ctx: RunContext, task: Task) -> tuple[dict | None, float, float, 
     (out_dir / f".{name}.summary.json").unlink(missing_ok=True)
     if p.returncode != 0 or not mcap.is_file():
         lines = err_text.strip().splitlines()
-        return None, wall, cpu, f"robot-run exit {p.returncode}: {lines[-1] if lines else ''}"
+        note = f"robot-run exit {p.returncode}: {lines[-1] if lines else ''}"
+        return None, wall, cpu, note, p.returncode
     row, _ = from_recording(bag)
     if row.get("filter") and row["filter"] != task.filter:  # never file a run under another
-        return None, wall, cpu, f"the recording's filter is {row['filter']!r}, not {task.filter!r}"
+        note = f"the recording's filter is {row['filter']!r}, not {task.filter!r}"
+        return None, wall, cpu, note, 2
     if not ctx.keep_recordings:
         shutil.rmtree(bag, ignore_errors=True)
-    return row, wall, cpu, ""
+    return row, wall, cpu, "", 0
 
 
 def run_robot_runs(ctx: RunContext, tasks: list[Task], progress: Progress) -> None:
     def one(task: Task):
-        row, wall, cpu, note = _robot_run(ctx, task)
+        # The lock-step run is deterministic in its seed, so a run that died of a runtime error
+        # (e.g. the pump's wall-clock stall guard on a loaded machine) is made again as is.
+        for attempt in range(1 + max(0, ctx.retries)):
+            row, wall, cpu, note, rc = _robot_run(ctx, task)
+            if row is not None or rc == 2 or attempt == ctx.retries:  # 2: bad input, final
+                break
+            progress.say(f"{task.relpath()}: {note}; trying again")
         if row is not None:
             fp = ctx.fingerprints[(task.engine, task.site, task.filter)]
             ctx.cache.write(task, row, fp, wall, cpu)

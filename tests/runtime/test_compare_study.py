@@ -173,3 +173,23 @@ def test_code_fingerprint_ignores_comments_and_docstrings(tmp_path, monkeypatch)
     assert fpm.code_hash.__wrapped__() == base
     src.write_text('"""Doc."""\n\ndef f():\n    return 2\n')
     assert fpm.code_hash.__wrapped__() != base
+
+
+def test_a_failed_robot_run_is_named_and_not_cached(tmp_path):
+    """robot-run refusing its input (exit 2) is not an outcome: no cache entry, one line."""
+    from types import SimpleNamespace
+
+    from placement.placement_file import load_placement
+    from runtime.compare.study_runs import RunContext, run_tasks
+
+    pl = load_placement("uniform.yaml")
+    broken = SimpleNamespace(path=tmp_path / "missing.yaml", markers=pl.markers)
+    fp = {("robot-run", "ecs", "range-bearing"): {"code": "c", "config": "k", "commit": "x"}}
+    cache = RunCache(tmp_path / "runs")
+    ctx = RunContext(cache, {"ecs": pl.site}, {("ecs", "uniform"): broken}, fp, 2, 1, 0, tmp_path)
+    said = []
+    task = Task("robot-run", "ecs", "uniform", "k1", "range-bearing", 0)
+    errors = run_tasks(ctx, [task], said.append)
+    assert len(errors) == 1 and "robot-run exit 2" in errors[0] and "missing.yaml" in errors[0]
+    assert not cache.path(task).exists() and not any("trying again" in s for s in said)
+    assert "ERROR" in said[-1]
