@@ -210,7 +210,19 @@ def _study_command(args) -> str:
     return shlex.join(cmd)
 
 
+# The classic experiment's options and their defaults: with --design they would be ignored.
+_CLASSIC = {"runs": 5, "goal_runs": 20, "engine": "fast", "opt_runs": 8, "opt_evals": 24,
+            "seed": 0, "sim_runs": 10, "workers": None}  # fmt: skip
+
+
 def _run_study(args) -> int:
+    from plumbing.errors import InputError
+
+    for name, default in _CLASSIC.items():
+        if getattr(args, name) != default:
+            flag = "--" + name.replace("_", "-")
+            why = "not an option of --design (the design file declares the runs; --engines, "
+            raise InputError("<arg>", why + "--seeds, --held-out-seeds override it)", flag)
     from runtime.compare.options import StudyOptions
     from runtime.compare.study import run_study
 

@@ -136,6 +136,20 @@ def test_bad_design_is_one_line_and_exit_2(tmp_path, capsys, edit, field):
     assert rc == 2 and err.count("\n") == 1 and f"{design}: {field}:" in err
 
 
+@pytest.mark.parametrize(
+    ("argv", "field"),
+    [
+        (["--engine", "robot-run"], "--engine"),  # the classic mode's flag, not --engines
+        (["--runs", "3"], "--runs"),
+        (["--seeds", "0"], "--seeds"),
+        (["--jobs", "0"], "--jobs"),
+    ],
+)
+def test_bad_design_options_are_one_line_and_exit_2(tmp_path, capsys, argv, field):
+    rc, _, err = _run(["--design", *argv, "--dry-run", "-o", str(tmp_path / "x")], capsys)
+    assert rc == 2 and err.count("\n") == 1 and f"<arg>: {field}:" in err
+
+
 def test_code_fingerprint_follows_behaviour_files_not_report_files(tmp_path, monkeypatch):
     from runtime.compare import fingerprint as fpm
 
