@@ -34,6 +34,11 @@ def _diff(ci: dict, fmt="{:+.3f}") -> str:
     )
 
 
+def _in_order(names, order: list[str]) -> list[str]:
+    """``names`` in the design's order of scorers, any others after them."""
+    return [s for s in order if s in names] + sorted(s for s in names if s not in order)
+
+
 def _gaps(rep: dict) -> str:
     parts = [f"{rep['missing']} missing"] if rep["missing"] else []
     if rep["stale"]:
@@ -150,15 +155,17 @@ def build(rep: dict) -> str:
                 f"### {eng}, filter `{filt}`",
                 "",
                 "| site | placement | runs | completed | waypoints reached | mean waypoint error "
-                "(m) | penalized (m) |",
-                "|---|---|---:|---:|---:|---:|---:|",
+                "(m) | penalized (m) | failures |",
+                "|---|---|---:|---:|---:|---:|---:|---|",
             ]
             for site, by_p in by_site.items():
                 for lab, o in by_p.items():
                     L.append(
                         f"| {site} | {lab} | {o['runs']} | {o['completed']} | "
                         f"{_f(o['reached_mean'], '{:.2f}')} | "
-                        f"{_f(o['mean_waypoint_error_m'])} | {_f(o['penalized_score_m'])} |"
+                        f"{_f(o['mean_waypoint_error_m'])} | {_f(o['penalized_score_m'])} | "
+                        + ("; ".join(f"{k}: {v}" for k, v in o["failure_reasons"].items()) or "–")
+                        + " |"
                     )
             L.append("")
     L += [
@@ -178,7 +185,8 @@ def build(rep: dict) -> str:
                 "| scorer | ρ vs mean error | r vs mean error | ρ vs reached | r vs reached | n |",
                 "|---|---|---|---|---|---:|",
             ]
-            for s, c in by_s.items():
+            for s in _in_order(by_s, rep["design"]["scorers"]):
+                c = by_s[s]
                 e, r = c["mean_waypoint_error_m"], c["reached"]
                 L.append(
                     f"| {s} | {_f(e['spearman'], '{:+.2f}')} {_ci(e['spearman_ci'])} | "
@@ -188,6 +196,22 @@ def build(rep: dict) -> str:
                 )
             L.append("")
     L += ["![scorers against the mean waypoint error](scorers.png)", ""]
+    if rep.get("correlations_per_site"):
+        L += ["Within each site (Spearman ρ with the mean waypoint error, 95 % CI):", ""]
+        for eng, by_f in rep["correlations_per_site"].items():
+            for filt, by_site in by_f.items():
+                sites = list(by_site)
+                L += [f"| {eng}, `{filt}`: scorer | " + " | ".join(sites) + " |",
+                      "|---|" + "---|" * len(sites)]  # fmt: skip
+                names = {s: 1 for v in by_site.values() for s in v}
+                for sc in _in_order(names, rep["design"]["scorers"]):
+                    cells = []
+                    for site in sites:
+                        e = by_site[site].get(sc, {}).get("mean_waypoint_error_m", {})
+                        rho = _f(e.get("spearman"), "{:+.2f}")
+                        cells.append(f"{rho} {_ci(e.get('spearman_ci'))} (n = {e.get('n', 0)})")
+                    L.append(f"| {sc} | " + " | ".join(cells) + " |")
+                L.append("")
     L += [
         "## The thesis's question in both worlds",
         "",
@@ -196,6 +220,8 @@ def build(rep: dict) -> str:
         "reached), per filter and site:",
         "",
     ]
+    if not rep["thesis"]:
+        L.append("- not measured: needs runs of `none`, `uniform` and `cd-set` on a site.")
     for key, t in rep["thesis"].items():
         L.append(
             f"- {key}: uniform − cd-set error {_diff(t['uniform_minus_cd']['error'])}; "

@@ -84,6 +84,18 @@ def summarize(
             correlations.setdefault(e, {})[f] = correlation_with_ci(
                 flat_scores, by_p, list(range(d.seeds))
             )
+    # the same within each site (its own scale of dm²), Spearman only
+    per_site_corr: dict = {}
+    if len(d.sites) > 1:
+        for e, by_f in grouped.items():
+            for f, by_s in by_f.items():
+                for s, bp in by_s.items():
+                    c = correlation_with_ci(site_scores[s], bp, list(range(d.seeds)), n_boot=500)
+                    per_site_corr.setdefault(e, {}).setdefault(f, {})[s] = {
+                        sc: {k: {"spearman": v[k]["spearman"], "spearman_ci": v[k]["spearman_ci"],
+                                 "n": v[k]["n"]} for k in v}
+                        for sc, v in c.items()
+                    }  # fmt: skip
     # the thesis's question: uniform vs cd-set, cd-set vs none, per engine, filter, site
     thesis = {}
     for e, by_f in grouped.items():
@@ -176,6 +188,7 @@ def summarize(
         "scores": site_scores,
         "outcomes": outcomes,
         "correlations": correlations,
+        "correlations_per_site": per_site_corr,
         "thesis": thesis,
         "held_out": held,
         "speed": speeds,
