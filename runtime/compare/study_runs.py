@@ -19,6 +19,7 @@ one line and counted, and a rerun of the command tries it again.
 from __future__ import annotations
 
 import concurrent.futures as cf
+import contextlib
 import os
 import shutil
 import subprocess
@@ -47,6 +48,7 @@ class RunContext:
     scratch: Path = Path(".")
     keep_recordings: bool = False
     retries: int = 1  # a robot-run that ends in a runtime error is tried again this often
+    running: set = field(default_factory=set)  # robot-run processes now running
 
 
 @dataclass
@@ -122,8 +124,12 @@ def _robot_run(ctx: RunContext, task: Task) -> tuple[dict | None, float, float, 
         text=True,
         preexec_fn=(lambda: os.nice(nice)) if nice else None,  # noqa: PLW1509
     )
-    err_text = p.stderr.read() if p.stderr else ""
-    _, status, usage = os.wait4(p.pid, 0)
+    ctx.running.add(p)
+    try:
+        err_text = p.stderr.read() if p.stderr else ""
+        _, status, usage = os.wait4(p.pid, 0)
+    finally:
+        ctx.running.discard(p)
     p.returncode = os.waitstatus_to_exitcode(status)
     wall = time.monotonic() - t0
     cpu = usage.ru_utime + usage.ru_stime  # the run and its children (wait4 sums them)
@@ -155,13 +161,23 @@ def run_robot_runs(ctx: RunContext, tasks: list[Task], progress: Progress) -> No
             ctx.cache.write(task, row, fp, wall, cpu)
         return task, row, wall, note
 
-    with cf.ThreadPoolExecutor(max_workers=max(1, ctx.jobs)) as ex:
+    ex = cf.ThreadPoolExecutor(max_workers=max(1, ctx.jobs))
+    try:
         futs = [ex.submit(one, t) for t in tasks]
         for f in cf.as_completed(futs):
             task, row, wall, note = f.result()
             if row is None:
                 progress.errors.append(f"{task.relpath()}: {note}")
             progress.tick(task, row, wall, note)
+    except BaseException:
+        # Interrupted: start no further run, stop the running ones (their runs are not cached
+        # and are made again from the start next time).
+        ex.shutdown(wait=False, cancel_futures=True)
+        for p in list(ctx.running):
+            with contextlib.suppress(OSError):
+                p.terminate()
+        raise
+    ex.shutdown(wait=True)
 
 
 # --- fast engine -------------------------------------------------------------------------------
@@ -190,7 +206,6 @@ def fast_chunk(
 
 
 def run_fast_runs(ctx: RunContext, tasks: list[Task], progress: Progress) -> None:
-    from runtime.simscore.runs import markers_tuple
 
     groups: dict[tuple, list[Task]] = {}
     for t in tasks:
@@ -200,33 +215,49 @@ def run_fast_runs(ctx: RunContext, tasks: list[Task], progress: Progress) -> Non
     for (site, lab, filt), ts in groups.items():
         for i in range(0, len(ts), FAST_CHUNK):
             items.append((site, lab, filt, ts[i : i + FAST_CHUNK]))
-    with cf.ProcessPoolExecutor(max_workers=max(1, ctx.jobs)) as ex:
-        futs = {}
-        for site, lab, filt, ts in items:
-            pl = ctx.placements[(site, lab)]
-            fp = ctx.fingerprints[("fast", site, filt)]
-            futs[
-                ex.submit(
-                    fast_chunk,
-                    ctx.sites[site],
-                    markers_tuple(pl.markers),
-                    filt,
-                    ts,
-                    options,
-                    str(ctx.cache.root),
-                    fp,
-                )
-            ] = ts
-        for f in cf.as_completed(futs):
-            try:
-                results = f.result()
-            except Exception as err:  # a worker's runtime error: named, not cached
-                for t in futs[f]:
-                    progress.errors.append(f"{t.relpath()}: {type(err).__name__}: {err}")
-                    progress.tick(t, None, 0.0, f"{type(err).__name__}: {err}")
+    import multiprocessing as mp
+
+    from runtime.simscore.runs import markers_tuple
+
+    work = []
+    for site, lab, filt, ts in items:
+        pl = ctx.placements[(site, lab)]
+        fp = ctx.fingerprints[("fast", site, filt)]
+        args = (ctx.sites[site], markers_tuple(pl.markers), filt, ts, options, str(ctx.cache.root))
+        work.append((*args, fp))
+    # The workers ignore Ctrl-C; the parent stops them at once (a run cut short is not cached
+    # and is made again from its start next time).
+    pool = mp.get_context("spawn").Pool(max(1, ctx.jobs), initializer=_ignore_sigint)
+    try:
+        for ts, results in pool.imap_unordered(_fast_item, work):
+            if isinstance(results, str):  # a worker's runtime error: named, not cached
+                for t in ts:
+                    progress.errors.append(f"{t.relpath()}: {results}")
+                    progress.tick(t, None, 0.0, results)
                 continue
             for t, row, wall, _ in results:
                 progress.tick(t, row, wall)
+    except BaseException:
+        pool.terminate()
+        pool.join()
+        raise
+    pool.close()
+    pool.join()
+
+
+def _ignore_sigint() -> None:
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _fast_item(args: tuple):
+    """Worker: ``(tasks, results)``, or ``(tasks, "Error: why")`` for a runtime error."""
+    tasks = args[3]
+    try:
+        return tasks, fast_chunk(*args)
+    except Exception as err:
+        return tasks, f"{type(err).__name__}: {err}"
 
 
 def run_tasks(ctx: RunContext, tasks: list[Task], say: Callable[[str], None]) -> list[str]:
