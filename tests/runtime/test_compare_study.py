@@ -207,3 +207,29 @@ def test_a_failed_robot_run_is_named_and_not_cached(tmp_path):
     assert len(errors) == 1 and "robot-run exit 2" in errors[0] and "missing.yaml" in errors[0]
     assert not cache.path(task).exists() and not any("trying again" in s for s in said)
     assert "ERROR" in said[-1]
+
+
+@pytest.mark.slow
+def test_design_with_robot_run_caches_its_cost_and_compares_the_engines(tmp_path, capsys):
+    """One robot-run (full simulator, two waypoints) and the fast run of the same cell."""
+    design = tmp_path / "design.yaml"
+    design.write_text(
+        "sites:\n  ecs: {site: ecs, k: 20}\nplacements: [uniform]\n"
+        "filters: [range-bearing]\nengines: [robot-run, fast]\nseeds: 1\nscorers: [set]\n"
+    )
+    out = tmp_path / "exp"
+    argv = ["--design", str(design), "--waypoints", "2", "--phase", "main", "-o", str(out)]
+    rc, _, err = _run([*argv, "-q"], capsys)
+    assert rc == 0, err
+    (entry,) = (out / "runs" / "robot-run").rglob("s0.json")
+    cached = json.loads(entry.read_text())
+    assert cached["row"]["reached"] == 2 and cached["key"]["filter"] == "range-bearing"
+    assert cached["cost"]["cpu_s"] > 1.0 and cached["cost"]["wall_s"] > 1.0
+    assert not list((out / "recordings").rglob("*.mcap"))  # read into the row, then removed
+    rep = json.loads((out / "report.json").read_text())
+    sp = rep["speed"]["ecs"]
+    assert sp["cells"] == 1 and sp["ratio_median_cpu"] > 1.0  # the fast engine is faster
+    assert "fast engine" in rep["goals"][2]["goal"] and rep["goals"][2]["status"] in (
+        "met",
+        "missed",
+    )
