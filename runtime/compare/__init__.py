@@ -11,6 +11,11 @@
 * :mod:`.plots` — figs. 5.5 and 5.6;
 * :mod:`.report` — Markdown + PNG + JSON;
 * :mod:`.experiment` — the thesis experiment in simulation, and the goal test;
+* :mod:`.study` — a declared experiment over several sites, filters and engines
+  (``experiment --design``): :mod:`.study_design` (the design file), :mod:`.study_placements`
+  (sites and placements by library calls), :mod:`.run_cache` and :mod:`.fingerprint` (one
+  cached JSON per run, with the code and settings that made it), :mod:`.study_runs` (making
+  the runs), :mod:`.study_stats`, :mod:`.study_summary` and :mod:`.study_report` (the report);
 * :mod:`.commands` — the two subcommands (parsing and printing only), registered into
   ``robot-place`` through the ``rctag_robot.place_commands`` entry points.
 """
