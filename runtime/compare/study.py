@@ -242,6 +242,13 @@ def run_study(opts: StudyOptions, say: Say) -> dict:
             for f in set(d.filters) | set(d.held_out.filters):
                 fps[(e, site_name, f)] = fingerprint(run_settings(e, f, sid, wp))
     chosen = _read_choice(out)
+    forced = opts.held_out_placement
+    if forced == "uniform":
+        raise InputError("<arg>", "the held-out test compares a placement with uniform",
+                         "--held-out-placement")  # fmt: skip
+    if forced and chosen and set(chosen.get("per_site", {}).values()) != {forced}:
+        raise InputError(out / "held_out.json", f"already chose {chosen['per_site']}, not "
+                         f"{forced!r}; delete the file to choose again", "per_site")  # fmt: skip
     census_main = Census(cache, fps, main_tasks(d, keys))
     ho = held_out_tasks(d, keys, chosen.get("per_site", {}))
     census_ho = Census(cache, fps, ho) if chosen else None
@@ -315,6 +322,11 @@ def run_study(opts: StudyOptions, say: Say) -> dict:
                 if chosen:
                     atomic_write_text(out / "held_out.json", json.dumps(chosen, indent=1) + "\n")
                     say(chosen["note"])
+                else:
+                    say(
+                        "no held-out test: no placement of the design is optimized with a cheap "
+                        "scorer whose correlation is known (give --held-out-placement)"
+                    )
         if chosen:
             ho = held_out_tasks(d, keys, chosen["per_site"])
             cen = Census(cache, fps, ho)
