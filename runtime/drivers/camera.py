@@ -25,6 +25,7 @@ from __future__ import annotations
 import contextlib
 import logging
 import threading
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -42,6 +43,7 @@ class Grab:
     frame: np.ndarray | None
     t: float  # clock time of capture
     seq: int = -1
+    jpeg: bytes | None = None  # the camera's own MJPG bytes of ``frame``, when it kept them
 
 
 def open_v4l2(device: str | int, width: int, height: int, fps: float):
@@ -103,6 +105,22 @@ class SimCameraDevice(CameraHealth):
         self.cap = None
         self._next_open = 0.0
         self._seq = 0
+        self.read_s: list[float] = []  # wall time of each read (render + MJPG round trip)
+        self.read_cpu_s = 0.0  # thread CPU time of the reads
+        self.jpeg_s = 0.0  # of which the MJPG round trip (wall)
+
+    def _read(self):
+        w0, c0 = time.perf_counter(), time.thread_time()
+        ok, frame = self.cap.read()
+        self.read_s.append(time.perf_counter() - w0)
+        self.read_cpu_s += time.thread_time() - c0
+        jpeg = getattr(self.cap, "last_jpeg", None) if ok else None
+        if not isinstance(jpeg, bytes):
+            return ok, frame, None
+        jpeg_s = getattr(getattr(self.cap, "renderer", None), "jpeg_s", None)
+        if isinstance(jpeg_s, float):
+            self.jpeg_s += jpeg_s
+        return ok, frame, jpeg
 
     def _ensure_open(self) -> bool:
         if self.cap is not None:
@@ -132,11 +150,11 @@ class SimCameraDevice(CameraHealth):
             return Grab(self.index, False, None, t)
         try:
             if self.pool is not None:
-                ok, frame = await self.pool.run(self.cap.read)
+                ok, frame, jpeg = await self.pool.run(self._read)
             else:
-                ok, frame = self.cap.read()
+                ok, frame, jpeg = self._read()
         except Exception as err:  # noqa: BLE001
-            ok, frame = False, None
+            ok, frame, jpeg = False, None, None
             self._log("warn", f"read raised {err!r}")
         if not ok or frame is None:
             self.failures += 1
@@ -149,7 +167,7 @@ class SimCameraDevice(CameraHealth):
             return Grab(self.index, False, None, t)
         self.frames += 1
         self._seq += 1
-        return Grab(self.index, True, frame, t, self._seq)
+        return Grab(self.index, True, frame, t, self._seq, jpeg)
 
     def close(self) -> None:
         if self.cap is not None:

@@ -6,7 +6,8 @@ event loop keeps serving the serial ports).  For every frame the bus gets a
 :class:`~runtime.messages.CameraFrame` (the JPEG the recorder stores) and a
 :class:`~runtime.messages.TagDetections`.  The snapshot's result lists the detected IDs and the
 cameras that actually delivered a frame: a dead camera saw nothing, so the filter's blind-spot
-rule must leave it out (:meth:`Snapshot.fov`).
+rule must leave it out (:meth:`Snapshot.fov`).  A camera that kept its own MJPG bytes (the
+simulator's: :class:`~runtime.drivers.camera.Grab` ``jpeg``) has them recorded as they are.
 """
 
 from __future__ import annotations
@@ -43,15 +44,22 @@ class SnapshotResult:
         return CameraFov(tuple(m.yaw for m in ok), tuple(m.model.hfov / 2.0 for m in ok), max_range)
 
 
-def _detect_and_encode(detector, frame: np.ndarray, jpeg_quality: int, encode: bool):
+def _detect_and_encode(
+    detector, frame: np.ndarray, jpeg_quality: int, encode: bool, jpeg: bytes | None = None
+):
+    """Detect; and, when recording, the frame's JPEG: the camera's own bytes when it kept them
+    (a webcam streams MJPG: compressing the decoded frame again would only lose quality and
+    time), else encoded here.  Returns (detections, jpeg, detect s, encode s, thread CPU s)."""
+    c0 = time.thread_time()
     t0 = time.perf_counter()
     dets = detector.detect(frame)
     t1 = time.perf_counter()
-    jpeg = b""
-    if encode:
+    if not encode:
+        jpeg = b""
+    elif jpeg is None:
         ok, buf = cv2.imencode(".jpg", frame, [cv2.IMWRITE_JPEG_QUALITY, int(jpeg_quality)])
         jpeg = buf.tobytes() if ok else b""
-    return dets, jpeg, t1 - t0, time.perf_counter() - t1
+    return dets, jpeg, t1 - t0, time.perf_counter() - t1, time.thread_time() - c0
 
 
 class Observer:
@@ -76,8 +84,9 @@ class Observer:
         self.errors = 0
         self.frame_seq = [0] * len(cameras)
         self.detect_s: list[float] = []
-        self.encode_s: list[float] = []
+        self.encode_s: list[float] = []  # frames this process compressed itself
         self.latency_s: list[float] = []
+        self.work_cpu_s = 0.0  # thread CPU time of detection + encoding
 
     async def snapshot(self, index: int) -> SnapshotResult:
         t = self.clock.now()
@@ -110,18 +119,21 @@ class Observer:
 
     async def _process(self, g: Grab, snap_index: int):
         wall0 = time.perf_counter()
-        dets, jpeg, t_det, t_enc = await self.jobs.run(
+        dets, jpeg, t_det, t_enc, cpu = await self.jobs.run(
             _detect_and_encode,
             self.detectors[g.camera],
             g.frame,
             self.jpeg_quality,
             self.record_frames,
+            g.jpeg,
         )
+        self.work_cpu_s += cpu
         return g, dets, jpeg, t_det, t_enc, time.perf_counter() - wall0
 
     def _publish(self, g: Grab, dets, jpeg, t_det, t_enc, latency, snap_index) -> TagDetections:
         self.detect_s.append(t_det)
-        self.encode_s.append(t_enc)
+        if g.jpeg is None:
+            self.encode_s.append(t_enc)
         self.latency_s.append(latency)
         seq = self.frame_seq[g.camera]
         self.frame_seq[g.camera] += 1

@@ -316,6 +316,12 @@ async def run_session(opts: RunOptions) -> RunReport:
         raise
 
 
+def _timings(stats: RunStats, observer, cameras, platform: Platform, sinks: _Sinks) -> dict:
+    """The summary's timings, and where the time went stage by stage (the run's benchmark)."""
+    stages = stats.stages(observer, cameras, getattr(platform, "pump", None), sinks)
+    return {**stats.timings(observer, platform.timings()), "stages": stages}
+
+
 async def _run(opts: RunOptions, bus: Bus, sinks, rig, stats: RunStats) -> RunReport:
     from runtime.localization import make_filter
 
@@ -392,7 +398,7 @@ async def _run(opts: RunOptions, bus: Bus, sinks, rig, stats: RunStats) -> RunRe
         rrd_path=str(opts.rrd_path) if sinks.rerun is not None and opts.rrd_path else None,
         drops={**bus.drops(), **sinks.dropped()},
         counters=counters,
-        timings=stats.timings(observer, platform.timings()),
+        timings=_timings(stats, observer, cameras, platform, sinks),
         estimates=list(executor.estimate_log), interrupted=", ".join(interrupted) or None,
         fault=create.lost_reason if create.lost else None,
     )  # fmt: skip

@@ -51,38 +51,47 @@ def serve(sinks: dict, next_batch: Callable[[float], tuple[list, bool]], flush_s
     ``([], False)``.  One bad message, or one failing sink, never loses the others."""
     policy = FlushPolicy(flush_s)
     errors = {name: 0 for name in sinks}
+    cpu = {name: 0.0 for name in sinks}  # thread CPU seconds per sink (the run's benchmark)
+    clock = time.thread_time
     try:
         while True:
             batch, stop = next_batch(IDLE_S)
             now = time.monotonic()
             if batch:
                 policy.wrote(now)
-            for m in batch:
-                for name, s in sinks.items():
+            # sink by sink over the batch: the sinks are independent, each sees the bus order
+            for name, s in sinks.items():
+                c0 = clock()
+                for m in batch:
                     try:
                         s.handle(m)
                     except Exception as err:  # noqa: BLE001 -- a bad message must not kill the sink
                         errors[name] += 1
                         if errors[name] <= 5:
                             log.error("%s sink: %s: %s", name, type(m).__name__, err)
+                cpu[name] += clock() - c0
             if policy.due(now) or stop:
                 for name, s in sinks.items():
+                    c0 = clock()
                     try:
                         s.flush()
                     except Exception as err:  # noqa: BLE001
                         log.error("%s sink flush: %s", name, err)
+                    cpu[name] += clock() - c0
                 policy.flushed()
             if stop:
                 break
     finally:
         stats: dict = {}
         for name, s in sinks.items():
+            c0 = clock()
             try:
                 st = s.close()
                 stats[name] = st if isinstance(st, dict) else {}
             except Exception as err:  # noqa: BLE001
                 stats[name] = {"error": str(err)}
             stats[name]["handle_errors"] = errors[name]
+            stats[name]["cpu_s"] = round(cpu[name] + clock() - c0, 3)
     return stats
 
 
@@ -118,6 +127,7 @@ class RecordingSinks:
         self.q: queue.SimpleQueue = queue.SimpleQueue()
         self.dropped = 0
         self.sent = 0
+        self.sender_cpu_s = 0.0  # the sender thread's CPU time (pickling, or serving in-thread)
         self.error: str | None = None
         self.stats: dict = {}
         self.proc = None
@@ -167,6 +177,13 @@ class RecordingSinks:
         return batch
 
     def _send_loop(self) -> None:
+        c0 = time.thread_time()
+        try:
+            self._send_loop_inner()
+        finally:
+            self.sender_cpu_s = time.thread_time() - c0
+
+    def _send_loop_inner(self) -> None:
         if self._local is None:
             if self._child_ready():
                 self._send_to_child()

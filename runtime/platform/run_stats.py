@@ -42,6 +42,8 @@ class RunStats:
         self.filter_ms: dict[str, list[float]] = {k: [] for k in FILTER_STAGES}
         self._loop = None  # (wall, cpu) when the run loop started
         self._loop_end = None
+        self.filter_calls: dict[str, int] = {k: 0 for k in FILTER_STAGES}
+        self._thread_cpu = [0.0, 0.0]  # the event loop thread's CPU time at loop start / end
 
     # -- events --------------------------------------------------------------------------------
     def tap(self, msg) -> None:
@@ -57,12 +59,58 @@ class RunStats:
             for key in FILTER_STAGES:
                 if key in msg.timing_ms:
                     self.filter_ms[key].append(msg.timing_ms[key])
+                    self.filter_calls[key] += 1
 
     def loop_started(self) -> None:
         self._loop = (self._wall(), self._cpu())
+        self._thread_cpu[0] = time.thread_time()  # called on the event loop's thread
 
     def loop_ended(self) -> None:
         self._loop_end = (self._wall(), self._cpu())
+        self._thread_cpu[1] = time.thread_time()
+
+    def stages(self, observer, cameras: Iterable, pump=None, sinks=None) -> dict:
+        """Where the run's time went, stage by stage (seconds, summed over the run): wall time
+        and, where a stage runs on a thread of its own, that thread's CPU time.
+
+        ``render`` is the simulator's cameras (ray casting, noise, the MJPG round trip, of which
+        ``jpeg``), ``detect``/``encode`` the worker pool's detector and JPEG encoder, ``filter``
+        the filter's own step times (from the estimates on the bus, with the call counts),
+        ``pump`` the lock-step pump's phases (simulator step incl. the pty writes, serial
+        reads, settling = the runtime's own work and waiting for detection jobs),
+        ``event_loop_cpu_s`` the CPU time of the event loop's thread (pump, drivers, filter,
+        navigation), ``sinks_sender_cpu_s`` the thread that hands messages to the recorder."""
+        cameras = list(cameras)
+        read_s = [x for c in cameras for x in getattr(c, "read_s", ())]
+        out: dict = {
+            "render_wall_s": round(float(sum(read_s)), 3),
+            "render_cpu_s": round(sum(getattr(c, "read_cpu_s", 0.0) for c in cameras), 3),
+            "render_ms_median": median_ms(read_s),
+            "jpeg_wall_s": round(sum(getattr(c, "jpeg_s", 0.0) for c in cameras), 3),
+            "detect_wall_s": round(float(sum(observer.detect_s)), 3),
+            "encode_wall_s": round(float(sum(observer.encode_s)), 3),
+            "encoded_frames": len(observer.encode_s),
+            "detect_and_encode_cpu_s": round(getattr(observer, "work_cpu_s", 0.0), 3),
+            "filter_s": {k: round(float(sum(v)) / 1000.0, 3) for k, v in self.filter_ms.items()},
+            "filter_calls": dict(self.filter_calls),
+            "event_loop_cpu_s": round(self._thread_cpu[1] - self._thread_cpu[0], 3),
+        }
+        if pump is not None:
+            ps = pump.stats
+            out["pump_wall_s"] = {
+                "simulator_step": round(ps.step_s, 3),
+                "serial_read": round(ps.drain_s, 3),
+                "settle": round(ps.settle_s, 3),
+            }
+        if sinks is not None:
+            sender = sum(getattr(t, "sender_cpu_s", 0.0) for t in sinks.threads)
+            out["sinks_sender_cpu_s"] = round(sender, 3)
+            out["sinks_cpu_s"] = {
+                name: st.get("cpu_s")
+                for name, st in sinks.stats.items()
+                if isinstance(st, dict) and "cpu_s" in st
+            }
+        return out
 
     # -- figures -------------------------------------------------------------------------------
     def wall_s(self) -> float:

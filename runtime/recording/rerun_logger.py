@@ -31,7 +31,8 @@ Entity paths::
     plots/odom/{speed, theta}
     events (navigation events and log lines)
 
-Cheap by design so it never slows the pipeline: time series are buffered and sent in columns
+Cheap by design so it never slows the pipeline: time series and the true pose's arrow are
+buffered and sent in columns
 (``send_columns``, at the latest when the sinks' host calls :meth:`RerunLogger.flush`); poses
 and series are drawn at most every ``draw_period_s`` of run time;
 particles at most every ``particles_period_s`` of run time and subsampled to
@@ -161,6 +162,10 @@ class RerunLogger:
         self._frames_drawn: dict[int, int] = {}
         self.series_batch = int(series_batch)
         self._series: dict[str, tuple[list[float], list[float]]] = {}
+        # pose arrows sent in columns like the series: path -> (times, vectors, origins)
+        self._arrows: dict[str, tuple[list[float], list, list]] = {}
+        self._t = 0.0  # the time of the message being drawn
+        self._time_set: float | None = None  # the time last given to the stream
         self._drawn: dict[str, float] = {}
         self.closed = False
         self.error: str | None = None
@@ -204,8 +209,43 @@ class RerunLogger:
 
     # --- what the kinds draw with ---------------------------------------------------------------
     def log(self, path: str, arch, static: bool = False) -> None:
+        # The timeline is set only when something is logged at a new time: most messages
+        # draw nothing (rate limits, columns) and ``set_time`` is a cost of its own.
+        if not static and self._time_set != self._t:
+            self.rec.set_time(TIMELINE, duration=self._t)
+            self._time_set = self._t
         self.rec.log(path, arch, static=static)
         self.logged += 1
+
+    def arrow(self, path: str, t: float, vector, origin, color, label: str) -> None:
+        """A pose arrow at run time ``t`` (position + heading), buffered and sent in columns
+        like :meth:`scalar`; its colour and label are logged once, as static."""
+        buf = self._arrows.get(path)
+        if buf is None:
+            buf = self._arrows[path] = ([], [], [])
+            self.log(path, rr.Arrows3D.from_fields(colors=[color], labels=[label]), static=True)
+        buf[0].append(t)
+        buf[1].append(vector)
+        buf[2].append(origin)
+        self.logged += 1
+        if len(buf[0]) >= self.series_batch:
+            self._flush_arrows(path)
+
+    def _flush_arrows(self, path: str | None = None) -> None:
+        for p in [path] if path is not None else list(self._arrows):
+            ts, vs, os_ = self._arrows[p]
+            if ts:
+                self.rec.send_columns(
+                    p,
+                    indexes=[rr.TimeColumn(TIMELINE, duration=np.asarray(ts))],
+                    columns=rr.Arrows3D.columns(
+                        vectors=np.asarray(vs, dtype=np.float32),
+                        origins=np.asarray(os_, dtype=np.float32),
+                    ),
+                )
+                ts.clear()
+                vs.clear()
+                os_.clear()
 
     def due(self, key: str, t: float, force: bool = False, period: float | None = None) -> bool:
         """Rate limit for high-rate streams (gyro, odometry, poses): one draw per
@@ -354,7 +394,7 @@ class RerunLogger:
             return
         t = float(m.t)
         self._last_t = max(self._last_t, t)
-        self.rec.set_time(TIMELINE, duration=t)
+        self._t = t  # set on the stream by the first log() at this time
         kind = message_table.kind_of(type(m))
         if kind is not None and kind.rerun is not None:
             kind.rerun(self, m, t)
@@ -364,6 +404,7 @@ class RerunLogger:
         """Send the buffered time series (the sinks' host calls it about once a second)."""
         if self.rec is not None:
             self._flush_series()
+            self._flush_arrows()
 
     def append_traj(self, path: str, x: float, y: float) -> None:
         """Grow the trajectory drawn at ``path`` (thinned to ``trajectory_step_m``)."""
@@ -389,9 +430,10 @@ class RerunLogger:
         """Draw the final trajectories, then flush and disconnect."""
         if not self.closed:
             if self.rec is not None:
-                self.rec.set_time(TIMELINE, duration=self._last_t)
+                self._t = self._last_t
                 self._send_trajectories(force=True)
                 self._flush_series()
+                self._flush_arrows()
                 # A viewer that went away (or never came) must not fail the run's shutdown.
                 try:
                     self.rec.flush(timeout_sec=30.0 if self.kind == "save" else 5.0)

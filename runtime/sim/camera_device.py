@@ -6,8 +6,9 @@ called (simulated time: ``sim.now``).  ``sim`` is a :class:`runtime.sim.robot.Si
 anything with ``truth_pose()`` and ``now`` and a ``world``/``placement``), or a bare ``World``.
 
 The frame went through the webcam's MJPG compression and is decoded again, as
-``cv2.VideoCapture`` returns it.  No shortcut: the runtime learns about markers only by running
-the detector on these pixels.
+``cv2.VideoCapture`` returns it; ``last_jpeg`` keeps the compressed bytes (what came over USB),
+so the recorder stores them instead of compressing the decoded frame a second time.  No
+shortcut: the runtime learns about markers only by running the detector on these pixels.
 
 Fault injection (a USB webcam pulled out and put back):
 
@@ -114,6 +115,7 @@ class SimCamera:
         self.frames = 0
         self._released = False
         self.last_info = None
+        self.last_jpeg: bytes | None = None  # the MJPG bytes of the last frame read
 
     # --- cv2.VideoCapture-like interface -------------------------------------------------------
     def _now(self) -> float:
@@ -151,6 +153,7 @@ class SimCamera:
             with_info=True,
         )
         self.last_info = info
+        self.last_jpeg = self.renderer.last_jpeg
         self.frames += 1
         return True, frame
 

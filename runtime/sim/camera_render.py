@@ -33,6 +33,7 @@ on the ``seed`` given to :class:`CameraRenderer`.
 from __future__ import annotations
 
 import math
+import time
 import zlib
 from dataclasses import dataclass, field
 from typing import NamedTuple
@@ -406,7 +407,9 @@ class FrameBuffers(NamedTuple):
     wincount: np.ndarray  # int64 (W,) window pixels per column (glare veil)
 
 
-@njit(cache=True, fastmath=True)
+# nogil: the five cameras of a snapshot render on the worker pool's threads; without it the
+# ray caster holds the GIL and the threads (and the event loop) take turns instead.
+@njit(cache=True, fastmath=True, nogil=True)
 def _render_background(scene: WallScene, view: CameraView, out: FrameBuffers) -> None:
     solid, res, ox, oy = scene.solid, scene.resolution, scene.origin_x, scene.origin_y
     cam_x, cam_y, cam_z, yaw = view.x, view.y, view.z, view.yaw
@@ -570,7 +573,7 @@ def _render_background(scene: WallScene, view: CameraView, out: FrameBuffers) ->
                 tint[v, u] = 6
 
 
-@njit(cache=True, fastmath=True)
+@njit(cache=True, fastmath=True, nogil=True)
 def _finish(rad, veil, vign, gain, noise, off, read2, shot, blur_k, row, out):
     """Motion blur, exposure, glare veil, vignetting and sensor noise -> luma plane (uint8).
 
@@ -677,6 +680,10 @@ class CameraRenderer:
         )  # fmt: skip
         self._buffers = FrameBuffers(self._rad, self._tint, self._depth, self._win)
         self.last_exposure: float | None = None
+        # The MJPG bytes of the last frame (None without ``jpeg``): what the webcam sent over
+        # USB, so a recorder can store them instead of compressing the decoded frame again.
+        self.last_jpeg: bytes | None = None
+        self.jpeg_s = 0.0
 
     def render(
         self,
@@ -727,7 +734,9 @@ class CameraRenderer:
             self._row,
             self._out,
         )
+        t_jpeg = time.perf_counter()
         frame = self._encode_decode()
+        self.jpeg_s = time.perf_counter() - t_jpeg  # the MJPG round trip's share (benchmarks)
         if with_info:
             return frame, RenderInfo(infos, gain, blur)
         return frame
@@ -740,12 +749,16 @@ class CameraRenderer:
             lut_cr, lut_cb = cv2.LUT(self._tint, _LUT_CR), cv2.LUT(self._tint, _LUT_CB)
             bgr = cv2.cvtColor(cv2.merge((self._out, lut_cr, lut_cb)), cv2.COLOR_YCrCb2BGR)
             if not self.jpeg:
+                self.last_jpeg = None
                 return bgr
             ok, buf = cv2.imencode(".jpg", bgr, q)
+            self.last_jpeg = buf.tobytes()
             return cv2.imdecode(buf, cv2.IMREAD_COLOR)
         if not self.jpeg:
+            self.last_jpeg = None
             return cv2.cvtColor(self._out, cv2.COLOR_GRAY2BGR)
         ok, buf = cv2.imencode(".jpg", self._out, q)
+        self.last_jpeg = buf.tobytes()
         return cv2.cvtColor(cv2.imdecode(buf, cv2.IMREAD_GRAYSCALE), cv2.COLOR_GRAY2BGR)
 
     def encode_jpeg(self, frame: np.ndarray) -> bytes:

@@ -32,21 +32,15 @@ def from_ros(ctx, topic, params, record, r) -> GroundTruth:
 
 
 def rerun(lg, m: GroundTruth, t: float) -> None:
-    import rerun as rr
-
-    from runtime.recording.rerun_draw import FLOOR_Z, MAP, TRUTH_COLOR, heading, xyz
+    from runtime.recording.rerun_draw import FLOOR_Z, MAP, TRUTH_COLOR, heading
 
     lg.memo[TRUTH] = m
     lg.append_traj(f"{MAP}/truth/trajectory", m.x, m.y)
     if lg.due("truth", t):
-        # one arrow (position + heading + label): half the cost of a point plus an arrow
-        arrow = rr.Arrows3D(
-            vectors=heading(m.theta),
-            origins=xyz([m.x], [m.y], FLOOR_Z),
-            colors=[TRUTH_COLOR],
-            labels=["truth"],
-        )
-        lg.log(f"{MAP}/truth", arrow)
+        # one arrow (position + heading + label), sent in columns: a log() per pose was the
+        # logger's largest cost
+        origin = (float(m.x), float(m.y), FLOOR_Z)
+        lg.arrow(f"{MAP}/truth", t, heading(m.theta)[0], origin, TRUTH_COLOR, "truth")
 
 
 KIND = MessageKind(
