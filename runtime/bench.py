@@ -7,8 +7,12 @@ Two measurements, each printed as medians with the baseline side by side:
    recorder and the Rerun ``.rrd`` writer on.  Reports the real-time factor (simulated seconds
    per wall second of the run loop; the goal is >= 30x), the per-stage wall time (simulator
    stepping, serial reads, runtime work incl. detection, start-up), the detector's median time
-   and any dropped bus/sink messages.  Baseline: the same run with the pump stepping one 5 ms
-   tick at a time (``max_batch=1``) instead of up to the next wake-up.
+   and any dropped bus/sink messages; and where the time went (``where_time_goes``): render,
+   JPEG (the webcam's MJPG round trip, any encode for the recorder), detection, filter,
+   recorder (CPU of each sink in the sinks' process, and of the thread that feeds it) and the
+   pump (its phases, and the CPU of the event loop's thread), wall and CPU seconds.
+   Baseline: the same run with the pump stepping one 5 ms tick at a time (``max_batch=1``)
+   instead of up to the next wake-up.
 
 2. **Frame -> detection latency** with five cameras streaming 640x480 at 30 fps (150 frames/s,
    frames rendered by the simulator beforehand so rendering does not count): each frame goes
@@ -126,6 +130,7 @@ def run_speed(
             "serial_read": t.get("pump_drain_s"),
             "runtime_and_detection": t.get("pump_settle_s"),
         },
+        "where_time_goes": where_time_goes(t.get("stages", {})),
         "pump_ticks": t.get("pump_ticks"),
         "pump_steps": t.get("pump_steps"),
         "detect_ms_median": t.get("detect_ms_median"),
@@ -138,6 +143,68 @@ def run_speed(
         "dropped": rep.drops,
         "file_bytes": sizes,
     }
+
+
+def where_time_goes(st: dict) -> dict:
+    """The run summary's per-stage figures (:meth:`runtime.platform.run_stats.RunStats.stages`)
+    as the benchmark reports them: per stage its wall seconds and, where it runs on a thread
+    or process of its own, CPU seconds, summed over the run."""
+    if not st:
+        return {}
+    pump = st.get("pump_wall_s", {})
+    sinks = st.get("sinks_cpu_s", {})
+    filt = st.get("filter_s", {})
+    return {
+        "render": {
+            "wall_s": st.get("render_wall_s"),
+            "cpu_s": st.get("render_cpu_s"),
+            "ms_median": st.get("render_ms_median"),
+        },
+        "jpeg": {
+            "camera_round_trip_wall_s": st.get("jpeg_wall_s"),
+            "recorder_encode_wall_s": st.get("encode_wall_s"),
+            "recorder_encoded_frames": st.get("encoded_frames"),
+        },
+        "detection": {
+            "wall_s": st.get("detect_wall_s"),
+            "cpu_s": st.get("detect_and_encode_cpu_s"),
+        },
+        "filter": {
+            "wall_s": round(sum(filt.values()), 3),
+            "by_step_s": filt,
+            "calls": st.get("filter_calls"),
+        },
+        "recorder": {
+            "cpu_s": round(sum(v for v in sinks.values() if v is not None), 3),
+            "by_sink_cpu_s": sinks,
+            "sender_thread_cpu_s": st.get("sinks_sender_cpu_s"),
+        },
+        "pump": {
+            "wall_s": round(sum(pump.values()), 3),
+            "by_phase_wall_s": pump,
+            "event_loop_thread_cpu_s": st.get("event_loop_cpu_s"),
+        },
+    }
+
+
+def _stage_lines(w: dict) -> list[str]:
+    if not w:
+        return []
+    keys = ("render", "jpeg", "detection", "filter", "recorder", "pump")
+    r, j, d, f, rc, p = (w[k] for k in keys)
+    ph = p["by_phase_wall_s"]
+    return [
+        f"    render     {r['wall_s']} s wall, {r['cpu_s']} s CPU ({r['ms_median']} ms/frame)",
+        f"    JPEG       camera MJPG round trip {j['camera_round_trip_wall_s']} s wall; recorder "
+        f"encode {j['recorder_encode_wall_s']} s ({j['recorder_encoded_frames']} frames)",
+        f"    detection  {d['wall_s']} s wall, {d['cpu_s']} s CPU (with any encode)",
+        f"    filter     {f['wall_s']} s {f['by_step_s']}; calls {f['calls']}",
+        f"    recorder   {rc['cpu_s']} s CPU in the sinks {rc['by_sink_cpu_s']}; sender thread "
+        f"{rc['sender_thread_cpu_s']} s CPU",
+        f"    pump       {p['wall_s']} s wall (sim step {ph.get('simulator_step')}, serial read "
+        f"{ph.get('serial_read')}, settle {ph.get('settle')}); event loop thread "
+        f"{p['event_loop_thread_cpu_s']} s CPU",
+    ]
 
 
 # --- 2. frame -> detection latency ----------------------------------------------------------
@@ -424,6 +491,9 @@ def main(argv: list[str] | None = None) -> int:
                 f"{r['detect_ms_median']} ms; filter {r['filter_ms_median']} ms; "
                 f"dropped {r['dropped'] or 0}"
             )
+            print(f"    where the time went (sinks' process CPU {r['children_cpu_s']} s):")
+            for line in _stage_lines(r.get("where_time_goes", {})):
+                print(line)
         if "ratio_ours_over_baseline" in s:
             print(
                 f"  ratio ours/baseline: {s['ratio_ours_over_baseline']}x  (goal: >= 30x real time)"
