@@ -91,18 +91,21 @@ class Observer:
     async def snapshot(self, index: int) -> SnapshotResult:
         t = self.clock.now()
         # All cameras at once (each waits for its first frame after ``t``), so the frames of
-        # one snapshot are taken close together.  Simulated cameras render on the spot, in
-        # camera order, at the same simulated instant.
-        grabs: list[Grab] = list(await asyncio.gather(*(c.grab(after_t=t) for c in self.cameras)))
+        # one snapshot are taken close together.  Simulated cameras render on the spot, at the
+        # same simulated instant.  Each frame goes to detection as soon as it is there, not
+        # after the last camera's: the worker pool's threads then never wait for a slow
+        # frame of another camera.
+        outcomes = await asyncio.gather(
+            *(self._grab_and_process(c, t, index) for c in self.cameras)
+        )
         res = SnapshotResult(index, t)
-        tasks = []
-        for g in grabs:
+        done = []
+        for g, d in outcomes:
             if not g.ok or g.frame is None:
                 continue
             res.cameras_ok.append(g.camera)
-            tasks.append(self._process(g, index))
-        if tasks:
-            done = await asyncio.gather(*tasks, return_exceptions=True)
+            done.append(d)
+        if done:
             # Published in camera order, not completion order, so a recording is reproducible.
             for d in done:
                 if isinstance(d, BaseException):
@@ -116,6 +119,16 @@ class Observer:
             res.cameras_ok = [c for c in res.cameras_ok if c in ok]
         self.snapshots += 1
         return res
+
+    async def _grab_and_process(self, camera, t: float, snap_index: int):
+        """(grab, detection result or the detector's exception); no detection without a frame."""
+        g: Grab = await camera.grab(after_t=t)
+        if not g.ok or g.frame is None:
+            return g, None
+        try:
+            return g, await self._process(g, snap_index)
+        except Exception as err:  # noqa: BLE001 -- handled like gather(return_exceptions=True)
+            return g, err
 
     async def _process(self, g: Grab, snap_index: int):
         wall0 = time.perf_counter()

@@ -148,3 +148,35 @@ def test_bad_robot_files_name_the_field(tmp_path, text, field):
     with pytest.raises(InputError) as e:
         load_robot_config(p)
     assert str(e.value).startswith(f"{p}: ") and field in str(e.value)
+
+
+def test_sim_camera_grab_carries_the_webcams_own_mjpg_bytes():
+    """The recorder stores the bytes the simulated webcam compressed (no second encode): they
+    decode to exactly the frame the detector sees."""
+    import cv2
+
+    from placement.placement_file import load_placement
+    from runtime.camera_models import thesis_rig
+    from runtime.sim.camera_device import SimCamera
+    from runtime.sim.robot import SimRobot
+
+    pl = load_placement("cd.yaml")
+    clock = SimClock()
+    with SimRobot(pl.site, pl, seed=0) as sim:
+        dev = SimCameraDevice(0, lambda: SimCamera(sim, thesis_rig(), 0, seed=0), clock)
+        g = asyncio.run(dev.grab())
+        assert g.ok and isinstance(g.jpeg, bytes) and g.jpeg[:2] == b"\xff\xd8"
+        decoded = cv2.imdecode(np.frombuffer(g.jpeg, np.uint8), cv2.IMREAD_GRAYSCALE)
+        assert np.array_equal(decoded, g.frame[:, :, 0])
+        assert len(dev.read_s) == 1 and dev.read_cpu_s > 0.0 and dev.jpeg_s > 0.0
+        raw = SimCamera(sim, thesis_rig(), 1, seed=0, jpeg=False)  # no MJPG, no bytes
+        dev2 = SimCameraDevice(1, lambda: raw, clock)
+        assert asyncio.run(dev2.grab()).jpeg is None
+
+
+def test_a_capture_without_bytes_gives_a_grab_without_jpeg():
+    dev = SimCameraDevice(
+        0, lambda: FakeCapture(5, {"frame": 0, "lock": threading.Lock()}), SimClock()
+    )
+    g = asyncio.run(dev.grab())
+    assert g.ok and g.jpeg is None
