@@ -41,6 +41,7 @@ write exactly the bytes ``mcap_ros2``'s encoder writes, 20–50× faster.
 
 from __future__ import annotations
 
+import logging
 import math
 import os
 import re
@@ -52,6 +53,7 @@ import numpy as np
 from mcap.writer import CompressionType, Writer
 
 from runtime.recording import cdr, message_table, rosbag2
+from runtime.recording.cdr_template import CdrTemplate
 from runtime.recording.context import build_attachments, media_type
 from runtime.recording.flush_policy import FlushPolicy
 from runtime.recording.kinds import scene
@@ -67,6 +69,7 @@ CODEC_ENV = "RCTAG_CDR_CODEC"  # "fast" (ours, default) or "mcap_ros2", for the 
 PRODUCER = "rctag-robot"
 METADATA_NAME = "rctag"
 FORMAT_VERSION = "1"
+log = logging.getLogger(__name__)
 _NAME_RE = re.compile(r"[^A-Za-z0-9_\-.]")
 
 
@@ -172,6 +175,7 @@ class McapRecorder:
         self._chunks = FlushPolicy(flush_period_s)  # on the run clock: a chunk spans ≤ 1 s
         self._schemas: dict[str, int] = {}
         self._encoders: dict[str, object] = {}
+        self._templates: dict[str, object] = {}  # topic -> (channel, CdrTemplate) or False
         self._channels: dict[str, tuple[int, object]] = {}
         self._seq: dict[str, int] = {}
         # topic -> (Path topic, points topic, its poses); see append_traj
@@ -259,10 +263,35 @@ class McapRecorder:
         name = topic.template if name is None else name
         ch = self._channels.get(name)
         cid, enc = ch if ch is not None else self.declare(topic, name)
+        self._add(name, cid, enc(msg), ns, seq)
+
+    def write_fixed(
+        self, topic: Topic, build, formats: tuple, values: tuple, ns: int, seq: int | None = None
+    ) -> None:
+        """``write(topic, build(*values), ns, seq)``, by patching the values into the topic's
+        :class:`~runtime.recording.cdr_template.CdrTemplate` when its bytes allow it (the
+        same bytes; the ``mcap_ros2`` codec, a benchmark's baseline, always encodes)."""
+        name = topic.template
+        tpl = self._templates.get(name)
+        if tpl is None:
+            cid, enc = self._channels.get(name) or self.declare(topic, name)
+            tpl = False
+            if self.codec == "fast":
+                try:
+                    tpl = (cid, CdrTemplate(enc, build, formats))
+                except ValueError:
+                    log.warning("%s: no CDR template, encoding each message", name)
+            self._templates[name] = tpl
+        if tpl is False:
+            self.write(topic, build(*values), ns, seq)
+        else:
+            self._add(name, tpl[0], tpl[1].encode(*values), ns, seq)
+
+    def _add(self, name: str, cid: int, data: bytes, ns: int, seq: int | None) -> None:
         if seq is None:
             seq = self._seq.get(name, 0)
             self._seq[name] = seq + 1
-        self._w.add_message(cid, ns, enc(msg), ns, int(seq) & 0xFFFFFFFF)
+        self._w.add_message(cid, ns, data, ns, int(seq) & 0xFFFFFFFF)
         self.counts[name] = self.counts.get(name, 0) + 1
         if self._first_ns is None or ns < self._first_ns:
             self._first_ns = ns
