@@ -49,3 +49,23 @@ def test_a_field_that_changes_the_length_or_is_transformed_gets_no_template():
         CdrTemplate(imu, lambda sec, ns, z: g._imu(sec, ns, 2.0 * z), g._IMU_FORMATS)
     with pytest.raises(ValueError, match="format"):
         CdrTemplate(imu, g._imu, ("<q", "<I", "<d"))
+
+
+@pytest.mark.parametrize("codec", ["fast", "mcap_ros2"])
+def test_create_state_template_gives_the_encoders_bytes(codec):
+    from runtime.messages import CreateSensors
+    from runtime.recording.kinds import create_sensors as c
+
+    enc = message_encoder("rctag_msgs/msg/CreateState", codec)
+    tpl = CdrTemplate(message_encoder("rctag_msgs/msg/CreateState"), c._create_state, c._FORMATS)
+    rng = random.Random(3)
+    for _ in range(500):
+        flags = [rng.random() < 0.5 for _ in range(3)]
+        ints = [rng.randrange(-32768, 32768) for _ in range(2)]
+        m = CreateSensors(
+            rng.uniform(0, 1e4), *flags, *ints, rng.randrange(0, 4),
+            *(rng.randrange(0, 65536) for _ in range(3)), rng.randrange(-32768, 32768),
+            rng.randrange(-128, 128), rng.randrange(0, 1000),
+        )  # fmt: skip
+        ns = rng.randrange(0, 2**31 * 10**9)
+        assert tpl.encode(*c._values(m, ns)) == enc(c.create_state(m, ns))

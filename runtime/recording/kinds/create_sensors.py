@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from runtime.messages import CreateSensors
 from runtime.recording.kinds.base import MessageKind, Topic
-from runtime.recording.kinds.ros import BASE_FRAME, header
+from runtime.recording.kinds.ros import BASE_FRAME, stamp
 
 CREATE_STATE = Topic("/create/state", "rctag_msgs/msg/CreateState")
 _FIELDS = (
@@ -25,15 +25,29 @@ _FIELDS = (
 CONTACTS = "create.contacts"  # memo key of the logger: the contacts of the last state
 
 
-def create_state(m: CreateSensors, ns: int) -> dict:
-    msg = {"header": header(ns, BASE_FRAME), "t": float(m.t)}
-    for name, conv in _FIELDS:
-        msg[name] = conv(getattr(m, name))
+# the CDR types of (sec, nanosec, t, *_FIELDS) for the template (runtime.recording.cdr_template)
+_FORMATS = ("<i", "<I", "<d", "?", "?", "?", "<i", "<i", "<B", "<i", "<i", "<i", "<i", "<i", "<I")
+_NAMES = tuple(name for name, _ in _FIELDS)
+
+
+def _create_state(sec: int, nanosec: int, t: float, *fields) -> dict:
+    msg = {"header": {"stamp": {"sec": sec, "nanosec": nanosec}, "frame_id": BASE_FRAME}, "t": t}
+    msg.update(zip(_NAMES, fields))
     return msg
 
 
+def _values(m: CreateSensors, ns: int) -> tuple:
+    s = stamp(ns)
+    return (s["sec"], s["nanosec"], float(m.t), *(conv(getattr(m, n)) for n, conv in _FIELDS))
+
+
+def create_state(m: CreateSensors, ns: int) -> dict:
+    return _create_state(*_values(m, ns))
+
+
 def to_ros(out, m: CreateSensors, ns: int) -> None:
-    out.write(CREATE_STATE, create_state(m, ns), ns)
+    # 67 a second: patched into template bytes (the same bytes as encoding create_state())
+    out.write_fixed(CREATE_STATE, _create_state, _FORMATS, _values(m, ns), ns)
 
 
 def from_ros(ctx, topic, params, record, r) -> CreateSensors:
