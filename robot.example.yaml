@@ -40,7 +40,7 @@ detector:
   profile: camera     # each camera's model profile (MLC3000 / LC310); or one profile name
   params: {}          # codec.profiles.RCTagParams overrides, e.g. {t_c: 9}
   workers: 2          # detection threads
-  jpeg_quality: 80    # of the recorded frames
+  jpeg_quality: 80    # of the recorded frames (the simulator's webcams are recorded as they sent them)
 
 motion:
   drive_mm_s: 300

@@ -182,6 +182,7 @@ def where_time_goes(st: dict) -> dict:
         "pump": {
             "wall_s": round(sum(pump.values()), 3),
             "by_phase_wall_s": pump,
+            "counts": st.get("pump_counts"),
             "event_loop_thread_cpu_s": st.get("event_loop_cpu_s"),
         },
     }
@@ -203,7 +204,7 @@ def _stage_lines(w: dict) -> list[str]:
         f"{rc['sender_thread_cpu_s']} s CPU",
         f"    pump       {p['wall_s']} s wall (sim step {ph.get('simulator_step')}, serial read "
         f"{ph.get('serial_read')}, settle {ph.get('settle')}); event loop thread "
-        f"{p['event_loop_thread_cpu_s']} s CPU",
+        f"{p['event_loop_thread_cpu_s']} s CPU; {p['counts']}",
     ]
 
 

@@ -102,6 +102,12 @@ class RunStats:
                 "serial_read": round(ps.drain_s, 3),
                 "settle": round(ps.settle_s, 3),
             }
+            out["pump_counts"] = {
+                "ticks": ps.ticks,
+                "steps": ps.steps,
+                "settle_iterations": ps.settle_iterations,
+                "drain_waits": ps.drain_waits,
+            }
         if sinks is not None:
             sender = sum(getattr(t, "sender_cpu_s", 0.0) for t in sinks.threads)
             out["sinks_sender_cpu_s"] = round(sender, 3)
