@@ -169,6 +169,7 @@ def where_time_goes(st: dict) -> dict:
             "wall_s": st.get("detect_wall_s"),
             "cpu_s": st.get("detect_and_encode_cpu_s"),
         },
+        "snapshots": {"wall_s": st.get("snapshots_wall_s")},
         "filter": {
             "wall_s": round(sum(filt.values()), 3),
             "by_step_s": filt,
@@ -198,7 +199,8 @@ def _stage_lines(w: dict) -> list[str]:
         f"    render     {r['wall_s']} s wall, {r['cpu_s']} s CPU ({r['ms_median']} ms/frame)",
         f"    JPEG       camera MJPG round trip {j['camera_round_trip_wall_s']} s wall; recorder "
         f"encode {j['recorder_encode_wall_s']} s ({j['recorder_encoded_frames']} frames)",
-        f"    detection  {d['wall_s']} s wall, {d['cpu_s']} s CPU (with any encode)",
+        f"    detection  {d['wall_s']} s wall, {d['cpu_s']} s CPU (with any encode); the run "
+        f"waited {w['snapshots']['wall_s']} s for its snapshots (render + detection)",
         f"    filter     {f['wall_s']} s {f['by_step_s']}; calls {f['calls']}",
         f"    recorder   {rc['cpu_s']} s CPU in the sinks {rc['by_sink_cpu_s']}; sender thread "
         f"{rc['sender_thread_cpu_s']} s CPU",

@@ -87,9 +87,17 @@ class Observer:
         self.encode_s: list[float] = []  # frames this process compressed itself
         self.latency_s: list[float] = []
         self.work_cpu_s = 0.0  # thread CPU time of detection + encoding
+        self.snapshot_wall_s = 0.0  # wall time from the grabs to the last result, summed
 
     async def snapshot(self, index: int) -> SnapshotResult:
         t = self.clock.now()
+        wall0 = time.perf_counter()
+        try:
+            return await self._snapshot(index, t)
+        finally:
+            self.snapshot_wall_s += time.perf_counter() - wall0
+
+    async def _snapshot(self, index: int, t: float) -> SnapshotResult:
         # All cameras at once (each waits for its first frame after ``t``), so the frames of
         # one snapshot are taken close together.  Simulated cameras render on the spot, at the
         # same simulated instant.  Each frame goes to detection as soon as it is there, not

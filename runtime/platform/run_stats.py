@@ -79,7 +79,9 @@ class RunStats:
         ``pump`` the lock-step pump's phases (simulator step incl. the pty writes, serial
         reads, settling = the runtime's own work and waiting for detection jobs),
         ``event_loop_cpu_s`` the CPU time of the event loop's thread (pump, drivers, filter,
-        navigation), ``sinks_sender_cpu_s`` the thread that hands messages to the recorder."""
+        navigation), ``snapshots_wall_s`` the wall time the run waited for its snapshots (the
+        cameras' frames and their detection), ``sinks_sender_cpu_s`` the thread that hands
+        messages to the recorder."""
         cameras = list(cameras)
         read_s = [x for c in cameras for x in getattr(c, "read_s", ())]
         out: dict = {
@@ -94,6 +96,8 @@ class RunStats:
             "filter_s": {k: round(float(sum(v)) / 1000.0, 3) for k, v in self.filter_ms.items()},
             "filter_calls": dict(self.filter_calls),
             "event_loop_cpu_s": round(self._thread_cpu[1] - self._thread_cpu[0], 3),
+            # the run loop waits for these: render and detection of every snapshot, end to end
+            "snapshots_wall_s": round(getattr(observer, "snapshot_wall_s", 0.0), 3),
         }
         if pump is not None:
             ps = pump.stats
