@@ -16,8 +16,12 @@ One tick (``tick`` = 5 ms of simulated time)::
 
 The bytes really travel through the kernel's pseudo-terminals and pyserial, exactly as on
 hardware; the counters only tell the pump when a transfer is complete.  If quiescence is not
-reached within ``stall_timeout_s`` of wall time the pump raises :class:`PumpStalled` naming what
-it was waiting for.  ``realtime=True`` paces ticks to the wall clock instead of racing.
+reached the pump raises :class:`PumpStalled` naming what it was waiting for.  Waiting for bytes
+in the kernel is bounded by ``stall_timeout_s`` of wall time.  Waiting for the runtime to settle
+is bounded by ``stall_timeout_s`` of this process's CPU time (or ten times that of wall time): a
+run niced on a loaded machine can get less than a second of CPU in 20 s of wall time, and it is
+slow there, not stalled (measured: experiment runs at ``nice 10`` beside other work died of a
+wall-time limit), while a livelocked runtime spins and uses its CPU up.  ``realtime=True`` paces ticks to the wall clock instead of racing.
 """
 
 from __future__ import annotations
@@ -33,6 +37,17 @@ from dataclasses import dataclass, field
 
 class PumpStalled(RuntimeError):
     pass
+
+
+def _handle_name(handle) -> str:
+    """A ready asyncio handle, named by its task's coroutine or its callback."""
+    cb = getattr(handle, "_callback", None)
+    task = getattr(cb, "__self__", None)
+    coro = getattr(task, "get_coro", None)
+    if coro is not None:
+        c = coro()
+        return getattr(c, "__qualname__", repr(c))
+    return getattr(cb, "__qualname__", repr(cb))[:80]
 
 
 @dataclass
@@ -174,9 +189,20 @@ class LockstepPump:
         self.sim.poll_input()
         return all(self._unconsumed(p) <= 0 for p in self.ports)
 
+    def _settle_stalled(self, wall0: float, cpu0: float) -> bool:
+        """Out of patience: ``stall_timeout_s`` of CPU, or ten times that of wall time, spent
+        waiting for quiescence (see the module docstring for why CPU time)."""
+        wall = time.monotonic() - wall0
+        if wall <= self.stall_timeout_s:
+            return False
+        return (
+            time.process_time() - cpu0 > self.stall_timeout_s
+            or wall > 10.0 * self.stall_timeout_s
+        )
+
     async def settle(self) -> None:
         loop = asyncio.get_running_loop()
-        deadline = time.monotonic() + self.stall_timeout_s
+        wall0, cpu0 = time.monotonic(), time.process_time()
         while True:
             self.stats.settle_iterations += 1
             consumed = self._feed_sim()
@@ -201,13 +227,13 @@ class LockstepPump:
                 if self._feed_sim() and self.bus.idle() and not self.drain():
                     return
                 continue
-            if time.monotonic() > deadline:
-                raise PumpStalled(self._diagnose(consumed))
+            if self._settle_stalled(wall0, cpu0):
+                raise PumpStalled(self._diagnose(consumed, ready))
             if not consumed:
                 time.sleep(0.0001)  # the bytes are still in the kernel's pty buffer
             await asyncio.sleep(0)
 
-    def _diagnose(self, consumed: bool) -> str:
+    def _diagnose(self, consumed: bool, ready=None) -> str:
         parts = []
         if not consumed:
             parts.append(
@@ -221,6 +247,13 @@ class LockstepPump:
             )
         if self.jobs is not None and self.jobs.outstanding:
             parts.append(f"{self.jobs.outstanding} job(s) outstanding")
+        busy = [f.__qualname__ for f in self.extra_busy if f()]
+        if busy:
+            parts.append("busy: " + ", ".join(busy))
+        if ready:
+            # What keeps the event loop from going quiet: the callbacks it has ready to run.
+            names = sorted({_handle_name(h) for h in list(ready)[:50]})
+            parts.append(f"{len(ready)} callback(s) always ready: " + ", ".join(names[:5]))
         return f"lock-step pump stalled for {self.stall_timeout_s} s: " + ("; ".join(parts) or "?")
 
     async def step(self) -> None:

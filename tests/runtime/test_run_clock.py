@@ -122,3 +122,50 @@ def test_bytes_that_never_arrive_stall_the_pump_loudly():
 
     with pytest.raises(PumpStalled, match="7 byte"):
         asyncio.run(go())
+
+
+def test_a_runtime_that_never_goes_quiet_stalls_the_pump_and_is_named():
+    """A livelocked task keeps the loop's ready queue full: the pump gives up once the wait has
+    used its CPU budget, and says which coroutine kept it busy."""
+    clock, sim, bus = SimClock(), FakeSim(), Bus()
+    pump = LockstepPump(
+        sim, clock, [PumpedPort("create", FakeSerial(), lambda: 0)], bus, stall_timeout_s=0.2
+    )
+
+    async def spinner():
+        while True:
+            await asyncio.sleep(0)
+
+    async def go():
+        async def task():
+            await clock.sleep(1.0)
+
+        spin = asyncio.ensure_future(spinner())
+        t = asyncio.ensure_future(task())
+        try:
+            await pump.run(t.done)
+        finally:
+            spin.cancel()
+
+    with pytest.raises(PumpStalled, match="always ready: .*spinner"):
+        asyncio.run(go())
+
+
+def test_a_starved_wait_is_not_a_stall_until_it_has_used_its_cpu(monkeypatch):
+    """Wall time alone (a niced run on a loaded machine) does not make a stall; CPU spent or
+    ten times the limit of wall time does."""
+    import runtime.lockstep as lockstep
+
+    clock, sim, bus = SimClock(), FakeSim(), Bus()
+    pump = LockstepPump(sim, clock, [], bus, stall_timeout_s=1.0)
+    now = {"wall": 100.0, "cpu": 5.0}
+    monkeypatch.setattr(lockstep.time, "monotonic", lambda: now["wall"])
+    monkeypatch.setattr(lockstep.time, "process_time", lambda: now["cpu"])
+    now["wall"] += 5.0  # 5 s of wall, 0.1 s of CPU: starved, not stalled
+    now["cpu"] += 0.1
+    assert not pump._settle_stalled(100.0, 5.0)
+    now["cpu"] += 1.0  # the wait has now used more CPU than the limit
+    assert pump._settle_stalled(100.0, 5.0)
+    now["cpu"] = 5.1
+    now["wall"] = 100.0 + 10.5  # ten times the limit of wall time
+    assert pump._settle_stalled(100.0, 5.0)
