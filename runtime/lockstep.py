@@ -21,7 +21,8 @@ in the kernel is bounded by ``stall_timeout_s`` of wall time.  Waiting for the r
 is bounded by ``stall_timeout_s`` of this process's CPU time (or ten times that of wall time): a
 run niced on a loaded machine can get less than a second of CPU in 20 s of wall time, and it is
 slow there, not stalled (measured: experiment runs at ``nice 10`` beside other work died of a
-wall-time limit), while a livelocked runtime spins and uses its CPU up.  ``realtime=True`` paces ticks to the wall clock instead of racing.
+wall-time limit), while a livelocked runtime spins and uses its CPU up.
+``realtime=True`` paces ticks to the wall clock instead of racing.
 """
 
 from __future__ import annotations
