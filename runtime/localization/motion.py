@@ -25,59 +25,121 @@ import numpy as np
 from numba import njit
 
 from .config import FilterConfig
+from .vector_math import SINCOS_MAX, sincos
 
 INV_2SQRT3 = 1.0 / (2.0 * math.sqrt(3.0))
 TWO_PI = 2.0 * math.pi
 
 
 @njit(cache=True, inline="always")
-def _rotate_small(c, s, e):
-    """(cos, sin) of θ + e from (cos θ, sin θ): Taylor series for small e, trig otherwise."""
-    if abs(e) < 0.4:
-        e2 = e * e
-        ce = 1.0 - e2 * (0.5 - e2 * (1.0 / 24.0 - e2 / 720.0))  # error < 1e-8 for |e| < 0.4
-        se = e * (1.0 - e2 * (1.0 / 6.0 - e2 * (1.0 / 120.0 - e2 / 5040.0)))
-    else:
-        ce = math.cos(e)
-        se = math.sin(e)
+def _rotate_taylor(c, s, e):
+    """(cos, sin) of θ + e from (cos θ, sin θ) for |e| < 0.4 (error < 1e-8)."""
+    e2 = e * e
+    ce = 1.0 - e2 * (0.5 - e2 * (1.0 / 24.0 - e2 / 720.0))
+    se = e * (1.0 - e2 * (1.0 / 6.0 - e2 * (1.0 / 120.0 - e2 / 5040.0)))
     return c * ce - s * se, s * ce + c * se
 
 
-@njit(cache=True, fastmath=True)
+@njit(cache=True, inline="always")
+def _rotate_small(c, s, e):
+    """(cos, sin) of θ + e from (cos θ, sin θ): Taylor series for small e, trig otherwise."""
+    if abs(e) < 0.4:
+        return _rotate_taylor(c, s, e)
+    ce = math.cos(e)
+    se = math.sin(e)
+    return c * ce - s * se, s * ce + c * se
+
+
+@njit(cache=True, inline="always")
+def _step(x, y, th, g0, g1, g2, g3, d_lin, d_ang, s_ang, s_lin, s_drift, turn_first, fast):
+    """One particle moved by the noisy motion: its new x, y, θ, cos θ, sin θ.  ``fast``: the
+    vectorizable trigonometry (:func:`runtime.localization.vector_math.sincos`, the Taylor
+    rotation), else libm's."""
+    turn = d_ang + s_ang * g0
+    if turn_first:
+        th += turn
+    dist = d_lin + s_lin * g1
+    lat = abs(d_lin) * s_drift * (0.5 * g2 + INV_2SQRT3 * g3)
+    if fast:
+        s, c = sincos(th)
+    else:
+        c = math.cos(th)
+        s = math.sin(th)
+    x += dist * c - lat * s
+    y += dist * s + lat * c
+    e = s_drift * g2
+    th += e
+    if turn_first:
+        c, s = _rotate_taylor(c, s, e) if fast else _rotate_small(c, s, e)
+    else:
+        th += turn
+        if fast:
+            s, c = sincos(th)
+        else:
+            c = math.cos(th)
+            s = math.sin(th)
+    # wrap to [-π, π) (a select, not a branch: the loop stays vectorizable)
+    wrapped = th - TWO_PI * np.floor((th + math.pi) / TWO_PI)
+    th = wrapped if ((th >= math.pi) | (th < -math.pi)) else th
+    return x, y, th, c, s
+
+
+BLOCK = 256  # particles per block of contiguous columns
+
+
+@njit(cache=True)
 def _apply_motion(parts, cs, d_lin, d_ang, s_ang, s_lin, s_drift, turn_first, noise):
     """Move (n, 3) particles in place; ``noise`` is (n, 4) standard normals.
 
     ``cs`` (n, 2) receives cos and sin of each particle's new heading, so that the
     observation kernel needs no trigonometry of its own.
+
+    The particles go in blocks, copied into contiguous columns, through a loop that LLVM
+    vectorizes, with :mod:`runtime.localization.vector_math`'s sine and cosine; unless some
+    particle's heading leaves their range or its drift step is too large for the Taylor
+    rotation (noise of tens of σ: never in practice), then every particle goes through libm.
+    Not ``fastmath``: it would let LLVM undo the rounding tricks of ``sincos``.
     """
     n = parts.shape[0]
-    ad = abs(d_lin)
+    rare = 0
     for i in range(n):
-        th = parts[i, 2]
-        turn = d_ang + s_ang * noise[i, 0]
-        if turn_first:
-            th += turn
-        g1 = noise[i, 2]
-        dist = d_lin + s_lin * noise[i, 1]
-        lat = ad * s_drift * (0.5 * g1 + INV_2SQRT3 * noise[i, 3])
-        c = math.cos(th)
-        s = math.sin(th)
-        parts[i, 0] += dist * c - lat * s
-        parts[i, 1] += dist * s + lat * c
-        e = s_drift * g1
-        th += e
-        if turn_first:
-            c, s = _rotate_small(c, s, e)
+        big = abs(parts[i, 2]) + abs(d_ang + s_ang * noise[i, 0]) + abs(s_drift * noise[i, 2])
+        rare += (big > SINCOS_MAX) | (abs(s_drift * noise[i, 2]) >= 0.4)
+    fast = rare == 0
+    x = np.empty(BLOCK)
+    y = np.empty(BLOCK)
+    h = np.empty(BLOCK)
+    c = np.empty(BLOCK)
+    s = np.empty(BLOCK)
+    g = np.empty((4, BLOCK))
+    for i0 in range(0, n, BLOCK):
+        m = min(BLOCK, n - i0)
+        for t in range(m):
+            x[t] = parts[i0 + t, 0]
+            y[t] = parts[i0 + t, 1]
+            h[t] = parts[i0 + t, 2]
+            g[0, t] = noise[i0 + t, 0]
+            g[1, t] = noise[i0 + t, 1]
+            g[2, t] = noise[i0 + t, 2]
+            g[3, t] = noise[i0 + t, 3]
+        if fast:
+            for t in range(m):
+                x[t], y[t], h[t], c[t], s[t] = _step(
+                    x[t], y[t], h[t], g[0, t], g[1, t], g[2, t], g[3, t],
+                    d_lin, d_ang, s_ang, s_lin, s_drift, turn_first, True,
+                )  # fmt: skip
         else:
-            th += turn
-            c = math.cos(th)
-            s = math.sin(th)
-        # wrap to [-π, π); a branch is cheaper than fmod for the usual small overshoot
-        if th >= math.pi or th < -math.pi:
-            th -= TWO_PI * math.floor((th + math.pi) / TWO_PI)
-        parts[i, 2] = th
-        cs[i, 0] = c
-        cs[i, 1] = s
+            for t in range(m):
+                x[t], y[t], h[t], c[t], s[t] = _step(
+                    x[t], y[t], h[t], g[0, t], g[1, t], g[2, t], g[3, t],
+                    d_lin, d_ang, s_ang, s_lin, s_drift, turn_first, False,
+                )  # fmt: skip
+        for t in range(m):
+            parts[i0 + t, 0] = x[t]
+            parts[i0 + t, 1] = y[t]
+            parts[i0 + t, 2] = h[t]
+            cs[i0 + t, 0] = c[t]
+            cs[i0 + t, 1] = s[t]
 
 
 def heading_cs(parts: np.ndarray) -> np.ndarray:
@@ -114,18 +176,25 @@ def sample_motion(
     rng: np.random.Generator,
     angle_scale: float = 1.0,
     noise_scale: float = 1.0,
+    noise_buffer: np.ndarray | None = None,
 ) -> None:
-    """Apply eq. 3.3 with noise to ``parts`` in place (numba kernel); refresh ``cs``."""
+    """Apply eq. 3.3 with noise to ``parts`` in place (numba kernel); refresh ``cs``.
+
+    ``noise_buffer``: an (n, 4) float64 array to draw the normals into (a caller that moves
+    the same set every step keeps one, saving an allocation per step); the draws are the same
+    numbers in the same order as without it."""
     s_ang, s_lin, s_drift = noise_sigmas(cfg, d_lin, d_ang, angle_scale)
     k = math.sqrt(noise_scale)
     n = parts.shape[0]
     # draw only the noise a motion needs (normal draws are most of predict's cost): a pure
     # turn needs one column, a pure straight move three
     cols = [q for q, on in enumerate((s_ang > 0, s_lin > 0, s_drift > 0, s_drift > 0)) if on]
+    ok = noise_buffer is not None and noise_buffer.shape == (n, 4)
+    noise = noise_buffer if ok else np.empty((n, 4))
     if len(cols) == 4:
-        noise = rng.standard_normal((n, 4))
+        rng.standard_normal(out=noise)
     else:
-        noise = np.zeros((n, 4))
+        noise[:] = 0.0
         if cols:
             noise[:, cols] = rng.standard_normal((n, len(cols)))
     _apply_motion(

@@ -29,10 +29,12 @@ returns ``None`` with the reason, and the models count and log it instead of usi
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import njit
 
 MIN_EDGE_PX = 4.0
 EDGE_MARGIN_PX = 2.0
@@ -123,70 +125,174 @@ class Measurement:
     extra: dict = field(default_factory=dict)
 
 
-def _undistort(view: CameraView, pts: list[tuple[float, float]]) -> list[tuple[float, float]]:
-    fx, _, cx, _, fy, cy = view.K[:6]
-    if any(view.dist):
-        import cv2
+# Why a sighting is refused, by the code :func:`_measure_kernel` returns (0: usable).
+REFUSALS = (
+    "",
+    "non-finite corners",
+    "corners outside the image",
+    "corners are not a convex quad",
+    "degenerate corners (edge under 4 px)",
+    "degenerate corners (parallel diagonals)",
+    "degenerate corners (flat vertical edges)",
+    "degenerate corners",
+)
 
-        K = np.asarray(view.K, dtype=np.float64).reshape(3, 3)
-        d = np.asarray(view.dist, dtype=np.float64)
-        u = cv2.undistortPoints(np.asarray(pts, dtype=np.float64).reshape(-1, 1, 2), K, d)
-        return [(float(a), float(b)) for a, b in u.reshape(-1, 2)]
-    return [((u - cx) / fx, (v - cy) / fy) for u, v in pts]
+
+def _undistort(view: CameraView, pts: np.ndarray) -> np.ndarray:
+    """Pixel points (..., 2) of a camera with lens distortion to normalized image coordinates
+    (OpenCV's model)."""
+    import cv2
+
+    K = np.asarray(view.K, dtype=np.float64).reshape(3, 3)
+    d = np.asarray(view.dist, dtype=np.float64)
+    u = cv2.undistortPoints(np.ascontiguousarray(pts, dtype=np.float64).reshape(-1, 1, 2), K, d)
+    return u.reshape(pts.shape)
 
 
-def _convex(q: list[tuple[float, float]]) -> bool:
-    signs = []
-    for i in range(4):
-        a, b, c = q[i], q[(i + 1) % 4], q[(i + 2) % 4]
-        signs.append((b[0] - a[0]) * (c[1] - b[1]) - (b[1] - a[1]) * (c[0] - b[0]))
-    return all(v > 0 for v in signs) or all(v < 0 for v in signs)
+@njit(cache=True)
+def _measure_kernel(corners, norm, cam, cams, tag_size, out):
+    """Bearing, range and mean vertical edge (px) of each sighting into ``out`` (K, 3); returns
+    the refusal codes (K,) (:data:`REFUSALS`, 0: usable).
+
+    ``corners`` (K, 8) pixels; ``cam`` (K,) the row of ``cams`` (C, 7: width, height, fx, cx,
+    fy, cy, distorted) of each sighting's camera; ``norm`` (K, 8) the normalized corners of
+    the sightings of distorted cameras (undistorted by OpenCV beforehand), unused otherwise.
+    """
+    k_n = corners.shape[0]
+    code = np.zeros(k_n, np.int64)
+    m = EDGE_MARGIN_PX
+    qx = np.empty(4)
+    qy = np.empty(4)
+    nx = np.empty(4)
+    ny = np.empty(4)
+    for k in range(k_n):
+        finite = True
+        for t in range(8):
+            if not math.isfinite(corners[k, t]):
+                finite = False
+        if not finite:
+            code[k] = 1
+            continue
+        c = cam[k]
+        w1 = cams[c, 0] - 1.0 + m
+        h1 = cams[c, 1] - 1.0 + m
+        inside = True
+        for t in range(4):
+            qx[t] = corners[k, 2 * t]
+            qy[t] = corners[k, 2 * t + 1]
+            if qx[t] < -m or qy[t] < -m or qx[t] > w1 or qy[t] > h1:
+                inside = False
+        if not inside:
+            code[k] = 2
+            continue
+        pos = 0
+        neg = 0
+        for t in range(4):
+            a, b, e = t, (t + 1) % 4, (t + 2) % 4
+            v = (qx[b] - qx[a]) * (qy[e] - qy[b]) - (qy[b] - qy[a]) * (qx[e] - qx[b])
+            if v > 0:
+                pos += 1
+            elif v < 0:
+                neg += 1
+        if pos != 4 and neg != 4:
+            code[k] = 3
+            continue
+        left_px = math.hypot(qx[3] - qx[0], qy[3] - qy[0])
+        right_px = math.hypot(qx[2] - qx[1], qy[2] - qy[1])
+        if min(left_px, right_px) < MIN_EDGE_PX:
+            code[k] = 4
+            continue
+        if cams[c, 6] != 0.0:
+            for t in range(4):
+                nx[t] = norm[k, 2 * t]
+                ny[t] = norm[k, 2 * t + 1]
+        else:
+            for t in range(4):
+                nx[t] = (qx[t] - cams[c, 3]) / cams[c, 2]
+                ny[t] = (qy[t] - cams[c, 5]) / cams[c, 4]
+        # centre: intersection of the diagonals TL-BR and TR-BL
+        rx, ry = nx[2] - nx[0], ny[2] - ny[0]
+        sx, sy = nx[3] - nx[1], ny[3] - ny[1]
+        den = rx * sy - ry * sx
+        if abs(den) < 1e-12:
+            code[k] = 5
+            continue
+        tt = ((nx[1] - nx[0]) * sy - (ny[1] - ny[0]) * sx) / den
+        xc = nx[0] + tt * rx
+        # depth of each vertical edge from its normalized height, the centre's depth their mean
+        h_left = abs(ny[3] - ny[0])
+        h_right = abs(ny[2] - ny[1])
+        if not (h_left > 0 and h_right > 0):
+            code[k] = 6
+            continue
+        z = 0.5 * (tag_size / h_left + tag_size / h_right)
+        bearing = -math.atan(xc)
+        rng = z * math.sqrt(1.0 + xc * xc)
+        if not (math.isfinite(bearing) and math.isfinite(rng) and rng > 0):
+            code[k] = 7
+            continue
+        out[k, 0] = bearing
+        out[k, 1] = rng
+        out[k, 2] = 0.5 * (left_px + right_px)
+    return code
+
+
+def camera_table(views) -> np.ndarray:
+    """(C, 9) per camera: width, height, fx, cx, fy, cy, distorted (0/1), mount yaw, offset."""
+    return np.array(
+        [
+            (v.width, v.height, v.K[0], v.K[2], v.K[4], v.K[5], float(any(v.dist)), v.yaw, v.offset)
+            for v in views
+        ],
+        dtype=np.float64,
+    ).reshape(-1, 9)
+
+
+def corner_arrays(sightings, views, cams: np.ndarray):
+    """The inputs of :func:`_measure_kernel` for ``sightings`` (each camera indexing ``views``,
+    ``cams`` = :func:`camera_table` of them): ``(corners, norm, cam)``.  A corner tuple that is
+    not 8 numbers long becomes NaN (refused as non-finite)."""
+    k_n = len(sightings)
+    if all(len(s.corners) == 8 for s in sightings):
+        flat = itertools.chain.from_iterable([s.corners for s in sightings])
+        corners = np.fromiter(flat, np.float64, 8 * k_n).reshape(k_n, 8)
+    else:
+        corners = np.full((k_n, 8), np.nan)
+        for k, s in enumerate(sightings):
+            if len(s.corners) == 8:
+                corners[k] = s.corners
+    cam = np.fromiter([s.camera for s in sightings], np.int64, k_n)
+    norm = corners
+    if k_n and cams[:, 6].any():
+        distorted = cams[cam, 6] != 0.0
+        norm = np.zeros((k_n, 8))
+        for k in np.flatnonzero(distorted & np.isfinite(corners).all(axis=1)):
+            norm[k] = _undistort(views[cam[k]], corners[k].reshape(4, 2)).ravel()
+    return corners, norm, cam
+
+
+def measure_sightings(sightings, views, tag_size: float) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`measure_sighting` for many sightings in one numba call: ``(out, codes)``, with
+    ``out`` (K, 3) bearing, range and mean vertical edge in pixels, ``codes`` (K,) the refusal
+    codes (:data:`REFUSALS`; 0: usable; the row of a refused sighting is undefined).  Each
+    sighting's camera must index ``views``."""
+    cams = camera_table(views)
+    corners, norm, cam = corner_arrays(sightings, views, cams)
+    out = np.zeros((len(sightings), 3))
+    codes = _measure_kernel(corners, norm, cam, cams, float(tag_size), out)
+    return out, codes
 
 
 def measure_sighting(
     s: Sighting, view: CameraView, tag_size: float
 ) -> tuple[Measurement | None, str]:
-    """Bearing and range of one sighting, or ``(None, reason)`` when its corners are unusable.
-
-    Plain floats, not numpy: it runs for every sighting of every snapshot, where 4×2 arrays
-    cost more in overhead than in arithmetic (measured: ~10× faster)."""
-    c = s.corners
-    if len(c) != 8 or not all(math.isfinite(v) for v in c):
-        return None, "non-finite corners"
-    q = [(c[0], c[1]), (c[2], c[3]), (c[4], c[5]), (c[6], c[7])]
-    m = EDGE_MARGIN_PX
-    xs, ys = c[0::2], c[1::2]
-    w1, h1 = view.width - 1 + m, view.height - 1 + m
-    if min(xs) < -m or min(ys) < -m or max(xs) > w1 or max(ys) > h1:
-        return None, "corners outside the image"
-    if not _convex(q):
-        return None, "corners are not a convex quad"
-    left_px = math.hypot(q[3][0] - q[0][0], q[3][1] - q[0][1])
-    right_px = math.hypot(q[2][0] - q[1][0], q[2][1] - q[1][1])
-    if min(left_px, right_px) < MIN_EDGE_PX:
-        return None, "degenerate corners (edge under 4 px)"
-    n = _undistort(view, q)
-    # centre: intersection of the diagonals TL-BR and TR-BL
-    px, py = n[0]
-    rx, ry = n[2][0] - px, n[2][1] - py
-    qx, qy = n[1]
-    sx, sy = n[3][0] - qx, n[3][1] - qy
-    den = rx * sy - ry * sx
-    if abs(den) < 1e-12:
-        return None, "degenerate corners (parallel diagonals)"
-    t = ((qx - px) * sy - (qy - py) * sx) / den
-    xc = px + t * rx
-    # depth of each vertical edge from its normalized height, the centre's depth their mean
-    h_left = abs(n[3][1] - n[0][1])
-    h_right = abs(n[2][1] - n[1][1])
-    if not (h_left > 0 and h_right > 0):
-        return None, "degenerate corners (flat vertical edges)"
-    z = 0.5 * (tag_size / h_left + tag_size / h_right)
-    bearing = -math.atan(xc)
-    rng = z * math.sqrt(1.0 + xc * xc)
-    if not (math.isfinite(bearing) and math.isfinite(rng) and rng > 0):
-        return None, "degenerate corners"
-    return Measurement(s.tag_id, s.camera, bearing, rng, 0.5 * (left_px + right_px)), ""
+    """Bearing and range of one sighting, or ``(None, reason)`` when its corners are unusable
+    (the geometry is :func:`_measure_kernel`'s, see the module doc)."""
+    out, codes = measure_sightings([Sighting(s.tag_id, 0, s.corners)], (view,), tag_size)
+    if codes[0]:
+        return None, REFUSALS[codes[0]]
+    b, r, e = (float(v) for v in out[0])
+    return Measurement(s.tag_id, s.camera, b, r, e), ""
 
 
 def project_tag_corners(

@@ -31,12 +31,13 @@ from pathlib import Path
 from typing import ClassVar
 
 import numpy as np
+from numba import njit
 from pydantic import Field
 
 from ..marker_geometry import tag_centres
-from ..sighting import Observation, measure_sighting
+from ..sighting import REFUSALS, Observation, _measure_kernel, camera_table, corner_arrays
 from .base import LikelihoodInfo, ModelConfig, ModelContext, ObservationModel
-from .sighting_kernel import sighting_loglik, weights_from_loglik
+from .sighting_kernel import sighting_likelihood
 
 log = logging.getLogger("runtime.localization")
 FIT_FILE = Path(__file__).resolve().parents[1] / "data" / "sighting_noise.json"
@@ -60,6 +61,47 @@ class BearingConfig(ModelConfig):
     max_range_m: float = Field(8.0, gt=0.0, le=100.0)  # sightings farther than this: refused
 
 
+FAR = len(REFUSALS)  # the refusal code of a sighting beyond max_range_m
+
+
+@njit(cache=True)
+def _bearing_rows(
+    corners, norm, cam, j, cams, centres, tag_size, bias, sb2, marker_sigma, outlier, log_u,
+    max_range, rows, meas, codes,
+):  # fmt: skip
+    """Measure the sightings (:func:`runtime.localization.sighting._measure_kernel`) into
+    ``meas`` and ``codes``, and write the kernel rows of the usable ones, in order, into
+    ``rows`` (columns 6 and 8: the measured range and 1); returns how many are usable.
+
+    The row of a sighting of marker j (centre m_j) by camera c with bearing β and range ρ:
+    m_j, the camera's yaw and lens offset, cos and sin of β − bias, ρ,
+    σ_b = sqrt(sb2 + (marker_sigma / max(ρ, 0.1))²) (see the module doc), 1, ε, log u.
+    """
+    codes[:] = _measure_kernel(corners, norm, cam, cams, tag_size, meas)
+    n_ok = 0
+    for k in range(corners.shape[0]):
+        if codes[k] == 0 and meas[k, 1] > max_range:
+            codes[k] = FAR
+        if codes[k] != 0:
+            continue
+        rho = meas[k, 1]
+        beta = meas[k, 0] - bias
+        c = cam[k]
+        rows[n_ok, 0] = centres[j[k], 0]
+        rows[n_ok, 1] = centres[j[k], 1]
+        rows[n_ok, 2] = cams[c, 7]
+        rows[n_ok, 3] = cams[c, 8]
+        rows[n_ok, 4] = math.cos(beta)
+        rows[n_ok, 5] = math.sin(beta)
+        rows[n_ok, 6] = rho
+        rows[n_ok, 7] = math.sqrt(sb2 + (marker_sigma / max(rho, 0.1)) ** 2)
+        rows[n_ok, 8] = 1.0
+        rows[n_ok, 9] = outlier
+        rows[n_ok, 10] = log_u
+        n_ok += 1
+    return n_ok
+
+
 class BearingModel(ObservationModel):
     name: ClassVar[str] = "bearing"
     Config: ClassVar[type[ModelConfig]] = BearingConfig
@@ -72,51 +114,74 @@ class BearingModel(ObservationModel):
         self.centres = tag_centres(site.map, context.markers)
         self.refused_total = 0
         self._last_rows = None
+        self.last_log_scale = 0.0  # log of the largest likelihood of the last call
+        self._cam_key = None
+        self._cam_table = None
+        # per-snapshot constants of the rows (_bearing_rows): bias, σ² of the fit and the mount
+        # yaw, σ of the sheet's position, ε, log u, the largest usable range
+        self._consts = (
+            math.radians(config.bearing_bias_deg),
+            math.radians(config.bearing_sigma_deg) ** 2
+            + math.radians(config.camera_yaw_sigma_deg) ** 2,
+            config.marker_sigma_m,
+            config.outlier,
+            -math.log(2.0 * math.pi) - (math.log(config.max_range_m) if self.use_range else 0.0),
+            config.max_range_m,
+        )
 
     def measurement_rows(self, observation: Observation) -> np.ndarray:
-        """(K, 11) kernel rows of the usable sightings; fills ``last_info``."""
-        cfg = self.config
+        """(K, 11) kernel rows of the usable sightings; fills ``last_info``.
+
+        The whole snapshot goes through one numba call (:func:`_bearing_rows`): per-sighting
+        Python was most of an update's cost with a dozen sightings."""
         idx = self.context.marker_index
-        rows, unknown, reasons = [], [], []
-        for s in observation.sightings[:MAX_SIGHTINGS]:
+        views = observation.views
+        sightings = observation.sightings[:MAX_SIGHTINGS]
+        unknown, kept, js, slot = [], [], [], []
+        for s in sightings:
             j = idx.get(s.tag_id)
             if j is None:
                 unknown.append(s.tag_id)
-                continue
-            if not 0 <= s.camera < len(observation.views):
-                reasons.append(f"camera {s.camera} not in the rig")
-                continue
-            view = observation.views[s.camera]
-            m, why = measure_sighting(s, view, self.tag_size)
-            if m is None or m.range_m > cfg.max_range_m:
-                reasons.append(why or f"range {m.range_m:.1f} m beyond max_range_m")
-                continue
-            rows.append(self._row(j, view, m))
+                slot.append(-1)
+            elif not 0 <= s.camera < len(views):
+                slot.append(-2)
+            else:
+                slot.append(len(kept))
+                kept.append(s)
+                js.append(j)
+        if self._cam_key is not views:  # the runtime passes the same rig every snapshot
+            self._cam_table = camera_table(views)
+            self._cam_key = views
+        corners, norm, cam = corner_arrays(kept, views, self._cam_table)
+        rows = np.empty((len(kept), 11))
+        meas = np.empty((len(kept), 3))
+        codes = np.empty(len(kept), np.int64)
+        n_ok = _bearing_rows(
+            corners, norm, cam, np.asarray(js, np.int64), self._cam_table, self.centres,
+            self.tag_size, *self._consts, rows, meas, codes,
+        )  # fmt: skip
+        rows = rows[:n_ok]
+        self._range_rows(rows)
+        reasons = []
+        if n_ok < len(sightings):  # in the order of the snapshot
+            for s, k in zip(sightings, slot):
+                if k == -2:
+                    reasons.append(f"camera {s.camera} not in the rig")
+                elif k >= 0 and codes[k] == FAR:
+                    reasons.append(f"range {meas[k, 1]:.1f} m beyond max_range_m")
+                elif k >= 0 and codes[k]:
+                    reasons.append(REFUSALS[codes[k]])
         if len(observation.sightings) > MAX_SIGHTINGS:
             reasons.append(f"{len(observation.sightings) - MAX_SIGHTINGS} sightings over the cap")
         self.refused_total += len(reasons)
         if reasons:
             log.info("localization: %d sighting(s) refused: %s", len(reasons), "; ".join(reasons))
-        self.last_info = LikelihoodInfo(len(rows), len(reasons), tuple(unknown), tuple(reasons))
-        return np.asarray(rows, dtype=np.float64).reshape(-1, 11)
+        self.last_info = LikelihoodInfo(n_ok, len(reasons), tuple(unknown), tuple(reasons))
+        return rows
 
-    def _row(self, j: int, view, m) -> list[float]:
-        cfg = self.config
-        rho = m.range_m
-        beta = m.bearing - math.radians(cfg.bearing_bias_deg)
-        sb = math.sqrt(
-            math.radians(cfg.bearing_sigma_deg) ** 2
-            + math.radians(cfg.camera_yaw_sigma_deg) ** 2
-            + (cfg.marker_sigma_m / max(rho, 0.1)) ** 2
-        )
-        rho_c, sr = self._range(rho)
-        log_u = -math.log(2.0 * math.pi) - (math.log(cfg.max_range_m) if self.use_range else 0.0)
-        mx, my = self.centres[j]
-        return [mx, my, view.yaw, view.offset, math.cos(beta), math.sin(beta), rho_c, sb, sr,
-                cfg.outlier, log_u]  # fmt: skip
-
-    def _range(self, rho: float) -> tuple[float, float]:
-        return rho, 1.0  # unused without the range factor
+    def _range_rows(self, rows: np.ndarray) -> None:
+        """Columns 6 (the range the model uses) and 8 (its σ) of ``rows``, in place; the bearing
+        model has no range factor and leaves the measured range and σ = 1."""
 
     def reference_likelihood(self, observation) -> float:
         # per sighting the mixture at a typical inlier residual: half the Gaussian's peak
@@ -138,6 +203,6 @@ class BearingModel(ObservationModel):
             return None
         if cs is None:
             cs = np.column_stack([np.cos(particles[:, 2]), np.sin(particles[:, 2])])
-        ll = np.empty(particles.shape[0])
-        sighting_loglik(particles, cs, rows, self.use_range, ll)
-        return weights_from_loglik(ll)
+        lik = np.empty(particles.shape[0])
+        self.last_log_scale = sighting_likelihood(particles, cs, rows, self.use_range, lik)
+        return lik

@@ -22,6 +22,8 @@ from __future__ import annotations
 import math
 from typing import ClassVar
 
+import numpy as np
+from numba import njit
 from pydantic import Field
 
 from .base import ModelConfig
@@ -40,9 +42,19 @@ class RangeBearingModel(BearingModel):
     Config: ClassVar[type[ModelConfig]] = RangeBearingConfig
     use_range: ClassVar[bool] = True
 
-    def _range(self, rho: float) -> tuple[float, float]:
+    def _range_rows(self, rows: np.ndarray) -> None:
         cfg = self.config
-        rho_c = rho / (1.0 + cfg.range_rel_bias)
-        rel = math.hypot(cfg.range_rel_sigma_floor, cfg.range_rel_sigma_per_m * rho_c)
-        sr = math.hypot(cfg.range_sigma_scale * rho_c * rel, cfg.marker_sigma_m)
-        return rho_c, sr
+        _range_columns(
+            rows, cfg.range_rel_bias, cfg.range_rel_sigma_floor, cfg.range_rel_sigma_per_m,
+            cfg.range_sigma_scale, cfg.marker_sigma_m,
+        )  # fmt: skip
+
+
+@njit(cache=True)
+def _range_columns(rows, bias, rel_floor, rel_per_m, scale, marker_sigma):
+    """Columns 6 and 8 of the kernel rows from the measured range in column 6 (module doc)."""
+    for k in range(rows.shape[0]):
+        rho_c = rows[k, 6] / (1.0 + bias)
+        rel = math.hypot(rel_floor, rel_per_m * rho_c)
+        rows[k, 6] = rho_c
+        rows[k, 8] = math.hypot(scale * rho_c * rel, marker_sigma)
