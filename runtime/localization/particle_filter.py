@@ -67,8 +67,9 @@ class ParticleFilter:
                 cfg.kld_n_max,
             )
         self._free_u8 = occ.free.astype(np.uint8) if cfg.occupied_weight < 1.0 else None
-        self.w_slow = 0.0
-        self.w_fast = 0.0
+        # augmented MCL's long- and short-term averages of the log fit (None: no update yet)
+        self.log_w_slow: float | None = None
+        self.log_w_fast: float | None = None
         self._fit = 1.0
         self.timing: dict[str, float] = {}
         self.reset()
@@ -97,7 +98,7 @@ class ParticleFilter:
         self.cs = motion.heading_cs(self.parts)
         self.w = np.full(n, 1.0 / n)
         self._ess = float(n)
-        self.w_slow = self.w_fast = 0.0
+        self.log_w_slow = self.log_w_fast = None
 
     # --- predict ---------------------------------------------------------------------------
     def predict(
@@ -136,7 +137,8 @@ class ParticleFilter:
             return info
         w_prev = self.w.copy()
         mean_lik = float(np.dot(w_prev, lik) / w_prev.sum())
-        self._fit = mean_lik / max(model.reference_likelihood(observation), 1e-300)
+        if self.cfg.recovery:  # what augmented MCL's averages follow (models/base.py)
+            self._fit = model.fit(w_prev, lik, observation, self.parts, self.cs)
         self.w *= lik
         return self._finish(info, w_prev, mean_lik, t0)
 
@@ -177,15 +179,23 @@ class ParticleFilter:
         self._ess = resample.ess(self.w)
         info.ess = self._ess
         if cfg.recovery:
-            # the averages follow the fit (mean likelihood ÷ the model's reference), not the
-            # raw likelihood, whose scale changes with how many markers a snapshot holds
-            fit = self._fit
-            self.w_slow += cfg.recovery_alpha_slow * (fit - self.w_slow)
-            self.w_fast += cfg.recovery_alpha_fast * (fit - self.w_fast)
+            # the averages follow the model's fit (about 1 while tracking), not the raw
+            # likelihood, whose scale changes with how many markers a snapshot holds; and
+            # its logarithm, so that the routine dips of a model that misjudges visibility
+            # (a factor 0.18 per misjudged marker, on most snapshots) do not read as a drop
+            lf = math.log(max(self._fit, 1e-300))
+            if self.log_w_slow is None:
+                self.log_w_slow = self.log_w_fast = lf
+            else:
+                self.log_w_slow += cfg.recovery_alpha_slow * (lf - self.log_w_slow)
+                self.log_w_fast += cfg.recovery_alpha_fast * (lf - self.log_w_fast)
         self.timing["update"] = _ms(t0)
         t1 = time.perf_counter()
-        if cfg.resample_when == "always" or self._ess < cfg.ess_threshold * self.n:
-            self._resample(info)
+        p_inj = self._injection_probability()
+        # injecting needs a resampling step: with resample_when 'ess' a kidnapped cloud, every
+        # particle equally wrong, keeps a high ESS and would never get one
+        if cfg.resample_when == "always" or self._ess < cfg.ess_threshold * self.n or p_inj > 0:
+            self._resample(info, p_inj)
         self.timing["resample"] = _ms(t1)
         info.n_particles = self.n
         info.timing = {"update": self.timing["update"], "resample": self.timing["resample"]}
@@ -199,7 +209,16 @@ class ParticleFilter:
         free[ok] = self._free_u8[row[ok], col[ok]] == 1
         return np.where(free, 1.0, self.cfg.occupied_weight)
 
-    def _resample(self, info: UpdateInfo) -> None:
+    def _injection_probability(self) -> float:
+        """Thrun's max(0, 1 − w_fast/w_slow), with a dead band: only a real drop of the fit
+        (below recovery_ratio of its long-term level) injects, not the jitter of tracking."""
+        cfg = self.cfg
+        if not cfg.recovery or self.log_w_slow is None:
+            return 0.0
+        ratio = math.exp(self.log_w_fast - self.log_w_slow)
+        return min(cfg.recovery_max_fraction, max(0.0, 1.0 - ratio / cfg.recovery_ratio))
+
+    def _resample(self, info: UpdateInfo, p_inj: float = 0.0) -> None:
         cfg = self.cfg
         if self.kld is not None:
             idx = self.kld.draw(self.parts, self.w, self.rng)
@@ -207,12 +226,8 @@ class ParticleFilter:
             idx = resample.resample(cfg.resampler, self.w, self.rng)
         self.parts, self.cs = resample.gather(self.parts, self.cs, idx)
         n = self.n
-        if cfg.recovery and self.w_slow > 0.0:
-            # Thrun's max(0, 1 − w_fast/w_slow), with a dead band: only a real drop of the fit
-            # (below recovery_ratio of its long-term level) injects, not the jitter of tracking
-            ratio = self.w_fast / self.w_slow
-            p_inj = min(cfg.recovery_max_fraction, max(0.0, 1.0 - ratio / cfg.recovery_ratio))
-            k = int(self.rng.binomial(n, p_inj)) if p_inj > 0.0 else 0
+        if p_inj > 0.0:
+            k = int(self.rng.binomial(n, p_inj))
             if k > 0:
                 where = self.rng.choice(n, size=k, replace=False)
                 self.parts[where] = self.free_sampler.sample(k, self.rng)
@@ -220,7 +235,7 @@ class ParticleFilter:
                 info.injected = k
                 log.info("localization: injected %d random particles (recovery)", k)
                 if cfg.recovery_reset:  # as ROS amcl does, so injection cannot run away
-                    self.w_slow = self.w_fast = 0.0
+                    self.log_w_slow = self.log_w_fast = None
         self.w = np.full(n, 1.0 / n)
         info.resampled = True
 

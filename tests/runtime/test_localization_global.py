@@ -138,3 +138,110 @@ def test_without_recovery_the_kidnapped_filter_stays_lost():
     assert np.max(err[:8]) < 0.3
     assert injected == 0
     assert np.min(err[8:]) > 2.0
+
+
+class WideDetector:
+    """A detector that disagrees with the binary visibility model the way the rendered cameras
+    do: it finds tags up to 75° off their normal (the model's sector: ±30°) within 4 m, in a
+    camera's FOV, and misses one in five."""
+
+    def __init__(self, markers, fov, seed=0):
+        self.markers, self.fov = markers, fov
+        self.rng = np.random.default_rng(seed)
+
+    def seen(self, pose):
+        yaw, half = self.fov.arrays()
+        out = []
+        for m in self.markers:
+            dx, dy = pose[0] - m.x, pose[1] - m.y
+            off = abs((math.atan2(dy, dx) - m.theta + math.pi) % (2 * math.pi) - math.pi)
+            if math.hypot(dx, dy) > 4.0 or off > math.radians(75):
+                continue
+            b = math.atan2(-dy, -dx) - pose[2]
+            in_view = any(
+                abs((b - y + math.pi) % (2 * math.pi) - math.pi) <= h for y, h in zip(yaw, half)
+            )
+            if in_view and self.rng.random() > 0.2:
+                out.append(m.id)
+        return out
+
+
+def patrol_with_recovery(kidnap_at=None, seed=0, steps=60):
+    """amcl-recovery on a robot driving a square in the kidnap room and turning at each corner,
+    with the wide detector; carried away at step ``kidnap_at`` (if given).  Returns the
+    particles injected before and after that step, and the errors."""
+    site, markers = kidnap_room()
+    fov = CameraFov.ring(5, 28.5)
+    det = WideDetector(markers, fov, seed)
+    flt = make_filter({"base": "amcl-recovery", "use_bump": False}, site, markers, seed)
+    pose = np.array([2.0, 2.0, 0.0])
+    flt.reset(pose=tuple(pose))
+    before = after = 0
+    errors = []
+    for k in range(steps):
+        turn = math.pi / 2 if k % 8 == 7 else 0.0
+        d = 0.0 if turn else 0.5
+        if kidnap_at is not None and k == kidnap_at:
+            pose = np.array([6.0, 5.5, pose[2] + 2.5])  # carried away; the filter is not told
+        pose[2] = (pose[2] + turn + math.pi) % (2 * math.pi) - math.pi
+        pose[0] += d * math.cos(pose[2])
+        pose[1] += d * math.sin(pose[2])
+        flt.predict(d, turn)
+        info = flt.update_markers(det.seen(pose), fov=fov)
+        if kidnap_at is None or k < kidnap_at:
+            before += info.injected
+        else:
+            after += info.injected
+        e = flt.estimate()
+        errors.append(math.hypot(e.mean[0] - pose[0], e.mean[1] - pose[1]))
+    return before, after, np.array(errors)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_amcl_recovery_does_not_inject_while_tracking_with_a_mismatched_detector(seed):
+    # the visibility model misjudges most detections (a factor 0.18 each): the raw fit dips on
+    # most snapshots, which the linear averages read as a drop; the filter tracks throughout
+    before, _, err = patrol_with_recovery(seed=seed)
+    assert np.median(err) < 0.5
+    assert before == 0
+
+
+def test_amcl_recovery_still_injects_after_a_kidnapping_with_a_mismatched_detector():
+    _, after, err = patrol_with_recovery(kidnap_at=30, seed=0)
+    assert err[30] > 2.0
+    assert after > 0
+
+
+def test_range_bearing_recovery_fit_does_not_follow_the_number_of_sightings():
+    # the geometric models' likelihood comes back relative to the best particle; the fit must
+    # use its absolute scale, or a snapshot with more sightings than the last one (a larger
+    # reference likelihood) reads as a drop.  Driving the square, 0-6 sightings a snapshot.
+    from runtime.camera_models import thesis_rig
+    from runtime.localization.bench import _snapshot_sightings
+    from runtime.localization.sighting import Observation, camera_views
+
+    site, markers = kidnap_room()
+    views = camera_views(thesis_rig())
+    cfg = {"base": "range-bearing", "recovery": True, "use_bump": False}
+    counts, injected = [], {}
+    for kidnap_at in (None, 30):
+        flt = make_filter(cfg, site, markers, seed=0)
+        pose = np.array([2.0, 2.0, 0.0])
+        flt.reset(pose=tuple(pose))
+        injected[kidnap_at] = [0, 0]
+        for k in range(60):
+            turn = math.pi / 2 if k % 8 == 7 else 0.0
+            d = 0.0 if turn else 0.5
+            if kidnap_at is not None and k == kidnap_at:
+                pose = np.array([6.0, 5.5, pose[2] + 2.5])
+            pose[2] = (pose[2] + turn + math.pi) % (2 * math.pi) - math.pi
+            pose[0] += d * math.cos(pose[2])
+            pose[1] += d * math.sin(pose[2])
+            flt.predict(d, turn)
+            ss = _snapshot_sightings(site, markers, tuple(pose), views)
+            counts.append(len(ss))
+            info = flt.update(Observation(tuple(ss), tuple(range(len(views))), views))
+            injected[kidnap_at][kidnap_at is not None and k >= kidnap_at] += info.injected
+    assert max(counts) - min(counts) >= 3
+    assert injected[None] == [0, 0]  # tracking: never
+    assert injected[30][0] == 0 and injected[30][1] > 0  # after the kidnapping: yes

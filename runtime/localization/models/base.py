@@ -78,10 +78,18 @@ class ObservationModel:
 
     def reference_likelihood(self, observation) -> float:
         """The likelihood a particle at the true pose would typically get for the observation
-        of the last :meth:`likelihood` call.  Augmented MCL's averages (``amcl-recovery``)
-        track mean likelihood ÷ this, so a snapshot that simply contains more or fewer
-        sightings does not look like a drop in fit.  Default 1."""
+        of the last :meth:`likelihood` call, so that a snapshot that simply contains more or
+        fewer sightings does not look like a drop in :meth:`fit`.  Default 1."""
         return 1.0
+
+    def fit(self, weights: np.ndarray, lik: np.ndarray, observation, particles, cs) -> float:
+        """How well the observation of the last :meth:`likelihood` call (which returned
+        ``lik``) fits the cloud ``particles`` with the weights it had before, on a scale where
+        a cloud that tracks gets about 1 whatever the observation holds.  Augmented MCL's
+        averages (``amcl-recovery``) follow it and inject random particles when it drops.
+        Default: the weighted mean of ``lik`` ÷ :meth:`reference_likelihood`."""
+        mean = float(np.dot(weights, lik) / weights.sum())
+        return mean / max(self.reference_likelihood(observation), 1e-300)
 
 
 class MotionModel:

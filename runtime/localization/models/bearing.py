@@ -183,18 +183,29 @@ class BearingModel(ObservationModel):
         """Columns 6 (the range the model uses) and 8 (its σ) of ``rows``, in place; the bearing
         model has no range factor and leaves the measured range and σ = 1."""
 
-    def reference_likelihood(self, observation) -> float:
+    def _log_reference(self) -> float:
         # per sighting the mixture at a typical inlier residual: half the Gaussian's peak
         # (E exp(-χ²/2) over the residuals' χ²; 1/sqrt(2) for bearing only) plus the floor
         rows = self._last_rows
         if rows is None or len(rows) == 0:
-            return 1.0
+            return 0.0
         sb, sr, eps, lu = rows[:, 7], rows[:, 8], rows[:, 9], rows[:, 10]
         if self.use_range:
             peak, typ = (1.0 - eps) / (2.0 * math.pi * sb * sr), 0.5
         else:
             peak, typ = (1.0 - eps) / (math.sqrt(2.0 * math.pi) * sb), 1.0 / math.sqrt(2.0)
-        return float(np.exp(np.sum(np.log(typ * peak + eps * np.exp(lu)))))
+        return float(np.sum(np.log(typ * peak + eps * np.exp(lu))))
+
+    def reference_likelihood(self, observation) -> float:
+        return math.exp(min(self._log_reference(), 700.0))
+
+    def fit(self, weights, lik, observation, particles, cs) -> float:
+        # ``lik`` is relative to the best particle (its scale is last_log_scale): the ratio
+        # to the reference is taken in logs, where a few dozen sightings cannot overflow
+        mean = float(np.dot(weights, lik) / weights.sum())
+        if not mean > 0.0:
+            return 0.0
+        return math.exp(min(math.log(mean) + self.last_log_scale - self._log_reference(), 700.0))
 
     def likelihood(self, particles, observation: Observation, cs=None):
         rows = self.measurement_rows(observation)

@@ -47,6 +47,8 @@ class SectorModel(ObservationModel):
             c, d = c / d, 1.0
         self.table = (a, b, c, d)
         self._fov_cache: dict = {}
+        self._last_z = None  # z of the last likelihood call, for fit()
+        self._no_fov = build_fov_table(np.zeros(1), np.zeros(1))  # unused by the 'never' rule
 
     def _cameras(self, fov):
         """(yaws, cos half FOVs, range, lookup table), cached per CameraFov value: the runtime
@@ -67,9 +69,29 @@ class SectorModel(ObservationModel):
         return hit
 
     def reference_likelihood(self, observation) -> float:
-        # a well-placed particle sees each detected marker as visible: p(z=1|v=1) each, and
-        # the undetected ones as invisible (factor 1 with undetected_relative)
+        # a well-placed particle sees each detected marker as visible: p(z=1|v=1) each
         return float(self.cfg.p_z1_v1 ** self.last_info.used)
+
+    def fit(self, weights, lik, observation, particles, cs) -> float:
+        """The detections' part of the likelihood only, ÷ p(z=1|v=1) per detection: whether
+        the cloud can explain what was seen.  The undetected markers' factors are left out:
+        where the detector's reach is shorter than the visibility model's, a cloud at the
+        true pose gets p(z=0|v=1) ÷ p(z=0|v=0) = 0.18 for each of them on most snapshots
+        (docs/localization.md, "amcl-recovery"), and augmented MCL read that as a drop."""
+        z = self._last_z
+        if z is None or self.last_info.used == 0:
+            return 1.0  # nothing detected: no evidence either way
+        if cs is None:
+            cs = np.column_stack([np.cos(particles[:, 2]), np.sin(particles[:, 2])])
+        ras, cix = self.rasters, self.cells
+        seen = np.array(weights, dtype=np.float64)
+        mean = marker_likelihood_csr(
+            particles, cs, seen, ras.origin[0], ras.origin[1], 1.0 / ras.resolution,
+            cix.shape[0], cix.shape[1], cix.indptr, cix.ent_j, cix.ent_pv, ras.mx, ras.my,
+            z, int(z.sum()), RULE_CODES["never"], self._no_fov, np.zeros(1), np.zeros(1), 0.0,
+            *self.table,
+        )  # fmt: skip
+        return float(mean) / self.reference_likelihood(observation)
 
     def likelihood(self, particles, observation: Observation, cs=None):
         cfg = self.cfg
@@ -84,6 +106,7 @@ class SectorModel(ObservationModel):
             else:
                 z[j] = 1
         self.last_info = LikelihoodInfo(int(z.sum()), 0, tuple(unknown))
+        self._last_z = z
         if not cfg.use_markers or self.rasters.m == 0:
             return None
         fov = observation.fov()
