@@ -183,8 +183,10 @@ class ParticleFilter:
             # likelihood, whose scale changes with how many markers a snapshot holds; and
             # its logarithm, so that the routine dips of a model that misjudges visibility
             # (a factor 0.18 per misjudged marker, on most snapshots) do not read as a drop
-            lf = math.log(max(self._fit, 1e-300))
-            if self.log_w_slow is None:
+            lf = None if self._fit is None else math.log(max(self._fit, 1e-300))
+            if lf is None:
+                pass  # no evidence about the fit: the averages stay
+            elif self.log_w_slow is None:
                 self.log_w_slow = self.log_w_fast = lf
             else:
                 self.log_w_slow += cfg.recovery_alpha_slow * (lf - self.log_w_slow)

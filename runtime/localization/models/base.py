@@ -82,11 +82,14 @@ class ObservationModel:
         fewer sightings does not look like a drop in :meth:`fit`.  Default 1."""
         return 1.0
 
-    def fit(self, weights: np.ndarray, lik: np.ndarray, observation, particles, cs) -> float:
+    def fit(
+        self, weights: np.ndarray, lik: np.ndarray, observation, particles, cs
+    ) -> float | None:
         """How well the observation of the last :meth:`likelihood` call (which returned
         ``lik``) fits the cloud ``particles`` with the weights it had before, on a scale where
         a cloud that tracks gets about 1 whatever the observation holds.  Augmented MCL's
-        averages (``amcl-recovery``) follow it and inject random particles when it drops.
+        averages (``amcl-recovery``) follow it and inject random particles when it drops;
+        None: the observation says nothing about the fit (the averages stay).
         Default: the weighted mean of ``lik`` ÷ :meth:`reference_likelihood`."""
         mean = float(np.dot(weights, lik) / weights.sum())
         return mean / max(self.reference_likelihood(observation), 1e-300)

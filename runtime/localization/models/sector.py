@@ -72,7 +72,7 @@ class SectorModel(ObservationModel):
         # a well-placed particle sees each detected marker as visible: p(z=1|v=1) each
         return float(self.cfg.p_z1_v1 ** self.last_info.used)
 
-    def fit(self, weights, lik, observation, particles, cs) -> float:
+    def fit(self, weights, lik, observation, particles, cs) -> float | None:
         """The detections' part of the likelihood only, ÷ p(z=1|v=1) per detection: whether
         the cloud can explain what was seen.  The undetected markers' factors are left out:
         where the detector's reach is shorter than the visibility model's, a cloud at the
@@ -80,7 +80,7 @@ class SectorModel(ObservationModel):
         (docs/localization.md, "amcl-recovery"), and augmented MCL read that as a drop."""
         z = self._last_z
         if z is None or self.last_info.used == 0:
-            return 1.0  # nothing detected: no evidence either way
+            return None  # nothing detected: no evidence either way
         if cs is None:
             cs = np.column_stack([np.cos(particles[:, 2]), np.sin(particles[:, 2])])
         ras, cix = self.rasters, self.cells
