@@ -92,23 +92,37 @@ def weighted_stats(poses: np.ndarray, w: np.ndarray) -> tuple[np.ndarray, np.nda
 MODE_MAX_BINS = 128  # per axis: the mode search costs O(n + bins²) whatever the cloud's size
 
 
-def _taper(d2: np.ndarray, r: float) -> np.ndarray:
-    """1 within ``r``, a cosine taper to 0 at 1.5 r: a particle's share of the mode changes
-    smoothly with its position, so a last-bit difference in a particle (another CPU) moves the
-    mode's mean by a last-bit amount, not by a particle's weight (a hard radius would)."""
-    d = np.sqrt(d2)
-    t = np.clip((d - r) / (0.5 * r), 0.0, 1.0)
-    return 0.5 * (1.0 + np.cos(np.pi * t))
+@njit(cache=True, inline="always")
+def _taper1(d2, r):
+    """The mode kernel at squared distance ``d2``: 1 within ``r``, a cosine taper to 0 at
+    1.5 r.  A particle's share of the mode changes smoothly with its position, so a last-bit
+    difference in a particle (another CPU) moves the mode's mean by a last-bit amount, not by
+    a particle's weight (a hard radius would)."""
+    r15 = 1.5 * r
+    if d2 >= r15 * r15:
+        return 0.0
+    d = math.sqrt(d2)
+    if d <= r:
+        return 1.0
+    return 0.5 * (1.0 + math.cos(math.pi * ((d - r) / (0.5 * r))))
+
+
+@njit(cache=True)
+def _taper(d2, r):
+    """:func:`_taper1` of each squared distance in ``d2``."""
+    out = np.empty_like(d2)
+    for i in range(d2.shape[0]):
+        out[i] = _taper1(d2[i], r)
+    return out
 
 
 @njit(cache=True)
 def _mean_shift(x, y, w, cx, cy, r, max_steps=50):
-    """Mean shift of the tapered flat kernel (:func:`_taper`) from (cx, cy) to convergence.
+    """Mean shift of the tapered flat kernel (:func:`_taper1`) from (cx, cy) to convergence.
 
     One pass over the particles per step, with no temporaries: in numpy each step allocated
     five arrays of N, and the search cost more than the filter update it follows (measured:
     ~40 ms of a 5000-particle estimate under load).  Not ``fastmath``: replay reproduces it."""
-    r15 = 1.5 * r
     for _ in range(max_steps):
         ws = 0.0
         sx = 0.0
@@ -116,14 +130,9 @@ def _mean_shift(x, y, w, cx, cy, r, max_steps=50):
         for i in range(x.shape[0]):
             dx = x[i] - cx
             dy = y[i] - cy
-            d2 = dx * dx + dy * dy
-            if d2 >= r15 * r15:
+            k = w[i] * _taper1(dx * dx + dy * dy, r)
+            if k == 0.0:
                 continue
-            d = math.sqrt(d2)
-            if d <= r:
-                k = w[i]
-            else:
-                k = w[i] * 0.5 * (1.0 + math.cos(math.pi * (d - r) / (0.5 * r)))
             ws += k
             sx += k * x[i]
             sy += k * y[i]
@@ -146,7 +155,7 @@ def dominant_mode(
 
     The x–y plane is binned (``cell`` m, coarser if the cloud is wide); from the heaviest bin's
     weighted centroid a mean shift with a flat kernel of ``radius`` (tapered to 0 at 1.5×,
-    :func:`_taper`) runs to convergence, and the mode is the particles under the kernel,
+    :func:`_taper1`) runs to convergence, and the mode is the particles under the kernel,
     weighted by it.  A cloud with one mode gives its mean; one split in two gives the heavier
     part, not the empty middle.  Converging (rather than a fixed number of steps) makes the
     result depend on the start bin only through which basin it lies in.
@@ -166,7 +175,7 @@ def dominant_mode(
     cx, cy = float(np.dot(w[sel], x[sel]) / w0), float(np.dot(w[sel], y[sel]) / w0)
     xs, ys, ws_ = (np.ascontiguousarray(v, dtype=np.float64) for v in (x, y, w))
     cx, cy = _mean_shift(xs, ys, ws_, cx, cy, r)
-    kw = w * _taper((x - cx) ** 2 + (y - cy) ** 2, r)
+    kw = w * _taper(np.ascontiguousarray((x - cx) ** 2 + (y - cy) ** 2), float(r))
     ws = float(kw.sum())
     if ws <= 0.0:
         return weighted_stats(poses, w) + (1.0,)
