@@ -121,20 +121,21 @@ class FilterConfig(BaseModel):
 
     # --- augmented MCL recovery (Thrun et al. 2005, Table 8.3) ------------------------------
     # Our robot updates about once a metre (thesis §5.4), not at laser rates, so the averages
-    # must react within a few updates: α_slow = 0.05, α_fast = 0.3 (Thrun's examples use
-    # 0.001 / 0.1 at tens of updates a second). Each resampled particle is replaced by a
-    # uniform free-space pose with probability
+    # must react within a few updates: α_slow = 0.05, α_fast = 0.5 here, 0.3 in the
+    # ``amcl-recovery`` config (Thrun's examples use 0.001 / 0.1 at tens of updates a second).
+    # Each resampled particle is replaced by a uniform free-space pose with probability
     # min(max_fraction, max(0, 1 − (w_fast/w_slow) / recovery_ratio)); the averages are of the
     # log of the model's fit (models/base.py: about 1 while tracking), so the factor 0.18 that
     # the sector model costs each detection outside its ±α sector on most snapshots does not
-    # read as a drop (α_fast and the ratio were chosen on seeds 150-152 and the synthetic
-    # patrol of tests/runtime/test_localization_global.py; docs/localization.md).
+    # read as a drop.  (The defaults stay as they were, so a recording's full config dump still
+    # names the same filter; the named config carries the values chosen on seeds 150-152 and
+    # the synthetic patrol of tests/runtime/test_localization_global.py, docs/localization.md.)
     recovery: bool = False
     recovery_alpha_slow: float = Field(0.05, gt=0.0, lt=1.0)
-    recovery_alpha_fast: float = Field(0.3, gt=0.0, le=1.0)
+    recovery_alpha_fast: float = Field(0.5, gt=0.0, le=1.0)
     recovery_max_fraction: float = Field(0.25, ge=0.0, le=1.0)
     # inject only when w_fast/w_slow falls below this (1.0 = Thrun's rule, no dead band)
-    recovery_ratio: float = Field(0.25, gt=0.0, le=1.0)
+    recovery_ratio: float = Field(0.5, gt=0.0, le=1.0)
     recovery_reset: bool = False  # ROS amcl zeroes w_slow, w_fast after injecting; Thrun doesn't
 
     # --- the published estimate (estimate.py) ---------------------------------------------
@@ -188,7 +189,12 @@ NAMED_CONFIGS: dict[str, dict] = {
     "binary": {"visibility": "binary"},
     "gradient": {"visibility": "gradient"},
     "kld": {"visibility": "binary", "kld": True},
-    "amcl-recovery": {"visibility": "binary", "recovery": True},
+    "amcl-recovery": {
+        "visibility": "binary",
+        "recovery": True,
+        "recovery_alpha_fast": 0.3,
+        "recovery_ratio": 0.25,
+    },
     "dead-reckoning": {"use_markers": False, "use_bump": False},
     # the exact reference on a full site: states in free cells only (histogram.py)
     "histogram": {"kind": "histogram", "visibility": "binary", "hist_states": "free"},
