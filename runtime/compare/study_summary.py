@@ -48,7 +48,7 @@ def summarize(
     primary,
 ) -> dict:
     from runtime.compare.fingerprint import code_hash, commit
-    from runtime.compare.study import Census, held_out_tasks, main_tasks
+    from runtime.compare.study_tasks import Census, held_out_tasks, main_tasks
 
     f0 = d.held_out.filters[0]
     mt = main_tasks(d, keys)

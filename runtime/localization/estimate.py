@@ -76,17 +76,77 @@ def wrap_angle(a: ArrayLike) -> np.ndarray:
 
 def weighted_stats(poses: np.ndarray, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Weighted mean (circular for θ) and covariance of (n, 3) poses; ``w`` sums to 1."""
-    mx = float(np.dot(w, poses[:, 0]))
-    my = float(np.dot(w, poses[:, 1]))
-    s = float(np.dot(w, np.sin(poses[:, 2])))
-    c = float(np.dot(w, np.cos(poses[:, 2])))
+    p = np.ascontiguousarray(poses, dtype=np.float64)
+    sin, cos = _sincos(p[:, 2])
+    return _stats(p, sin, cos, np.ascontiguousarray(w, dtype=np.float64))
+
+
+def _stats(p: np.ndarray, sin: np.ndarray, cos: np.ndarray, w: np.ndarray):
+    mean = np.empty(3)
+    cov = np.empty((3, 3))
+    _weighted_stats(p[:, 0], p[:, 1], p[:, 2], sin, cos, w, mean, cov)
+    return mean, cov
+
+
+@njit(cache=True)
+def _sincos(th):
+    """sin and cos of each heading (libm's, the same on every CPU), computed once for both
+    statistics of an estimate."""
+    s = np.empty_like(th)
+    c = np.empty_like(th)
+    for i in range(th.shape[0]):
+        s[i] = math.sin(th[i])
+        c[i] = math.cos(th[i])
+    return s, c
+
+
+@njit(cache=True)
+def _weighted_stats(x, y, th, sin, cos, w, mean, cov):
+    """:func:`weighted_stats` in two passes over the particles, into ``mean`` and ``cov``.
+
+    Compiled because an estimate runs it twice per filter update (the cloud and its mode),
+    and in numpy its temporaries (sin, cos, deviations, a weighted copy) cost 0.8 ms of
+    5000 particles, more than the likelihood of a sighting (measured on this machine).  The
+    sums run in particle order, where numpy's dot splits them: the results differ in the
+    last bits only, inside replay's tolerance.  Not ``fastmath``: replay reproduces it."""
+    n = x.shape[0]
+    mx = 0.0
+    my = 0.0
+    s = 0.0
+    c = 0.0
+    for i in range(n):
+        wi = w[i]
+        if wi == 0.0:
+            continue  # adds exactly nothing: the mode's weights are 0 outside its kernel
+        mx += wi * x[i]
+        my += wi * y[i]
+        s += wi * sin[i]
+        c += wi * cos[i]
     mth = math.atan2(s, c) if (s * s + c * c) > 1e-24 else 0.0
-    dev = np.empty_like(poses)
-    dev[:, 0] = poses[:, 0] - mx
-    dev[:, 1] = poses[:, 1] - my
-    dev[:, 2] = wrap_angle(poses[:, 2] - mth)
-    cov = (dev * w[:, None]).T @ dev
-    return np.array([mx, my, mth]), cov
+    cxx = cxy = cxt = cyy = cyt = ctt = 0.0
+    two_pi = 2.0 * math.pi
+    for i in range(n):
+        wi = w[i]
+        if wi == 0.0:
+            continue
+        dx = x[i] - mx
+        dy = y[i] - my
+        dt = (th[i] - mth + math.pi) % two_pi - math.pi  # wrap_angle
+        cxx += wi * dx * dx
+        cxy += wi * dx * dy
+        cxt += wi * dx * dt
+        cyy += wi * dy * dy
+        cyt += wi * dy * dt
+        ctt += wi * dt * dt
+    mean[0] = mx
+    mean[1] = my
+    mean[2] = mth
+    cov[0, 0] = cxx
+    cov[0, 1] = cov[1, 0] = cxy
+    cov[0, 2] = cov[2, 0] = cxt
+    cov[1, 1] = cyy
+    cov[1, 2] = cov[2, 1] = cyt
+    cov[2, 2] = ctt
 
 
 MODE_MAX_BINS = 128  # per axis: the mode search costs O(n + bins²) whatever the cloud's size
@@ -149,7 +209,11 @@ def _mean_shift(x, y, w, cx, cy, r, max_steps=50):
 
 
 def dominant_mode(
-    poses: np.ndarray, w: np.ndarray, radius: float = 0.5, cell: float = 0.25
+    poses: np.ndarray,
+    w: np.ndarray,
+    radius: float = 0.5,
+    cell: float = 0.25,
+    sincos: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> tuple[np.ndarray, np.ndarray, float]:
     """(mean, cov, weight) of the heaviest cluster of a weighted particle cloud.
 
@@ -160,27 +224,48 @@ def dominant_mode(
     part, not the empty middle.  Converging (rather than a fixed number of steps) makes the
     result depend on the start bin only through which basin it lies in.
     """
-    x, y = poses[:, 0], poses[:, 1]
+    p = np.ascontiguousarray(poses, dtype=np.float64)
+    ww = np.ascontiguousarray(w, dtype=np.float64)
+    sin, cos = _sincos(p[:, 2]) if sincos is None else sincos
+    x, y = p[:, 0], p[:, 1]
     x0, x1, y0, y1 = float(x.min()), float(x.max()), float(y.min()), float(y.max())
     c = max(cell, (x1 - x0) / MODE_MAX_BINS, (y1 - y0) / MODE_MAX_BINS, 1e-9)
     nx = int((x1 - x0) / c) + 1
     ny = int((y1 - y0) / c) + 1
-    ix = np.minimum(((x - x0) / c).astype(np.int64), nx - 1)
-    iy = np.minimum(((y - y0) / c).astype(np.int64), ny - 1)
-    mass = np.bincount(iy * nx + ix, weights=w, minlength=nx * ny)
-    k = int(np.argmax(mass))
-    sel = (iy * nx + ix) == k
     r = max(radius, c)
-    w0 = w[sel].sum()
-    cx, cy = float(np.dot(w[sel], x[sel]) / w0), float(np.dot(w[sel], y[sel]) / w0)
-    xs, ys, ws_ = (np.ascontiguousarray(v, dtype=np.float64) for v in (x, y, w))
-    cx, cy = _mean_shift(xs, ys, ws_, cx, cy, r)
-    kw = w * _taper(np.ascontiguousarray((x - cx) ** 2 + (y - cy) ** 2), float(r))
+    cx, cy = _heaviest_bin_centroid(x, y, ww, x0, y0, c, nx, ny)
+    cx, cy = _mean_shift(x, y, ww, cx, cy, r)
+    kw = ww * _taper(np.ascontiguousarray((x - cx) ** 2 + (y - cy) ** 2), float(r))
     ws = float(kw.sum())
     if ws <= 0.0:
-        return weighted_stats(poses, w) + (1.0,)
-    mean, cov = weighted_stats(poses, kw / ws)
+        return _stats(p, sin, cos, ww) + (1.0,)
+    mean, cov = _stats(p, sin, cos, kw / ws)
     return mean, cov, ws
+
+
+@njit(cache=True)
+def _heaviest_bin_centroid(x, y, w, x0, y0, c, nx, ny):
+    """The weighted centroid of the heaviest of the nx × ny bins of side ``c`` from (x0, y0):
+    the mean shift's start.  Ties go to the lowest bin index, as ``np.argmax`` would."""
+    n = x.shape[0]
+    mass = np.zeros(nx * ny)
+    cell = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        ix = min(int((x[i] - x0) / c), nx - 1)
+        iy = min(int((y[i] - y0) / c), ny - 1)
+        k = iy * nx + ix
+        cell[i] = k
+        mass[k] += w[i]
+    best = int(np.argmax(mass))
+    w0 = 0.0
+    sx = 0.0
+    sy = 0.0
+    for i in range(n):
+        if cell[i] == best:
+            w0 += w[i]
+            sx += w[i] * x[i]
+            sy += w[i] * y[i]
+    return sx / w0, sy / w0
 
 
 def make_estimate(
@@ -193,8 +278,11 @@ def make_estimate(
     lost_mode_weight: float = 0.6,
     lost_spread_m: float = 1.0,
 ) -> Estimate:
-    cloud_mean, cloud_cov = weighted_stats(poses, w)
-    mode_mean, mode_cov, mode_w = dominant_mode(poses, w, mode_radius)
+    p = np.ascontiguousarray(poses, dtype=np.float64)
+    ww = np.ascontiguousarray(w, dtype=np.float64)
+    sincos = _sincos(p[:, 2])
+    cloud_mean, cloud_cov = _stats(p, *sincos, ww)
+    mode_mean, mode_cov, mode_w = dominant_mode(p, ww, mode_radius, sincos=sincos)
     mean, cov = (mode_mean, mode_cov) if use_mode else (cloud_mean, cloud_cov)
     spread = math.sqrt(max(0.0, float(cov[0, 0] + cov[1, 1])))
     mode_spread = math.sqrt(max(0.0, float(mode_cov[0, 0] + mode_cov[1, 1])))
