@@ -36,6 +36,7 @@ ever accepted, whatever the code table says.
 
 from __future__ import annotations
 
+import time
 from functools import cache
 
 import cv2
@@ -59,6 +60,7 @@ _BORDER_MASK[BORDER : BORDER + GRID, BORDER : BORDER + GRID] = False
 _BORDER_FLAT = _BORDER_MASK.reshape(-1)
 _DATA_FLAT = ~_BORDER_FLAT
 _KERNEL = np.ones((3, 3), np.uint8)
+_ARANGE4 = np.arange(4)
 _DP_POINTS = 128  # longer contours are thinned to about this many points for Douglas-Peucker
 # The hole side of a dilated Canny loop lies this far (px, at the contour's scale) inside the
 # edge: fitted sides are moved out by it.  Chosen on rendered tags; see
@@ -112,16 +114,23 @@ def _fit_quad(
     the corners that blur rounds) with ``cv2.fitLine`` and intersecting neighbours gives
     sub-pixel corners.  Each side is then pushed ``offset`` px outward: the hole side of an edge
     loop lies inside the edge itself.
+
+    Few numpy calls on purpose: each costs microseconds, and this runs for every candidate that
+    passes the corner gate (the small geometry is done on Python floats).
     """
-    keys = contour[:, 0].astype(np.int64) * 65536 + contour[:, 1]
-    vk = approx[:, 0].astype(np.int64) * 65536 + approx[:, 1]
-    hits = keys[None, :] == vk[:, None]  # (4, N): where each vertex sits on the contour
-    if not hits.any(axis=1).all():
+    contour = np.ascontiguousarray(contour, dtype=np.int32)
+    # an (x, y) int32 pair seen as one int64: where each vertex sits on the contour, one compare
+    keys = contour.view(np.int64).reshape(-1)
+    ap = np.ascontiguousarray(approx, dtype=np.int32)
+    hits = keys == ap.view(np.int64).reshape(-1, 1)  # (4, N)
+    first = hits.argmax(axis=1)
+    if not hits[_ARANGE4, first].all():
         return None
-    idx = sorted(hits.argmax(axis=1).tolist())
+    idx = sorted(first.tolist())
     n = len(contour)
-    pts = contour.astype(np.float32)
-    cx, cy = approx.mean(axis=0).tolist()
+    av = ap.tolist()
+    cx = (av[0][0] + av[1][0] + av[2][0] + av[3][0]) / 4.0
+    cy = (av[0][1] + av[1][1] + av[2][1] + av[3][1]) / 4.0
     lines = []
     for k in range(4):
         a, b = idx[k], idx[(k + 1) % 4]
@@ -129,17 +138,31 @@ def _fit_quad(
         if m < 3:
             return None
         t = int(m * 0.15) if m >= 10 else 0
-        sl = (np.arange(a + t, a + m - t) % n) if b <= a else slice(a + t, b - t)
-        lines.append(_outward_line(pts[sl], cx, cy, offset))
-    quad = _intersect(lines)
+        start, end = a + t, a + m - t  # contour indices start..end-1, modulo n
+        if end <= n:
+            pts = contour[start:end]
+        elif start >= n:
+            pts = contour[start - n : end - n]
+        else:  # the side wraps round the contour's start
+            pts = np.concatenate([contour[start:], contour[: end - n]])
+        lines.append(_outward_line(pts, cx, cy, offset))
+    quad = _intersect_list(lines)
     if quad is None:
         return None
     # A corner far from every Douglas-Peucker vertex means a side was not straight: not a quad.
-    side = np.sqrt(abs(cv2.contourArea(approx.astype(np.float32))))
-    diff = quad[:, None, :] - approx[None, :, :]
-    if np.sqrt((diff * diff).sum(axis=2).min(axis=1).max()) > 0.25 * side + 2:
-        return None
-    return quad
+    area2 = 0.0
+    for k in range(4):
+        (x0, y0), (x1, y1) = av[k - 1], av[k]
+        area2 += x0 * y1 - x1 * y0
+    lim = 0.25 * (abs(area2) / 2.0) ** 0.5 + 2
+    lim2 = lim * lim
+    verts = contour[idx].tolist()  # vertex k is where side k-1 meets side k: corner k's own
+    for (qx, qy), (vx, vy) in zip(quad, verts):
+        if (qx - vx) ** 2 + (qy - vy) ** 2 > lim2 and min(
+            (qx - ux) ** 2 + (qy - uy) ** 2 for ux, uy in av
+        ) > lim2:
+            return None
+    return np.array(quad)
 
 
 def _outward_line(
@@ -147,7 +170,7 @@ def _outward_line(
 ) -> tuple[float, float, float]:
     """The line ``cv2.fitLine`` fits to ``points`` as ``(nx, ny, c)`` with ``nx·x + ny·y = c``,
     its normal pointing away from the inside point ``(cx, cy)``, pushed ``offset`` px out."""
-    vx, vy, x0, y0 = cv2.fitLine(points, cv2.DIST_L2, 0, 0.01, 0.01).reshape(4).tolist()
+    vx, vy, x0, y0 = cv2.fitLine(points, cv2.DIST_L2, 0, 0.01, 0.01).ravel().tolist()
     nx, ny = -vy, vx
     c = nx * x0 + ny * y0
     if nx * cx + ny * cy > c:  # make the normal point outward
@@ -188,6 +211,12 @@ def _fit_quad_near(
 
 def _intersect(lines: list) -> np.ndarray | None:
     """Corner k where line k-1 meets line k (lines as Python (a, b, c) with a x + b y = c)."""
+    quad = _intersect_list(lines)
+    return None if quad is None else np.array(quad)
+
+
+def _intersect_list(lines: list) -> list[tuple[float, float]] | None:
+    """:func:`_intersect` as a list of Python (x, y) pairs."""
     quad = []
     for k in range(4):
         a1, b1, c1 = lines[k - 1]
@@ -196,7 +225,7 @@ def _intersect(lines: list) -> np.ndarray | None:
         if abs(det) < 1e-6:
             return None
         quad.append(((c1 * b2 - c2 * b1) / det, (a1 * c2 - a2 * c1) / det))
-    return np.array(quad)
+    return quad
 
 
 def _project(H: np.ndarray, uv: np.ndarray) -> np.ndarray:
@@ -284,6 +313,36 @@ def _two_means(vals: np.ndarray, iters: int = 4) -> np.ndarray:
 
 
 
+class StageClock:
+    """Thread CPU time per pipeline stage (ms, summed over frames), for ``rctag bench``'s
+    stage profile.  Off by default (:data:`_NO_CLOCK`): a lap then costs one method call."""
+
+    def __init__(self) -> None:
+        self.ms: dict[str, float] = {}
+        self.frames = 0
+        self._t = time.thread_time()
+
+    def start(self) -> None:
+        self.frames += 1
+        self._t = time.thread_time()
+
+    def lap(self, stage: str) -> None:
+        t = time.thread_time()
+        self.ms[stage] = self.ms.get(stage, 0.0) + (t - self._t) * 1e3
+        self._t = t
+
+
+class _NoClock:
+    def start(self) -> None:
+        pass
+
+    def lap(self, stage: str) -> None:
+        pass
+
+
+_NO_CLOCK = _NoClock()
+
+
 MAX_CANDIDATES = 8192  # quads per image that go on to sampling; 400 tiled tags make 400
 
 
@@ -293,9 +352,12 @@ class TooManyCandidates(RuntimeError):
 class RCTagDetector:
     def __init__(self, params: RCTagParams) -> None:
         self.p = self.params = params
+        self.clock: StageClock | None = None  # set by ``rctag bench`` to profile the stages
 
     # -- stage 1-3: candidate quads -------------------------------------------------------
-    def candidates(self, blurred: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def candidates(
+        self, blurred: np.ndarray, clock: StageClock | _NoClock = _NO_CLOCK
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Candidate quads (N, 4, 2) clockwise in full-resolution pixels, and their scales."""
         p = self.p
         raw = []
@@ -311,13 +373,12 @@ class RCTagDetector:
                 src, f = (prev, s / prev_s) if s < prev_s else (blurred, s)
                 img = cv2.resize(src, None, fx=f, fy=f, interpolation=cv2.INTER_AREA)
                 prev, prev_s = img, s
+                clock.lap("pyramid")
                 if min(img.shape) < 16:
                     continue
-            # Canny from our own 3x3 Sobel derivatives: the same edges as cv2.Canny(img), but
-            # measured ~30 % faster, and a retry below reuses the derivatives.
-            dx = cv2.Sobel(img, cv2.CV_16S, 1, 0)
-            dy = cv2.Sobel(img, cv2.CV_16S, 0, 1)
-            edges = cv2.Canny(dx, dy, p.canny_low, p.canny_high, L2gradient=True)
+            # cv2.Canny on the image (its own fused 3x3 Sobel): ~10 % less thread time than
+            # our own cv2.Sobel pair fed to Canny(dx, dy), and the retry below is rare.
+            edges = cv2.Canny(img, p.canny_low, p.canny_high, L2gradient=True)
             # Dense texture (grass, gravel) makes findContours and the contour loop slow; a
             # printed tag's outline is far stronger than such texture, so raise the hysteresis
             # thresholds there (bounded cost: at most two more Canny passes).
@@ -328,14 +389,17 @@ class RCTagDetector:
                 and cv2.countNonZero(edges) > p.max_edge_density * edges.size
             ):
                 k *= p.edge_density_step
-                edges = cv2.Canny(dx, dy, p.canny_low * k, p.canny_high * k, L2gradient=True)
+                edges = cv2.Canny(img, p.canny_low * k, p.canny_high * k, L2gradient=True)
+            clock.lap(f"canny x{s:g}")
             # Canny loops often break at corners (non-maximum suppression); a 3x3 dilation
             # closes such 1-2 px gaps so the tag outline becomes a closed loop with a hole.
             if s < p.dilate_below:
                 edges = cv2.dilate(edges, _KERNEL)
             elif p.close_full_res:
                 edges = _close_gaps(edges)
+            clock.lap(f"gap closing x{s:g}")
             contours, hier = cv2.findContours(edges, cv2.RETR_CCOMP, cv2.CHAIN_APPROX_NONE)
+            clock.lap(f"contours x{s:g}")
             if not contours:
                 continue
             # Only the *hole* side of closed edge loops: a tag's outline is a closed Canny loop,
@@ -393,6 +457,7 @@ class RCTagDetector:
                 approx = self._outer_quad(contours[parent], s)
                 if approx is not None:
                     raw.append((contours[parent], approx, s, False))
+            clock.lap(f"quad screen x{s:g}")
         if not raw:
             return np.empty((0, 4, 2)), np.empty(0)
         # Cheap gate on the rough Douglas-Peucker corners, vectorised over all candidates: just
@@ -403,6 +468,7 @@ class RCTagDetector:
         inside = self._sample(blurred, dp + 0.2 * (cen - dp))
         outside = self._sample(blurred, dp - 0.1 * (cen - dp))
         gate = (outside - inside).mean(axis=1) >= 0.5 * p.min_contrast
+        clock.lap("corner gate")
         quads, scales = [], []
         for (c, ap, s, is_open), ok in zip(raw, gate):
             if not ok:
@@ -424,6 +490,7 @@ class RCTagDetector:
                 q = q[::-1]
             quads.append(q)
             scales.append(s)
+        clock.lap("quad fit")
         if not quads:
             return np.empty((0, 4, 2)), np.empty(0)
         return np.array(quads), np.array(scales)
@@ -513,8 +580,11 @@ class RCTagDetector:
     def detect(self, gray: np.ndarray) -> list:
 
         p = self.p
+        clock = self.clock or _NO_CLOCK
+        clock.start()
         blurred = _blur(gray, p.sigma)
-        quads, scales = self.candidates(blurred)
+        clock.lap("blur")
+        quads, scales = self.candidates(blurred, clock)
         if len(quads) == 0:
             return []
         if len(quads) > MAX_CANDIDATES:
@@ -525,6 +595,7 @@ class RCTagDetector:
         vals = self._sample(blurred, _project(H, _UV))
         keep = self._precheck(vals)
         quads, scales, H = quads[keep], scales[keep], H[keep]
+        clock.lap("homography + precheck")
         if len(quads) == 0:
             return []
         # Sub-pixel refinement only where it helps: quads from the down-sampled scales.  At
@@ -534,6 +605,7 @@ class RCTagDetector:
         if p.subpix and coarse.any():
             quads[coarse] = self._refine(gray, quads[coarse])
             H = square_to_quads(quads)
+            clock.lap("cornerSubPix")
         if p.edge_refine:
             # Sub-pixel edge lines before the cells are read, not only for the final corners:
             # on small steep tags (cells ~1.2 px wide) the contour corners' ~0.4 px error was
@@ -541,21 +613,33 @@ class RCTagDetector:
             # costs about the same for all candidates as for the accepted ones.
             quads = refine_corners(gray, quads)
             H = square_to_quads(quads)
+            clock.lap("edge refine")
         pts = _project(H, _UV)
         first = blurred if p.sample_blurred else gray
-        found, dets = self._read_cells(first, blurred, gray.shape, pts, H, quads, scales)
+        found, dets = self._read_cells(first, blurred, gray.shape, pts, H, quads, scales, clock)
         if p.sample_fallback and not found.all():
             # Raw pixels are sharper on tiny cells, blurred ones less noisy under JPEG and
             # sensor noise: a quad that fails one way is read again the other way.
             second = gray if p.sample_blurred else blurred
             rest = np.flatnonzero(~found)
             _, more = self._read_cells(
-                second, blurred, gray.shape, pts[rest], H[rest], quads[rest], scales[rest]
+                second,
+                blurred,
+                gray.shape,
+                pts[rest],
+                H[rest],
+                quads[rest],
+                scales[rest],
+                clock,
             )
             dets += more
-        return _merge(dets)
+        out = _merge(dets)
+        clock.lap("merge")
+        return out
 
-    def _read_cells(self, img, blurred, shape, pts, H, quads, scales) -> tuple[np.ndarray, list]:
+    def _read_cells(
+        self, img, blurred, shape, pts, H, quads, scales, clock=_NO_CLOCK
+    ) -> tuple[np.ndarray, list]:
         """Sample, threshold, check and decode every quad; (decoded mask, detections)."""
         from codec.detection_record import Detection
 
@@ -569,6 +653,7 @@ class RCTagDetector:
             ) / 5.0
         else:
             vals = self._sample(img, pts)
+        clock.lap("cell sampling")
         if p.threshold == "image":
             integ = cv2.integral(blurred, sdepth=cv2.CV_64F)
             thr = self._local_mean(integ, pts, shape) - p.t_c
@@ -577,6 +662,7 @@ class RCTagDetector:
             vals_t = _flatten_light(vals)
             thr = _two_means(vals_t)[:, None] - p.t_c / 100.0
             bits = vals_t > thr
+        clock.lap("threshold")
         found = np.zeros(len(quads), bool)
         dets = []
         for i in range(len(quads)):
@@ -595,6 +681,7 @@ class RCTagDetector:
             corners = np.roll(quads[i], -k, axis=0).astype(np.float32)
             dets.append(Detection(tag_id, "rctag", corners, ncorr, quality, float(scales[i])))
             found[i] = True
+        clock.lap("border check + RS decode")
         return found, dets
 
     def _refine(self, gray: np.ndarray, quads: np.ndarray) -> np.ndarray:
