@@ -234,22 +234,14 @@ def _project(H: np.ndarray, uv: np.ndarray) -> np.ndarray:
     return np.moveaxis(p[:, :2] / p[:, 2:3], 1, 2)
 
 
-# Least-squares fit of a plane a + b u + c v to the 64 border samples, as one (3, 64) matrix.
+# Least-squares fit of a plane a + b u + c v to the 64 border samples, as one (3, 64) matrix:
+# the light plane of the per-tag threshold (codec.detector_kernels.tag_threshold).  Light falls
+# off across a tag (gradients, glare), so one threshold per tag fails on large tags; the border
+# is known black, so a plane through its samples is the local black level.
+_BORDER_IDX = np.flatnonzero(_BORDER_FLAT)
 _BORDER_UV1 = np.column_stack([_UV[_BORDER_FLAT], np.ones(int(_BORDER_FLAT.sum()))])
 _ALL_UV1 = np.column_stack([_UV, np.ones(len(_UV))])
 _BORDER_PINV = np.linalg.pinv(_BORDER_UV1)
-
-
-def _flatten_light(vals: np.ndarray) -> np.ndarray:
-    """Divide out the illumination: samples over a plane fitted to the black border.
-
-    Light falls off across a tag (gradients, glare), so one threshold per tag fails on large
-    tags.  The border is known black: a plane through its samples is the local black level, and
-    the ratio sample / black level makes black ~1 and white ~paper/ink everywhere on the tag.
-    """
-    coef = vals[:, _BORDER_FLAT] @ _BORDER_PINV.T  # (N, 3)
-    black = coef @ _ALL_UV1.T  # (N, 100)
-    return (vals + 8.0) / (np.maximum(black, 0.0) + 8.0)
 
 
 def _blur(gray: np.ndarray, sigma: float) -> np.ndarray:
@@ -295,22 +287,6 @@ def _drop_minor_vertices(approx: np.ndarray, max_loss: float = 0.04) -> np.ndarr
             break
         pts = cand
     return np.round(pts).astype(np.int32).reshape(-1, 1, 2)
-
-
-def _two_means(vals: np.ndarray, iters: int = 4) -> np.ndarray:
-    """Per row, the midpoint of a 2-cluster 1-D k-means (Otsu-like) of the tag's own samples."""
-    lo = vals.min(axis=1)
-    hi = vals.max(axis=1)
-    t = (lo + hi) / 2
-    for _ in range(iters):
-        below = vals <= t[:, None]
-        nb = below.sum(axis=1)
-        na = vals.shape[1] - nb
-        mb = np.where(nb > 0, (vals * below).sum(axis=1) / np.maximum(nb, 1), lo)
-        ma = np.where(na > 0, (vals * ~below).sum(axis=1) / np.maximum(na, 1), hi)
-        t = (mb + ma) / 2
-    return t
-
 
 
 class StageClock:
@@ -659,9 +635,9 @@ class RCTagDetector:
             thr = self._local_mean(integ, pts, shape) - p.t_c
             bits = vals > thr
         else:
-            vals_t = _flatten_light(vals)
-            thr = _two_means(vals_t)[:, None] - p.t_c / 100.0
-            bits = vals_t > thr
+            from codec.detector_kernels import tag_threshold
+
+            bits, _ = tag_threshold(vals, _BORDER_IDX, _BORDER_PINV, _ALL_UV1, float(p.t_c), 4)
         clock.lap("threshold")
         found = np.zeros(len(quads), bool)
         dets = []

@@ -1,0 +1,242 @@
+"""The detector's per-candidate arithmetic, compiled (numba): corner refinement and the
+per-tag cell threshold.
+
+:func:`profile_points` and :func:`refine_from_profiles` are the arithmetic of
+:func:`codec.corner_refine.refine_corners`.  As numpy it was ~70 array operations on
+(N, 4, 24, 25) profiles; with the few candidates of a frame (N = 1-3) each operation is mostly
+call overhead, and the step measured ~1 ms of thread time per frame on this project's 2-core
+machine.  Compiled loops do the same arithmetic (same formulas, same order of the fits) in
+microseconds, and without the GIL, so the detector threads of several cameras overlap here
+too.  The profiles are still sampled by one ``cv2.remap`` (its bilinear weights are what the
+corners were measured with).
+
+:func:`tag_threshold` is :mod:`codec.rctag_detector`'s ``threshold="tag"`` (light plane divided
+out, then a two-cluster split per tag), ~20 numpy calls per read before.
+
+Loaded lazily by the detector: importing numba costs ~0.8 s of CPU, which only commands that
+detect tags pay.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True, nogil=True)
+def _fit_line(ex, ey, w):  # pragma: no cover - compiled
+    """Weighted total-least-squares line ``nx x + ny y = c`` (as corner_refine._fit_lines)."""
+    sw = 0.0
+    mx = 0.0
+    my = 0.0
+    for a in range(ex.shape[0]):
+        sw += w[a]
+        mx += w[a] * ex[a]
+        my += w[a] * ey[a]
+    sw = max(sw, 1e-9)
+    mx /= sw
+    my /= sw
+    sxx = 0.0
+    syy = 0.0
+    sxy = 0.0
+    for a in range(ex.shape[0]):
+        dx = ex[a] - mx
+        dy = ey[a] - my
+        sxx += w[a] * dx * dx
+        syy += w[a] * dy * dy
+        sxy += w[a] * dx * dy
+    theta = 0.5 * math.atan2(2 * sxy, sxx - syy)  # direction of largest spread
+    nx = -math.sin(theta)
+    ny = math.cos(theta)
+    return nx, ny, nx * mx + ny * my
+
+
+@njit(cache=True, nogil=True)
+def refine_from_profiles(
+    prof, quads, base, normal, half, cell_across, min_contrast, n_edge
+):  # pragma: no cover - compiled
+    """Refined corners (N, 4, 2) from profiles (N, 4, A, P) across each side.
+
+    ``base`` (N, 4, A, 2) are the profile centres on the rough sides, ``normal`` (N, 4, 2) the
+    outward normals, ``half`` (N, 4) the profiles' half-widths; a quad whose refinement fails a
+    check keeps its rough corners (see :func:`codec.corner_refine.refine_corners`).
+    """
+    n, _, n_along, n_across = prof.shape
+    out = quads.copy()
+    ex = np.empty(n_along)
+    ey = np.empty(n_along)
+    ok = np.empty(n_along)
+    w = np.empty(n_along)
+    lines = np.empty((4, 3))
+    for i in range(n):
+        enough = True
+        for k in range(4):
+            h = half[i, k]
+            step = 2.0 * h / (n_across - 1)
+            for a in range(n_along):
+                black = 0.0
+                white = 0.0
+                for j in range(n_edge):
+                    black += prof[i, k, a, j]
+                    white += prof[i, k, a, n_across - n_edge + j]
+                black /= n_edge
+                white /= n_edge
+                contrast = white - black
+                den = contrast if contrast > 0 else 1.0
+                # trapezoid rule over the normalised dark part of the profile
+                frac = 0.0
+                for j in range(n_across):
+                    frac += (white - prof[i, k, a, j]) / den
+                frac -= 0.5 * ((white - prof[i, k, a, 0]) / den)
+                frac -= 0.5 * ((white - prof[i, k, a, n_across - 1]) / den)
+                offset = -h + step * frac
+                ok[a] = 1.0 if (contrast >= min_contrast and abs(offset) < h) else 0.0
+                ex[a] = base[i, k, a, 0] + offset * normal[i, k, 0]
+                ey[a] = base[i, k, a, 1] + offset * normal[i, k, 1]
+            nx, ny, c = _fit_line(ex, ey, ok)
+            # second fit without crossings more than 2.5 RMS (and 0.3 px) off the first line
+            sw = 0.0
+            ss = 0.0
+            for a in range(n_along):
+                r = abs(ex[a] * nx + ey[a] * ny - c)
+                w[a] = r  # residual, reused below
+                sw += ok[a]
+                ss += ok[a] * r * r
+            rms = math.sqrt(ss / max(sw, 1.0))
+            lim = max(2.5 * rms, 0.3)
+            cnt = 0.0
+            for a in range(n_along):
+                w[a] = ok[a] if w[a] <= lim else 0.0
+                cnt += w[a]
+            nx, ny, c = _fit_line(ex, ey, w)
+            lines[k, 0] = nx
+            lines[k, 1] = ny
+            lines[k, 2] = c
+            if cnt < n_along // 2:
+                enough = False
+        if not enough:
+            continue
+        # corner k is where side k-1 meets side k
+        q = np.empty((4, 2))
+        good = True
+        moved = 0.0
+        for k in range(4):
+            a1, b1, c1 = lines[(k + 3) % 4, 0], lines[(k + 3) % 4, 1], lines[(k + 3) % 4, 2]
+            a2, b2, c2 = lines[k, 0], lines[k, 1], lines[k, 2]
+            det = a1 * b2 - a2 * b1
+            if abs(det) < 1e-6:
+                good = False
+                break
+            q[k, 0] = (c1 * b2 - c2 * b1) / det
+            q[k, 1] = (a1 * c2 - a2 * c1) / det
+            dx = q[k, 0] - quads[i, k, 0]
+            dy = q[k, 1] - quads[i, k, 1]
+            moved = max(moved, math.sqrt(dx * dx + dy * dy))
+        if not good:
+            continue
+        cmin = min(cell_across[i, 0], cell_across[i, 1], cell_across[i, 2], cell_across[i, 3])
+        # a move of more than half a cell is not a refinement: keep the contour corners
+        if moved < 0.5 * cmin + 0.5:
+            out[i] = q
+    return out
+
+
+@njit(cache=True, nogil=True)
+def profile_points(quads, t_along, s_across, cells):  # pragma: no cover - compiled
+    """Sample points of the profiles across each side of clockwise ``quads`` (N, 4, 2).
+
+    Returns ``(points (N*4, A*P, 2) float32, base (N, 4, A, 2), normal (N, 4, 2), half (N, 4),
+    cell_across (N, 4))``: side k runs from corner k to corner k+1, ``normal`` points outward
+    (clockwise, y down), ``half`` is 1.2 cells measured across the side clipped to 1.5..5 px
+    (the border is 2 cells, the quiet zone 2; a blurred step still fits in 1.5 px).
+    """
+    n = quads.shape[0]
+    n_along = t_along.shape[0]
+    n_across = s_across.shape[0]
+    pts = np.empty((n * 4, n_along * n_across, 2), np.float32)
+    base = np.empty((n, 4, n_along, 2))
+    normal = np.empty((n, 4, 2))
+    half = np.empty((n, 4))
+    cell_across = np.empty((n, 4))
+    for i in range(n):
+        area2 = 0.0
+        for k in range(4):
+            k1 = (k + 1) % 4
+            area2 += quads[i, k, 0] * quads[i, k1, 1] - quads[i, k1, 0] * quads[i, k, 1]
+        area = 0.5 * abs(area2)
+        for k in range(4):
+            k1 = (k + 1) % 4
+            dx = quads[i, k1, 0] - quads[i, k, 0]
+            dy = quads[i, k1, 1] - quads[i, k, 1]
+            length = max(math.sqrt(dx * dx + dy * dy), 1e-9)
+            nx, ny = dy / length, -dx / length
+            normal[i, k, 0] = nx
+            normal[i, k, 1] = ny
+            ca = area / length / cells
+            cell_across[i, k] = ca
+            h = min(max(1.2 * ca, 1.5), 5.0)
+            half[i, k] = h
+            for a in range(n_along):
+                bx = quads[i, k, 0] + t_along[a] * dx
+                by = quads[i, k, 1] + t_along[a] * dy
+                base[i, k, a, 0] = bx
+                base[i, k, a, 1] = by
+                for j in range(n_across):
+                    o = h * s_across[j]
+                    pts[i * 4 + k, a * n_across + j, 0] = bx + o * nx
+                    pts[i * 4 + k, a * n_across + j, 1] = by + o * ny
+    return pts, base, normal, half, cell_across
+
+
+@njit(cache=True, nogil=True)
+def tag_threshold(vals, border_idx, pinv, uv1, t_c, iters):  # pragma: no cover - compiled
+    """``(white bits (N, M), flattened samples (N, M))`` of the per-tag threshold.
+
+    The black border's samples (``border_idx``) fit a light plane ``a + b u + c v`` (``pinv``:
+    the (3, B) pseudo-inverse of their ``(u, v, 1)`` rows; ``uv1`` (M, 3) for all samples);
+    every sample is divided by it, ``(v + 8) / (max(plane, 0) + 8)``, so black is ~1 and white
+    ~paper/ink all over the tag.  Then the midpoint of a two-cluster 1-D k-means (``iters``
+    rounds from the midpoint of min and max), minus ``t_c`` / 100, splits white from black.
+    """
+    n, m = vals.shape
+    nb_ = border_idx.shape[0]
+    flat = np.empty((n, m))
+    bits = np.empty((n, m), np.bool_)
+    for i in range(n):
+        c0 = 0.0
+        c1 = 0.0
+        c2 = 0.0
+        for j in range(nb_):
+            v = vals[i, border_idx[j]]
+            c0 += v * pinv[0, j]
+            c1 += v * pinv[1, j]
+            c2 += v * pinv[2, j]
+        lo = np.inf
+        hi = -np.inf
+        for j in range(m):
+            black = c0 * uv1[j, 0] + c1 * uv1[j, 1] + c2 * uv1[j, 2]
+            f = (vals[i, j] + 8.0) / (max(black, 0.0) + 8.0)
+            flat[i, j] = f
+            lo = min(lo, f)
+            hi = max(hi, f)
+        t = (lo + hi) / 2
+        for _ in range(iters):
+            sb = 0.0
+            cb = 0
+            sa = 0.0
+            for j in range(m):
+                if flat[i, j] <= t:
+                    sb += flat[i, j]
+                    cb += 1
+                else:
+                    sa += flat[i, j]
+            ca = m - cb
+            mb = sb / cb if cb > 0 else lo
+            ma = sa / ca if ca > 0 else hi
+            t = (mb + ma) / 2
+        t -= t_c / 100.0
+        for j in range(m):
+            bits[i, j] = flat[i, j] > t
+    return bits, flat
