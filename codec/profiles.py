@@ -45,6 +45,13 @@ class RCTagParams:
     # missed on any ``rctag bench`` set (48-200 px, up to 75 deg, harsh effects) and cost ~8 % of
     # a frame, so the default drops it; the thesis profiles keep it.
     scales: tuple[float, ...] = (1.0, 0.5)
+    # At the scales below 1, quads must be this many times min_area (8 x 200 px²: a 40 px tag
+    # face-on): the full-resolution pass finds the small tags (scale 1 alone found every tag of
+    # the ``rctag bench`` sets that 1 and 1/2 found), the coarse ones are for large blurred tags
+    # whose edges are too soft at full resolution (32-64 px tags blurred by σ 1.5-2.5 px: the
+    # same found with 1 and 8).  Fewer coarse contours reach the Python screening.  The thesis
+    # profiles keep 1.
+    coarse_area_factor: float = 8.0
     canny_low: float = 60.0
     canny_high: float = 180.0
     # Above this fraction of edge pixels (dense texture), Canny runs again with both thresholds
@@ -78,6 +85,7 @@ PROFILES: dict[str, RCTagParams] = {
         t_w=0.9,
         t_c=21.0,
         min_area=500.0,
+        coarse_area_factor=1.0,
     ),
     "LC310": replace(
         DEFAULTS,
@@ -88,6 +96,7 @@ PROFILES: dict[str, RCTagParams] = {
         t_w=0.1,
         t_c=7.0,
         min_area=500.0,
+        coarse_area_factor=1.0,
     ),
 }
 
@@ -116,6 +125,8 @@ def make_params(
             "<arg>", f"threshold must be 'image' or 'tag', got {p.threshold!r}", "threshold"
         )
     if p.sigma < 0 or not 0 < p.t_w <= 1 or p.min_area < 0 or not p.scales:
+        raise InputError("<arg>", f"invalid detector parameters {asdict(p)}", "params")
+    if not 1 <= p.coarse_area_factor <= 1e4:
         raise InputError("<arg>", f"invalid detector parameters {asdict(p)}", "params")
     if not all(0 < s <= 1 for s in p.scales) or p.cell_samples not in (1, 5):
         raise InputError("<arg>", "scales must be in (0, 1] and cell_samples 1 or 5", "params")

@@ -61,6 +61,10 @@ _BORDER_FLAT = _BORDER_MASK.reshape(-1)
 _DATA_FLAT = ~_BORDER_FLAT
 _KERNEL = np.ones((3, 3), np.uint8)
 _ARANGE4 = np.arange(4)
+# Loops up to this area (full-resolution px²) get their outer side tried even when none of
+# their holes is big enough: small tags, whose inside data edges cut into pieces (48 px face-on
+# with its quiet zone is ~4500 px²; larger tags keep a big hole).
+_SMALL_LOOP_AREA = 5000.0
 _DP_POINTS = 128  # longer contours are thinned to about this many points for Douglas-Peucker
 # The hole side of a dilated Canny loop lies this far (px, at the contour's scale) inside the
 # edge: fitted sides are moved out by it.  Chosen on rendered tags; see
@@ -289,6 +293,29 @@ def _drop_minor_vertices(approx: np.ndarray, max_loss: float = 0.04) -> np.ndarr
     return np.round(pts).astype(np.int32).reshape(-1, 1, 2)
 
 
+# Quads whose smallest cell is below this many px get a sharpened re-read when the plain reads
+# fail; the Laplacian weight (per axis) of that read.  0.1-0.5 all read the office set's 24 px
+# 60 deg tag; 0.25 is in the middle.
+_SHARPEN_BELOW_PX = 2.5
+_SHARPEN = 0.25
+
+
+def _min_cell_px(quads: np.ndarray) -> np.ndarray:
+    """The shortest side of each quad (N, 4, 2), in cells of the 10x10 grid (px per cell)."""
+    d = quads - np.roll(quads, 1, axis=1)
+    return np.sqrt((d * d).sum(axis=2)).min(axis=1) / CELLS
+
+
+def _sharpen_grid(vals: np.ndarray, weight: float) -> np.ndarray:
+    """Cell samples (N, 100) with ``weight`` times a discrete Laplacian of the 10x10 grid
+    added (edge cells use their own value for the missing neighbour): undoes some of the blur
+    that mixes 1-2 px cells with their neighbours."""
+    v = vals.reshape(-1, CELLS, CELLS).astype(np.float64)
+    pad = np.pad(v, ((0, 0), (1, 1), (1, 1)), mode="edge")
+    lap = 4 * v - pad[:, 1:-1, :-2] - pad[:, 1:-1, 2:] - pad[:, :-2, 1:-1] - pad[:, 2:, 1:-1]
+    return (v + weight * lap).reshape(len(vals), -1)
+
+
 class StageClock:
     """Thread CPU time per pipeline stage (ms, summed over frames), for ``rctag bench``'s
     stage profile.  Off by default (:data:`_NO_CLOCK`): a lap then costs one method call."""
@@ -382,7 +409,11 @@ class RCTagDetector:
             # while most texture edges are open curves, which have no hole.  This also drops
             # the duplicate outer side of each loop.  Then a cheap size test: a closed contour
             # of N 8-connected points is at most N * sqrt(2) long, and area <= (perimeter/4)².
-            lim = min_peri * s / np.sqrt(2.0)
+            # Below scale 1 only tags larger than the minimum are sought (coarse_area_factor):
+            # the full-resolution pass finds the small ones, and the coarse passes are there
+            # for large blurred tags whose edges are too soft at full resolution.
+            grow = p.coarse_area_factor if s < 1.0 else 1.0
+            lim = min_peri * s * np.sqrt(grow) / np.sqrt(2.0)
             lens = np.array(list(map(len, contours)))
             sel = np.flatnonzero((hier[0, :, 3] >= 0) & (lens >= lim))
             # Area and compactness before any Douglas-Peucker: a closed 8-connected contour of
@@ -390,7 +421,7 @@ class RCTagDetector:
             # 75° off axis; text strokes, cracks and slivers far less.  Keep area >= N²/50.
             # (cv2.contourArea per contour measured faster than one vectorised shoelace over
             # all of them: the big contours dominate and C wins on them.)
-            min_a = p.min_area * s * s
+            min_a = p.min_area * s * s * grow
             sel = sel.tolist()  # Python ints: numpy scalar arithmetic is slow in these loops
             parents = hier[0, :, 3].tolist()
             areas = [abs(cv2.contourArea(contours[i])) for i in sel]
@@ -433,6 +464,24 @@ class RCTagDetector:
                 approx = self._outer_quad(contours[parent], s)
                 if approx is not None:
                     raw.append((contours[parent], approx, s, False))
+            if p.outer_fallback and s >= p.dilate_below:
+                # A small steep tag's outline can enclose only holes below the minimum area
+                # (data edges cut its inside into pieces): no hole was tried above, but the
+                # loop's outer side may be the quad (24 px tags at 60 deg on the photo sets).
+                loops = np.flatnonzero(
+                    (hier[0, :, 3] < 0) & (hier[0, :, 2] >= 0) & (lens >= lim)
+                ).tolist()
+                seen = {parents[i] for i in sel} | {parents[i] for i in outer_only}
+                for i in loops:
+                    if i in seen:  # it has a hole of the minimum area: tried above
+                        continue
+                    c = contours[i]
+                    a = abs(cv2.contourArea(c))
+                    if a < min_a or a < len(c) ** 2 / 50.0 or a > _SMALL_LOOP_AREA:
+                        continue
+                    approx = self._quad_of(c, s)
+                    if approx is not None:
+                        raw.append((c, approx, s, False))
             clock.lap(f"quad screen x{s:g}")
         if not raw:
             return np.empty((0, 4, 2)), np.empty(0)
@@ -598,7 +647,7 @@ class RCTagDetector:
             # sensor noise: a quad that fails one way is read again the other way.
             second = gray if p.sample_blurred else blurred
             rest = np.flatnonzero(~found)
-            _, more = self._read_cells(
+            found_rest, more = self._read_cells(
                 second,
                 blurred,
                 gray.shape,
@@ -608,13 +657,33 @@ class RCTagDetector:
                 scales[rest],
                 clock,
             )
+            found[rest] = found_rest
+            dets += more
+        small = ~found & (_min_cell_px(quads) < _SHARPEN_BELOW_PX)
+        if small.any():
+            # Cells ~1-2 px wide (small tags seen steeply): the optics and the sampling blur
+            # every cell into its neighbours, so a lone black cell between white ones reads
+            # white (office set, 24 px at 60 deg: 3 such cells).  Such quads are read once more
+            # from the raw image with the cell grid sharpened (a discrete Laplacian).
+            rest = np.flatnonzero(small)
+            _, more = self._read_cells(
+                gray,
+                blurred,
+                gray.shape,
+                pts[rest],
+                H[rest],
+                quads[rest],
+                scales[rest],
+                clock,
+                sharpen=_SHARPEN,
+            )
             dets += more
         out = _merge(dets)
         clock.lap("merge")
         return out
 
     def _read_cells(
-        self, img, blurred, shape, pts, H, quads, scales, clock=_NO_CLOCK
+        self, img, blurred, shape, pts, H, quads, scales, clock=_NO_CLOCK, sharpen=0.0
     ) -> tuple[np.ndarray, list]:
         """Sample, threshold, check and decode every quad; (decoded mask, detections)."""
         from codec.detection_record import Detection
@@ -630,6 +699,9 @@ class RCTagDetector:
         else:
             vals = self._sample(img, pts)
         clock.lap("cell sampling")
+        quality_vals = vals
+        if sharpen:
+            vals = _sharpen_grid(vals, sharpen)
         if p.threshold == "image":
             integ = cv2.integral(blurred, sdepth=cv2.CV_64F)
             thr = self._local_mean(integ, pts, shape) - p.t_c
@@ -644,10 +716,10 @@ class RCTagDetector:
         for i in range(len(quads)):
             if int(bits[i, _BORDER_FLAT].sum()) > p.max_border_errors:
                 continue
-            white = vals[i, _DATA_FLAT][bits[i, _DATA_FLAT]]
+            white = quality_vals[i, _DATA_FLAT][bits[i, _DATA_FLAT]]
             if white.size == 0:
                 continue
-            quality = float(white.mean() - vals[i, _BORDER_FLAT].mean())
+            quality = float(white.mean() - quality_vals[i, _BORDER_FLAT].mean())
             if quality < p.min_contrast:
                 continue
             res = self._decode(bits[i].reshape(CELLS, CELLS)[BORDER:-BORDER, BORDER:-BORDER])
