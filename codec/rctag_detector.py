@@ -660,7 +660,7 @@ class RCTagDetector:
             found[rest] = found_rest
             dets += more
         small = ~found & (_min_cell_px(quads) < _SHARPEN_BELOW_PX)
-        if small.any():
+        if p.sharpen_small_cells and small.any():
             # Cells ~1-2 px wide (small tags seen steeply): the optics and the sampling blur
             # every cell into its neighbours, so a lone black cell between white ones reads
             # white (office set, 24 px at 60 deg: 3 such cells).  Such quads are read once more

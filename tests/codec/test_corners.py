@@ -70,12 +70,21 @@ def test_corner_table_compares_with_aruco():
 
 def test_small_steep_tags_on_cluttered_sets():
     """24-32 px tags at 60 deg that only the outer-side fallback (an outline merged with data
-    edges) or the edge refinement before reading (cells ~1.2 px wide) recover."""
+    edges, or whose holes are all tiny), the edge refinement before reading or the sharpened
+    re-read (cells ~1.2 px wide) recover."""
     from codec.bench import make_set_frames
 
     text = make_set_frames("rctag", "text", 2, 0)[14]
-    office = [make_set_frames("rctag", "office", 2, 0)[i] for i in (6, 15)]
-    cases = [(text, {"outer_fallback": False})] + [(f, {"edge_refine": False}) for f in office]
+    office = make_set_frames("rctag", "office", 2, 0)
+    rocket = make_set_frames("rctag", "rocket", 2, 0)[6]  # its outline's holes are all tiny
+    cases = [
+        (text, {"outer_fallback": False}),
+        (rocket, {"outer_fallback": False}),
+        # a 24 px tag at 60 deg whose lone black cells read white unless the grid is sharpened
+        (office[7], {"sharpen_small_cells": False}),
+        (office[6], {"edge_refine": False, "sharpen_small_cells": False}),
+        (office[15], {"edge_refine": False}),
+    ]
     for frame, without in cases:
         assert [d.tag_id for d in codec.Detector().detect(frame.image)] == [frame.tag_id]
         assert codec.Detector(**without).detect(frame.image) == []
