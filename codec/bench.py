@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import sys
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
 import cv2
@@ -26,6 +27,7 @@ from codec import corner_bench
 from codec.clutter import SETS, clutter_frame
 from codec.code_table import valid_ids
 from codec.detection import Detector
+from codec.rctag_detector import StageClock
 from codec.synth import Effects, background_frame, scene, width_to_distance
 
 WIDTHS = (16, 20, 24, 32, 48, 64, 96, 128, 200)
@@ -247,6 +249,16 @@ def run(
         out["sets"] = run_sets(
             jobs, reps, max(1, n_empty // 5), seed, harsh, widths, angles, repeat, progress
         )
+        set_frames = out["sets"].pop("_frames")
+        if progress:
+            print("bench: stages, 1 vs 2 threads (cluttered sets) ...", file=sys.stderr)
+        out["sets"]["stages"] = stage_profile(
+            Detector("rctag", **(params or {})), set_frames["rctag"], repeat
+        )
+        out["threads"] = {
+            fam: thread_throughput(fam, set_frames[fam], params if fam == "rctag" else None)
+            for fam in set_frames
+        }
     # Corner accuracy and IPPE range error (codec.corner_bench), on the widths and angles of
     # this run that the corner table covers.
     if corners:
@@ -299,6 +311,7 @@ def run_sets(
     sa = tuple(g for g in angles if g <= 60) or angles
     per_set: dict = {}
     pooled: dict[str, list[float]] = {"rctag": [], "apriltag36h11": []}
+    all_frames: dict[str, list[Frame]] = {"rctag": [], "apriltag36h11": []}
     for name in SETS:
         if progress:
             print(f"bench: cluttered set {name} ...", file=sys.stderr)
@@ -307,6 +320,8 @@ def run_sets(
             for fam, (det, _frames) in jobs.items()
         }
         res = evaluate_interleaved(set_jobs, repeat=repeat)
+        for fam, (_det, frames) in set_jobs.items():
+            all_frames[fam] += frames
         row: dict = {"frames": len(set_jobs["rctag"][1]), "empty_frames": n_empty}
         for fam, r in res.items():
             pooled[fam] += r.times_ms
@@ -324,7 +339,55 @@ def run_sets(
         "angles_deg": list(sa),
         "per_set": per_set,
         "cluttered": {"rctag_median_ms": a, "aruco_median_ms": b, "speed_ratio": a / b},
+        "_frames": all_frames,  # taken out by run(): the stage profile and threads use them
     }
+
+
+def stage_profile(detector: Detector, frames: list[Frame], repeat: int = 3) -> dict:
+    """Mean thread CPU ms per frame of each pipeline stage (:class:`StageClock`), over
+    ``frames``; each stage's figure is the smallest of ``repeat`` passes over all frames."""
+    impl = detector._impl
+    best: dict[str, float] = {}
+    try:
+        for _ in range(max(1, repeat)):
+            impl.clock = clock = StageClock()
+            for fr in frames:
+                impl.detect(fr.image)
+            for k, v in clock.ms.items():
+                best[k] = min(best.get(k, np.inf), v / len(frames))
+    finally:
+        impl.clock = None
+    return {
+        "frames": len(frames),
+        "timing": f"mean thread CPU ms per frame, smallest of {repeat} passes per stage",
+        "ms_per_frame": {k: round(v, 4) for k, v in best.items()},
+        "total_ms": round(sum(best.values()), 4),
+    }
+
+
+def thread_throughput(
+    family: str, frames: list[Frame], params: dict | None = None, threads: tuple = (1, 2)
+) -> dict:
+    """Frames per second of wall time when ``n`` threads (one detector each, as one per
+    camera) share ``frames``, for each ``n`` in ``threads``.  OpenCV's own threads stay at 1,
+    so any overlap comes from the calls that release the GIL (OpenCV, the compiled kernels);
+    the Python glue between them holds it.  On a shared machine this is load-sensitive: the
+    figures of one run are comparable with each other, not across runs."""
+    images = [fr.image for fr in frames]
+    out: dict = {"frames": len(images)}
+    for n in threads:
+        dets = [Detector(family, **(params or {})) for _ in range(n)]
+        for d in dets:
+            d.detect(images[0])  # warm-up (lazy tables, compiled kernels)
+        chunks = [images[i::n] for i in range(n)]
+        with ThreadPoolExecutor(max_workers=n) as ex:
+            w0 = time.perf_counter()
+            list(ex.map(lambda job: [job[0].detect(im) for im in job[1]], zip(dets, chunks)))
+            wall = time.perf_counter() - w0
+        out[f"{n}_threads_fps"] = len(images) / wall
+    if 1 in threads and 2 in threads:
+        out["speedup_2_over_1"] = out["2_threads_fps"] / out["1_threads_fps"]
+    return out
 
 
 def format_report(out: dict) -> str:
@@ -397,6 +460,19 @@ def format_report(out: dict) -> str:
             f"  {'all':8}{c['rctag_median_ms']:8.2f}{c['aruco_median_ms']:8.2f}"
             f"{c['speed_ratio']:7.2f}"
         )
+        if "stages" in out["sets"]:
+            st = out["sets"]["stages"]
+            lines.append(f"rctag stages on the cluttered sets ({st['timing']}):")
+            for k, v in st["ms_per_frame"].items():
+                lines.append(f"  {k:28}{v:7.3f}")
+            lines.append(f"  {'total':28}{st['total_ms']:7.3f}")
+    if "threads" in out:
+        lines.append("throughput on the cluttered frames, frames/s of wall time (1 / 2 threads):")
+        for fam, t in out["threads"].items():
+            lines.append(
+                f"  {fam:14}{t['1_threads_fps']:7.1f}{t['2_threads_fps']:7.1f}"
+                f"  x{t['speedup_2_over_1']:.2f}"
+            )
     goals = ", ".join(f"{k}={'yes' if v else 'NO'}" for k, v in out["goals"].items())
     lines.append(f"goals: {goals}")
     if "corners" in out:

@@ -352,6 +352,7 @@ MAX_CANDIDATES = 8192  # quads per image that go on to sampling; 400 tiled tags 
 class TooManyCandidates(RuntimeError):
     """More candidate quads in one image than the detector reads (``MAX_CANDIDATES``)."""
 
+
 class RCTagDetector:
     def __init__(self, params: RCTagParams) -> None:
         self.p = self.params = params

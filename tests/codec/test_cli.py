@@ -168,6 +168,12 @@ def test_bench_quick_json(capsys):
     assert "speed_ratio_rctag_over_aruco" in out
     assert set(out["corners"]["by_width"]) == {"24", "96"}
     assert out["corners"]["summary"]["rctag"]["corner_rms_px"] > 0
+    stages = out["sets"]["stages"]["ms_per_frame"]
+    assert {"blur", "canny x1", "contours x1", "quad fit", "edge refine"} <= set(stages)
+    assert out["sets"]["stages"]["total_ms"] == pytest.approx(sum(stages.values()), abs=0.01)
+    for fam in ("rctag", "apriltag36h11"):
+        threads = out["threads"][fam]
+        assert threads["1_threads_fps"] > 0 and threads["2_threads_fps"] > 0
 
 
 def test_demo_in_process(tmp_path, capsys):
