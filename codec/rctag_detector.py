@@ -65,6 +65,7 @@ _ARANGE4 = np.arange(4)
 # their holes is big enough: small tags, whose inside data edges cut into pieces (48 px face-on
 # with its quiet zone is ~4500 px²; larger tags keep a big hole).
 _SMALL_LOOP_AREA = 5000.0
+_SMALL_LOOP_MAX_LEN = int(np.sqrt(50.0 * _SMALL_LOOP_AREA))
 _DP_POINTS = 128  # longer contours are thinned to about this many points for Douglas-Peucker
 # The hole side of a dilated Canny loop lies this far (px, at the contour's scale) inside the
 # edge: fitted sides are moved out by it.  Chosen on rendered tags; see
@@ -469,8 +470,12 @@ class RCTagDetector:
                 # A small steep tag's outline can enclose only holes below the minimum area
                 # (data edges cut its inside into pieces): no hole was tried above, but the
                 # loop's outer side may be the quad (24 px tags at 60 deg on the photo sets).
+                # (area >= N²/50 and <= _SMALL_LOOP_AREA bound the length N of such a loop)
                 loops = np.flatnonzero(
-                    (hier[0, :, 3] < 0) & (hier[0, :, 2] >= 0) & (lens >= lim)
+                    (hier[0, :, 3] < 0)
+                    & (hier[0, :, 2] >= 0)
+                    & (lens >= lim)
+                    & (lens <= _SMALL_LOOP_MAX_LEN)
                 ).tolist()
                 seen = {parents[i] for i in sel} | {parents[i] for i in outer_only}
                 for i in loops:
