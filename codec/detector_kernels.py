@@ -240,3 +240,47 @@ def tag_threshold(vals, border_idx, pinv, uv1, t_c, iters):  # pragma: no cover 
         for j in range(m):
             bits[i, j] = flat[i, j] > t
     return bits, flat
+
+
+@njit(cache=True, nogil=True)
+def dark_inside(img, pts, counts, step, min_diff):  # pragma: no cover - compiled
+    """Per contour (``counts[k]`` consecutive rows of the (P, 2) int32 ``pts``): is ``img``
+    darker ``step`` px inside it (towards the contour's mean point) than ``step`` px outside,
+    by at least ``min_diff`` gray levels on average?  Long contours use every k-th point
+    (~64 points)."""
+    h, w = img.shape
+    out = np.zeros(counts.shape[0], np.bool_)
+    start = 0
+    for k in range(counts.shape[0]):
+        n = counts[k]
+        mx = 0.0
+        my = 0.0
+        for j in range(start, start + n):
+            mx += pts[j, 0]
+            my += pts[j, 1]
+        mx /= max(n, 1)
+        my /= max(n, 1)
+        stride = max(1, n // 64)
+        s_in = 0.0
+        s_out = 0.0
+        m = 0
+        for j in range(start, start + n, stride):
+            x = float(pts[j, 0])
+            y = float(pts[j, 1])
+            dx = mx - x
+            dy = my - y
+            norm = math.sqrt(dx * dx + dy * dy)
+            if norm < 1e-6:
+                continue
+            dx *= step / norm
+            dy *= step / norm
+            xi = min(max(int(round(x + dx)), 0), w - 1)
+            yi = min(max(int(round(y + dy)), 0), h - 1)
+            xo = min(max(int(round(x - dx)), 0), w - 1)
+            yo = min(max(int(round(y - dy)), 0), h - 1)
+            s_in += img[yi, xi]
+            s_out += img[yo, xo]
+            m += 1
+        out[k] = m > 0 and (s_out - s_in) >= min_diff * m
+        start += n
+    return out

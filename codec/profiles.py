@@ -71,6 +71,7 @@ class RCTagParams:
     max_corrected: int = 1  # Reed-Solomon corrected bytes accepted (strict mode: 0)
     subpix: bool = True  # refine corners with cornerSubPix before sampling
     edge_refine: bool = True  # corners from sub-pixel edge lines (codec.corner_refine)
+    dark_gate: bool = True  # skip contours not darker just inside than just outside
     sharpen_small_cells: bool = True  # re-read failed quads with cells < 2.5 px, grid sharpened
 
 

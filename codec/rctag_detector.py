@@ -65,6 +65,10 @@ _ARANGE4 = np.arange(4)
 # their holes is big enough: small tags, whose inside data edges cut into pieces (48 px face-on
 # with its quiet zone is ~4500 px²; larger tags keep a big hole).
 _SMALL_LOOP_AREA = 5000.0
+# The border-darkness gate on contours (_dark_inside): samples this far (px, at the contour's
+# scale) in and out, and the contrast they must show, as a fraction of min_contrast.
+_DARK_STEP = 1.5
+_DARK_FRACTION = 0.25
 _SMALL_LOOP_MAX_LEN = int(np.sqrt(50.0 * _SMALL_LOOP_AREA))
 _DP_POINTS = 128  # longer contours are thinned to about this many points for Douglas-Peucker
 # The hole side of a dilated Canny loop lies this far (px, at the contour's scale) inside the
@@ -271,27 +275,55 @@ def _close_gaps(edges: np.ndarray) -> np.ndarray:
     return cv2.bitwise_or(edges, cv2.dilate(ends, _KERNEL))
 
 
+def _dark_inside(img: np.ndarray, contours: list, p: RCTagParams) -> np.ndarray:
+    """Per closed contour: is the image darker just inside it than just outside it?
+
+    Each contour point (every k-th of long ones) is moved ``_DARK_STEP`` px towards and away
+    from the contour's mean point; the inside samples' mean must be at least
+    ``_DARK_FRACTION * min_contrast`` below the outside samples' mean.  One compiled batch
+    (codec.detector_kernels.dark_inside) over all contours instead of a Douglas-Peucker per
+    light hole.
+    """
+    from codec.detector_kernels import dark_inside
+
+    counts = np.array([len(c) for c in contours], dtype=np.int64)
+    pts = np.concatenate(contours).reshape(-1, 2)
+    return dark_inside(img, pts, counts, _DARK_STEP, _DARK_FRACTION * p.min_contrast)
+
+
 def _drop_minor_vertices(approx: np.ndarray, max_loss: float = 0.04) -> np.ndarray:
     """Remove vertices that cut a corner (blur clips acute corners into a short 5th side).
 
     Repeatedly drops the vertex whose triangle with its neighbours is smallest, while the
-    polygon's area changes by less than ``max_loss`` overall.
+    polygon's area changes by less than ``max_loss`` overall.  On Python floats: 5-6 points,
+    where numpy calls cost more than the arithmetic.
     """
-    pts = approx.reshape(-1, 2).astype(np.float64)
-    area0 = abs(cv2.contourArea(pts.astype(np.float32)))
+    pts = [(float(x), float(y)) for x, y in approx.reshape(-1, 2).tolist()]
+    area0 = _poly_area(pts)
     if area0 <= 0:
         return approx
     while len(pts) > 4:
         n = len(pts)
-        prv, nxt = pts[(np.arange(n) - 1) % n], pts[(np.arange(n) + 1) % n]
-        u, v = pts - prv, nxt - prv
-        tri = 0.5 * np.abs(u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0])
-        k = int(np.argmin(tri))
-        cand = np.delete(pts, k, axis=0)
-        if abs(abs(cv2.contourArea(cand.astype(np.float32))) - area0) > max_loss * area0:
+        tri = []
+        for k in range(n):
+            (px, py), (nx, ny) = pts[k - 1], pts[(k + 1) % n]
+            ux, uy, vx, vy = pts[k][0] - px, pts[k][1] - py, nx - px, ny - py
+            tri.append(0.5 * abs(ux * vy - uy * vx))
+        k = tri.index(min(tri))
+        cand = pts[:k] + pts[k + 1 :]
+        if abs(_poly_area(cand) - area0) > max_loss * area0:
             break
         pts = cand
-    return np.round(pts).astype(np.int32).reshape(-1, 1, 2)
+    return np.round(np.array(pts)).astype(np.int32).reshape(-1, 1, 2)
+
+
+def _poly_area(pts: list[tuple[float, float]]) -> float:
+    """Unsigned shoelace area of a polygon given as Python (x, y) pairs."""
+    a = 0.0
+    for k in range(len(pts)):
+        (x0, y0), (x1, y1) = pts[k - 1], pts[k]
+        a += x0 * y1 - x1 * y0
+    return abs(a) / 2.0
 
 
 # Quads whose smallest cell is below this many px get a sharpened re-read when the plain reads
@@ -446,21 +478,31 @@ class RCTagDetector:
                 if approx is not None:
                     raw.append((contours[i], approx, s, True))
             tried: set[int] = set()  # outer sides already tried (a loop can have many holes)
+            # Border darkness before any Douglas-Peucker, for all holes and their loops in one
+            # batch: a tag's outline has its black border on the inside.  Window panes, white
+            # posters and most letter holes are light inside (office set: ~4 in 5 of its ~50
+            # compact holes per frame).
+            if p.dark_gate and sel:
+                need = sorted(set(sel) | {parents[i] for i in sel + outer_only})
+                dark = dict(zip(need, _dark_inside(img, [contours[i] for i in need], p)))
+            else:
+                dark = None
             for i in sel:
                 c = contours[i]
-                approx = self._quad_of(c, s)
+                approx = self._quad_of(c, s) if dark is None or dark[i] else None
                 parent = parents[i]
                 if approx is None and p.outer_fallback and parent not in tried:
                     # The hole of a small tag's outline can merge with the inner border edge;
                     # the loop's outer side (same edge pixels, other side) may still be a quad.
                     tried.add(parent)
                     c = contours[parent]
-                    approx = self._outer_quad(contours[parent], s)
+                    if dark is None or dark[parent]:
+                        approx = self._outer_quad(contours[parent], s)
                 if approx is not None:
                     raw.append((c, approx, s, False))
             for i in outer_only:  # the hole is not even compact: only the outer side can be
                 parent = parents[i]
-                if parent in tried:
+                if parent in tried or (dark is not None and not dark[parent]):
                     continue
                 tried.add(parent)
                 approx = self._outer_quad(contours[parent], s)

@@ -173,3 +173,30 @@ def test_corner_accuracy_on_clean_renders(width):
         (det,) = codec.Detector().detect(img)
         errs.append(np.linalg.norm(det.corners - truth, axis=1).mean())
     assert np.median(errs) < 0.6
+
+
+def test_border_darkness_gate_keeps_dark_outlines_and_drops_light_ones():
+    """The contour gate before Douglas-Peucker: a tag's outline is dark just inside."""
+    from codec.rctag_detector import _dark_inside
+
+    img = np.full((200, 300), 230, np.uint8)
+    cv2.rectangle(img, (20, 20), (120, 120), 25, -1)  # dark square on light paper
+    img[150:200] = 40
+    cv2.rectangle(img, (160, 20), (260, 120), 25, -1)  # light pane in a dark frame
+    cv2.rectangle(img, (170, 30), (250, 110), 240, -1)
+    edges = cv2.Canny(img, 60, 180, L2gradient=True)
+    contours, hier = cv2.findContours(edges, cv2.RETR_CCOMP, cv2.CHAIN_APPROX_NONE)
+    holes = [c for c, h in zip(contours, hier[0]) if h[3] >= 0 and len(c) > 100]
+    dark = _dark_inside(img, holes, codec.DEFAULTS)
+    left = [c[:, 0, 0].mean() < 140 for c in holes]
+    assert len(holes) == 3 and sum(left) == 1  # the square, the frame's outer and inner edge
+    for d, is_left, c in zip(dark, left, holes):
+        if is_left:
+            assert d  # the black square: dark inside its outline
+        elif cv2.contourArea(c) < 80 * 80 + 200:
+            assert not d  # the frame's inner edge: the light pane is inside
+    # a detector without the gate finds the same tag
+    rng = np.random.default_rng(3)
+    frame, _ = scene(rng, "rctag", 42, width_to_distance(48), 30.0, Effects(noise_std=2.0))
+    with_gate = [d.tag_id for d in codec.Detector().detect(frame)]
+    assert with_gate == [42] == [d.tag_id for d in codec.Detector(dark_gate=False).detect(frame)]
