@@ -7,7 +7,11 @@
    resolution), and only the hole side of closed loops is used: open texture curves have no
    hole;
 3. 4-corner convex polygons with area > ``min_area`` px² (full-resolution pixels; thesis: 500);
-   *a 5th/6th vertex that only clips a corner is dropped;
+   *a 5th/6th vertex that only clips a corner is dropped.  *Before Douglas-Peucker, holes and
+   their loops must be darker just inside than just outside (``dark_gate``: a tag's border is
+   black), in one compiled batch; *a small loop whose holes are all below the minimum area
+   has its outer side tried; *below scale 1 only quads of ``coarse_area_factor`` x the
+   minimum are sought (the coarse scales are for large blurred tags);
 4. *a vectorised gate (inside each rough corner darker than outside), then the corners as
    intersections of lines fitted to the contour's sides; ``cv2.cornerSubPix`` only for quads
    from the coarse scales (at scale 1 the fitted corners measured more accurate); the
@@ -20,13 +24,18 @@
    thresholding the whole frame), or *``"tag"`` (default): a two-cluster split of the tag's own
    samples after dividing out a light plane fitted to its black border;
 6. sample the 10x10 cell centres (*from the unblurred image by default, re-read from the
-   blurred one if that fails) and check the 64 border cells (*up to ``max_border_errors``
-   may read white; strict mode: none);
+   blurred one if that fails, *and for cells under 2.5 px once more with the cell grid
+   sharpened, ``sharpen_small_cells``) and check the 64 border cells (*up to
+   ``max_border_errors`` may read white; strict mode: none);
 7. try the 4 rotations (*an exact codeword is found by table lookup), decode with
    ``reedsolo.RSCodec(3)``, reject bad codes, corrections that touch the 4 undrawn bits, and
    ties between two IDs;
 8. merge the detections of one tag found several times (scales, duplicate contours), keeping
    the fewest corrections, then the finest scale.
+
+The small-array arithmetic of the corner refinement, the per-tag threshold and the darkness
+gate is compiled (:mod:`codec.detector_kernels`, numba, without the GIL); ``StageClock``
+times each stage for ``rctag bench``.
 
 Beyond the thesis, and why: Reed-Solomon is linear, so ID 0 is the all-black square and a flat
 dark quad decodes to it.  ID 0 is a bad code, but we also demand a real contrast between the
