@@ -284,3 +284,35 @@ def dark_inside(img, pts, counts, step, min_diff):  # pragma: no cover - compile
         out[k] = m > 0 and (s_out - s_in) >= min_diff * m
         start += n
     return out
+
+
+@njit(cache=True, nogil=True)
+def square_to_quads(quads):  # pragma: no cover - compiled
+    """Homographies (N, 3, 3) mapping the unit square (0,0),(1,0),(1,1),(0,1) onto each quad
+    (closed form, Heckbert 1989; as codec.rctag_detector.square_to_quads documents)."""
+    n = quads.shape[0]
+    H = np.empty((n, 3, 3))
+    for i in range(n):
+        x0, y0 = quads[i, 0, 0], quads[i, 0, 1]
+        x1, y1 = quads[i, 1, 0], quads[i, 1, 1]
+        x2, y2 = quads[i, 2, 0], quads[i, 2, 1]
+        x3, y3 = quads[i, 3, 0], quads[i, 3, 1]
+        sx = x0 - x1 + x2 - x3
+        sy = y0 - y1 + y2 - y3
+        dx1, dx2 = x1 - x2, x3 - x2
+        dy1, dy2 = y1 - y2, y3 - y2
+        den = dx1 * dy2 - dx2 * dy1
+        if abs(den) < 1e-12:
+            den = 1e-12
+        g = (sx * dy2 - dx2 * sy) / den
+        h = (dx1 * sy - sx * dy1) / den
+        H[i, 0, 0] = x1 - x0 + g * x1
+        H[i, 0, 1] = x3 - x0 + h * x3
+        H[i, 0, 2] = x0
+        H[i, 1, 0] = y1 - y0 + g * y1
+        H[i, 1, 1] = y3 - y0 + h * y3
+        H[i, 1, 2] = y0
+        H[i, 2, 0] = g
+        H[i, 2, 1] = h
+        H[i, 2, 2] = 1.0
+    return H

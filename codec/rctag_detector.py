@@ -95,31 +95,13 @@ _ROT_IDX = np.array(
 def square_to_quads(quads: np.ndarray) -> np.ndarray:
     """Homographies (N, 3, 3) mapping the unit square (0,0),(1,0),(1,1),(0,1) onto each quad.
 
-    Closed form (Heckbert 1989), vectorised over quads so no per-candidate solve is needed.
+    Closed form (Heckbert 1989), so no per-candidate solve is needed; compiled
+    (:func:`codec.detector_kernels.square_to_quads`): as ~25 numpy calls it cost ~0.1 ms of
+    thread time each of the three times a frame needs it.
     """
-    x0, y0 = quads[:, 0, 0], quads[:, 0, 1]
-    x1, y1 = quads[:, 1, 0], quads[:, 1, 1]
-    x2, y2 = quads[:, 2, 0], quads[:, 2, 1]
-    x3, y3 = quads[:, 3, 0], quads[:, 3, 1]
-    sx = x0 - x1 + x2 - x3
-    sy = y0 - y1 + y2 - y3
-    dx1, dx2 = x1 - x2, x3 - x2
-    dy1, dy2 = y1 - y2, y3 - y2
-    den = dx1 * dy2 - dx2 * dy1
-    den = np.where(np.abs(den) < 1e-12, 1e-12, den)
-    g = (sx * dy2 - dx2 * sy) / den
-    h = (dx1 * sy - sx * dy1) / den
-    H = np.empty((len(quads), 3, 3))
-    H[:, 0, 0] = x1 - x0 + g * x1
-    H[:, 0, 1] = x3 - x0 + h * x3
-    H[:, 0, 2] = x0
-    H[:, 1, 0] = y1 - y0 + g * y1
-    H[:, 1, 1] = y3 - y0 + h * y3
-    H[:, 1, 2] = y0
-    H[:, 2, 0] = g
-    H[:, 2, 1] = h
-    H[:, 2, 2] = 1.0
-    return H
+    from codec.detector_kernels import square_to_quads as kernel
+
+    return kernel(np.ascontiguousarray(quads, dtype=np.float64))
 
 
 def _fit_quad(
