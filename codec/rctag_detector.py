@@ -7,7 +7,11 @@
    resolution), and only the hole side of closed loops is used: open texture curves have no
    hole;
 3. 4-corner convex polygons with area > ``min_area`` px² (full-resolution pixels; thesis: 500);
-   *a 5th/6th vertex that only clips a corner is dropped;
+   *a 5th/6th vertex that only clips a corner is dropped.  *Before Douglas-Peucker, holes and
+   their loops must be darker just inside than just outside (``dark_gate``: a tag's border is
+   black), in one compiled batch; *a small loop whose holes are all below the minimum area
+   has its outer side tried; *below scale 1 only quads of ``coarse_area_factor`` x the
+   minimum are sought (the coarse scales are for large blurred tags);
 4. *a vectorised gate (inside each rough corner darker than outside), then the corners as
    intersections of lines fitted to the contour's sides; ``cv2.cornerSubPix`` only for quads
    from the coarse scales (at scale 1 the fitted corners measured more accurate); the
@@ -20,13 +24,18 @@
    thresholding the whole frame), or *``"tag"`` (default): a two-cluster split of the tag's own
    samples after dividing out a light plane fitted to its black border;
 6. sample the 10x10 cell centres (*from the unblurred image by default, re-read from the
-   blurred one if that fails) and check the 64 border cells (*up to ``max_border_errors``
-   may read white; strict mode: none);
+   blurred one if that fails, *and for cells under 2.5 px once more with the cell grid
+   sharpened, ``sharpen_small_cells``) and check the 64 border cells (*up to
+   ``max_border_errors`` may read white; strict mode: none);
 7. try the 4 rotations (*an exact codeword is found by table lookup), decode with
    ``reedsolo.RSCodec(3)``, reject bad codes, corrections that touch the 4 undrawn bits, and
    ties between two IDs;
 8. merge the detections of one tag found several times (scales, duplicate contours), keeping
    the fewest corrections, then the finest scale.
+
+The small-array arithmetic of the corner refinement, the per-tag threshold and the darkness
+gate is compiled (:mod:`codec.detector_kernels`, numba, without the GIL); ``StageClock``
+times each stage for ``rctag bench``.
 
 Beyond the thesis, and why: Reed-Solomon is linear, so ID 0 is the all-black square and a flat
 dark quad decodes to it.  ID 0 is a bad code, but we also demand a real contrast between the
@@ -36,6 +45,7 @@ ever accepted, whatever the code table says.
 
 from __future__ import annotations
 
+import time
 from functools import cache
 
 import cv2
@@ -59,6 +69,16 @@ _BORDER_MASK[BORDER : BORDER + GRID, BORDER : BORDER + GRID] = False
 _BORDER_FLAT = _BORDER_MASK.reshape(-1)
 _DATA_FLAT = ~_BORDER_FLAT
 _KERNEL = np.ones((3, 3), np.uint8)
+_ARANGE4 = np.arange(4)
+# Loops up to this area (full-resolution px²) get their outer side tried even when none of
+# their holes is big enough: small tags, whose inside data edges cut into pieces (48 px face-on
+# with its quiet zone is ~4500 px²; larger tags keep a big hole).
+_SMALL_LOOP_AREA = 5000.0
+# The border-darkness gate on contours (_dark_inside): samples this far (px, at the contour's
+# scale) in and out, and the contrast they must show, as a fraction of min_contrast.
+_DARK_STEP = 1.5
+_DARK_FRACTION = 0.25
+_SMALL_LOOP_MAX_LEN = int(np.sqrt(50.0 * _SMALL_LOOP_AREA))
 _DP_POINTS = 128  # longer contours are thinned to about this many points for Douglas-Peucker
 # The hole side of a dilated Canny loop lies this far (px, at the contour's scale) inside the
 # edge: fitted sides are moved out by it.  Chosen on rendered tags; see
@@ -75,31 +95,13 @@ _ROT_IDX = np.array(
 def square_to_quads(quads: np.ndarray) -> np.ndarray:
     """Homographies (N, 3, 3) mapping the unit square (0,0),(1,0),(1,1),(0,1) onto each quad.
 
-    Closed form (Heckbert 1989), vectorised over quads so no per-candidate solve is needed.
+    Closed form (Heckbert 1989), so no per-candidate solve is needed; compiled
+    (:func:`codec.detector_kernels.square_to_quads`): as ~25 numpy calls it cost ~0.1 ms of
+    thread time each of the three times a frame needs it.
     """
-    x0, y0 = quads[:, 0, 0], quads[:, 0, 1]
-    x1, y1 = quads[:, 1, 0], quads[:, 1, 1]
-    x2, y2 = quads[:, 2, 0], quads[:, 2, 1]
-    x3, y3 = quads[:, 3, 0], quads[:, 3, 1]
-    sx = x0 - x1 + x2 - x3
-    sy = y0 - y1 + y2 - y3
-    dx1, dx2 = x1 - x2, x3 - x2
-    dy1, dy2 = y1 - y2, y3 - y2
-    den = dx1 * dy2 - dx2 * dy1
-    den = np.where(np.abs(den) < 1e-12, 1e-12, den)
-    g = (sx * dy2 - dx2 * sy) / den
-    h = (dx1 * sy - sx * dy1) / den
-    H = np.empty((len(quads), 3, 3))
-    H[:, 0, 0] = x1 - x0 + g * x1
-    H[:, 0, 1] = x3 - x0 + h * x3
-    H[:, 0, 2] = x0
-    H[:, 1, 0] = y1 - y0 + g * y1
-    H[:, 1, 1] = y3 - y0 + h * y3
-    H[:, 1, 2] = y0
-    H[:, 2, 0] = g
-    H[:, 2, 1] = h
-    H[:, 2, 2] = 1.0
-    return H
+    from codec.detector_kernels import square_to_quads as kernel
+
+    return kernel(np.ascontiguousarray(quads, dtype=np.float64))
 
 
 def _fit_quad(
@@ -112,16 +114,23 @@ def _fit_quad(
     the corners that blur rounds) with ``cv2.fitLine`` and intersecting neighbours gives
     sub-pixel corners.  Each side is then pushed ``offset`` px outward: the hole side of an edge
     loop lies inside the edge itself.
+
+    Few numpy calls on purpose: each costs microseconds, and this runs for every candidate that
+    passes the corner gate (the small geometry is done on Python floats).
     """
-    keys = contour[:, 0].astype(np.int64) * 65536 + contour[:, 1]
-    vk = approx[:, 0].astype(np.int64) * 65536 + approx[:, 1]
-    hits = keys[None, :] == vk[:, None]  # (4, N): where each vertex sits on the contour
-    if not hits.any(axis=1).all():
+    contour = np.ascontiguousarray(contour, dtype=np.int32)
+    # an (x, y) int32 pair seen as one int64: where each vertex sits on the contour, one compare
+    keys = contour.view(np.int64).reshape(-1)
+    ap = np.ascontiguousarray(approx, dtype=np.int32)
+    hits = keys == ap.view(np.int64).reshape(-1, 1)  # (4, N)
+    first = hits.argmax(axis=1)
+    if not hits[_ARANGE4, first].all():
         return None
-    idx = sorted(hits.argmax(axis=1).tolist())
+    idx = sorted(first.tolist())
     n = len(contour)
-    pts = contour.astype(np.float32)
-    cx, cy = approx.mean(axis=0).tolist()
+    av = ap.tolist()
+    cx = (av[0][0] + av[1][0] + av[2][0] + av[3][0]) / 4.0
+    cy = (av[0][1] + av[1][1] + av[2][1] + av[3][1]) / 4.0
     lines = []
     for k in range(4):
         a, b = idx[k], idx[(k + 1) % 4]
@@ -129,17 +138,31 @@ def _fit_quad(
         if m < 3:
             return None
         t = int(m * 0.15) if m >= 10 else 0
-        sl = (np.arange(a + t, a + m - t) % n) if b <= a else slice(a + t, b - t)
-        lines.append(_outward_line(pts[sl], cx, cy, offset))
-    quad = _intersect(lines)
+        start, end = a + t, a + m - t  # contour indices start..end-1, modulo n
+        if end <= n:
+            pts = contour[start:end]
+        elif start >= n:
+            pts = contour[start - n : end - n]
+        else:  # the side wraps round the contour's start
+            pts = np.concatenate([contour[start:], contour[: end - n]])
+        lines.append(_outward_line(pts, cx, cy, offset))
+    quad = _intersect_list(lines)
     if quad is None:
         return None
     # A corner far from every Douglas-Peucker vertex means a side was not straight: not a quad.
-    side = np.sqrt(abs(cv2.contourArea(approx.astype(np.float32))))
-    diff = quad[:, None, :] - approx[None, :, :]
-    if np.sqrt((diff * diff).sum(axis=2).min(axis=1).max()) > 0.25 * side + 2:
-        return None
-    return quad
+    area2 = 0.0
+    for k in range(4):
+        (x0, y0), (x1, y1) = av[k - 1], av[k]
+        area2 += x0 * y1 - x1 * y0
+    lim = 0.25 * (abs(area2) / 2.0) ** 0.5 + 2
+    lim2 = lim * lim
+    verts = contour[idx].tolist()  # vertex k is where side k-1 meets side k: corner k's own
+    for (qx, qy), (vx, vy) in zip(quad, verts):
+        if (qx - vx) ** 2 + (qy - vy) ** 2 > lim2 and min(
+            (qx - ux) ** 2 + (qy - uy) ** 2 for ux, uy in av
+        ) > lim2:
+            return None
+    return np.array(quad)
 
 
 def _outward_line(
@@ -147,7 +170,7 @@ def _outward_line(
 ) -> tuple[float, float, float]:
     """The line ``cv2.fitLine`` fits to ``points`` as ``(nx, ny, c)`` with ``nx·x + ny·y = c``,
     its normal pointing away from the inside point ``(cx, cy)``, pushed ``offset`` px out."""
-    vx, vy, x0, y0 = cv2.fitLine(points, cv2.DIST_L2, 0, 0.01, 0.01).reshape(4).tolist()
+    vx, vy, x0, y0 = cv2.fitLine(points, cv2.DIST_L2, 0, 0.01, 0.01).ravel().tolist()
     nx, ny = -vy, vx
     c = nx * x0 + ny * y0
     if nx * cx + ny * cy > c:  # make the normal point outward
@@ -188,6 +211,12 @@ def _fit_quad_near(
 
 def _intersect(lines: list) -> np.ndarray | None:
     """Corner k where line k-1 meets line k (lines as Python (a, b, c) with a x + b y = c)."""
+    quad = _intersect_list(lines)
+    return None if quad is None else np.array(quad)
+
+
+def _intersect_list(lines: list) -> list[tuple[float, float]] | None:
+    """:func:`_intersect` as a list of Python (x, y) pairs."""
     quad = []
     for k in range(4):
         a1, b1, c1 = lines[k - 1]
@@ -196,7 +225,7 @@ def _intersect(lines: list) -> np.ndarray | None:
         if abs(det) < 1e-6:
             return None
         quad.append(((c1 * b2 - c2 * b1) / det, (a1 * c2 - a2 * c1) / det))
-    return np.array(quad)
+    return quad
 
 
 def _project(H: np.ndarray, uv: np.ndarray) -> np.ndarray:
@@ -205,22 +234,14 @@ def _project(H: np.ndarray, uv: np.ndarray) -> np.ndarray:
     return np.moveaxis(p[:, :2] / p[:, 2:3], 1, 2)
 
 
-# Least-squares fit of a plane a + b u + c v to the 64 border samples, as one (3, 64) matrix.
+# Least-squares fit of a plane a + b u + c v to the 64 border samples, as one (3, 64) matrix:
+# the light plane of the per-tag threshold (codec.detector_kernels.tag_threshold).  Light falls
+# off across a tag (gradients, glare), so one threshold per tag fails on large tags; the border
+# is known black, so a plane through its samples is the local black level.
+_BORDER_IDX = np.flatnonzero(_BORDER_FLAT)
 _BORDER_UV1 = np.column_stack([_UV[_BORDER_FLAT], np.ones(int(_BORDER_FLAT.sum()))])
 _ALL_UV1 = np.column_stack([_UV, np.ones(len(_UV))])
 _BORDER_PINV = np.linalg.pinv(_BORDER_UV1)
-
-
-def _flatten_light(vals: np.ndarray) -> np.ndarray:
-    """Divide out the illumination: samples over a plane fitted to the black border.
-
-    Light falls off across a tag (gradients, glare), so one threshold per tag fails on large
-    tags.  The border is known black: a plane through its samples is the local black level, and
-    the ratio sample / black level makes black ~1 and white ~paper/ink everywhere on the tag.
-    """
-    coef = vals[:, _BORDER_FLAT] @ _BORDER_PINV.T  # (N, 3)
-    black = coef @ _ALL_UV1.T  # (N, 100)
-    return (vals + 8.0) / (np.maximum(black, 0.0) + 8.0)
 
 
 def _blur(gray: np.ndarray, sigma: float) -> np.ndarray:
@@ -245,43 +266,108 @@ def _close_gaps(edges: np.ndarray) -> np.ndarray:
     return cv2.bitwise_or(edges, cv2.dilate(ends, _KERNEL))
 
 
+def _dark_inside(img: np.ndarray, contours: list, p: RCTagParams) -> np.ndarray:
+    """Per closed contour: is the image darker just inside it than just outside it?
+
+    Each contour point (every k-th of long ones) is moved ``_DARK_STEP`` px towards and away
+    from the contour's mean point; the inside samples' mean must be at least
+    ``_DARK_FRACTION * min_contrast`` below the outside samples' mean.  One compiled batch
+    (codec.detector_kernels.dark_inside) over all contours instead of a Douglas-Peucker per
+    light hole.
+    """
+    from codec.detector_kernels import dark_inside
+
+    counts = np.array([len(c) for c in contours], dtype=np.int64)
+    pts = np.concatenate(contours).reshape(-1, 2)
+    return dark_inside(img, pts, counts, _DARK_STEP, _DARK_FRACTION * p.min_contrast)
+
+
 def _drop_minor_vertices(approx: np.ndarray, max_loss: float = 0.04) -> np.ndarray:
     """Remove vertices that cut a corner (blur clips acute corners into a short 5th side).
 
     Repeatedly drops the vertex whose triangle with its neighbours is smallest, while the
-    polygon's area changes by less than ``max_loss`` overall.
+    polygon's area changes by less than ``max_loss`` overall.  On Python floats: 5-6 points,
+    where numpy calls cost more than the arithmetic.
     """
-    pts = approx.reshape(-1, 2).astype(np.float64)
-    area0 = abs(cv2.contourArea(pts.astype(np.float32)))
+    pts = [(float(x), float(y)) for x, y in approx.reshape(-1, 2).tolist()]
+    area0 = _poly_area(pts)
     if area0 <= 0:
         return approx
     while len(pts) > 4:
         n = len(pts)
-        prv, nxt = pts[(np.arange(n) - 1) % n], pts[(np.arange(n) + 1) % n]
-        u, v = pts - prv, nxt - prv
-        tri = 0.5 * np.abs(u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0])
-        k = int(np.argmin(tri))
-        cand = np.delete(pts, k, axis=0)
-        if abs(abs(cv2.contourArea(cand.astype(np.float32))) - area0) > max_loss * area0:
+        tri = []
+        for k in range(n):
+            (px, py), (nx, ny) = pts[k - 1], pts[(k + 1) % n]
+            ux, uy, vx, vy = pts[k][0] - px, pts[k][1] - py, nx - px, ny - py
+            tri.append(0.5 * abs(ux * vy - uy * vx))
+        k = tri.index(min(tri))
+        cand = pts[:k] + pts[k + 1 :]
+        if abs(_poly_area(cand) - area0) > max_loss * area0:
             break
         pts = cand
-    return np.round(pts).astype(np.int32).reshape(-1, 1, 2)
+    return np.round(np.array(pts)).astype(np.int32).reshape(-1, 1, 2)
 
 
-def _two_means(vals: np.ndarray, iters: int = 4) -> np.ndarray:
-    """Per row, the midpoint of a 2-cluster 1-D k-means (Otsu-like) of the tag's own samples."""
-    lo = vals.min(axis=1)
-    hi = vals.max(axis=1)
-    t = (lo + hi) / 2
-    for _ in range(iters):
-        below = vals <= t[:, None]
-        nb = below.sum(axis=1)
-        na = vals.shape[1] - nb
-        mb = np.where(nb > 0, (vals * below).sum(axis=1) / np.maximum(nb, 1), lo)
-        ma = np.where(na > 0, (vals * ~below).sum(axis=1) / np.maximum(na, 1), hi)
-        t = (mb + ma) / 2
-    return t
+def _poly_area(pts: list[tuple[float, float]]) -> float:
+    """Unsigned shoelace area of a polygon given as Python (x, y) pairs."""
+    a = 0.0
+    for k in range(len(pts)):
+        (x0, y0), (x1, y1) = pts[k - 1], pts[k]
+        a += x0 * y1 - x1 * y0
+    return abs(a) / 2.0
 
+
+# Quads whose smallest cell is below this many px get a sharpened re-read when the plain reads
+# fail; the Laplacian weight (per axis) of that read.  0.1-0.5 all read the office set's 24 px
+# 60 deg tag; 0.25 is in the middle.
+_SHARPEN_BELOW_PX = 2.5
+_SHARPEN = 0.25
+
+
+def _min_cell_px(quads: np.ndarray) -> np.ndarray:
+    """The shortest side of each quad (N, 4, 2), in cells of the 10x10 grid (px per cell)."""
+    d = quads - np.roll(quads, 1, axis=1)
+    return np.sqrt((d * d).sum(axis=2)).min(axis=1) / CELLS
+
+
+def _sharpen_grid(vals: np.ndarray, weight: float) -> np.ndarray:
+    """Cell samples (N, 100) with ``weight`` times a discrete Laplacian of the 10x10 grid
+    added (edge cells use their own value for the missing neighbour): undoes some of the blur
+    that mixes 1-2 px cells with their neighbours."""
+    v = vals.reshape(-1, CELLS, CELLS).astype(np.float64)
+    pad = np.pad(v, ((0, 0), (1, 1), (1, 1)), mode="edge")
+    lap = 4 * v - pad[:, 1:-1, :-2] - pad[:, 1:-1, 2:] - pad[:, :-2, 1:-1] - pad[:, 2:, 1:-1]
+    return (v + weight * lap).reshape(len(vals), -1)
+
+
+class StageClock:
+    """Thread CPU time per pipeline stage (ms, summed over frames), for ``rctag bench``'s
+    stage profile.  Off by default (:data:`_NO_CLOCK`): a lap then costs one method call."""
+
+    def __init__(self) -> None:
+        self.ms: dict[str, float] = {}
+        self.frames = 0
+        self._t = time.thread_time()
+
+    def start(self) -> None:
+        self.frames += 1
+        self._t = time.thread_time()
+
+    def lap(self, stage: str) -> None:
+        t = time.thread_time()
+        self.ms[stage] = self.ms.get(stage, 0.0) + (t - self._t) * 1e3
+        self._t = t
+
+
+class _NoClock:
+    def start(self) -> None:
+        pass
+
+    def lap(self, stage: str) -> None:
+        pass
+
+
+_NO_CLOCK = _NoClock()
 
 
 MAX_CANDIDATES = 8192  # quads per image that go on to sampling; 400 tiled tags make 400
@@ -290,12 +376,16 @@ MAX_CANDIDATES = 8192  # quads per image that go on to sampling; 400 tiled tags 
 class TooManyCandidates(RuntimeError):
     """More candidate quads in one image than the detector reads (``MAX_CANDIDATES``)."""
 
+
 class RCTagDetector:
     def __init__(self, params: RCTagParams) -> None:
         self.p = self.params = params
+        self.clock: StageClock | None = None  # set by ``rctag bench`` to profile the stages
 
     # -- stage 1-3: candidate quads -------------------------------------------------------
-    def candidates(self, blurred: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def candidates(
+        self, blurred: np.ndarray, clock: StageClock | _NoClock = _NO_CLOCK
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Candidate quads (N, 4, 2) clockwise in full-resolution pixels, and their scales."""
         p = self.p
         raw = []
@@ -311,13 +401,12 @@ class RCTagDetector:
                 src, f = (prev, s / prev_s) if s < prev_s else (blurred, s)
                 img = cv2.resize(src, None, fx=f, fy=f, interpolation=cv2.INTER_AREA)
                 prev, prev_s = img, s
+                clock.lap("pyramid")
                 if min(img.shape) < 16:
                     continue
-            # Canny from our own 3x3 Sobel derivatives: the same edges as cv2.Canny(img), but
-            # measured ~30 % faster, and a retry below reuses the derivatives.
-            dx = cv2.Sobel(img, cv2.CV_16S, 1, 0)
-            dy = cv2.Sobel(img, cv2.CV_16S, 0, 1)
-            edges = cv2.Canny(dx, dy, p.canny_low, p.canny_high, L2gradient=True)
+            # cv2.Canny on the image (its own fused 3x3 Sobel): ~10 % less thread time than
+            # our own cv2.Sobel pair fed to Canny(dx, dy), and the retry below is rare.
+            edges = cv2.Canny(img, p.canny_low, p.canny_high, L2gradient=True)
             # Dense texture (grass, gravel) makes findContours and the contour loop slow; a
             # printed tag's outline is far stronger than such texture, so raise the hysteresis
             # thresholds there (bounded cost: at most two more Canny passes).
@@ -328,21 +417,28 @@ class RCTagDetector:
                 and cv2.countNonZero(edges) > p.max_edge_density * edges.size
             ):
                 k *= p.edge_density_step
-                edges = cv2.Canny(dx, dy, p.canny_low * k, p.canny_high * k, L2gradient=True)
+                edges = cv2.Canny(img, p.canny_low * k, p.canny_high * k, L2gradient=True)
+            clock.lap(f"canny x{s:g}")
             # Canny loops often break at corners (non-maximum suppression); a 3x3 dilation
             # closes such 1-2 px gaps so the tag outline becomes a closed loop with a hole.
             if s < p.dilate_below:
                 edges = cv2.dilate(edges, _KERNEL)
             elif p.close_full_res:
                 edges = _close_gaps(edges)
+            clock.lap(f"gap closing x{s:g}")
             contours, hier = cv2.findContours(edges, cv2.RETR_CCOMP, cv2.CHAIN_APPROX_NONE)
+            clock.lap(f"contours x{s:g}")
             if not contours:
                 continue
             # Only the *hole* side of closed edge loops: a tag's outline is a closed Canny loop,
             # while most texture edges are open curves, which have no hole.  This also drops
             # the duplicate outer side of each loop.  Then a cheap size test: a closed contour
             # of N 8-connected points is at most N * sqrt(2) long, and area <= (perimeter/4)².
-            lim = min_peri * s / np.sqrt(2.0)
+            # Below scale 1 only tags larger than the minimum are sought (coarse_area_factor):
+            # the full-resolution pass finds the small ones, and the coarse passes are there
+            # for large blurred tags whose edges are too soft at full resolution.
+            grow = p.coarse_area_factor if s < 1.0 else 1.0
+            lim = min_peri * s * np.sqrt(grow) / np.sqrt(2.0)
             lens = np.array(list(map(len, contours)))
             sel = np.flatnonzero((hier[0, :, 3] >= 0) & (lens >= lim))
             # Area and compactness before any Douglas-Peucker: a closed 8-connected contour of
@@ -350,7 +446,7 @@ class RCTagDetector:
             # 75° off axis; text strokes, cracks and slivers far less.  Keep area >= N²/50.
             # (cv2.contourArea per contour measured faster than one vectorised shoelace over
             # all of them: the big contours dominate and C wins on them.)
-            min_a = p.min_area * s * s
+            min_a = p.min_area * s * s * grow
             sel = sel.tolist()  # Python ints: numpy scalar arithmetic is slow in these loops
             parents = hier[0, :, 3].tolist()
             areas = [abs(cv2.contourArea(contours[i])) for i in sel]
@@ -373,26 +469,59 @@ class RCTagDetector:
                 if approx is not None:
                     raw.append((contours[i], approx, s, True))
             tried: set[int] = set()  # outer sides already tried (a loop can have many holes)
+            # Border darkness before any Douglas-Peucker, for all holes and their loops in one
+            # batch: a tag's outline has its black border on the inside.  Window panes, white
+            # posters and most letter holes are light inside (office set: ~4 in 5 of its ~50
+            # compact holes per frame).
+            if p.dark_gate and sel:
+                need = sorted(set(sel) | {parents[i] for i in sel + outer_only})
+                dark = dict(zip(need, _dark_inside(img, [contours[i] for i in need], p)))
+            else:
+                dark = None
             for i in sel:
                 c = contours[i]
-                approx = self._quad_of(c, s)
+                approx = self._quad_of(c, s) if dark is None or dark[i] else None
                 parent = parents[i]
                 if approx is None and p.outer_fallback and parent not in tried:
                     # The hole of a small tag's outline can merge with the inner border edge;
                     # the loop's outer side (same edge pixels, other side) may still be a quad.
                     tried.add(parent)
                     c = contours[parent]
-                    approx = self._outer_quad(contours[parent], s)
+                    if dark is None or dark[parent]:
+                        approx = self._outer_quad(contours[parent], s)
                 if approx is not None:
                     raw.append((c, approx, s, False))
             for i in outer_only:  # the hole is not even compact: only the outer side can be
                 parent = parents[i]
-                if parent in tried:
+                if parent in tried or (dark is not None and not dark[parent]):
                     continue
                 tried.add(parent)
                 approx = self._outer_quad(contours[parent], s)
                 if approx is not None:
                     raw.append((contours[parent], approx, s, False))
+            if p.outer_fallback and s >= p.dilate_below:
+                # A small steep tag's outline can enclose only holes below the minimum area
+                # (data edges cut its inside into pieces): no hole was tried above, but the
+                # loop's outer side may be the quad (24 px tags at 60 deg on the photo sets).
+                # (area >= N²/50 and <= _SMALL_LOOP_AREA bound the length N of such a loop)
+                loops = np.flatnonzero(
+                    (hier[0, :, 3] < 0)
+                    & (hier[0, :, 2] >= 0)
+                    & (lens >= lim)
+                    & (lens <= _SMALL_LOOP_MAX_LEN)
+                ).tolist()
+                seen = {parents[i] for i in sel} | {parents[i] for i in outer_only}
+                for i in loops:
+                    if i in seen:  # it has a hole of the minimum area: tried above
+                        continue
+                    c = contours[i]
+                    a = abs(cv2.contourArea(c))
+                    if a < min_a or a < len(c) ** 2 / 50.0 or a > _SMALL_LOOP_AREA:
+                        continue
+                    approx = self._quad_of(c, s)
+                    if approx is not None:
+                        raw.append((c, approx, s, False))
+            clock.lap(f"quad screen x{s:g}")
         if not raw:
             return np.empty((0, 4, 2)), np.empty(0)
         # Cheap gate on the rough Douglas-Peucker corners, vectorised over all candidates: just
@@ -403,6 +532,7 @@ class RCTagDetector:
         inside = self._sample(blurred, dp + 0.2 * (cen - dp))
         outside = self._sample(blurred, dp - 0.1 * (cen - dp))
         gate = (outside - inside).mean(axis=1) >= 0.5 * p.min_contrast
+        clock.lap("corner gate")
         quads, scales = [], []
         for (c, ap, s, is_open), ok in zip(raw, gate):
             if not ok:
@@ -424,6 +554,7 @@ class RCTagDetector:
                 q = q[::-1]
             quads.append(q)
             scales.append(s)
+        clock.lap("quad fit")
         if not quads:
             return np.empty((0, 4, 2)), np.empty(0)
         return np.array(quads), np.array(scales)
@@ -513,8 +644,11 @@ class RCTagDetector:
     def detect(self, gray: np.ndarray) -> list:
 
         p = self.p
+        clock = self.clock or _NO_CLOCK
+        clock.start()
         blurred = _blur(gray, p.sigma)
-        quads, scales = self.candidates(blurred)
+        clock.lap("blur")
+        quads, scales = self.candidates(blurred, clock)
         if len(quads) == 0:
             return []
         if len(quads) > MAX_CANDIDATES:
@@ -525,6 +659,7 @@ class RCTagDetector:
         vals = self._sample(blurred, _project(H, _UV))
         keep = self._precheck(vals)
         quads, scales, H = quads[keep], scales[keep], H[keep]
+        clock.lap("homography + precheck")
         if len(quads) == 0:
             return []
         # Sub-pixel refinement only where it helps: quads from the down-sampled scales.  At
@@ -534,6 +669,7 @@ class RCTagDetector:
         if p.subpix and coarse.any():
             quads[coarse] = self._refine(gray, quads[coarse])
             H = square_to_quads(quads)
+            clock.lap("cornerSubPix")
         if p.edge_refine:
             # Sub-pixel edge lines before the cells are read, not only for the final corners:
             # on small steep tags (cells ~1.2 px wide) the contour corners' ~0.4 px error was
@@ -541,21 +677,53 @@ class RCTagDetector:
             # costs about the same for all candidates as for the accepted ones.
             quads = refine_corners(gray, quads)
             H = square_to_quads(quads)
+            clock.lap("edge refine")
         pts = _project(H, _UV)
         first = blurred if p.sample_blurred else gray
-        found, dets = self._read_cells(first, blurred, gray.shape, pts, H, quads, scales)
+        found, dets = self._read_cells(first, blurred, gray.shape, pts, H, quads, scales, clock)
         if p.sample_fallback and not found.all():
             # Raw pixels are sharper on tiny cells, blurred ones less noisy under JPEG and
             # sensor noise: a quad that fails one way is read again the other way.
             second = gray if p.sample_blurred else blurred
             rest = np.flatnonzero(~found)
+            found_rest, more = self._read_cells(
+                second,
+                blurred,
+                gray.shape,
+                pts[rest],
+                H[rest],
+                quads[rest],
+                scales[rest],
+                clock,
+            )
+            found[rest] = found_rest
+            dets += more
+        small = ~found & (_min_cell_px(quads) < _SHARPEN_BELOW_PX)
+        if p.sharpen_small_cells and small.any():
+            # Cells ~1-2 px wide (small tags seen steeply): the optics and the sampling blur
+            # every cell into its neighbours, so a lone black cell between white ones reads
+            # white (office set, 24 px at 60 deg: 3 such cells).  Such quads are read once more
+            # from the raw image with the cell grid sharpened (a discrete Laplacian).
+            rest = np.flatnonzero(small)
             _, more = self._read_cells(
-                second, blurred, gray.shape, pts[rest], H[rest], quads[rest], scales[rest]
+                gray,
+                blurred,
+                gray.shape,
+                pts[rest],
+                H[rest],
+                quads[rest],
+                scales[rest],
+                clock,
+                sharpen=_SHARPEN,
             )
             dets += more
-        return _merge(dets)
+        out = _merge(dets)
+        clock.lap("merge")
+        return out
 
-    def _read_cells(self, img, blurred, shape, pts, H, quads, scales) -> tuple[np.ndarray, list]:
+    def _read_cells(
+        self, img, blurred, shape, pts, H, quads, scales, clock=_NO_CLOCK, sharpen=0.0
+    ) -> tuple[np.ndarray, list]:
         """Sample, threshold, check and decode every quad; (decoded mask, detections)."""
         from codec.detection_record import Detection
 
@@ -569,23 +737,28 @@ class RCTagDetector:
             ) / 5.0
         else:
             vals = self._sample(img, pts)
+        clock.lap("cell sampling")
+        quality_vals = vals
+        if sharpen:
+            vals = _sharpen_grid(vals, sharpen)
         if p.threshold == "image":
             integ = cv2.integral(blurred, sdepth=cv2.CV_64F)
             thr = self._local_mean(integ, pts, shape) - p.t_c
             bits = vals > thr
         else:
-            vals_t = _flatten_light(vals)
-            thr = _two_means(vals_t)[:, None] - p.t_c / 100.0
-            bits = vals_t > thr
+            from codec.detector_kernels import tag_threshold
+
+            bits, _ = tag_threshold(vals, _BORDER_IDX, _BORDER_PINV, _ALL_UV1, float(p.t_c), 4)
+        clock.lap("threshold")
         found = np.zeros(len(quads), bool)
         dets = []
         for i in range(len(quads)):
             if int(bits[i, _BORDER_FLAT].sum()) > p.max_border_errors:
                 continue
-            white = vals[i, _DATA_FLAT][bits[i, _DATA_FLAT]]
+            white = quality_vals[i, _DATA_FLAT][bits[i, _DATA_FLAT]]
             if white.size == 0:
                 continue
-            quality = float(white.mean() - vals[i, _BORDER_FLAT].mean())
+            quality = float(white.mean() - quality_vals[i, _BORDER_FLAT].mean())
             if quality < p.min_contrast:
                 continue
             res = self._decode(bits[i].reshape(CELLS, CELLS)[BORDER:-BORDER, BORDER:-BORDER])
@@ -595,6 +768,7 @@ class RCTagDetector:
             corners = np.roll(quads[i], -k, axis=0).astype(np.float32)
             dets.append(Detection(tag_id, "rctag", corners, ncorr, quality, float(scales[i])))
             found[i] = True
+        clock.lap("border check + RS decode")
         return found, dets
 
     def _refine(self, gray: np.ndarray, quads: np.ndarray) -> np.ndarray:
