@@ -67,6 +67,7 @@ def run_speed(
     import os
 
     from placement.placement_file import load_placement
+    from runtime.localization.config import DEFAULT_FILTER
     from runtime.lockstep import LockstepPump
     from runtime.pipeline.session import RunOptions, run_session
     from runtime.recording.mcap_writer import CODEC_ENV
@@ -87,6 +88,9 @@ def run_speed(
             opts = RunOptions(
                 placement=load_placement("cd.yaml"),
                 robot=default_robot_config(),
+                # robot-run's default filter: the run the real-time goal is about
+                filter_config=DEFAULT_FILTER,
+                filter_name=DEFAULT_FILTER,
                 seed=seed,
                 rerun="file" if record else "off",
                 mcap_path=Path(tmp) / "bench.mcap" if record else None,
