@@ -21,7 +21,9 @@ in the kernel is bounded by ``stall_timeout_s`` of wall time.  Waiting for the r
 is bounded by ``stall_timeout_s`` of this process's CPU time (or ten times that of wall time): a
 run niced on a loaded machine can get less than a second of CPU in 20 s of wall time, and it is
 slow there, not stalled (measured: experiment runs at ``nice 10`` beside other work died of a
-wall-time limit), while a livelocked runtime spins and uses its CPU up.
+wall-time limit), while a livelocked runtime spins and uses its CPU up.  Time numba spends
+compiling (a fresh install's first run compiles the detector's and the filter's kernels, over
+20 s of CPU; measured: the quickstart on a fresh clone died of it) is not counted either.
 ``realtime=True`` paces ticks to the wall clock instead of racing.
 """
 
@@ -31,6 +33,7 @@ import asyncio
 import contextlib
 import math
 import select
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -38,6 +41,54 @@ from dataclasses import dataclass, field
 
 class PumpStalled(RuntimeError):
     pass
+
+
+class _CompileClock:
+    """Seconds numba has spent compiling since start-up, in any thread (outermost compiles;
+    one in progress counts up to now): a numba event listener (``numba:compile``)."""
+
+    def __init__(self) -> None:
+        self._lock = threading.Lock()
+        self._open: dict[int, tuple[int, float]] = {}  # thread -> (depth, start)
+        self._done = 0.0
+
+    def on_start(self, event) -> None:
+        tid = threading.get_ident()
+        with self._lock:
+            depth, t0 = self._open.get(tid, (0, 0.0))
+            self._open[tid] = (depth + 1, time.monotonic() if depth == 0 else t0)
+
+    def on_end(self, event) -> None:
+        tid = threading.get_ident()
+        with self._lock:
+            depth, t0 = self._open.get(tid, (1, time.monotonic()))
+            if depth <= 1:
+                self._open.pop(tid, None)
+                self._done += time.monotonic() - t0
+            else:
+                self._open[tid] = (depth - 1, t0)
+
+    def seconds(self) -> float:
+        now = time.monotonic()
+        with self._lock:
+            return self._done + sum(now - t0 for _, t0 in self._open.values())
+
+
+_compile_clock: _CompileClock | None = None
+
+
+def compile_seconds() -> float:
+    """Seconds numba has compiled since the first call (which installs the listener)."""
+    global _compile_clock
+    if _compile_clock is None:
+        from numba.core import event
+
+        # numba wants an instance of its Listener; the class is made here so that importing
+        # this module does not import numba
+        listener = type("NumbaCompileClock", (_CompileClock, event.Listener), {})
+        _compile_clock = listener()
+        event.register("numba:compile", _compile_clock)
+    return _compile_clock.seconds()
 
 
 def _handle_name(handle) -> str:
@@ -190,20 +241,21 @@ class LockstepPump:
         self.sim.poll_input()
         return all(self._unconsumed(p) <= 0 for p in self.ports)
 
-    def _settle_stalled(self, wall0: float, cpu0: float) -> bool:
+    def _settle_stalled(self, wall0: float, cpu0: float, compile0: float = 0.0) -> bool:
         """Out of patience: ``stall_timeout_s`` of CPU, or ten times that of wall time, spent
-        waiting for quiescence (see the module docstring for why CPU time)."""
-        wall = time.monotonic() - wall0
+        waiting for quiescence, numba's compiling left out (see the module docstring)."""
+        compiling = compile_seconds() - compile0
+        wall = time.monotonic() - wall0 - compiling
         if wall <= self.stall_timeout_s:
             return False
         return (
-            time.process_time() - cpu0 > self.stall_timeout_s
+            time.process_time() - cpu0 - compiling > self.stall_timeout_s
             or wall > 10.0 * self.stall_timeout_s
         )
 
     async def settle(self) -> None:
         loop = asyncio.get_running_loop()
-        wall0, cpu0 = time.monotonic(), time.process_time()
+        wall0, cpu0, compile0 = time.monotonic(), time.process_time(), compile_seconds()
         while True:
             self.stats.settle_iterations += 1
             consumed = self._feed_sim()
@@ -228,7 +280,7 @@ class LockstepPump:
                 if self._feed_sim() and self.bus.idle() and not self.drain():
                     return
                 continue
-            if self._settle_stalled(wall0, cpu0):
+            if self._settle_stalled(wall0, cpu0, compile0):
                 raise PumpStalled(self._diagnose(consumed, ready))
             if not consumed:
                 time.sleep(0.0001)  # the bytes are still in the kernel's pty buffer

@@ -169,3 +169,25 @@ def test_a_starved_wait_is_not_a_stall_until_it_has_used_its_cpu(monkeypatch):
     now["cpu"] = 5.1
     now["wall"] = 100.0 + 10.5  # ten times the limit of wall time
     assert pump._settle_stalled(100.0, 5.0)
+
+
+def test_numba_compiling_is_not_a_stall(monkeypatch):
+    """A fresh install's first run compiles kernels inside the wait: that time is left out."""
+    from numba.core import event
+
+    import runtime.lockstep as lockstep
+
+    clock, sim, bus = SimClock(), FakeSim(), Bus()
+    pump = LockstepPump(sim, clock, [], bus, stall_timeout_s=1.0)
+    now = {"wall": 100.0, "cpu": 5.0}
+    monkeypatch.setattr(lockstep.time, "monotonic", lambda: now["wall"])
+    monkeypatch.setattr(lockstep.time, "process_time", lambda: now["cpu"])
+    c0 = lockstep.compile_seconds()
+    with event.trigger_event("numba:compile", data={"dispatcher": None, "args": ()}):
+        now["wall"] += 30.0  # 30 s of wall and CPU spent compiling
+        now["cpu"] += 30.0
+        assert not pump._settle_stalled(100.0, 5.0, c0)
+    assert not pump._settle_stalled(100.0, 5.0, c0)
+    now["cpu"] += 1.5  # then a real livelock's spinning
+    now["wall"] += 1.5
+    assert pump._settle_stalled(100.0, 5.0, c0)
