@@ -241,7 +241,7 @@ class LockstepPump:
         self.sim.poll_input()
         return all(self._unconsumed(p) <= 0 for p in self.ports)
 
-    def _settle_stalled(self, wall0: float, cpu0: float, compile0: float = 0.0) -> bool:
+    def _settle_stalled(self, wall0: float, cpu0: float, compile0: float) -> bool:
         """Out of patience: ``stall_timeout_s`` of CPU, or ten times that of wall time, spent
         waiting for quiescence, numba's compiling left out (see the module docstring)."""
         compiling = compile_seconds() - compile0

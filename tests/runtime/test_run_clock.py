@@ -161,14 +161,15 @@ def test_a_starved_wait_is_not_a_stall_until_it_has_used_its_cpu(monkeypatch):
     now = {"wall": 100.0, "cpu": 5.0}
     monkeypatch.setattr(lockstep.time, "monotonic", lambda: now["wall"])
     monkeypatch.setattr(lockstep.time, "process_time", lambda: now["cpu"])
+    c0 = lockstep.compile_seconds()  # what this process compiled before: not this wait's
     now["wall"] += 5.0  # 5 s of wall, 0.1 s of CPU: starved, not stalled
     now["cpu"] += 0.1
-    assert not pump._settle_stalled(100.0, 5.0)
+    assert not pump._settle_stalled(100.0, 5.0, c0)
     now["cpu"] += 1.0  # the wait has now used more CPU than the limit
-    assert pump._settle_stalled(100.0, 5.0)
+    assert pump._settle_stalled(100.0, 5.0, c0)
     now["cpu"] = 5.1
     now["wall"] = 100.0 + 10.5  # ten times the limit of wall time
-    assert pump._settle_stalled(100.0, 5.0)
+    assert pump._settle_stalled(100.0, 5.0, c0)
 
 
 def test_numba_compiling_is_not_a_stall(monkeypatch):
