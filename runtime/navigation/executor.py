@@ -31,6 +31,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from runtime.clock import sleep_aligned
+from runtime.localization.config import DEFAULT_FILTER
 from runtime.localization.sighting import Observation, Sighting, camera_views
 from runtime.messages import FilterEstimate, GroundTruth, LogLine, NavEvent
 from runtime.navigation.procedure import (
@@ -137,7 +138,7 @@ class Executor:
         clock,
         bus,
         rig,
-        filter_name: str = "thesis",
+        filter_name: str = DEFAULT_FILTER,
         motion: MotionParams | None = None,
         truth=None,
         measure=None,

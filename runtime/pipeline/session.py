@@ -28,6 +28,7 @@ from serial import SerialException
 from runtime.bus import Bus
 from runtime.drivers.create import CreateDriver
 from runtime.drivers.gyro import GyroDriver
+from runtime.localization.config import DEFAULT_FILTER
 from runtime.messages import LogLine
 from runtime.navigation.executor import Executor, RunOutcome
 from runtime.navigation.procedure import Navigator
@@ -46,8 +47,10 @@ log = logging.getLogger(__name__)
 class RunOptions:
     placement: object  # placement.Placement
     robot: RobotConfig
-    filter_config: object = "thesis"  # name, dict, path or FilterConfig
-    filter_name: str = "thesis"
+    # The library default is robot-run's (DEFAULT_FILTER), so a caller that names no filter gets
+    # the filter the product ships, not the thesis's baseline.
+    filter_config: object = DEFAULT_FILTER  # name, dict, path or FilterConfig
+    filter_name: str = DEFAULT_FILTER
     seed: int = 0
     sim: bool = True
     sim_config: object = None  # runtime.sim.config.SimConfig

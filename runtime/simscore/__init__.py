@@ -18,8 +18,10 @@ than the scores themselves.
 
 Options (``factory(**opts)`` / ``SimScorer(...)``): ``runs`` (M, 20; environment
 ``RCTAG_SIM_RUNS`` when not given, as ``robot-place optimize`` passes no options), ``seed`` (0;
-``RCTAG_SIM_SEED``), ``filter`` (``thesis``), ``penalty_m`` (4.0), ``workers`` (CPU count;
-0 inline), ``dask`` (address), ``physics_dt`` (0.03 s).
+``RCTAG_SIM_SEED``), ``filter`` (``None``: robot-run's default filter, ``DEFAULT_FILTER``, as
+a placement scored for the robot should be scored with the filter the robot runs),
+``penalty_m`` (4.0), ``workers`` (CPU count; 0 inline), ``dask`` (address), ``physics_dt``
+(0.03 s).
 
 Noise: ``python -m runtime.simscore.bench`` reports the standard error against M.
 """
@@ -46,7 +48,7 @@ class SimScorer:
         self,
         runs: int | None = None,
         seed: int | None = None,
-        filter: str | dict = "thesis",
+        filter: str | dict | None = None,
         penalty_m: float = DEFAULT_PENALTY_M,
         workers: int | None = None,
         dask: str | None = None,

@@ -33,12 +33,15 @@ def _setup(site, markers: tuple, filter_config, rig_key):
 
 
 def run_batch(
-    site, markers: tuple, seeds: list[int], filter_config="thesis", options: dict | None = None
+    site, markers: tuple, seeds: list[int], filter_config=None, options: dict | None = None
 ) -> list[dict]:
     """Closed-loop runs of the waypoint procedure, one per seed; their results as dicts."""
+    from runtime.localization.config import DEFAULT_FILTER
     from runtime.simscore.closed_loop import simulate_run
 
     opts = dict(options or {})
+    if filter_config is None:  # robot-run's default filter
+        filter_config = DEFAULT_FILTER
     filt, sensor, rig = _setup(site, tuple(markers), filter_config, "thesis")
     out = []
     for s in seeds:
