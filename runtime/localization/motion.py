@@ -88,41 +88,53 @@ BLOCK = 256  # particles per block of contiguous columns
 
 
 @njit(cache=True)
-def _apply_motion(parts, cs, d_lin, d_ang, s_ang, s_lin, s_drift, turn_first, noise):
-    """Move (n, 3) particles in place; ``noise`` is (n, 4) standard normals.
+def _apply_motion_drawing(
+    parts, cs, d_lin, d_ang, s_ang, s_lin, s_drift, turn_first, rng, draw0, draw1, draw2, draw3
+):
+    """Move (n, 3) particles in place, drawing their standard normals from ``rng`` (a numpy
+    Generator) one block at a time: column q of a particle is drawn when ``drawq``, else 0.
 
     ``cs`` (n, 2) receives cos and sin of each particle's new heading, so that the
     observation kernel needs no trigonometry of its own.
 
     The particles go in blocks, copied into contiguous columns, through a loop that LLVM
     vectorizes, with :mod:`runtime.localization.vector_math`'s sine and cosine; unless some
-    particle's heading leaves their range or its drift step is too large for the Taylor
-    rotation (noise of tens of σ: never in practice), then every particle goes through libm.
-    Not ``fastmath``: it would let LLVM undo the rounding tricks of ``sincos``.
+    particle of the block has a heading out of their range or a drift step too large for the
+    Taylor rotation (noise of tens of σ: never in practice), then the block goes through
+    libm.  Not ``fastmath``: it would let LLVM undo the rounding tricks of ``sincos``.
+
+    Why the kernel draws: numba's Generator runs numpy's own ziggurat on the same bit
+    generator, so the draws are the very numbers, in the same order, that
+    ``rng.standard_normal((n, k))`` gives for the k drawn columns (replay stays exact); it is
+    faster (a predict of N = 5000 with cold caches: 0.58 → 0.42 ms on the development
+    machine), and the (n, 4) noise array never goes through memory.
     """
     n = parts.shape[0]
-    rare = 0
-    for i in range(n):
-        big = abs(parts[i, 2]) + abs(d_ang + s_ang * noise[i, 0]) + abs(s_drift * noise[i, 2])
-        rare += (big > SINCOS_MAX) | (abs(s_drift * noise[i, 2]) >= 0.4)
-    fast = rare == 0
     x = np.empty(BLOCK)
     y = np.empty(BLOCK)
     h = np.empty(BLOCK)
     c = np.empty(BLOCK)
     s = np.empty(BLOCK)
-    g = np.empty((4, BLOCK))
+    g = np.zeros((4, BLOCK))
     for i0 in range(0, n, BLOCK):
         m = min(BLOCK, n - i0)
+        rare = 0
         for t in range(m):
+            if draw0:
+                g[0, t] = rng.standard_normal()
+            if draw1:
+                g[1, t] = rng.standard_normal()
+            if draw2:
+                g[2, t] = rng.standard_normal()
+            if draw3:
+                g[3, t] = rng.standard_normal()
             x[t] = parts[i0 + t, 0]
             y[t] = parts[i0 + t, 1]
             h[t] = parts[i0 + t, 2]
-            g[0, t] = noise[i0 + t, 0]
-            g[1, t] = noise[i0 + t, 1]
-            g[2, t] = noise[i0 + t, 2]
-            g[3, t] = noise[i0 + t, 3]
-        if fast:
+            e = abs(s_drift * g[2, t])
+            big = abs(h[t]) + abs(d_ang + s_ang * g[0, t]) + e
+            rare += (big > SINCOS_MAX) | (e >= 0.4)
+        if rare == 0:
             for t in range(m):
                 x[t], y[t], h[t], c[t], s[t] = _step(
                     x[t], y[t], h[t], g[0, t], g[1, t], g[2, t], g[3, t],
@@ -176,28 +188,17 @@ def sample_motion(
     rng: np.random.Generator,
     angle_scale: float = 1.0,
     noise_scale: float = 1.0,
-    noise_buffer: np.ndarray | None = None,
 ) -> None:
     """Apply eq. 3.3 with noise to ``parts`` in place (numba kernel); refresh ``cs``.
 
-    ``noise_buffer``: an (n, 4) float64 array to draw the normals into (a caller that moves
-    the same set every step keeps one, saving an allocation per step); the draws are the same
-    numbers in the same order as without it."""
+    The kernel draws the normals itself from ``rng`` (:func:`_apply_motion_drawing`): the same
+    numbers in the same order as ``rng.standard_normal((n, k))`` for the k columns a motion
+    needs."""
     s_ang, s_lin, s_drift = noise_sigmas(cfg, d_lin, d_ang, angle_scale)
     k = math.sqrt(noise_scale)
-    n = parts.shape[0]
     # draw only the noise a motion needs (normal draws are most of predict's cost): a pure
     # turn needs one column, a pure straight move three
-    cols = [q for q, on in enumerate((s_ang > 0, s_lin > 0, s_drift > 0, s_drift > 0)) if on]
-    ok = noise_buffer is not None and noise_buffer.shape == (n, 4)
-    noise = noise_buffer if ok else np.empty((n, 4))
-    if len(cols) == 4:
-        rng.standard_normal(out=noise)
-    else:
-        noise[:] = 0.0
-        if cols:
-            noise[:, cols] = rng.standard_normal((n, len(cols)))
-    _apply_motion(
+    _apply_motion_drawing(
         parts,
         cs,
         float(d_lin),
@@ -206,7 +207,11 @@ def sample_motion(
         s_lin * k,
         s_drift * k,
         cfg.motion_order == "turn-move",
-        noise,
+        rng,
+        s_ang > 0,
+        s_lin > 0,
+        s_drift > 0,
+        s_drift > 0,
     )
 
 

@@ -71,8 +71,7 @@ def test_motion_kernel_matches_the_numpy_version(order, d_lin, d_ang):
     )
     ours, base = parts.copy(), parts.copy()
     cs = motion.heading_cs(ours)
-    buf = np.empty((3000, 4))
-    motion.sample_motion(ours, cs, d_lin, d_ang, cfg, np.random.default_rng(3), noise_buffer=buf)
+    motion.sample_motion(ours, cs, d_lin, d_ang, cfg, np.random.default_rng(3))
     motion.sample_motion_numpy(base, d_lin, d_ang, cfg, np.random.default_rng(3))
     assert np.abs(ours[:, :2] - base[:, :2]).max() < 1e-12
     dth = (ours[:, 2] - base[:, 2] + math.pi) % (2 * math.pi) - math.pi
@@ -80,3 +79,37 @@ def test_motion_kernel_matches_the_numpy_version(order, d_lin, d_ang):
     assert np.all((ours[:, 2] >= -math.pi) & (ours[:, 2] < math.pi))
     # cs is cos, sin of the new heading (to the 1e-8 of the drift's Taylor rotation)
     assert np.abs(cs - motion.heading_cs(ours)).max() < 1e-8
+
+
+@pytest.mark.parametrize(
+    "d_lin,d_ang,k", [(0.1, 0.05, 4), (0.0, 0.3, 1), (0.2, 0.0, 3), (0.0, 0.0, 0)]
+)
+def test_motion_kernel_draws_numpys_stream(d_lin, d_ang, k):
+    # the kernel draws inside numba from the filter's Generator: the same numbers, in the same
+    # order, as rng.standard_normal((n, k)) for the k columns the motion needs (what replay of
+    # recordings made before the kernel drew for itself relies on), and the generator's state
+    # advances by exactly those draws
+    cfg = load_filter_config({"base": "range-bearing"})
+    n = 1000
+    rng0 = np.random.default_rng(5)
+    parts = np.column_stack(
+        [rng0.normal(0, 5, n), rng0.normal(0, 5, n), rng0.uniform(-math.pi, math.pi, n)]
+    )
+    ours = parts.copy()
+    cs = motion.heading_cs(ours)
+    rng = np.random.Generator(np.random.SFC64(11))
+    motion.sample_motion(ours, cs, d_lin, d_ang, cfg, rng)
+    ref = np.random.Generator(np.random.SFC64(11))
+    g = np.zeros((n, 4))
+    s_ang, s_lin, s_drift = motion.noise_sigmas(cfg, d_lin, d_ang, 1.0)
+    cols = [q for q, on in enumerate((s_ang > 0, s_lin > 0, s_drift > 0, s_drift > 0)) if on]
+    assert len(cols) == k
+    if cols:
+        g[:, cols] = ref.standard_normal((n, k))
+    assert rng.random() == ref.random()
+    turn = d_ang + s_ang * g[:, 0]
+    th = parts[:, 2] + turn
+    dist = d_lin + s_lin * g[:, 1]
+    lat = abs(d_lin) * s_drift * (0.5 * g[:, 2] + motion.INV_2SQRT3 * g[:, 3])
+    assert np.abs(ours[:, 0] - (parts[:, 0] + dist * np.cos(th) - lat * np.sin(th))).max() < 1e-12
+    assert np.abs(ours[:, 1] - (parts[:, 1] + dist * np.sin(th) + lat * np.cos(th))).max() < 1e-12

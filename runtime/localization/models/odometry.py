@@ -7,8 +7,6 @@ from __future__ import annotations
 
 from typing import ClassVar
 
-import numpy as np
-
 from .. import motion
 from .base import ModelConfig, MotionModel
 
@@ -17,16 +15,7 @@ class OdometryMotionModel(MotionModel):
     name: ClassVar[str] = "odometry"
     Config: ClassVar[type[ModelConfig]] = ModelConfig
 
-    def __init__(self, config: ModelConfig, context) -> None:
-        super().__init__(config, context)
-        self._noise: np.ndarray | None = None  # the normals of one predict, reused
-
     def sample(self, particles, cs, d_lin, d_ang, rng, angle_source="gyro", noise_scale=1.0):
         cfg = self.context.filter_config
         scale = motion.angle_scale_for(cfg, angle_source, 1.0)
-        n = particles.shape[0]
-        if self._noise is None or self._noise.shape[0] != n:  # KLD changes n
-            self._noise = np.empty((n, 4))
-        motion.sample_motion(
-            particles, cs, d_lin, d_ang, cfg, rng, scale, noise_scale, self._noise
-        )  # fmt: skip
+        motion.sample_motion(particles, cs, d_lin, d_ang, cfg, rng, scale, noise_scale)
