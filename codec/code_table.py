@@ -6,12 +6,16 @@ cannot give an orientation).  Codes at distance <= :data:`BAD_DISTANCE` are *bad
 rendered, never accepted by the detector.
 
 The computation is vectorised (uint64 XOR + ``np.bitwise_count`` over a 4096 x 16384 table,
-in chunks) and takes well under a second; the result is cached per process.
+in chunks) and takes 0.5–1 s, which every ``robot-run`` and ``rctag`` start paid (the placement
+check and the detector ask for it first).  So its result ships beside this module
+(``code_table.npz``, 4096 bytes), loaded in a millisecond; ``tests/codec/test_code_table.py``
+recomputes it and checks the bundled copy, and a missing or damaged copy is recomputed.
 """
 
 from __future__ import annotations
 
 from functools import lru_cache
+from pathlib import Path
 
 import numpy as np
 
@@ -22,9 +26,25 @@ N_BITS_PLUS_ONE = N_BITS + 1
 BAD_DISTANCE = 4
 
 
+BUNDLED = Path(__file__).with_name("code_table.npz")
+
+
 @lru_cache(maxsize=1)
 def min_distances() -> np.ndarray:
-    """(4096,) int: each ID's minimum Hamming distance to all other codes and rotations."""
+    """(4096,) int: each ID's minimum Hamming distance to all other codes and rotations (the
+    bundled table, or :func:`compute_min_distances` when it is missing or not a valid copy)."""
+    try:
+        with np.load(BUNDLED, allow_pickle=False) as z:
+            d = np.asarray(z["min_distances"], dtype=np.int64)
+        if d.shape == (N_IDS,) and d.min() >= 0 and d.max() <= N_BITS:
+            return d
+    except (OSError, KeyError, ValueError):
+        pass
+    return compute_min_distances()
+
+
+def compute_min_distances() -> np.ndarray:
+    """:func:`min_distances` computed from the code words."""
     rot = all_rotated_words()  # (N, 4)
     flat = rot.reshape(-1)  # index = id * 4 + k
     base = rot[:, 0]

@@ -17,14 +17,14 @@ import math
 
 import numpy as np
 from numba import njit
-from scipy.stats import norm
+from scipy.special import ndtri  # norm.ppf's own kernel; scipy.stats costs 1.1 s to import
 
 
 def kld_bound(k: int, epsilon: float, delta: float) -> float:
     """n_χ(k) of Fox 2003, eq. 12 (k occupied bins)."""
     if k <= 1:
         return 1.0
-    z = float(norm.ppf(1.0 - delta))
+    z = float(ndtri(1.0 - delta))
     a = 2.0 / (9.0 * (k - 1))
     return (k - 1) / (2.0 * epsilon) * (1.0 - a + math.sqrt(a) * z) ** 3
 
@@ -90,7 +90,7 @@ class KldSampler:
             raise ValueError("KLD histogram too large: raise kld_bin_xy")
         self.flags = np.zeros(size, np.uint8)
         self.c1 = 1.0 / (2.0 * epsilon)
-        self.z = float(norm.ppf(1.0 - delta))
+        self.z = float(ndtri(1.0 - delta))
         self.n_min, self.n_max = int(n_min), int(n_max)
         self.last_bins = 0
 

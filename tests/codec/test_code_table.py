@@ -27,6 +27,28 @@ def test_min_distance_is_brute_force_correct_for_samples():
         assert min(d) == min_distances()[tag_id]
 
 
+
+def test_the_bundled_table_is_the_computed_one():
+    from codec import code_table
+
+    assert np.array_equal(min_distances(), code_table.compute_min_distances())
+
+
+def test_a_damaged_bundled_table_is_recomputed(tmp_path, monkeypatch):
+    from codec import code_table
+
+    bad = tmp_path / "code_table.npz"
+    bad.write_bytes(b"not an npz")
+    monkeypatch.setattr(code_table, "BUNDLED", bad)
+    code_table.min_distances.cache_clear()
+    try:
+        assert np.array_equal(code_table.min_distances(), code_table.compute_min_distances())
+        np.savez(bad, min_distances=np.full(4096, 99, np.int8))  # out of range: not a copy
+        code_table.min_distances.cache_clear()
+        assert code_table.min_distances().max() == 6
+    finally:
+        code_table.min_distances.cache_clear()
+
 def test_id_zero_the_all_black_square_is_bad():
     assert not np.any(codec.encode(0))
     assert not codec.is_valid_id(0)
