@@ -423,21 +423,18 @@ def run_experiment(opts: ExperimentOptions, progress: Callable[[str], None]) -> 
             "(see the CIs above); reported as measured."
         ),
     ]
-    import subprocess
+    from runtime.compare.fingerprint import commit
+    from runtime.localization.config import DEFAULT_FILTER
 
-    try:
-        head = subprocess.run(
-            ["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, check=False
-        ).stdout.strip()
-    except OSError:
-        head = ""
+    head = commit()  # +dirty when the packages have uncommitted changes
     rep["intro"] = (
         f"Simulated reproduction of the thesis experiment on the ECS site; engine "
-        f"`{opts.engine}`, {opts.runs} runs per placement, seeds {opts.seed}.."
+        f"`{opts.engine}`, filter `{DEFAULT_FILTER}` (robot-run's default, both engines), "
+        f"{opts.runs} runs per placement, seeds {opts.seed}.."
         f"{opts.seed + opts.runs - 1} (the same simulated worlds for every placement).  "
         f"Command: `robot-place experiment --runs {opts.runs} --goal-runs {opts.goal_runs} "
         f"--engine {opts.engine} --opt-runs {opts.opt_runs} --sim-runs {opts.sim_runs}`"
-        + (f", code at commit {head}" if head else "")
+        + (f", code at commit {head}" if head != "unknown" else "")
         + ".  The runs are deterministic for a given code version (seeded); changes to the "
         "filter, the navigator or the simulator shift the individual runs."
     )
