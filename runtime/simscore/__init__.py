@@ -18,8 +18,8 @@ than the scores themselves.
 
 Options (``factory(**opts)`` / ``SimScorer(...)``): ``runs`` (M, 20; environment
 ``RCTAG_SIM_RUNS`` when not given, as ``robot-place optimize`` passes no options), ``seed`` (0;
-``RCTAG_SIM_SEED``), ``filter`` (``None``: robot-run's default filter, ``DEFAULT_FILTER``, as
-a placement scored for the robot should be scored with the filter the robot runs),
+``RCTAG_SIM_SEED``), ``filter`` (``RCTAG_SIM_FILTER``, else robot-run's default filter,
+``DEFAULT_FILTER``: a placement scored for the robot is scored with the filter it runs),
 ``penalty_m`` (4.0), ``workers`` (CPU count; 0 inline), ``dask`` (address), ``physics_dt``
 (0.03 s).
 
@@ -39,6 +39,7 @@ ENV_RUNS = "RCTAG_SIM_RUNS"  # defaults for `robot-place optimize --scorer sim` 
 ENV_SEED = "RCTAG_SIM_SEED"
 ENV_ROUTE = "RCTAG_SIM_ROUTE_LIMIT"
 ENV_WORKERS = "RCTAG_SIM_WORKERS"
+ENV_FILTER = "RCTAG_SIM_FILTER"  # a filter name or YAML (default: robot-run's, DEFAULT_FILTER)
 
 
 class SimScorer:
@@ -64,6 +65,8 @@ class SimScorer:
         self.seed = int(os.environ.get(ENV_SEED, "0")) if seed is None else int(seed)
         if workers is None and os.environ.get(ENV_WORKERS, "").isdigit():
             workers = int(os.environ[ENV_WORKERS])
+        if filter is None and os.environ.get(ENV_FILTER, "").strip():
+            filter = os.environ[ENV_FILTER].strip()
         self.filter = filter
         self.penalty_m = float(penalty_m)
         self.workers = workers

@@ -115,3 +115,25 @@ def test_dask_executor_equals_inline(ecs):
             sc.close()
     _, b = SimScorer(runs=2, workers=0, route_limit=3).evaluate_markers(ecs.site, ecs.markers)
     assert a["run_scores"] == b["run_scores"]
+
+
+def test_the_default_filter_is_robot_runs_and_the_environment_names_another(monkeypatch, ecs):
+    # a placement scored for the robot is scored with the filter robot-run runs by default;
+    # `robot-place optimize --scorer sim` passes no options, so RCTAG_SIM_FILTER chooses
+    from runtime.localization.config import DEFAULT_FILTER
+    from runtime.simscore.runs import run_batch
+
+    monkeypatch.delenv("RCTAG_SIM_FILTER", raising=False)
+    assert SimScorer(runs=1, workers=0).filter is None  # resolved to DEFAULT_FILTER per batch
+    monkeypatch.setenv("RCTAG_SIM_FILTER", "thesis")
+    assert SimScorer(runs=1, workers=0).filter == "thesis"
+    assert SimScorer(runs=1, workers=0, filter="gradient").filter == "gradient"
+    monkeypatch.delenv("RCTAG_SIM_FILTER")
+    from runtime.simscore.runs import markers_tuple
+
+    mk = markers_tuple(ecs.markers)
+    a = run_batch(ecs.site, mk, [4], None, {"route_limit": 2})
+    b = run_batch(ecs.site, mk, [4], DEFAULT_FILTER, {"route_limit": 2})
+    for x in (a[0], b[0]):
+        x.pop("wall_s"), x.pop("filter_s", None)
+    assert a == b
