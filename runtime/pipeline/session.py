@@ -23,8 +23,6 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from serial import SerialException
-
 from runtime.bus import Bus
 from runtime.drivers.create import CreateDriver
 from runtime.drivers.gyro import GyroDriver
@@ -34,7 +32,8 @@ from runtime.navigation.executor import Executor, RunOutcome
 from runtime.navigation.procedure import Navigator
 from runtime.pipeline.jobs import JobPool
 from runtime.pipeline.observer import Observer
-from runtime.pipeline.odometry import OdometryFuser, angle_fallback
+from runtime.pipeline.odometry import OdometryFuser
+from runtime.pipeline.robot_drivers import build_drivers, start_heading
 from runtime.pipeline.sinks import RecordingSinks
 from runtime.pipeline.watchdog import Watchdog
 from runtime.platform import HardwarePlatform, Platform, RunStats, SimPlatform
@@ -181,26 +180,12 @@ def _drivers(
     robot: RobotConfig, platform: Platform, bus: Bus
 ) -> tuple[CreateDriver, GyroDriver | None]:
     """The Create's driver and the gyro's (None if the robot has none), on the platform's ports."""
-    create = CreateDriver(
-        platform.serial_port("create", robot.create.baud),
-        platform.clock,
-        bus,
-        mode=robot.create.mode,
-        sensors=robot.create.sensors,
-        reconnect_attempts=robot.create.reconnect_attempts,
-        fresh_s=robot.watchdog_s,
-        restart_attempts=robot.create.restart_attempts,
+    gyro_port = platform.serial_port("gyro", robot.gyro.baud) if robot.gyro.enabled else None
+    create, gyro = build_drivers(
+        robot, platform.serial_port("create", robot.create.baud), gyro_port, platform.clock, bus
     )
     platform.serve(create.port, create.poll)
-    gyro = None
-    if robot.gyro.enabled:
-        gyro = GyroDriver(
-            platform.serial_port("gyro", robot.gyro.baud),
-            platform.clock,
-            bus,
-            calibration_s=robot.gyro.calibration_s,
-            reconnect_attempts=robot.gyro.reconnect_attempts,
-        )
+    if gyro is not None:
         platform.serve(gyro.port, gyro.poll)
     return create, gyro
 
@@ -220,21 +205,6 @@ def _detectors(robot: RobotConfig) -> list:
         Detector(d.family, robot.detector_profile(i), d.strict, **d.params)
         for i in range(len(robot.cameras))
     ]
-
-
-async def _start_heading(gyro: GyroDriver | None, create: CreateDriver, clock, bus: Bus) -> list:
-    """Start the heading source: the calibrated gyro, else the Create's angle.  Returns the
-    background task that has the Create report its angle slowly while the gyro is unhealthy."""
-    if gyro is None:
-        create.set_polling(True, 0.1)  # no gyro at all: the Create's angle, reported slowly
-        return []
-    try:
-        await gyro.start()
-    except (TimeoutError, OSError, SerialException) as err:
-        text = f"no gyro ({err}); using the Create's angle"
-        bus.publish(LogLine(clock.now(), "warn", "gyro", text))
-        gyro.calibrated = True  # nothing to calibrate: the fallback below takes over
-    return [asyncio.ensure_future(angle_fallback(gyro, create, clock))]
 
 
 def _status_reporter(status, nav: Navigator, clock, executor: Executor) -> Callable[[], None]:
@@ -359,7 +329,7 @@ async def _run(opts: RunOptions, bus: Bus, sinks, rig, stats: RunStats) -> RunRe
         background.extend(asyncio.ensure_future(c) for c in platform.background())
         await create.start()
         background.append(asyncio.ensure_future(watchdog.run()))
-        background.extend(await _start_heading(gyro, create, clock, bus))
+        background.extend(await start_heading(gyro, create, clock, bus))
         return await executor.run()
 
     main_task = asyncio.ensure_future(main())

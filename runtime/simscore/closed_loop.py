@@ -40,12 +40,11 @@ import numpy as np
 
 from runtime.bus import Bus
 from runtime.clock import SimClock
-from runtime.drivers.create import CreateDriver
-from runtime.drivers.gyro import GyroDriver
 from runtime.lockstep import LockstepPump, PumpedPort
 from runtime.navigation.executor import Executor, MotionParams, RunOutcome
 from runtime.navigation.procedure import Navigator, NavParams
-from runtime.pipeline.odometry import OdometryFuser, angle_fallback
+from runtime.pipeline.odometry import OdometryFuser
+from runtime.pipeline.robot_drivers import build_drivers, start_heading
 from runtime.pipeline.watchdog import Watchdog
 from runtime.sim.config import SimConfig
 from runtime.simscore.fast_robot import FastRobot, UnframedLink
@@ -212,25 +211,7 @@ async def _run(sim, robot, filt, sensor, rig, sense_rng, wps, nav, motion, max_s
     simulated run (no recorders, no status line, no signal handlers)."""
     clock = SimClock()
     bus = Bus()
-    create = CreateDriver(
-        sim.create_serial,
-        clock,
-        None,
-        mode=robot.create.mode,
-        sensors=robot.create.sensors,
-        reconnect_attempts=robot.create.reconnect_attempts,
-        fresh_s=robot.watchdog_s,
-        restart_attempts=robot.create.restart_attempts,
-    )
-    gyro = None
-    if robot.gyro.enabled:
-        gyro = GyroDriver(
-            sim.gyro_serial,
-            clock,
-            None,
-            calibration_s=robot.gyro.calibration_s,
-            reconnect_attempts=robot.gyro.reconnect_attempts,
-        )
+    create, gyro = build_drivers(robot, sim.create_serial, sim.gyro_serial, clock, None)
     odom = OdometryFuser(gyro, None)
     create.listeners.append(odom.on_create)
     watchdog = Watchdog(create, clock, None, timeout_s=robot.watchdog_s)
@@ -256,14 +237,7 @@ async def _run(sim, robot, filt, sensor, rig, sense_rng, wps, nav, motion, max_s
     async def main() -> RunOutcome:
         await create.start()
         background.append(asyncio.ensure_future(watchdog.run()))
-        if gyro is not None:
-            try:
-                await gyro.start()
-            except TimeoutError:
-                gyro.calibrated = True  # as robot-run: the Create's angle takes over
-            background.append(asyncio.ensure_future(angle_fallback(gyro, create, clock)))
-        else:
-            create.set_polling(True, 0.1)
+        background.extend(await start_heading(gyro, create, clock, None))
         return await executor.run()
 
     create_link = UnframedLink(sim.create.unframed, create.accept)
