@@ -373,14 +373,33 @@ def run_experiment(opts: ExperimentOptions, progress: Callable[[str], None]) -> 
             f"| {lab} | {rep['scores'][lab]['set']:.4g} | {c['mean']:.2f} | "
             f"{c['longest_gap_m']:.2f} m |"
         )
+    marked = [lab for lab in placements if lab != "none"]
+    if marked and all(out[lab]["completed"] == out[lab]["runs"] for lab in marked):
+        # the text below is about failing runs; say what happened instead when none failed
+        lo = min(cover[lab]["mean"] for lab in marked)
+        hi = max(cover[lab]["mean"] for lab in marked)
+        errs = [out[lab]["mean_waypoint_error_m"] or 0.0 for lab in marked]
+        why = (
+            "Every placement with markers completed every run: wherever the robot reads a "
+            f"marker on the route ({lo:.0%}–{hi:.0%} of the observation poses, above) the "
+            "filter's fix holds until the next one, and the placements' mean waypoint errors "
+            f"lie within {100 * (max(errs) - min(errs)):.1f} cm of each other; only `none`, on "
+            "odometry alone, fails.  g' is lowest for cd "
+            "and says nothing about the legs between waypoints, and with this filter those "
+            "legs no longer decide a run."
+        )
+    else:
+        why = (
+            "g' is lowest for cd and says nothing about the route between waypoints; what "
+            "decides a run in this simulation is whether the robot gets through the narrow "
+            "corners and doors without ten bumps or an estimate drifting 4 m off (the failure "
+            "column above): that needs markers read on the legs before those places, which "
+            "the coverage figures measure and g' does not.  Where coverage and gaps are "
+            "similar (uniform vs cd here), the outcome differences are small and noisy."
+        )
     lines += [
         "",
-        "g' is lowest for cd and says nothing about the route between waypoints; what "
-        "decides a run in this simulation is whether the robot gets through the narrow "
-        "corners and doors without ten bumps or an estimate drifting 4 m off (the failure "
-        "column above): that needs markers read on the legs before those places, which the "
-        "coverage figures measure and g' does not.  Where coverage and gaps are similar "
-        "(uniform vs cd here), the outcome differences are small and noisy.",
+        why,
         "",
         "## Our placements",
         "",
