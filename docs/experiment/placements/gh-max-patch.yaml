@@ -114,5 +114,5 @@ provenance:
   - 93
   - 94
   evaluations: 2130
-  seconds: 1.417
+  seconds: 2.3916
   stats: {}
