@@ -1,0 +1,9 @@
+site: ../../sites/aces.yaml
+markers: []
+provenance:
+  algorithm: none
+  note: 'control: no markers'
+  recipe:
+    placement: none
+    algorithm: none
+    scorer: ''
