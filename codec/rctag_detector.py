@@ -679,23 +679,21 @@ class RCTagDetector:
             H = square_to_quads(quads)
             clock.lap("edge refine")
         pts = _project(H, _UV)
+
+        def read(img, which, sharpen=0.0):
+            """Read the quads ``which`` (indices) from ``img``: (decoded mask, detections)."""
+            return self._read_cells(
+                img, blurred, gray.shape, pts[which], H[which], quads[which], scales[which],
+                clock, sharpen=sharpen,
+            )  # fmt: skip
+
         first = blurred if p.sample_blurred else gray
-        found, dets = self._read_cells(first, blurred, gray.shape, pts, H, quads, scales, clock)
+        found, dets = read(first, np.arange(len(quads)))
         if p.sample_fallback and not found.all():
             # Raw pixels are sharper on tiny cells, blurred ones less noisy under JPEG and
             # sensor noise: a quad that fails one way is read again the other way.
-            second = gray if p.sample_blurred else blurred
             rest = np.flatnonzero(~found)
-            found_rest, more = self._read_cells(
-                second,
-                blurred,
-                gray.shape,
-                pts[rest],
-                H[rest],
-                quads[rest],
-                scales[rest],
-                clock,
-            )
+            found_rest, more = read(gray if p.sample_blurred else blurred, rest)
             found[rest] = found_rest
             dets += more
         small = ~found & (_min_cell_px(quads) < _SHARPEN_BELOW_PX)
@@ -704,19 +702,7 @@ class RCTagDetector:
             # every cell into its neighbours, so a lone black cell between white ones reads
             # white (office set, 24 px at 60 deg: 3 such cells).  Such quads are read once more
             # from the raw image with the cell grid sharpened (a discrete Laplacian).
-            rest = np.flatnonzero(small)
-            _, more = self._read_cells(
-                gray,
-                blurred,
-                gray.shape,
-                pts[rest],
-                H[rest],
-                quads[rest],
-                scales[rest],
-                clock,
-                sharpen=_SHARPEN,
-            )
-            dets += more
+            dets += read(gray, np.flatnonzero(small), sharpen=_SHARPEN)[1]
         out = _merge(dets)
         clock.lap("merge")
         return out
