@@ -251,8 +251,9 @@ def _heaviest_bin_centroid(x, y, w, x0, y0, c, nx, ny):
     mass = np.zeros(nx * ny)
     cell = np.empty(n, dtype=np.int64)
     for i in range(n):
-        ix = min(int((x[i] - x0) / c), nx - 1)
-        iy = min(int((y[i] - y0) / c), ny - 1)
+        # clamped both ways: a non-finite coordinate must not index outside ``mass``
+        ix = max(0, min(int((x[i] - x0) / c), nx - 1))
+        iy = max(0, min(int((y[i] - y0) / c), ny - 1))
         k = iy * nx + ix
         cell[i] = k
         mass[k] += w[i]
@@ -260,12 +261,20 @@ def _heaviest_bin_centroid(x, y, w, x0, y0, c, nx, ny):
     w0 = 0.0
     sx = 0.0
     sy = 0.0
+    m = 0
+    ux = 0.0
+    uy = 0.0
     for i in range(n):
         if cell[i] == best:
             w0 += w[i]
             sx += w[i] * x[i]
             sy += w[i] * y[i]
-    return sx / w0, sy / w0
+            m += 1
+            ux += x[i]
+            uy += y[i]
+    if w0 > 0.0:
+        return sx / w0, sy / w0
+    return ux / max(m, 1), uy / max(m, 1)  # no weight at all: the bin's plain centroid
 
 
 def make_estimate(

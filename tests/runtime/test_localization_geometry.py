@@ -295,7 +295,6 @@ def test_marker_sheets_sit_on_the_wall_face(ecs):
         assert not site.map.is_free_xy(x - 0.01 * nx, y - 0.01 * ny) or back == 0.0
 
 
-
 def test_a_run_records_the_models_parameters_not_just_their_name():
     """A recording attaches the resolved parameters, so a replay still reproduces the live run
     after the fitted defaults are refitted."""
@@ -312,3 +311,13 @@ def test_a_run_records_the_models_parameters_not_just_their_name():
         with_resolved_params(
             load_filter_config({"base": "range-bearing", "observation_params": {"outlier": 2}})
         )
+
+
+def test_dominant_mode_of_a_cloud_without_weight_does_not_divide_by_zero():
+    # the compiled start-bin search divided by the heaviest bin's weight: 0 here
+    from runtime.localization.estimate import dominant_mode
+
+    rng = np.random.default_rng(0)
+    poses = np.column_stack([rng.normal(3.0, 0.1, 200), rng.normal(-1.0, 0.1, 200), np.zeros(200)])
+    mean, cov, weight = dominant_mode(poses, np.zeros(200))
+    assert np.all(np.isfinite(mean)) and np.all(np.isfinite(cov))
