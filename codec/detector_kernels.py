@@ -27,7 +27,8 @@ from numba import njit
 
 @njit(cache=True, nogil=True)
 def _fit_line(ex, ey, w):  # pragma: no cover - compiled
-    """Weighted total-least-squares line ``nx x + ny y = c`` (as corner_refine._fit_lines)."""
+    """Weighted total-least-squares line ``nx x + ny y = c`` through the points (ex, ey): the
+    normal of the direction of largest weighted spread, through the weighted mean."""
     sw = 0.0
     mx = 0.0
     my = 0.0
