@@ -42,6 +42,25 @@ ENV_WORKERS = "RCTAG_SIM_WORKERS"
 ENV_FILTER = "RCTAG_SIM_FILTER"  # a filter name or YAML (default: robot-run's, DEFAULT_FILTER)
 
 
+def _checked_filter(filter: str | dict | None) -> str | dict | None:
+    """The scorer's filter: ``filter``, else ``RCTAG_SIM_FILTER``, else None (robot-run's
+    default), checked here so that a bad name fails in one line before any worker starts
+    (in a worker it broke the process pool with a traceback)."""
+    from plumbing.errors import InputError
+    from runtime.localization.config import DEFAULT_FILTER, load_filter_config
+
+    source = None
+    if filter is None and os.environ.get(ENV_FILTER, "").strip():
+        filter, source = os.environ[ENV_FILTER].strip(), ENV_FILTER
+    try:
+        load_filter_config(DEFAULT_FILTER if filter is None else filter)
+    except InputError as err:
+        if source is None:
+            raise
+        raise InputError("environment", err.problem, f"{source}={filter}") from None
+    return filter
+
+
 class SimScorer:
     name = "sim"
 
@@ -65,9 +84,7 @@ class SimScorer:
         self.seed = int(os.environ.get(ENV_SEED, "0")) if seed is None else int(seed)
         if workers is None and os.environ.get(ENV_WORKERS, "").isdigit():
             workers = int(os.environ[ENV_WORKERS])
-        if filter is None and os.environ.get(ENV_FILTER, "").strip():
-            filter = os.environ[ENV_FILTER].strip()
-        self.filter = filter
+        self.filter = _checked_filter(filter)
         self.penalty_m = float(penalty_m)
         self.workers = workers
         self.dask = dask

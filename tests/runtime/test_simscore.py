@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from placement.placement_file import Marker, load_placement
+from plumbing.errors import InputError
 from runtime.simscore import SimScorer
 from runtime.simscore.score import run_score
 
@@ -128,6 +129,11 @@ def test_the_default_filter_is_robot_runs_and_the_environment_names_another(monk
     monkeypatch.setenv("RCTAG_SIM_FILTER", "thesis")
     assert SimScorer(runs=1, workers=0).filter == "thesis"
     assert SimScorer(runs=1, workers=0, filter="gradient").filter == "gradient"
+    monkeypatch.setenv("RCTAG_SIM_FILTER", "nope")  # one line naming it, before any worker
+    with pytest.raises(InputError, match="RCTAG_SIM_FILTER=nope: not a named filter"):
+        SimScorer(runs=1, workers=0)
+    with pytest.raises(InputError, match="not a named filter"):
+        SimScorer(runs=1, workers=0, filter="nope2")
     monkeypatch.delenv("RCTAG_SIM_FILTER")
     from runtime.simscore.runs import markers_tuple
 
