@@ -73,6 +73,10 @@ class RCTagParams:
     edge_refine: bool = True  # corners from sub-pixel edge lines (codec.corner_refine)
     dark_gate: bool = True  # skip contours not darker just inside than just outside
     sharpen_small_cells: bool = True  # re-read failed quads with cells < 2.5 px, grid sharpened
+    # A small loop that is light inside and has no compact hole (a tag's quiet zone whose inner
+    # edge Canny lost, the dark inside cut into pieces by data edges) gets its dark blob found
+    # by Otsu inside the loop; that blob's outline is the tag's border (24 px at 60 deg, text).
+    light_ring: bool = True
 
 
 DEFAULTS = RCTagParams()

@@ -10,8 +10,11 @@
    *a 5th/6th vertex that only clips a corner is dropped.  *Before Douglas-Peucker, holes and
    their loops must be darker just inside than just outside (``dark_gate``: a tag's border is
    black), in one compiled batch; *a small loop whose holes are all below the minimum area
-   has its outer side tried; *below scale 1 only quads of ``coarse_area_factor`` x the
-   minimum are sought (the coarse scales are for large blurred tags);
+   has its outer side tried; *a small loop that is light just inside with no compact hole
+   (Canny kept only the quiet zone's outer edge) has its dark blob found by Otsu's threshold
+   inside it, and that blob's hull is the border (``light_ring``); *below scale 1 only quads
+   of ``coarse_area_factor`` x the minimum are sought (the coarse scales are for large
+   blurred tags);
 4. *a vectorised gate (inside each rough corner darker than outside), then the corners as
    intersections of lines fitted to the contour's sides; ``cv2.cornerSubPix`` only for quads
    from the coarse scales (at scale 1 the fitted corners measured more accurate); the
@@ -79,6 +82,16 @@ _SMALL_LOOP_AREA = 5000.0
 _DARK_STEP = 1.5
 _DARK_FRACTION = 0.25
 _SMALL_LOOP_MAX_LEN = int(np.sqrt(50.0 * _SMALL_LOOP_AREA))
+# What a candidate's contour is, which decides how its sides are fitted: the hole side of a
+# closed loop, an open loop's outer side, or a light ring's dark blob (below).
+_CLOSED, _OPEN, _BLOB = 0, 1, 2
+# Light-ring candidates (RCTagParams.light_ring): the offset that moves a side fitted to the
+# dark pixels' outline out to the edge between them and the white (half a pixel: the outline
+# runs through the centres of the outermost dark pixels; on the text set's two 24 px / 60 deg
+# tags 0 and 0.5 px decoded both, 1 px neither).  The blob must be at least this fraction of
+# the minimum area (a 24 px tag at 60 deg is ~290 px² with its border).
+_BLOB_OFFSET = 0.5
+_BLOB_MIN_AREA_FRACTION = 0.5
 _DP_POINTS = 128  # longer contours are thinned to about this many points for Douglas-Peucker
 # The hole side of a dilated Canny loop lies this far (px, at the contour's scale) inside the
 # edge: fitted sides are moved out by it.  Chosen on rendered tags; see
@@ -282,6 +295,26 @@ def _dark_inside(img: np.ndarray, contours: list, p: RCTagParams) -> np.ndarray:
     return dark_inside(img, pts, counts, _DARK_STEP, _DARK_FRACTION * p.min_contrast)
 
 
+def _dark_blob(img: np.ndarray, loop: np.ndarray) -> np.ndarray | None:
+    """The outline (full-image coordinates) of the largest region darker than Otsu's
+    threshold of the pixels inside the closed contour ``loop``, or None."""
+    x, y, w, h = cv2.boundingRect(loop)
+    if w < 3 or h < 3:
+        return None
+    sub = img[y : y + h, x : x + w]
+    mask = np.zeros((h, w), np.uint8)
+    cv2.drawContours(mask, [loop - np.array([x, y], loop.dtype)], -1, 255, -1)
+    inside = sub[mask > 0]
+    if inside.size < 9 or int(inside.max()) - int(inside.min()) < 1:
+        return None
+    t, _ = cv2.threshold(inside.reshape(-1, 1), 0, 255, cv2.THRESH_BINARY + cv2.THRESH_OTSU)
+    dark = cv2.bitwise_and(cv2.compare(sub, t, cv2.CMP_LT), mask)
+    blobs, _ = cv2.findContours(dark, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+    if not blobs:
+        return None
+    return max(blobs, key=cv2.contourArea) + np.array([x, y], np.int32)
+
+
 def _drop_minor_vertices(approx: np.ndarray, max_loss: float = 0.04) -> np.ndarray:
     """Remove vertices that cut a corner (blur clips acute corners into a short 5th side).
 
@@ -467,7 +500,7 @@ class RCTagDetector:
             for i in open_sel:
                 approx = self._hull_quad(contours[i], s)
                 if approx is not None:
-                    raw.append((contours[i], approx, s, True))
+                    raw.append((contours[i], approx, s, _OPEN))
             tried: set[int] = set()  # outer sides already tried (a loop can have many holes)
             # Border darkness before any Douglas-Peucker, for all holes and their loops in one
             # batch: a tag's outline has its black border on the inside.  Window panes, white
@@ -490,7 +523,7 @@ class RCTagDetector:
                     if dark is None or dark[parent]:
                         approx = self._outer_quad(contours[parent], s)
                 if approx is not None:
-                    raw.append((c, approx, s, False))
+                    raw.append((c, approx, s, _CLOSED))
             for i in outer_only:  # the hole is not even compact: only the outer side can be
                 parent = parents[i]
                 if parent in tried or (dark is not None and not dark[parent]):
@@ -498,7 +531,7 @@ class RCTagDetector:
                 tried.add(parent)
                 approx = self._outer_quad(contours[parent], s)
                 if approx is not None:
-                    raw.append((contours[parent], approx, s, False))
+                    raw.append((contours[parent], approx, s, _CLOSED))
             if p.outer_fallback and s >= p.dilate_below:
                 # A small steep tag's outline can enclose only holes below the minimum area
                 # (data edges cut its inside into pieces): no hole was tried above, but the
@@ -520,7 +553,11 @@ class RCTagDetector:
                         continue
                     approx = self._quad_of(c, s)
                     if approx is not None:
-                        raw.append((c, approx, s, False))
+                        raw.append((c, approx, s, _CLOSED))
+                if p.light_ring:
+                    compact_parents = {parents[i] for i in sel}
+                    rings = [i for i in loops if i not in compact_parents]
+                    raw += self._light_ring_quads(img, contours, rings, dark, min_a, p)
             clock.lap(f"quad screen x{s:g}")
         if not raw:
             return np.empty((0, 4, 2)), np.empty(0)
@@ -534,11 +571,13 @@ class RCTagDetector:
         gate = (outside - inside).mean(axis=1) >= 0.5 * p.min_contrast
         clock.lap("corner gate")
         quads, scales = [], []
-        for (c, ap, s, is_open), ok in zip(raw, gate):
+        for (c, ap, s, kind), ok in zip(raw, gate):
             if not ok:
                 continue
             off = HOLE_OFFSET if s < p.dilate_below else HOLE_OFFSET_UNDILATED
-            if is_open:
+            if kind == _BLOB:
+                q = _fit_quad_near(c.reshape(-1, 2), ap, _BLOB_OFFSET)
+            elif kind == _OPEN:
                 q = _fit_quad_near(c.reshape(-1, 2), ap, 0.0 if s >= p.dilate_below else 0.5)
             else:
                 q = _fit_quad(c.reshape(-1, 2), ap, off)
@@ -558,6 +597,47 @@ class RCTagDetector:
         if not quads:
             return np.empty((0, 4, 2)), np.empty(0)
         return np.array(quads), np.array(scales)
+
+    def _light_ring_quads(
+        self, img: np.ndarray, contours, rings: list[int], dark: dict | None, min_a: float, p
+    ) -> list:
+        """Candidates from small loops that are light just inside (``p.light_ring``).
+
+        On a background darker than the quiet zone, Canny may keep only the quiet zone's outer
+        edge: the white rim of a small steep tag is 1-2 px wide, and non-maximum suppression
+        leaves one of its two edges.  The loop is then light inside, so the darkness gate
+        rightly refuses its outer side (it is the quiet zone, not the tag), and its holes are
+        the black inside cut up by data edges, none of them compact.  The tag's border is the
+        dark blob inside the loop: Otsu's threshold over the loop's own pixels, the largest
+        dark component, its convex hull's quad.  Only loops with no compact hole get here, so
+        a tag whose border edge was found is not searched twice.
+        """
+        rings = [
+            i
+            for i in rings
+            if min_a <= (a := abs(cv2.contourArea(contours[i]))) <= _SMALL_LOOP_AREA
+            and a >= len(contours[i]) ** 2 / 50.0
+        ]
+        if not rings:
+            return []
+        light = (
+            ~_dark_inside(img, [contours[i] for i in rings], p)
+            if dark is None
+            else np.array([not dark.get(i, True) for i in rings])
+        )
+        if dark is not None:  # loops the gate has not seen yet
+            unseen = [k for k, i in enumerate(rings) if i not in dark]
+            if unseen:
+                light[unseen] = ~_dark_inside(img, [contours[rings[k]] for k in unseen], p)
+        out = []
+        for i in np.asarray(rings)[light].tolist():
+            blob = _dark_blob(img, contours[i])
+            if blob is None or abs(cv2.contourArea(blob)) < min_a * _BLOB_MIN_AREA_FRACTION:
+                continue
+            approx = self._hull_quad(blob, 1.0)
+            if approx is not None:
+                out.append((blob, approx, 1.0, _BLOB))
+        return out
 
     def _hull_quad(self, c: np.ndarray, s: float) -> np.ndarray | None:
         """4 Douglas-Peucker vertices of the convex hull of ``c``, or None."""

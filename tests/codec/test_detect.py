@@ -200,3 +200,21 @@ def test_border_darkness_gate_keeps_dark_outlines_and_drops_light_ones():
     frame, _ = scene(rng, "rctag", 42, width_to_distance(48), 30.0, Effects(noise_std=2.0))
     with_gate = [d.tag_id for d in codec.Detector().detect(frame)]
     assert with_gate == [42] == [d.tag_id for d in codec.Detector(dark_gate=False).detect(frame)]
+
+
+def test_light_ring_finds_small_steep_tags_whose_border_edge_canny_lost():
+    """The text set's two 24 px / 60 deg tags (``rctag bench --sets``): on dark text, Canny
+    keeps only the quiet zone's outer edge, so the loop is light inside and has no compact
+    hole.  ``light_ring`` finds the border as the dark blob inside it; without it neither
+    tag is found."""
+    from codec.bench import make_set_frames
+
+    frames = make_set_frames("rctag", "text", 2, 0, 7, 0.7, (24,), (60,))
+    assert len(frames) == 2
+    on, off = codec.Detector(), codec.Detector(light_ring=False)
+    for f in frames:
+        found = on.detect(f.image)
+        assert [d.tag_id for d in found] == [f.tag_id]
+        err = np.linalg.norm(found[0].corners - f.corners, axis=1)
+        assert err.max() < 1.5  # px: corners from the blob's hull, moved out half a pixel
+        assert off.detect(f.image) == []
