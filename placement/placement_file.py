@@ -1,6 +1,7 @@
 """A placement: the markers put on a site's walls, and how they were chosen.
 
-Placement YAML (the site path is relative to this file)::
+Placement YAML (the site path is relative to this file, or ``bundled:NAME`` for a site that
+ships with the package, e.g. ``bundled:ecs``)::
 
     site: ../sites/ecs/site.yaml
     markers:
@@ -39,6 +40,12 @@ MAX_MARKERS = 4096
 MAX_THETA_RAD = 4.0 * math.pi
 WALL_TOLERANCE_M = 0.20
 BUNDLED_DIR = Path(__file__).parent / "data" / "placements"
+# A placement outside the package names a bundled site by name, not by a path into the
+# package: such a path breaks when the repository moves or the package is installed elsewhere
+# (a report folder built in one place and committed in another did, before this).
+BUNDLED_SITES_DIR = Path(__file__).parent / "data" / "sites"
+BUNDLED_SITE_PREFIX = "bundled:"
+_DATA_DIR = Path(__file__).parent / "data"
 
 
 class MarkerSpec(BaseModel):
@@ -120,15 +127,45 @@ class Placement:
         path = Path(path)
         if self.site.path is None:
             raise ValueError("the site must be saved before a placement that refers to it")
-        site_ref = _relpath(self.site.path, path.parent.resolve())
+        site_ref = site_reference(self.site.path, path)
         text = yaml.safe_dump(self.to_yaml_dict(site_ref), sort_keys=False)
         return write_atomic(path, lambda tmp: tmp.write_text(text, encoding="utf-8"))
 
 
-def _relpath(target: Path, start: Path) -> str:
+def site_reference(site_path: str | Path, placement_path: str | Path) -> str:
+    """How a placement file at ``placement_path`` names the site saved at ``site_path``:
+    ``bundled:NAME`` for a bundled site referred to from outside the package, else the path
+    relative to the placement's folder (a bundled placement keeps ``../sites/ecs/site.yaml``)."""
     import os
 
-    return os.path.relpath(Path(target).resolve(), start)
+    target = Path(site_path).resolve()
+    here = Path(placement_path).resolve().parent
+    name = bundled_site_name(target)
+    if name is not None and not here.is_relative_to(_DATA_DIR.resolve()):
+        return BUNDLED_SITE_PREFIX + name
+    return os.path.relpath(target, here)
+
+
+def bundled_site_name(site_path: str | Path) -> str | None:
+    """``NAME`` when ``site_path`` is a bundled site's ``site.yaml``, else ``None``."""
+    target = Path(site_path).resolve()
+    root = BUNDLED_SITES_DIR.resolve()
+    if target.name == "site.yaml" and target.parent.parent == root:
+        return target.parent.name
+    return None
+
+
+def bundled_site_path(name: str, source: str | Path) -> Path:
+    """The ``site.yaml`` of the bundled site ``name``; InputError (naming ``source``'s ``site``
+    field) if there is none."""
+    names = sorted(p.parent.name for p in BUNDLED_SITES_DIR.glob("*/site.yaml"))
+    if name not in names:  # also refuses "..", "/" and the like: only listed names pass
+        raise InputError(
+            source,
+            f"no bundled site {one_line(name)!r} (bundled: {', '.join(names) or 'none'})",
+            "site",
+        )
+    return BUNDLED_SITES_DIR / name / "site.yaml"
 
 
 def _plain(obj):
@@ -185,7 +222,10 @@ def load_placement(name: str | Path, check_walls: bool = True) -> Placement:
     """Load and validate a placement YAML, by path or by bundled name."""
     path = resolve_placement_path(name)
     spec = validate(PlacementSpec, read_yaml(path, "placement"), path)
-    site_path = resolve_path(path.parent / spec.site, path, "site")
+    if spec.site.startswith(BUNDLED_SITE_PREFIX):
+        site_path = bundled_site_path(spec.site[len(BUNDLED_SITE_PREFIX) :], path)
+    else:
+        site_path = resolve_path(path.parent / spec.site, path, "site")
     try:
         check_regular_file(site_path, "site")
     except InputError as err:

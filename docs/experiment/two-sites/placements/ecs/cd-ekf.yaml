@@ -1,4 +1,4 @@
-site: ../../../../../placement/data/sites/ecs/site.yaml
+site: bundled:ecs
 markers:
 - id: 2
   x: 4.975
