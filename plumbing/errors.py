@@ -29,6 +29,13 @@ class InputError(ValueError):
         self.problem = problem
         super().__init__(str(self))
 
+    def __reduce__(self):
+        # Pickled by its three parts, not by ``args`` (the message): a worker process's error
+        # must come back to the parent as itself.  Unpickled from ``args``, ``__init__`` got
+        # one argument, the parent's unpickling raised, and concurrent.futures reported a
+        # BrokenProcessPool with a traceback instead of the user's one-line error.
+        return (type(self), (self.source, self.problem, self.field))
+
     def __str__(self) -> str:
         source, problem = one_line(self.source), one_line(str(self.problem))
         where = f"{source}: {one_line(str(self.field))}" if self.field else source
