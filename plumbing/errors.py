@@ -29,7 +29,7 @@ class InputError(ValueError):
         self.problem = problem
         super().__init__(str(self))
 
-    def __reduce__(self):
+    def __reduce__(self) -> tuple[type, tuple[str, str, str | None]]:
         # Pickled by its three parts, not by ``args`` (the message): a worker process's error
         # must come back to the parent as itself.  Unpickled from ``args``, ``__init__`` got
         # one argument, the parent's unpickling raised, and concurrent.futures reported a
