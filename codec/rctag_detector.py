@@ -308,7 +308,9 @@ def _dark_blob(img: np.ndarray, loop: np.ndarray) -> np.ndarray | None:
     if inside.size < 9 or int(inside.max()) - int(inside.min()) < 1:
         return None
     t, _ = cv2.threshold(inside.reshape(-1, 1), 0, 255, cv2.THRESH_BINARY + cv2.THRESH_OTSU)
-    dark = cv2.bitwise_and(cv2.compare(sub, t, cv2.CMP_LT), mask)
+    # <= t: Otsu's t is the top of the dark class (with two grey levels it *is* the dark
+    # level, and < t found nothing on a clean two-level tag)
+    dark = cv2.bitwise_and(cv2.compare(sub, t, cv2.CMP_LE), mask)
     blobs, _ = cv2.findContours(dark, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
     if not blobs:
         return None
@@ -557,7 +559,7 @@ class RCTagDetector:
                 if p.light_ring:
                     compact_parents = {parents[i] for i in sel}
                     rings = [i for i in loops if i not in compact_parents]
-                    raw += self._light_ring_quads(img, contours, rings, dark, min_a, p)
+                    raw += self._light_ring_quads(img, contours, rings, dark, min_a, s, p)
             clock.lap(f"quad screen x{s:g}")
         if not raw:
             return np.empty((0, 4, 2)), np.empty(0)
@@ -599,7 +601,14 @@ class RCTagDetector:
         return np.array(quads), np.array(scales)
 
     def _light_ring_quads(
-        self, img: np.ndarray, contours, rings: list[int], dark: dict | None, min_a: float, p
+        self,
+        img: np.ndarray,
+        contours,
+        rings: list[int],
+        dark: dict | None,
+        min_a: float,
+        s: float,
+        p,
     ) -> list:
         """Candidates from small loops that are light just inside (``p.light_ring``).
 
@@ -620,23 +629,24 @@ class RCTagDetector:
         ]
         if not rings:
             return []
-        light = (
-            ~_dark_inside(img, [contours[i] for i in rings], p)
-            if dark is None
-            else np.array([not dark.get(i, True) for i in rings])
-        )
-        if dark is not None:  # loops the gate has not seen yet
-            unseen = [k for k, i in enumerate(rings) if i not in dark]
-            if unseen:
-                light[unseen] = ~_dark_inside(img, [contours[rings[k]] for k in unseen], p)
+        # the darkness gate's verdicts where it has them, one batch for the loops it has not seen
+        known = dark or {}
+        unseen = [i for i in rings if i not in known]
+        if unseen:
+            known = {
+                **known,
+                **dict(zip(unseen, _dark_inside(img, [contours[i] for i in unseen], p))),
+            }
         out = []
-        for i in np.asarray(rings)[light].tolist():
+        for i in rings:
+            if known[i]:
+                continue
             blob = _dark_blob(img, contours[i])
             if blob is None or abs(cv2.contourArea(blob)) < min_a * _BLOB_MIN_AREA_FRACTION:
                 continue
-            approx = self._hull_quad(blob, 1.0)
-            if approx is not None:
-                out.append((blob, approx, 1.0, _BLOB))
+            approx = self._hull_quad(blob, s)
+            if approx is not None:  # in the level's pixels, like every candidate of scale s
+                out.append((blob, approx, s, _BLOB))
         return out
 
     def _hull_quad(self, c: np.ndarray, s: float) -> np.ndarray | None:

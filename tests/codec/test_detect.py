@@ -218,3 +218,37 @@ def test_light_ring_finds_small_steep_tags_whose_border_edge_canny_lost():
         err = np.linalg.norm(found[0].corners - f.corners, axis=1)
         assert err.max() < 1.5  # px: corners from the blob's hull, moved out half a pixel
         assert off.detect(f.image) == []
+
+
+def test_light_ring_candidates_keep_the_scale_of_the_level_they_were_found_at():
+    """A light-ring candidate found on a reduced level (a profile that searches it with the
+    full-resolution rules) is in that level's pixels and must say so, as every other candidate
+    does; labelled scale 1 it was mapped back to the wrong place."""
+    from codec.rctag_detector import _BLOB
+
+    img = np.full((120, 120), 60, np.uint8)
+    cv2.rectangle(img, (30, 30), (89, 89), 230, -1)  # the quiet zone, light
+    cv2.rectangle(img, (40, 40), (79, 79), 20, -1)  # the tag's dark inside
+    mask = np.zeros_like(img)
+    cv2.rectangle(mask, (30, 30), (89, 89), 255, -1)
+    loops, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+    det = codec.rctag_detector.RCTagDetector(codec.profiles.RCTagParams())
+    for s in (1.0, 0.5):
+        got = det._light_ring_quads(img, list(loops), [0], None, 50.0, s, det.p)
+        assert len(got) == 1
+        blob, quad, scale, kind = got[0]
+        assert (scale, kind) == (s, _BLOB)
+        assert np.allclose(np.sort(quad[:, 0]), [40, 40, 79, 79], atol=1)
+
+
+def test_dark_blob_of_a_clean_two_level_ring_is_its_dark_square():
+    """Otsu's threshold of two grey levels is the dark level itself: the blob is the pixels at
+    or below it (strictly below found none)."""
+    from codec.rctag_detector import _dark_blob
+
+    img = np.full((120, 120), 230, np.uint8)
+    cv2.rectangle(img, (40, 40), (79, 79), 20, -1)
+    loop = np.array([[[30, 30]], [[89, 30]], [[89, 89]], [[30, 89]]], np.int32)
+    blob = _dark_blob(img, loop)
+    assert blob is not None
+    assert cv2.boundingRect(blob) == (40, 40, 40, 40)
