@@ -26,6 +26,8 @@ from pathlib import Path
 import numpy as np
 
 from placement.occupancy import OccupancyMap
+from placement.placement_file import BUNDLED_DIR as BUNDLED_PLACEMENTS_DIR
+from placement.placement_file import BUNDLED_SITES_DIR
 from placement.site import MarkerModel, Site
 from plumbing.cli_parser import OneLineParser
 from plumbing.errors import InputError
@@ -42,8 +44,8 @@ SEGMENTS = (  # (direction unit vector, gaps along it)
     ((-1.0, 0.0), (4.0, 3.5, 3.3, 3.6, 3.6)),  # west, 18.0 m
 )
 
-BUNDLED_DIR = Path(__file__).parent / "data" / "sites" / "ecs"
-PLACEMENTS_DIR = Path(__file__).parent / "data" / "placements"
+BUNDLED_DIR = BUNDLED_SITES_DIR / "ecs"
+PLACEMENTS_DIR = BUNDLED_PLACEMENTS_DIR
 
 # Bundled placements (§5.4): 5 % candidate sampling as in the thesis.  The thesis does not say
 # how many markers it put on the ECS floor; K = 20 is its simulation study's mean (19.2, Table

@@ -39,13 +39,13 @@ from plumbing.yaml_input import check_regular_file, resolve_path
 MAX_MARKERS = 4096
 MAX_THETA_RAD = 4.0 * math.pi
 WALL_TOLERANCE_M = 0.20
-BUNDLED_DIR = Path(__file__).parent / "data" / "placements"
+_DATA_DIR = Path(__file__).parent / "data"
+BUNDLED_DIR = _DATA_DIR / "placements"
 # A placement outside the package names a bundled site by name, not by a path into the
 # package: such a path breaks when the repository moves or the package is installed elsewhere
 # (a report folder built in one place and committed in another did, before this).
-BUNDLED_SITES_DIR = Path(__file__).parent / "data" / "sites"
+BUNDLED_SITES_DIR = _DATA_DIR / "sites"
 BUNDLED_SITE_PREFIX = "bundled:"
-_DATA_DIR = Path(__file__).parent / "data"
 
 
 class MarkerSpec(BaseModel):
@@ -162,7 +162,7 @@ def bundled_site_path(name: str, source: str | Path) -> Path:
     if name not in names:  # also refuses "..", "/" and the like: only listed names pass
         raise InputError(
             source,
-            f"no bundled site {one_line(name)!r} (bundled: {', '.join(names) or 'none'})",
+            f"no bundled site {name!r} (bundled: {', '.join(names) or 'none'})",
             "site",
         )
     return BUNDLED_SITES_DIR / name / "site.yaml"
