@@ -1,5 +1,5 @@
 """The detector's per-candidate arithmetic, compiled (numba): corner refinement and the
-per-tag cell threshold.
+per-tag cell threshold, and the side fit that turns a candidate contour into a quad.
 
 :func:`profile_points` and :func:`refine_from_profiles` are the arithmetic of
 :func:`codec.corner_refine.refine_corners`.  As numpy it was ~70 array operations on
@@ -12,6 +12,9 @@ corners were measured with).
 
 :func:`tag_threshold` is :mod:`codec.rctag_detector`'s ``threshold="tag"`` (light plane divided
 out, then a two-cluster split per tag), ~20 numpy calls per read before.
+
+:func:`fit_quad` is :func:`codec.rctag_detector._fit_quad`: four ``cv2.fitLine`` calls and the
+corner geometry on Python floats measured ~36 µs per candidate, the kernel ~6 µs.
 
 Loaded lazily by the detector: importing numba costs ~0.8 s of CPU, which only commands that
 detect tags pay.
@@ -317,3 +320,90 @@ def square_to_quads(quads):  # pragma: no cover - compiled
         H[i, 2, 1] = h
         H[i, 2, 2] = 1.0
     return H
+
+
+@njit(cache=True, nogil=True)
+def _side_line(contour, start, count, cx, cy, offset):  # pragma: no cover - compiled
+    """Total-least-squares line ``nx x + ny y = c`` through ``count`` contour points from
+    index ``start`` on (modulo the contour's length), what ``cv2.fitLine(DIST_L2)`` fits; the
+    normal points away from ``(cx, cy)`` and the line is pushed ``offset`` px along it."""
+    n = contour.shape[0]
+    mx = 0.0
+    my = 0.0
+    for j in range(start, start + count):
+        mx += contour[j % n, 0]
+        my += contour[j % n, 1]
+    mx /= count
+    my /= count
+    sxx = 0.0
+    syy = 0.0
+    sxy = 0.0
+    for j in range(start, start + count):
+        dx = contour[j % n, 0] - mx
+        dy = contour[j % n, 1] - my
+        sxx += dx * dx
+        syy += dy * dy
+        sxy += dx * dy
+    theta = 0.5 * math.atan2(2 * sxy, sxx - syy)  # direction of largest spread
+    nx = -math.sin(theta)
+    ny = math.cos(theta)
+    c = nx * mx + ny * my
+    if nx * cx + ny * cy > c:  # make the normal point outward
+        nx, ny, c = -nx, -ny, -c
+    return nx, ny, c + offset
+
+
+@njit(cache=True, nogil=True)
+def fit_quad(contour, approx, offset):  # pragma: no cover - compiled
+    """:func:`codec.rctag_detector._fit_quad` compiled: ``(ok, quad)`` from the (N, 2) int32
+    closed ``contour`` and its four Douglas-Peucker vertices ``approx`` (4, 2) int32.
+
+    Each vertex is found on the contour (its first occurrence; ok is False if one is not on
+    it), each side's middle 70 % gets a line, neighbouring lines are intersected, and a corner
+    far from every vertex (a side that was not straight) rejects the quad."""
+    n = contour.shape[0]
+    quad = np.zeros((4, 2))
+    idx = np.empty(4, np.int64)
+    for k in range(4):
+        idx[k] = -1
+        for j in range(n):
+            if contour[j, 0] == approx[k, 0] and contour[j, 1] == approx[k, 1]:
+                idx[k] = j
+                break
+        if idx[k] < 0:
+            return False, quad
+    idx.sort()
+    cx = (approx[0, 0] + approx[1, 0] + approx[2, 0] + approx[3, 0]) / 4.0
+    cy = (approx[0, 1] + approx[1, 1] + approx[2, 1] + approx[3, 1]) / 4.0
+    lines = np.empty((4, 3))
+    for k in range(4):
+        a = idx[k]
+        m = (idx[(k + 1) % 4] - a) % n
+        if m < 3:
+            return False, quad
+        t = int(m * 0.15) if m >= 10 else 0
+        nx, ny, c = _side_line(contour, a + t, m - 2 * t, cx, cy, offset)
+        lines[k, 0], lines[k, 1], lines[k, 2] = nx, ny, c
+    for k in range(4):  # corner k where line k-1 meets line k
+        a1, b1, c1 = lines[k - 1, 0], lines[k - 1, 1], lines[k - 1, 2]
+        a2, b2, c2 = lines[k, 0], lines[k, 1], lines[k, 2]
+        det = a1 * b2 - a2 * b1
+        if abs(det) < 1e-6:
+            return False, quad
+        quad[k, 0] = (c1 * b2 - c2 * b1) / det
+        quad[k, 1] = (a1 * c2 - a2 * c1) / det
+    area2 = 0.0
+    for k in range(4):
+        area2 += approx[k - 1, 0] * approx[k, 1] - approx[k, 0] * approx[k - 1, 1]
+    lim = 0.25 * math.sqrt(abs(area2) / 2.0) + 2
+    lim2 = lim * lim
+    for k in range(4):
+        qx, qy = quad[k, 0], quad[k, 1]
+        vx, vy = contour[idx[k], 0], contour[idx[k], 1]  # vertex k: where side k-1 meets k
+        if (qx - vx) ** 2 + (qy - vy) ** 2 > lim2:
+            near = np.inf
+            for u in range(4):
+                near = min(near, (qx - approx[u, 0]) ** 2 + (qy - approx[u, 1]) ** 2)
+            if near > lim2:
+                return False, quad
+    return True, quad

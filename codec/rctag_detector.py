@@ -72,7 +72,6 @@ _BORDER_MASK[BORDER : BORDER + GRID, BORDER : BORDER + GRID] = False
 _BORDER_FLAT = _BORDER_MASK.reshape(-1)
 _DATA_FLAT = ~_BORDER_FLAT
 _KERNEL = np.ones((3, 3), np.uint8)
-_ARANGE4 = np.arange(4)
 # Loops up to this area (full-resolution px²) get their outer side tried even when none of
 # their holes is big enough: small tags, whose inside data edges cut into pieces (48 px face-on
 # with its quiet zone is ~4500 px²; larger tags keep a big hole).
@@ -128,54 +127,20 @@ def _fit_quad(
     sub-pixel corners.  Each side is then pushed ``offset`` px outward: the hole side of an edge
     loop lies inside the edge itself.
 
-    Few numpy calls on purpose: each costs microseconds, and this runs for every candidate that
-    passes the corner gate (the small geometry is done on Python floats).
+    Compiled (:func:`codec.detector_kernels.fit_quad`): as Python floats with four
+    ``cv2.fitLine`` calls it measured ~36 µs per candidate against ~6 µs, and it runs for every
+    candidate that passes the corner gate (~4 per cluttered frame).
+    The kernel's line fit is ``cv2.fitLine``'s (DIST_L2) in float64: corners agree with the
+    OpenCV version to ~1e-4 px, and accept the same quads.
     """
-    contour = np.ascontiguousarray(contour, dtype=np.int32)
-    # an (x, y) int32 pair seen as one int64: where each vertex sits on the contour, one compare
-    keys = contour.view(np.int64).reshape(-1)
-    ap = np.ascontiguousarray(approx, dtype=np.int32)
-    hits = keys == ap.view(np.int64).reshape(-1, 1)  # (4, N)
-    first = hits.argmax(axis=1)
-    if not hits[_ARANGE4, first].all():
-        return None
-    idx = sorted(first.tolist())
-    n = len(contour)
-    av = ap.tolist()
-    cx = (av[0][0] + av[1][0] + av[2][0] + av[3][0]) / 4.0
-    cy = (av[0][1] + av[1][1] + av[2][1] + av[3][1]) / 4.0
-    lines = []
-    for k in range(4):
-        a, b = idx[k], idx[(k + 1) % 4]
-        m = (b - a) % n
-        if m < 3:
-            return None
-        t = int(m * 0.15) if m >= 10 else 0
-        start, end = a + t, a + m - t  # contour indices start..end-1, modulo n
-        if end <= n:
-            pts = contour[start:end]
-        elif start >= n:
-            pts = contour[start - n : end - n]
-        else:  # the side wraps round the contour's start
-            pts = np.concatenate([contour[start:], contour[: end - n]])
-        lines.append(_outward_line(pts, cx, cy, offset))
-    quad = _intersect_list(lines)
-    if quad is None:
-        return None
-    # A corner far from every Douglas-Peucker vertex means a side was not straight: not a quad.
-    area2 = 0.0
-    for k in range(4):
-        (x0, y0), (x1, y1) = av[k - 1], av[k]
-        area2 += x0 * y1 - x1 * y0
-    lim = 0.25 * (abs(area2) / 2.0) ** 0.5 + 2
-    lim2 = lim * lim
-    verts = contour[idx].tolist()  # vertex k is where side k-1 meets side k: corner k's own
-    for (qx, qy), (vx, vy) in zip(quad, verts):
-        if (qx - vx) ** 2 + (qy - vy) ** 2 > lim2 and min(
-            (qx - ux) ** 2 + (qy - uy) ** 2 for ux, uy in av
-        ) > lim2:
-            return None
-    return np.array(quad)
+    from codec.detector_kernels import fit_quad
+
+    ok, quad = fit_quad(
+        np.ascontiguousarray(contour, dtype=np.int32).reshape(-1, 2),
+        np.ascontiguousarray(approx, dtype=np.int32).reshape(-1, 2),
+        float(offset),
+    )
+    return quad if ok else None
 
 
 def _outward_line(
@@ -224,12 +189,6 @@ def _fit_quad_near(
 
 def _intersect(lines: list) -> np.ndarray | None:
     """Corner k where line k-1 meets line k (lines as Python (a, b, c) with a x + b y = c)."""
-    quad = _intersect_list(lines)
-    return None if quad is None else np.array(quad)
-
-
-def _intersect_list(lines: list) -> list[tuple[float, float]] | None:
-    """:func:`_intersect` as a list of Python (x, y) pairs."""
     quad = []
     for k in range(4):
         a1, b1, c1 = lines[k - 1]
@@ -238,7 +197,7 @@ def _intersect_list(lines: list) -> list[tuple[float, float]] | None:
         if abs(det) < 1e-6:
             return None
         quad.append(((c1 * b2 - c2 * b1) / det, (a1 * c2 - a2 * c1) / det))
-    return quad
+    return np.array(quad)
 
 
 def _project(H: np.ndarray, uv: np.ndarray) -> np.ndarray:
