@@ -33,6 +33,7 @@ from pathlib import Path
 import numpy as np
 from numba import njit
 
+from placement.ecs import BUNDLED_DIR as ECS_DIR
 from plumbing.errors import InputError
 
 from . import motion
@@ -40,7 +41,7 @@ from .histogram import _nodes
 
 ROOT = Path(__file__).resolve().parents[2]
 SAMPLE = ROOT / "recordings" / "sample" / "ecs-cd-s0.mcap"
-ECS = ROOT / "placement" / "data" / "sites" / "ecs" / "site.yaml"
+ECS = ECS_DIR / "site.yaml"
 
 # posterior means on both sides (estimate: mean): the mode estimate jumps between grid cells
 _MEAN = {"estimate": "mean"}

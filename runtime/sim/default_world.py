@@ -7,11 +7,11 @@ it cannot be loaded) it falls back to the bundled ECS site without markers, and 
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 
+from placement.ecs import BUNDLED_DIR as ECS_DIR
 from placement.occupancy import OccupancyMap
 from placement.site import MarkerModel, Site, load_site
 from plumbing.errors import InputError
@@ -19,7 +19,6 @@ from plumbing.errors import InputError
 if TYPE_CHECKING:
     from placement.placement_file import Placement
 
-BUNDLED_SITE = Path(__file__).resolve().parents[2] / "placement" / "data" / "sites" / "ecs"
 DEFAULT_PLACEMENT = "cd.yaml"
 
 
@@ -57,7 +56,7 @@ def default_site_and_placement(
         return p.site, p, f"placement {p.path}"
     except InputError:
         pass
-    cand = BUNDLED_SITE / "site.yaml"
+    cand = ECS_DIR / "site.yaml"
     if cand.is_file():
         try:
             s = load_site(cand)

@@ -13,10 +13,11 @@ import yaml
 import codec
 from placement.candidates import candidate_poses
 from placement.cli import build_parser, command_modules, main
+from placement.ecs import BUNDLED_DIR as ECS_DIR
 from placement.placement_file import load_placement
 from placement.site import load_site
 
-ECS = Path(__file__).resolve().parents[2] / "placement" / "data" / "sites" / "ecs" / "site.yaml"
+ECS = ECS_DIR / "site.yaml"
 
 
 def run(capsys, *argv):

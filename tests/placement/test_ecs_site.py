@@ -1,14 +1,12 @@
 """The bundled ECS site keeps the numbers of thesis §5.1 / App. E and is reproducible."""
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 
 from placement import ecs
 from placement.site import load_site
 
-BUNDLED = Path(ecs.__file__).parent / "data" / "sites" / "ecs" / "site.yaml"
+BUNDLED = ecs.BUNDLED_DIR / "site.yaml"
 
 
 def test_route_has_14_waypoints_45_m_and_gaps_between_2_3_and_4_m():

@@ -3,16 +3,15 @@ visibility precompute in blocks gives exactly the one-call result."""
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 
 from placement.candidates import candidate_poses
 from placement.cli import main
+from placement.ecs import BUNDLED_DIR as ECS_DIR
 from placement.problem import PlacementProblem
 from placement.site import load_site
 
-ECS = Path(__file__).resolve().parents[2] / "placement" / "data" / "sites" / "ecs" / "site.yaml"
+ECS = ECS_DIR / "site.yaml"
 
 
 def test_optimize_reports_the_candidate_and_visibility_phases(tmp_path, capsys, monkeypatch):

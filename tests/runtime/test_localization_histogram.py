@@ -6,6 +6,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from placement.ecs import BUNDLED_DIR as ECS_DIR
 from placement.occupancy import OccupancyMap
 from placement.placement_file import Marker
 from placement.site import Site
@@ -115,7 +116,7 @@ def test_histogram_rejects_a_map_too_large():
 
 # --- sparse states, scatter predict, rotating bins: the same posterior, on the ECS site --------
 SAMPLE = Path(__file__).resolve().parents[2] / "recordings" / "sample" / "ecs-cd-s0.mcap"
-ECS = Path(__file__).resolve().parents[2] / "placement" / "data" / "sites" / "ecs" / "site.yaml"
+ECS = ECS_DIR / "site.yaml"
 
 
 def shift_add(dst, src, sr, sc, w):
