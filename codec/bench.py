@@ -245,6 +245,29 @@ def run(
             "recall_goal_region": _rate(r.hits, lambda ww, aa: ww >= 24 and aa <= 60),
             "recall_all": _rate(r.hits, lambda ww, aa: True),
         }
+    # Coarse scales first, full resolution only round their candidates (the method;
+    # RCTagParams.coarse_first): its recall by width beside its time, timed against the
+    # default on the same frames, interleaved.
+    if progress:
+        print("bench: coarse-first mode ...", file=sys.stderr)
+    cf_det = Detector("rctag", **{**(params or {}), "coarse_first": True})
+    cf_det.detect(rc_frames[0].image)
+    pair = evaluate_interleaved(
+        {"default": (jobs["rctag"][0], rc_frames), "coarse-first": (cf_det, rc_frames)}, repeat
+    )
+    r, base = pair["coarse-first"], pair["default"]
+    out["modes"]["coarse-first"] = {
+        "false_positives": r.false_positives,
+        "recall_goal_region": _rate(r.hits, lambda ww, aa: ww >= 24 and aa <= 60),
+        "recall_all": _rate(r.hits, lambda ww, aa: True),
+        "recall_by_width": {str(w): _rate(r.hits, lambda ww, aa, w=w: ww == w) for w in widths},
+        "default_recall_by_width": {
+            str(w): _rate(base.hits, lambda ww, aa, w=w: ww == w) for w in widths
+        },
+        "median_ms": float(np.median(r.times_ms)),
+        "default_median_ms": float(np.median(base.times_ms)),
+        "speed_ratio_over_default": float(np.median(r.times_ms) / np.median(base.times_ms)),
+    }
     if sets:
         out["sets"] = run_sets(
             jobs, reps, max(1, n_empty // 5), seed, harsh, widths, angles, repeat, progress
@@ -446,6 +469,17 @@ def format_report(out: dict) -> str:
     for mode, m in out.get("modes", {}).items():
         fp, rg, ra = m["false_positives"], m["recall_goal_region"], m["recall_all"]
         lines.append(f"  {mode:10}{fp:6d}{rg:10.3f}{ra:10.3f}")
+    cf = out.get("modes", {}).get("coarse-first")
+    if cf:
+        lines.append(
+            f"coarse-first: {cf['median_ms']:.2f} ms against the default's "
+            f"{cf['default_median_ms']:.2f} (ratio {cf['speed_ratio_over_default']:.2f}); "
+            "recall by width (coarse-first / default): "
+            + ", ".join(
+                f"{w} px {v:.2f}/{cf['default_recall_by_width'][w]:.2f}"
+                for w, v in cf["recall_by_width"].items()
+            )
+        )
     if "sets" in out:
         lines.append("cluttered sets (median CPU ms rctag / aruco, ratio, recall >=24px <=60deg):")
         for name, v in out["sets"]["per_set"].items():

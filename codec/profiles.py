@@ -77,6 +77,16 @@ class RCTagParams:
     # edge Canny lost, the dark inside cut into pieces by data edges) gets its dark blob found
     # by Otsu inside the loop; that blob's outline is the tag's border (24 px at 60 deg, text).
     light_ring: bool = True
+    # Search the coarse scales first, and full resolution only inside the boxes round their
+    # candidates (grown by ``roi_margin`` of the candidate's size on each side, plus 4 px);
+    # the coarse scales then seek quads of every size (``coarse_area_factor`` is not applied)
+    # and are not 3x3-dilated.  Off by default: the 1/2 scale does not see small tags.  On
+    # seed-11 frames (the five cluttered sets and the mixed set, never the bench's seed) it took
+    # 0.73x the default's time, with recall by tag width 24 / 32 / 48 / 64 / 96 px of
+    # 0.50 / 0.79 / 0.98 / 0.98 / 0.96 against the default's 0.96 / 0.98 / 0.98 / 1.0 / 1.0.
+    # So it suits setups whose tags are all >= ~48 px in the image (``rctag bench`` modes).
+    coarse_first: bool = False
+    roi_margin: float = 0.25
 
 
 DEFAULTS = RCTagParams()
@@ -132,10 +142,12 @@ def make_params(
         )
     if p.sigma < 0 or not 0 < p.t_w <= 1 or p.min_area < 0 or not p.scales:
         raise InputError("<arg>", f"invalid detector parameters {asdict(p)}", "params")
-    if not 1 <= p.coarse_area_factor <= 1e4:
+    if not 1 <= p.coarse_area_factor <= 1e4 or not 0 <= p.roi_margin <= 4:
         raise InputError("<arg>", f"invalid detector parameters {asdict(p)}", "params")
     if not all(0 < s <= 1 for s in p.scales) or p.cell_samples not in (1, 5):
         raise InputError("<arg>", "scales must be in (0, 1] and cell_samples 1 or 5", "params")
+    if p.coarse_first and (1.0 not in p.scales or len(p.scales) < 2):
+        raise InputError("<arg>", "coarse_first needs scale 1 and a coarser scale", "scales")
     return p
 
 

@@ -5,7 +5,9 @@
    dense texture the Canny thresholds are raised (``max_edge_density``).  *Corner gaps in the
    edge loops are closed (3x3 dilation at the coarse scales, end-point bridging at full
    resolution), and only the hole side of closed loops is used: open texture curves have no
-   hole;
+   hole.  *``coarse_first`` (off by default) searches the coarse scales first and full
+   resolution only in boxes round their candidates: faster, but blind to tags the 1/2 scale
+   cannot see (``codec.profiles`` has the figures);
 3. 4-corner convex polygons with area > ``min_area`` px² (full-resolution pixels; thesis: 500);
    *a 5th/6th vertex that only clips a corner is dropped.  *Before Douglas-Peucker, holes and
    their loops must be darker just inside than just outside (``dark_gate``: a tag's border is
@@ -36,9 +38,12 @@
 8. merge the detections of one tag found several times (scales, duplicate contours), keeping
    the fewest corrections, then the finest scale.
 
-The small-array arithmetic of the corner refinement, the per-tag threshold and the darkness
-gate is compiled (:mod:`codec.detector_kernels`, numba, without the GIL); ``StageClock``
-times each stage for ``rctag bench``.
+The small-array arithmetic of the corner refinement, the side fit, the per-tag threshold and
+the darkness gate is compiled (:mod:`codec.detector_kernels`, numba, without the GIL);
+``StageClock`` times each stage for ``rctag bench``.  Output buffers are not kept between
+frames: passing ``dst=`` arrays through the blur-to-gap-closing chain measured no faster
+(1.41 against 1.39 ms per frame, 30 cluttered frames x 10, 2026-12-24), since the allocator
+hands the freed 300 KB blocks straight back.
 
 Beyond the thesis, and why: Reed-Solomon is linear, so ID 0 is the all-black square and a flat
 dark quad decodes to it.  ID 0 is a bad code, but we also demand a real contrast between the
@@ -385,41 +390,25 @@ class RCTagDetector:
         raw = []
         full_h, full_w = blurred.shape
         min_peri = 4.0 * np.sqrt(max(p.min_area, 1.0))  # area <= (perimeter / 4)² for a quad
-        prev, prev_s = blurred, 1.0
-        for s in p.scales:
-            if s == 1.0:
-                img = blurred
+        levels = self._pyramid(blurred, clock)
+        # coarse_first: the coarse levels first; full resolution only round their candidates
+        rois: list | None = [] if p.coarse_first else None
+        for s in sorted(levels) if p.coarse_first else list(levels):
+            img = levels[s]
+            n_raw = len(raw)
+            if s == 1.0 and rois is not None:
+                edges = self._roi_edges(img, rois)
+                clock.lap("roi edges x1")
             else:
-                # Down-sample from the previous (larger) level: same result for halvings, and
-                # a quarter of the work for the 1/4 level.
-                src, f = (prev, s / prev_s) if s < prev_s else (blurred, s)
-                img = cv2.resize(src, None, fx=f, fy=f, interpolation=cv2.INTER_AREA)
-                prev, prev_s = img, s
-                clock.lap("pyramid")
-                if min(img.shape) < 16:
-                    continue
-            # cv2.Canny on the image (its own fused 3x3 Sobel): ~10 % less thread time than
-            # our own cv2.Sobel pair fed to Canny(dx, dy), and the retry below is rare.
-            edges = cv2.Canny(img, p.canny_low, p.canny_high, L2gradient=True)
-            # Dense texture (grass, gravel) makes findContours and the contour loop slow; a
-            # printed tag's outline is far stronger than such texture, so raise the hysteresis
-            # thresholds there (bounded cost: at most two more Canny passes).
-            k = 1.0
-            while (
-                p.max_edge_density
-                and k < 3
-                and cv2.countNonZero(edges) > p.max_edge_density * edges.size
-            ):
-                k *= p.edge_density_step
-                edges = cv2.Canny(img, p.canny_low * k, p.canny_high * k, L2gradient=True)
-            clock.lap(f"canny x{s:g}")
-            # Canny loops often break at corners (non-maximum suppression); a 3x3 dilation
-            # closes such 1-2 px gaps so the tag outline becomes a closed loop with a hole.
-            if s < p.dilate_below:
-                edges = cv2.dilate(edges, _KERNEL)
-            elif p.close_full_res:
-                edges = _close_gaps(edges)
-            clock.lap(f"gap closing x{s:g}")
+                edges = self._canny(img)
+                clock.lap(f"canny x{s:g}")
+                # Canny loops often break at corners (non-maximum suppression); a 3x3 dilation
+                # closes such 1-2 px gaps so the tag outline becomes a closed loop with a hole.
+                if self._dilated(s):
+                    edges = cv2.dilate(edges, _KERNEL)
+                elif p.close_full_res:
+                    edges = _close_gaps(edges)
+                clock.lap(f"gap closing x{s:g}")
             contours, hier = cv2.findContours(edges, cv2.RETR_CCOMP, cv2.CHAIN_APPROX_NONE)
             clock.lap(f"contours x{s:g}")
             if not contours:
@@ -431,7 +420,7 @@ class RCTagDetector:
             # Below scale 1 only tags larger than the minimum are sought (coarse_area_factor):
             # the full-resolution pass finds the small ones, and the coarse passes are there
             # for large blurred tags whose edges are too soft at full resolution.
-            grow = p.coarse_area_factor if s < 1.0 else 1.0
+            grow = p.coarse_area_factor if s < 1.0 and not p.coarse_first else 1.0
             lim = min_peri * s * np.sqrt(grow) / np.sqrt(2.0)
             lens = np.array(list(map(len, contours)))
             sel = np.flatnonzero((hier[0, :, 3] >= 0) & (lens >= lim))
@@ -493,7 +482,7 @@ class RCTagDetector:
                 approx = self._outer_quad(contours[parent], s)
                 if approx is not None:
                     raw.append((contours[parent], approx, s, _CLOSED))
-            if p.outer_fallback and s >= p.dilate_below:
+            if p.outer_fallback and not self._dilated(s):
                 # A small steep tag's outline can enclose only holes below the minimum area
                 # (data edges cut its inside into pieces): no hole was tried above, but the
                 # loop's outer side may be the quad (24 px tags at 60 deg on the photo sets).
@@ -519,6 +508,8 @@ class RCTagDetector:
                     compact_parents = {parents[i] for i in sel}
                     rings = [i for i in loops if i not in compact_parents]
                     raw += self._light_ring_quads(img, contours, rings, dark, min_a, s, p)
+            if rois is not None and s < 1.0:
+                rois += [self._roi(r[1], r[2], full_w, full_h) for r in raw[n_raw:]]
             clock.lap(f"quad screen x{s:g}")
         if not raw:
             return np.empty((0, 4, 2)), np.empty(0)
@@ -535,11 +526,11 @@ class RCTagDetector:
         for (c, ap, s, kind), ok in zip(raw, gate):
             if not ok:
                 continue
-            off = HOLE_OFFSET if s < p.dilate_below else HOLE_OFFSET_UNDILATED
+            off = HOLE_OFFSET if self._dilated(s) else HOLE_OFFSET_UNDILATED
             if kind == _BLOB:
                 q = _fit_quad_near(c.reshape(-1, 2), ap, _BLOB_OFFSET)
             elif kind == _OPEN:
-                q = _fit_quad_near(c.reshape(-1, 2), ap, 0.0 if s >= p.dilate_below else 0.5)
+                q = _fit_quad_near(c.reshape(-1, 2), ap, 0.5 if self._dilated(s) else 0.0)
             else:
                 q = _fit_quad(c.reshape(-1, 2), ap, off)
             if q is None:
@@ -558,6 +549,83 @@ class RCTagDetector:
         if not quads:
             return np.empty((0, 4, 2)), np.empty(0)
         return np.array(quads), np.array(scales)
+
+    def _dilated(self, s: float) -> bool:
+        """Are the level's edges 3x3-dilated (else their curve ends are bridged)?  Below
+        ``dilate_below``, except with ``coarse_first``: the coarse levels are then the primary
+        search, and undilated they found far more tags (seed 11 frames, 48 px: 0.98 of them
+        against 0.36 dilated; dilation merges a tag's outline with its border's inner edge)."""
+        return s < self.p.dilate_below and not self.p.coarse_first
+
+    def _pyramid(self, blurred: np.ndarray, clock: StageClock | _NoClock) -> dict:
+        """The searched levels, scale -> image, largest first; levels under 16 px are left out.
+        Each is down-sampled from the previous (larger) one: the same result for halvings, and
+        a quarter of the work for the 1/4 level."""
+        levels = {}
+        prev, prev_s = blurred, 1.0
+        for s in self.p.scales:
+            if s == 1.0:
+                levels[s] = blurred
+                continue
+            src, f = (prev, s / prev_s) if s < prev_s else (blurred, s)
+            img = cv2.resize(src, None, fx=f, fy=f, interpolation=cv2.INTER_AREA)
+            prev, prev_s = img, s
+            clock.lap("pyramid")
+            if min(img.shape) >= 16:
+                levels[s] = img
+        return levels
+
+    def _canny(self, img: np.ndarray, dense_retry: bool = True) -> np.ndarray:
+        """cv2.Canny with the hysteresis thresholds raised on dense texture (``dense_retry``).
+
+        cv2.Canny on the image (its own fused 3x3 Sobel): ~10 % less thread time than our own
+        cv2.Sobel pair fed to Canny(dx, dy), and the retry below is rare.  Dense texture (grass,
+        gravel) makes findContours and the contour loop slow; a printed tag's outline is far
+        stronger than such texture, so the thresholds go up there (at most two more passes).
+        """
+        p = self.p
+        edges = cv2.Canny(img, p.canny_low, p.canny_high, L2gradient=True)
+        k = 1.0
+        while (
+            dense_retry
+            and p.max_edge_density
+            and k < 3
+            and cv2.countNonZero(edges) > p.max_edge_density * edges.size
+        ):
+            k *= p.edge_density_step
+            edges = cv2.Canny(img, p.canny_low * k, p.canny_high * k, L2gradient=True)
+        return edges
+
+    def _roi(self, approx: np.ndarray, s: float, w: int, h: int) -> tuple[int, int, int, int]:
+        """The full-resolution box (x0, y0, x1, y1) searched round a coarse candidate."""
+        q = (approx.reshape(-1, 2) + 0.5) / s - 0.5
+        (x0, y0), (x1, y1) = q.min(axis=0), q.max(axis=0)
+        m = self.p.roi_margin * max(x1 - x0, y1 - y0) + 4.0
+        return (
+            max(0, int(x0 - m)),
+            max(0, int(y0 - m)),
+            min(w, int(np.ceil(x1 + m)) + 1),
+            min(h, int(np.ceil(y1 + m)) + 1),
+        )
+
+    def _roi_edges(self, img: np.ndarray, rois: list) -> np.ndarray:
+        """Full-resolution edges inside the boxes only (zero elsewhere), each box's Canny and
+        gap closing on its own crop.  Overlapping boxes are OR-ed: a crop's Sobel replicates
+        its border, so a crop adds no edge at its rim that the whole image would not have."""
+        p = self.p
+        edges = np.zeros_like(img)
+        for x0, y0, x1, y1 in rois:
+            if x1 - x0 < 8 or y1 - y0 < 8:
+                continue
+            # no density retry: a box round a tag is dense with the tag's own cell edges
+            e = self._canny(img[y0:y1, x0:x1], dense_retry=False)
+            if self._dilated(1.0):
+                e = cv2.dilate(e, _KERNEL)
+            elif p.close_full_res:
+                e = _close_gaps(e)
+            view = edges[y0:y1, x0:x1]
+            cv2.bitwise_or(view, e, dst=view)
+        return edges
 
     def _light_ring_quads(
         self,

@@ -166,6 +166,11 @@ def test_bench_quick_json(capsys):
         assert set(out[fam]["recall_by_width"]) == {"24", "96"}
     assert out["rctag"]["false_positives"] == 0
     assert "speed_ratio_rctag_over_aruco" in out
+    cf = out["modes"]["coarse-first"]
+    assert set(cf["recall_by_width"]) == set(cf["default_recall_by_width"]) == {"24", "96"}
+    assert cf["speed_ratio_over_default"] == pytest.approx(
+        cf["median_ms"] / cf["default_median_ms"]
+    )
     assert set(out["corners"]["by_width"]) == {"24", "96"}
     assert out["corners"]["summary"]["rctag"]["corner_rms_px"] > 0
     stages = out["sets"]["stages"]["ms_per_frame"]

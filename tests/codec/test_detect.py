@@ -252,3 +252,69 @@ def test_dark_blob_of_a_clean_two_level_ring_is_its_dark_square():
     blob = _dark_blob(img, loop)
     assert blob is not None
     assert cv2.boundingRect(blob) == (40, 40, 40, 40)
+
+
+def _two_tags_frame():
+    """A 96 px tag and a 20 px one, face-on, on one frame; the truth corners of the large."""
+    eff = Effects(noise_std=1.0)
+    big, big_c = scene(np.random.default_rng(5), "rctag", 1237, width_to_distance(96), 0.0, eff)
+    small, _ = _small_tag()
+    frame = big.copy()
+    frame[:, 480:] = small[:, 480:]  # the small tag's side of its frame (x ~ 590 px)
+    assert big_c[:, 0].max() < 470
+    return frame, big_c
+
+
+def test_coarse_first_searches_full_resolution_only_round_coarse_candidates():
+    """``coarse_first``: the 1/2 scale first, then full resolution only in boxes round its
+    candidates.  The large tag is found there with full-resolution corners; the 20 px tag,
+    which the 1/2 scale does not see, is not (the default finds both)."""
+    frame, big_c = _two_tags_frame()
+    assert sorted(d.tag_id for d in codec.Detector().detect(frame)) == [42, 1237]
+    cf = codec.Detector(coarse_first=True)
+    dets = cf.detect(frame)
+    assert [d.tag_id for d in dets] == [1237]
+    assert dets[0].scale == 1.0  # re-found at full resolution inside its box
+    assert _corner_err(dets[0], big_c) < 1.0
+    # the full-resolution edges exist inside the boxes only
+    impl = cf._impl
+    seen = {}
+    real = impl._roi_edges
+
+    def spy(img, rois):
+        seen["rois"], seen["edges"] = list(rois), real(img, rois)
+        return seen["edges"]
+
+    impl._roi_edges = spy
+    impl.detect(cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY) if frame.ndim == 3 else frame)
+    inside = np.zeros(frame.shape[:2], bool)
+    for x0, y0, x1, y1 in seen["rois"]:
+        inside[y0:y1, x0:x1] = True
+    assert seen["rois"] and inside.mean() < 0.2
+    assert not seen["edges"][~inside].any()
+
+
+def _small_tag():
+    """A 20 px tag (seed 1) that the 1/2 scale finds no candidate for."""
+    rng = np.random.default_rng(1)
+    return scene(rng, "rctag", 42, width_to_distance(20), 0.0, Effects(noise_std=1.0))
+
+
+def test_coarse_first_without_coarse_candidates_runs_no_full_resolution_search():
+    img, _ = _small_tag()
+    assert [d.tag_id for d in codec.Detector().detect(img)] == [42]
+    cf = codec.Detector(coarse_first=True)
+    boxes = []
+    real = cf._impl._roi_edges
+    cf._impl._roi_edges = lambda im, rois: boxes.append(list(rois)) or real(im, rois)
+    assert cf.detect(img) == []
+    assert boxes == [[]]  # the full-resolution level was searched in no box at all
+
+
+def test_coarse_first_needs_a_coarse_scale_and_full_resolution():
+    with pytest.raises(codec.InputError, match="coarse_first"):
+        codec.Detector(coarse_first=True, scales=(1.0,))
+    with pytest.raises(codec.InputError, match="coarse_first"):
+        codec.Detector(coarse_first=True, scales=(0.5,))
+    with pytest.raises(codec.InputError):
+        codec.Detector(roi_margin=-1.0)
