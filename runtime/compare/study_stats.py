@@ -55,10 +55,16 @@ def outcome_matrix(rows_by_placement: dict, seeds: list[int], metric) -> np.ndar
 
 
 def correlation_with_ci(
-    scores: dict, rows_by_placement: dict, seeds: list[int], n_boot: int = 2000, seed: int = 0
+    scores: dict,
+    rows_by_placement: dict,
+    seeds: list[int],
+    n_boot: int = 2000,
+    seed: int = 0,
+    outcomes: dict | None = None,
 ) -> dict:
-    """For each scorer (``scores[placement][scorer]``) and outcome (:data:`OUTCOMES`): ρ and r
-    across the placements with 95 % bootstrap CIs (module doc)."""
+    """For each scorer (``scores[placement][scorer]``) and outcome (``outcomes``, name ->
+    run row -> value or None; default :data:`OUTCOMES`): ρ and r across the placements with
+    95 % bootstrap CIs (module doc)."""
     labs = [lab for lab in rows_by_placement if lab in scores]
     scorer_names = sorted({s for lab in labs for s in scores[lab]})
     rng = np.random.default_rng(seed)
@@ -66,7 +72,7 @@ def correlation_with_ci(
     pick_p = rng.integers(0, n_p, (n_boot, n_p)) if n_p else None
     pick_s = rng.integers(0, n_s, (n_boot, n_s)) if n_s else None
     out: dict = {}
-    for k, metric in OUTCOMES.items():
+    for k, metric in (OUTCOMES if outcomes is None else outcomes).items():
         mat = outcome_matrix({lab: rows_by_placement[lab] for lab in labs}, seeds, metric)
         with np.errstate(invalid="ignore"):
             y_all = np.nanmean(mat, axis=1) if n_s else np.full(n_p, np.nan)

@@ -1,0 +1,232 @@
+"""Where a waypoint's error comes from: the filter's error when the robot stops, and how far
+from the waypoint the robot believed it stopped.
+
+    python -m runtime.compare.error_parts [--report docs/experiment/two-sites]
+                                          [--seeds 0-19] [--jobs 2] [--json] [-o FILE]
+
+A waypoint's error (thesis Tables E.1-E.6) is the true distance between the robot and the
+waypoint when the procedure accepts it (:mod:`runtime.navigation.procedure`).  It has two parts,
+and ``error <= localization + arrival`` (the triangle inequality):
+
+* ``localization``: |estimate − truth|, the filter's position error at that moment -- what the
+  placement and the filter decide, and what the ``ekf`` scorer models;
+* ``arrival``: |estimate − waypoint|, where the robot believed it stopped: the procedure drives
+  the estimated distance on odometry and accepts the waypoint once the estimate is within
+  ``reach_tolerance_m`` (0.20 m), so this part is set by the motion controller and that
+  tolerance, whatever the markers.
+
+For every placement of a two-site report folder (``placements/<site>/<label>.yaml``) this runs
+the fast engine with the default filter on the given seeds (the report's own main seeds by
+default: the same simulated worlds) and gives per placement the mean of each part, and the
+Spearman and Pearson correlations of every scorer in the report's ``scores`` with each part,
+with the report's bootstrap CIs (:func:`runtime.compare.study_stats.correlation_with_ci`).
+The fast engine's waypoint errors agree with robot-run's (the report's engines section); the
+parts need the estimate at each arrival, which the fast engine hands back directly.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+from plumbing.errors import InputError
+
+DEFAULT_REPORT = Path(__file__).resolve().parents[2] / "docs" / "experiment" / "two-sites"
+PARTS = ("error", "localization", "arrival")
+MAX_SEEDS = 1000
+
+
+def waypoint_parts(waypoint_xy: tuple[float, float], estimate, truth) -> dict[str, float]:
+    """The three distances (m) of one accepted waypoint (module doc)."""
+    wx, wy = waypoint_xy
+    ex, ey = float(estimate[0]), float(estimate[1])
+    tx, ty = float(truth[0]), float(truth[1])
+    return {
+        "error": math.hypot(tx - wx, ty - wy),
+        "localization": math.hypot(ex - tx, ey - ty),
+        "arrival": math.hypot(ex - wx, ey - wy),
+    }
+
+
+def run_parts(placement_path: str, seeds: list[int]) -> list[dict]:
+    """Fast-engine runs of one placement (default filter): per run, its seed, whether it
+    completed, and the parts of every waypoint it reached after the start."""
+    from placement.placement_file import load_placement
+    from runtime.localization.config import DEFAULT_FILTER
+    from runtime.simscore.closed_loop import simulate_run
+    from runtime.simscore.runs import _setup, markers_tuple
+
+    pl = load_placement(placement_path)
+    site = pl.site
+    filt, sensor, rig = _setup(site, markers_tuple(pl.markers), DEFAULT_FILTER, "thesis")
+    rows = []
+    for s in seeds:
+        if hasattr(filt, "rng"):  # as run_batch seeds it: the same runs as the report's
+            filt.rng = np.random.Generator(np.random.SFC64(int(s)))
+        filt.reset(site.start)
+        r = simulate_run(site, filt, sensor, rig, int(s))
+        wps = []
+        for w in r.waypoints:
+            if w.index == 0 or w.error_m is None or w.estimate is None or w.truth is None:
+                continue
+            parts = waypoint_parts(site.waypoints[w.index][:2], w.estimate, w.truth)
+            wps.append({"waypoint": w.index, **parts})
+        rows.append({"seed": int(s), "ok": r.ok, "reached": r.reached, "waypoints": wps})
+    return rows
+
+
+def _part_metric(part: str):
+    def metric(row: dict) -> float | None:
+        v = [w[part] for w in row["waypoints"]]
+        return float(np.mean(v)) if v else None
+
+    return metric
+
+
+def _job(args: tuple) -> tuple[str, str, list[dict]]:
+    site_name, label, path, seeds = args
+    return site_name, label, run_parts(path, seeds)
+
+
+def analyse(report_dir: Path, seeds: list[int], jobs: int = 2, say=None) -> dict:
+    """Runs every placement of the report folder and correlates the scores (module doc)."""
+    from runtime.compare.study_stats import correlation_with_ci
+
+    report_file = report_dir / "report.json"
+    try:
+        report = json.loads(report_file.read_text())
+        scores = report["scores"]
+    except (OSError, ValueError, KeyError, TypeError) as err:
+        raise InputError(str(report_file), f"no report with scores here ({err})", "scores") from err
+    if not isinstance(scores, dict):
+        raise InputError(str(report_file), "scores is not a mapping of sites", "scores")
+    work = []
+    for site_name, by_label in scores.items():
+        if not isinstance(by_label, dict):
+            raise InputError(str(report_file), f"scores of {site_name!r} is no mapping", "scores")
+        for label in by_label:
+            path = report_dir / "placements" / str(site_name) / f"{label}.yaml"
+            if not path.is_file():
+                raise InputError(str(path), "the placement of this score is missing", "placement")
+            work.append((str(site_name), str(label), str(path), seeds))
+    rows: dict[str, dict[str, list[dict]]] = {}
+    with ProcessPoolExecutor(max_workers=max(1, jobs)) as ex:
+        for i, (site_name, label, r) in enumerate(ex.map(_job, work), 1):
+            rows.setdefault(site_name, {})[label] = r
+            if say:
+                say(f"error parts: {i}/{len(work)} placements ({site_name} {label})")
+    # the placements of all sites together, as the report correlates them
+    flat_rows = {f"{s}/{lab}": r for s, by in rows.items() for lab, r in by.items()}
+    flat_scores = {f"{s}/{lab}": scores[s][lab] for s, by in rows.items() for lab in by}
+    outcomes = {p: _part_metric(p) for p in PARTS}
+    per_placement = {}
+    for key, rs in flat_rows.items():
+        means = {}
+        for p in PARTS:
+            vals = [v for v in map(outcomes[p], rs) if v is not None]
+            means[f"{p}_m"] = float(np.mean(vals)) if vals else None
+        means["completed"] = sum(1 for r in rs if r["ok"])
+        means["runs"] = len(rs)
+        per_placement[key] = means
+    corr = correlation_with_ci(flat_scores, flat_rows, seeds, outcomes=outcomes)
+    per_site = {}
+    for s, by in rows.items():
+        sub_rows = {f"{s}/{lab}": r for lab, r in by.items()}
+        sub_scores = {k: flat_scores[k] for k in sub_rows}
+        per_site[s] = correlation_with_ci(sub_scores, sub_rows, seeds, outcomes=outcomes)
+    return {
+        "report": _shown(report_file),
+        "engine": "fast",
+        "filter": "range-bearing (the default)",
+        "seeds": seeds,
+        "placements": per_placement,
+        "correlations": corr,
+        "correlations_per_site": per_site,
+    }
+
+
+def _shown(path: Path) -> str:
+    """The path as the output names it: relative to the working folder when inside it (a
+    committed output must not name the machine it was made on)."""
+    try:
+        return str(path.resolve().relative_to(Path.cwd().resolve()))
+    except ValueError:
+        return str(path)
+
+
+def _seed_list(text: str) -> list[int]:
+    """``0-19`` or ``0,1,5``."""
+    try:
+        if "-" in text:
+            a, b = (int(v) for v in text.split("-", 1))
+            seeds = list(range(a, b + 1))
+        else:
+            seeds = [int(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise InputError("<arg>", f"--seeds wants 0-19 or 0,1,5, got {text!r}", "seeds") from None
+    if not seeds or len(seeds) > MAX_SEEDS or min(seeds) < 0:
+        raise InputError("<arg>", f"--seeds: 1..{MAX_SEEDS} seeds >= 0, got {text!r}", "seeds")
+    return seeds
+
+
+def format_report(out: dict) -> str:
+    lines = [f"error parts, fast engine, default filter, {len(out['seeds'])} seeds per placement"]
+    lines.append(f"  {'placement':18}{'error':>8}{'local.':>8}{'arrival':>8}  completed")
+    for key, m in out["placements"].items():
+        vals = "".join(
+            f"{m[f'{p}_m']:8.3f}" if m[f"{p}_m"] is not None else f"{'-':>8}" for p in PARTS
+        )
+        lines.append(f"  {key:18}{vals}  {m['completed']}/{m['runs']}")
+    lines.append("Spearman rho of each scorer with each part, all placements [95 % CI]:")
+    for scorer, by in sorted(out["correlations"].items()):
+        cells = []
+        for p in PARTS:
+            c = by.get(p, {})
+            rho, ci = c.get("spearman"), c.get("spearman_ci")
+            txt = "-" if rho is None else f"{rho:+.2f}"
+            if ci:
+                txt += f" [{ci[0]:+.2f}, {ci[1]:+.2f}]"
+            cells.append(f"{p} {txt}")
+        lines.append(f"  {scorer:13}" + "; ".join(cells))
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(
+        prog="python -m runtime.compare.error_parts",
+        description="Split the waypoint error of a two-site report's placements into the "
+        "filter's error at arrival and the arrival offset, and correlate the scorers with each.",
+        epilog="example: python -m runtime.compare.error_parts --seeds 0-19 --json "
+        "-o docs/experiment/two-sites/error_parts.json",
+    )
+    ap.add_argument("--report", default=str(DEFAULT_REPORT), help="a two-site report folder")
+    ap.add_argument("--seeds", default="0-19", help="run seeds (default 0-19, the report's)")
+    ap.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
+    ap.add_argument("--json", action="store_true", help="print JSON instead of the table")
+    ap.add_argument("-o", "--output", help="also write the JSON here")
+    args = ap.parse_args(argv)
+    try:
+        seeds = _seed_list(args.seeds)
+        if not 1 <= args.jobs <= 64:
+            raise InputError("<arg>", f"--jobs must be 1..64, got {args.jobs}", "jobs")
+        out = analyse(Path(args.report), seeds, args.jobs, say=lambda m: print(m, file=sys.stderr))
+    except InputError as err:
+        print(str(err), file=sys.stderr)
+        return 2
+    text = json.dumps(out, indent=1)
+    if args.output:
+        from plumbing.atomic import atomic_write_text
+
+        atomic_write_text(args.output, text + "\n")
+    print(text if args.json else format_report(out))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
