@@ -29,6 +29,7 @@ from codec.code_table import valid_ids
 from codec.detection import Detector
 from codec.rctag_detector import StageClock
 from codec.synth import Effects, background_frame, scene, width_to_distance
+from plumbing.errors import InputError
 
 WIDTHS = (16, 20, 24, 32, 48, 64, 96, 128, 200)
 ANGLES = (0, 15, 30, 45, 60, 75)
@@ -248,26 +249,18 @@ def run(
     # Coarse scales first, full resolution only round their candidates (the issue's method;
     # RCTagParams.coarse_first): its recall by width beside its time, timed against the
     # default on the same frames, interleaved.
-    if progress:
-        print("bench: coarse-first mode ...", file=sys.stderr)
-    cf_det = Detector("rctag", **{**(params or {}), "coarse_first": True})
-    cf_det.detect(rc_frames[0].image)
-    pair = evaluate_interleaved(
-        {"default": (jobs["rctag"][0], rc_frames), "coarse-first": (cf_det, rc_frames)}, repeat
-    )
-    r, base = pair["coarse-first"], pair["default"]
-    out["modes"]["coarse-first"] = {
-        "false_positives": r.false_positives,
-        "recall_goal_region": _rate(r.hits, lambda ww, aa: ww >= 24 and aa <= 60),
-        "recall_all": _rate(r.hits, lambda ww, aa: True),
-        "recall_by_width": {str(w): _rate(r.hits, lambda ww, aa, w=w: ww == w) for w in widths},
-        "default_recall_by_width": {
-            str(w): _rate(base.hits, lambda ww, aa, w=w: ww == w) for w in widths
-        },
-        "median_ms": float(np.median(r.times_ms)),
-        "default_median_ms": float(np.median(base.times_ms)),
-        "speed_ratio_over_default": float(np.median(r.times_ms) / np.median(base.times_ms)),
-    }
+    try:
+        cf_det = Detector("rctag", **{**(params or {}), "coarse_first": True})
+    except InputError as err:  # the given params have no scale pyramid to search coarse-first
+        out["modes"]["coarse-first"] = {"skipped": str(err)}
+        cf_det = None
+    if cf_det is not None:
+        if progress:
+            print("bench: coarse-first mode ...", file=sys.stderr)
+        cf_det.detect(rc_frames[0].image)
+        out["modes"]["coarse-first"] = _coarse_first_row(
+            cf_det, jobs["rctag"][0], rc_frames, widths, repeat
+        )
     if sets:
         out["sets"] = run_sets(
             jobs, reps, max(1, n_empty // 5), seed, harsh, widths, angles, repeat, progress
@@ -316,6 +309,27 @@ def run(
     if corners:
         out["goals"].update(out["corners"]["goals"])
     return out
+
+
+def _coarse_first_row(cf_det, default_det, frames: list, widths: tuple, repeat: int) -> dict:
+    """Coarse-first's recall by width and time, timed against the default detector on the
+    same frames, interleaved."""
+    pair = evaluate_interleaved(
+        {"default": (default_det, frames), "coarse-first": (cf_det, frames)}, repeat
+    )
+    r, base = pair["coarse-first"], pair["default"]
+    return {
+        "false_positives": r.false_positives,
+        "recall_goal_region": _rate(r.hits, lambda ww, aa: ww >= 24 and aa <= 60),
+        "recall_all": _rate(r.hits, lambda ww, aa: True),
+        "recall_by_width": {str(w): _rate(r.hits, lambda ww, aa, w=w: ww == w) for w in widths},
+        "default_recall_by_width": {
+            str(w): _rate(base.hits, lambda ww, aa, w=w: ww == w) for w in widths
+        },
+        "median_ms": float(np.median(r.times_ms)),
+        "default_median_ms": float(np.median(base.times_ms)),
+        "speed_ratio_over_default": float(np.median(r.times_ms) / np.median(base.times_ms)),
+    }
 
 
 def run_sets(
@@ -467,10 +481,13 @@ def format_report(out: dict) -> str:
     )
     lines.append("rctag modes (false positives / recall in goal region / recall overall):")
     for mode, m in out.get("modes", {}).items():
+        if "skipped" in m:
+            lines.append(f"  {mode:10} skipped: {m['skipped']}")
+            continue
         fp, rg, ra = m["false_positives"], m["recall_goal_region"], m["recall_all"]
         lines.append(f"  {mode:10}{fp:6d}{rg:10.3f}{ra:10.3f}")
     cf = out.get("modes", {}).get("coarse-first")
-    if cf:
+    if cf and "skipped" not in cf:
         lines.append(
             f"coarse-first: {cf['median_ms']:.2f} ms against the default's "
             f"{cf['default_median_ms']:.2f} (ratio {cf['speed_ratio_over_default']:.2f}); "

@@ -82,8 +82,8 @@ class RCTagParams:
     # the coarse scales then seek quads of every size (``coarse_area_factor`` is not applied)
     # and are not 3x3-dilated.  Off by default: the 1/2 scale does not see small tags.  On
     # seed-11 frames (the five cluttered sets and the mixed set, never the bench's seed) it took
-    # 0.73x the default's time, with recall by tag width 24 / 32 / 48 / 64 / 96 px of
-    # 0.50 / 0.79 / 0.98 / 0.98 / 0.96 against the default's 0.96 / 0.98 / 0.98 / 1.0 / 1.0.
+    # 0.77x the default's time, with recall by tag width 24 / 32 / 48 / 64 / 96 px of
+    # 0.59 / 0.79 / 0.98 / 0.98 / 0.96 against the default's 0.96 / 0.98 / 0.98 / 1.0 / 1.0.
     # So it suits setups whose tags are all >= ~48 px in the image (``rctag bench`` modes).
     coarse_first: bool = False
     roi_margin: float = 0.25
@@ -146,7 +146,7 @@ def make_params(
         raise InputError("<arg>", f"invalid detector parameters {asdict(p)}", "params")
     if not all(0 < s <= 1 for s in p.scales) or p.cell_samples not in (1, 5):
         raise InputError("<arg>", "scales must be in (0, 1] and cell_samples 1 or 5", "params")
-    if p.coarse_first and (1.0 not in p.scales or len(p.scales) < 2):
+    if p.coarse_first and (1.0 not in p.scales or not any(s < 1.0 for s in p.scales)):
         raise InputError("<arg>", "coarse_first needs scale 1 and a coarser scale", "scales")
     return p
 

@@ -77,9 +77,9 @@ _BORDER_MASK[BORDER : BORDER + GRID, BORDER : BORDER + GRID] = False
 _BORDER_FLAT = _BORDER_MASK.reshape(-1)
 _DATA_FLAT = ~_BORDER_FLAT
 _KERNEL = np.ones((3, 3), np.uint8)
-# Loops up to this area (full-resolution px²) get their outer side tried even when none of
-# their holes is big enough: small tags, whose inside data edges cut into pieces (48 px face-on
-# with its quiet zone is ~4500 px²; larger tags keep a big hole).
+# Loops up to this area (full-resolution px²; x s² on a level of scale s) get their outer side
+# tried even when none of their holes is big enough: small tags, whose inside data edges cut
+# into pieces (48 px face-on with its quiet zone is ~4500 px²; larger tags keep a big hole).
 _SMALL_LOOP_AREA = 5000.0
 # The border-darkness gate on contours (_dark_inside): samples this far (px, at the contour's
 # scale) in and out, and the contrast they must show, as a fraction of min_contrast.
@@ -96,6 +96,7 @@ _CLOSED, _OPEN, _BLOB = 0, 1, 2
 # the minimum area (a 24 px tag at 60 deg is ~290 px² with its border).
 _BLOB_OFFSET = 0.5
 _BLOB_MIN_AREA_FRACTION = 0.5
+_ROI_PAD = 3  # px of image round a coarse_first box that its Canny sees and then drops
 _DP_POINTS = 128  # longer contours are thinned to about this many points for Douglas-Peucker
 # The hole side of a dilated Canny loop lies this far (px, at the contour's scale) inside the
 # edge: fitted sides are moved out by it.  Chosen on rendered tags; see
@@ -140,10 +141,11 @@ def _fit_quad(
     """
     from codec.detector_kernels import fit_quad
 
+    ap = np.ascontiguousarray(approx, dtype=np.int32).reshape(-1, 2)
+    if ap.shape[0] != 4:  # the kernel reads four vertices, unchecked
+        raise ValueError(f"a quad has 4 vertices, got {ap.shape[0]}")
     ok, quad = fit_quad(
-        np.ascontiguousarray(contour, dtype=np.int32).reshape(-1, 2),
-        np.ascontiguousarray(approx, dtype=np.int32).reshape(-1, 2),
-        float(offset),
+        np.ascontiguousarray(contour, dtype=np.int32).reshape(-1, 2), ap, float(offset)
     )
     return quad if ok else None
 
@@ -241,6 +243,23 @@ def _close_gaps(edges: np.ndarray) -> np.ndarray:
     nb = cv2.boxFilter(e1, cv2.CV_8U, (3, 3), normalize=False, borderType=cv2.BORDER_CONSTANT)
     ends = cv2.bitwise_and(cv2.compare(nb, 2, cv2.CMP_EQ), edges)  # itself + one neighbour
     return cv2.bitwise_or(edges, cv2.dilate(ends, _KERNEL))
+
+
+def _merged_boxes(boxes: list, w: int, h: int) -> list[tuple[int, int, int, int]]:
+    """The bounding boxes (x0, y0, x1, y1) of the union of ``boxes`` in a ``w`` x ``h`` frame,
+    one per connected region of it: at most as many as given, and each pixel of the union in
+    one of them (two of them can still overlap where a region is not a rectangle)."""
+    if len(boxes) <= 1:
+        return list(boxes)
+    mask = np.zeros((h, w), np.uint8)
+    for x0, y0, x1, y1 in boxes:
+        mask[y0:y1, x0:x1] = 255
+    regions, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+    out = []
+    for r in regions:
+        x, y, bw, bh = cv2.boundingRect(r)
+        out.append((x, y, x + bw, y + bh))
+    return out
 
 
 def _dark_inside(img: np.ndarray, contours: list, p: RCTagParams) -> np.ndarray:
@@ -392,8 +411,9 @@ class RCTagDetector:
         min_peri = 4.0 * np.sqrt(max(p.min_area, 1.0))  # area <= (perimeter / 4)² for a quad
         levels = self._pyramid(blurred, clock)
         # coarse_first: the coarse levels first; full resolution only round their candidates
-        rois: list | None = [] if p.coarse_first else None
-        for s in sorted(levels) if p.coarse_first else list(levels):
+        # (a frame so small that no coarse level is left is searched whole)
+        rois: list | None = [] if p.coarse_first and min(levels) < 1.0 else None
+        for s in sorted(levels) if rois is not None else list(levels):
             img = levels[s]
             n_raw = len(raw)
             if s == 1.0 and rois is not None:
@@ -491,7 +511,7 @@ class RCTagDetector:
                     (hier[0, :, 3] < 0)
                     & (hier[0, :, 2] >= 0)
                     & (lens >= lim)
-                    & (lens <= _SMALL_LOOP_MAX_LEN)
+                    & (lens <= _SMALL_LOOP_MAX_LEN * s)
                 ).tolist()
                 seen = {parents[i] for i in sel} | {parents[i] for i in outer_only}
                 for i in loops:
@@ -499,7 +519,7 @@ class RCTagDetector:
                         continue
                     c = contours[i]
                     a = abs(cv2.contourArea(c))
-                    if a < min_a or a < len(c) ** 2 / 50.0 or a > _SMALL_LOOP_AREA:
+                    if a < min_a or a < len(c) ** 2 / 50.0 or a > _SMALL_LOOP_AREA * s * s:
                         continue
                     approx = self._quad_of(c, s)
                     if approx is not None:
@@ -558,9 +578,9 @@ class RCTagDetector:
         return s < self.p.dilate_below and not self.p.coarse_first
 
     def _pyramid(self, blurred: np.ndarray, clock: StageClock | _NoClock) -> dict:
-        """The searched levels, scale -> image, largest first; levels under 16 px are left out.
-        Each is down-sampled from the previous (larger) one: the same result for halvings, and
-        a quarter of the work for the 1/4 level."""
+        """The searched levels, scale -> image, in ``scales`` order; levels under 16 px are
+        left out.  Each is down-sampled from the previous (larger) one: the same result for
+        halvings, and a quarter of the work for the 1/4 level."""
         levels = {}
         prev, prev_s = blurred, 1.0
         for s in self.p.scales:
@@ -609,22 +629,39 @@ class RCTagDetector:
         )
 
     def _roi_edges(self, img: np.ndarray, rois: list) -> np.ndarray:
-        """Full-resolution edges inside the boxes only (zero elsewhere), each box's Canny and
-        gap closing on its own crop.  Overlapping boxes are OR-ed: a crop's Sobel replicates
-        its border, so a crop adds no edge at its rim that the whole image would not have."""
+        """Full-resolution edges inside the boxes only (zero elsewhere).
+
+        Overlapping boxes are merged first (the bounding boxes of their union), so a loop's
+        hole and outer side, or a tag found at two levels, cost one crop; when the merged boxes
+        cover over half the frame, the whole frame is searched as without ``coarse_first``
+        (the crops would cost more).  Each crop gets Canny and gap closing with a margin of
+        ``_ROI_PAD`` px that is then cut off: Sobel at a crop's rim sees a replicated border,
+        not the image, and finds edges there that the whole frame does not have.
+        """
         p = self.p
+        h, w = img.shape
+        boxes = _merged_boxes(rois, w, h)
+        if sum((x1 - x0) * (y1 - y0) for x0, y0, x1, y1 in boxes) > 0.5 * w * h:
+            edges = self._canny(img)
+            return (
+                cv2.dilate(edges, _KERNEL)
+                if self._dilated(1.0)
+                else (_close_gaps(edges) if p.close_full_res else edges)
+            )
         edges = np.zeros_like(img)
-        for x0, y0, x1, y1 in rois:
+        for x0, y0, x1, y1 in boxes:
             if x1 - x0 < 8 or y1 - y0 < 8:
                 continue
+            a0, b0 = max(0, x0 - _ROI_PAD), max(0, y0 - _ROI_PAD)
+            a1, b1 = min(w, x1 + _ROI_PAD), min(h, y1 + _ROI_PAD)
             # no density retry: a box round a tag is dense with the tag's own cell edges
-            e = self._canny(img[y0:y1, x0:x1], dense_retry=False)
+            e = self._canny(img[b0:b1, a0:a1], dense_retry=False)
             if self._dilated(1.0):
                 e = cv2.dilate(e, _KERNEL)
             elif p.close_full_res:
                 e = _close_gaps(e)
             view = edges[y0:y1, x0:x1]
-            cv2.bitwise_or(view, e, dst=view)
+            cv2.bitwise_or(view, e[y0 - b0 : y1 - b0, x0 - a0 : x1 - a0], dst=view)
         return edges
 
     def _light_ring_quads(
@@ -651,7 +688,7 @@ class RCTagDetector:
         rings = [
             i
             for i in rings
-            if min_a <= (a := abs(cv2.contourArea(contours[i]))) <= _SMALL_LOOP_AREA
+            if min_a <= (a := abs(cv2.contourArea(contours[i]))) <= _SMALL_LOOP_AREA * s * s
             and a >= len(contours[i]) ** 2 / 50.0
         ]
         if not rings:

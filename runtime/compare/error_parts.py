@@ -12,8 +12,9 @@ and ``error <= localization + arrival`` (the triangle inequality):
   placement and the filter decide, and what the ``ekf`` scorer models;
 * ``arrival``: |estimate − waypoint|, where the robot believed it stopped: the procedure drives
   the estimated distance on odometry and accepts the waypoint once the estimate is within
-  ``reach_tolerance_m`` (0.20 m), so this part is set by the motion controller and that
-  tolerance, whatever the markers.
+  ``reach_tolerance_m`` (0.20 m), or after ``max_legs`` legs toward it.  With markers this
+  part is set by the motion controller and that tolerance, and varies little between
+  placements (0.02-0.03 m on the two-site report's; 0.09 m without markers).
 
 For every placement of a two-site report folder (``placements/<site>/<label>.yaml``) this runs
 the fast engine with the default filter on the given seeds (the report's own main seeds by
@@ -76,7 +77,7 @@ def run_parts(placement_path: str, seeds: list[int]) -> list[dict]:
             if w.index == 0 or w.error_m is None or w.estimate is None or w.truth is None:
                 continue
             parts = waypoint_parts(site.waypoints[w.index][:2], w.estimate, w.truth)
-            wps.append({"waypoint": w.index, **parts})
+            wps.append({"waypoint": w.index, "legs": w.legs, **parts})
         rows.append({"seed": int(s), "ok": r.ok, "reached": r.reached, "waypoints": wps})
     return rows
 
@@ -110,7 +111,11 @@ def analyse(report_dir: Path, seeds: list[int], jobs: int = 2, say=None) -> dict
     for site_name, by_label in scores.items():
         if not isinstance(by_label, dict):
             raise InputError(str(report_file), f"scores of {site_name!r} is no mapping", "scores")
-        for label in by_label:
+        for label, by_scorer in by_label.items():
+            if not isinstance(by_scorer, dict):
+                raise InputError(
+                    str(report_file), f"scores of {label!r} is no mapping", f"scores.{site_name}"
+                )
             path = report_dir / "placements" / str(site_name) / f"{label}.yaml"
             if not path.is_file():
                 raise InputError(str(path), "the placement of this score is missing", "placement")

@@ -168,9 +168,7 @@ def test_bench_quick_json(capsys):
     assert "speed_ratio_rctag_over_aruco" in out
     cf = out["modes"]["coarse-first"]
     assert set(cf["recall_by_width"]) == set(cf["default_recall_by_width"]) == {"24", "96"}
-    assert cf["speed_ratio_over_default"] == pytest.approx(
-        cf["median_ms"] / cf["default_median_ms"]
-    )
+    assert cf["false_positives"] == 0 and cf["recall_by_width"]["96"] >= 0.5 > 0 < cf["median_ms"]
     assert set(out["corners"]["by_width"]) == {"24", "96"}
     assert out["corners"]["summary"]["rctag"]["corner_rms_px"] > 0
     stages = out["sets"]["stages"]["ms_per_frame"]
@@ -234,3 +232,14 @@ def test_detect_with_pose(tmp_path, capsys):
     (d,) = json.loads(capsys.readouterr().out)["detections"]
     assert abs(d["tvec"][2] - 1.0) < 0.05
     assert main(["detect", str(p), "--camera", "470,470"]) == 2
+
+
+def test_bench_skips_the_coarse_first_row_when_the_params_have_no_coarse_scale():
+    from codec import bench
+
+    out = bench.run(
+        reps=1, n_empty=1, progress=False, params={"scales": (1.0,)}, widths=(96,), angles=(0,),
+        repeat=1, corners=False, sets=False,
+    )  # fmt: skip
+    assert "coarse_first" in out["modes"]["coarse-first"]["skipped"]
+    assert "skipped" in bench.format_report(out)

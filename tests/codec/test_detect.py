@@ -226,11 +226,12 @@ def test_light_ring_candidates_keep_the_scale_of_the_level_they_were_found_at():
     does; labelled scale 1 it was mapped back to the wrong place."""
     from codec.rctag_detector import _BLOB
 
+    # (small enough for the small-loop bound at both scales: 30 px at 1/2 is 60 px at full)
     img = np.full((120, 120), 60, np.uint8)
-    cv2.rectangle(img, (30, 30), (89, 89), 230, -1)  # the quiet zone, light
-    cv2.rectangle(img, (40, 40), (79, 79), 20, -1)  # the tag's dark inside
+    cv2.rectangle(img, (30, 30), (59, 59), 230, -1)  # the quiet zone, light
+    cv2.rectangle(img, (35, 35), (54, 54), 20, -1)  # the tag's dark inside
     mask = np.zeros_like(img)
-    cv2.rectangle(mask, (30, 30), (89, 89), 255, -1)
+    cv2.rectangle(mask, (30, 30), (59, 59), 255, -1)
     loops, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
     det = codec.rctag_detector.RCTagDetector(codec.profiles.RCTagParams())
     for s in (1.0, 0.5):
@@ -238,7 +239,7 @@ def test_light_ring_candidates_keep_the_scale_of_the_level_they_were_found_at():
         assert len(got) == 1
         blob, quad, scale, kind = got[0]
         assert (scale, kind) == (s, _BLOB)
-        assert np.allclose(np.sort(quad[:, 0]), [40, 40, 79, 79], atol=1)
+        assert np.allclose(np.sort(quad[:, 0]), [35, 35, 54, 54], atol=1)
 
 
 def test_dark_blob_of_a_clean_two_level_ring_is_its_dark_square():
@@ -318,3 +319,29 @@ def test_coarse_first_needs_a_coarse_scale_and_full_resolution():
         codec.Detector(coarse_first=True, scales=(0.5,))
     with pytest.raises(codec.InputError):
         codec.Detector(roi_margin=-1.0)
+
+
+def test_coarse_first_boxes_are_merged_and_their_crops_padded():
+    from codec.profiles import RCTagParams
+    from codec.rctag_detector import RCTagDetector, _blur, _close_gaps, _merged_boxes
+
+    boxes = [(10, 10, 50, 50), (40, 40, 90, 80), (200, 200, 220, 230)]
+    assert sorted(_merged_boxes(boxes, 320, 240)) == [(10, 10, 90, 80), (200, 200, 220, 230)]
+    det = RCTagDetector(RCTagParams(coarse_first=True))
+    crop_px = extra_px = 0
+    for seed in range(4):
+        img = _blur(background_frame(np.random.default_rng(seed)), 0.5)  # gray photo crops
+        full = _close_gaps(det._canny(img, dense_retry=False))
+        inside = np.zeros(img.shape, bool)
+        rois = [(100, 80, 180, 170), (300, 200, 420, 300), (0, 0, 60, 50)]
+        for x0, y0, x1, y1 in rois:
+            inside[y0:y1, x0:x1] = True
+        roi = det._roi_edges(img, rois)
+        assert not roi[~inside].any()
+        crop_px += int((roi > 0).sum())
+        extra_px += int(((roi > 0) & (full == 0)).sum())
+    # unpadded, a crop's rim gave ~3 % edge pixels the whole frame does not have
+    assert crop_px > 1000 and extra_px < 0.01 * crop_px
+    # boxes covering most of the frame: the whole frame is searched instead, as by default
+    whole = det._roi_edges(img, [(0, 0, 400, 480), (300, 0, 640, 480)])
+    assert np.array_equal(whole, _close_gaps(det._canny(img)))

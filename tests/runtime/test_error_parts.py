@@ -9,6 +9,7 @@ import pytest
 
 from placement.ecs import PLACEMENTS_DIR
 from runtime.compare.error_parts import main, run_parts, waypoint_parts
+from runtime.navigation.procedure import NavParams
 
 
 def test_the_parts_of_one_waypoint_are_its_three_distances():
@@ -31,7 +32,8 @@ def test_runs_give_parts_that_bound_the_error_and_match_the_fast_engine():
     for w in row["waypoints"]:
         assert w["error"] == pytest.approx(errors[w["waypoint"]], abs=1e-4)
         assert w["error"] <= w["localization"] + w["arrival"] + 1e-9  # triangle inequality
-        assert w["arrival"] <= 0.2 + 1e-9  # accepted within reach_tolerance_m of the estimate
+        # accepted within reach_tolerance_m of the estimate, unless after max_legs legs
+        assert w["arrival"] <= 0.2 + 1e-9 or w["legs"] >= NavParams().max_legs
 
 
 def _report(tmp_path, labels):
@@ -70,12 +72,15 @@ def test_a_report_folder_gives_parts_per_placement_and_correlations(tmp_path, ca
         (None, ["--jobs", "0"], "--jobs"),
         ("no-report", [], "report.json"),
         ("no-placement", [], "placement"),
+        ("bad-scores", [], "no mapping"),
     ],
 )
 def test_bad_input_is_one_line_and_exit_2(tmp_path, capsys, setup, argv, needle):
     folder = _report(tmp_path, ["cd", "uniform", "gh"])
     if setup == "no-report":
         (folder / "report.json").unlink()
+    if setup == "bad-scores":
+        (folder / "report.json").write_text(json.dumps({"scores": {"ecs": {"cd": 3}}}))
     if setup == "no-placement":
         (folder / "placements" / "ecs" / "gh.yaml").unlink()
     out_file = tmp_path / "parts.json"
