@@ -20,7 +20,7 @@ EPILOG = """examples:
 The full grid is distances 0.3-6 m (0.1 m steps to 1 m, then 0.25 m) x view angles -80..80
 (10 degree steps) x both camera models, 6 frames per point (half artificial, half natural
 light).  The estimate (alpha, r, R) is compared with the thesis's 30 deg, 0.7 m, 4.5 m.
-The table (runtime/sim/data/detection_table.npz by default) is the fast sensor model.
+The table (placement/data/detection_table.npz by default) is the fast sensor model.
 --validate N renders N random (distance, view angle) points per camera model off the grid
 (--frames each, default 6) and compares the read rates with the table's probabilities.
 """
@@ -74,6 +74,7 @@ def _check_output(path: Path, field: str) -> None:
 
 
 def run(args) -> int:
+    from placement.detection_table import DEFAULT_PATH
     from runtime.sim.calibrate import (
         CalibrationConfig,
         calibrate,
@@ -81,7 +82,6 @@ def run(args) -> int:
         plot_maps,
         stderr_progress,
     )
-    from runtime.sim.detection_table import DEFAULT_PATH
 
     if not 0 <= args.seed < 2**31:  # numpy refuses negative seeds (a traceback, before)
         raise InputError("<arg>", f"must be in 0..{2**31 - 1}, got {args.seed}", "seed")
@@ -137,8 +137,8 @@ def run(args) -> int:
 
 
 def _validate(args, table_path: Path) -> int:
+    from placement.detection_table import DetectionTable
     from runtime.sim.calibrate import stderr_progress, validate
-    from runtime.sim.detection_table import DetectionTable
 
     if not 1 <= args.validate <= 10_000:
         raise InputError("<arg>", f"must be 1..10000, got {args.validate}", "validate")

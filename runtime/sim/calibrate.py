@@ -32,7 +32,7 @@ Where the thesis is open we chose (and made configurable):
   finer grid steps below 1 m do not count extra).  The per-model estimates and the median
   half-width are reported too, so the choice is visible.
 
-Result of the full run (the committed ``runtime/sim/data/detection_table.npz``; camera lenses at
+Result of the full run (the committed ``placement/data/detection_table.npz``; camera lenses at
 0.11 m, tag centre at the site default 0.30 m, 15.5 cm tag): combined α = 30°, r = 0.70 m,
 R = 4.25 m (thesis 30°, 0.7 m, 4.5 m: 0%, 0%, −6%).  Per model: MLC3000 26°, 0.65 m, 3.88 m;
 LC310 34°, 0.75 m, 4.60 m (table regenerated after the detector's sub-pixel corners).
@@ -50,8 +50,8 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from placement.detection_table import DetectionTable
 from runtime.camera_models import MODELS, CameraModel
-from runtime.sim.detection_table import DetectionTable
 
 FULL_DISTANCES = tuple(
     [round(0.3 + 0.1 * i, 2) for i in range(8)] + [round(1.25 + 0.25 * i, 2) for i in range(20)]

@@ -1,7 +1,7 @@
 """The fast sensor model: which markers a snapshot reads, without rendering a frame.
 
 For each camera that delivered a frame and each marker, the probability that the real detector
-reads the marker is looked up in the :class:`~runtime.sim.detection_table.DetectionTable` that
+reads the marker is looked up in the :class:`~placement.detection_table.DetectionTable` that
 ``robot-sim calibrate`` measured by rendering (distance lens → tag, view angle), and is zero when
 the marker's centre is outside the camera's horizontal field of view or a wall is in between
 (line of sight traced on the occupancy grid, as the placement visibility does).  The cameras are
@@ -19,9 +19,9 @@ import math
 import numba as nb
 import numpy as np
 
+from placement.detection_table import DetectionTable
 from placement.occupancy import FREE
 from placement.visibility import _los
-from runtime.sim.detection_table import DetectionTable
 
 
 @nb.njit(cache=True)

@@ -8,9 +8,9 @@ import math
 import numpy as np
 import pytest
 
+from placement.detection_table import DEFAULT_PATH, DetectionTable
 from plumbing.errors import InputError
 from runtime.sim.calibrate import THESIS, CalibrationConfig, calibrate, estimate_sector
-from runtime.sim.detection_table import DEFAULT_PATH, DetectionTable
 
 TOL = 0.20  # the tolerance on α, r and R
 
