@@ -20,12 +20,26 @@ heading, so ``I_sj`` is a constant per stop and candidate: it is precomputed onc
 selection's information at a stop is a sum — a one-marker swap is one subtraction and one
 addition per stop the marker sees, then one O(S) pass of 3×3 algebra.
 
-Which markers are in view: placement's own annulus-sector visibility (thesis §3.2,
-:mod:`placement.visibility`, the sector the five-camera rig was calibrated to): marker j is seen
-at a stop whose cell lies in j's visibility grid.  The rig covers 360° with the observation turn
-(five cameras 72° apart, a snapshot before and after the 36° turn), so the view does not depend
-on the heading.  The two snapshots of a stop count as one sighting: a sheet's position error
-(σ_marker, most of σ_r) is the same in both.
+Which markers are in view (``visibility=``):
+
+``sector`` (default)
+    the thesis's annulus sector of the problem (§3.2, :mod:`placement.visibility`): marker j is
+    seen, with weight 1, at a stop whose cell lies in j's visibility grid.  The two-site
+    report's ``ekf`` (commit 1194808) used this.
+``measured`` (registered as ``ekf-measured``)
+    each sighting's information is weighted by the probability that the stop reads the marker,
+    from the robot's detection table measured through the renderer and the real detector
+    (:mod:`placement.sighting_model`: distance, view angle, the rig's cameras, two snapshots),
+    in line of sight.  That detector reads markers up to 60-70° off their axis at 1.5 m and
+    none beyond ~3.5 m, where the sector says ±30° out to 4.5 m.  On the report's 14
+    placements its Spearman ρ with robot-run's mean waypoint error is +0.56 against the
+    sector's +0.47 (within ECS +0.32 against +0.04, within ACES +0.68 for both): a better
+    sensor model, not yet a scorer that meets the 0.8 goal.  Not the default, so that the
+    report's ``ekf`` stays what it was.
+
+The rig covers 360° with the observation turn (five cameras 72° apart, a snapshot before and
+after the 36° turn), so the view does not depend on the heading.  The two snapshots of a stop
+count as one sighting: a sheet's position error (σ_marker, most of σ_r) is the same in both.
 
 Statistics (``statistic=``):
 
@@ -49,8 +63,9 @@ see a slope everywhere.  ``max`` only sees the single worst gap (plateaus: every
 a tie), and ``fail`` saturates — near 0 for any reasonable k=20 placement and near 1 for poor
 ones — so it ranks neither well.  The mean weighs the legs as much as the waypoints, and the
 legs are where the simulated runs failed (``docs/experiment/report.md``).  Registered as
-``ekf`` (mean), ``ekf-max``, ``ekf-waypoints`` and ``ekf-fail``; :class:`EkfScorer` takes any
-statistic, a :class:`~placement.filter_noise.FilterNoise` and a detection probability.
+``ekf`` (mean), ``ekf-max``, ``ekf-waypoints``, ``ekf-fail`` and ``ekf-measured`` (mean, measured
+visibility); :class:`EkfScorer` takes any statistic, visibility, a
+:class:`~placement.filter_noise.FilterNoise` and a detection probability.
 """
 
 from __future__ import annotations
@@ -66,9 +81,13 @@ from scipy import ndimage as ndi
 from placement.filter_noise import DEFAULT_NOISE, FilterNoise
 from placement.problem import PlacementProblem
 from placement.route_stops import RouteStops, route_stops
+from placement.sighting_model import SightingModel, default_sighting_model
 from placement.site import Site
 
 STATISTICS = ("mean", "max", "waypoints", "fail")
+# which markers a stop reads: the robot's measured detection table (placement.sighting_model),
+# or the thesis's annulus sector of the problem (placement.visibility)
+VISIBILITIES = ("measured", "sector")
 _STAT_CODE = {name: i for i, name in enumerate(STATISTICS)}
 
 
@@ -275,14 +294,10 @@ class EkfTables:
         return self.ptr, self.stop_of, self.info
 
 
-def build_tables(
-    problem: PlacementProblem, noise: FilterNoise = DEFAULT_NOISE, detect_prob: float = 1.0
-) -> EkfTables:
-    site: Site | None = problem.site
-    start_theta = site.start[2] if site is not None else None
-    stops = route_stops(problem.waypoints, start_theta, noise.observe_every_m)
+def _sector_pairs(problem: PlacementProblem, stops: RouteStops):
+    """(candidate, stop, weight 1) for every stop in a candidate's sector visibility grid:
+    the CSR grids inverted on the stops' cells."""
     cells = _stop_cells(problem, stops)
-    # which candidates see which stop: invert the CSR visibility grids on the stops' cells
     n = problem.n_candidates
     stops_at_cell: dict[int, list[int]] = {}
     for s, cell in enumerate(cells.tolist()):
@@ -298,13 +313,32 @@ def build_tables(
             pairs_s.append(s)
     pj = np.asarray(pairs_j, dtype=np.int64)
     ps = np.asarray(pairs_s, dtype=np.int64)
+    return pj, ps, np.ones(pj.size)
+
+
+def build_tables(
+    problem: PlacementProblem,
+    noise: FilterNoise = DEFAULT_NOISE,
+    detect_prob: float = 1.0,
+    sighting: SightingModel | None = None,
+) -> EkfTables:
+    """``sighting``: weigh each sighting by the measured P(read) of
+    :class:`~placement.sighting_model.SightingModel`; None: the problem's sector visibility."""
+    site: Site | None = problem.site
+    start_theta = site.start[2] if site is not None else None
+    stops = route_stops(problem.waypoints, start_theta, noise.observe_every_m)
+    if sighting is None:
+        pj, ps, weight = _sector_pairs(problem, stops)
+    else:
+        pj, ps, weight = sighting.pairs(problem.occ, problem.candidates, stops.xy)
+    n = problem.n_candidates
     order = np.lexsort((ps, pj))
-    pj, ps = pj[order], ps[order]
+    pj, ps, weight = pj[order], ps[order], weight[order]
     ptr = np.zeros(n + 1, np.int64)
     np.add.at(ptr, pj + 1, 1)
     ptr = np.cumsum(ptr)
     d = problem.candidates[pj, :2] - stops.xy[ps]
-    info = sighting_information(d[:, 0], d[:, 1], noise) * float(detect_prob)
+    info = sighting_information(d[:, 0], d[:, 1], noise) * (float(detect_prob) * weight)[:, None]
     sx, sy, st = noise.start_sigma
     p0 = np.array([sx * sx, 0.0, 0.0, sy * sy, 0.0, st * st])
     # clearance: distance from the stop's cell to the nearest non-free cell, minus the radius
@@ -351,11 +385,12 @@ class EkfEvaluator:
         statistic: str = "mean",
         noise: FilterNoise = DEFAULT_NOISE,
         detect_prob: float = 1.0,
+        sighting: SightingModel | None = None,
     ) -> None:
         if statistic not in _STAT_CODE:
             raise ValueError(f"statistic must be one of {', '.join(STATISTICS)}")
         self.p = problem
-        self.t = build_tables(problem, noise, detect_prob)
+        self.t = build_tables(problem, noise, detect_prob, sighting)
         self.params = self.t.params.copy()
         self.params[P_STAT] = _STAT_CODE[statistic]
         self.rows = self.t.rows
@@ -422,21 +457,32 @@ class EkfScorer:
         statistic: str = "mean",
         noise: FilterNoise | None = None,
         detect_prob: float = 1.0,
+        visibility: str = "sector",
+        sighting: SightingModel | None = None,
     ) -> None:
         if statistic not in _STAT_CODE:
             raise ValueError(f"statistic must be one of {', '.join(STATISTICS)}")
         if not (math.isfinite(detect_prob) and 0.0 < detect_prob <= 1.0):
             raise ValueError(f"detect_prob must be in (0, 1], got {detect_prob}")
+        if visibility not in VISIBILITIES:
+            raise ValueError(f"visibility must be one of {', '.join(VISIBILITIES)}")
         self.statistic = statistic
         self.noise = noise or DEFAULT_NOISE
         self.detect_prob = float(detect_prob)
+        self.visibility = visibility
+        self._sighting = sighting
         self.name = "ekf" if statistic == "mean" else f"ekf-{statistic}"
+        if visibility == "measured":
+            self.name += "-measured"
         self._cache: dict[int, EkfEvaluator] = {}
 
     def evaluator(self, problem: PlacementProblem) -> EkfEvaluator:
         ev = self._cache.get(id(problem))
         if ev is None or ev.p is not problem:
-            ev = EkfEvaluator(problem, self.statistic, self.noise, self.detect_prob)
+            sighting = None
+            if self.visibility == "measured":
+                sighting = self._sighting or default_sighting_model()
+            ev = EkfEvaluator(problem, self.statistic, self.noise, self.detect_prob, sighting)
             self._cache = {id(problem): ev}
         return ev
 
@@ -448,6 +494,11 @@ class EkfScorer:
 def factory(**opts) -> EkfScorer:
     """Entry point ``ekf``: the mean statistic unless ``statistic=`` says otherwise."""
     return EkfScorer(**opts)
+
+
+def measured_factory(**opts) -> EkfScorer:
+    """Entry point ``ekf-measured``: the mean statistic on the measured detection table."""
+    return EkfScorer(**{"visibility": "measured", **opts})
 
 
 def max_factory(**opts) -> EkfScorer:

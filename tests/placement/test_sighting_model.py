@@ -1,0 +1,101 @@
+"""The measured sighting model (placement/sighting_model.py) and the ``ekf-measured`` scorer."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from placement.detection_table import DetectionTable
+from placement.occupancy import OccupancyMap
+from placement.problem import PlacementProblem
+from placement.scorers.ekf import EkfEvaluator, EkfScorer
+from placement.scoring import get_scorer
+from placement.sighting_model import RIG_CAMERAS, SightingModel, default_sighting_model
+from placement.site import MarkerModel
+
+
+def corridor_problem(candidates: np.ndarray) -> PlacementProblem:
+    """A straight 20 m x 2 m corridor (0.1 m cells) walked along its middle, x = 1 .. 9 m."""
+    free = np.zeros((24, 204), bool)
+    free[2:22, 2:202] = True  # walls around; y in [0.2, 2.2], x in [0.2, 20.2]
+    occ = OccupancyMap.from_free_mask(free, 0.1)
+    route = np.array([[1.05, 1.25], [5.05, 1.25], [9.05, 1.25]])
+    return PlacementProblem.from_map(occ, route, MarkerModel(), candidates=candidates)
+
+
+# markers on the lower wall (y = 0.25, facing +y) every 2 m, and on the upper wall
+WALL = np.array(
+    [[x, 0.25, math.pi / 2] for x in np.arange(1.25, 12, 2.0)]
+    + [[x, 2.15, -math.pi / 2] for x in np.arange(2.25, 12, 2.0)]
+)
+
+
+def _table(p: float = 0.8) -> DetectionTable:
+    """Reads at rate ``p`` from 0.5 to 3 m within ±45°, nothing outside."""
+    d = np.array([0.5, 1.0, 3.0, 3.01])
+    a = np.array([-60.0, -45.0, 45.0, 60.0])
+    prob = np.zeros((1, 4, 4))
+    prob[0, :3, 1:3] = p
+    return DetectionTable(("cam",), d, a, prob)
+
+
+def test_stop_probability_is_the_rig_coverage_times_the_rate_over_two_snapshots():
+    m = SightingModel(_table(0.8), cameras=(("cam", 90.0), ("cam", 90.0)), snapshots=2)
+    q = 0.5 * 0.8  # half the circle in view, read at 0.8 there
+    assert m.stop_probability(1.0, 0.0) == pytest.approx(1 - (1 - q) ** 2)
+    assert m.stop_probability(4.0, 0.0) == 0.0  # beyond the table
+    assert m.stop_probability(1.0, math.radians(60)) == pytest.approx(0.0, abs=1e-12)  # off axis
+    assert 0.0 < m.stop_probability(1.0, math.radians(50)) < m.stop_probability(1.0, 0.0)
+
+
+def test_pairs_need_reach_view_angle_and_line_of_sight():
+    prob = corridor_problem(WALL[:1])  # one marker on the lower wall at x = 1.25, facing +y
+    m = SightingModel(_table(), cameras=(("cam", 360.0),), snapshots=1)
+    stops = np.array([[1.25, 1.25], [2.25, 1.25], [4.25, 1.25], [1.25, 0.35], [8.0, 1.25]])
+    # 1.0 m straight out: seen; 1.41 m at 45°: seen; 3.2 m at 72°: off axis; 0.1 m: too close
+    pj, ps, p = m.pairs(prob.occ, prob.candidates, stops)
+    assert sorted(ps.tolist()) == [0, 1] and set(pj.tolist()) == {0}
+    np.testing.assert_allclose(p, 0.8)
+    # a wall between the marker and a stop hides it
+    occ = prob.occ
+    occ.state[:, 16:18] = 1  # a wall across the corridor at x = 1.6 .. 1.8 m
+    _, ps2, _ = m.pairs(occ, prob.candidates, stops)
+    assert ps2.tolist() == [0]
+
+
+def test_measured_scorer_weighs_the_information_by_the_read_probability():
+    prob = corridor_problem(WALL)
+    sure = SightingModel(_table(1.0), cameras=(("cam", 360.0),), snapshots=1)
+    half = SightingModel(_table(0.5), cameras=(("cam", 360.0),), snapshots=1)
+    a = EkfEvaluator(prob, sighting=sure).t
+    b = EkfEvaluator(prob, sighting=half).t
+    np.testing.assert_array_equal(a.ptr, b.ptr)
+    np.testing.assert_allclose(b.info, 0.5 * a.info)
+    sel = list(range(len(WALL)))
+    assert EkfScorer(sighting=sure, visibility="measured").score(prob, sel) < EkfScorer(
+        sighting=half, visibility="measured"
+    ).score(prob, sel)
+    # incremental evaluation on measured rows equals the full recompute
+    ev = EkfEvaluator(prob, sighting=half)
+    base = ev.make_base(sel[1:])
+    assert ev.add_to(base, 0) == pytest.approx(ev.full(sel), rel=1e-12)
+
+
+def test_registered_and_the_default_model_matches_the_robot():
+    from runtime.robot_config import default_robot_config
+
+    sc = get_scorer("ekf-measured")
+    assert sc.name == "ekf-measured" and sc.visibility == "measured"
+    assert get_scorer("ekf").visibility == "sector"  # the two-site report's ekf, unchanged
+    rig = default_robot_config().rig()
+    assert [(m.model.name, round(math.degrees(m.model.hfov), 3)) for m in rig] == [
+        (n, float(h)) for n, h in RIG_CAMERAS
+    ]
+    m = default_sighting_model()
+    # the bundled table: a marker 1.5 m away 50° off its axis is read, one at 5 m is not
+    assert m.stop_probability(1.5, math.radians(50)) > 0.5
+    assert m.stop_probability(5.0, 0.0) == 0.0
+    with pytest.raises(ValueError, match="visibility"):
+        EkfScorer(visibility="cone")
