@@ -37,10 +37,10 @@ from pathlib import Path
 import numpy as np
 
 from plumbing.errors import InputError
+from runtime.compare.seed_list import parse_seeds
 
 DEFAULT_REPORT = Path(__file__).resolve().parents[2] / "docs" / "experiment" / "two-sites"
 PARTS = ("error", "localization", "arrival")
-MAX_SEEDS = 1000
 
 
 def waypoint_parts(waypoint_xy: tuple[float, float], estimate, truth) -> dict[str, float]:
@@ -165,21 +165,6 @@ def _shown(path: Path) -> str:
         return str(path)
 
 
-def _seed_list(text: str) -> list[int]:
-    """``0-19`` or ``0,1,5``."""
-    try:
-        if "-" in text:
-            a, b = (int(v) for v in text.split("-", 1))
-            seeds = list(range(a, b + 1))
-        else:
-            seeds = [int(v) for v in text.split(",") if v.strip()]
-    except ValueError:
-        raise InputError("<arg>", f"--seeds wants 0-19 or 0,1,5, got {text!r}", "seeds") from None
-    if not seeds or len(seeds) > MAX_SEEDS or min(seeds) < 0:
-        raise InputError("<arg>", f"--seeds: 1..{MAX_SEEDS} seeds >= 0, got {text!r}", "seeds")
-    return seeds
-
-
 def format_report(out: dict) -> str:
     lines = [f"error parts, fast engine, default filter, {len(out['seeds'])} seeds per placement"]
     lines.append(f"  {'placement':18}{'error':>8}{'local.':>8}{'arrival':>8}  completed")
@@ -217,7 +202,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("-o", "--output", help="also write the JSON here")
     args = ap.parse_args(argv)
     try:
-        seeds = _seed_list(args.seeds)
+        seeds = parse_seeds(args.seeds)
         if not 1 <= args.jobs <= 64:
             raise InputError("<arg>", f"--jobs must be 1..64, got {args.jobs}", "jobs")
         out = analyse(Path(args.report), seeds, args.jobs, say=lambda m: print(m, file=sys.stderr))
