@@ -3,8 +3,8 @@
 ``robot-sim calibrate`` renders a tag at a grid of distances and view angles in front of each
 camera model, runs the real detector and saves the detection rates here
 (``placement/data/detection_table.npz``).  The fast engine's sensor samples this table instead
-of rendering frames, and the ``ekf`` placement scorer weighs each sighting by it.  It lives in
-``placement`` because the scorer needs it and ``placement`` never imports ``runtime``.
+of rendering frames, and the ``ekf-measured`` placement scorer weighs each sighting by it.  It
+lives in ``placement`` because the scorer needs it and ``placement`` never imports ``runtime``.
 
 * ``distance``: metres from the camera lens to the tag centre, measured on the floor plane.
 * ``angle``: the *view angle*, between the tag's facing direction and the direction from the tag

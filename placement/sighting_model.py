@@ -3,11 +3,12 @@
 The thesis's visibility (§3.2, :mod:`placement.visibility`) is an annulus sector per marker:
 seen from 0.7 to 4.5 m within ±30° of its facing direction.  The robot's own detector, measured
 through the renderer (:mod:`placement.detection_table`, ``robot-sim calibrate``), reads far
-wider and shorter than that: at 1.5 m up to 60-70° off the marker's axis, at 3 m within ~20°,
-and nothing beyond ~3.5 m.  In a hallway most markers are seen obliquely, so a scorer built on
-the sector misjudges which placement the robot localizes best with (the two-site report: ``ekf``
-on the sector ranked uniform's waypoints worst on ECS where the robot's filter error was the
-smallest).
+wider than that at the same reach: 60-70° off the marker's axis at 1-2 m, ±50° at 3 m, ±20-30°
+at 3.75-4.25 m, and on axis to 4.5 m with the LC310 (the calibration's own estimate is R =
+4.25 m).  In a hallway most markers are seen obliquely, so a scorer built on the sector can
+misjudge which placement the robot localizes best with (the two-site report: on ECS the
+sector's ``ekf-waypoints`` ranked uniform's waypoints worst, where the robot's filter error at
+arrival was among the smallest).
 
 :class:`SightingModel` gives the probability that one stop (two snapshots, before and after the
 observation turn) reads a marker at a distance and view angle:
@@ -32,6 +33,7 @@ import numpy as np
 from placement.detection_table import DetectionTable
 from placement.occupancy import FREE, OccupancyMap
 from placement.visibility import _los
+from plumbing.errors import InputError
 
 # The robot's five cameras, model and horizontal field of view (runtime's default robot file;
 # tests/placement/test_sighting_model.py checks that they agree).
@@ -43,13 +45,16 @@ RIG_CAMERAS: tuple[tuple[str, float], ...] = (
     ("MLC3000", 57.0),
 )
 SNAPSHOTS = 2  # per stop: before and after the observation turn
-MAX_PAIRS = 20_000_000  # candidate-stop pairs in reach: bounds the arrays built from them
+# Candidate-stop pairs in reach and in sight, at most: the kernel stops there, so its arrays
+# (and the information rows built from them, 48 bytes each) stay under ~300 MB.
+MAX_PAIRS = 4_000_000
 
 
 @nb.njit(cache=True)
-def _pairs_in_reach(free, ox, oy, res, cand, stops, d_min, d_max, max_view):
+def _pairs_in_reach(free, ox, oy, res, cand, stops, d_min, d_max, max_view, max_pairs):
     """(candidate, stop) index pairs within [d_min, d_max] m, within ``max_view`` rad of the
-    marker's facing direction, and in line of sight; with their distance and view angle."""
+    marker's facing direction, and in line of sight; with their distance and view angle.
+    More than ``max_pairs`` of them: the first ``max_pairs + 1`` (the caller refuses)."""
     n, s_count = cand.shape[0], stops.shape[0]
     cap = 1024
     pj = np.empty(cap, np.int64)
@@ -72,6 +77,8 @@ def _pairs_in_reach(free, ox, oy, res, cand, stops, d_min, d_max, max_view):
             if not _los(free, (mx - ox) / res, (my - oy) / res, (stops[s, 0] - ox) / res,
                         (stops[s, 1] - oy) / res):  # fmt: skip
                 continue
+            if m > max_pairs:
+                return pj[:m], ps[:m], pd[:m], pa[:m]
             if m == cap:
                 cap *= 2
                 pj = np.concatenate((pj, np.empty(cap - m, np.int64)))
@@ -114,16 +121,19 @@ class SightingModel:
         free = np.ascontiguousarray(occ.state == FREE)
         cand = np.ascontiguousarray(candidates, dtype=np.float64).reshape(-1, 3)
         stops = np.ascontiguousarray(stops_xy, dtype=np.float64).reshape(-1, 2)
-        if cand.shape[0] * stops.shape[0] > MAX_PAIRS:
-            raise ValueError(
-                f"{cand.shape[0]} candidates x {stops.shape[0]} stops is more than {MAX_PAIRS}"
-            )
         t = self.table
         pj, ps, d, view = _pairs_in_reach(
             free, float(occ.origin[0]), float(occ.origin[1]), float(occ.resolution), cand,
             stops, float(t.distances[0]), float(t.distances[-1]),
-            math.radians(float(max(abs(t.angles_deg[0]), abs(t.angles_deg[-1])))),
+            math.radians(float(max(abs(t.angles_deg[0]), abs(t.angles_deg[-1])))), MAX_PAIRS,
         )  # fmt: skip
+        if pj.size > MAX_PAIRS:
+            raise InputError(
+                "<problem>",
+                f"more than {MAX_PAIRS} candidate-stop sightings ({cand.shape[0]} candidates, "
+                f"{stops.shape[0]} stops): sample fewer candidates or a shorter route",
+                "candidates",
+            )
         p = self.stop_probability(d, view)
         keep = p > 0.0
         return pj[keep], ps[keep], p[keep]

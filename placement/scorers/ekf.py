@@ -30,8 +30,9 @@ Which markers are in view (``visibility=``):
     each sighting's information is weighted by the probability that the stop reads the marker,
     from the robot's detection table measured through the renderer and the real detector
     (:mod:`placement.sighting_model`: distance, view angle, the rig's cameras, two snapshots),
-    in line of sight.  That detector reads markers up to 60-70° off their axis at 1.5 m and
-    none beyond ~3.5 m, where the sector says ±30° out to 4.5 m.  On the report's 14
+    in line of sight.  That detector reads markers 60-70° off their axis at 1-2 m and ±50°
+    at 3 m, where the sector says ±30° out to 4.5 m; its reach is about the sector's.  On the
+    report's 14
     placements its Spearman ρ with robot-run's mean waypoint error is +0.56 against the
     sector's +0.47 (within ECS +0.32 against +0.04, within ACES +0.68 for both): a better
     sensor model, not yet a scorer that meets the 0.8 goal.  Not the default, so that the
@@ -466,6 +467,8 @@ class EkfScorer:
             raise ValueError(f"detect_prob must be in (0, 1], got {detect_prob}")
         if visibility not in VISIBILITIES:
             raise ValueError(f"visibility must be one of {', '.join(VISIBILITIES)}")
+        if sighting is not None and visibility != "measured":
+            raise ValueError("a sighting model is for visibility='measured'")
         self.statistic = statistic
         self.noise = noise or DEFAULT_NOISE
         self.detect_prob = float(detect_prob)

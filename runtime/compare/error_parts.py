@@ -203,6 +203,10 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     try:
         seeds = parse_seeds(args.seeds)
+        if args.output:  # before hours of runs, not after them
+            from plumbing.atomic import check_replaceable
+
+            check_replaceable(args.output)
         if not 1 <= args.jobs <= 64:
             raise InputError("<arg>", f"--jobs must be 1..64, got {args.jobs}", "jobs")
         out = analyse(Path(args.report), seeds, args.jobs, say=lambda m: print(m, file=sys.stderr))
@@ -210,11 +214,15 @@ def main(argv: list[str] | None = None) -> int:
         print(str(err), file=sys.stderr)
         return 2
     text = json.dumps(out, indent=1)
+    print(text if args.json else format_report(out))
     if args.output:
         from plumbing.atomic import atomic_write_text
 
-        atomic_write_text(args.output, text + "\n")
-    print(text if args.json else format_report(out))
+        try:
+            atomic_write_text(args.output, text + "\n")
+        except OSError as err:
+            print(f"{args.output}: output: cannot write ({err.strerror or err})", file=sys.stderr)
+            return 2
     return 0
 
 

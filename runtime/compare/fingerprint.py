@@ -47,6 +47,9 @@ REPORT_ONLY = (
     "runtime/compare/study_stats.py",
     "runtime/compare/study_summary.py",
     "runtime/compare/run_cache.py",
+    "runtime/compare/error_parts.py",
+    "runtime/compare/paired_test.py",
+    "runtime/compare/seed_list.py",
     "runtime/compare/two_sites.yaml",
     "placement/commands/",
 )

@@ -47,11 +47,14 @@ def paired_test(a: str, b: str, seeds: list[int], engine: str = "robot-run", job
     parts = [seeds[i::n] for i in range(n) if seeds[i::n]]
     work = [(w, p, engine, s) for w, p in ((0, a), (1, b)) for s in parts]
     rows: dict[int, list[dict]] = {0: [], 1: []}
-    with ProcessPoolExecutor(max_workers=n) as ex:
+    ex = ProcessPoolExecutor(max_workers=n)
+    try:
         for i, (which, rs) in enumerate(ex.map(_chunk, work), 1):
             rows[which] += rs
             if say:
                 say(f"paired test: {i}/{len(work)} batches")
+    finally:  # a failed batch cancels the ones not started
+        ex.shutdown(cancel_futures=True)
     for w in rows:
         rows[w].sort(key=lambda r: r["seed"])
 
@@ -77,8 +80,8 @@ def paired_test(a: str, b: str, seeds: list[int], engine: str = "robot-run", job
 
 
 def format_report(out: dict) -> str:
-    lines = [f"{out['engine']}, default filter, seeds {out['seeds'][0]}..{out['seeds'][-1]}"
-             f" ({len(out['seeds'])})"]  # fmt: skip
+    seeds = out["seeds"]
+    lines = [f"{out['engine']}, default filter, {len(seeds)} seeds ({min(seeds)}..{max(seeds)})"]
     for key in ("a", "b"):
         s = out["summary"][key]
         err = s["mean_waypoint_error_m"]
@@ -112,6 +115,10 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     try:
         seeds = parse_seeds(args.seeds)
+        if args.output:  # before hours of runs, not after them
+            from plumbing.atomic import check_replaceable
+
+            check_replaceable(args.output)
         if not 1 <= args.jobs <= 64:
             raise InputError("<arg>", f"--jobs must be 1..64, got {args.jobs}", "jobs")
         out = paired_test(args.a, args.b, seeds, args.engine, args.jobs,
@@ -120,11 +127,15 @@ def main(argv: list[str] | None = None) -> int:
         print(str(err), file=sys.stderr)
         return 2
     text = json.dumps(out, indent=1)
+    print(text if args.json else format_report(out))
     if args.output:
         from plumbing.atomic import atomic_write_text
 
-        atomic_write_text(args.output, text + "\n")
-    print(text if args.json else format_report(out))
+        try:
+            atomic_write_text(args.output, text + "\n")
+        except OSError as err:
+            print(f"{args.output}: output: cannot write ({err.strerror or err})", file=sys.stderr)
+            return 2
     return 0
 
 

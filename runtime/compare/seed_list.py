@@ -21,6 +21,8 @@ def parse_seeds(text: str) -> list[int]:
         raise InputError(
             "<arg>", f"--seeds wants 0-19 or 0,1,5 (at most {MAX_SEEDS}), got {text!r}", "seeds"
         ) from None
+    if len(set(seeds)) != len(seeds):
+        raise InputError("<arg>", f"--seeds names a seed twice: {text!r}", "seeds")
     if not seeds or len(seeds) > MAX_SEEDS or min(seeds) < 0:
         raise InputError("<arg>", f"--seeds: 1..{MAX_SEEDS} seeds >= 0, got {text!r}", "seeds")
     return seeds

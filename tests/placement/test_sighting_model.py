@@ -99,3 +99,58 @@ def test_registered_and_the_default_model_matches_the_robot():
     assert m.stop_probability(5.0, 0.0) == 0.0
     with pytest.raises(ValueError, match="visibility"):
         EkfScorer(visibility="cone")
+
+
+def test_the_pair_kernel_cuts_by_view_angle_and_caps_the_pairs():
+    from placement.sighting_model import _pairs_in_reach
+
+    free = np.ones((40, 40), bool)
+    cand = np.array([[1.0, 1.0, 0.0]])  # at (1, 1) facing +x, 0.1 m cells
+    stops = np.array([[2.0, 1.0], [2.0, 2.0], [1.5, 2.0], [0.0, 1.0]])  # 0°, 45°, 63°, 180°
+    args = (free, 0.0, 0.0, 0.1, cand, stops, 0.1, 3.0)
+    pj, ps, d, view = _pairs_in_reach(*args, math.radians(50.0), 100)
+    assert ps.tolist() == [0, 1]
+    np.testing.assert_allclose(np.degrees(view), [0.0, 45.0], atol=1e-9)
+    np.testing.assert_allclose(d, [1.0, math.sqrt(2.0)])
+    _, ps, _, _ = _pairs_in_reach(*args, math.radians(70.0), 100)
+    assert ps.tolist() == [0, 1, 2]
+    _, ps, _, _ = _pairs_in_reach(*args, math.radians(70.0), 1)
+    assert ps.size == 2  # one more than the cap: the caller refuses
+
+
+def test_too_many_sightings_are_refused_in_one_line(monkeypatch):
+    import placement.sighting_model as sm
+    from plumbing.errors import InputError
+
+    prob = corridor_problem(WALL)
+    m = SightingModel(_table(), cameras=(("cam", 360.0),), snapshots=1)
+    monkeypatch.setattr(sm, "MAX_PAIRS", 3)
+    with pytest.raises(InputError, match="more than 3 candidate-stop sightings"):
+        m.pairs(prob.occ, prob.candidates, np.array([[x, 1.25] for x in np.arange(1, 9, 0.5)]))
+
+
+def test_a_sighting_model_needs_the_measured_visibility():
+    m = SightingModel(_table(), cameras=(("cam", 360.0),), snapshots=1)
+    with pytest.raises(ValueError, match="measured"):
+        EkfScorer(sighting=m)
+    with pytest.raises(Exception, match="cam2"):
+        SightingModel(_table(), cameras=(("cam2", 90.0),))
+
+
+@pytest.mark.parametrize("site", ["ecs", "aces"])
+def test_the_sector_ekf_still_scores_the_reports_placements_as_recorded(site):
+    """The two-site report's ekf placements keep the score their optimizer recorded: the
+    sector visibility is what it was (commit 1194808)."""
+    from pathlib import Path
+
+    from placement.placement_file import load_placement
+
+    root = Path(__file__).resolve().parents[2] / "docs" / "experiment" / "two-sites"
+    pl = load_placement(root / "placements" / site / "cd-ekf.yaml")
+    prov = pl.provenance if isinstance(pl.provenance, dict) else pl.provenance.__dict__
+    assert prov["scorer"] == "ekf"
+    # re-run the recorded optimization's problem: the same sampled candidates, all of them
+    prob = PlacementProblem.from_site(pl.site, sample_fraction=prov["sample_fraction"],
+                                      seed=prov.get("sample_seed"))  # fmt: skip
+    sel = [int(i) for i in prov["candidate_indices"]]
+    assert get_scorer("ekf").score(prob, sel) == pytest.approx(prov["score"], rel=1e-9)

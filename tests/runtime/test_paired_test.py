@@ -59,3 +59,12 @@ def test_seed_lists():
     for bad in ("", "a", "5-2", "-1", "0-1000"):
         with pytest.raises(Exception, match="seeds"):
             parse_seeds(bad)
+
+
+def test_an_unwritable_output_is_refused_before_any_run(tmp_path, capsys):
+    a = str(PLACEMENTS_DIR / "cd.yaml")
+    assert main([a, a, "--engine", "fast", "-o", str(tmp_path)]) == 2  # a directory
+    err = capsys.readouterr().err.strip()
+    assert "directory" in err and len(err.splitlines()) == 1
+    with pytest.raises(Exception, match="twice"):
+        parse_seeds("3,3")
