@@ -59,8 +59,9 @@ class DetectionTable:
                 "model",
             ) from None
 
-    def probability(self, model_name: str, distance, angle) -> np.ndarray:
-        """Detection probability; ``distance`` m and ``angle`` rad broadcast (vectorised)."""
+    def probability(self, model_name: str, distance, angle) -> np.ndarray | float:
+        """Detection probability; ``distance`` m and ``angle`` rad broadcast (vectorised); a
+        float for scalar arguments."""
         p = self.prob[self.model_index(model_name)]
         d = np.asarray(distance, np.float64)
         a = np.degrees(np.asarray(angle, np.float64))
