@@ -19,6 +19,7 @@ import yaml
 from placement.placement_file import load_placement
 from runtime.messages import CreateSensors, NavEvent
 from runtime.pipeline.short_site import write_short_site
+from runtime.protocols.create_oi import Opcode
 from runtime.recording import read_recording
 from runtime.robot_config import default_robot_config
 
@@ -152,7 +153,11 @@ def test_a_create_that_stalls_mid_run_is_restarted_then_the_run_ends(run_against
     # ... and not blind after: nothing later than the freshness bound (plus a loaded machine's
     # scheduling lag) after the last frame went out
     assert_never_blind(dev, rec, until=dev.fault_wall + FRESH_S + 1.0)
-    assert dev.starts() == 1 + 2
+    # after the stall, the two bounded restarts; before it, the first Start (and on a loaded
+    # machine perhaps a restart that a late frame caused and that frames then answered: the
+    # budget is per outage, so it does not count against the stall's)
+    after = [t for t, cmd in dev.commands if cmd[0] == Opcode.START and t >= dev.fault_wall]
+    assert len(after) == 2 and dev.starts() - len(after) >= 1
     assert_stopped_and_closed(dev, rec)
     assert len(rec.of_type(CreateSensors)) > 50
 
