@@ -27,7 +27,6 @@ parts need the estimate at each arrival, which the fast engine hands back direct
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import sys
@@ -36,7 +35,9 @@ from pathlib import Path
 
 import numpy as np
 
+from plumbing.cli_parser import OneLineParser
 from plumbing.errors import InputError
+from runtime.compare.json_command import run_json_command
 from runtime.compare.seed_list import parse_seeds
 
 DEFAULT_REPORT = Path(__file__).resolve().parents[2] / "docs" / "experiment" / "two-sites"
@@ -188,7 +189,7 @@ def format_report(out: dict) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(
+    ap = OneLineParser(
         prog="python -m runtime.compare.error_parts",
         description="Split the waypoint error of a two-site report's placements into the "
         "filter's error at arrival and the arrival offset, and correlate the scorers with each.",
@@ -201,29 +202,17 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--json", action="store_true", help="print JSON instead of the table")
     ap.add_argument("-o", "--output", help="also write the JSON here")
     args = ap.parse_args(argv)
-    try:
-        seeds = parse_seeds(args.seeds)
-        if args.output:  # before hours of runs, not after them
-            from plumbing.atomic import check_replaceable
+    return run_json_command(
+        args.output,
+        args.json,
+        args.jobs,
+        lambda: analyse(Path(args.report), parse_seeds(args.seeds), args.jobs, say=_say),
+        format_report,
+    )
 
-            check_replaceable(args.output)
-        if not 1 <= args.jobs <= 64:
-            raise InputError("<arg>", f"--jobs must be 1..64, got {args.jobs}", "jobs")
-        out = analyse(Path(args.report), seeds, args.jobs, say=lambda m: print(m, file=sys.stderr))
-    except InputError as err:
-        print(str(err), file=sys.stderr)
-        return 2
-    text = json.dumps(out, indent=1)
-    print(text if args.json else format_report(out))
-    if args.output:
-        from plumbing.atomic import atomic_write_text
 
-        try:
-            atomic_write_text(args.output, text + "\n")
-        except OSError as err:
-            print(f"{args.output}: output: cannot write ({err.strerror or err})", file=sys.stderr)
-            return 2
-    return 0
+def _say(message: str) -> None:
+    print(message, file=sys.stderr)
 
 
 if __name__ == "__main__":

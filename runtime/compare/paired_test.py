@@ -13,13 +13,13 @@ fast engine.  Both use the default filter.  Pick seeds that nothing was tuned on
 
 from __future__ import annotations
 
-import argparse
-import json
 import sys
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
+from plumbing.cli_parser import OneLineParser
 from plumbing.errors import InputError
+from runtime.compare.json_command import run_json_command
 from runtime.compare.options import ENGINES
 from runtime.compare.seed_list import parse_seeds
 
@@ -87,8 +87,7 @@ def format_report(out: dict) -> str:
         err = s["mean_waypoint_error_m"]
         lines.append(
             f"  {key} {Path(out[key]).name}: {s['completed']}/{s['runs']} completed, "
-            f"{s['reached_mean']:.2f} reached, error "
-            + ("-" if err is None else f"{err:.4f} m")
+            f"{s['reached_mean']:.2f} reached, error " + ("-" if err is None else f"{err:.4f} m")
         )
     for k, c in out["a_minus_b"].items():
         if k == "runs" or not isinstance(c, dict) or c.get("diff") is None:
@@ -99,7 +98,7 @@ def format_report(out: dict) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(
+    ap = OneLineParser(
         prog="python -m runtime.compare.paired_test",
         description="Run two placements on the same seeds and give paired CIs of A - B.",
         epilog="example: python -m runtime.compare.paired_test cd.yaml uniform.yaml "
@@ -113,30 +112,19 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--json", action="store_true", help="print JSON instead of the summary")
     ap.add_argument("-o", "--output", help="also write the JSON (with every run) here")
     args = ap.parse_args(argv)
-    try:
-        seeds = parse_seeds(args.seeds)
-        if args.output:  # before hours of runs, not after them
-            from plumbing.atomic import check_replaceable
+    return run_json_command(
+        args.output,
+        args.json,
+        args.jobs,
+        lambda: paired_test(
+            args.a, args.b, parse_seeds(args.seeds), args.engine, args.jobs, say=_say
+        ),
+        format_report,
+    )
 
-            check_replaceable(args.output)
-        if not 1 <= args.jobs <= 64:
-            raise InputError("<arg>", f"--jobs must be 1..64, got {args.jobs}", "jobs")
-        out = paired_test(args.a, args.b, seeds, args.engine, args.jobs,
-                          say=lambda m: print(m, file=sys.stderr))  # fmt: skip
-    except InputError as err:
-        print(str(err), file=sys.stderr)
-        return 2
-    text = json.dumps(out, indent=1)
-    print(text if args.json else format_report(out))
-    if args.output:
-        from plumbing.atomic import atomic_write_text
 
-        try:
-            atomic_write_text(args.output, text + "\n")
-        except OSError as err:
-            print(f"{args.output}: output: cannot write ({err.strerror or err})", file=sys.stderr)
-            return 2
-    return 0
+def _say(message: str) -> None:
+    print(message, file=sys.stderr)
 
 
 if __name__ == "__main__":

@@ -68,3 +68,16 @@ def test_an_unwritable_output_is_refused_before_any_run(tmp_path, capsys):
     assert "directory" in err and len(err.splitlines()) == 1
     with pytest.raises(Exception, match="twice"):
         parse_seeds("3,3")
+
+
+@pytest.mark.parametrize("module", ["paired_test", "error_parts"])
+def test_usage_errors_are_one_line(capsys, module):
+    import importlib
+
+    cmd = importlib.import_module(f"runtime.compare.{module}")
+    argv = ["a", "b", "--jobs", "x"] if module == "paired_test" else ["--jobs", "x"]
+    with pytest.raises(SystemExit) as e:
+        cmd.main(argv)
+    assert e.value.code == 2
+    err = capsys.readouterr().err.strip()
+    assert "--jobs" in err and len(err.splitlines()) == 1

@@ -1,0 +1,47 @@
+"""The shared ending of the analysis commands (``error_parts``, ``paired_test``): refuse a bad
+``-o`` before any run, do the work, print the table or the JSON, then write the JSON.
+
+Hours of runs must not end in a traceback because the output path was a directory, and a report
+must be printed before an unwritable file is reported.  Bad input is one line and exit 2.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from collections.abc import Callable
+
+from plumbing.errors import InputError
+
+MAX_JOBS = 64
+
+
+def run_json_command(
+    output: str | None,
+    as_json: bool,
+    jobs: int,
+    work: Callable[[], dict],
+    report: Callable[[dict], str],
+) -> int:
+    """``work()`` (after checking ``output`` and ``jobs``), its report printed, and its JSON
+    written atomically to ``output``; the exit status."""
+    from plumbing.atomic import atomic_write_text, check_replaceable
+
+    try:
+        if output:  # before hours of runs, not after them
+            check_replaceable(output)
+        if not 1 <= jobs <= MAX_JOBS:
+            raise InputError("<arg>", f"--jobs must be 1..{MAX_JOBS}, got {jobs}", "jobs")
+        out = work()
+    except InputError as err:
+        print(str(err), file=sys.stderr)
+        return 2
+    text = json.dumps(out, indent=1)
+    print(text if as_json else report(out))
+    if output:
+        try:
+            atomic_write_text(output, text + "\n")
+        except OSError as err:
+            print(f"{output}: output: cannot write ({err.strerror or err})", file=sys.stderr)
+            return 2
+    return 0
