@@ -57,29 +57,25 @@ def waypoint_parts(waypoint_xy: tuple[float, float], estimate, truth) -> dict[st
 
 
 def run_parts(placement_path: str, seeds: list[int]) -> list[dict]:
-    """Fast-engine runs of one placement (default filter): per run, its seed, whether it
-    completed, and the parts of every waypoint it reached after the start."""
+    """Fast-engine runs of one placement (default filter, :func:`run_batch`: the same runs as
+    the report's): per run, its seed, whether it completed, and the parts of every waypoint it
+    reached after the start."""
     from placement.placement_file import load_placement
-    from runtime.localization.config import DEFAULT_FILTER
-    from runtime.simscore.closed_loop import simulate_run
-    from runtime.simscore.runs import _setup, markers_tuple
+    from runtime.simscore.runs import markers_tuple, run_batch
 
     pl = load_placement(placement_path)
-    site = pl.site
-    filt, sensor, rig = _setup(site, markers_tuple(pl.markers), DEFAULT_FILTER, "thesis")
     rows = []
-    for s in seeds:
-        if hasattr(filt, "rng"):  # as run_batch seeds it: the same runs as the report's
-            filt.rng = np.random.Generator(np.random.SFC64(int(s)))
-        filt.reset(site.start)
-        r = simulate_run(site, filt, sensor, rig, int(s))
-        wps = []
-        for w in r.waypoints:
-            if w.index == 0 or w.error_m is None or w.estimate is None or w.truth is None:
-                continue
-            parts = waypoint_parts(site.waypoints[w.index][:2], w.estimate, w.truth)
-            wps.append({"waypoint": w.index, "legs": w.legs, **parts})
-        rows.append({"seed": int(s), "ok": r.ok, "reached": r.reached, "waypoints": wps})
+    for r in run_batch(pl.site, markers_tuple(pl.markers), seeds, poses=True):
+        wps = [
+            {
+                "waypoint": w["waypoint"],
+                "legs": w["legs"],
+                **waypoint_parts(pl.site.waypoints[w["waypoint"]][:2], w["estimate"], w["truth"]),
+            }
+            for w in r["waypoints"]
+            if w["waypoint"] > 0 and w["error_m"] is not None and w["estimate"] and w["truth"]
+        ]
+        rows.append({"seed": r["seed"], "ok": r["ok"], "reached": r["reached"], "waypoints": wps})
     return rows
 
 

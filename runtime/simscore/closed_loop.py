@@ -83,8 +83,10 @@ class SimRunResult:
     def errors(self) -> list[float | None]:
         return [w.error_m for w in self.waypoints]
 
-    def to_dict(self) -> dict:
-        return {
+    def to_dict(self, poses: bool = False) -> dict:
+        """The run as a JSON row; ``poses``: each waypoint's estimate and true pose at arrival
+        too (``runtime.compare.error_parts`` splits the error with them)."""
+        out = {
             "ok": self.ok,
             "reason": self.reason,
             "failed_at": self.failed_at,
@@ -106,6 +108,11 @@ class SimRunResult:
                 for w in self.waypoints
             ],
         }
+        if poses:
+            for row, w in zip(out["waypoints"], self.waypoints):
+                row["estimate"] = None if w.estimate is None else [float(v) for v in w.estimate]
+                row["truth"] = None if w.truth is None else [float(v) for v in w.truth]
+        return out
 
 
 class _TimedFilter:

@@ -33,9 +33,15 @@ def _setup(site, markers: tuple, filter_config, rig_key):
 
 
 def run_batch(
-    site, markers: tuple, seeds: list[int], filter_config=None, options: dict | None = None
+    site,
+    markers: tuple,
+    seeds: list[int],
+    filter_config=None,
+    options: dict | None = None,
+    poses: bool = False,
 ) -> list[dict]:
-    """Closed-loop runs of the waypoint procedure, one per seed; their results as dicts."""
+    """Closed-loop runs of the waypoint procedure, one per seed; their results as dicts
+    (``poses``: with each waypoint's estimate and truth, :meth:`SimRunResult.to_dict`)."""
     from runtime.localization.config import DEFAULT_FILTER
     from runtime.simscore.closed_loop import simulate_run
 
@@ -50,7 +56,7 @@ def run_batch(
             filt.rng = np.random.Generator(np.random.SFC64(int(s)))
         filt.reset(site.start)
         r = simulate_run(site, filt, sensor, rig, int(s), **opts)
-        d = r.to_dict()
+        d = r.to_dict(poses)
         d["seed"] = int(s)
         out.append(d)
     return out
