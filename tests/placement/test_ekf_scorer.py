@@ -9,30 +9,11 @@ import numpy as np
 import pytest
 
 from placement.filter_noise import DEFAULT_NOISE, FilterNoise
-from placement.occupancy import OccupancyMap
-from placement.problem import PlacementProblem
 from placement.route_stops import route_stops
 from placement.scorers.ekf import STATISTICS, EkfEvaluator, EkfScorer, sighting_information
 from placement.scoring import get_scorer
-from placement.site import MarkerModel
 
 N = DEFAULT_NOISE
-
-
-def corridor_problem(candidates: np.ndarray) -> PlacementProblem:
-    """A straight 20 m x 2 m corridor (0.1 m cells) walked along its middle, x = 1 .. 9 m."""
-    free = np.zeros((24, 204), bool)
-    free[2:22, 2:202] = True  # walls around; y in [0.2, 2.2], x in [0.2, 20.2]
-    occ = OccupancyMap.from_free_mask(free, 0.1)
-    route = np.array([[1.05, 1.25], [5.05, 1.25], [9.05, 1.25]])
-    return PlacementProblem.from_map(occ, route, MarkerModel(), candidates=candidates)
-
-
-# markers on the lower wall (y = 0.25, facing +y) every 2 m, and on the upper wall
-WALL = np.array(
-    [[x, 0.25, math.pi / 2] for x in np.arange(1.25, 12, 2.0)]
-    + [[x, 2.15, -math.pi / 2] for x in np.arange(2.25, 12, 2.0)]
-)
 
 
 def test_one_sighting_information_by_hand():
@@ -48,8 +29,8 @@ def _unpack(v):
     return np.array([[v[0], v[1], v[2]], [v[1], v[3], v[4]], [v[2], v[4], v[5]]])
 
 
-def test_no_markers_is_dead_reckoning_growth():
-    prob = corridor_problem(WALL)
+def test_no_markers_is_dead_reckoning_growth(corridor_problem, wall):
+    prob = corridor_problem(wall)
     ev = EkfEvaluator(prob)
     sig = ev.sigma_profile([])
     # by hand, first stop: 1 m along +x from diag(0.01, 0.01, 0.0025), no turn (start heading
@@ -79,7 +60,7 @@ def test_no_markers_is_dead_reckoning_growth():
     np.testing.assert_allclose(sig[:, 0], want, rtol=1e-12)
 
 
-def test_one_marker_in_view_updates_as_the_information_form_says():
+def test_one_marker_in_view_updates_as_the_information_form_says(corridor_problem):
     # one marker on the lower wall right below the stop at x = 3.05: the stops 1 m either side
     # are 45° off its facing, outside the ±30° sector
     marker = np.array([[3.05, 0.25, math.pi / 2]])
@@ -115,13 +96,13 @@ def test_one_marker_in_view_updates_as_the_information_form_says():
     assert sig[s, 1] < sig[s, 0] / 2  # one range-bearing sighting: a few centimetres
 
 
-def test_more_markers_never_increase_sigma():
-    prob = corridor_problem(WALL)
+def test_more_markers_never_increase_sigma(corridor_problem, wall):
+    prob = corridor_problem(wall)
     ev = EkfEvaluator(prob)
     rng = np.random.default_rng(3)
     for _ in range(20):
-        sel = list(rng.choice(len(WALL), rng.integers(0, len(WALL)), replace=False))
-        rest = [j for j in range(len(WALL)) if j not in sel]
+        sel = list(rng.choice(len(wall), rng.integers(0, len(wall)), replace=False))
+        rest = [j for j in range(len(wall)) if j not in sel]
         a = ev.sigma_profile(sel)
         b = ev.sigma_profile(sel + [int(rng.choice(rest))])
         assert np.all(b <= a + 1e-12)
@@ -131,11 +112,11 @@ def test_more_markers_never_increase_sigma():
 
 
 @pytest.mark.parametrize("stat", STATISTICS)
-def test_incremental_equals_full_recompute(stat):
-    prob = corridor_problem(WALL)
+def test_incremental_equals_full_recompute(stat, corridor_problem, wall):
+    prob = corridor_problem(wall)
     ev = EkfEvaluator(prob, stat)
     rng = np.random.default_rng(11)
-    n, k = len(WALL), 4
+    n, k = len(wall), 4
     cur = [int(i) for i in rng.choice(n, k, replace=False)]
     # base + candidate (GH, CD)
     base = ev.make_base(cur[1:])
@@ -161,12 +142,12 @@ def test_incremental_equals_full_recompute(stat):
         np.testing.assert_allclose(ev._cur_info, ev.information(cur), rtol=1e-12, atol=1e-9)
 
 
-def test_statistics_order_the_obvious_cases():
-    prob = corridor_problem(WALL)
+def test_statistics_order_the_obvious_cases(corridor_problem, wall):
+    prob = corridor_problem(wall)
     fail = EkfScorer("fail")
-    assert 0.0 <= fail.score(prob, list(range(len(WALL)))) < fail.score(prob, []) <= 1.0
+    assert 0.0 <= fail.score(prob, list(range(len(wall)))) < fail.score(prob, []) <= 1.0
     mean = EkfScorer()
-    assert mean.score(prob, list(range(len(WALL)))) < 0.1 < mean.score(prob, [])
+    assert mean.score(prob, list(range(len(wall)))) < 0.1 < mean.score(prob, [])
 
 
 def test_route_stops_follow_the_procedure():

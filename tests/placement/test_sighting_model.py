@@ -8,28 +8,10 @@ import numpy as np
 import pytest
 
 from placement.detection_table import DetectionTable
-from placement.occupancy import OccupancyMap
 from placement.problem import PlacementProblem
 from placement.scorers.ekf import EkfEvaluator, EkfScorer
 from placement.scoring import get_scorer
 from placement.sighting_model import RIG_CAMERAS, SightingModel, default_sighting_model
-from placement.site import MarkerModel
-
-
-def corridor_problem(candidates: np.ndarray) -> PlacementProblem:
-    """A straight 20 m x 2 m corridor (0.1 m cells) walked along its middle, x = 1 .. 9 m."""
-    free = np.zeros((24, 204), bool)
-    free[2:22, 2:202] = True  # walls around; y in [0.2, 2.2], x in [0.2, 20.2]
-    occ = OccupancyMap.from_free_mask(free, 0.1)
-    route = np.array([[1.05, 1.25], [5.05, 1.25], [9.05, 1.25]])
-    return PlacementProblem.from_map(occ, route, MarkerModel(), candidates=candidates)
-
-
-# markers on the lower wall (y = 0.25, facing +y) every 2 m, and on the upper wall
-WALL = np.array(
-    [[x, 0.25, math.pi / 2] for x in np.arange(1.25, 12, 2.0)]
-    + [[x, 2.15, -math.pi / 2] for x in np.arange(2.25, 12, 2.0)]
-)
 
 
 def _table(p: float = 0.8) -> DetectionTable:
@@ -50,8 +32,8 @@ def test_stop_probability_is_the_rig_coverage_times_the_rate_over_two_snapshots(
     assert 0.0 < m.stop_probability(1.0, math.radians(50)) < m.stop_probability(1.0, 0.0)
 
 
-def test_pairs_need_reach_view_angle_and_line_of_sight():
-    prob = corridor_problem(WALL[:1])  # one marker on the lower wall at x = 1.25, facing +y
+def test_pairs_need_reach_view_angle_and_line_of_sight(corridor_problem, wall):
+    prob = corridor_problem(wall[:1])  # one marker on the lower wall at x = 1.25, facing +y
     m = SightingModel(_table(), cameras=(("cam", 360.0),), snapshots=1)
     stops = np.array([[1.25, 1.25], [2.25, 1.25], [4.25, 1.25], [1.25, 0.35], [8.0, 1.25]])
     # 1.0 m straight out: seen; 1.41 m at 45°: seen; 3.2 m at 72°: off axis; 0.1 m: too close
@@ -65,15 +47,15 @@ def test_pairs_need_reach_view_angle_and_line_of_sight():
     assert ps2.tolist() == [0]
 
 
-def test_measured_scorer_weighs_the_information_by_the_read_probability():
-    prob = corridor_problem(WALL)
+def test_measured_scorer_weighs_the_information_by_the_read_probability(corridor_problem, wall):
+    prob = corridor_problem(wall)
     sure = SightingModel(_table(1.0), cameras=(("cam", 360.0),), snapshots=1)
     half = SightingModel(_table(0.5), cameras=(("cam", 360.0),), snapshots=1)
     a = EkfEvaluator(prob, sighting=sure).t
     b = EkfEvaluator(prob, sighting=half).t
     np.testing.assert_array_equal(a.ptr, b.ptr)
     np.testing.assert_allclose(b.info, 0.5 * a.info)
-    sel = list(range(len(WALL)))
+    sel = list(range(len(wall)))
     assert EkfScorer(sighting=sure, visibility="measured").score(prob, sel) < EkfScorer(
         sighting=half, visibility="measured"
     ).score(prob, sel)
@@ -118,11 +100,11 @@ def test_the_pair_kernel_cuts_by_view_angle_and_caps_the_pairs():
     assert ps.size == 2  # one more than the cap: the caller refuses
 
 
-def test_too_many_sightings_are_refused_in_one_line(monkeypatch):
+def test_too_many_sightings_are_refused_in_one_line(monkeypatch, corridor_problem, wall):
     import placement.sighting_model as sm
     from plumbing.errors import InputError
 
-    prob = corridor_problem(WALL)
+    prob = corridor_problem(wall)
     m = SightingModel(_table(), cameras=(("cam", 360.0),), snapshots=1)
     monkeypatch.setattr(sm, "MAX_PAIRS", 3)
     with pytest.raises(InputError, match="more than 3 candidate-stop sightings"):
