@@ -422,12 +422,7 @@ class RCTagDetector:
             else:
                 edges = self._canny(img)
                 clock.lap(f"canny x{s:g}")
-                # Canny loops often break at corners (non-maximum suppression); a 3x3 dilation
-                # closes such 1-2 px gaps so the tag outline becomes a closed loop with a hole.
-                if self._dilated(s):
-                    edges = cv2.dilate(edges, _KERNEL)
-                elif p.close_full_res:
-                    edges = _close_gaps(edges)
+                edges = self._closed(edges, s)
                 clock.lap(f"gap closing x{s:g}")
             contours, hier = cv2.findContours(edges, cv2.RETR_CCOMP, cv2.CHAIN_APPROX_NONE)
             clock.lap(f"contours x{s:g}")
@@ -577,6 +572,15 @@ class RCTagDetector:
         against 0.36 dilated; dilation merges a tag's outline with its border's inner edge)."""
         return s < self.p.dilate_below and not self.p.coarse_first
 
+    def _closed(self, edges: np.ndarray, s: float) -> np.ndarray:
+        """The level's Canny edges with their corner gaps closed.  Canny loops often break at
+        corners (non-maximum suppression): a 3x3 dilation (:meth:`_dilated` levels) or bridging
+        the curve ends (:func:`_close_gaps`, ``close_full_res``) closes such 1-2 px gaps, so a
+        tag outline becomes a closed loop with a hole."""
+        if self._dilated(s):
+            return cv2.dilate(edges, _KERNEL)
+        return _close_gaps(edges) if self.p.close_full_res else edges
+
     def _pyramid(self, blurred: np.ndarray, clock: StageClock | _NoClock) -> dict:
         """The searched levels, scale -> image, in ``scales`` order; levels under 16 px are
         left out.  Each is down-sampled from the previous (larger) one: the same result for
@@ -638,16 +642,10 @@ class RCTagDetector:
         ``_ROI_PAD`` px that is then cut off: Sobel at a crop's rim sees a replicated border,
         not the image, and finds edges there that the whole frame does not have.
         """
-        p = self.p
         h, w = img.shape
         boxes = _merged_boxes(rois, w, h)
         if sum((x1 - x0) * (y1 - y0) for x0, y0, x1, y1 in boxes) > 0.5 * w * h:
-            edges = self._canny(img)
-            return (
-                cv2.dilate(edges, _KERNEL)
-                if self._dilated(1.0)
-                else (_close_gaps(edges) if p.close_full_res else edges)
-            )
+            return self._closed(self._canny(img), 1.0)
         edges = np.zeros_like(img)
         for x0, y0, x1, y1 in boxes:
             if x1 - x0 < 8 or y1 - y0 < 8:
@@ -655,11 +653,7 @@ class RCTagDetector:
             a0, b0 = max(0, x0 - _ROI_PAD), max(0, y0 - _ROI_PAD)
             a1, b1 = min(w, x1 + _ROI_PAD), min(h, y1 + _ROI_PAD)
             # no density retry: a box round a tag is dense with the tag's own cell edges
-            e = self._canny(img[b0:b1, a0:a1], dense_retry=False)
-            if self._dilated(1.0):
-                e = cv2.dilate(e, _KERNEL)
-            elif p.close_full_res:
-                e = _close_gaps(e)
+            e = self._closed(self._canny(img[b0:b1, a0:a1], dense_retry=False), 1.0)
             view = edges[y0:y1, x0:x1]
             cv2.bitwise_or(view, e[y0 - b0 : y1 - b0, x0 - a0 : x1 - a0], dst=view)
         return edges
