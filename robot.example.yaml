@@ -52,6 +52,9 @@ navigation:           # thesis §5.4
   max_bumps: 10
   max_distance_m: 4.0
   backoff_m: 0.10
-  reach_tolerance_m: 0.20
+  reach_tolerance_m: 0.20   # within this, at most max_corrections more legs ...
+  fine_tolerance_m: 0.02    # ... toward the waypoint, unless the estimate is within this
+  max_corrections: 2        # 0: accept at reach_tolerance_m (the procedure before 2026-12-24)
+  reverse_within_m: 0.10    # a shorter leg to a point behind is driven backwards
 
 watchdog_s: 0.5       # no sensor data for this long: Drive 0

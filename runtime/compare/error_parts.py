@@ -2,7 +2,8 @@
 from the waypoint the robot believed it stopped.
 
     python -m runtime.compare.error_parts [--report docs/experiment/two-sites]
-                                          [--seeds 0-19] [--jobs 2] [--json] [-o FILE]
+                                          [--seeds 0-19] [--engine fast|robot-run]
+                                          [--scorer NAME ...] [--jobs 2] [--json] [-o FILE]
 
 A waypoint's error (thesis Tables E.1-E.6) is the true distance between the robot and the
 waypoint when the procedure accepts it (:mod:`runtime.navigation.procedure`).  It has two parts,
@@ -12,17 +13,21 @@ and ``error <= localization + arrival`` (the triangle inequality):
   placement and the filter decide, and what the ``ekf`` scorer models;
 * ``arrival``: |estimate − waypoint|, where the robot believed it stopped: the procedure drives
   the estimated distance on odometry and accepts the waypoint once the estimate is within
-  ``reach_tolerance_m`` (0.20 m), or after ``max_legs`` legs toward it.  With markers this
-  part is set by the motion controller and that tolerance, and varies little between
-  placements (0.02-0.03 m on the two-site report's; 0.09 m without markers).
+  ``fine_tolerance_m`` (0.02 m), after at most ``max_corrections`` legs once within
+  ``reach_tolerance_m`` (0.20 m), or after ``max_legs`` legs toward it
+  (:mod:`runtime.navigation.procedure`).  With markers this part is set by the motion
+  controller and those tolerances, and varies little between placements: 0.02-0.03 m on the
+  two-site report's placements with the procedure before the corrections (0.20 m, no
+  correction legs), about 0.008 m with them; 0.09 m without markers.
 
-For every placement of a two-site report folder (``placements/<site>/<label>.yaml``) this runs
-the fast engine with the default filter on the given seeds (the report's own main seeds by
-default: the same simulated worlds) and gives per placement the mean of each part, and the
-Spearman and Pearson correlations of every scorer in the report's ``scores`` with each part,
-with the report's bootstrap CIs (:func:`runtime.compare.study_stats.correlation_with_ci`).
-The fast engine's waypoint errors agree with robot-run's (the report's engines section); the
-parts need the estimate at each arrival, which the fast engine hands back directly.
+For every placement of a two-site report folder (``placements/<site>/<label>.yaml``, those the
+report scored and any added since) this runs the fast engine with the default filter on the
+given seeds (the report's own main seeds by default: the same simulated worlds) and gives per
+placement the mean of each part, and the Spearman and Pearson correlations of every scorer in
+the report's ``scores`` (and of each ``--scorer`` computed here) with each part, with the
+report's bootstrap CIs (:func:`runtime.compare.study_stats.correlation_with_ci`).
+``--engine robot-run`` runs the full simulator instead (rendered frames, the real detector);
+both hand back the estimate and the truth at each arrival.
 """
 
 from __future__ import annotations
@@ -38,6 +43,7 @@ import numpy as np
 from plumbing.cli_parser import OneLineParser
 from plumbing.errors import InputError
 from runtime.compare.json_command import run_json_command
+from runtime.compare.options import ENGINES
 from runtime.compare.seed_list import parse_seeds
 
 DEFAULT_REPORT = Path(__file__).resolve().parents[2] / "docs" / "experiment" / "two-sites"
@@ -56,16 +62,16 @@ def waypoint_parts(waypoint_xy: tuple[float, float], estimate, truth) -> dict[st
     }
 
 
-def run_parts(placement_path: str, seeds: list[int]) -> list[dict]:
-    """Fast-engine runs of one placement (default filter, :func:`run_batch`: the same runs as
-    the report's): per run, its seed, whether it completed, and the parts of every waypoint it
-    reached after the start."""
+def run_parts(placement_path: str, seeds: list[int], engine: str = "fast") -> list[dict]:
+    """Runs of one placement with the default filter (``fast``: :func:`run_batch`, the same
+    runs as the report's; ``robot-run``: the full simulator): per run, its seed, whether it
+    completed, and the parts of every waypoint it reached after the start."""
     from placement.placement_file import load_placement
-    from runtime.simscore.runs import markers_tuple, run_batch
+    from runtime.simscore.agreement import run_engine
 
     pl = load_placement(placement_path)
     rows = []
-    for r in run_batch(pl.site, markers_tuple(pl.markers), seeds, poses=True):
+    for r in run_engine(engine, pl, seeds, poses=True):
         wps = [
             {
                 "waypoint": w["waypoint"],
@@ -88,14 +94,30 @@ def _part_metric(part: str):
 
 
 def _job(args: tuple) -> tuple[str, str, list[dict]]:
-    site_name, label, path, seeds = args
-    return site_name, label, run_parts(path, seeds)
+    site_name, label, path, seeds, engine = args
+    return site_name, label, run_parts(path, seeds, engine)
 
 
-def analyse(report_dir: Path, seeds: list[int], jobs: int = 2, say=None) -> dict:
-    """Runs every placement of the report folder and correlates the scores (module doc)."""
+def analyse(
+    report_dir: Path,
+    seeds: list[int],
+    jobs: int = 2,
+    say=None,
+    engine: str = "fast",
+    extra_scorers: tuple[str, ...] = (),
+) -> dict:
+    """Runs every placement of the report folder and correlates the scores (module doc);
+    ``extra_scorers``: cheap scorers computed here for every placement."""
+    from placement.scoring import get_scorer
     from runtime.compare.study_stats import correlation_with_ci
 
+    for name in extra_scorers:
+        if name == "sim":
+            raise InputError("<arg>", "the sim score is not recomputed here", "scorer")
+        get_scorer(name)  # an unknown name fails here, in one line, before any run
+
+    if engine not in ENGINES:
+        raise InputError("<arg>", f"--engine must be one of {', '.join(ENGINES)}", "engine")
     report_file = report_dir / "report.json"
     try:
         report = json.loads(report_file.read_text())
@@ -116,16 +138,33 @@ def analyse(report_dir: Path, seeds: list[int], jobs: int = 2, say=None) -> dict
             path = report_dir / "placements" / str(site_name) / f"{label}.yaml"
             if not path.is_file():
                 raise InputError(str(path), "the placement of this score is missing", "placement")
-            work.append((str(site_name), str(label), str(path), seeds))
+            work.append((str(site_name), str(label), str(path), seeds, engine))
+        # placements of the folder that the report did not score (added after it)
+        for path in sorted((report_dir / "placements" / str(site_name)).glob("*.yaml")):
+            if path.stem not in by_label:
+                work.append((str(site_name), path.stem, str(path), seeds, engine))
+    # the scorers to compute here, on every placement (the report's scores were computed with
+    # the code of its day; the sim score is not recomputed: it takes minutes per placement)
+    flat_scores: dict[str, dict] = {}
+    for site_name, label, path, _, _ in work:
+        have = dict(scores.get(site_name, {}).get(label, {}))
+        if extra_scorers:
+            from placement.placement_file import load_placement
+            from runtime.compare.scores import patch_scores
+
+            have.update(patch_scores(load_placement(path), tuple(extra_scorers)))
+        flat_scores[f"{site_name}/{label}"] = have
     rows: dict[str, dict[str, list[dict]]] = {}
-    with ProcessPoolExecutor(max_workers=max(1, jobs)) as ex:
+    ex = ProcessPoolExecutor(max_workers=max(1, jobs))
+    try:
         for i, (site_name, label, r) in enumerate(ex.map(_job, work), 1):
             rows.setdefault(site_name, {})[label] = r
             if say:
                 say(f"error parts: {i}/{len(work)} placements ({site_name} {label})")
+    finally:  # a failed placement cancels the ones not started
+        ex.shutdown(cancel_futures=True)
     # the placements of all sites together, as the report correlates them
     flat_rows = {f"{s}/{lab}": r for s, by in rows.items() for lab, r in by.items()}
-    flat_scores = {f"{s}/{lab}": scores[s][lab] for s, by in rows.items() for lab in by}
     outcomes = {p: _part_metric(p) for p in PARTS}
     per_placement = {}
     for key, rs in flat_rows.items():
@@ -144,13 +183,22 @@ def analyse(report_dir: Path, seeds: list[int], jobs: int = 2, say=None) -> dict
         per_site[s] = correlation_with_ci(sub_scores, sub_rows, seeds, outcomes=outcomes)
     return {
         "report": _shown(report_file),
-        "engine": "fast",
+        "engine": engine,
+        "navigation": _navigation(),
+        "scorers_computed": list(extra_scorers),
         "filter": "range-bearing (the default)",
         "seeds": seeds,
         "placements": per_placement,
         "correlations": corr,
         "correlations_per_site": per_site,
     }
+
+
+def _navigation() -> dict:
+    """The procedure's parameters the runs used (the robot file's ``navigation``)."""
+    from runtime.robot_config import default_robot_config
+
+    return default_robot_config().navigation.model_dump()
 
 
 def _shown(path: Path) -> str:
@@ -163,7 +211,10 @@ def _shown(path: Path) -> str:
 
 
 def format_report(out: dict) -> str:
-    lines = [f"error parts, fast engine, default filter, {len(out['seeds'])} seeds per placement"]
+    lines = [
+        f"error parts, {out['engine']} engine, default filter, "
+        f"{len(out['seeds'])} seeds per placement"
+    ]
     lines.append(f"  {'placement':18}{'error':>8}{'local.':>8}{'arrival':>8}  completed")
     for key, m in out["placements"].items():
         vals = "".join(
@@ -194,6 +245,13 @@ def main(argv: list[str] | None = None) -> int:
     )
     ap.add_argument("--report", default=str(DEFAULT_REPORT), help="a two-site report folder")
     ap.add_argument("--seeds", default="0-19", help="run seeds (default 0-19, the report's)")
+    ap.add_argument("--engine", default="fast", help="fast (default) or robot-run")
+    ap.add_argument(
+        "--scorer",
+        action="append",
+        default=[],
+        help="a cheap scorer to compute for every placement (repeatable), e.g. ekf-measured",
+    )
     ap.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
     ap.add_argument("--json", action="store_true", help="print JSON instead of the table")
     ap.add_argument("-o", "--output", help="also write the JSON here")
@@ -202,7 +260,14 @@ def main(argv: list[str] | None = None) -> int:
         args.output,
         args.json,
         args.jobs,
-        lambda: analyse(Path(args.report), parse_seeds(args.seeds), args.jobs, say=_say),
+        lambda: analyse(
+            Path(args.report),
+            parse_seeds(args.seeds),
+            args.jobs,
+            say=_say,
+            engine=args.engine,
+            extra_scorers=tuple(args.scorer),
+        ),
         format_report,
     )
 

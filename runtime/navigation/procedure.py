@@ -26,7 +26,23 @@ Procedure (thesis §5.4, with the choices the thesis leaves open, all in :class:
    A run fails at ``max_bumps`` (10) bumps between two waypoints.
 4. At the end of each leg the robot observes (``observe_at_leg_end``; the thesis stopped there
    anyway to measure) and replans; the waypoint is reached when the estimate is within
-   ``reach_tolerance_m`` of it, or after ``max_legs`` segments toward it.
+   ``fine_tolerance_m`` (0.02 m) of it.  Once it is within ``reach_tolerance_m`` (0.20 m) the
+   robot makes at most ``max_corrections`` (2) more legs toward it, and accepts it after
+   those, as after ``max_legs`` segments in all.  A leg shorter than ``reverse_within_m``
+   (0.10 m, the bump back-off's length, so no farther than the robot already backs up
+   blind: the Create's bumpers are at the front) toward a point behind the robot is driven
+   backwards instead of after a half turn.
+
+   The thesis gives no tolerance (it measured where the robot stopped).  The correction legs
+   are ours: with 0.20 m and none, the robot stopped 0.03 m from the waypoint by its own
+   estimate on the ECS site whatever the markers, as much as the filter's own error there
+   (``python -m runtime.compare.error_parts``), so the waypoint error measured the motion
+   controller as much as the placement.  With them (0.02 m) the stop is ~0.008 m off and the
+   waypoint error falls from 0.038 to 0.021 m (ECS, uniform, seeds 0-9, fast engine; 0.03 m
+   gave 0.011 and 0.022 m with 0.2 fewer legs per waypoint).  The cost is borne by a robot
+   without markers: its estimate drifts, each correction adds turns, and on ECS it reached
+   9.1 waypoints on average instead of 9.7 (seeds 0-19).  The budget of two bounds that, and
+   ``max_corrections: 0`` gives the procedure before the corrections.
 5. The run fails when the estimated distance to the next waypoint exceeds ``max_distance_m``
    (4 m).  Our reading of the thesis: the check runs at every replan *after* the first motion
    toward that waypoint -- waypoints can be up to 4 m apart, so checking the very first plan
@@ -48,6 +64,9 @@ class NavParams:
     max_bumps: int = 10
     max_distance_m: float = 4.0
     reach_tolerance_m: float = 0.20
+    fine_tolerance_m: float = 0.02  # accepted at once within this; corrected within reach_...
+    max_corrections: int = 2  # legs toward a waypoint once within reach_tolerance_m
+    reverse_within_m: float = 0.10  # shorter legs to a point behind are driven backwards
     backoff_m: float = 0.10
     max_legs: int = 12  # straight segments toward one waypoint before accepting it as reached
     min_turn_deg: float = 1.0  # smaller heading corrections are skipped
@@ -105,6 +124,7 @@ class WaypointStats:
     index: int
     bumps: int = 0
     legs: int = 0
+    corrections: int = 0  # legs made once within reach_tolerance_m
     observations: int = 0
     reached: bool = False
     estimate: tuple[float, float, float] | None = None  # estimate when reached
@@ -198,9 +218,16 @@ class Navigator:
                 if moved and d > p.max_distance_m:
                     yield Finished(False, f"estimated distance {d:.2f} m > {p.max_distance_m} m", i)
                     return
-                if d <= p.reach_tolerance_m or ws.legs >= p.max_legs:
+                if ws.legs >= p.max_legs or d <= min(p.fine_tolerance_m, p.reach_tolerance_m):
                     break
+                if d <= p.reach_tolerance_m:
+                    if ws.corrections >= p.max_corrections:
+                        break
+                    ws.corrections += 1
                 turn = wrap(math.atan2(wy - y, wx - x) - th)
+                sign = 1.0
+                if d <= p.reverse_within_m and abs(turn) > 0.5 * math.pi:
+                    turn, sign = wrap(turn - math.pi), -1.0
                 bumped = None
                 if abs(turn) > math.radians(p.min_turn_deg):
                     r = yield Turn(turn, "heading")
@@ -209,7 +236,7 @@ class Navigator:
                         bumped = r
                 if bumped is None:
                     seg = min(d, p.observe_every_m - since_obs)
-                    r = yield Drive(seg, "leg")
+                    r = yield Drive(sign * seg, "leg")
                     moved = True
                     ws.legs += 1
                     st.legs += 1

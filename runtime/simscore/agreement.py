@@ -21,7 +21,9 @@ import time
 ENGINES = ("robot-run", "fast")
 
 
-def _robot_run_row(pl, seed: int, filter_config: str, route_limit, max_sim_s: float) -> dict:
+def _robot_run_row(
+    pl, seed: int, filter_config: str, route_limit, max_sim_s: float, poses: bool = False
+) -> dict:
     from runtime.pipeline.session import RunOptions, run_session
     from runtime.robot_config import default_robot_config
 
@@ -41,11 +43,17 @@ def _robot_run_row(pl, seed: int, filter_config: str, route_limit, max_sim_s: fl
     rep = asyncio.run(run_session(opts))
     wall = time.perf_counter() - t0
     o = rep.outcome
-    wps = [{"waypoint": w.index, "error_m": w.error_m} for w in o.waypoints]
+    wps = [{"waypoint": w.index, "error_m": w.error_m, "legs": w.legs} for w in o.waypoints]
+    if poses:  # as the fast engine's rows (SimRunResult.to_dict(poses=True))
+        for row, w in zip(wps, o.waypoints, strict=True):
+            row["estimate"] = list(w.estimate) if w.estimate is not None else None
+            row["truth"] = list(w.truth) if w.truth is not None else None
     n = len(pl.site.waypoints) if route_limit is None else min(len(pl.site.waypoints), route_limit)
     return {
         "seed": int(seed),
         "ok": bool(o.ok),
+        "reason": o.reason,
+        "failed_at": o.failed_at,
         "reached": sum(1 for w in wps if w["error_m"] is not None),
         "n_waypoints": n,
         "waypoints": wps,
@@ -61,11 +69,13 @@ def run_engine(
     filter_config: str = "range-bearing",
     route_limit: int | None = None,
     max_sim_s: float = 3600.0,
+    poses: bool = False,
 ) -> list[dict]:
     """Run rows (``seed``, ``ok``, ``reached``, ``waypoints``, ``sim_s``, ``wall_s``) of one
-    engine on placement ``pl``, one per seed, in this process."""
+    engine on placement ``pl``, one per seed, in this process (``poses``: each waypoint's row
+    also has the estimate and the truth when it was accepted)."""
     if engine == "robot-run":
-        return [_robot_run_row(pl, s, filter_config, route_limit, max_sim_s) for s in seeds]
+        return [_robot_run_row(pl, s, filter_config, route_limit, max_sim_s, poses) for s in seeds]
     if engine != "fast":
         raise ValueError(f"engine must be one of {ENGINES}, not {engine!r}")
     from runtime.simscore.runs import markers_tuple, run_batch
@@ -75,7 +85,7 @@ def run_engine(
         opts["route_limit"] = int(route_limit)
     # the first run builds the filter and compiles kernels: a warm-up that is not timed
     run_batch(pl.site, markers_tuple(pl.markers), [seeds[0]], filter_config, {**opts})
-    return run_batch(pl.site, markers_tuple(pl.markers), list(seeds), filter_config, opts)
+    return run_batch(pl.site, markers_tuple(pl.markers), list(seeds), filter_config, opts, poses)
 
 
 def _run_error(row: dict) -> float | None:

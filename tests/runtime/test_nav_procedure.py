@@ -148,3 +148,79 @@ def test_a_non_finite_estimate_fails_the_run_instead_of_driving_nan_metres():
         out = nav.next(bad)
         assert isinstance(out, Finished) and not out.ok and "not finite" in out.reason
         assert out.waypoint == 1
+
+
+class MissWorld(World):
+    """Drives of a leg end ``miss`` metres past (positive) or short of the commanded distance
+    (only the first leg's with ``once``); drives shorter than ``deadband`` do not move."""
+
+    def __init__(self, miss=0.0, deadband=0.0, once=False, **kw):
+        super().__init__(**kw)
+        self.miss, self.deadband, self.once = miss, deadband, once
+
+    def execute(self, a):
+        if isinstance(a, Drive) and a.purpose == "leg":
+            self.drives += 1
+            if abs(a.distance) < self.deadband:
+                return MotionResult(0.0)
+            d = a.distance + math.copysign(1.0, a.distance) * self.miss
+            if self.once:
+                self.miss = 0.0
+            self._move(d)
+            return MotionResult(d)
+        return super().execute(a)
+
+
+def legs_to(acts, waypoint):
+    out, current = [], 0
+    for a in acts:
+        if isinstance(a, Arrived):
+            current = a.waypoint + 1
+        elif isinstance(a, Drive) and a.purpose == "leg" and current == waypoint:
+            out.append(a)
+    return out
+
+
+def test_a_short_leg_gets_a_correction_that_ends_within_the_fine_tolerance():
+    w = MissWorld(miss=-0.05, once=True)  # the leg stops 5 cm short
+    nav = Navigator([(0.0, 0.0), (0.5, 0.0)], NavParams(fine_tolerance_m=0.02))
+    acts = run(nav, w)
+    assert acts[-1].ok
+    legs = legs_to(acts, 1)
+    assert [round(a.distance, 3) for a in legs] == [0.5, 0.05]  # the leg, then the correction
+    assert nav.state.stats[1].corrections == 1
+    assert math.hypot(w.x - 0.5, w.y) < 1e-9
+    # the correction leg ends with an observation like every leg
+    i = acts.index(legs[1])
+    assert isinstance(acts[i + 1], Snapshot)
+    # with the procedure before the corrections, the 5 cm is accepted
+    w0 = MissWorld(miss=-0.05)
+    acts0 = run(Navigator([(0.0, 0.0), (0.5, 0.0)], NavParams(max_corrections=0)), w0)
+    assert [round(a.distance, 3) for a in legs_to(acts0, 1)] == [0.5]
+    assert math.hypot(w0.x - 0.5, w0.y) == pytest.approx(0.05)
+
+
+def test_an_overshoot_is_corrected_backwards_without_a_half_turn():
+    w = MissWorld(miss=0.04, once=True)  # the leg ends 4 cm past
+    acts = run(Navigator([(0.0, 0.0), (0.5, 0.0)], NavParams(fine_tolerance_m=0.02)), w)
+    legs = legs_to(acts, 1)
+    assert [round(a.distance, 3) for a in legs] == [0.5, -0.04]
+    heading_turns = [a for a in acts if isinstance(a, Turn) and a.purpose == "heading"]
+    assert heading_turns == []  # straight ahead, then straight back: no turn at all
+    assert math.hypot(w.x - 0.5, w.y) < 1e-9
+    # past reverse_within_m the robot turns round instead
+    w2 = MissWorld(miss=0.04, once=True)
+    acts2 = run(Navigator([(0.0, 0.0), (0.5, 0.0)], NavParams(reverse_within_m=0.0)), w2)
+    assert all(a.distance > 0 for a in legs_to(acts2, 1))
+    assert any(isinstance(a, Turn) and a.purpose == "heading" for a in acts2)
+
+
+def test_corrections_stop_after_their_budget():
+    # a robot that cannot make short moves: the correction never gets closer
+    w = MissWorld(miss=-0.06, deadband=0.1)
+    acts = run(Navigator([(0.0, 0.0), (1.0, 0.0)], NavParams(max_corrections=2)), w)
+    assert acts[-1].ok
+    assert [round(a.distance, 3) for a in legs_to(acts, 1)] == [1.0, 0.06, 0.06]
+    w3 = MissWorld(miss=-0.06, deadband=0.1)
+    acts3 = run(Navigator([(0.0, 0.0), (1.0, 0.0)], NavParams(max_corrections=3)), w3)
+    assert len(legs_to(acts3, 1)) == 4
