@@ -97,6 +97,7 @@ class SceneConfig:
     p_board: float = 0.08
     p_boxes: float = 0.08
     snap_to_wall: float = 0.30  # m behind the marker pose searched for the wall face
+    snap_rays: int = 5  # rays across the sheet's width; it goes on the front-most face they hit
     lighting: LightingConfig = field(default_factory=LightingConfig)
     max_depth: float = 60.0
     max_tag_distance: float = 20.0  # farther sheets are < 5 px wide: not drawn
@@ -223,25 +224,45 @@ def scene_from_placement(placement, cfg: SceneConfig | None = None, **kw) -> Sce
 
 
 def _place_tag(scene: Scene, m, levels, texel) -> TagSprite:
+    """The sheet of marker ``m``, taped to the wall behind its pose.
+
+    The wall is searched along the marker's back normal from ``snap_rays`` points across the
+    sheet's width, and the sheet goes onto the front-most face any of them hits: a sheet taped
+    to a wall lies on its surface and is never hidden by the wall it is taped to.  A SLAM
+    map's walls are ragged by a cell or two; searched from the centre alone (``snap_rays:
+    1``, the renderer before 2026-12-24 night), the sheet sank into a recess and the cells
+    beside it hid part of it: on the ACES site's placements robot-run read about half the
+    sightings the detection table predicts, and the ekf placements (which lean on such
+    sheets) localized worse in robot-run than in the fast engine.
+    """
     n = np.array([math.cos(m.theta), math.sin(m.theta)])
+    right = np.array([-n[1], n[0]])  # facing the sheet (looking along -n), +u is to the right
     x, y = float(m.x), float(m.y)
     snap = scene.cfg.snap_to_wall
     if snap > 0:
-        t, _, _, _, _ = _cast(
-            scene.solid,
-            scene.resolution,
-            scene.origin[0],
-            scene.origin[1],
-            x,
-            y,
-            -n[0],
-            -n[1],
-            snap,
-        )
-        if t < snap:
-            t = max(0.0, t - 0.002)
+        k = max(1, int(scene.cfg.snap_rays))
+        offsets = [0.0] if k == 1 else np.linspace(-0.5, 0.5, k) * scene.tag_size
+        hits = []
+        for u in offsets:
+            px, py = x + u * right[0], y + u * right[1]
+            t, _, _, _, _ = _cast(
+                scene.solid,
+                scene.resolution,
+                scene.origin[0],
+                scene.origin[1],
+                px,
+                py,
+                -n[0],
+                -n[1],
+                snap,
+            )
+            # a ray that starts inside a wall or off the map (t = 0: the sheet's edge over a
+            # corner) finds no face
+            if 0.0 < t < snap:
+                hits.append(t)
+        if hits:
+            t = max(0.0, min(hits) - 0.002)
             x, y = x - n[0] * t, y - n[1] * t
-    right = np.array([-n[1], n[0]])  # facing the sheet (looking along -n), +u is to the right
     gain = _light_at(scene, x + 0.1 * n[0], y + 0.1 * n[1])
     return TagSprite(
         int(m.id), np.array([x, y, scene.tag_height]), right, n, levels, texel, float(gain)

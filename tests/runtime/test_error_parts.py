@@ -34,6 +34,26 @@ def test_runs_give_parts_that_bound_the_error_and_match_the_fast_engine():
         assert w["error"] <= w["localization"] + w["arrival"] + 1e-9  # triangle inequality
         # accepted within reach_tolerance_m of the estimate, unless after max_legs legs
         assert w["arrival"] <= 0.2 + 1e-9 or w["legs"] >= NavParams().max_legs
+    # the correction legs bring the robot within fine_tolerance_m (0.02 m) by its estimate,
+    # bar the waypoints whose budget of corrections ran out (0.008 m on average on ECS)
+    assert sum(w["arrival"] for w in row["waypoints"]) / len(row["waypoints"]) < 0.015
+
+
+def test_robot_run_rows_carry_the_estimate_and_truth_of_each_arrival():
+    from placement.placement_file import load_placement
+    from runtime.simscore.agreement import run_engine
+
+    pl = load_placement(PLACEMENTS_DIR / "uniform.yaml")
+    (row,) = run_engine("robot-run", pl, [3], route_limit=2, poses=True)
+    assert row["ok"] and row["reason"] and row["failed_at"] == -1
+    (w0, w1) = row["waypoints"]
+    assert w0["waypoint"] == 0 and w0["error_m"] == 0.0
+    tx, ty = w1["truth"][:2]
+    wx, wy = pl.site.waypoints[1][:2]
+    assert w1["error_m"] == pytest.approx(math.hypot(tx - wx, ty - wy))
+    assert len(w1["estimate"]) == 3 and w1["legs"] >= 1
+    (plain,) = run_engine("robot-run", pl, [3], route_limit=2)
+    assert "estimate" not in plain["waypoints"][1]
 
 
 def _report(tmp_path, labels):
@@ -62,6 +82,24 @@ def test_a_report_folder_gives_parts_per_placement_and_correlations(tmp_path, ca
     c = out["correlations"]["ekf"]
     assert set(c) == {"error", "localization", "arrival"} and c["error"]["n"] == 3
     assert set(out["correlations_per_site"]) == {"ecs"}
+    assert out["engine"] == "fast" and out["navigation"]["fine_tolerance_m"] == 0.02
+
+
+def test_placements_added_to_the_folder_run_and_get_the_scorers_computed_here(tmp_path, capsys):
+    folder = _report(tmp_path, ["cd", "uniform", "gh"])
+    shutil.copy(
+        folder / "placements" / "ecs" / "cd.yaml", folder / "placements" / "ecs" / "cd-copy.yaml"
+    )
+    argv = ["--report", str(folder), "--seeds", "0", "--jobs", "1", "--scorer", "set", "--json"]
+    assert main(argv) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert set(out["placements"]) == {"ecs/cd", "ecs/uniform", "ecs/gh", "ecs/cd-copy"}
+    # the same markers run the same seeded world
+    assert out["placements"]["ecs/cd-copy"] == out["placements"]["ecs/cd"]
+    # ekf comes from the report (3 placements), set is computed for all four
+    assert out["correlations"]["ekf"]["error"]["n"] == 3
+    assert out["correlations"]["set"]["error"]["n"] == 4
+    assert out["scorers_computed"] == ["set"]
 
 
 @pytest.mark.parametrize(
@@ -73,6 +111,9 @@ def test_a_report_folder_gives_parts_per_placement_and_correlations(tmp_path, ca
         ("no-report", [], "report.json"),
         ("no-placement", [], "placement"),
         ("bad-scores", [], "no mapping"),
+        (None, ["--scorer", "no-such-scorer"], "no-such-scorer"),
+        (None, ["--scorer", "sim"], "sim score"),
+        (None, ["--engine", "warp"], "--engine"),
     ],
 )
 def test_bad_input_is_one_line_and_exit_2(tmp_path, capsys, setup, argv, needle):

@@ -330,3 +330,34 @@ def test_window_glare_darkens_the_rest_of_the_frame(corridor):
     assert i_win.exposure < 0.8 * i_no.exposure
     floor_rows = slice(400, 480)  # the floor, far from the window, is darker with it in view
     assert f_win[floor_rows].mean() < 0.85 * f_no[floor_rows].mean()
+
+
+def test_a_sheet_on_a_ragged_wall_lies_on_its_front_most_face_and_is_read(detectors):
+    """A SLAM wall steps by a cell under the sheet: the sheet goes onto the face that stands
+    out, so the wall it is taped to hides none of it (``snap_rays``); searched from its centre
+    alone, it sank into the recess and the step hid part of it (what robot-run saw on ACES)."""
+    free = _corridor_free()
+    w = int(round(WALL / RES))
+    x_tag = 6.0
+    # the lower wall stands one cell further out right of the sheet's centre
+    c_step = int(round(x_tag / RES)) + 1
+    free[w, c_step : c_step + 10] = False
+    occ = OccupancyMap.from_free_mask(free, RES)
+    # the candidate's pose: on the recessed wall's first free cell, 2 cells off the step
+    tag = Marker(IDS[1], x_tag, WALL + 1.5 * RES, math.pi / 2)
+    cam = (x_tag, WALL + 1.6)  # straight in front of it
+    yaw = -math.pi / 2
+    seen = {}
+    for rays in (1, 5):
+        scene = build_scene(occ, [tag], cfg=SceneConfig(clutter=False, snap_rays=rays))
+        frame, info = CameraRenderer(scene, MLC3000, seed=2).render(*cam, yaw, with_info=True)
+        (vt,) = info.tags
+        read = IDS[1] in {d.tag_id for d in detectors["MLC3000"].detect(frame)}
+        seen[rays] = (vt.visible_fraction, read)
+        sheet_y = scene.tags[0].center[1]
+        if rays == 5:  # on the step's face, the front-most one
+            assert sheet_y == pytest.approx(WALL + RES, abs=0.003)
+        else:  # on the recessed face behind the centre
+            assert sheet_y == pytest.approx(WALL, abs=0.003)
+    assert seen[5] == (1.0, True)
+    assert seen[1][0] < 0.9
