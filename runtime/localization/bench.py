@@ -143,7 +143,7 @@ def _snapshot_sightings(site, markers, pose, views):
     from .marker_geometry import tag_centres
     from .sighting import Sighting, project_tag_corners
 
-    centres = tag_centres(site.map, markers)
+    centres = tag_centres(site.map, markers, tag_size=site.marker_model.tag_size)
     mm = site.marker_model
     out = []
     for k, mk in enumerate(markers):

@@ -44,6 +44,7 @@ from numba import njit
 
 from placement.occupancy import FREE
 from runtime.camera_models import CameraModel
+from runtime.localization.marker_geometry import MAX_SNAP_M, SNAP_RAYS, tag_centres
 from runtime.sim import render_textures as tex
 from runtime.sim.lighting import LightingConfig, exposure_from_mean, glare_veil, light_field
 
@@ -96,8 +97,8 @@ class SceneConfig:
     p_poster: float = 0.14
     p_board: float = 0.08
     p_boxes: float = 0.08
-    snap_to_wall: float = 0.30  # m behind the marker pose searched for the wall face
-    snap_rays: int = 5  # rays across the sheet's width; it goes on the front-most face they hit
+    snap_to_wall: float = MAX_SNAP_M  # m behind the marker pose searched for the wall face
+    snap_rays: int = SNAP_RAYS  # points across the sheet's width searched for it (tag_centres)
     lighting: LightingConfig = field(default_factory=LightingConfig)
     max_depth: float = 60.0
     max_tag_distance: float = 20.0  # farther sheets are < 5 px wide: not drawn
@@ -202,11 +203,16 @@ def build_scene(
         tag_height=float(tag_height),
     )
     cache: dict[int, tuple[list[np.ndarray], float]] = {}
-    for m in markers:
+    markers = list(markers)
+    if cfg.snap_to_wall > 0 and markers:
+        centres = tag_centres(occ, markers, cfg.snap_to_wall, tag_size, cfg.snap_rays)
+    else:
+        centres = np.array([(float(m.x), float(m.y)) for m in markers]).reshape(-1, 2)
+    for m, centre in zip(markers, centres, strict=True):
         if m.id not in cache:
             cache[m.id] = tex.paper_texture(tag_image(int(m.id)), tag_size)
         levels, texel = cache[m.id]
-        scene.tags.append(_place_tag(scene, m, levels, texel))
+        scene.tags.append(_place_tag(scene, m, levels, texel, centre))
     return scene
 
 
@@ -223,46 +229,14 @@ def scene_from_placement(placement, cfg: SceneConfig | None = None, **kw) -> Sce
     )
 
 
-def _place_tag(scene: Scene, m, levels, texel) -> TagSprite:
-    """The sheet of marker ``m``, taped to the wall behind its pose.
-
-    The wall is searched along the marker's back normal from ``snap_rays`` points across the
-    sheet's width, and the sheet goes onto the front-most face any of them hits: a sheet taped
-    to a wall lies on its surface and is never hidden by the wall it is taped to.  A SLAM
-    map's walls are ragged by a cell or two; searched from the centre alone (``snap_rays:
-    1``, the renderer before 2026-12-24 night), the sheet sank into a recess and the cells
-    beside it hid part of it: on the ACES site's placements robot-run read about half the
-    sightings the detection table predicts, and the ekf placements (which lean on such
-    sheets) localized worse in robot-run than in the fast engine.
-    """
+def _place_tag(scene: Scene, m, levels, texel, centre) -> TagSprite:
+    """The sheet of marker ``m``, its centre ``centre`` on the wall face
+    (:func:`runtime.localization.marker_geometry.tag_centres`, the rule the filter's geometric
+    models use too: a sheet taped to a wall lies on its front-most face, so the wall it is
+    taped to hides none of it)."""
     n = np.array([math.cos(m.theta), math.sin(m.theta)])
     right = np.array([-n[1], n[0]])  # facing the sheet (looking along -n), +u is to the right
-    x, y = float(m.x), float(m.y)
-    snap = scene.cfg.snap_to_wall
-    if snap > 0:
-        k = max(1, int(scene.cfg.snap_rays))
-        offsets = [0.0] if k == 1 else np.linspace(-0.5, 0.5, k) * scene.tag_size
-        hits = []
-        for u in offsets:
-            px, py = x + u * right[0], y + u * right[1]
-            t, _, _, _, _ = _cast(
-                scene.solid,
-                scene.resolution,
-                scene.origin[0],
-                scene.origin[1],
-                px,
-                py,
-                -n[0],
-                -n[1],
-                snap,
-            )
-            # a ray that starts inside a wall or off the map (t = 0: the sheet's edge over a
-            # corner) finds no face
-            if 0.0 < t < snap:
-                hits.append(t)
-        if hits:
-            t = max(0.0, min(hits) - 0.002)
-            x, y = x - n[0] * t, y - n[1] * t
+    x, y = float(centre[0]), float(centre[1])
     gain = _light_at(scene, x + 0.1 * n[0], y + 0.1 * n[1])
     return TagSprite(
         int(m.id), np.array([x, y, scene.tag_height]), right, n, levels, texel, float(gain)

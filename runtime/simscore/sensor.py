@@ -173,8 +173,9 @@ class FastSensor:
             from runtime.localization.sighting import camera_views
 
             self.range_bias = float(fitted_noise()["range_rel_bias"])
-            self._geo = (camera_views(self.rig), tag_centres(self.site.map, self.markers),
-                         self.site.marker_model)  # fmt: skip
+            mm = self.site.marker_model
+            centres = tag_centres(self.site.map, self.markers, tag_size=mm.tag_size)
+            self._geo = (camera_views(self.rig), centres, mm)
         return self._geo
 
     def read(self, rng: np.random.Generator, pose, cameras=None) -> list[int]:

@@ -289,10 +289,15 @@ def test_marker_sheets_sit_on_the_wall_face(ecs):
     for (x, y), m in zip(c, markers):
         back = math.hypot(x - m.x, y - m.y)
         assert back <= 0.31
-        # the sheet lies behind the pose, against the normal, and a step further is not free
+        # the sheet lies behind the pose, against the normal, and a step further behind some
+        # point of its width is not free: it lies on the front-most face behind it
         nx, ny = math.cos(m.theta), math.sin(m.theta)
         assert (x - m.x) * nx + (y - m.y) * ny <= 1e-9
-        assert not site.map.is_free_xy(x - 0.01 * nx, y - 0.01 * ny) or back == 0.0
+        across = [u * site.marker_model.tag_size for u in (-0.5, -0.25, 0.0, 0.25, 0.5)]
+        behind = [
+            site.map.is_free_xy(x - u * ny - 0.01 * nx, y + u * nx - 0.01 * ny) for u in across
+        ]
+        assert not all(behind) or back == 0.0
 
 
 def test_a_run_records_the_models_parameters_not_just_their_name():

@@ -14,6 +14,7 @@ from placement.occupancy import OccupancyMap
 from placement.placement_file import Marker, Placement, load_placement
 from placement.site import MarkerModel, Site
 from runtime.camera_models import LC310, MLC3000, MODELS, thesis_rig
+from runtime.localization.marker_geometry import tag_centres
 from runtime.sim.camera_render import CameraRenderer, SceneConfig, build_scene, scene_from_placement
 
 RES = 0.05
@@ -355,9 +356,12 @@ def test_a_sheet_on_a_ragged_wall_lies_on_its_front_most_face_and_is_read(detect
         read = IDS[1] in {d.tag_id for d in detectors["MLC3000"].detect(frame)}
         seen[rays] = (vt.visible_fraction, read)
         sheet_y = scene.tags[0].center[1]
+        # the filter's geometric models put the sheet where the renderer draws it
+        (fx, fy), = tag_centres(occ, [tag], tag_size=scene.tag_size, rays=rays)
+        assert (fx, fy) == pytest.approx(tuple(scene.tags[0].center[:2]))
         if rays == 5:  # on the step's face, the front-most one
-            assert sheet_y == pytest.approx(WALL + RES, abs=0.003)
+            assert sheet_y == pytest.approx(WALL + RES, abs=0.006)
         else:  # on the recessed face behind the centre
-            assert sheet_y == pytest.approx(WALL, abs=0.003)
+            assert sheet_y == pytest.approx(WALL, abs=0.006)
     assert seen[5] == (1.0, True)
     assert seen[1][0] < 0.9

@@ -111,7 +111,7 @@ class BearingModel(ObservationModel):
         super().__init__(config, context)
         site = context.site
         self.tag_size = float(site.marker_model.tag_size)
-        self.centres = tag_centres(site.map, context.markers)
+        self.centres = tag_centres(site.map, context.markers, tag_size=self.tag_size)
         self.refused_total = 0
         self._last_rows = None
         self.last_log_scale = 0.0  # log of the largest likelihood of the last call
