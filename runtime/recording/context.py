@@ -156,4 +156,16 @@ def load_run_context(recording, tmpdir: str | Path, force: bool = False):
         raise InputError(src, err.problem, field) from None
     robot_cfg = _safe_yaml(att[ROBOT], src, f"attachments.{ROBOT}") if ROBOT in att else {}
     filter_cfg = _safe_yaml(att[FILTER], src, f"attachments.{FILTER}") if FILTER in att else {}
+    _recorded_before_sheet_rays(filter_cfg)
     return site, placement, robot_cfg, filter_cfg
+
+
+def _recorded_before_sheet_rays(filter_cfg: dict) -> None:
+    """A geometric model's parameters recorded without ``sheet_rays`` come from a run before
+    the field (2026-12-24 night): its world and its filter put each sheet on the wall face
+    found from the sheet's centre alone, so its replay must too (``sheet_rays: 1``;
+    :mod:`runtime.localization.marker_geometry`).  The default, 5, would move sheets on
+    ragged walls and the replay would no longer reproduce the run."""
+    params = filter_cfg.get("observation_params")
+    if isinstance(params, dict) and "bearing_sigma_deg" in params:
+        params.setdefault("sheet_rays", 1)

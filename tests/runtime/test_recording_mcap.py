@@ -509,3 +509,18 @@ def test_summary_command(recorded, tmp_path, capsys):
     assert main([str(bad)]) == 2
     err = capsys.readouterr().err
     assert err.strip() == f"{bad}: not an MCAP file (bad magic bytes)"
+
+
+def test_a_geometric_filter_recorded_before_sheet_rays_replays_with_the_centre_rule():
+    from runtime.recording.context import _recorded_before_sheet_rays
+
+    old = {"observation_model": "range-bearing", "observation_params": {"bearing_sigma_deg": 0.1}}
+    _recorded_before_sheet_rays(old)
+    assert old["observation_params"]["sheet_rays"] == 1  # the rule of its day
+    new = {"observation_params": {"bearing_sigma_deg": 0.1, "sheet_rays": 5}}
+    _recorded_before_sheet_rays(new)
+    assert new["observation_params"]["sheet_rays"] == 5
+    thesis = {"observation_model": "sector", "observation_params": {"r_max": 4.0}}
+    _recorded_before_sheet_rays(thesis)
+    assert "sheet_rays" not in thesis["observation_params"]
+    _recorded_before_sheet_rays({})  # no filter attachment: nothing to do

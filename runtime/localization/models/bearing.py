@@ -34,7 +34,7 @@ import numpy as np
 from numba import njit
 from pydantic import Field
 
-from ..marker_geometry import tag_centres
+from ..marker_geometry import SNAP_RAYS, tag_centres
 from ..sighting import REFUSALS, Observation, _measure_kernel, camera_table, corner_arrays
 from .base import LikelihoodInfo, ModelConfig, ModelContext, ObservationModel
 from .sighting_kernel import sighting_likelihood
@@ -59,6 +59,8 @@ class BearingConfig(ModelConfig):
     marker_sigma_m: float = Field(0.03, ge=0.0, le=5.0)
     outlier: float = Field(0.05, gt=0.0, lt=1.0)
     max_range_m: float = Field(8.0, gt=0.0, le=100.0)  # sightings farther than this: refused
+    # points across a sheet's width searched for its wall face (marker_geometry.tag_centres)
+    sheet_rays: int = Field(SNAP_RAYS, ge=1, le=64)
 
 
 FAR = len(REFUSALS)  # the refusal code of a sighting beyond max_range_m
@@ -111,7 +113,9 @@ class BearingModel(ObservationModel):
         super().__init__(config, context)
         site = context.site
         self.tag_size = float(site.marker_model.tag_size)
-        self.centres = tag_centres(site.map, context.markers, tag_size=self.tag_size)
+        self.centres = tag_centres(
+            site.map, context.markers, tag_size=self.tag_size, rays=config.sheet_rays
+        )
         self.refused_total = 0
         self._last_rows = None
         self.last_log_scale = 0.0  # log of the largest likelihood of the last call
