@@ -4,7 +4,7 @@ its sparse scatter predict against the dense shift-and-add it replaced.
     python -m runtime.localization.histogram_bench            # table
     python -m runtime.localization.histogram_bench --json     # machine-readable
 
-Replays: ``recordings/sample/ecs-cd-s0.mcap`` (30 s of run, 23 predicts, 8 observations)
+Replays: ``recordings/sample/ecs-cd-s0.mcap`` (35 s of run, 29 predicts, 10 observations)
 through each histogram config, as ``robot-replay --filter`` does (build, reset, the recorded
 calls).  Reported per config: states, the largest support (states of non-zero probability),
 the filter's time (median of ``--repeat`` replays, the first one also compiles or loads
