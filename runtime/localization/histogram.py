@@ -72,8 +72,8 @@ discretized model, and the discretized model differs from the continuous one by
   exactly known pose is its nearest state).
 
 Measured on ``recordings/sample/ecs-cd-s0.mcap`` as it was before its regeneration of
-2026-12-24 night (30 s of run; now 35 s, with a correction leg) (370 × 460 cells of 0.05 m: 6.1 M states
-with every cell, over the cap; 1.32 M in free cells; ``python -m
+2026-12-24 night (30 s of run; now 35 s, with a correction leg) (370 × 460 cells of 0.05 m:
+6.1 M states with every cell, over the cap; 1.32 M in free cells; ``python -m
 runtime.localization.histogram_bench``, medians of 3 on the shared 2-core machine under load):
 
 =================================  =======  ========  =========  ===========
