@@ -42,7 +42,7 @@ import numpy as np
 
 from plumbing.cli_parser import OneLineParser
 from plumbing.errors import InputError
-from runtime.compare.json_command import run_json_command
+from runtime.compare.json_command import add_run_options, run_json_command
 from runtime.compare.options import ENGINES
 from runtime.compare.seed_list import parse_seeds
 
@@ -244,17 +244,13 @@ def main(argv: list[str] | None = None) -> int:
         "-o docs/experiment/two-sites/error_parts.json",
     )
     ap.add_argument("--report", default=str(DEFAULT_REPORT), help="a two-site report folder")
-    ap.add_argument("--seeds", default="0-19", help="run seeds (default 0-19, the report's)")
-    ap.add_argument("--engine", default="fast", help="fast (default) or robot-run")
+    add_run_options(ap, seeds="0-19", engine="fast", seeds_note=", the report's")
     ap.add_argument(
         "--scorer",
         action="append",
         default=[],
         help="a cheap scorer to compute for every placement (repeatable), e.g. ekf-measured",
     )
-    ap.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
-    ap.add_argument("--json", action="store_true", help="print JSON instead of the table")
-    ap.add_argument("-o", "--output", help="also write the JSON here")
     args = ap.parse_args(argv)
     return run_json_command(
         args.output,

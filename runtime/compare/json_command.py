@@ -1,5 +1,6 @@
-"""The shared ending of the analysis commands (``error_parts``, ``paired_test``): refuse a bad
-``-o`` before any run, do the work, print the table or the JSON, then write the JSON.
+"""What the analysis commands (``error_parts``, ``paired_test``) share: their run options
+(:func:`add_run_options`) and their ending (:func:`run_json_command`: refuse a bad ``-o``
+before any run, do the work, print the table or the JSON, then write the JSON).
 
 Hours of runs must not end in a traceback because the output path was a directory, and a report
 must be printed before an unwritable file is reported.  Bad input is one line and exit 2.
@@ -14,6 +15,18 @@ from collections.abc import Callable
 from plumbing.errors import InputError
 
 MAX_JOBS = 64
+
+
+def add_run_options(
+    ap, seeds: str, engine: str, seeds_note: str = "", output_note: str = ""
+) -> None:
+    """``--seeds``, ``--engine``, ``--jobs``, ``--json`` and ``-o``, with these defaults."""
+    other = "fast" if engine == "robot-run" else "robot-run"
+    ap.add_argument("--seeds", default=seeds, help=f"run seeds (default {seeds}{seeds_note})")
+    ap.add_argument("--engine", default=engine, help=f"{engine} (default) or {other}")
+    ap.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
+    ap.add_argument("--json", action="store_true", help="print JSON instead of the table")
+    ap.add_argument("-o", "--output", help=f"also write the JSON{output_note} here")
 
 
 def run_json_command(

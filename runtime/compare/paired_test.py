@@ -19,7 +19,7 @@ from pathlib import Path
 
 from plumbing.cli_parser import OneLineParser
 from plumbing.errors import InputError
-from runtime.compare.json_command import run_json_command
+from runtime.compare.json_command import add_run_options, run_json_command
 from runtime.compare.options import ENGINES
 from runtime.compare.seed_list import parse_seeds
 
@@ -106,11 +106,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     ap.add_argument("a", help="placement A")
     ap.add_argument("b", help="placement B (the baseline)")
-    ap.add_argument("--seeds", default="6000-6029", help="run seeds (default 6000-6029)")
-    ap.add_argument("--engine", default="robot-run", help="robot-run (default) or fast")
-    ap.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
-    ap.add_argument("--json", action="store_true", help="print JSON instead of the summary")
-    ap.add_argument("-o", "--output", help="also write the JSON (with every run) here")
+    add_run_options(ap, "6000-6029", "robot-run", output_note=" (with every run)")
     args = ap.parse_args(argv)
     return run_json_command(
         args.output,
