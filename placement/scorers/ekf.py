@@ -58,14 +58,23 @@ Statistics (``statistic=``):
     the clearance (distance to the nearest non-free cell minus the robot's radius), or its error
     exceeds the procedure's 4 m rule; independent across stops.
 
+``waypoints`` on the measured table (registered as ``ekf-measured-waypoints``) is the model
+picked on a calibration set that the experiment does not use (28 perturbed and random
+placements of both sites, fast-engine runs on seeds 3000..3019,
+:mod:`runtime.compare.scorer_calibration`): Spearman ρ +0.94 with the mean waypoint error
+there, against +0.92 for ``ekf-measured`` and +0.60 for the sector's ``waypoints``.  The
+outcome is the true distance to the waypoint when the robot accepts it, which is what this
+statistic predicts; on the measured table the waypoints' sightings are the ones the robot
+really makes, which the sector got wrong (it ranked ECS's placements by ``waypoints`` worst).
+
 ``mean`` is the default because it is smooth in the placement: every marker that shortens any
 stretch without a sighting lowers it, so greedy, coordinate descent, hill climbing and annealing
 see a slope everywhere.  ``max`` only sees the single worst gap (plateaus: every other change is
 a tie), and ``fail`` saturates — near 0 for any reasonable k=20 placement and near 1 for poor
 ones — so it ranks neither well.  The mean weighs the legs as much as the waypoints, and the
 legs are where the simulated runs failed (``docs/experiment/report.md``).  Registered as
-``ekf`` (mean), ``ekf-max``, ``ekf-waypoints``, ``ekf-fail`` and ``ekf-measured`` (mean, measured
-visibility); :class:`EkfScorer` takes any statistic, visibility, a
+``ekf`` (mean), ``ekf-max``, ``ekf-waypoints``, ``ekf-fail``, ``ekf-measured`` (mean, measured
+visibility) and ``ekf-measured-waypoints``; :class:`EkfScorer` takes any statistic, visibility, a
 :class:`~placement.filter_noise.FilterNoise` and a detection probability.
 """
 
@@ -474,9 +483,10 @@ class EkfScorer:
         self.detect_prob = float(detect_prob)
         self.visibility = visibility
         self._sighting = sighting
-        self.name = "ekf" if statistic == "mean" else f"ekf-{statistic}"
-        if visibility == "measured":
-            self.name += "-measured"
+        # the registered names: ekf, ekf-max, ..., ekf-measured, ekf-measured-waypoints
+        self.name = "ekf" + ("-measured" if visibility == "measured" else "")
+        if statistic != "mean":
+            self.name += f"-{statistic}"
         self._cache: dict[int, EkfEvaluator] = {}
 
     def evaluator(self, problem: PlacementProblem) -> EkfEvaluator:
@@ -502,6 +512,12 @@ def factory(**opts) -> EkfScorer:
 def measured_factory(**opts) -> EkfScorer:
     """Entry point ``ekf-measured``: the mean statistic on the measured detection table."""
     return EkfScorer(**{"visibility": "measured", **opts})
+
+
+def measured_waypoints_factory(**opts) -> EkfScorer:
+    """Entry point ``ekf-measured-waypoints``: the waypoints statistic on the measured
+    detection table; picked on a calibration set (:mod:`runtime.compare.scorer_calibration`)."""
+    return EkfScorer(**{"visibility": "measured", "statistic": "waypoints", **opts})
 
 
 def max_factory(**opts) -> EkfScorer:

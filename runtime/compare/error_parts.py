@@ -191,6 +191,8 @@ def analyse(
         "placements": per_placement,
         "correlations": corr,
         "correlations_per_site": per_site,
+        # every run's parts, so that a scorer can be correlated later without the runs again
+        "runs": flat_rows,
     }
 
 
@@ -244,7 +246,9 @@ def main(argv: list[str] | None = None) -> int:
         "-o docs/experiment/two-sites/error_parts.json",
     )
     ap.add_argument("--report", default=str(DEFAULT_REPORT), help="a two-site report folder")
-    add_run_options(ap, seeds="0-19", engine="fast", seeds_note=", the report's")
+    add_run_options(
+        ap, "0-19", "fast", seeds_note=", the report's", output_note=" (with every run)"
+    )
     ap.add_argument(
         "--scorer",
         action="append",

@@ -83,6 +83,26 @@ def test_registered_and_the_default_model_matches_the_robot():
         EkfScorer(visibility="cone")
 
 
+def test_the_measured_waypoints_scorer_is_the_waypoint_sigma_on_the_measured_table(
+    corridor_problem, wall
+):
+    prob = corridor_problem(wall)
+    sc = get_scorer("ekf-measured-waypoints")
+    assert sc.name == "ekf-measured-waypoints"
+    assert (sc.visibility, sc.statistic) == ("measured", "waypoints")
+    sel = list(range(0, prob.n_candidates - 1))
+    ev = sc.evaluator(prob)
+    sig = ev.sigma_profile(sel)  # (stops, 2): prior and posterior σ per stop
+    wp = np.asarray(ev.t.stops.waypoint) >= 0
+    assert wp.any() and sc.score(prob, sel) == pytest.approx(float(np.mean(sig[wp, 1])), rel=1e-9)
+    # more markers never make the expected waypoint error larger
+    assert sc.score(prob, sel) <= sc.score(prob, sel[:-2]) + 1e-12
+    # a one-marker swap evaluated incrementally equals the full recompute
+    ev.swap_begin(sel)
+    out = [j for j in range(prob.n_candidates) if j not in sel][0]
+    assert ev.swap_try(0, out) == pytest.approx(ev.full([out, *sel[1:]]), rel=1e-12)
+
+
 def test_the_pair_kernel_cuts_by_view_angle_and_caps_the_pairs():
     from placement.sighting_model import _pairs_in_reach
 

@@ -83,6 +83,11 @@ def test_a_report_folder_gives_parts_per_placement_and_correlations(tmp_path, ca
     assert set(c) == {"error", "localization", "arrival"} and c["error"]["n"] == 3
     assert set(out["correlations_per_site"]) == {"ecs"}
     assert out["engine"] == "fast" and out["navigation"]["fine_tolerance_m"] == 0.02
+    # every run is kept, so a scorer can be correlated later: its parts give the means above
+    runs = out["runs"]["ecs/uniform"]
+    assert [r["seed"] for r in runs] == [0, 1]
+    errs = [sum(w["error"] for w in r["waypoints"]) / len(r["waypoints"]) for r in runs]
+    assert sum(errs) / 2 == pytest.approx(out["placements"]["ecs/uniform"]["error_m"])
 
 
 def test_placements_added_to_the_folder_run_and_get_the_scorers_computed_here(tmp_path, capsys):
