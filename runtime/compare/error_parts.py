@@ -42,7 +42,7 @@ import numpy as np
 
 from plumbing.cli_parser import OneLineParser
 from plumbing.errors import InputError
-from runtime.compare.json_command import add_run_options, run_json_command
+from runtime.compare.json_command import add_run_options, run_json_command, shown_path
 from runtime.compare.options import ENGINES
 from runtime.compare.seed_list import parse_seeds
 
@@ -182,7 +182,7 @@ def analyse(
         sub_scores = {k: flat_scores[k] for k in sub_rows}
         per_site[s] = correlation_with_ci(sub_scores, sub_rows, seeds, outcomes=outcomes)
     return {
-        "report": _shown(report_file),
+        "report": shown_path(report_file),
         "engine": engine,
         "navigation": _navigation(),
         "scorers_computed": list(extra_scorers),
@@ -201,15 +201,6 @@ def _navigation() -> dict:
     from runtime.robot_config import default_robot_config
 
     return default_robot_config().navigation.model_dump()
-
-
-def _shown(path: Path) -> str:
-    """The path as the output names it: relative to the working folder when inside it (a
-    committed output must not name the machine it was made on)."""
-    try:
-        return str(path.resolve().relative_to(Path.cwd().resolve()))
-    except ValueError:
-        return str(path)
 
 
 def format_report(out: dict) -> str:

@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import sys
 from collections.abc import Callable
+from pathlib import Path
 
 from plumbing.errors import InputError
 
@@ -27,6 +28,15 @@ def add_run_options(
     ap.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
     ap.add_argument("--json", action="store_true", help="print JSON instead of the table")
     ap.add_argument("-o", "--output", help=f"also write the JSON{output_note} here")
+
+
+def shown_path(path: str | Path) -> str:
+    """The path as an output names it: relative to the working folder when inside it (a
+    committed output must not name the machine it was made on)."""
+    try:
+        return str(Path(path).resolve().relative_to(Path.cwd().resolve()))
+    except ValueError:
+        return str(path)
 
 
 def run_json_command(

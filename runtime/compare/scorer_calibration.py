@@ -39,7 +39,7 @@ import numpy as np
 
 from plumbing.cli_parser import OneLineParser
 from plumbing.errors import InputError
-from runtime.compare.json_command import add_run_options, run_json_command
+from runtime.compare.json_command import add_run_options, run_json_command, shown_path
 from runtime.compare.options import ENGINES
 from runtime.compare.seed_list import parse_seeds
 
@@ -191,7 +191,7 @@ def calibrate(report_dir: Path, seeds: list[int], engine: str = "fast", jobs: in
         key=lambda lab: -_rho(corr, lab),
     )
     return {
-        "report": str(report_dir),
+        "report": shown_path(report_dir),
         "engine": engine,
         "filter": "range-bearing (the default)",
         "seeds": seeds,
