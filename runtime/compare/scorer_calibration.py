@@ -78,7 +78,8 @@ def _visible_candidates(site) -> np.ndarray:
 def calibration_placements(report_dir: Path, seed: int = GENERATION_SEED) -> list[tuple]:
     """``(site name, label, Placement)`` of the calibration set (module doc), in a fixed
     order; ``seed`` draws the moves."""
-    from placement.placement_file import Marker, Placement, load_placement
+    from placement.optimized_placement import assign_tag_ids
+    from placement.placement_file import Marker, Placement, check_markers, load_placement
 
     out = []
     rng = np.random.default_rng(seed)
@@ -96,9 +97,11 @@ def calibration_placements(report_dir: Path, seed: int = GENERATION_SEED) -> lis
         if len(cands) < 2 * k:
             raise InputError(str(site.path), f"only {len(cands)} visible candidates", "map")
 
-        def placement(poses, provenance, _site=site):
-            markers = [Marker(i + 2, float(x), float(y), float(t)) for i, (x, y, t) in
-                       enumerate(poses)]  # fmt: skip
+        ids = assign_tag_ids(k)  # the IDs an optimized placement gets (all issuable)
+
+        def placement(poses, provenance, _site=site, _ids=ids):
+            markers = [Marker(i, float(x), float(y), float(t)) for i, (x, y, t) in
+                       zip(_ids, poses)]  # fmt: skip
             return Placement(_site, markers, provenance)
 
         for label, base in bases:
@@ -118,6 +121,8 @@ def calibration_placements(report_dir: Path, seed: int = GENERATION_SEED) -> lis
             pick = rng.choice(len(cands), size=k, replace=False)
             prov = {"base": "random", "k": k, "copy": c, "seed": seed}
             out.append((site_name, f"random.{c}", placement(cands[pick], prov)))
+    for _, label, pl in out:  # what a placement file must hold (IDs, walls) holds here too
+        check_markers(pl.site, pl.markers, label)
     return out
 
 

@@ -98,3 +98,37 @@ def test_the_picked_model_is_the_highest_rho_and_the_table_shows_it():
     text = sc.format_report(out)
     assert "picked: ekf-waypoints" in text and "+0.90" in text and "n/a" in text
     json.dumps(out)
+
+
+def test_a_small_calibration_runs_scores_writes_and_picks(tmp_path, capsys, monkeypatch):
+    """The whole command on one moved copy of uniform per site and two seeds."""
+    from placement.placement_file import load_placement
+
+    monkeypatch.setattr(sc, "BASES", ("uniform",))
+    monkeypatch.setattr(sc, "SWAPS", (3,))
+    monkeypatch.setattr(sc, "COPIES", 1)
+    monkeypatch.setattr(sc, "RANDOM", 1)
+    out_file = tmp_path / "cal.json"
+    argv = ["--seeds", "3000-3001", "--jobs", "1", "--write", str(tmp_path / "w")]
+    assert sc.main([*argv, "--json", "-o", str(out_file)]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert json.loads(out_file.read_text()) == out
+    keys = {"ecs/uniform~3.0", "ecs/random.0", "aces/uniform~3.0", "aces/random.0"}
+    assert set(out["placements"]) == keys and out["seeds"] == [3000, 3001]
+    for p in out["placements"].values():
+        assert p["runs"] == 2 and set(p["scores"]) == {lab for lab, _, _ in sc.CANDIDATES}
+    c = out["correlations"]["ekf-measured-waypoints"]["mean_waypoint_error_m"]
+    assert c["n"] == 4 and -1.0 <= c["spearman"] <= 1.0
+    assert set(out["correlations_per_site"]) == {"ecs", "aces"}
+    assert out["picked"] in {lab for lab, _, _ in sc.CANDIDATES}
+    assert out["report"] == "docs/experiment/two-sites" or not out["report"].startswith("/")
+    # the written placements load, and run the same worlds as the ones scored
+    saved = load_placement(tmp_path / "w" / "placements" / "aces" / "uniform~3.0.yaml")
+    assert len(saved.markers) == 24
+
+
+def test_every_marker_has_an_issuable_id(calibration_set):
+    import codec
+
+    for _, _, pl in calibration_set:
+        assert all(codec.is_valid_id(m.id) for m in pl.markers)
