@@ -3,7 +3,8 @@ from the waypoint the robot believed it stopped.
 
     python -m runtime.compare.error_parts [--report docs/experiment/two-sites]
                                           [--seeds 0-19] [--engine fast|robot-run]
-                                          [--scorer NAME ...] [--jobs 2] [--json] [-o FILE]
+                                          [--scorer NAME ...] [--from FILE] [--jobs 2]
+                                          [--json] [-o FILE]
 
 A waypoint's error (thesis Tables E.1-E.6) is the true distance between the robot and the
 waypoint when the procedure accepts it (:mod:`runtime.navigation.procedure`).  It has two parts,
@@ -27,7 +28,15 @@ placement the mean of each part, and the Spearman and Pearson correlations of ev
 the report's ``scores`` (and of each ``--scorer`` computed here) with each part, with the
 report's bootstrap CIs (:func:`runtime.compare.study_stats.correlation_with_ci`).
 ``--engine robot-run`` runs the full simulator instead (rendered frames, the real detector);
-both hand back the estimate and the truth at each arrival.
+both hand back the estimate and the truth at each arrival.  The scorers are also correlated
+with the waypoints each run reached (``reached``).
+
+The output keeps every run.  ``--from FILE`` takes the runs of such an output instead of making
+them again (its engine and seeds; every placement of the folder must be in it), so a scorer
+added later is correlated with the same runs in seconds:
+
+    python -m runtime.compare.error_parts --from two-sites/calibration/benchmark.robot-run.json \
+        --scorer ekf-measured-waypoints
 """
 
 from __future__ import annotations
@@ -93,6 +102,67 @@ def _part_metric(part: str):
     return metric
 
 
+def _reached(row: dict) -> float:
+    return float(row["reached"])
+
+
+MAX_RUNS_FILE_BYTES = 64 * 1024 * 1024
+MAX_STORED_RUNS = 100_000
+
+
+def load_runs(path: Path) -> dict:
+    """The engine, seeds and runs of an earlier output, checked field by field (one-line
+    :class:`InputError` naming the field); the file is untrusted input and its size bounded."""
+    try:
+        if path.stat().st_size > MAX_RUNS_FILE_BYTES:
+            raise InputError(str(path), f"larger than {MAX_RUNS_FILE_BYTES} bytes", "file")
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError) as err:
+        raise InputError(str(path), f"not a readable JSON file ({err})", "file") from err
+    if not isinstance(data, dict):
+        raise InputError(str(path), "not an error_parts output (no mapping)", "file")
+    engine = data.get("engine")
+    if engine not in ENGINES:
+        raise InputError(str(path), f"engine must be one of {', '.join(ENGINES)}", "engine")
+    seeds = data.get("seeds")
+    if not (isinstance(seeds, list) and seeds and all(type(v) is int for v in seeds)):
+        raise InputError(str(path), "seeds must be a non-empty list of integers", "seeds")
+    runs = data.get("runs")
+    if not isinstance(runs, dict):
+        raise InputError(str(path), "no runs (made before outputs kept them?)", "runs")
+    total = 0
+    for key, rs in runs.items():
+        field = f"runs.{key}"
+        if not isinstance(rs, list):
+            raise InputError(str(path), "not a list of runs", field)
+        total += len(rs)
+        if total > MAX_STORED_RUNS:
+            raise InputError(str(path), f"more than {MAX_STORED_RUNS} runs", "runs")
+        for i, r in enumerate(rs):
+            _check_run(path, f"{field}.{i}", r)
+    return {"engine": engine, "seeds": seeds, "runs": runs}
+
+
+def _check_run(path: Path, field: str, r) -> None:
+    if not isinstance(r, dict):
+        raise InputError(str(path), "not a run (no mapping)", field)
+    if type(r.get("seed")) is not int or type(r.get("ok")) is not bool:
+        raise InputError(str(path), "a run needs an integer seed and a boolean ok", field)
+    if type(r.get("reached")) is not int or r["reached"] < 0:
+        raise InputError(str(path), "reached must be a non-negative integer", f"{field}.reached")
+    wps = r.get("waypoints")
+    if not isinstance(wps, list):
+        raise InputError(str(path), "waypoints must be a list", f"{field}.waypoints")
+    for j, w in enumerate(wps):
+        f = f"{field}.waypoints.{j}"
+        if not isinstance(w, dict):
+            raise InputError(str(path), "not a waypoint (no mapping)", f)
+        for part in PARTS:
+            v = w.get(part)
+            if type(v) not in (int, float) or not math.isfinite(v) or v < 0:
+                raise InputError(str(path), "must be a finite distance >= 0", f"{f}.{part}")
+
+
 def _job(args: tuple) -> tuple[str, str, list[dict]]:
     site_name, label, path, seeds, engine = args
     return site_name, label, run_parts(path, seeds, engine)
@@ -105,9 +175,11 @@ def analyse(
     say=None,
     engine: str = "fast",
     extra_scorers: tuple[str, ...] = (),
+    runs_from: Path | None = None,
 ) -> dict:
     """Runs every placement of the report folder and correlates the scores (module doc);
-    ``extra_scorers``: cheap scorers computed here for every placement."""
+    ``extra_scorers``: cheap scorers computed here for every placement; ``runs_from``: an
+    earlier output whose runs (engine and seeds included) are used instead of running."""
     from placement.scoring import get_scorer
     from runtime.compare.study_stats import correlation_with_ci
 
@@ -118,6 +190,9 @@ def analyse(
 
     if engine not in ENGINES:
         raise InputError("<arg>", f"--engine must be one of {', '.join(ENGINES)}", "engine")
+    stored = load_runs(runs_from) if runs_from is not None else None
+    if stored is not None:
+        engine, seeds = stored["engine"], stored["seeds"]
     report_file = report_dir / "report.json"
     try:
         report = json.loads(report_file.read_text())
@@ -155,17 +230,25 @@ def analyse(
             have.update(patch_scores(load_placement(path), tuple(extra_scorers)))
         flat_scores[f"{site_name}/{label}"] = have
     rows: dict[str, dict[str, list[dict]]] = {}
-    ex = ProcessPoolExecutor(max_workers=max(1, jobs))
-    try:
-        for i, (site_name, label, r) in enumerate(ex.map(_job, work), 1):
-            rows.setdefault(site_name, {})[label] = r
-            if say:
-                say(f"error parts: {i}/{len(work)} placements ({site_name} {label})")
-    finally:  # a failed placement cancels the ones not started
-        ex.shutdown(cancel_futures=True)
+    if stored is not None:
+        for site_name, label, *_ in work:
+            key = f"{site_name}/{label}"
+            if key not in stored["runs"]:
+                raise InputError(str(runs_from), f"no runs of placement {key!r}", "runs")
+            rows.setdefault(site_name, {})[label] = stored["runs"][key]
+    else:
+        ex = ProcessPoolExecutor(max_workers=max(1, jobs))
+        try:
+            for i, (site_name, label, r) in enumerate(ex.map(_job, work), 1):
+                rows.setdefault(site_name, {})[label] = r
+                if say:
+                    say(f"error parts: {i}/{len(work)} placements ({site_name} {label})")
+        finally:  # a failed placement cancels the ones not started
+            ex.shutdown(cancel_futures=True)
     # the placements of all sites together, as the report correlates them
     flat_rows = {f"{s}/{lab}": r for s, by in rows.items() for lab, r in by.items()}
     outcomes = {p: _part_metric(p) for p in PARTS}
+    outcomes["reached"] = _reached
     per_placement = {}
     for key, rs in flat_rows.items():
         means = {}
@@ -184,6 +267,7 @@ def analyse(
     return {
         "report": shown_path(report_file),
         "engine": engine,
+        "runs_from": None if runs_from is None else shown_path(runs_from),
         "navigation": _navigation(),
         "scorers_computed": list(extra_scorers),
         "filter": "range-bearing (the default)",
@@ -217,7 +301,7 @@ def format_report(out: dict) -> str:
     lines.append("Spearman rho of each scorer with each part, all placements [95 % CI]:")
     for scorer, by in sorted(out["correlations"].items()):
         cells = []
-        for p in PARTS:
+        for p in (*PARTS, "reached"):
             c = by.get(p, {})
             rho, ci = c.get("spearman"), c.get("spearman_ci")
             txt = "-" if rho is None else f"{rho:+.2f}"
@@ -246,6 +330,12 @@ def main(argv: list[str] | None = None) -> int:
         default=[],
         help="a cheap scorer to compute for every placement (repeatable), e.g. ekf-measured",
     )
+    ap.add_argument(
+        "--from",
+        dest="runs_from",
+        metavar="FILE",
+        help="the runs of an earlier output (its engine and seeds) instead of new runs",
+    )
     args = ap.parse_args(argv)
     return run_json_command(
         args.output,
@@ -258,6 +348,7 @@ def main(argv: list[str] | None = None) -> int:
             say=_say,
             engine=args.engine,
             extra_scorers=tuple(args.scorer),
+            runs_from=Path(args.runs_from) if args.runs_from else None,
         ),
         format_report,
     )

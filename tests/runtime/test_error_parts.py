@@ -134,3 +134,67 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path, capsys, setup, argv, needle)
     err = capsys.readouterr().err.strip()
     assert needle in err and len(err.splitlines()) == 1
     assert not out_file.exists()
+
+
+def test_stored_runs_are_correlated_again_without_running(tmp_path, capsys, monkeypatch):
+    folder = _report(tmp_path, ["cd", "uniform", "gh"])
+    first = tmp_path / "first.json"
+    argv = ["--report", str(folder), "--seeds", "0,1", "--jobs", "1"]
+    assert main([*argv, "--json", "-o", str(first)]) == 0
+    capsys.readouterr()
+    import runtime.compare.error_parts as ep
+
+    def no_runs(*_a, **_k):
+        raise AssertionError("ran a placement")
+
+    monkeypatch.setattr(ep, "run_parts", no_runs)
+    argv2 = ["--report", str(folder), "--from", str(first), "--scorer", "set", "--json"]
+    assert main(argv2) == 0
+    out = json.loads(capsys.readouterr().out)
+    old = json.loads(first.read_text())
+    assert out["placements"] == old["placements"] and out["seeds"] == [0, 1]
+    assert out["correlations"]["ekf"] == old["correlations"]["ekf"]
+    assert out["correlations"]["set"]["error"]["n"] == 3 and out["runs_from"].endswith("first.json")
+    # the scorers are correlated with the waypoints reached too
+    assert "reached" in out["correlations"]["ekf"]
+
+
+@pytest.mark.parametrize(
+    "edit, needle",
+    [
+        (lambda d: "not json", "not a readable JSON"),
+        (lambda d: {**d, "runs": None}, "no runs"),
+        (lambda d: {**d, "engine": "warp"}, "engine"),
+        (lambda d: {**d, "seeds": [0, "1"]}, "seeds"),
+        (lambda d: {**d, "runs": {**d["runs"], "ecs/cd": {"a": 1}}}, "runs.ecs/cd"),
+        (lambda d: _bad_part(d, float("nan")), "waypoints.0.error"),
+        (lambda d: _bad_part(d, -1.0), "waypoints.0.error"),
+        (lambda d: {**d, "runs": {"ecs/cd": d["runs"]["ecs/cd"]}}, "ecs/uniform"),
+    ],
+)
+def test_a_bad_runs_file_is_one_line_and_exit_2(tmp_path, capsys, edit, needle):
+    folder = _report(tmp_path, ["cd", "uniform", "gh"])
+    good = {
+        "engine": "fast",
+        "seeds": [0],
+        "runs": {
+            f"ecs/{lab}": [{"seed": 0, "ok": True, "reached": 2, "waypoints": [
+                {"waypoint": 1, "legs": 1, "error": 0.1, "localization": 0.1, "arrival": 0.01}
+            ]}]
+            for lab in ("cd", "uniform", "gh")
+        },
+    }  # fmt: skip
+    bad = edit(good)
+    path = tmp_path / "runs.json"
+    path.write_text(bad if isinstance(bad, str) else json.dumps(bad))
+    out_file = tmp_path / "out.json"
+    assert main(["--report", str(folder), "--from", str(path), "-o", str(out_file)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert needle in err and str(path) in err and len(err.splitlines()) == 1
+    assert not out_file.exists()
+
+
+def _bad_part(d, value):
+    run = json.loads(json.dumps(d["runs"]["ecs/cd"][0]))
+    run["waypoints"][0]["error"] = value
+    return {**d, "runs": {**d["runs"], "ecs/cd": [run]}}
