@@ -83,7 +83,12 @@ def calibration_placements(report_dir: Path, seed: int = GENERATION_SEED) -> lis
 
     out = []
     rng = np.random.default_rng(seed)
-    sites = sorted(p.name for p in (report_dir / "placements").iterdir() if p.is_dir())
+    folder = report_dir / "placements"
+    if not folder.is_dir():
+        raise InputError(str(folder), "no placements folder (is this a two-site report?)", "report")
+    sites = sorted(p.name for p in folder.iterdir() if p.is_dir())
+    if not sites:
+        raise InputError(str(folder), "no site folders with placements", "report")
     for site_name in sites:
         bases = []
         for label in BASES:

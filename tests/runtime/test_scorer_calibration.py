@@ -74,6 +74,15 @@ def test_a_missing_base_is_one_line_and_exit_2(tmp_path, capsys):
     assert len(err.splitlines()) == 1 and "uniform.yaml" in err and "missing" in err
 
 
+@pytest.mark.parametrize("make", [False, True])
+def test_a_folder_without_placements_is_one_line_and_exit_2(tmp_path, capsys, make):
+    if make:
+        (tmp_path / "placements").mkdir()
+    assert sc.main(["--report", str(tmp_path), "--seeds", "3000"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "placements" in err
+
+
 def test_a_bad_engine_is_refused_before_any_run(capsys):
     assert sc.main(["--engine", "warp", "--seeds", "3000"]) == 2
     assert "--engine" in capsys.readouterr().err
