@@ -64,8 +64,12 @@ placements of both sites, fast-engine runs on seeds 3000..3019,
 :mod:`runtime.compare.scorer_calibration`): Spearman ρ +0.94 with the mean waypoint error
 there, against +0.92 for ``ekf-measured`` and +0.60 for the sector's ``waypoints``.  The
 outcome is the true distance to the waypoint when the robot accepts it, which is what this
-statistic predicts; on the measured table the waypoints' sightings are the ones the robot
-really makes, which the sector got wrong (it ranked ECS's placements by ``waypoints`` worst).
+statistic predicts, and the measured table says which sightings the robot really makes at a
+waypoint (the sector gets them wrong).  Scored afterwards on the experiment's placements
+(``docs/experiment/two-sites.md``, "a scorer model chosen on a calibration set"), its ρ with
+robot-run's mean waypoint error is +0.93 [+0.74, +0.99] on all 22 (+0.87 on the 18 made
+before it), and on each site the better-scored of its cd and gh placements beats uniform on
+held-out seeds.
 
 ``mean`` is the default because it is smooth in the placement: every marker that shortens any
 stretch without a sighting lowers it, so greedy, coordinate descent, hill climbing and annealing
