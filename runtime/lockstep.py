@@ -183,6 +183,10 @@ class LockstepPump:
         self._sim0 = clock.now()
         self._connected = {p.name: True for p in ports}
         self._side = {p.name: _SimSide(sim, p.name) for p in ports}
+        # A simulator in this process (the fast engine's FastRobot) hands its output to the
+        # drivers directly: no byte is ever in flight, so the counters below are always equal
+        # and the pump skips them (about a tenth of a fast run went to that bookkeeping).
+        self._in_process = bool(getattr(sim, "in_process", False))
 
     # -- counters -------------------------------------------------------------------------------
     def _rebase(self, p: PumpedPort) -> None:
@@ -212,6 +216,11 @@ class LockstepPump:
     # -- phases ---------------------------------------------------------------------------------
     def drain(self) -> bool:
         """Let the drivers read every byte the simulator emitted; True if anything was read."""
+        if self._in_process:
+            n = 0
+            for p in self.ports:
+                n += p.poll()
+            return n > 0
         got = False
         deadline = None
         for p in self.ports:
@@ -239,6 +248,8 @@ class LockstepPump:
     def _feed_sim(self) -> bool:
         """Let the simulator consume the runtime's bytes; True when it has consumed them all."""
         self.sim.poll_input()
+        if self._in_process:
+            return True  # poll_input took them all
         return all(self._unconsumed(p) <= 0 for p in self.ports)
 
     def _settle_stalled(self, wall0: float, cpu0: float, compile0: float) -> bool:
@@ -255,7 +266,9 @@ class LockstepPump:
 
     async def settle(self) -> None:
         loop = asyncio.get_running_loop()
-        wall0, cpu0, compile0 = time.monotonic(), time.process_time(), compile_seconds()
+        # the stall clocks start at the first busy iteration: most settles are quiet at once,
+        # and reading three clocks each time cost more than the rest of such a settle
+        wall0 = cpu0 = compile0 = -1.0
         while True:
             self.stats.settle_iterations += 1
             consumed = self._feed_sim()
@@ -280,7 +293,9 @@ class LockstepPump:
                 if self._feed_sim() and self.bus.idle() and not self.drain():
                     return
                 continue
-            if self._settle_stalled(wall0, cpu0, compile0):
+            if wall0 < 0.0:
+                wall0, cpu0, compile0 = time.monotonic(), time.process_time(), compile_seconds()
+            elif self._settle_stalled(wall0, cpu0, compile0):
                 raise PumpStalled(self._diagnose(consumed, ready))
             if not consumed:
                 time.sleep(0.0001)  # the bytes are still in the kernel's pty buffer

@@ -89,54 +89,65 @@ class GyroEmulator:
 
     def tick(self, now: float, dt: float, true_rate_rad_s: float) -> bytes:
         """Advance ``dt`` ending at ``now + dt``; return the bytes printed meanwhile."""
+        # Called once per sample period for a whole run (34 000 times in a fast-engine run):
+        # the sample path below is temperature_c and _measured inlined, with the same
+        # arithmetic in the same order (identical samples), and no bytes built when unframed.
         c = self.config
+        noise = self._noise
         if c.bias_walk_dps_per_sqrt_s:
             if dt != self._walk_dt:
                 self._walk_dt = dt
                 self._walk_step = c.bias_walk_dps_per_sqrt_s * math.sqrt(dt)
-            self.bias_dps += self._walk_step * self._noise()
+            self.bias_dps += self._walk_step * noise()
         end = now + dt
         if self.reset_at is None:
             return b""
-        out = bytearray()
         if not self.booted:
             if end + 1e-9 < self.reset_at + c.boot_delay_s:
                 return b""
             self.booted = True
+            out = b""
             if self.unframed is not None:
                 self.unframed.append(gl.parse_banner(gl.banner_lines(c.rate_hz)[0].strip()))
             else:
-                for line in gl.banner_lines(c.rate_hz):
-                    out += line
+                out = b"".join(gl.banner_lines(c.rate_hz))
             self._next_sample = end + self.period
             self._rate_int = 0.0
             self._int_time = 0.0
-            return bytes(out)
+            return out
         self._rate_int += math.degrees(true_rate_rad_s) * dt
         self._int_time += dt
-        if end + 1e-9 >= self._next_sample:
-            mean = self._rate_int / self._int_time if self._int_time > 0 else 0.0
-            temp_c = self.temperature_c(end)
-            dps = self._measured(mean, temp_c)
-            raw = int(round(dps * gl.LSB_PER_DPS))
-            raw = max(-32768, min(32767, raw))
-            temp = gl.temp_c_to_raw(temp_c + c.temp_noise_c * self._noise())
-            t_us = int(round((end - self.reset_at) * 1e6))
-            sample = gl.GyroSample(self.seq % gl.SEQ_MODULO, t_us % gl.T_US_MODULO, raw, temp)
-            if self.unframed is not None:
-                self.unframed.append(sample)
-            else:
-                line = gl.format_line(sample)
-                if self.line_filter is not None:
-                    line = self.line_filter(line)
-                out += line
-            self.seq += 1
-            self.lines_sent += 1
-            self._next_sample += self.period
-            if self._next_sample <= end:
-                self._next_sample = end + self.period
-            self._rate_int = 0.0
-            self._int_time = 0.0
+        if end + 1e-9 < self._next_sample:
+            return b""
+        mean = self._rate_int / self._int_time if self._int_time > 0 else 0.0
+        temp_c = c.temp_start_c + c.temp_rise_c * (
+            1.0 - math.exp(-max(0.0, end - self.powered_at) / c.temp_tau_s)
+        )  # temperature_c(end)
+        dps = (
+            mean * (1.0 + self.scale_err)
+            + self.bias_dps
+            + c.temp_coeff_dps_per_c * (temp_c - c.temp_start_c)
+            + c.noise_dps * noise()
+        )  # _measured(mean, temp_c)
+        raw = int(round(dps * gl.LSB_PER_DPS))
+        raw = max(-32768, min(32767, raw))
+        temp = gl.temp_c_to_raw(temp_c + c.temp_noise_c * noise())
+        t_us = int(round((end - self.reset_at) * 1e6))
+        sample = gl.GyroSample(self.seq % gl.SEQ_MODULO, t_us % gl.T_US_MODULO, raw, temp)
+        out = b""
+        if self.unframed is not None:
+            self.unframed.append(sample)
+        else:
+            out = gl.format_line(sample)
+            if self.line_filter is not None:
+                out = self.line_filter(out)
+        self.seq += 1
+        self.lines_sent += 1
+        self._next_sample += self.period
+        if self._next_sample <= end:
+            self._next_sample = end + self.period
+        self._rate_int = 0.0
+        self._int_time = 0.0
         return bytes(out)
 
 

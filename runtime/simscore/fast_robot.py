@@ -116,6 +116,10 @@ class UnframedLink:
 
 
 class FastRobot:
+    # The pump's contract for a simulator in this process: poll_input() takes every byte the
+    # drivers wrote, and the drivers get the output as parsed items, so nothing is in flight.
+    in_process = True
+
     def __init__(
         self,
         site,
