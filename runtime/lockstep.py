@@ -266,8 +266,10 @@ class LockstepPump:
 
     async def settle(self) -> None:
         loop = asyncio.get_running_loop()
-        # the stall clocks start at the first busy iteration: most settles are quiet at once,
-        # and reading three clocks each time cost more than the rest of such a settle
+        # The stall clocks start late: the wall clock at the first busy iteration, the CPU and
+        # compile clocks once that has run 50 ms (never, in almost every settle).  A settle is
+        # a few microseconds and the CPU clock is a system call that cost as much; starting
+        # them late shortens the stall budget by at most those 50 ms.
         wall0 = cpu0 = compile0 = -1.0
         while True:
             self.stats.settle_iterations += 1
@@ -294,7 +296,10 @@ class LockstepPump:
                     return
                 continue
             if wall0 < 0.0:
-                wall0, cpu0, compile0 = time.monotonic(), time.process_time(), compile_seconds()
+                wall0 = time.monotonic()
+            elif cpu0 < 0.0:
+                if time.monotonic() - wall0 > 0.05:
+                    cpu0, compile0 = time.process_time(), compile_seconds()
             elif self._settle_stalled(wall0, cpu0, compile0):
                 raise PumpStalled(self._diagnose(consumed, ready))
             if not consumed:
