@@ -156,3 +156,23 @@ def test_the_sector_ekf_still_scores_the_reports_placements_as_recorded(site):
                                       seed=prov.get("sample_seed"))  # fmt: skip
     sel = [int(i) for i in prov["candidate_indices"]]
     assert get_scorer("ekf").score(prob, sel) == pytest.approx(prov["score"], rel=1e-9)
+
+
+@pytest.mark.parametrize("site", ["ecs", "aces"])
+@pytest.mark.parametrize("alg", ["cd", "gh"])
+def test_the_measured_waypoints_placements_keep_their_recorded_scores(site, alg):
+    """The experiment's placements of ``ekf-measured-waypoints`` were optimized with this
+    scorer and run on the robot: a change to the scorer must not pass unnoticed."""
+    from pathlib import Path
+
+    from placement.placement_file import load_placement
+
+    root = Path(__file__).resolve().parents[2] / "docs" / "experiment" / "two-sites"
+    pl = load_placement(root / "placements" / site / f"{alg}-ekf-measured-waypoints.yaml")
+    prov = pl.provenance
+    assert prov["scorer"] == "ekf-measured-waypoints" and prov["algorithm"] == alg
+    prob = PlacementProblem.from_site(pl.site, sample_fraction=prov["sample_fraction"],
+                                      seed=prov.get("sample_seed"))  # fmt: skip
+    sel = [int(i) for i in prov["candidate_indices"]]
+    sc = get_scorer("ekf-measured-waypoints")
+    assert sc.score(prob, sel) == pytest.approx(prov["score"], rel=1e-9)
