@@ -90,8 +90,7 @@ class GyroEmulator:
     def tick(self, now: float, dt: float, true_rate_rad_s: float) -> bytes:
         """Advance ``dt`` ending at ``now + dt``; return the bytes printed meanwhile."""
         # Called once per sample period for a whole run (34 000 times in a fast-engine run):
-        # the sample path below is temperature_c and _measured inlined, with the same
-        # arithmetic in the same order (identical samples), and no bytes built when unframed.
+        # early returns, and no bytes built when the output is unframed.
         c = self.config
         noise = self._noise
         if c.bias_walk_dps_per_sqrt_s:
@@ -120,15 +119,8 @@ class GyroEmulator:
         if end + 1e-9 < self._next_sample:
             return b""
         mean = self._rate_int / self._int_time if self._int_time > 0 else 0.0
-        temp_c = c.temp_start_c + c.temp_rise_c * (
-            1.0 - math.exp(-max(0.0, end - self.powered_at) / c.temp_tau_s)
-        )  # temperature_c(end)
-        dps = (
-            mean * (1.0 + self.scale_err)
-            + self.bias_dps
-            + c.temp_coeff_dps_per_c * (temp_c - c.temp_start_c)
-            + c.noise_dps * noise()
-        )  # _measured(mean, temp_c)
+        temp_c = self.temperature_c(end)
+        dps = self._measured(mean, temp_c)
         raw = int(round(dps * gl.LSB_PER_DPS))
         raw = max(-32768, min(32767, raw))
         temp = gl.temp_c_to_raw(temp_c + c.temp_noise_c * noise())
