@@ -80,7 +80,7 @@ def test_a_report_folder_gives_parts_per_placement_and_correlations(tmp_path, ca
     for m in out["placements"].values():
         assert m["runs"] == 2 and 0 < m["error_m"] <= m["localization_m"] + m["arrival_m"]
     c = out["correlations"]["ekf"]
-    assert set(c) == {"error", "localization", "arrival"} and c["error"]["n"] == 3
+    assert set(c) == {"error", "localization", "arrival", "reached"} and c["error"]["n"] == 3
     assert set(out["correlations_per_site"]) == {"ecs"}
     assert out["engine"] == "fast" and out["navigation"]["fine_tolerance_m"] == 0.02
     # every run is kept, so a scorer can be correlated later: its parts give the means above
