@@ -3,7 +3,8 @@ from the waypoint the robot believed it stopped.
 
     python -m runtime.compare.error_parts [--report docs/experiment/two-sites]
                                           [--seeds 0-19] [--engine fast|robot-run]
-                                          [--scorer NAME ...] [--from FILE] [--jobs 2]
+                                          [--scorer NAME ...] [--filter NAME]
+                                          [--from FILE] [--jobs 2]
                                           [--json] [-o FILE]
 
 A waypoint's error (thesis Tables E.1-E.6) is the true distance between the robot and the
@@ -22,10 +23,11 @@ and ``error <= localization + arrival`` (the triangle inequality):
   correction legs), about 0.008 m with them; 0.09 m without markers.
 
 For every placement of a two-site report folder (``placements/<site>/<label>.yaml``, those the
-report scored and any added since) this runs the fast engine with the default filter on the
-given seeds (the report's own main seeds by default: the same simulated worlds) and gives per
-placement the mean of each part, and the Spearman and Pearson correlations of every scorer in
-the report's ``scores`` (and of each ``--scorer`` computed here) with each part, with the
+report scored and any added since) this runs the fast engine with the default filter
+(``--filter thesis``: the thesis's, or any named filter config) on the given seeds (the
+report's own main seeds by default: the same simulated worlds) and gives per placement the
+mean of each part, and the Spearman and Pearson correlations of every scorer in the report's
+``scores`` (and of each ``--scorer`` computed here) with each part, with the
 report's bootstrap CIs (:func:`runtime.compare.study_stats.correlation_with_ci`).
 ``--engine robot-run`` runs the full simulator instead (rendered frames, the real detector);
 both hand back the estimate and the truth at each arrival.  The scorers are also correlated
@@ -57,6 +59,7 @@ from runtime.compare.seed_list import parse_seeds
 
 DEFAULT_REPORT = Path(__file__).resolve().parents[2] / "docs" / "experiment" / "two-sites"
 PARTS = ("error", "localization", "arrival")
+DEFAULT_FILTER = "range-bearing"
 
 
 def waypoint_parts(waypoint_xy: tuple[float, float], estimate, truth) -> dict[str, float]:
@@ -71,16 +74,19 @@ def waypoint_parts(waypoint_xy: tuple[float, float], estimate, truth) -> dict[st
     }
 
 
-def run_parts(placement_path: str, seeds: list[int], engine: str = "fast") -> list[dict]:
-    """Runs of one placement with the default filter (``fast``: :func:`run_batch`, the same
-    runs as the report's; ``robot-run``: the full simulator): per run, its seed, whether it
-    completed, and the parts of every waypoint it reached after the start."""
+def run_parts(
+    placement_path: str, seeds: list[int], engine: str = "fast", filter_name: str = DEFAULT_FILTER
+) -> list[dict]:
+    """Runs of one placement with a named filter config (``fast``: :func:`run_batch`, with the
+    default filter the same runs as the report's; ``robot-run``: the full simulator): per run,
+    its seed, whether it completed, and the parts of every waypoint it reached after the
+    start."""
     from placement.placement_file import load_placement
     from runtime.simscore.agreement import run_engine
 
     pl = load_placement(placement_path)
     rows = []
-    for r in run_engine(engine, pl, seeds, poses=True):
+    for r in run_engine(engine, pl, seeds, filter_name, poses=True):
         wps = [
             {
                 "waypoint": w["waypoint"],
@@ -111,8 +117,11 @@ MAX_STORED_RUNS = 100_000
 
 
 def load_runs(path: Path) -> dict:
-    """The engine, seeds and runs of an earlier output, checked field by field (one-line
-    :class:`InputError` naming the field); the file is untrusted input and its size bounded."""
+    """The engine, seeds, filter and runs of an earlier output, checked field by field
+    (one-line :class:`InputError` naming the field); the file is untrusted input and its size
+    bounded."""
+    from runtime.localization.config import NAMED_CONFIGS
+
     try:
         if path.stat().st_size > MAX_RUNS_FILE_BYTES:
             raise InputError(str(path), f"larger than {MAX_RUNS_FILE_BYTES} bytes", "file")
@@ -140,7 +149,10 @@ def load_runs(path: Path) -> dict:
             raise InputError(str(path), f"more than {MAX_STORED_RUNS} runs", "runs")
         for i, r in enumerate(rs):
             _check_run(path, f"{field}.{i}", r)
-    return {"engine": engine, "seeds": seeds, "runs": runs}
+    filt = str(data.get("filter") or DEFAULT_FILTER).split(" ")[0]  # "range-bearing (the default)"
+    if filt not in NAMED_CONFIGS:
+        raise InputError(str(path), f"filter must be one of {', '.join(NAMED_CONFIGS)}", "filter")
+    return {"engine": engine, "seeds": seeds, "runs": runs, "filter": filt}
 
 
 def _check_run(path: Path, field: str, r) -> None:
@@ -164,8 +176,8 @@ def _check_run(path: Path, field: str, r) -> None:
 
 
 def _job(args: tuple) -> tuple[str, str, list[dict]]:
-    site_name, label, path, seeds, engine = args
-    return site_name, label, run_parts(path, seeds, engine)
+    site_name, label, path, seeds, engine, filter_name = args
+    return site_name, label, run_parts(path, seeds, engine, filter_name)
 
 
 def analyse(
@@ -176,6 +188,7 @@ def analyse(
     engine: str = "fast",
     extra_scorers: tuple[str, ...] = (),
     runs_from: Path | None = None,
+    filter_name: str = DEFAULT_FILTER,
 ) -> dict:
     """Runs every placement of the report folder and correlates the scores (module doc);
     ``extra_scorers``: cheap scorers computed here for every placement; ``runs_from``: an
@@ -190,9 +203,14 @@ def analyse(
 
     if engine not in ENGINES:
         raise InputError("<arg>", f"--engine must be one of {', '.join(ENGINES)}", "engine")
+    from runtime.localization.config import NAMED_CONFIGS
+
+    if filter_name not in NAMED_CONFIGS:
+        names = ", ".join(NAMED_CONFIGS)
+        raise InputError("<arg>", f"--filter must be one of {names}, not {filter_name!r}", "filter")
     stored = load_runs(runs_from) if runs_from is not None else None
     if stored is not None:
-        engine, seeds = stored["engine"], stored["seeds"]
+        engine, seeds, filter_name = stored["engine"], stored["seeds"], stored["filter"]
     report_file = report_dir / "report.json"
     try:
         report = json.loads(report_file.read_text())
@@ -213,15 +231,15 @@ def analyse(
             path = report_dir / "placements" / str(site_name) / f"{label}.yaml"
             if not path.is_file():
                 raise InputError(str(path), "the placement of this score is missing", "placement")
-            work.append((str(site_name), str(label), str(path), seeds, engine))
+            work.append((str(site_name), str(label), str(path), seeds, engine, filter_name))
         # placements of the folder that the report did not score (added after it)
         for path in sorted((report_dir / "placements" / str(site_name)).glob("*.yaml")):
             if path.stem not in by_label:
-                work.append((str(site_name), path.stem, str(path), seeds, engine))
+                work.append((str(site_name), path.stem, str(path), seeds, engine, filter_name))
     # the scorers to compute here, on every placement (the report's scores were computed with
     # the code of its day; the sim score is not recomputed: it takes minutes per placement)
     flat_scores: dict[str, dict] = {}
-    for site_name, label, path, _, _ in work:
+    for site_name, label, path, *_ in work:
         have = dict(scores.get(site_name, {}).get(label, {}))
         if extra_scorers:
             from placement.placement_file import load_placement
@@ -270,7 +288,7 @@ def analyse(
         "runs_from": None if runs_from is None else shown_path(runs_from),
         "navigation": _navigation(),
         "scorers_computed": list(extra_scorers),
-        "filter": "range-bearing (the default)",
+        "filter": filter_name + (" (the default)" if filter_name == DEFAULT_FILTER else ""),
         "seeds": seeds,
         "placements": per_placement,
         "correlations": corr,
@@ -289,7 +307,7 @@ def _navigation() -> dict:
 
 def format_report(out: dict) -> str:
     lines = [
-        f"error parts, {out['engine']} engine, default filter, "
+        f"error parts, {out['engine']} engine, filter {out['filter']}, "
         f"{len(out['seeds'])} seeds per placement"
     ]
     lines.append(f"  {'placement':18}{'error':>8}{'local.':>8}{'arrival':>8}  completed")
@@ -331,6 +349,11 @@ def main(argv: list[str] | None = None) -> int:
         help="a cheap scorer to compute for every placement (repeatable), e.g. ekf-measured",
     )
     ap.add_argument(
+        "--filter",
+        default=DEFAULT_FILTER,
+        help=f"the localization filter (default {DEFAULT_FILTER}; thesis: the thesis's)",
+    )
+    ap.add_argument(
         "--from",
         dest="runs_from",
         metavar="FILE",
@@ -349,6 +372,7 @@ def main(argv: list[str] | None = None) -> int:
             engine=args.engine,
             extra_scorers=tuple(args.scorer),
             runs_from=Path(args.runs_from) if args.runs_from else None,
+            filter_name=args.filter,
         ),
         format_report,
     )

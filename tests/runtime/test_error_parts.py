@@ -119,6 +119,7 @@ def test_placements_added_to_the_folder_run_and_get_the_scorers_computed_here(tm
         (None, ["--scorer", "no-such-scorer"], "no-such-scorer"),
         (None, ["--scorer", "sim"], "sim score"),
         (None, ["--engine", "warp"], "--engine"),
+        (None, ["--filter", "kalman"], "--filter"),
     ],
 )
 def test_bad_input_is_one_line_and_exit_2(tmp_path, capsys, setup, argv, needle):
@@ -198,3 +199,22 @@ def _bad_part(d, value):
     run = json.loads(json.dumps(d["runs"]["ecs/cd"][0]))
     run["waypoints"][0]["error"] = value
     return {**d, "runs": {**d["runs"], "ecs/cd": [run]}}
+
+
+def test_the_thesis_filter_runs_are_its_own_and_say_so(tmp_path, capsys):
+    from placement.placement_file import load_placement
+    from runtime.simscore.runs import markers_tuple, run_batch
+
+    folder = _report(tmp_path, ["cd", "uniform", "gh"])
+    out_file = tmp_path / "thesis.json"
+    argv = ["--report", str(folder), "--seeds", "2", "--jobs", "1", "--filter", "thesis"]
+    assert main([*argv, "--json", "-o", str(out_file)]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["filter"] == "thesis"
+    pl = load_placement(folder / "placements" / "ecs" / "cd.yaml")
+    (ref,) = run_batch(pl.site, markers_tuple(pl.markers), [2], "thesis")
+    (row,) = out["runs"]["ecs/cd"]
+    assert row["reached"] == ref["reached"] and row["ok"] == ref["ok"]
+    # stored runs keep their filter
+    assert main(["--report", str(folder), "--from", str(out_file), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["filter"] == "thesis"
