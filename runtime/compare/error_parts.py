@@ -53,7 +53,7 @@ import numpy as np
 
 from plumbing.cli_parser import OneLineParser
 from plumbing.errors import InputError
-from runtime.compare.json_command import add_run_options, run_json_command, shown_path
+from runtime.compare.json_command import add_run_options, run_json_command, say, shown_path
 from runtime.compare.options import ENGINES
 from runtime.compare.seed_list import parse_seeds
 
@@ -108,10 +108,6 @@ def _part_metric(part: str):
     return metric
 
 
-def _reached(row: dict) -> float:
-    return float(row["reached"])
-
-
 MAX_RUNS_FILE_BYTES = 64 * 1024 * 1024
 MAX_STORED_RUNS = 100_000
 
@@ -149,7 +145,9 @@ def load_runs(path: Path) -> dict:
             raise InputError(str(path), f"more than {MAX_STORED_RUNS} runs", "runs")
         for i, r in enumerate(rs):
             _check_run(path, f"{field}.{i}", r)
-    filt = str(data.get("filter") or DEFAULT_FILTER).split(" ")[0]  # "range-bearing (the default)"
+    filt = data.get("filter", DEFAULT_FILTER)
+    if filt == "range-bearing (the default)":  # outputs before the field held a plain name
+        filt = DEFAULT_FILTER
     if filt not in NAMED_CONFIGS:
         raise InputError(str(path), f"filter must be one of {', '.join(NAMED_CONFIGS)}", "filter")
     return {"engine": engine, "seeds": seeds, "runs": runs, "filter": filt}
@@ -194,7 +192,7 @@ def analyse(
     ``extra_scorers``: cheap scorers computed here for every placement; ``runs_from``: an
     earlier output whose runs (engine and seeds included) are used instead of running."""
     from placement.scoring import get_scorer
-    from runtime.compare.study_stats import correlation_with_ci
+    from runtime.compare.study_stats import OUTCOMES, correlation_with_ci
 
     for name in extra_scorers:
         if name == "sim":
@@ -266,7 +264,7 @@ def analyse(
     # the placements of all sites together, as the report correlates them
     flat_rows = {f"{s}/{lab}": r for s, by in rows.items() for lab, r in by.items()}
     outcomes = {p: _part_metric(p) for p in PARTS}
-    outcomes["reached"] = _reached
+    outcomes["reached"] = OUTCOMES["reached"]
     per_placement = {}
     for key, rs in flat_rows.items():
         means = {}
@@ -288,7 +286,7 @@ def analyse(
         "runs_from": None if runs_from is None else shown_path(runs_from),
         "navigation": _navigation(),
         "scorers_computed": list(extra_scorers),
-        "filter": filter_name + (" (the default)" if filter_name == DEFAULT_FILTER else ""),
+        "filter": filter_name,
         "seeds": seeds,
         "placements": per_placement,
         "correlations": corr,
@@ -361,14 +359,12 @@ def main(argv: list[str] | None = None) -> int:
     )
     args = ap.parse_args(argv)
     return run_json_command(
-        args.output,
-        args.json,
-        args.jobs,
+        args,
         lambda: analyse(
             Path(args.report),
             parse_seeds(args.seeds),
             args.jobs,
-            say=_say,
+            say=say,
             engine=args.engine,
             extra_scorers=tuple(args.scorer),
             runs_from=Path(args.runs_from) if args.runs_from else None,
@@ -376,10 +372,6 @@ def main(argv: list[str] | None = None) -> int:
         ),
         format_report,
     )
-
-
-def _say(message: str) -> None:
-    print(message, file=sys.stderr)
 
 
 if __name__ == "__main__":

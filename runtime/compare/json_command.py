@@ -8,6 +8,7 @@ must be printed before an unwritable file is reported.  Bad input is one line an
 
 from __future__ import annotations
 
+import argparse
 import json
 import sys
 from collections.abc import Callable
@@ -39,16 +40,20 @@ def shown_path(path: str | Path) -> str:
         return str(path)
 
 
+def say(message: str) -> None:
+    """A progress line of a long analysis, on stderr (stdout carries the table or JSON)."""
+    print(message, file=sys.stderr)
+
+
 def run_json_command(
-    output: str | None,
-    as_json: bool,
-    jobs: int,
-    work: Callable[[], dict],
-    report: Callable[[dict], str],
+    args: argparse.Namespace, work: Callable[[], dict], report: Callable[[dict], str]
 ) -> int:
-    """``work()`` (after checking ``output`` and ``jobs``), its report printed, and its JSON
-    written atomically to ``output``; the exit status."""
+    """``work()`` (after checking ``args.output`` and ``args.jobs``, the options of
+    :func:`add_run_options`), its report or JSON (``args.json``) printed, and its JSON written
+    atomically to ``args.output``; the exit status."""
     from plumbing.atomic import atomic_write_text, check_replaceable
+
+    output, as_json, jobs = args.output, args.json, args.jobs
 
     try:
         if output:  # before hours of runs, not after them

@@ -19,7 +19,7 @@ from pathlib import Path
 
 from plumbing.cli_parser import OneLineParser
 from plumbing.errors import InputError
-from runtime.compare.json_command import add_run_options, run_json_command
+from runtime.compare.json_command import add_run_options, run_json_command, say
 from runtime.compare.options import ENGINES
 from runtime.compare.seed_list import parse_seeds
 
@@ -109,18 +109,12 @@ def main(argv: list[str] | None = None) -> int:
     add_run_options(ap, "6000-6029", "robot-run", output_note=" (with every run)")
     args = ap.parse_args(argv)
     return run_json_command(
-        args.output,
-        args.json,
-        args.jobs,
+        args,
         lambda: paired_test(
-            args.a, args.b, parse_seeds(args.seeds), args.engine, args.jobs, say=_say
+            args.a, args.b, parse_seeds(args.seeds), args.engine, args.jobs, say=say
         ),
         format_report,
     )
-
-
-def _say(message: str) -> None:
-    print(message, file=sys.stderr)
 
 
 if __name__ == "__main__":

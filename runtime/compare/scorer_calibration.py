@@ -39,7 +39,7 @@ import numpy as np
 
 from plumbing.cli_parser import OneLineParser
 from plumbing.errors import InputError
-from runtime.compare.json_command import add_run_options, run_json_command, shown_path
+from runtime.compare.json_command import add_run_options, run_json_command, say, shown_path
 from runtime.compare.options import ENGINES
 from runtime.compare.seed_list import parse_seeds
 
@@ -163,7 +163,12 @@ def calibrate(report_dir: Path, seeds: list[int], engine: str = "fast", jobs: in
         for site_name, label, pl in sets:
             if pl.site.path is None:
                 raise InputError(str(write), "the site has no file to refer to", "site")
-            pl.save(write / "placements" / site_name / f"{label}.yaml")
+            target = write / "placements" / site_name / f"{label}.yaml"
+            try:
+                pl.save(target)
+            except OSError as err:
+                msg = f"cannot write ({err.strerror or err})"
+                raise InputError(str(target), msg, "write") from err
     scores = {}
     for i, (site_name, label, pl) in enumerate(sets, 1):
         scores[f"{site_name}/{label}"] = candidate_scores(pl)
@@ -196,10 +201,6 @@ def calibrate(report_dir: Path, seeds: list[int], engine: str = "fast", jobs: in
             "runs": len(rs),
             "scores": scores[key],
         }
-    ranked = sorted(
-        (lab for lab, _, _ in CANDIDATES),
-        key=lambda lab: -_rho(corr, lab),
-    )
     return {
         "report": shown_path(report_dir),
         "engine": engine,
@@ -213,9 +214,15 @@ def calibrate(report_dir: Path, seeds: list[int], engine: str = "fast", jobs: in
         "placements": placements,
         "correlations": corr,
         "correlations_per_site": per_site,
-        "picked": ranked[0],
+        "picked": pick(corr),
         "rule": "the highest Spearman rho with mean waypoint error across all placements",
     }
+
+
+def pick(corr: dict) -> str:
+    """The rule: the candidate with the highest Spearman ρ with the mean waypoint error (the
+    first of ``CANDIDATES`` on a tie; an undefined ρ never wins)."""
+    return max((lab for lab, _, _ in CANDIDATES), key=lambda lab: _rho(corr, lab))
 
 
 def _rho(corr: dict, label: str) -> float:
@@ -263,16 +270,14 @@ def main(argv: list[str] | None = None) -> int:
     add_run_options(ap, seeds="3000-3019", engine="fast", seeds_note=", used by no other run")
     args = ap.parse_args(argv)
     return run_json_command(
-        args.output,
-        args.json,
-        args.jobs,
+        args,
         lambda: calibrate(
             Path(args.report),
             parse_seeds(args.seeds),
             args.engine,
             args.jobs,
             Path(args.write) if args.write else None,
-            say=lambda m: print(m, file=sys.stderr),
+            say=say,
         ),
         format_report,
     )

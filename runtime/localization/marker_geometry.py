@@ -32,10 +32,12 @@ def tag_centres(
     occ,
     markers,
     max_snap_m: float = MAX_SNAP_M,
-    tag_size: float = 0.155,
+    *,
+    tag_size: float,
     rays: int = SNAP_RAYS,
 ) -> np.ndarray:
-    """(M, 2) world x, y of each marker's sheet centre (see the module doc)."""
+    """(M, 2) world x, y of each marker's sheet centre (see the module doc); ``tag_size``
+    is the site's (``site.marker_model.tag_size``): the sheet's width sets the points."""
     out = np.zeros((len(markers), 2))
     step = occ.resolution / 8.0
     n_steps = int(math.ceil(max_snap_m / step))

@@ -205,7 +205,7 @@ def build_scene(
     cache: dict[int, tuple[list[np.ndarray], float]] = {}
     markers = list(markers)
     if cfg.snap_to_wall > 0 and markers:
-        centres = tag_centres(occ, markers, cfg.snap_to_wall, tag_size, cfg.snap_rays)
+        centres = tag_centres(occ, markers, cfg.snap_to_wall, tag_size=tag_size, rays=cfg.snap_rays)
     else:
         centres = np.array([(float(m.x), float(m.y)) for m in markers]).reshape(-1, 2)
     for m, centre in zip(markers, centres, strict=True):

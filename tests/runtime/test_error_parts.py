@@ -8,6 +8,7 @@ import shutil
 import pytest
 
 from placement.ecs import PLACEMENTS_DIR
+from plumbing.errors import InputError
 from runtime.compare.error_parts import main, run_parts, waypoint_parts
 from runtime.navigation.procedure import NavParams
 
@@ -218,3 +219,16 @@ def test_the_thesis_filter_runs_are_its_own_and_say_so(tmp_path, capsys):
     # stored runs keep their filter
     assert main(["--report", str(folder), "--from", str(out_file), "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["filter"] == "thesis"
+
+
+def test_runs_stored_before_the_filter_was_a_plain_name_still_load(tmp_path):
+    from runtime.compare.error_parts import load_runs
+
+    run = {"seed": 0, "ok": True, "reached": 1, "waypoints": []}
+    path = tmp_path / "old.json"
+    old = {"engine": "fast", "seeds": [0], "filter": "range-bearing (the default)"}
+    path.write_text(json.dumps({**old, "runs": {"ecs/cd": [run]}}))
+    assert load_runs(path)["filter"] == "range-bearing"
+    path.write_text(json.dumps({**old, "filter": "thesis (or so)", "runs": {}}))
+    with pytest.raises(InputError, match="filter"):
+        load_runs(path)

@@ -114,7 +114,7 @@ def test_bad_corners_are_refused_counted_and_logged(ecs, views, corners, reason,
 
 
 def _sightings_from(pose, site, markers, views, ids=None):
-    centres = tag_centres(site.map, markers)
+    centres = tag_centres(site.map, markers, tag_size=site.marker_model.tag_size)
     out = []
     for k, mk in enumerate(markers):
         if ids is not None and mk.id not in ids:
@@ -181,7 +181,7 @@ def test_fast_sensor_sightings_match_the_fitted_noise(ecs):
     site, markers = ecs
     rig = default_robot_config().rig()
     fs, vs = FastSensor(site, markers, rig), camera_views(rig)
-    centres = tag_centres(site.map, markers)
+    centres = tag_centres(site.map, markers, tag_size=site.marker_model.tag_size)
     idx = {m.id: k for k, m in enumerate(markers)}
     rng = np.random.default_rng(0)
     eb, er = [], []
@@ -285,7 +285,7 @@ def test_oracle_needs_the_truth(ecs):
 
 def test_marker_sheets_sit_on_the_wall_face(ecs):
     site, markers = ecs
-    c = tag_centres(site.map, markers)
+    c = tag_centres(site.map, markers, tag_size=site.marker_model.tag_size)
     for (x, y), m in zip(c, markers):
         back = math.hypot(x - m.x, y - m.y)
         assert back <= 0.31

@@ -100,7 +100,7 @@ def test_the_picked_model_is_the_highest_rho_and_the_table_shows_it():
         "engine": "fast",
         "correlations": corr,
         "correlations_per_site": {"ecs": corr},
-        "picked": max(corr, key=lambda lab: sc._rho(corr, lab)),
+        "picked": sc.pick(corr),
         "rule": "r",
     }
     assert out["picked"] == "ekf-waypoints"
@@ -141,3 +141,14 @@ def test_every_marker_has_an_issuable_id(calibration_set):
 
     for _, _, pl in calibration_set:
         assert all(codec.is_valid_id(m.id) for m in pl.markers)
+
+
+def test_an_unwritable_write_folder_is_one_line_and_exit_2(tmp_path, capsys):
+    blocker = tmp_path / "file"
+    blocker.write_text("not a folder")
+    out_file = tmp_path / "cal.json"
+    argv = ["--seeds", "3000", "--write", str(blocker), "-o", str(out_file)]
+    assert sc.main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "cannot write" in err and str(blocker) in err
+    assert not out_file.exists()
