@@ -334,8 +334,11 @@ def _read_chunk(raw: _Raw, chunk: Chunk, wanted) -> None:
     raw.complete_chunks += 1
 
 
-# What mcap's record parsers raise on garbled bytes (UnicodeDecodeError is a ValueError).
-_RECORD_ERRORS = (McapError, struct.error, ValueError, EOFError, IndexError, KeyError)
+# What mcap's record parsers raise on garbled bytes (UnicodeDecodeError is a ValueError; a
+# length field past 2**63 makes the stream's read raise OverflowError).
+_RECORD_ERRORS = (
+    McapError, struct.error, ValueError, EOFError, IndexError, KeyError, OverflowError
+)
 
 
 def _parse_chunk(body: bytes) -> Chunk:
@@ -410,7 +413,7 @@ def _read_indexed(f, raw: _Raw, size: int, wanted) -> _Raw | None:
         att_index = list(summary.attachment_indexes)
     except InputError:
         raise
-    except (McapError, struct.error, ValueError, EOFError, OSError, KeyError, IndexError):
+    except (*_RECORD_ERRORS, OSError):
         return None
     for idx in att_index:
         fits = 0 < idx.offset < size and idx.length <= MAX_ATTACHMENT_BYTES + 2**16

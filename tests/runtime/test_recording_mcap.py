@@ -454,6 +454,37 @@ def test_run_context_needs_the_site_attachments(recorded, tmp_path):
         load_run_context(r, tmp_path)
 
 
+def test_a_chunk_whose_records_length_is_past_2_63_is_damage_not_a_crash(tmp_path, world):
+    """A chunk's records length field near 2**64 (seen on a fresh clone's fuzz run) made the
+    stream's read raise OverflowError; the chunk is damaged, and the file still reads."""
+    import struct
+
+    site, placement = world
+    path = tmp_path / "ok.mcap"
+    rec = McapRecorder(path, site, placement)
+    for m in synthetic.messages(1.0, cameras=1, n_particles=20):
+        rec.handle(m)
+    rec.close()
+    data = bytearray(path.read_bytes())
+    pos, patched = 8, False  # after the magic: opcode (1 byte), length (u64), body
+    while pos + 9 <= len(data):
+        op, length = data[pos], struct.unpack_from("<Q", data, pos + 1)[0]
+        if op == 0x06:  # Chunk: 3 u64 times/size, u32 crc, compression string, records length
+            comp_len = struct.unpack_from("<I", data, pos + 9 + 28)[0]
+            at = pos + 9 + 28 + 4 + comp_len
+            struct.pack_into("<Q", data, at, 9871890383196149790)
+            patched = True
+            break
+        pos += 9 + length
+    assert patched
+    bad = tmp_path / "bad.mcap"
+    bad.write_bytes(bytes(data))
+    try:  # a (truncated) recording or one InputError naming the file, never another error
+        read_recording(bad)
+    except InputError as err:
+        assert "bad.mcap" in str(err)
+
+
 def test_damaged_bytes_never_crash_the_reader(tmp_path, world):
     """Untrusted input: flipped bytes, absurd record lengths and cuts give a (possibly
     truncated) recording or one InputError — never another exception."""
