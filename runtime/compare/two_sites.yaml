@@ -15,7 +15,7 @@ sites:
 
 # none | uniform (UP ranked by g') | ALG-SCORER (ALG: up, hc, sa, cd, gh; SCORER: any
 # registered cheap scorer) | hc-sim (hill climbing on the sim score, from `hc_sim.start`)
-placements: [none, uniform, cd-set, gh-set, gh-ekf, cd-ekf, hc-sim]
+placements: [none, uniform, cd-set, gh-set, gh-ekf-measured-waypoints, cd-ekf-measured-waypoints, hc-sim]
 sample: 0.05               # candidate fraction (the bundled ECS placements' 5 %)
 optimizer_runs: 10         # CD/HC/SA: the best of this many seeded runs (the bundled cd.yaml's 10)
 
@@ -28,7 +28,7 @@ held_out:                  # the best cheap scorer's placement against uniform, 
   seed0: 5000
   filters: [range-bearing]
 
-scorers: [set, thesis-count, adjacent, max-patch, ekf, sim]   # correlated with the outcomes
+scorers: [set, thesis-count, adjacent, max-patch, ekf, ekf-measured-waypoints, sim]   # correlated with the outcomes
 
 sim:                       # the simulation scorer: the fast engine with the default filter
   filter: range-bearing
