@@ -9,6 +9,7 @@ from __future__ import annotations
 import os
 import re
 import struct
+from pathlib import Path
 
 import pytest
 from hypothesis import given, settings
@@ -148,10 +149,15 @@ def _chunk_payloads(data: bytearray) -> list[tuple[int, int]]:
     return spans
 
 
-@pytest.fixture(scope="module")
-def plain_recording(tmp_path_factory, world):
+# A recording committed once (made by ``_plain_bytes`` at commit 3ec8bfa): the fuzz below also
+# runs on these fixed bytes, so what it covers does not change with each commit's recording
+# (the fresh one embeds the software version and the site's paths).
+COMMITTED = Path(__file__).parent / "data" / "plain_recording.mcap"
+
+
+def _plain_bytes(path: Path, world) -> bytes:
+    """An uncompressed recording with the chunk CRCs zeroed (see :func:`_chunk_payloads`)."""
     site, placement = world
-    path = tmp_path_factory.mktemp("plain") / "p.mcap"
     # A fixed time origin: the same bytes every run, so the derandomized fuzz is repeatable.
     rec = McapRecorder(
         path, site, placement, compression="none", time_origin_ns=1_700_000_000_000_000_000
@@ -160,11 +166,23 @@ def plain_recording(tmp_path_factory, world):
         rec.handle(m)
     rec.close()
     data = bytearray(path.read_bytes())
+    _chunk_payloads(data)
+    return bytes(data)
+
+
+@pytest.fixture(scope="module", params=["fresh", "committed"])
+def plain_recording(request, tmp_path_factory, world):
+    path = tmp_path_factory.mktemp("plain") / "p.mcap"
+    if request.param == "fresh":
+        path.write_bytes(_plain_bytes(path, world))
+    else:
+        path.write_bytes(COMMITTED.read_bytes())
+    data = bytearray(path.read_bytes())
     spans = _chunk_payloads(data)
+    assert bytes(data) == path.read_bytes()  # its CRCs are zeroed already
     assert spans and sum(b - a for a, b in spans) > 10_000
     n_full = len(read_recording(path).messages)
-    path.write_bytes(bytes(data))  # CRCs zeroed: still the same recording
-    assert len(read_recording(path).messages) == n_full
+    assert n_full > 100  # the committed file still reads whole with this reader
     return path, spans, n_full  # a path, not the bytes: hypothesis prints its arguments
 
 
@@ -209,3 +227,13 @@ def test_summary_text_escapes_names_from_the_file(tmp_path, world, capsys):
     out = capsys.readouterr().out
     assert "\x1b" not in out and "evil\\n\\x1b[2J.yaml" in out and "two\\nlines" in out
     assert all(line.startswith((str(path), "  ")) for line in out.splitlines())
+
+
+if __name__ == "__main__":  # python tests/runtime/test_hostile_recording.py: remake COMMITTED
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:
+        w = synthetic.make_site(Path(tmp) / "site")
+        COMMITTED.parent.mkdir(exist_ok=True)
+        COMMITTED.write_bytes(_plain_bytes(Path(tmp) / "p.mcap", w))
+    print(COMMITTED, COMMITTED.stat().st_size, "bytes")
