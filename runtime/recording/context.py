@@ -156,16 +156,21 @@ def load_run_context(recording, tmpdir: str | Path, force: bool = False):
         raise InputError(src, err.problem, field) from None
     robot_cfg = _safe_yaml(att[ROBOT], src, f"attachments.{ROBOT}") if ROBOT in att else {}
     filter_cfg = _safe_yaml(att[FILTER], src, f"attachments.{FILTER}") if FILTER in att else {}
-    _recorded_before_sheet_rays(filter_cfg)
+    _recorded_before_sheet_rules(filter_cfg)
     return site, placement, robot_cfg, filter_cfg
 
 
-def _recorded_before_sheet_rays(filter_cfg: dict) -> None:
-    """A geometric model's parameters recorded without ``sheet_rays`` come from a run before
-    the field (2026-12-24 night): its world and its filter put each sheet on the wall face
-    found from the sheet's centre alone, so its replay must too (``sheet_rays: 1``;
-    :mod:`runtime.localization.marker_geometry`).  The default, 5, would move sheets on
-    ragged walls and the replay would no longer reproduce the run."""
+def _recorded_before_sheet_rules(filter_cfg: dict) -> None:
+    """A geometric model's parameters recorded without a sheet rule's field come from a run
+    before that rule (:mod:`runtime.localization.marker_geometry`), and its replay must put
+    the sheets where that run's world and filter did; the defaults would move them and the
+    replay would no longer reproduce the run:
+
+    * without ``sheet_rays`` (before 2026-12-24 night): the wall face found from the sheet's
+      centre alone, ``sheet_rays: 1``;
+    * without ``sheet_clear`` (before 2026-12-25): a sheet's edge inside a wall stayed there,
+      ``sheet_clear: false``."""
     params = filter_cfg.get("observation_params")
     if isinstance(params, dict) and "bearing_sigma_deg" in params:
         params.setdefault("sheet_rays", 1)
+        params.setdefault("sheet_clear", False)

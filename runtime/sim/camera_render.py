@@ -99,6 +99,7 @@ class SceneConfig:
     p_boxes: float = 0.08
     snap_to_wall: float = MAX_SNAP_M  # m behind the marker pose searched for the wall face
     snap_rays: int = SNAP_RAYS  # points across the sheet's width searched for it (tag_centres)
+    snap_clear: bool = True  # a sheet's edge inside a wall brings it forward (tag_centres)
     lighting: LightingConfig = field(default_factory=LightingConfig)
     max_depth: float = 60.0
     max_tag_distance: float = 20.0  # farther sheets are < 5 px wide: not drawn
@@ -205,7 +206,14 @@ def build_scene(
     cache: dict[int, tuple[list[np.ndarray], float]] = {}
     markers = list(markers)
     if cfg.snap_to_wall > 0 and markers:
-        centres = tag_centres(occ, markers, cfg.snap_to_wall, tag_size=tag_size, rays=cfg.snap_rays)
+        centres = tag_centres(
+            occ,
+            markers,
+            cfg.snap_to_wall,
+            tag_size=tag_size,
+            rays=cfg.snap_rays,
+            clear=cfg.snap_clear,
+        )
     else:
         centres = np.array([(float(m.x), float(m.y)) for m in markers]).reshape(-1, 2)
     for m, centre in zip(markers, centres, strict=True):
@@ -871,4 +879,3 @@ def _sheet_corners(tg: TagSprite, a: float, b: float) -> np.ndarray:
             [c[0] - a * r[0], c[1] - a * r[1], c[2] - b],
         ]
     )
-

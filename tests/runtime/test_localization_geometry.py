@@ -286,18 +286,26 @@ def test_oracle_needs_the_truth(ecs):
 def test_marker_sheets_sit_on_the_wall_face(ecs):
     site, markers = ecs
     c = tag_centres(site.map, markers, tag_size=site.marker_model.tag_size)
+    half = site.marker_model.tag_size / 2.0
+    across = [u * site.marker_model.tag_size for u in (-0.5, -0.25, 0.0, 0.25, 0.5)]
+    ahead_of_pose = 0
     for (x, y), m in zip(c, markers):
-        back = math.hypot(x - m.x, y - m.y)
-        assert back <= 0.31
-        # the sheet lies behind the pose, against the normal, and a step further behind some
-        # point of its width is not free: it lies on the front-most face behind it
         nx, ny = math.cos(m.theta), math.sin(m.theta)
-        assert (x - m.x) * nx + (y - m.y) * ny <= 1e-9
-        across = [u * site.marker_model.tag_size for u in (-0.5, -0.25, 0.0, 0.25, 0.5)]
+        along = (x - m.x) * nx + (y - m.y) * ny
+        assert math.hypot(x - m.x, y - m.y) <= 0.31
+        # no part of the sheet is inside a wall
+        assert all(site.map.is_free_xy(x - u * ny, y + u * nx) for u in across), m
+        # a step further behind some point of its width is not free: it lies on the
+        # front-most face behind it
         behind = [
             site.map.is_free_xy(x - u * ny - 0.01 * nx, y + u * nx - 0.01 * ny) for u in across
         ]
-        assert not all(behind) or back == 0.0
+        assert not all(behind) or along == 0.0, m
+        if along > 1e-9:  # in front of the pose only where the sheet at the pose was in a wall
+            at_pose = [site.map.is_free_xy(m.x - u * ny, m.y + u * nx) for u in across]
+            assert not all(at_pose) and along <= half, m
+            ahead_of_pose += 1
+    assert ahead_of_pose >= 1  # ECS's corner sheets (the bundled placement has some)
 
 
 def test_a_run_records_the_models_parameters_not_just_their_name():

@@ -542,16 +542,22 @@ def test_summary_command(recorded, tmp_path, capsys):
     assert err.strip() == f"{bad}: not an MCAP file (bad magic bytes)"
 
 
-def test_a_geometric_filter_recorded_before_sheet_rays_replays_with_the_centre_rule():
-    from runtime.recording.context import _recorded_before_sheet_rays
+def test_a_geometric_filter_recorded_before_a_sheet_rule_replays_with_the_rule_of_its_day():
+    from runtime.recording.context import _recorded_before_sheet_rules
 
     old = {"observation_model": "range-bearing", "observation_params": {"bearing_sigma_deg": 0.1}}
-    _recorded_before_sheet_rays(old)
-    assert old["observation_params"]["sheet_rays"] == 1  # the rule of its day
-    new = {"observation_params": {"bearing_sigma_deg": 0.1, "sheet_rays": 5}}
-    _recorded_before_sheet_rays(new)
-    assert new["observation_params"]["sheet_rays"] == 5
+    _recorded_before_sheet_rules(old)
+    assert old["observation_params"]["sheet_rays"] == 1  # the rules of its day
+    assert old["observation_params"]["sheet_clear"] is False
+    rays = {"observation_params": {"bearing_sigma_deg": 0.1, "sheet_rays": 5}}
+    _recorded_before_sheet_rules(rays)
+    assert rays["observation_params"] == {
+        "bearing_sigma_deg": 0.1, "sheet_rays": 5, "sheet_clear": False
+    }  # fmt: skip
+    new = {"observation_params": {"bearing_sigma_deg": 0.1, "sheet_rays": 5, "sheet_clear": True}}
+    _recorded_before_sheet_rules(new)
+    assert new["observation_params"]["sheet_clear"] is True
     thesis = {"observation_model": "sector", "observation_params": {"r_max": 4.0}}
-    _recorded_before_sheet_rays(thesis)
+    _recorded_before_sheet_rules(thesis)
     assert "sheet_rays" not in thesis["observation_params"]
-    _recorded_before_sheet_rays({})  # no filter attachment: nothing to do
+    _recorded_before_sheet_rules({})  # no filter attachment: nothing to do

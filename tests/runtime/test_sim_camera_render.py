@@ -357,7 +357,7 @@ def test_a_sheet_on_a_ragged_wall_lies_on_its_front_most_face_and_is_read(detect
         seen[rays] = (vt.visible_fraction, read)
         sheet_y = scene.tags[0].center[1]
         # the filter's geometric models put the sheet where the renderer draws it
-        (fx, fy), = tag_centres(occ, [tag], tag_size=scene.tag_size, rays=rays)
+        ((fx, fy),) = tag_centres(occ, [tag], tag_size=scene.tag_size, rays=rays)
         assert (fx, fy) == pytest.approx(tuple(scene.tags[0].center[:2]))
         if rays == 5:  # on the step's face, the front-most one
             assert sheet_y == pytest.approx(WALL + RES, abs=0.006)
@@ -365,3 +365,37 @@ def test_a_sheet_on_a_ragged_wall_lies_on_its_front_most_face_and_is_read(detect
             assert sheet_y == pytest.approx(WALL, abs=0.006)
     assert seen[5] == (1.0, True)
     assert seen[1][0] < 0.9
+
+
+def test_a_sheet_turned_into_a_corner_comes_out_of_the_walls_and_is_read(detectors):
+    """A sheet turned 45° in a concave corner spans it like a chord, its edges on the two
+    walls and its centre in front of the corner cell (``snap_clear``).  Searched backwards
+    only, its edges sank into the walls beside it, which hid most of the tag from a camera
+    straight in front (what robot-run saw on ECS's corner markers)."""
+    occ = OccupancyMap.from_free_mask(_corridor_free(), RES)
+    corner = WALL + RES / 2  # the corridor's lower-left free cell
+    tag = Marker(IDS[2], corner, corner, math.pi / 4)
+    d = 1.3 / math.sqrt(2.0)
+    cam, yaw = (corner + d, corner + d), -3 * math.pi / 4  # on the diagonal, facing the corner
+    seen = {}
+    for clear in (False, True):
+        scene = build_scene(occ, [tag], cfg=SceneConfig(clutter=False, snap_clear=clear))
+        frame, info = CameraRenderer(scene, MLC3000, seed=2).render(*cam, yaw, with_info=True)
+        (vt,) = info.tags
+        read = IDS[2] in {d.tag_id for d in detectors["MLC3000"].detect(frame)}
+        seen[clear] = (vt.visible_fraction, read)
+        ((fx, fy),) = tag_centres(occ, [tag], tag_size=scene.tag_size, clear=clear)
+        assert (fx, fy) == pytest.approx(tuple(scene.tags[0].center[:2]))
+        ahead = (fx - corner + fy - corner) / math.sqrt(2.0)  # along the normal
+        if clear:  # the chord: edges on the walls at x = WALL and y = WALL
+            half = scene.tag_size / 2.0
+            # the chord's centre is half a tag from the corner along the diagonal, the
+            # cell's pose RES / sqrt(2): about 4 cm ahead (+2 mm in front of the faces)
+            assert ahead == pytest.approx(half - RES / math.sqrt(2.0) + 0.002, abs=0.004)
+            for s in (-1.0, 1.0):  # both edges in free space, within a cm of their wall
+                ex, ey = fx - s * half / math.sqrt(2.0), fy + s * half / math.sqrt(2.0)
+                assert occ.is_free_xy(ex, ey) and min(ex, ey) - WALL < 0.01
+        else:
+            assert ahead < 0.0
+    assert seen[True] == (1.0, True)
+    assert seen[False][0] < 0.9, seen

@@ -61,6 +61,8 @@ class BearingConfig(ModelConfig):
     max_range_m: float = Field(8.0, gt=0.0, le=100.0)  # sightings farther than this: refused
     # points across a sheet's width searched for its wall face (marker_geometry.tag_centres)
     sheet_rays: int = Field(SNAP_RAYS, ge=1, le=64)
+    # a sheet whose edge is inside a wall comes forward out of it (marker_geometry.tag_centres)
+    sheet_clear: bool = True
 
 
 FAR = len(REFUSALS)  # the refusal code of a sighting beyond max_range_m
@@ -114,7 +116,11 @@ class BearingModel(ObservationModel):
         site = context.site
         self.tag_size = float(site.marker_model.tag_size)
         self.centres = tag_centres(
-            site.map, context.markers, tag_size=self.tag_size, rays=config.sheet_rays
+            site.map,
+            context.markers,
+            tag_size=self.tag_size,
+            rays=config.sheet_rays,
+            clear=config.sheet_clear,
         )
         self.refused_total = 0
         self._last_rows = None
