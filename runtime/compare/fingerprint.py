@@ -51,6 +51,7 @@ REPORT_ONLY = (
     "runtime/compare/paired_test.py",
     "runtime/compare/seed_list.py",
     "runtime/compare/two_sites.yaml",
+    "runtime/simscore/route_reads.py",
     "placement/commands/",
 )
 SUFFIXES = (".py", ".yaml", ".yml", ".json", ".npz", ".npy", ".pgm", ".png", ".csv", ".ino")
