@@ -63,6 +63,9 @@ class Design(_Strict):
     seeds: int = Field(20, ge=1, le=MAX_SEEDS)
     held_out: HeldOut = HeldOut()
     scorers: list[str] = ["set", "thesis-count", "adjacent", "max-patch", "ekf", "sim"]
+    # the scorer the goal "|ρ| with the mean waypoint error ≥ 0.8" is about (one of scorers;
+    # unset: ekf, the first round's new scorer)
+    goal_scorer: str | None = None
     sim: SimDecl = SimDecl()
     hc_sim: HcSimDecl = HcSimDecl()
     estimate_s: dict[str, dict[str, float]] = {}
@@ -148,6 +151,10 @@ def check_design(d: Design, src: Path) -> None:
                 f"unknown scorer {s!r} (choose from {', '.join(sorted(scorers))})",
                 f"scorers.{i}",
             )
+    if d.goal_scorer is not None and d.goal_scorer not in d.scorers:
+        raise InputError(
+            src, f"{d.goal_scorer!r} is not one of the design's scorers", "goal_scorer"
+        )
     for field, names in (
         ("filters", d.filters),
         ("held_out.filters", d.held_out.filters),

@@ -141,7 +141,8 @@ def build(rep: dict) -> str:
             )
     L += [
         "",
-        "`set`, `thesis-count`, `adjacent`, `max-patch` in dm²; `ekf` the expected position σ "
+        "`set`, `thesis-count`, `adjacent`, `max-patch` in dm²; `ekf` and its variants the "
+        "expected position σ "
         f"(m); `sim` the mean waypoint error of {d['sim']['runs']} fast runs with the "
         f"`{d['sim']['filter']}` filter on seeds {d['sim']['seed0']}.. (not the runs' seeds), "
         "unreached waypoints at 4 m.",

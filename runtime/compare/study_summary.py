@@ -249,11 +249,12 @@ def _goals(d, corr, tests, speeds, cm, primary, f0) -> list[dict]:
     missing = sum(1 for t in cm.missing + cm.stale if t.engine == primary and t.filter == f0)
     pend = f" (pending: {missing} main runs missing)" if missing else ""
     out = []
-    c = corr.get(primary, {}).get(f0, {}).get("ekf", {}).get("mean_waypoint_error_m")
+    gs = d.goal_scorer or "ekf"
+    c = corr.get(primary, {}).get(f0, {}).get(gs, {}).get("mean_waypoint_error_m")
     if c is None or c.get("spearman") is None:
         out.append(
             {
-                "goal": f"ekf |ρ| with the mean waypoint error ≥ {EKF_GOAL}",
+                "goal": f"{gs} |ρ| with the mean waypoint error ≥ {EKF_GOAL}",
                 "status": "not measured",
                 "detail": f"no correlation yet{pend}",
             }
@@ -263,12 +264,12 @@ def _goals(d, corr, tests, speeds, cm, primary, f0) -> list[dict]:
         ok = abs(rho) >= EKF_GOAL and rho > 0
         out.append(
             {
-                "goal": f"ekf |ρ| with the mean waypoint error ≥ {EKF_GOAL} ({primary}, {f0})",
+                "goal": f"{gs} |ρ| with the mean waypoint error ≥ {EKF_GOAL} ({primary}, {f0})",
                 "status": ("met" if ok else "missed") + (" so far" if missing else ""),
                 "detail": f"ρ = {rho:+.2f}, 95 % CI {_ci(c['spearman_ci'])}, "
                 f"over {c['n']} placements"
                 + (
-                    " (a negative ρ means lower ekf scores went with larger errors)"
+                    f" (a negative ρ means lower {gs} scores went with larger errors)"
                     if rho < 0
                     else ""
                 )

@@ -29,6 +29,10 @@ held_out:                  # the best cheap scorer's placement against uniform, 
   filters: [range-bearing]
 
 scorers: [set, thesis-count, adjacent, max-patch, ekf, ekf-measured-waypoints, sim]   # correlated with the outcomes
+# The new scorer of the goal |ρ| >= 0.8: the ekf model's statistic and sensor model picked on
+# a calibration set of other placements and seeds (python -m runtime.compare.scorer_calibration;
+# docs/experiment/two-sites.md, "a scorer model chosen on a calibration set").
+goal_scorer: ekf-measured-waypoints
 
 sim:                       # the simulation scorer: the fast engine with the default filter
   filter: range-bearing

@@ -92,6 +92,8 @@ def test_design_experiment_plans_runs_caches_and_reports(tmp_path, capsys):
     assert test["runs"] == [2, 2] and test["mean_waypoint_error_m"]["n"] == 2
     md = (out / "report.md").read_text()
     assert "Runs in the cache: 10 of 10" in md and "## Goals" in md
+    # the design names the scorer of the ρ goal (default: ekf)
+    assert rep["goals"][0]["goal"].startswith("ekf |ρ| with the mean waypoint error")
     assert (out / "scorers.png").read_bytes()[:4] == b"\x89PNG"
     assert (out / "placements" / "ecs" / "gh-ekf.yaml").is_file()
     entries = sorted((out / "runs").rglob("s*.json"))
@@ -123,6 +125,7 @@ def test_design_experiment_plans_runs_caches_and_reports(tmp_path, capsys):
         (("[none, uniform, gh-ekf]", "[none, uniform, warp-set]"), "placements.2"),
         (("[none, uniform, gh-ekf]", "[none, gh-ekf]"), "placements"),
         (("[set, ekf, sim]", "[set, nope]"), "scorers.1"),
+        (("[set, ekf, sim]", "[set, ekf, sim]\ngoal_scorer: adjacent"), "goal_scorer"),
         (("site: ecs,", "site: mars,"), "sites.ecs.site"),
         (("filters: [range-bearing]\nengines", "filters: [kalman]\nengines"), "filters.0"),
         (("engines: [fast]", "engines: [warp]"), "engines.0"),
