@@ -133,7 +133,7 @@ provenance:
   - 309
   - 315
   evaluations: 11449
-  seconds: 0.1199
+  seconds: 0.0922
   stats: {}
   runs: 10
   run_seeds:
@@ -158,3 +158,10 @@ provenance:
   - 0.022333818536449394
   - 0.02238208153036541
   - 0.02262127372707614
+  recipe:
+    placement: cd-ekf-measured-waypoints
+    algorithm: cd
+    scorer: ekf-measured-waypoints
+    k: 24
+    sample: 0.05
+    runs: 10

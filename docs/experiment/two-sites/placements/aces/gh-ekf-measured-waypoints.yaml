@@ -134,5 +134,11 @@ provenance:
   - 309
   - 315
   evaluations: 11748
-  seconds: 0.147
+  seconds: 0.1002
   stats: {}
+  recipe:
+    placement: gh-ekf-measured-waypoints
+    algorithm: gh
+    scorer: ekf-measured-waypoints
+    k: 24
+    sample: 0.05

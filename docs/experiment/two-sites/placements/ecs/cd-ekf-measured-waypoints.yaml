@@ -113,7 +113,7 @@ provenance:
   - 104
   - 110
   evaluations: 1921
-  seconds: 0.0232
+  seconds: 0.0127
   stats: {}
   runs: 10
   run_seeds:
@@ -138,3 +138,10 @@ provenance:
   - 0.02302091070616706
   - 0.0229803595787008
   - 0.023112985009037492
+  recipe:
+    placement: cd-ekf-measured-waypoints
+    algorithm: cd
+    scorer: ekf-measured-waypoints
+    k: 20
+    sample: 0.05
+    runs: 10

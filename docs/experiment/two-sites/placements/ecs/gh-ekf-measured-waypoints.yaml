@@ -114,5 +114,11 @@ provenance:
   - 104
   - 112
   evaluations: 2130
-  seconds: 0.0471
+  seconds: 2.6739
   stats: {}
+  recipe:
+    placement: gh-ekf-measured-waypoints
+    algorithm: gh
+    scorer: ekf-measured-waypoints
+    k: 20
+    sample: 0.05
