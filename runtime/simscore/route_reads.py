@@ -51,17 +51,18 @@ def route_poses(waypoints, step: float) -> list[tuple[float, float, float]]:
     return out
 
 
-def _in_image(view, pose, centre, marker, mm) -> bool:
-    """The tag's projected corners all inside the image (as the fast sensor requires)."""
-    from runtime.localization.sighting import project_tag_corners
+class _EveryDrawReads:
+    """A generator for :meth:`FastSensor.read_sightings` under which every draw reads and
+    corners get no noise: it then returns every sighting the fast sensor *can* report (p > 0,
+    the tag inside the image), by the sensor's own rules rather than a copy of them."""
 
-    q = project_tag_corners(view, pose, centre, float(marker.theta), mm.tag_size, mm.mount_height)
-    return not (
-        q is None
-        or q.min() < 0
-        or q[:, 0].max() > view.width - 1
-        or q[:, 1].max() > view.height - 1
-    )
+    @staticmethod
+    def random(shape) -> np.ndarray:
+        return np.zeros(shape)
+
+    @staticmethod
+    def normal(loc, scale, shape) -> np.ndarray:
+        return np.zeros(shape)
 
 
 def route_reads(placement, step: float = 0.4, waypoints: int | None = None, clear: bool = True,
@@ -70,7 +71,6 @@ def route_reads(placement, step: float = 0.4, waypoints: int | None = None, clea
     import codec
     from runtime.compare.json_command import shown_path
     from runtime.localization.marker_geometry import tag_centres
-    from runtime.localization.sighting import camera_views
     from runtime.robot_config import default_robot_config
     from runtime.sim.camera_render import CameraRenderer, SceneConfig, scene_from_placement
     from runtime.simscore.sensor import FastSensor
@@ -85,8 +85,6 @@ def route_reads(placement, step: float = 0.4, waypoints: int | None = None, clea
     size = site.marker_model.tag_size
     old = tag_centres(site.map, markers, tag_size=size, clear=False)
     new = tag_centres(site.map, markers, tag_size=size, clear=True)
-    centres = new if clear else old
-    views = camera_views(rig)
     moved = {
         m.id for m, a, b in zip(markers, old, new, strict=True) if np.hypot(*(a - b)) > MOVED_M
     }
@@ -101,8 +99,10 @@ def route_reads(placement, step: float = 0.4, waypoints: int | None = None, clea
             say(f"pose {n + 1}/{len(poses)}")
         cam_poses = [rig.camera_pose(pose, c) for c in cams]
         p = sensor._per_camera(np.array(cam_poses, dtype=np.float64), cams)
+        _, can_report = sensor.read_sightings(_EveryDrawReads(), pose, cams)
+        reportable = {(s.tag_id, s.camera) for s in can_report}
         for k, c in zip(*np.nonzero(p > 0.0), strict=True):
-            if not _in_image(views[c], pose, centres[k], markers[k], site.marker_model):
+            if (markers[k].id, c) not in reportable:  # cut by the image border
                 p[k, c] = 0.0
         for c, cp in enumerate(cam_poses):
             frame, info = renderers[c].render(cp[0], cp[1], cp[3], with_info=True)

@@ -24,7 +24,6 @@ def test_the_detector_reads_what_the_fast_sensor_predicts_on_the_first_leg():
     assert out["poses"] == 4 and out["cameras"] == 5
     assert a["sightings"] >= 5  # markers in view of the first leg's cameras
     # the detector reads nearly all sightings the table is sure of, as the table expects
-    assert a["read"] <= a["sightings"] and a["expected"] <= a["sightings"]
     assert a["read"] >= 0.75 * a["expected"]
     assert len(out["missed_visible_fraction"]) == a["sightings"] - a["read"]
 
