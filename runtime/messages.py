@@ -12,13 +12,17 @@ Angles are radians, distances metres, unless a field name says otherwise.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
 
-@dataclass(frozen=True)
-class CreateSensors:
-    """One decoded Create sensor frame (stream packet or query reply)."""
+class CreateSensors(NamedTuple):
+    """One decoded Create sensor frame (stream packet or query reply).
+
+    A named tuple, where the other messages are frozen dataclasses: both are immutable, but
+    the driver builds one per frame (12 000 in a fast-engine run) and a frozen dataclass's
+    ``__init__`` (one ``object.__setattr__`` per field) cost 3-6 µs against about 1 µs."""
 
     t: float
     bump_left: bool

@@ -27,6 +27,8 @@ from runtime.protocols import gyro_line as gl
 
 log = logging.getLogger(__name__)
 
+LINK_CHECK_S = 0.1  # the link supervisor's period
+
 
 class GyroDriver:
     def __init__(
@@ -39,8 +41,12 @@ class GyroDriver:
         stale_s: float = 0.3,
         reconnect_attempts: int = 20,
         reconnect_period_s: float = 0.5,
+        checks=None,
     ) -> None:
         self.port = port
+        # runtime.periodic.PeriodicChecks: the link check is one of its callbacks (else a task)
+        self.checks = checks
+        self._reconnecting: asyncio.Task | None = None
         self.clock = clock
         self.bus = bus
         self.calibration_s = calibration_s
@@ -102,7 +108,10 @@ class GyroDriver:
             "info",
             f"bias {self.bias_raw / self.lsb_per_dps:+.4f} deg/s from {len(raw)} samples",
         )
-        self._tasks.append(asyncio.ensure_future(self._supervise()))
+        if self.checks is not None and self.checks.period_s == LINK_CHECK_S:
+            self.checks.add(self._check_link)
+        else:
+            self._tasks.append(asyncio.ensure_future(self._supervise()))
 
     def cancel_tasks(self) -> None:
         """Cancel the driver's own background tasks (the link supervisor); the port stays open."""
@@ -157,19 +166,32 @@ class GyroDriver:
 
     async def _supervise(self) -> None:
         while not self.given_up:
-            await sleep_aligned(self.clock, 0.1)
-            if self.port.connected:
-                continue
-            self._log("warn", f"gyro link lost ({self.port.last_error}); using the Create's angle")
-            for _ in range(self.reconnect_attempts):
-                await self.clock.sleep(self.reconnect_period_s)
-                if self.port.reopen():
-                    self._prev = None
-                    self._log("info", "gyro link back")
-                    break
-            else:
-                self.given_up = True
-                self._log("error", "gyro gone for good; staying on the Create's angle")
+            await sleep_aligned(self.clock, LINK_CHECK_S)
+            if not self.port.connected:
+                await self._reconnect()
+
+    def _check_link(self) -> None:
+        """The supervisor's check as a periodic callback: a lost link starts the reconnect
+        task, and no check runs until that is done."""
+        if self.given_up:
+            self.checks.discard(self._check_link)
+            return
+        if self._reconnecting is not None and not self._reconnecting.done():
+            return
+        if not self.port.connected:
+            self._reconnecting = asyncio.ensure_future(self._reconnect())
+            self._tasks.append(self._reconnecting)
+
+    async def _reconnect(self) -> None:
+        self._log("warn", f"gyro link lost ({self.port.last_error}); using the Create's angle")
+        for _ in range(self.reconnect_attempts):
+            await self.clock.sleep(self.reconnect_period_s)
+            if self.port.reopen():
+                self._prev = None
+                self._log("info", "gyro link back")
+                return
+        self.given_up = True
+        self._log("error", "gyro gone for good; staying on the Create's angle")
 
     def _log(self, level: str, text: str) -> None:
         getattr(log, "warning" if level == "warn" else level)("gyro: %s", text)

@@ -82,19 +82,37 @@ class OdometryFuser:
         return d_lin, d_ang, used
 
 
-async def angle_fallback(gyro, create, clock, poll_s: float = 0.1, period_s: float = 0.1) -> None:
+class AngleFallback:
     """While the gyro is unhealthy, make the Create report less often (see
     :meth:`runtime.drivers.create.CreateDriver.set_polling`); back to streaming when it returns.
-    """
-    stream_period = create.poll_period_s
-    fell_back = False
-    while True:
-        await sleep_aligned(clock, period_s)
+    :meth:`check` runs every ``period_s``: from :meth:`run`'s own task, or as a callback of
+    :class:`runtime.periodic.PeriodicChecks`."""
+
+    def __init__(self, gyro, create, poll_s: float = 0.1, period_s: float = 0.1) -> None:
+        self.gyro = gyro
+        self.create = create
+        self.poll_s = poll_s
+        self.period_s = period_s
+        self.stream_period = create.poll_period_s
+        self.fell_back = False
+
+    def check(self) -> None:
+        gyro, create = self.gyro, self.create
         if not gyro.calibrated:
-            continue
-        if not gyro.healthy and not fell_back and not create.polling:
-            create.set_polling(True, poll_s)
-            fell_back = True
-        elif gyro.healthy and fell_back:
-            create.set_polling(False, stream_period)
-            fell_back = False
+            return
+        if not gyro.healthy and not self.fell_back and not create.polling:
+            create.set_polling(True, self.poll_s)
+            self.fell_back = True
+        elif gyro.healthy and self.fell_back:
+            create.set_polling(False, self.stream_period)
+            self.fell_back = False
+
+    async def run(self, clock) -> None:
+        while True:
+            await sleep_aligned(clock, self.period_s)
+            self.check()
+
+
+async def angle_fallback(gyro, create, clock, poll_s: float = 0.1, period_s: float = 0.1) -> None:
+    """:class:`AngleFallback` in a task of its own."""
+    await AngleFallback(gyro, create, poll_s, period_s).run(clock)

@@ -17,15 +17,22 @@ from runtime.bus import Bus
 from runtime.drivers.create import CreateDriver
 from runtime.drivers.gyro import GyroDriver
 from runtime.messages import LogLine
-from runtime.pipeline.odometry import angle_fallback
+from runtime.periodic import PeriodicChecks
+from runtime.pipeline.odometry import AngleFallback
 from runtime.robot_config import RobotConfig
 
 
 def build_drivers(
-    robot: RobotConfig, create_port, gyro_port, clock, bus: Bus | None
+    robot: RobotConfig,
+    create_port,
+    gyro_port,
+    clock,
+    bus: Bus | None,
+    checks: PeriodicChecks | None = None,
 ) -> tuple[CreateDriver, GyroDriver | None]:
     """The Create's driver on ``create_port`` and the gyro's on ``gyro_port`` (None when the
-    robot file has no gyro; ``gyro_port`` is then not used), with the robot file's settings."""
+    robot file has no gyro; ``gyro_port`` is then not used), with the robot file's settings.
+    ``checks``: the run's periodic checks, which the gyro's link supervisor joins."""
     create = CreateDriver(
         create_port,
         clock,
@@ -44,15 +51,21 @@ def build_drivers(
             bus,
             calibration_s=robot.gyro.calibration_s,
             reconnect_attempts=robot.gyro.reconnect_attempts,
+            checks=checks,
         )
     return create, gyro
 
 
 async def start_heading(
-    gyro: GyroDriver | None, create: CreateDriver, clock, bus: Bus | None
+    gyro: GyroDriver | None,
+    create: CreateDriver,
+    clock,
+    bus: Bus | None,
+    checks: PeriodicChecks | None = None,
 ) -> list[asyncio.Task]:
-    """Start the heading source: the calibrated gyro, else the Create's angle.  Returns the
-    background task that has the Create report its angle slowly while the gyro is unhealthy."""
+    """Start the heading source: the calibrated gyro, else the Create's angle.  The check that
+    has the Create report its angle slowly while the gyro is unhealthy joins ``checks``, or
+    runs in a background task, which is returned."""
     if gyro is None:
         create.set_polling(True, 0.1)  # no gyro at all: the Create's angle, reported slowly
         return []
@@ -63,4 +76,8 @@ async def start_heading(
             text = f"no gyro ({err}); using the Create's angle"
             bus.publish(LogLine(clock.now(), "warn", "gyro", text))
         gyro.calibrated = True  # nothing to calibrate: the fallback below takes over
-    return [asyncio.ensure_future(angle_fallback(gyro, create, clock))]
+    fallback = AngleFallback(gyro, create)
+    if checks is not None and checks.period_s == fallback.period_s:
+        checks.add(fallback.check)
+        return []
+    return [asyncio.ensure_future(fallback.run(clock))]

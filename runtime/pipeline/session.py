@@ -30,6 +30,7 @@ from runtime.localization.config import DEFAULT_FILTER
 from runtime.messages import LogLine
 from runtime.navigation.executor import Executor, RunOutcome
 from runtime.navigation.procedure import Navigator
+from runtime.periodic import PeriodicChecks
 from runtime.pipeline.jobs import JobPool
 from runtime.pipeline.observer import Observer
 from runtime.pipeline.odometry import OdometryFuser
@@ -178,16 +179,17 @@ def _platform(opts: RunOptions, rig, bus: Bus, jobs: JobPool) -> Platform:
 
 def _drivers(
     robot: RobotConfig, platform: Platform, bus: Bus
-) -> tuple[CreateDriver, GyroDriver | None]:
-    """The Create's driver and the gyro's (None if the robot has none), on the platform's ports."""
+) -> tuple[CreateDriver, GyroDriver | None, PeriodicChecks]:
+    """The Create's driver and the gyro's (None if the robot has none), on the platform's
+    ports, and the periodic checks their supervisors share (a 0.1 s grid, to be run)."""
+    checks = PeriodicChecks(platform.clock)
     gyro_port = platform.serial_port("gyro", robot.gyro.baud) if robot.gyro.enabled else None
-    create, gyro = build_drivers(
-        robot, platform.serial_port("create", robot.create.baud), gyro_port, platform.clock, bus
-    )
+    create_port = platform.serial_port("create", robot.create.baud)
+    create, gyro = build_drivers(robot, create_port, gyro_port, platform.clock, bus, checks)
     platform.serve(create.port, create.poll)
     if gyro is not None:
         platform.serve(gyro.port, gyro.poll)
-    return create, gyro
+    return create, gyro, checks
 
 
 def _camera_log(bus: Bus, clock) -> Callable[[str, str], None]:
@@ -302,7 +304,7 @@ async def _run(opts: RunOptions, bus: Bus, sinks, rig, stats: RunStats) -> RunRe
     jobs = JobPool(robot.detector.workers)
     platform = _platform(opts, rig, bus, jobs)
     clock = platform.clock
-    create, gyro = _drivers(robot, platform, bus)
+    create, gyro, checks = _drivers(robot, platform, bus)
     odom = OdometryFuser(gyro, bus)
     create.listeners.append(odom.on_create)
     watchdog = Watchdog(create, clock, bus, timeout_s=robot.watchdog_s)
@@ -326,10 +328,10 @@ async def _run(opts: RunOptions, bus: Bus, sinks, rig, stats: RunStats) -> RunRe
     interrupted: list[str] = []
 
     async def main() -> RunOutcome:
-        background.extend(asyncio.ensure_future(c) for c in platform.background())
+        background.extend(asyncio.ensure_future(c) for c in [*platform.background(), checks.run()])
         await create.start()
-        background.append(asyncio.ensure_future(watchdog.run()))
-        background.extend(await start_heading(gyro, create, clock, bus))
+        background.extend(watchdog.supervise(checks))
+        background.extend(await start_heading(gyro, create, clock, bus, checks))
         return await executor.run()
 
     main_task = asyncio.ensure_future(main())

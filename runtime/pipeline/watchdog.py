@@ -9,6 +9,8 @@ is the second layer, and what the executor waits on.
 
 from __future__ import annotations
 
+import asyncio
+
 from runtime.clock import sleep_aligned
 from runtime.messages import LogLine
 
@@ -54,3 +56,13 @@ class Watchdog:
         while True:
             self.check()
             await sleep_aligned(self.clock, self.period_s)
+
+    def supervise(self, checks=None) -> list[asyncio.Task]:
+        """Start checking: now, then every ``period_s``.  On ``checks``
+        (:class:`runtime.periodic.PeriodicChecks`) of the same period the check is one of its
+        callbacks; otherwise it gets its own task, which is returned."""
+        if checks is not None and checks.period_s == self.period_s:
+            self.check()
+            checks.add(self.check)
+            return []
+        return [asyncio.ensure_future(self.run())]

@@ -43,10 +43,12 @@ from runtime.clock import SimClock
 from runtime.lockstep import LockstepPump, PumpedPort
 from runtime.navigation.executor import Executor, MotionParams, RunOutcome
 from runtime.navigation.procedure import Navigator, NavParams
+from runtime.periodic import PeriodicChecks
 from runtime.pipeline.odometry import OdometryFuser
 from runtime.pipeline.robot_drivers import build_drivers, start_heading
 from runtime.pipeline.watchdog import Watchdog
 from runtime.sim.config import SimConfig
+from runtime.simscore.event_loop import new_event_loop
 from runtime.simscore.fast_robot import FastRobot, UnframedLink
 from runtime.simscore.observer import FastObserver
 
@@ -201,7 +203,7 @@ def simulate_run(
     if route_limit is not None:
         wps = wps[: max(2, int(route_limit))]
     timed = _TimedFilter(filt)
-    loop = asyncio.new_event_loop()
+    loop = new_event_loop()  # no I/O polls: the devices are in this process
     try:
         outcome, n_wp, sim_s = loop.run_until_complete(
             _run(
@@ -218,7 +220,8 @@ async def _run(sim, robot, filt, sensor, rig, sense_rng, wps, nav, motion, max_s
     simulated run (no recorders, no status line, no signal handlers)."""
     clock = SimClock()
     bus = Bus()
-    create, gyro = build_drivers(robot, sim.create_serial, sim.gyro_serial, clock, None)
+    checks = PeriodicChecks(clock)  # the supervisors' shared 0.1 s grid, as robot-run's
+    create, gyro = build_drivers(robot, sim.create_serial, sim.gyro_serial, clock, None, checks)
     odom = OdometryFuser(gyro, None)
     create.listeners.append(odom.on_create)
     watchdog = Watchdog(create, clock, None, timeout_s=robot.watchdog_s)
@@ -242,9 +245,10 @@ async def _run(sim, robot, filt, sensor, rig, sense_rng, wps, nav, motion, max_s
     background: list[asyncio.Task] = []
 
     async def main() -> RunOutcome:
+        background.append(asyncio.ensure_future(checks.run()))
         await create.start()
-        background.append(asyncio.ensure_future(watchdog.run()))
-        background.extend(await start_heading(gyro, create, clock, None))
+        background.extend(watchdog.supervise(checks))
+        background.extend(await start_heading(gyro, create, clock, None, checks))
         return await executor.run()
 
     create_link = UnframedLink(sim.create.unframed, create.accept)

@@ -188,13 +188,8 @@ class FastRobot:
             out = self.create.tick(t_us / 1e6, h / 1e6)  # commands, physics, stream frame
             if out:
                 self.create_serial.inbox += out
-            rate = self.world.yaw_rate
-            left = h
-            while left > 0:  # the gyro at its own sampling grid, the yaw rate of this step
-                s = min(self._sub_us, left)
-                self.gyro.tick(t_us / 1e6, s / 1e6, rate)
-                t_us += s
-                left -= s
+            # the gyro at its own sampling grid, the yaw rate of this step
+            self.gyro.tick_span(t_us, h, self._sub_us, self.world.yaw_rate)
             self._now_us += h
             remaining -= h
 

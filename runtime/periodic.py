@@ -1,0 +1,55 @@
+"""Cheap periodic checks run from one task: the supervisors' shared 0.1 s grid.
+
+The sensor watchdog, the gyro's link supervisor and the heading fallback each look at a flag
+every 0.1 s of clock time, and almost always find nothing to do.  As three tasks they cost
+three task wake-ups per period; in a fast-engine run the supervisors' wake-ups were about 15 %
+of its time (measured by stretching their periods tenfold: 0.81 → 0.69 s a run).  As callbacks
+of one task they cost one wake-up and three calls.
+
+A check must return at once.  One that has to wait (a reconnect with its back-off) starts its
+own task and skips its checks until that task is done (:meth:`GyroDriver._check_link
+<runtime.drivers.gyro.GyroDriver._check_link>`).  The checks run in the order they were added,
+on the grid of :func:`runtime.clock.sleep_aligned`, as their own tasks did.  A check that raises
+is logged and dropped, so a fault in one does not silence the others.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable
+
+from runtime.clock import sleep_aligned
+
+log = logging.getLogger(__name__)
+
+
+class PeriodicChecks:
+    def __init__(self, clock, period_s: float = 0.1) -> None:
+        self.clock = clock
+        self.period_s = float(period_s)
+        self._checks: list[Callable[[], object]] = []
+
+    def add(self, check: Callable[[], object]) -> None:
+        """Run ``check()`` at every grid point from the next one on."""
+        self._checks.append(check)
+
+    def discard(self, check: Callable[[], object]) -> None:
+        if check in self._checks:
+            self._checks.remove(check)
+
+    def __len__(self) -> int:
+        return len(self._checks)
+
+    async def run(self) -> None:
+        """Run the checks every ``period_s`` until cancelled."""
+        while True:
+            await sleep_aligned(self.clock, self.period_s)
+            for check in tuple(self._checks):
+                try:
+                    check()
+                except Exception:  # noqa: BLE001 - one broken check must not stop the others
+                    log.exception("periodic check %r failed; dropped", check)
+                    self.discard(check)
+
+
+__all__ = ["PeriodicChecks"]

@@ -1,0 +1,95 @@
+"""The supervisors' shared periodic checks, and the fast engine's event loop that does not poll."""
+
+import asyncio
+import threading
+
+from runtime.clock import SimClock
+from runtime.periodic import PeriodicChecks
+from runtime.simscore.event_loop import NoPollSelector, new_event_loop
+
+
+async def _advance(clock: SimClock, until: float, step: float = 0.01) -> None:
+    while clock.now() < until - 1e-9:
+        clock.advance(step)
+        for _ in range(5):  # let the woken tasks run
+            await asyncio.sleep(0)
+
+
+def test_checks_run_in_order_on_the_grid_and_a_broken_one_is_dropped():
+    seen = []
+
+    async def main():
+        clock = SimClock()
+        checks = PeriodicChecks(clock, 0.1)
+        checks.add(lambda: seen.append(("a", round(clock.now(), 3))))
+
+        def broken():
+            seen.append(("broken", round(clock.now(), 3)))
+            raise RuntimeError("boom")
+
+        checks.add(broken)
+        checks.add(lambda: seen.append(("c", round(clock.now(), 3))))
+        task = asyncio.ensure_future(checks.run())
+        await _advance(clock, 0.35)
+        task.cancel()
+        return len(checks)
+
+    left = asyncio.run(main())
+    assert seen == [
+        ("a", 0.1), ("broken", 0.1), ("c", 0.1),
+        ("a", 0.2), ("c", 0.2),
+        ("a", 0.3), ("c", 0.3),
+    ]  # fmt: skip
+    assert left == 2
+
+
+def test_the_watchdog_joins_checks_of_its_period_and_keeps_a_task_otherwise():
+    from runtime.pipeline.watchdog import Watchdog
+
+    class Create:
+        last_frame_t = -1.0
+        stops = 0
+
+        def stop(self):
+            self.stops += 1
+
+    async def main():
+        clock = SimClock()
+        checks = PeriodicChecks(clock, 0.1)
+        same = Watchdog(Create(), clock, period_s=0.1)
+        other = Watchdog(Create(), clock, period_s=0.05)
+        tasks = same.supervise(checks) + other.supervise(checks)
+        n = len(checks)
+        for t in tasks:
+            t.cancel()
+        return n, len(tasks)
+
+    assert asyncio.run(main()) == (1, 1)
+
+
+def test_no_poll_selector_skips_zero_timeout_polls_but_waits_and_wakes():
+    calls = []
+
+    class Spy(NoPollSelector):
+        def __init__(self):
+            super().__init__()
+            inner = self._inner.select
+
+            def select(timeout=None):
+                calls.append(timeout)
+                return inner(timeout)
+
+            self._inner.select = select
+
+    sel = Spy()
+    assert sel.select(0) == [] and calls == []
+    sel.close()
+
+    loop = new_event_loop()
+    try:
+        done = loop.create_future()
+        # a wake-up from another thread reaches a loop that is waiting in its selector
+        threading.Timer(0.05, lambda: loop.call_soon_threadsafe(done.set_result, 7)).start()
+        assert loop.run_until_complete(asyncio.wait_for(done, 5.0)) == 7
+    finally:
+        loop.close()
