@@ -118,6 +118,9 @@ class CreateLost(RuntimeError):
     """The serial link to the Create is gone and the bounded reconnect gave up."""
 
 
+STREAM_CHECK_S = 0.1  # the supervisor's period while streaming
+
+
 class CreateDriver:
     def __init__(
         self,
@@ -133,6 +136,7 @@ class CreateDriver:
         fresh_s: float = 0.5,
         restart_after_s: float = 1.0,
         restart_attempts: int = 5,
+        checks=None,
     ) -> None:
         if mode not in ("safe", "full"):
             raise ValueError(f"mode must be safe or full, not {mode!r}")
@@ -174,6 +178,10 @@ class CreateDriver:
         self.blind_refusals = 0  # Drive commands refused for want of fresh sensor data
         self._refusing = False
         self._tasks: list[asyncio.Task] = []
+        # runtime.periodic.PeriodicChecks: while the supervisor's period is theirs (streaming,
+        # or polling every 0.1 s) its step is one of their callbacks; else it runs in a task
+        self.checks = checks
+        self._task: asyncio.Task | None = None  # the supervisor's task (a reconnect, or the loop)
 
     # -- life cycle ------------------------------------------------------------------------
     async def start(self) -> None:
@@ -187,7 +195,10 @@ class CreateDriver:
                 self._log("warn", "no stream frames: falling back to Query List polling")
                 self.polling = True
                 self.port.write(oi.pause_resume_stream(False))
-        self._tasks.append(asyncio.ensure_future(self._supervise()))
+        if self.checks is not None and self.checks.period_s == STREAM_CHECK_S:
+            self.checks.add(self._check)
+        else:
+            self._start(self._supervise())
         if self.polling and self.frames == 0:
             await self._wait_frames(self.stream_timeout_s)  # the first replies to Query List
 
@@ -372,18 +383,55 @@ class CreateDriver:
         while True:
             # Streaming needs no timer here but the link and silence checks; polling asks
             # every period.
-            await sleep_aligned(self.clock, self.poll_period_s if self.polling else 0.1)
+            await sleep_aligned(self.clock, self.poll_period_s if self.polling else STREAM_CHECK_S)
             if not self.port.connected:
                 await self._reconnect()
                 continue
-            self._check_silence()
-            if self.polling:
-                if self._query_pending:
-                    self.query_timeouts += 1
-                    self._query_buf.clear()
-                self.port.read_available()  # flush stray bytes so the reply stays aligned
-                self._query_pending = True
-                self.port.write(oi.query_list(SENSOR_IDS))
+            self._supervise_step()
+
+    def _supervise_step(self) -> None:
+        """One period of supervision on a connected link: the silence check, and the next
+        Query List when polling."""
+        self._check_silence()
+        if self.polling:
+            if self._query_pending:
+                self.query_timeouts += 1
+                self._query_buf.clear()
+            self.port.read_available()  # flush stray bytes so the reply stays aligned
+            self._query_pending = True
+            self.port.write(oi.query_list(SENSOR_IDS))
+
+    def _start(self, coro) -> None:
+        self._task = asyncio.ensure_future(coro)
+        self._tasks.append(self._task)
+
+    def _check(self) -> None:
+        """The supervisor's period as a callback of the periodic checks (the same steps as
+        :meth:`_supervise_loop`).  What has to wait runs in a task, and no check runs meanwhile:
+        a reconnect; or, once polling at another period than the checks', the loop itself
+        (for the rest of the run)."""
+        if self.lost:
+            self.checks.discard(self._check)
+            return
+        if self._task is not None and not self._task.done():
+            return
+        if self.polling and self.poll_period_s != self.checks.period_s:
+            self._start(self._supervise())
+            return
+        if not self.port.connected:
+            self._start(self._supervise_reconnect())
+            return
+        try:
+            self._supervise_step()
+        except CreateLost:
+            self.stop()
+            self.checks.discard(self._check)
+
+    async def _supervise_reconnect(self) -> None:
+        try:
+            await self._reconnect()
+        except CreateLost:
+            self.stop()  # as _supervise: ``lost`` and ``lost_reason`` tell the run
 
     def _check_silence(self) -> None:
         """No valid frame for ``restart_after_s``: Start, mode and Stream again (bounded)."""

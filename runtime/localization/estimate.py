@@ -168,15 +168,6 @@ def _taper1(d2, r):
 
 
 @njit(cache=True)
-def _taper(d2, r):
-    """:func:`_taper1` of each squared distance in ``d2``."""
-    out = np.empty_like(d2)
-    for i in range(d2.shape[0]):
-        out[i] = _taper1(d2[i], r)
-    return out
-
-
-@njit(cache=True)
 def _mean_shift(x, y, w, cx, cy, r, max_steps=50):
     """Mean shift of the tapered flat kernel (:func:`_taper1`) from (cx, cy) to convergence.
 
@@ -228,19 +219,55 @@ def dominant_mode(
     ww = np.ascontiguousarray(w, dtype=np.float64)
     sin, cos = _sincos(p[:, 2]) if sincos is None else sincos
     x, y = p[:, 0], p[:, 1]
-    x0, x1, y0, y1 = float(x.min()), float(x.max()), float(y.min()), float(y.max())
+    x0, x1, y0, y1 = _bounds(x, y)
     c = max(cell, (x1 - x0) / MODE_MAX_BINS, (y1 - y0) / MODE_MAX_BINS, 1e-9)
     nx = int((x1 - x0) / c) + 1
     ny = int((y1 - y0) / c) + 1
     r = max(radius, c)
     cx, cy = _heaviest_bin_centroid(x, y, ww, x0, y0, c, nx, ny)
     cx, cy = _mean_shift(x, y, ww, cx, cy, r)
-    kw = ww * _taper(np.ascontiguousarray((x - cx) ** 2 + (y - cy) ** 2), float(r))
-    ws = float(kw.sum())
+    kw = _kernel_weights(x, y, ww, cx, cy, float(r))
+    ws = float(kw.sum())  # numpy's pairwise sum, as before: the mode's weight to the last bit
     if ws <= 0.0:
         return _stats(p, sin, cos, ww) + (1.0,)
     mean, cov = _stats(p, sin, cos, kw / ws)
     return mean, cov, ws
+
+
+@njit(cache=True)
+def _bounds(x, y):
+    """(min x, max x, min y, max y) in one pass (four numpy reductions cost more than the
+    pass, at an estimate after every motion).  A NaN makes its axis NaN, as numpy's would."""
+    x0 = x1 = x[0]
+    y0 = y1 = y[0]
+    for i in range(1, x.shape[0]):
+        xi = x[i]
+        yi = y[i]
+        if xi != xi or x0 != x0:
+            x0 = x1 = math.nan
+        elif xi < x0:
+            x0 = xi
+        elif xi > x1:
+            x1 = xi
+        if yi != yi or y0 != y0:
+            y0 = y1 = math.nan
+        elif yi < y0:
+            y0 = yi
+        elif yi > y1:
+            y1 = yi
+    return x0, x1, y0, y1
+
+
+@njit(cache=True)
+def _kernel_weights(x, y, w, cx, cy, r):
+    """``w`` times the mode kernel (:func:`_taper1`) at each particle's distance from
+    (cx, cy): the product numpy formed from four temporaries, element for element."""
+    out = np.empty_like(w)
+    for i in range(x.shape[0]):
+        dx = x[i] - cx
+        dy = y[i] - cy
+        out[i] = w[i] * _taper1(dx * dx + dy * dy, r)
+    return out
 
 
 @njit(cache=True)

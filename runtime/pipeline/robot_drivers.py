@@ -32,7 +32,7 @@ def build_drivers(
 ) -> tuple[CreateDriver, GyroDriver | None]:
     """The Create's driver on ``create_port`` and the gyro's on ``gyro_port`` (None when the
     robot file has no gyro; ``gyro_port`` is then not used), with the robot file's settings.
-    ``checks``: the run's periodic checks, which the gyro's link supervisor joins."""
+    ``checks``: the run's periodic checks, which the drivers' link supervisors join."""
     create = CreateDriver(
         create_port,
         clock,
@@ -42,6 +42,7 @@ def build_drivers(
         reconnect_attempts=robot.create.reconnect_attempts,
         fresh_s=robot.watchdog_s,
         restart_attempts=robot.create.restart_attempts,
+        checks=checks,
     )
     gyro = None
     if robot.gyro.enabled:
