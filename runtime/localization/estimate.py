@@ -131,7 +131,12 @@ def _weighted_stats(x, y, th, sin, cos, w, mean, cov):
             continue
         dx = x[i] - mx
         dy = y[i] - my
-        dt = (th[i] - mth + math.pi) % two_pi - math.pi  # wrap_angle
+        # wrap_angle, as (a + π) % 2π - π: for 0 ≤ a + π < 2π (nearly every particle) the
+        # modulo is a + π exactly, so it is only computed (a libm fmod) outside that range
+        a = th[i] - mth + math.pi
+        if not 0.0 <= a < two_pi:
+            a = a % two_pi
+        dt = a - math.pi
         cxx += wi * dx * dx
         cxy += wi * dx * dy
         cxt += wi * dx * dt
