@@ -135,7 +135,8 @@ class CreateEmulator:
         """Apply queued commands at ``now``, integrate ``dt`` of physics, return output bytes."""
         self.now = now
         out = bytearray()
-        self._process_input(out)
+        if self.inbuf:  # nothing to parse in most ticks: the call is skipped
+            self._process_input(out)
         self._apply_wheels()
         self.world.step(dt)
         w = self.world

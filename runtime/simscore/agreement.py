@@ -39,9 +39,12 @@ def _robot_run_row(
         route_limit=route_limit,
         record_frames=False,
     )
-    t0 = time.perf_counter()
+    t0, c0, k0 = time.perf_counter(), time.process_time(), _children_cpu()
     rep = asyncio.run(run_session(opts))
     wall = time.perf_counter() - t0
+    # the process's CPU (the event loop, the renderer and the detector threads) and its
+    # children's (the recorder's process, joined when the run ends)
+    cpu = time.process_time() - c0 + _children_cpu() - k0
     o = rep.outcome
     wps = [{"waypoint": w.index, "error_m": w.error_m, "legs": w.legs} for w in o.waypoints]
     if poses:  # as the fast engine's rows (SimRunResult.to_dict(poses=True))
@@ -59,7 +62,16 @@ def _robot_run_row(
         "waypoints": wps,
         "sim_s": round(rep.sim_s, 3),
         "wall_s": round(wall, 3),
+        "cpu_s": round(cpu, 3),
     }
+
+
+def _children_cpu() -> float:
+    """User + system CPU seconds of this process's ended and waited-for children."""
+    import resource
+
+    ru = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return ru.ru_utime + ru.ru_stime
 
 
 def run_engine(
@@ -85,7 +97,13 @@ def run_engine(
         opts["route_limit"] = int(route_limit)
     # the first run builds the filter and compiles kernels: a warm-up that is not timed
     run_batch(pl.site, markers_tuple(pl.markers), [seeds[0]], filter_config, {**opts})
-    return run_batch(pl.site, markers_tuple(pl.markers), list(seeds), filter_config, opts, poses)
+    rows = []
+    for s in seeds:  # one at a time, for each run's CPU time
+        c0 = time.process_time()
+        (row,) = run_batch(pl.site, markers_tuple(pl.markers), [s], filter_config, opts, poses)
+        row["cpu_s"] = round(time.process_time() - c0, 3)
+        rows.append(row)
+    return rows
 
 
 def _run_error(row: dict) -> float | None:
@@ -103,12 +121,14 @@ def summarize(rows: list[dict]) -> dict:
         if w["waypoint"] > 0 and w["error_m"] is not None
     ]
     walls = [r["wall_s"] for r in rows]
+    cpus = [r["cpu_s"] for r in rows if "cpu_s" in r]
     return {
         "runs": len(rows),
         "completed": sum(1 for r in rows if r["ok"]),
         "reached_mean": statistics.fmean(r["reached"] for r in rows) if rows else math.nan,
         "mean_waypoint_error_m": statistics.fmean(errs) if errs else math.nan,
         "wall_s_median": statistics.median(walls) if walls else math.nan,
+        "cpu_s_median": statistics.median(cpus) if cpus else math.nan,
         "sim_s_median": statistics.median(r["sim_s"] for r in rows) if rows else math.nan,
     }
 

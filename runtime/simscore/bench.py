@@ -15,8 +15,10 @@ standard error of the score for each M in ``--noise``.  Goal: M = 20 in ≤ 10 s
 runs both engines (``robot-run``'s full simulator and the fast engine) on the same seeds and
 placements, in this process, and prints per placement and engine the runs completed, the
 waypoints reached, the mean waypoint error, the median wall time per run, the differences
-fast − robot-run with their standard errors, and the per-run wall-time ratio (goal: the fast
-engine ≥ 20× faster).  The default seeds were never used to tune either engine.
+fast − robot-run with their standard errors, and the per-run ratios of the median wall and
+CPU times (goal: the fast engine ≥ 20× faster).  robot-run's CPU counts its threads (the
+renderer, the detector) and its ended child processes (the recorder).  The default seeds
+were never used to tune either engine.
 """
 
 from __future__ import annotations
@@ -124,6 +126,7 @@ def engines_main(args) -> int:
     seeds = [int(v) for v in args.seeds.split(",") if v.strip()]
     out: dict = {"seeds": seeds, "filter": args.filter, "placements": {}, "goal_ratio": 20.0}
     walls: dict[str, list[float]] = {e: [] for e in agreement.ENGINES}
+    cpus: dict[str, list[float]] = {e: [] for e in agreement.ENGINES}
     for name in args.placements:
         pl = load_placement(name)
         rows = {}
@@ -133,15 +136,21 @@ def engines_main(args) -> int:
                 engine, pl, seeds, args.filter, route_limit=args.waypoints
             )
             walls[engine] += [r["wall_s"] for r in rows[engine]]
+            cpus[engine] += [r["cpu_s"] for r in rows[engine]]
         out["placements"][name] = {
             "engines": {e: agreement.summarize(r) for e, r in rows.items()},
             "fast_minus_robot_run": agreement.compare(rows["fast"], rows["robot-run"]),
-            "runs": {e: [{k: r[k] for k in ("seed", "ok", "reached", "sim_s", "wall_s")}
+            "runs": {e: [{k: r[k] for k in ("seed", "ok", "reached", "sim_s", "wall_s", "cpu_s")}
                          for r in rs] for e, rs in rows.items()},
         }  # fmt: skip
     med = {e: statistics.median(w) for e, w in walls.items()}
+    cpu = {e: statistics.median(c) for e, c in cpus.items()}
     out["wall_s_median"] = med
+    out["cpu_s_median"] = cpu
     out["speed_ratio"] = med["robot-run"] / med["fast"] if med["fast"] > 0 else math.nan
+    # CPU per run: what a run costs when the machine is busy with many (an experiment, an
+    # optimizer's evaluations); robot-run's own threads run in parallel, so its wall is less
+    out["speed_ratio_cpu"] = cpu["robot-run"] / cpu["fast"] if cpu["fast"] > 0 else math.nan
     if args.json:
         print(json.dumps(out, indent=2))
         return 0
@@ -165,6 +174,10 @@ def engines_main(args) -> int:
     print(
         f"per-run wall time: robot-run {med['robot-run']:.1f} s, fast {med['fast']:.2f} s: "
         f"fast is {out['speed_ratio']:.1f}x faster (goal >= 20x)"
+    )
+    print(
+        f"per-run CPU time: robot-run {cpu['robot-run']:.1f} s, fast {cpu['fast']:.2f} s: "
+        f"{out['speed_ratio_cpu']:.1f}x"
     )
     return 0
 

@@ -55,3 +55,14 @@ def test_engines_agree_on_mean_waypoint_error(runs):
     fast, robot = (agreement.summarize(runs[e]) for e in ("fast", "robot-run"))
     assert 0.0 < fast["mean_waypoint_error_m"] < 0.5 and 0.0 < robot["mean_waypoint_error_m"] < 0.5
     assert abs(c["error_diff_m"]) <= 3.0 * c["error_diff_se_m"] + 0.01, c
+
+
+def test_every_run_row_carries_its_cpu_time(runs):
+    # the benchmark's CPU ratio reads these: robot-run renders and detects, so its CPU per
+    # simulated second is larger than the fast engine's
+    for e in agreement.ENGINES:
+        assert all(r["cpu_s"] > 0.0 for r in runs[e]), e
+    fast, robot = (agreement.summarize(runs[e]) for e in ("fast", "robot-run"))
+    assert (
+        robot["cpu_s_median"] / robot["sim_s_median"] > fast["cpu_s_median"] / fast["sim_s_median"]
+    )
