@@ -52,6 +52,7 @@ REPORT_ONLY = (
     "runtime/compare/seed_list.py",
     "runtime/compare/two_sites.yaml",
     "runtime/simscore/route_reads.py",
+    "runtime/compare/cache_check.py",
     "placement/commands/",
 )
 SUFFIXES = (".py", ".yaml", ".yml", ".json", ".npz", ".npy", ".pgm", ".png", ".csv", ".ino")
