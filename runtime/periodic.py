@@ -30,8 +30,10 @@ class PeriodicChecks:
         self._checks: list[Callable[[], object]] = []
 
     def add(self, check: Callable[[], object]) -> None:
-        """Run ``check()`` at every grid point from the next one on."""
-        self._checks.append(check)
+        """Run ``check()`` at every grid point from the next one on (once, however often it
+        is added: a driver started again does not check twice)."""
+        if check not in self._checks:
+            self._checks.append(check)
 
     def discard(self, check: Callable[[], object]) -> None:
         if check in self._checks:

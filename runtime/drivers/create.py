@@ -195,9 +195,9 @@ class CreateDriver:
                 self._log("warn", "no stream frames: falling back to Query List polling")
                 self.polling = True
                 self.port.write(oi.pause_resume_stream(False))
-        if self.checks is not None and self.checks.period_s == STREAM_CHECK_S:
+        if self.checks is not None and self._period() == self.checks.period_s:
             self.checks.add(self._check)
-        else:
+        else:  # its own period (Query List polling every 15 ms): its own loop, from now on
             self._start(self._supervise())
         if self.polling and self.frames == 0:
             await self._wait_frames(self.stream_timeout_s)  # the first replies to Query List
@@ -383,11 +383,14 @@ class CreateDriver:
         while True:
             # Streaming needs no timer here but the link and silence checks; polling asks
             # every period.
-            await sleep_aligned(self.clock, self.poll_period_s if self.polling else STREAM_CHECK_S)
+            await sleep_aligned(self.clock, self._period())
             if not self.port.connected:
                 await self._reconnect()
                 continue
             self._supervise_step()
+
+    def _period(self) -> float:
+        return self.poll_period_s if self.polling else STREAM_CHECK_S
 
     def _supervise_step(self) -> None:
         """One period of supervision on a connected link: the silence check, and the next
@@ -415,7 +418,7 @@ class CreateDriver:
             return
         if self._task is not None and not self._task.done():
             return
-        if self.polling and self.poll_period_s != self.checks.period_s:
+        if self._period() != self.checks.period_s:
             self._start(self._supervise())
             return
         if not self.port.connected:

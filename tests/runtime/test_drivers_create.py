@@ -4,12 +4,15 @@ disconnect with reconnect, the wheel-drop stop and the watchdog."""
 
 import asyncio
 
+import pytest
+
 from runtime.bus import Bus
 from runtime.clock import SimClock
 from runtime.drivers.create import CreateDriver
 from runtime.drivers.serial_port import CountingSerial
 from runtime.lockstep import LockstepPump, PumpedPort
 from runtime.messages import CreateSensors, DriveCommand
+from runtime.periodic import PeriodicChecks
 from runtime.pipeline.watchdog import Watchdog
 from runtime.sim.config import SimConfig
 from runtime.sim.default_world import corridor_site
@@ -23,16 +26,21 @@ def sim_config(**faults) -> SimConfig:
     return cfg
 
 
-def run_with_create(cfg, body, seed=0, sensors="stream", max_s=30.0):
-    """Run ``body(create, clock, sim, bus)`` with a Create driver on a fresh SimRobot."""
+def run_with_create(cfg, body, seed=0, sensors="stream", max_s=30.0, checks=False):
+    """Run ``body(create, clock, sim, bus)`` with a Create driver on a fresh SimRobot;
+    ``checks``: its supervisor on the shared periodic checks, as robot-run wires it."""
 
     async def go():
         sim = SimRobot(corridor_site(), config=cfg, seed=seed)
         clock = SimClock()
         bus = Bus()
+        shared = PeriodicChecks(clock) if checks else None
         port = CountingSerial(sim.create_port_path, 57600, "create")
-        create = CreateDriver(port, clock, bus, sensors=sensors, reconnect_period_s=0.25)
+        create = CreateDriver(
+            port, clock, bus, sensors=sensors, reconnect_period_s=0.25, checks=shared
+        )
         pump = LockstepPump(sim, clock, [PumpedPort("create", port, create.poll)], bus)
+        ticker = asyncio.ensure_future(shared.run()) if shared is not None else None
 
         async def main():
             await create.start()
@@ -45,6 +53,8 @@ def run_with_create(cfg, body, seed=0, sensors="stream", max_s=30.0):
         finally:
             if not task.done():
                 task.cancel()
+            if ticker is not None:
+                ticker.cancel()
             await create.close()
             sim.close()
 
@@ -81,7 +91,8 @@ def test_garbage_and_bad_checksums_are_counted_and_the_driver_resyncs():
     assert frames > 0.6 * 5.5 / 0.015
 
 
-def test_query_list_polling_when_asked():
+@pytest.mark.parametrize("checks", [False, True], ids=["own-task", "shared-checks"])
+def test_query_list_polling_when_asked(checks):
     async def body(create, clock, sim, bus):
         create.straight(100)
         await clock.sleep(1.0)
@@ -89,13 +100,14 @@ def test_query_list_polling_when_asked():
         await clock.sleep(0.3)
         return create.polling, create.frames, create.distance_mm_total
 
-    polling, frames, dist = run_with_create(SimConfig(), body, sensors="query")
+    polling, frames, dist = run_with_create(SimConfig(), body, sensors="query", checks=checks)
     assert polling is True
     assert frames > 50
     assert 80 <= dist <= 120
 
 
-def test_disconnect_is_survived_by_a_bounded_reconnect():
+@pytest.mark.parametrize("checks", [False, True], ids=["own-task", "shared-checks"])
+def test_disconnect_is_survived_by_a_bounded_reconnect(checks):
     cfg = sim_config(disconnect_at_s=1.0, reconnect_after_s=1.0)
 
     async def body(create, clock, sim, bus):
@@ -112,13 +124,14 @@ def test_disconnect_is_survived_by_a_bounded_reconnect():
         await clock.sleep(0.5)
         return seen_stale, wd.trips, create.port.reconnects, create.frames - n
 
-    seen_stale, trips, reconnects, later_frames = run_with_create(cfg, body)
+    seen_stale, trips, reconnects, later_frames = run_with_create(cfg, body, checks=checks)
     assert seen_stale and trips == 1
     assert reconnects == 1
     assert later_frames > 25  # the stream is back after the re-plug
 
 
-def test_reconnect_gives_up_after_its_bound():
+@pytest.mark.parametrize("checks", [False, True], ids=["own-task", "shared-checks"])
+def test_reconnect_gives_up_after_its_bound(checks):
     cfg = sim_config(disconnect_at_s=0.8)  # never re-plugged
 
     async def body(create, clock, sim, bus):
@@ -126,7 +139,7 @@ def test_reconnect_gives_up_after_its_bound():
             await clock.sleep(0.1)
         return create.lost, clock.now()
 
-    lost, t = run_with_create(cfg, body)
+    lost, t = run_with_create(cfg, body, checks=checks)
     assert lost
     assert t < 0.8 + 20 * 0.25 + 1.0  # 20 attempts 0.25 s apart
 
@@ -239,7 +252,8 @@ def test_no_motion_before_the_first_valid_frame_nor_while_data_is_stale():
     assert refusals == 2
 
 
-def test_a_create_gone_quiet_gets_start_and_stream_again_then_the_driver_gives_up():
+@pytest.mark.parametrize("checks", [False, True], ids=["own-task", "shared-checks"])
+def test_a_create_gone_quiet_gets_start_and_stream_again_then_the_driver_gives_up(checks):
     from runtime.protocols import create_oi as oi
 
     async def body(create, clock, sim, bus):
@@ -258,7 +272,7 @@ def test_a_create_gone_quiet_gets_start_and_stream_again_then_the_driver_gives_u
             await clock.sleep(0.1)
         return recovered, create.lost, create.lost_reason, clock.now() - t0, create.restarts
 
-    recovered, lost, reason, took, restarts = run_with_create(SimConfig(), body)
+    recovered, lost, reason, took, restarts = run_with_create(SimConfig(), body, checks=checks)
     assert recovered  # the reset Create streams again after one Start + Safe + Stream
     assert lost and "no valid sensor data" in reason and "re-sent 3 times" in reason
     assert restarts == 1 + 3

@@ -4,26 +4,33 @@ standing still, yaw integration, corrupt lines, and gyro loss -> the Create's an
 import asyncio
 import math
 
+import pytest
+
 from runtime.bus import Bus
 from runtime.clock import SimClock
 from runtime.drivers.create import CreateDriver
 from runtime.drivers.gyro import GyroDriver
 from runtime.drivers.serial_port import CountingSerial
 from runtime.lockstep import LockstepPump, PumpedPort
-from runtime.pipeline.odometry import OdometryFuser, angle_fallback
+from runtime.periodic import PeriodicChecks
+from runtime.pipeline.odometry import AngleFallback, OdometryFuser, angle_fallback
 from runtime.sim.config import SimConfig
 from runtime.sim.default_world import corridor_site
 from runtime.sim.robot import SimRobot
 
 
-def run_robot(cfg, body, seed=0, max_s=60.0):
+def run_robot(cfg, body, seed=0, max_s=60.0, checks=False):
+    """``checks``: the drivers' supervisors and the heading fallback on the shared periodic
+    checks, as robot-run wires them (else each in a task of its own)."""
+
     async def go():
         sim = SimRobot(corridor_site(width_m=3.0), config=cfg, seed=seed)
         clock, bus = SimClock(), Bus()
+        shared = PeriodicChecks(clock) if checks else None
         cport = CountingSerial(sim.create_port_path, 57600, "create")
         gport = CountingSerial(sim.gyro_port_path, 115200, "gyro")
-        create = CreateDriver(cport, clock, bus)
-        gyro = GyroDriver(gport, clock, bus, calibration_s=2.0, reconnect_attempts=3)
+        create = CreateDriver(cport, clock, bus, checks=shared)
+        gyro = GyroDriver(gport, clock, bus, calibration_s=2.0, reconnect_attempts=3, checks=shared)
         odom = OdometryFuser(gyro, bus)
         create.listeners.append(odom.on_create)
         pump = LockstepPump(
@@ -34,9 +41,14 @@ def run_robot(cfg, body, seed=0, max_s=60.0):
         )
 
         async def main():
+            ticker = asyncio.ensure_future(shared.run()) if shared is not None else None
             await create.start()
             await gyro.start()
-            fb = asyncio.ensure_future(angle_fallback(gyro, create, clock))
+            if shared is not None:
+                shared.add(AngleFallback(gyro, create).check)
+                fb = ticker
+            else:
+                fb = asyncio.ensure_future(angle_fallback(gyro, create, clock))
             try:
                 return await body(create, gyro, odom, clock, sim)
             finally:
@@ -99,7 +111,8 @@ def test_corrupt_lines_are_counted_and_skipped():
     assert samples > 400
 
 
-def test_gyro_loss_falls_back_to_the_create_angle():
+@pytest.mark.parametrize("checks", [False, True], ids=["own-tasks", "shared-checks"])
+def test_gyro_loss_falls_back_to_the_create_angle(checks):
     cfg = SimConfig().model_copy(deep=True)
     cfg.faults.gyro.disconnect_at_s = 6.0  # after boot (1.5 s) and calibration (2 s)
 
@@ -121,7 +134,9 @@ def test_gyro_loss_falls_back_to_the_create_angle():
             create.polling,
         )
 
-    healthy, source, d_ang, d_true, used_create, polling = run_robot(cfg, body, seed=5)
+    healthy, source, d_ang, d_true, used_create, polling = run_robot(
+        cfg, body, seed=5, checks=checks
+    )
     assert healthy is False
     assert polling is True  # reporting every 0.1 s so the truncated angle stays useful
     assert source == "create"

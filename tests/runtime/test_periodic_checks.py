@@ -93,3 +93,22 @@ def test_no_poll_selector_skips_zero_timeout_polls_but_waits_and_wakes():
         assert loop.run_until_complete(asyncio.wait_for(done, 5.0)) == 7
     finally:
         loop.close()
+
+
+def test_a_check_added_twice_runs_once():
+    async def main():
+        clock = SimClock()
+        checks = PeriodicChecks(clock, 0.1)
+        seen = []
+
+        def check():
+            seen.append(clock.now())
+
+        checks.add(check)
+        checks.add(check)
+        task = asyncio.ensure_future(checks.run())
+        await _advance(clock, 0.15)
+        task.cancel()
+        return len(checks), len(seen)
+
+    assert asyncio.run(main()) == (1, 1)
