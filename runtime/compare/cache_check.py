@@ -127,16 +127,22 @@ def check(out_dir: str | Path, fast: int = 6, robot_run: int = 2, seed: int = 0,
                     f"its markers are not the cached runs' (key {task.marker_key})",
                     "markers",
                 )
-            row = _remake(task, pl, cached.row["n_waypoints"], Path(scratch))
-            same = _comparable(row) == _comparable(cached.row)
+            try:
+                row = _remake(task, pl, cached.row["n_waypoints"], Path(scratch))
+                same, why = _comparable(row) == _comparable(cached.row), ""
+            except InputError:
+                raise
+            except Exception as err:  # noqa: BLE001 - a run that cannot be made again differs
+                text = str(err).splitlines()[0][:200] if str(err) else ""
+                same, why = False, f" ({type(err).__name__}: {text})"
             r = result["engines"][task.engine]
             r["checked"] += 1
             if same:
                 r["identical"] += 1
             else:
-                r["different"].append(str(task.relpath()))
+                r["different"].append(str(task.relpath()) + why)
             if say is not None:
-                what = "identical" if same else "DIFFERENT"
+                what = "identical" if same else "DIFFERENT" + why
                 say(f"{i}/{len(picked)} {task.relpath()}: {what}")
     result["all_identical"] = all(not r["different"] for r in result["engines"].values())
     return result

@@ -74,3 +74,13 @@ def test_bad_input_is_one_line_and_exit_2(experiment, tmp_path, capsys):
     rc, out = _run([str(d), "--fast", "1", "--robot-run", "0"], capsys)
     assert rc == 2 and "uniform.yaml" in out.err and "markers" in out.err
     assert len(out.err.strip().splitlines()) == 1
+
+
+def test_a_run_that_cannot_be_made_again_counts_as_different(experiment, monkeypatch, capsys):
+    def broken(*a, **k):
+        raise RuntimeError("lock-step pump stalled")
+
+    monkeypatch.setattr(cache_check, "_remake", broken)
+    rc, out = _run([str(experiment), "--fast", "1", "--robot-run", "0"], capsys)
+    assert rc == 1
+    assert "RuntimeError: lock-step pump stalled" in out.out
