@@ -41,8 +41,13 @@ def _tasks(cache_root: Path):
         engine, site, filt, folder = path.relative_to(cache_root).parts[:4]
         label, _, key = folder.rpartition("-")
         seed = path.stem[1:]
-        if engine not in ENGINES or not label or not seed.isdigit():
-            continue  # not a run entry
+        if (
+            engine not in ENGINES
+            or not label
+            or not (seed.isascii() and seed.isdigit())
+            or str(int(seed)) != seed
+        ):
+            continue  # not a run entry (the cache writes s<seed> with no leading zero)
         out.append(Task(engine, site, label, key, filt, int(seed)))
     return out
 
@@ -112,6 +117,8 @@ def check(out_dir: str | Path, fast: int = 6, robot_run: int = 2, seed: int = 0,
     with tempfile.TemporaryDirectory(prefix="cache-check-") as scratch:
         for i, task in enumerate(picked, 1):
             cached = cache.read(task, {"code": "", "config": ""})
+            if cached is None:  # listed, but not a file that can be read (a dangling link)
+                raise InputError(cache.path(task), "not a readable cache file")
             code = cached.fingerprint["code"]
             result["cached_code"][code] = result["cached_code"].get(code, 0) + 1
             where = (task.site, task.placement)

@@ -182,6 +182,7 @@ class CreateDriver:
         # or polling every 0.1 s) its step is one of their callbacks; else it runs in a task
         self.checks = checks
         self._task: asyncio.Task | None = None  # the supervisor's task (a reconnect, or the loop)
+        self._task_end = -1.0  # clock time the last reconnect task ended
 
     # -- life cycle ------------------------------------------------------------------------
     async def start(self) -> None:
@@ -409,18 +410,18 @@ class CreateDriver:
         self._tasks.append(self._task)
 
     def _check(self) -> None:
-        """The supervisor's period as a callback of the periodic checks (the same steps as
-        :meth:`_supervise_loop`).  What has to wait runs in a task, and no check runs meanwhile:
-        a reconnect; or, once polling at another period than the checks', the loop itself
-        (for the rest of the run)."""
+        """The supervisor's period as a callback of the periodic checks (the same steps, at the
+        same instants, as :meth:`_supervise_loop`).  What has to wait runs in a task, and no
+        check runs meanwhile: a reconnect (and the checks' step at the instant it ends, which
+        the loop would not take); or, once polling at another period than the checks', the
+        loop itself (for the rest of the run)."""
         if self.lost:
             self.checks.discard(self._check)
             return
         if self._task is not None and not self._task.done():
             return
-        if self._period() != self.checks.period_s:
-            self._start(self._supervise())
-            return
+        if abs(self.clock.now() - self._task_end) < 1e-6:
+            return  # a reconnect ended at this instant: the loop's next step is a period on
         if not self.port.connected:
             self._start(self._supervise_reconnect())
             return
@@ -429,12 +430,21 @@ class CreateDriver:
         except CreateLost:
             self.stop()
             self.checks.discard(self._check)
+            return
+        if self._period() != self.checks.period_s:
+            # polling now at a period of its own: the loop, for the rest of the run, from the
+            # next point of that period (this one's step is done, as the loop would have)
+            self._start(self._supervise())
 
     async def _supervise_reconnect(self) -> None:
         try:
             await self._reconnect()
         except CreateLost:
             self.stop()  # as _supervise: ``lost`` and ``lost_reason`` tell the run
+        finally:
+            # Set here, not in a done-callback: a callback runs after the checks that are
+            # already due at this instant, and one of them would step a period early.
+            self._task_end = self.clock.now()
 
     def _check_silence(self) -> None:
         """No valid frame for ``restart_after_s``: Start, mode and Stream again (bounded)."""

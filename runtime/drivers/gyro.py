@@ -47,6 +47,7 @@ class GyroDriver:
         # runtime.periodic.PeriodicChecks: the link check is one of its callbacks (else a task)
         self.checks = checks
         self._reconnecting: asyncio.Task | None = None
+        self._reconnect_end = -1.0  # clock time the last reconnect ended
         self.clock = clock
         self.bus = bus
         self.calibration_s = calibration_s
@@ -178,20 +179,25 @@ class GyroDriver:
             return
         if self._reconnecting is not None and not self._reconnecting.done():
             return
+        if abs(self.clock.now() - self._reconnect_end) < 1e-6:
+            return  # a reconnect ended at this instant: the loop's next check is a period on
         if not self.port.connected:
             self._reconnecting = asyncio.ensure_future(self._reconnect())
             self._tasks.append(self._reconnecting)
 
     async def _reconnect(self) -> None:
-        self._log("warn", f"gyro link lost ({self.port.last_error}); using the Create's angle")
-        for _ in range(self.reconnect_attempts):
-            await self.clock.sleep(self.reconnect_period_s)
-            if self.port.reopen():
-                self._prev = None
-                self._log("info", "gyro link back")
-                return
-        self.given_up = True
-        self._log("error", "gyro gone for good; staying on the Create's angle")
+        try:
+            self._log("warn", f"gyro link lost ({self.port.last_error}); using the Create's angle")
+            for _ in range(self.reconnect_attempts):
+                await self.clock.sleep(self.reconnect_period_s)
+                if self.port.reopen():
+                    self._prev = None
+                    self._log("info", "gyro link back")
+                    return
+            self.given_up = True
+            self._log("error", "gyro gone for good; staying on the Create's angle")
+        finally:
+            self._reconnect_end = self.clock.now()
 
     def _log(self, level: str, text: str) -> None:
         getattr(log, "warning" if level == "warn" else level)("gyro: %s", text)

@@ -242,7 +242,10 @@ def dominant_mode(
 @njit(cache=True)
 def _bounds(x, y):
     """(min x, max x, min y, max y) in one pass (four numpy reductions cost more than the
-    pass, at an estimate after every motion).  A NaN makes its axis NaN, as numpy's would."""
+    pass, at an estimate after every motion).  A NaN makes its axis NaN, and an empty cloud
+    raises, as numpy's would."""
+    if x.shape[0] == 0:
+        raise ValueError("an estimate of no particles")
     x0 = x1 = x[0]
     y0 = y1 = y[0]
     for i in range(1, x.shape[0]):

@@ -58,11 +58,14 @@ class Watchdog:
             await sleep_aligned(self.clock, self.period_s)
 
     def supervise(self, checks=None) -> list[asyncio.Task]:
-        """Start checking: now, then every ``period_s``.  On ``checks``
-        (:class:`runtime.periodic.PeriodicChecks`) of the same period the check is one of its
-        callbacks; otherwise it gets its own task, which is returned."""
+        """Start checking: on the event loop's next turn, then every ``period_s``.  On
+        ``checks`` (:class:`runtime.periodic.PeriodicChecks`) of the same period the check is
+        one of its callbacks; otherwise it gets its own task, which is returned.  The first
+        check is scheduled, not run here, as the task's first step would run it: a caller that
+        goes on in this turn (the executor's first motion, on a robot without a gyro) still
+        finds the data stale, as it did with the task."""
         if checks is not None and checks.period_s == self.period_s:
-            self.check()
+            asyncio.get_running_loop().call_soon(self.check)
             checks.add(self.check)
             return []
         return [asyncio.ensure_future(self.run())]

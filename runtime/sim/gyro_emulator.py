@@ -79,10 +79,15 @@ def _tick1(now, dt, rate_rad_s, st, k, noise, out, n_out):
     mean = st[_RATE_INT] / st[_INT_TIME] if st[_INT_TIME] > 0 else 0.0
     temp_c = start_c + rise_c * (1.0 - math.exp(-max(0.0, end - st[_POWERED_AT]) / tau))
     dps = mean * (1.0 + scale_err) + st[_BIAS] + coeff * (temp_c - start_c) + noise_dps * noise[i]
-    raw = int(round(dps * lsb_per_dps))
-    raw = max(-32768, min(32767, raw))
     temp_in = temp_c + temp_noise * noise[i + 1]
-    temp = int(round(temp_offset + (temp_in - temp_ref) * temp_lsb_per_c))  # gl.temp_c_to_raw
+    scaled = dps * lsb_per_dps
+    temp_lsb = temp_offset + (temp_in - temp_ref) * temp_lsb_per_c  # gl.temp_c_to_raw
+    if not (math.isfinite(scaled) and math.isfinite(temp_lsb)):
+        # Python's int(round(...)) refused these; a broken physics state must not pass as a
+        # saturated reading
+        raise ValueError("gyro emulator: a non-finite rate or temperature")
+    raw = max(-32768, min(32767, int(round(scaled))))
+    temp = int(round(temp_lsb))
     st[_NOISE_I] = i + 2
     t_us = int(round((end - st[_RESET_AT]) * 1e6))
     out[n_out, 0] = int(st[_SEQ]) % gl.SEQ_MODULO

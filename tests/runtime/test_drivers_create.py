@@ -8,7 +8,7 @@ import pytest
 
 from runtime.bus import Bus
 from runtime.clock import SimClock
-from runtime.drivers.create import CreateDriver
+from runtime.drivers.create import SENSOR_IDS, CreateDriver
 from runtime.drivers.serial_port import CountingSerial
 from runtime.lockstep import LockstepPump, PumpedPort
 from runtime.messages import CreateSensors, DriveCommand
@@ -294,3 +294,37 @@ def test_query_replies_that_no_create_could_send_are_not_taken_for_data():
 
     accepted, corrupt = run_with_create(SimConfig(), body, sensors="query")
     assert accepted == 0 and corrupt == 2000
+
+
+def test_the_supervisor_polls_at_the_same_instants_in_both_wirings():
+    """Query List polling every 0.1 s, a lost link and its reconnect, then a period of its
+    own (0.05 s, set between two grid points): the supervisor on the shared checks sends every
+    Query List at the instant its own task did."""
+    from runtime.protocols import create_oi as oi
+
+    query = oi.query_list(SENSOR_IDS)
+
+    async def body(create, clock, sim, bus):
+        times = []
+        write = create.port.write
+
+        def spy(data):
+            if data == query:
+                times.append(round(clock.now(), 6))
+            return write(data)
+
+        create.port.write = spy
+        create.set_polling(True, 0.1)
+        while clock.now() < 3.02:
+            await clock.sleep(0.01)
+        create.set_polling(True, 0.05)
+        while clock.now() < 4.0:
+            await clock.sleep(0.01)
+        return times, create.port.reconnects
+
+    cfg = sim_config(disconnect_at_s=1.0, reconnect_after_s=1.0)
+    own, own_reconnects = run_with_create(cfg, body, checks=False)
+    shared, shared_reconnects = run_with_create(cfg, body, checks=True)
+    assert own_reconnects == shared_reconnects == 1
+    assert len(own) > 30
+    assert shared == own

@@ -149,3 +149,15 @@ def test_printed_lines_are_the_unframed_samples():
     items = [x for kind, x in gl.LineReader().feed(data) if kind in ("sample", "banner")]
     assert items == parsed.unframed
     assert printed.lines_sent == parsed.lines_sent == len(parsed.unframed) - 1
+
+
+def test_a_non_finite_rate_is_refused_as_the_python_model_refused_it():
+    import pytest
+
+    emu = GyroEmulator(GyroConfig(), np.random.default_rng(1))
+    emu.reset(0.0)
+    for k in range(200):  # boot and the first samples
+        emu.tick(k * 0.01, 0.01, 0.1)
+    with pytest.raises(ValueError, match="non-finite"):
+        for k in range(200, 210):
+            emu.tick(k * 0.01, 0.01, math.nan)

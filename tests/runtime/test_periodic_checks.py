@@ -112,3 +112,26 @@ def test_a_check_added_twice_runs_once():
         return len(checks), len(seen)
 
     assert asyncio.run(main()) == (1, 1)
+
+
+def test_the_watchdogs_first_check_waits_for_the_loops_next_turn_as_its_task_did():
+    # A robot without a gyro starts its first motion in the same turn: it must still find the
+    # data stale there, as it did when the watchdog's task made the first check.
+    from runtime.pipeline.watchdog import Watchdog
+
+    class Create:
+        last_frame_t = 0.0  # a fresh frame
+
+        def stop(self):
+            pass
+
+    async def main():
+        clock = SimClock()
+        checks = PeriodicChecks(clock, 0.1)
+        wd = Watchdog(Create(), clock, period_s=0.1)
+        wd.supervise(checks)
+        before = wd.stale
+        await asyncio.sleep(0)
+        return before, wd.stale
+
+    assert asyncio.run(main()) == (True, False)
