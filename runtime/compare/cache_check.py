@@ -113,27 +113,30 @@ def check(out_dir: str | Path, fast: int = 6, robot_run: int = 2, seed: int = 0,
         "cached_code": {},
         "engines": {e: {"checked": 0, "identical": 0, "different": []} for e in ENGINES},
     }
+    # Every sampled entry and its placement is read and checked first, so that bad input ends
+    # the command before any run is made.
     placements: dict = {}
+    entries = []
+    for task in picked:
+        cached = cache.read(task, {"code": "", "config": ""})
+        if cached is None:  # listed, but not a file that can be read (a dangling link)
+            raise InputError(cache.path(task), "not a readable cache file")
+        code = cached.fingerprint["code"]
+        result["cached_code"][code] = result["cached_code"].get(code, 0) + 1
+        where = (task.site, task.placement)
+        path = out_dir / "placements" / task.site / f"{task.placement}.yaml"
+        if where not in placements:
+            if not path.is_file():
+                raise InputError(path, "the cached run's placement file is missing")
+            placements[where] = load_placement(path)
+        if marker_key(placements[where].markers) != task.marker_key:
+            raise InputError(
+                path, f"its markers are not the cached runs' (key {task.marker_key})", "markers"
+            )
+        entries.append((task, cached))
     with tempfile.TemporaryDirectory(prefix="cache-check-") as scratch:
-        for i, task in enumerate(picked, 1):
-            cached = cache.read(task, {"code": "", "config": ""})
-            if cached is None:  # listed, but not a file that can be read (a dangling link)
-                raise InputError(cache.path(task), "not a readable cache file")
-            code = cached.fingerprint["code"]
-            result["cached_code"][code] = result["cached_code"].get(code, 0) + 1
-            where = (task.site, task.placement)
-            if where not in placements:
-                path = out_dir / "placements" / task.site / f"{task.placement}.yaml"
-                if not path.is_file():
-                    raise InputError(path, "the cached run's placement file is missing")
-                placements[where] = load_placement(path)
-            pl = placements[where]
-            if marker_key(pl.markers) != task.marker_key:
-                raise InputError(
-                    out_dir / "placements" / task.site / f"{task.placement}.yaml",
-                    f"its markers are not the cached runs' (key {task.marker_key})",
-                    "markers",
-                )
+        for i, (task, cached) in enumerate(entries, 1):
+            pl = placements[(task.site, task.placement)]
             try:
                 row = _remake(task, pl, cached.row["n_waypoints"], Path(scratch))
                 same, why = _comparable(row) == _comparable(cached.row), ""
@@ -150,7 +153,7 @@ def check(out_dir: str | Path, fast: int = 6, robot_run: int = 2, seed: int = 0,
                 r["different"].append(str(task.relpath()) + why)
             if say is not None:
                 what = "identical" if same else "DIFFERENT" + why
-                say(f"{i}/{len(picked)} {task.relpath()}: {what}")
+                say(f"{i}/{len(entries)} {task.relpath()}: {what}")
     result["all_identical"] = all(not r["different"] for r in result["engines"].values())
     return result
 

@@ -84,3 +84,18 @@ def test_a_run_that_cannot_be_made_again_counts_as_different(experiment, monkeyp
     rc, out = _run([str(experiment), "--fast", "1", "--robot-run", "0"], capsys)
     assert rc == 1
     assert "RuntimeError: lock-step pump stalled" in out.out
+
+
+def test_odd_entry_names_are_skipped_and_a_dangling_entry_is_one_line(experiment, tmp_path, capsys):
+    import shutil
+
+    d = tmp_path / "odd"
+    shutil.copytree(experiment, d)
+    (folder,) = (d / "runs" / "fast" / "ecs" / "range-bearing").iterdir()
+    for name in ("s007.json", "s\u00b2.json", "s\u0663.json", "notes.json"):
+        (folder / name).write_text("not an entry")
+    rc, out = _run([str(d), "--fast", "9", "--robot-run", "0", "--json"], capsys)
+    assert rc == 0 and json.loads(out.out)["engines"]["fast"]["checked"] == 2
+    (folder / "s5.json").symlink_to(folder / "gone.json")
+    rc, out = _run([str(d), "--fast", "9", "--robot-run", "0"], capsys)
+    assert rc == 2 and "s5.json" in out.err and len(out.err.strip().splitlines()) == 1
