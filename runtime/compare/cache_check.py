@@ -17,14 +17,14 @@ Exit status: 0 when every run is made again identically, 1 when one differs (eac
 
 from __future__ import annotations
 
-import argparse
 import json
 import random
 import sys
 import tempfile
 from pathlib import Path
 
-from plumbing.errors import InputError, one_line
+from plumbing.cli_parser import OneLineParser
+from plumbing.errors import InputError
 
 ENGINES = ("fast", "robot-run")
 MAX_ENTRIES = 200_000  # cache files listed at most (an experiment holds a few thousand)
@@ -107,8 +107,10 @@ def check(out_dir: str | Path, fast: int = 6, robot_run: int = 2, seed: int = 0,
         raise InputError(out_dir, "no run cache here (no runs/ folder)")
     cache = RunCache(cache_root)
     picked = _sample(_tasks(cache_root), {"fast": fast, "robot-run": robot_run}, seed)
+    from runtime.compare.json_command import shown_path
+
     result: dict = {
-        "dir": str(out_dir),
+        "dir": shown_path(out_dir),
         "code_now": code_hash(),
         "cached_code": {},
         "engines": {e: {"checked": 0, "identical": 0, "different": []} for e in ENGINES},
@@ -159,7 +161,9 @@ def check(out_dir: str | Path, fast: int = 6, robot_run: int = 2, seed: int = 0,
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(
+    from runtime.compare.json_command import say
+
+    p = OneLineParser(
         prog="python -m runtime.compare.cache_check",
         description="Make a sample of an experiment's cached runs again with this code and "
         "compare them with the cache, field for field.",
@@ -172,14 +176,13 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seed", type=int, default=0, help="seed of the sample")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     args = p.parse_args(argv)
-    if args.fast < 0 or args.robot_run < 0:
-        print("cache_check: --fast and --robot-run: must be >= 0", file=sys.stderr)
-        return 2
-    say = None if args.json else (lambda s: print(s, file=sys.stderr, flush=True))
     try:
-        res = check(args.dir, args.fast, args.robot_run, args.seed, say)
+        for name, n in (("fast", args.fast), ("robot_run", args.robot_run)):
+            if n < 0:
+                raise InputError("<arg>", f"must be >= 0, got {n}", name.replace("_", "-"))
+        res = check(args.dir, args.fast, args.robot_run, args.seed, None if args.json else say)
     except InputError as err:
-        print(one_line(str(err)), file=sys.stderr)
+        print(err, file=sys.stderr)
         return 2
     if args.json:
         print(json.dumps(res, indent=2))

@@ -181,8 +181,6 @@ class CreateDriver:
         # runtime.periodic.PeriodicChecks: while the supervisor's period is theirs (streaming,
         # or polling every 0.1 s) its step is one of their callbacks; else it runs in a task
         self.checks = checks
-        self._task: asyncio.Task | None = None  # the supervisor's task (a reconnect, or the loop)
-        self._task_end = -1.0  # clock time the last reconnect task ended
 
     # -- life cycle ------------------------------------------------------------------------
     async def start(self) -> None:
@@ -199,7 +197,7 @@ class CreateDriver:
         if self.checks is not None and self._period() == self.checks.period_s:
             self.checks.add(self._check)
         else:  # its own period (Query List polling every 15 ms): its own loop, from now on
-            self._start(self._supervise())
+            self._tasks.append(asyncio.ensure_future(self._supervise()))
         if self.polling and self.frames == 0:
             await self._wait_frames(self.stream_timeout_s)  # the first replies to Query List
 
@@ -405,25 +403,20 @@ class CreateDriver:
             self._query_pending = True
             self.port.write(oi.query_list(SENSOR_IDS))
 
-    def _start(self, coro) -> None:
-        self._task = asyncio.ensure_future(coro)
-        self._tasks.append(self._task)
+    def _hold(self, coro) -> None:
+        """Supervision that has to wait, in a task; the checks skip this driver meanwhile."""
+        self._tasks.append(self.checks.hold(self._check, coro))
 
     def _check(self) -> None:
         """The supervisor's period as a callback of the periodic checks (the same steps, at the
-        same instants, as :meth:`_supervise_loop`).  What has to wait runs in a task, and no
-        check runs meanwhile: a reconnect (and the checks' step at the instant it ends, which
-        the loop would not take); or, once polling at another period than the checks', the
-        loop itself (for the rest of the run)."""
+        same instants, as :meth:`_supervise_loop`).  What has to wait is held
+        (:meth:`runtime.periodic.PeriodicChecks.hold`): a reconnect; or, once polling at
+        another period than the checks', the loop itself (for the rest of the run)."""
         if self.lost:
             self.checks.discard(self._check)
             return
-        if self._task is not None and not self._task.done():
-            return
-        if abs(self.clock.now() - self._task_end) < 1e-6:
-            return  # a reconnect ended at this instant: the loop's next step is a period on
         if not self.port.connected:
-            self._start(self._supervise_reconnect())
+            self._hold(self._supervise_reconnect())
             return
         try:
             self._supervise_step()
@@ -434,17 +427,13 @@ class CreateDriver:
         if self._period() != self.checks.period_s:
             # polling now at a period of its own: the loop, for the rest of the run, from the
             # next point of that period (this one's step is done, as the loop would have)
-            self._start(self._supervise())
+            self._hold(self._supervise())
 
     async def _supervise_reconnect(self) -> None:
         try:
             await self._reconnect()
         except CreateLost:
             self.stop()  # as _supervise: ``lost`` and ``lost_reason`` tell the run
-        finally:
-            # Set here, not in a done-callback: a callback runs after the checks that are
-            # already due at this instant, and one of them would step a period early.
-            self._task_end = self.clock.now()
 
     def _check_silence(self) -> None:
         """No valid frame for ``restart_after_s``: Start, mode and Stream again (bounded)."""

@@ -46,8 +46,6 @@ class GyroDriver:
         self.port = port
         # runtime.periodic.PeriodicChecks: the link check is one of its callbacks (else a task)
         self.checks = checks
-        self._reconnecting: asyncio.Task | None = None
-        self._reconnect_end = -1.0  # clock time the last reconnect ended
         self.clock = clock
         self.bus = bus
         self.calibration_s = calibration_s
@@ -172,32 +170,23 @@ class GyroDriver:
                 await self._reconnect()
 
     def _check_link(self) -> None:
-        """The supervisor's check as a periodic callback: a lost link starts the reconnect
-        task, and no check runs until that is done."""
+        """The supervisor's check as a periodic callback: a lost link holds the check while
+        the reconnect runs (:meth:`runtime.periodic.PeriodicChecks.hold`)."""
         if self.given_up:
             self.checks.discard(self._check_link)
-            return
-        if self._reconnecting is not None and not self._reconnecting.done():
-            return
-        if abs(self.clock.now() - self._reconnect_end) < 1e-6:
-            return  # a reconnect ended at this instant: the loop's next check is a period on
-        if not self.port.connected:
-            self._reconnecting = asyncio.ensure_future(self._reconnect())
-            self._tasks.append(self._reconnecting)
+        elif not self.port.connected:
+            self._tasks.append(self.checks.hold(self._check_link, self._reconnect()))
 
     async def _reconnect(self) -> None:
-        try:
-            self._log("warn", f"gyro link lost ({self.port.last_error}); using the Create's angle")
-            for _ in range(self.reconnect_attempts):
-                await self.clock.sleep(self.reconnect_period_s)
-                if self.port.reopen():
-                    self._prev = None
-                    self._log("info", "gyro link back")
-                    return
-            self.given_up = True
-            self._log("error", "gyro gone for good; staying on the Create's angle")
-        finally:
-            self._reconnect_end = self.clock.now()
+        self._log("warn", f"gyro link lost ({self.port.last_error}); using the Create's angle")
+        for _ in range(self.reconnect_attempts):
+            await self.clock.sleep(self.reconnect_period_s)
+            if self.port.reopen():
+                self._prev = None
+                self._log("info", "gyro link back")
+                return
+        self.given_up = True
+        self._log("error", "gyro gone for good; staying on the Create's angle")
 
     def _log(self, level: str, text: str) -> None:
         getattr(log, "warning" if level == "warn" else level)("gyro: %s", text)

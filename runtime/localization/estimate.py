@@ -239,6 +239,18 @@ def dominant_mode(
     return mean, cov, ws
 
 
+@njit(cache=True, inline="always")
+def _widen(v, lo, hi):
+    """(lo, hi) widened to ``v``; a NaN, once seen, stays (numpy's min and max propagate it)."""
+    if v != v or lo != lo:
+        return math.nan, math.nan
+    if v < lo:
+        return v, hi
+    if v > hi:
+        return lo, v
+    return lo, hi
+
+
 @njit(cache=True)
 def _bounds(x, y):
     """(min x, max x, min y, max y) in one pass (four numpy reductions cost more than the
@@ -249,20 +261,8 @@ def _bounds(x, y):
     x0 = x1 = x[0]
     y0 = y1 = y[0]
     for i in range(1, x.shape[0]):
-        xi = x[i]
-        yi = y[i]
-        if xi != xi or x0 != x0:
-            x0 = x1 = math.nan
-        elif xi < x0:
-            x0 = xi
-        elif xi > x1:
-            x1 = xi
-        if yi != yi or y0 != y0:
-            y0 = y1 = math.nan
-        elif yi < y0:
-            y0 = yi
-        elif yi > y1:
-            y1 = yi
+        x0, x1 = _widen(x[i], x0, x1)
+        y0, y1 = _widen(y[i], y0, y1)
     return x0, x1, y0, y1
 
 

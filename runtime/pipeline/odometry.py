@@ -111,8 +111,3 @@ class AngleFallback:
         while True:
             await sleep_aligned(clock, self.period_s)
             self.check()
-
-
-async def angle_fallback(gyro, create, clock, poll_s: float = 0.1, period_s: float = 0.1) -> None:
-    """:class:`AngleFallback` in a task of its own."""
-    await AngleFallback(gyro, create, poll_s, period_s).run(clock)

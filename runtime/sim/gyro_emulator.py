@@ -135,7 +135,6 @@ class GyroEmulator:
         self._st[_WALK_DT] = -1.0
         self._k = self._constants()
         self._out = np.zeros((_MAX_ROWS, 4), dtype=np.int64)
-        self.period = 1.0 / config.rate_hz
         self.line_filter = None  # fault injection hook: bytes -> bytes
         # Unframed delivery (the fast engine): a list that receives the banner and samples as
         # parsed objects (gl.Banner, gl.GyroSample) instead of the printed lines.  The sensor
@@ -192,11 +191,6 @@ class GyroEmulator:
         """USB unplugged and plugged back: the whole board (gyro included) restarts."""
         self._st[_POWERED_AT] = now
         self._st[_PHASE] = _NOT_RESET
-
-    def temperature_c(self, now: float) -> float:
-        c = self.config
-        t = max(0.0, now - self.powered_at)
-        return c.temp_start_c + c.temp_rise_c * (1.0 - math.exp(-t / c.temp_tau_s))
 
     def _draws(self, n: int) -> None:
         """At least ``n`` normals left in the buffer.  A refill keeps the unread ones and

@@ -99,3 +99,11 @@ def test_odd_entry_names_are_skipped_and_a_dangling_entry_is_one_line(experiment
     (folder / "s5.json").symlink_to(folder / "gone.json")
     rc, out = _run([str(d), "--fast", "9", "--robot-run", "0"], capsys)
     assert rc == 2 and "s5.json" in out.err and len(out.err.strip().splitlines()) == 1
+
+
+def test_bad_arguments_are_one_line(experiment, capsys):
+    rc, out = _run([str(experiment), "--fast", "-1"], capsys)
+    assert rc == 2 and "fast" in out.err and len(out.err.strip().splitlines()) == 1
+    with pytest.raises(SystemExit) as e:
+        cache_check.main([str(experiment), "--fast", "many"])
+    assert e.value.code == 2 and len(capsys.readouterr().err.strip().splitlines()) == 1

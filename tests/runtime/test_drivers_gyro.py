@@ -13,7 +13,7 @@ from runtime.drivers.gyro import GyroDriver
 from runtime.drivers.serial_port import CountingSerial
 from runtime.lockstep import LockstepPump, PumpedPort
 from runtime.periodic import PeriodicChecks
-from runtime.pipeline.odometry import AngleFallback, OdometryFuser, angle_fallback
+from runtime.pipeline.odometry import AngleFallback, OdometryFuser
 from runtime.sim.config import SimConfig
 from runtime.sim.default_world import corridor_site
 from runtime.sim.robot import SimRobot
@@ -48,7 +48,7 @@ def run_robot(cfg, body, seed=0, max_s=60.0, checks=False):
                 shared.add(AngleFallback(gyro, create).check)
                 fb = ticker
             else:
-                fb = asyncio.ensure_future(angle_fallback(gyro, create, clock))
+                fb = asyncio.ensure_future(AngleFallback(gyro, create).run(clock))
             try:
                 return await body(create, gyro, odom, clock, sim)
             finally:

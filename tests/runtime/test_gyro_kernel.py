@@ -4,6 +4,7 @@ ticks in one call (the fast engine's) is the same ticks one by one."""
 import math
 
 import numpy as np
+import pytest
 
 from runtime.protocols import gyro_line as gl
 from runtime.sim.config import GyroConfig
@@ -112,13 +113,19 @@ def test_the_compiled_tick_is_the_python_model_bit_for_bit():
     assert emu.seq == ref.seq
 
 
+def _twins(seed: int, unframed=(True, True)) -> tuple[GyroEmulator, GyroEmulator]:
+    """Two emulators of one seed, reset at 0 (``unframed``: which deliver parsed objects)."""
+    out = []
+    for parsed in unframed:
+        emu = GyroEmulator(GyroConfig(), np.random.default_rng(seed))
+        emu.unframed = [] if parsed else None
+        emu.reset(0.0)
+        out.append(emu)
+    return out[0], out[1]
+
+
 def test_a_span_is_its_ticks_one_by_one():
-    cfg = GyroConfig()
-    one = GyroEmulator(cfg, np.random.default_rng(5))
-    span = GyroEmulator(cfg, np.random.default_rng(5))
-    one.unframed, span.unframed = [], []
-    one.reset(0.0)
-    span.reset(0.0)
+    one, span = _twins(5)
     t_us, sub = 0, 10_000
     # steps of 30 ms (the fast engine's), odd lengths, and one longer than an output array
     for h in [30_000] * 700 + [7_000, 45_000, 90_000, 1_000_000] + [30_000] * 400:
@@ -137,12 +144,7 @@ def test_a_span_is_its_ticks_one_by_one():
 
 
 def test_printed_lines_are_the_unframed_samples():
-    cfg = GyroConfig()
-    printed = GyroEmulator(cfg, np.random.default_rng(2))
-    parsed = GyroEmulator(cfg, np.random.default_rng(2))
-    parsed.unframed = []
-    printed.reset(0.0)
-    parsed.reset(0.0)
+    printed, parsed = _twins(2, unframed=(False, True))
     data = b"".join(printed.tick_span(t, 30_000, 10_000, 0.4) for t in range(0, 4_000_000, 30_000))
     for t in range(0, 4_000_000, 30_000):
         parsed.tick_span(t, 30_000, 10_000, 0.4)
@@ -152,10 +154,7 @@ def test_printed_lines_are_the_unframed_samples():
 
 
 def test_a_non_finite_rate_is_refused_as_the_python_model_refused_it():
-    import pytest
-
-    emu = GyroEmulator(GyroConfig(), np.random.default_rng(1))
-    emu.reset(0.0)
+    emu, _ = _twins(1)
     for k in range(200):  # boot and the first samples
         emu.tick(k * 0.01, 0.01, 0.1)
     with pytest.raises(ValueError, match="non-finite"):

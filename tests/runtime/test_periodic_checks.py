@@ -3,6 +3,8 @@
 import asyncio
 import threading
 
+import pytest
+
 from runtime.clock import SimClock
 from runtime.periodic import PeriodicChecks
 from runtime.simscore.event_loop import NoPollSelector, new_event_loop
@@ -135,3 +137,28 @@ def test_the_watchdogs_first_check_waits_for_the_loops_next_turn_as_its_task_did
         return before, wd.stale
 
     assert asyncio.run(main()) == (True, False)
+
+
+@pytest.mark.parametrize(
+    ("wait_s", "runs_again_at"),
+    [(0.25, 0.4), (0.2, 0.4)],  # ends between two grid points; ends on one (0.3): skipped there
+)
+def test_a_held_check_skips_while_its_task_runs_and_at_the_instant_it_ends(wait_s, runs_again_at):
+    async def main():
+        clock = SimClock()
+        checks = PeriodicChecks(clock, 0.1)
+        seen = []
+
+        def check():
+            seen.append(round(clock.now(), 3))
+            if len(seen) == 1:  # at 0.1: something to wait for
+                checks.hold(check, clock.sleep(wait_s))
+
+        checks.add(check)
+        task = asyncio.ensure_future(checks.run())
+        await _advance(clock, 0.55)
+        task.cancel()
+        return seen
+
+    seen = asyncio.run(main())
+    assert seen[:2] == [0.1, runs_again_at]
