@@ -61,7 +61,12 @@ class Bus:
             sub.queue.put_nowait(msg)
 
     def idle(self) -> bool:
-        return all(s.queue.empty() and not s.busy for s in self.subscriptions)
+        # A loop, not all() over a generator: the lock-step pump asks after every step of a
+        # simulated run (16 000 times in a fast run), mostly of a bus with no subscriber
+        for s in self.subscriptions:  # noqa: SIM110 - see above
+            if s.busy or not s.queue.empty():
+                return False
+        return True
 
     def drops(self) -> dict[str, int]:
         return {s.name: s.dropped for s in self.subscriptions if s.dropped}

@@ -283,7 +283,7 @@ class LockstepPump:
                 not consumed
                 or not self.bus.idle()
                 or (ready is not None and len(ready) > 0)
-                or any(f() for f in self.extra_busy)
+                or (self.extra_busy and any(f() for f in self.extra_busy))
             )
             if not busy:
                 if ready is not None:

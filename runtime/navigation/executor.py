@@ -450,7 +450,10 @@ class Executor:
     async def _arrived(self, i: int) -> None:
         ws = self.nav.state.stats[i]
         target = tuple(float(v) for v in self.nav.waypoints[i])
-        est = tuple(float(v) for v in np.asarray(self.filter.estimate().mean))
+        mean = self._mean  # the estimate just published, as the navigator saw it
+        if mean is None:
+            mean = self.filter.estimate().mean
+        est = tuple(float(v) for v in np.asarray(mean))
         rec = WaypointRecord(
             i,
             target,

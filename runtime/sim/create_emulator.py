@@ -71,6 +71,10 @@ MAX_INPUT_BYTES = 1 << 16
 # can send ~30 bytes per 5 ms tick, so real traffic never meets the limit.
 MAX_COMMANDS_PER_TICK = 256
 _BASE_VALUES = {**{i: 0 for i in oi.PACKETS}, **_CLIFF_SIGNALS}
+# Module constants for the per-tick mode tests: an IntEnum member read from its class costs
+# 80 ns in Python 3.11, three times a global's, and the tick reads four 30 000 times a run
+_OFF, _SAFE = Mode.OFF, Mode.SAFE
+_DRIVING = (Mode.SAFE, Mode.FULL)
 
 
 def _trunc(v: float) -> int:
@@ -151,7 +155,7 @@ class CreateEmulator:
         self._drain_battery(dt)
         self.now = now + dt
         self._safety()
-        streaming = self.stream_ids and not self.stream_paused and self.mode != Mode.OFF
+        streaming = self.stream_ids and not self.stream_paused and self.mode != _OFF
         nxt = self._next_stream
         if streaming and (nxt is None or self.now + 1e-9 >= nxt):
             if self.unframed is not None:
@@ -168,10 +172,10 @@ class CreateEmulator:
             if nxt < self.now:  # never burst to catch up
                 nxt = self.now + period
             self._next_stream = nxt
-        return bytes(out)
+        return bytes(out) if out else b""
 
     def _apply_wheels(self) -> None:
-        if self.mode in (Mode.SAFE, Mode.FULL):
+        if self.mode in _DRIVING:
             want = (self.req_left, self.req_right)
         else:
             want = (0, 0)
@@ -187,7 +191,7 @@ class CreateEmulator:
         self.charge_mah = max(0.0, self.charge_mah + self.current_ma * dt / 3600.0)
 
     def _safety(self) -> None:
-        if self.mode == Mode.SAFE and self.world.lifted:
+        if self.mode == _SAFE and self.world.lifted:
             self._stop()
             self.mode = Mode.PASSIVE
 
@@ -344,12 +348,14 @@ class CreateEmulator:
             bits |= oi.BUMP_RIGHT
         if w.bump_left:
             bits |= oi.BUMP_LEFT
-        if w.wheel_drop["right"]:
-            bits |= oi.WHEELDROP_RIGHT
-        if w.wheel_drop["left"]:
-            bits |= oi.WHEELDROP_LEFT
-        if w.wheel_drop["caster"]:
-            bits |= oi.WHEELDROP_CASTER
+        if w.lifted:  # a wheel dropped (World.set_wheel_drop sets both)
+            drop = w.wheel_drop
+            if drop["right"]:
+                bits |= oi.WHEELDROP_RIGHT
+            if drop["left"]:
+                bits |= oi.WHEELDROP_LEFT
+            if drop["caster"]:
+                bits |= oi.WHEELDROP_CASTER
         frac = self.charge_mah / c.battery_capacity_mah
         voltage = c.voltage_empty_mv + frac * (c.voltage_full_mv - c.voltage_empty_mv)
         voltage += 0.25 * self.current_ma  # internal resistance ~0.25 ohm

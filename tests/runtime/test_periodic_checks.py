@@ -162,3 +162,53 @@ def test_a_held_check_skips_while_its_task_runs_and_at_the_instant_it_ends(wait_
 
     seen = asyncio.run(main())
     assert seen[:2] == [0.1, runs_again_at]
+
+
+def _trace_of(loop: asyncio.AbstractEventLoop) -> list:
+    """The order in which tasks, call_soon callbacks, a cancelled handle and a timer run on
+    ``loop``: first with no timer pending (the sim loop's own turn), then with one."""
+    trace = []
+
+    async def task(name: str, n: int):
+        for i in range(n):
+            trace.append((name, i))
+            if i % 2:
+                loop.call_soon(trace.append, (name, "soon", i))
+            await asyncio.sleep(0)
+
+    async def main():
+        dropped = loop.call_soon(trace.append, "cancelled")
+        dropped.cancel()
+        await asyncio.gather(task("a", 6), task("b", 4), task("c", 5))
+        loop.call_later(0.005, trace.append, "timer")
+        await asyncio.gather(task("d", 3), asyncio.sleep(0.01))
+        trace.append("end")
+
+    loop.set_exception_handler(lambda _loop, ctx: trace.append(("error", ctx["message"])))
+    try:
+        loop.run_until_complete(main())
+    finally:
+        loop.close()
+    return trace
+
+
+def test_the_sim_loop_runs_callbacks_in_the_base_loops_order(monkeypatch):
+    from runtime.simscore.event_loop import SimEventLoop
+
+    base_turns = {}
+    base_run_once = asyncio.BaseEventLoop._run_once
+
+    def counted(self):
+        base_turns[type(self)] = base_turns.get(type(self), 0) + 1
+        base_run_once(self)
+
+    monkeypatch.setattr(asyncio.BaseEventLoop, "_run_once", counted)
+    base = _trace_of(asyncio.SelectorEventLoop(NoPollSelector()))
+    sim_loop = new_event_loop()
+    assert isinstance(sim_loop, SimEventLoop)
+    assert _trace_of(sim_loop) == base
+    assert "timer" in base and "cancelled" not in base and base[-1] == "end"
+    assert not [t for t in base if t[0] == "error"]
+    assert ("a", "soon", 5) in base and ("d", 2) in base
+    # the sim loop took its own turn whenever it could: far fewer base turns
+    assert base_turns[SimEventLoop] < base_turns[asyncio.SelectorEventLoop] / 2
