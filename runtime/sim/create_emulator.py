@@ -75,10 +75,7 @@ _BASE_VALUES = {**{i: 0 for i in oi.PACKETS}, **_CLIFF_SIGNALS}
 # 80 ns in Python 3.11, three times a global's, and the tick reads four 30 000 times a run
 _OFF, _SAFE = Mode.OFF, Mode.SAFE
 _DRIVING = (Mode.SAFE, Mode.FULL)
-
-
-def _trunc(v: float) -> int:
-    return int(v)  # toward zero
+_NOT_CHARGING = int(oi.ChargingState.NOT_CHARGING)
 
 
 def _s16(b: bytes | bytearray, i: int) -> int:
@@ -370,7 +367,7 @@ class CreateEmulator:
         v[17] = 255  # no IR character received
         v[19] = self._report("distance", 19 in consume)
         v[20] = self._report("angle", 20 in consume)
-        v[21] = int(oi.ChargingState.NOT_CHARGING)
+        v[21] = _NOT_CHARGING
         v[22] = int(round(voltage))
         v[23] = int(round(self.current_ma))
         v[24] = int(round(c.battery_temp_c))
@@ -388,7 +385,11 @@ class CreateEmulator:
 
     def _report(self, which: str, consume: bool) -> int:
         acc = self.distance_acc if which == "distance" else self.angle_acc
-        val = max(-32768, min(32767, _trunc(acc)))
+        val = int(acc)  # toward zero, then saturated to the packet's int16
+        if val > 32767:
+            val = 32767
+        elif val < -32768:
+            val = -32768
         if consume:
             keep = (
                 self.config.distance_keep_remainder

@@ -26,6 +26,7 @@ Time only advances through :meth:`step`; nothing here looks at the wall clock.
 
 from __future__ import annotations
 
+import hashlib
 import math
 from dataclasses import dataclass
 
@@ -37,6 +38,26 @@ from placement.occupancy import FREE, OccupancyMap
 from runtime.sim.config import SimConfig
 
 PAD_CELLS = 8  # solid border around the map so the disk can never leave it
+_CLEARANCE_CACHE: dict[tuple, list[list[float]]] = {}
+_CLEARANCE_CACHE_MAPS = 2  # the last maps' tables are kept (a batch of runs shares its site)
+
+
+def clearance_table(free: np.ndarray, resolution: float) -> list[list[float]]:
+    """Distance from each cell centre of the padded ``free`` mask to the nearest solid cell
+    centre, m, as nested lists (a scalar read from a list is 4x faster than from an array).
+
+    Cached by the mask's content: a worker making many runs on one site builds it once.  On
+    the ECS map the transform and the lists take 11 ms, about 2 % of a fast run.  The lists are
+    shared by the worlds of one map and only ever read."""
+    digest = hashlib.blake2b(np.packbits(free).tobytes(), digest_size=16).digest()
+    key = (digest, free.shape, float(resolution))
+    table = _CLEARANCE_CACHE.get(key)
+    if table is None:
+        table = (distance_transform_edt(free) * resolution).tolist()
+        while len(_CLEARANCE_CACHE) >= _CLEARANCE_CACHE_MAPS:
+            _CLEARANCE_CACHE.pop(next(iter(_CLEARANCE_CACHE)))
+        _CLEARANCE_CACHE[key] = table
+    return table
 
 
 @njit(cache=True)
@@ -160,8 +181,7 @@ class World:
         self._res = occ.resolution
         self._ox = occ.origin[0] - p * occ.resolution
         self._oy = occ.origin[1] - p * occ.resolution
-        # Distance from each cell centre to the nearest solid cell centre, m.
-        self._clear = (distance_transform_edt(free) * occ.resolution).tolist()
+        self._clear = clearance_table(free, occ.resolution)
         self._rows, self._cols = free.shape
         self._win = int(math.ceil((self.radius + self.config.bumper.contact_m) / self._res)) + 2
         # Lower bound slack: centre-to-centre distance minus this bounds point-to-square.

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from placement.occupancy import OccupancyMap
+from placement.occupancy import OCCUPIED, OccupancyMap
 from placement.site import MarkerModel, Site
 from runtime.sim.config import SimConfig
 from runtime.sim.default_world import corridor_site
@@ -142,3 +142,30 @@ def test_bytes_do_not_depend_on_the_step_size():
             ls.close()
     assert logs[0] == logs[1]
     assert len(logs[0][0]) == 160 * 56 and logs[0][3][1] > 0  # 15 ms frames; turning left
+
+
+def test_the_clearance_table_is_built_once_per_map_content():
+    """Worlds of one map share its clearance table; a map with other walls gets its own,
+    and the cache keeps the last two maps only."""
+    from scipy.ndimage import distance_transform_edt
+
+    from runtime.sim import world as world_mod
+
+    world_mod._CLEARANCE_CACHE.clear()
+    site = box_site()
+    a = world_at(site, (2.0, 2.0, 0.0))
+    b = world_at(box_site(), (1.0, 1.0, 0.0))  # another map object, the same content
+    assert a._clear is b._clear
+    p = world_mod.PAD_CELLS
+    free = np.zeros((site.map.shape[0] + 2 * p, site.map.shape[1] + 2 * p), dtype=bool)
+    free[p:-p, p:-p] = site.map.state == world_mod.FREE
+    assert a._clear == (distance_transform_edt(free) * site.map.resolution).tolist()
+
+    walled = box_site()
+    walled.map.state[40, 10:30] = OCCUPIED  # a wall inside the box
+    c = world_at(walled, (2.0, 2.0, 0.0))
+    assert c._clear is not a._clear and c._clear != a._clear
+    assert c.clearance_lower_bound(1.0, 2.0) < a.clearance_lower_bound(1.0, 2.0)
+    world_at(box_site(size_m=3.0), (1.5, 1.5, 0.0))
+    assert len(world_mod._CLEARANCE_CACHE) == 2
+    assert world_at(site, (2.0, 2.0, 0.0))._clear is not a._clear  # evicted, built again
