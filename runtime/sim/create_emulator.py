@@ -62,7 +62,7 @@ _ACTUATOR_OPS = {
     Opcode.DIGITAL_OUTPUTS,
     Opcode.SEND_IR,
 }
-_DEG_PER_MM = 180.0 / (math.pi * oi.WHEEL_BASE_MM)  # rad = (right - left) / 258 mm
+DEG_PER_MM = 180.0 / (math.pi * oi.WHEEL_BASE_MM)  # rad = (right - left) / 258 mm
 _CLIFF_SIGNALS = {28: 1210, 29: 1365, 30: 1342, 31: 1188}  # carpet seen by the cliff sensors
 MAX_INPUT_BYTES = 1 << 16
 # Commands executed per tick at most.  A script that plays itself (153 inside its own body, the
@@ -144,7 +144,7 @@ class CreateEmulator:
         dl_mm = w.enc_left * 1000.0
         dr_mm = w.enc_right * 1000.0
         dd = 0.5 * (dl_mm + dr_mm)
-        da = (dr_mm - dl_mm) * _DEG_PER_MM
+        da = (dr_mm - dl_mm) * DEG_PER_MM
         self.distance_acc += dd
         self.angle_acc += da
         self._wait_dist += dd
@@ -152,9 +152,8 @@ class CreateEmulator:
         self._drain_battery(dt)
         self.now = now + dt
         self._safety()
-        streaming = self.stream_ids and not self.stream_paused and self.mode != _OFF
         nxt = self._next_stream
-        if streaming and (nxt is None or self.now + 1e-9 >= nxt):
+        if self.streaming and (nxt is None or self.now + 1e-9 >= nxt):
             if self.unframed is not None:
                 enc, want, consume = self._encoder(self.stream_ids)
                 self.unframed.append(self.sensor_values(consume, want))
@@ -171,11 +170,21 @@ class CreateEmulator:
             self._next_stream = nxt
         return bytes(out) if out else b""
 
+    @property
+    def streaming(self) -> bool:
+        """A stream is on: its frames go out every ``stream_period_s``."""
+        return bool(self.stream_ids) and not self.stream_paused and self.mode != _OFF
+
+    def wheel_request(self) -> tuple[int, int]:
+        """The wheel speeds (mm/s, left and right) the mode lets the last Drive have."""
+        return (self.req_left, self.req_right) if self.mode in _DRIVING else (0, 0)
+
+    def wheels_applied(self) -> bool:
+        """The world's wheel command is :meth:`wheel_request` (no tick has to set it)."""
+        return self.wheel_request() == self._applied
+
     def _apply_wheels(self) -> None:
-        if self.mode in _DRIVING:
-            want = (self.req_left, self.req_right)
-        else:
-            want = (0, 0)
+        want = self.wheel_request()
         if want != self._applied:
             self._applied = want
             self.world.set_wheel_command(want[0] / 1000.0, want[1] / 1000.0)
@@ -356,26 +365,52 @@ class CreateEmulator:
         frac = self.charge_mah / c.battery_capacity_mah
         voltage = c.voltage_empty_mv + frac * (c.voltage_full_mv - c.voltage_empty_mv)
         voltage += 0.25 * self.current_ma  # internal resistance ~0.25 ohm
-        v = dict(_BASE_VALUES)
-        v[7] = bits
+        v = self.packet_values(
+            bits,
+            self._report("distance", 19 in consume),
+            self._report("angle", 20 in consume),
+            int(round(voltage)),
+            int(round(self.current_ma)),
+            int(self.charge_mah),
+            self.now,
+        )
         if 8 in want or 27 in want:
             # Right-side IR wall sensor: "wall seen" within ~5 cm; the analog signal falls off
             # with distance (0..4095).
             d = w.wall_sensor_range()
             v[8] = 1 if d <= 0.05 else 0
             v[27] = 0 if d == math.inf else int(4095 * math.exp(-d / 0.04))
+        return v
+
+    def packet_values(
+        self,
+        bits: int,
+        distance: int,
+        angle: int,
+        voltage_mv: int,
+        current_ma: int,
+        charge_mah: int,
+        now: float,
+    ) -> dict[int, int]:
+        """The single packets 7..42 of a report at ``now`` (without the wall sensor's 8 and
+        27), given the values that change from tick to tick; the rest is the emulator's state
+        and its config.  Shared by :meth:`sensor_values` and the fast engine's compiled tick
+        (:mod:`runtime.simscore.device_kernel`), which computes the changing ones itself."""
+        c = self.config
+        v = dict(_BASE_VALUES)
+        v[7] = bits
         v[17] = 255  # no IR character received
-        v[19] = self._report("distance", 19 in consume)
-        v[20] = self._report("angle", 20 in consume)
+        v[19] = distance
+        v[20] = angle
         v[21] = _NOT_CHARGING
-        v[22] = int(round(voltage))
-        v[23] = int(round(self.current_ma))
+        v[22] = voltage_mv
+        v[23] = current_ma
         v[24] = int(round(c.battery_temp_c))
-        v[25] = int(self.charge_mah)
+        v[25] = charge_mah
         v[26] = int(round(c.battery_capacity_mah))
         v[35] = int(self.mode)
         v[36] = self.song_number
-        v[37] = 1 if self.now < self._song_end else 0
+        v[37] = 1 if now < self._song_end else 0
         v[38] = len(self.stream_ids)
         v[39] = self.req_velocity
         v[40] = self.req_radius

@@ -38,22 +38,25 @@ from placement.occupancy import FREE, OccupancyMap
 from runtime.sim.config import SimConfig
 
 PAD_CELLS = 8  # solid border around the map so the disk can never leave it
-_CLEARANCE_CACHE: dict[tuple, list[list[float]]] = {}
+_CLEARANCE_CACHE: dict[tuple, tuple[list[list[float]], np.ndarray]] = {}
 _CLEARANCE_CACHE_MAPS = 2  # the last maps' tables are kept (a batch of runs shares its site)
 
 
-def clearance_table(free: np.ndarray, resolution: float) -> list[list[float]]:
+def clearance_table(free: np.ndarray, resolution: float) -> tuple[list[list[float]], np.ndarray]:
     """Distance from each cell centre of the padded ``free`` mask to the nearest solid cell
-    centre, m, as nested lists (a scalar read from a list is 4x faster than from an array).
+    centre, m: as nested lists (a scalar read from a list is 4x faster than from an array, in
+    Python) and as a read-only array (for compiled code), the same doubles.
 
     Cached by the mask's content: a worker making many runs on one site builds it once.  On
-    the ECS map the transform and the lists take 11 ms, about 2 % of a fast run.  The lists are
+    the ECS map the transform and the lists take 11 ms, about 2 % of a fast run.  Both are
     shared by the worlds of one map and only ever read."""
     digest = hashlib.blake2b(np.packbits(free).tobytes(), digest_size=16).digest()
     key = (digest, free.shape, float(resolution))
     table = _CLEARANCE_CACHE.get(key)
     if table is None:
-        table = (distance_transform_edt(free) * resolution).tolist()
+        grid = distance_transform_edt(free) * resolution
+        grid.flags.writeable = False
+        table = (grid.tolist(), grid)
         while len(_CLEARANCE_CACHE) >= _CLEARANCE_CACHE_MAPS:
             _CLEARANCE_CACHE.pop(next(iter(_CLEARANCE_CACHE)))
         _CLEARANCE_CACHE[key] = table
@@ -92,12 +95,14 @@ class NormalStream:
     def __init__(self, rng: np.random.Generator, block: int = 4096):
         self.rng = rng
         self.block = block
-        self.buf = rng.standard_normal(block).tolist()
+        self.arr = rng.standard_normal(block)  # the block as an array (the fast engine's kernel)
+        self.buf = self.arr.tolist()
         self.i = 0
 
     def __call__(self) -> float:
         if self.i >= self.block:
-            self.buf = self.rng.standard_normal(self.block).tolist()
+            self.arr = self.rng.standard_normal(self.block)
+            self.buf = self.arr.tolist()
             self.i = 0
         v = self.buf[self.i]
         self.i += 1
@@ -181,7 +186,7 @@ class World:
         self._res = occ.resolution
         self._ox = occ.origin[0] - p * occ.resolution
         self._oy = occ.origin[1] - p * occ.resolution
-        self._clear = clearance_table(free, occ.resolution)
+        self._clear, self.clearance_grid = clearance_table(free, occ.resolution)
         self._rows, self._cols = free.shape
         self._win = int(math.ceil((self.radius + self.config.bumper.contact_m) / self._res)) + 2
         # Lower bound slack: centre-to-centre distance minus this bounds point-to-square.

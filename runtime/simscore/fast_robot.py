@@ -28,12 +28,17 @@ stay at zero (nothing crosses a kernel buffer, so there is nothing in flight to 
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from runtime.sim.config import SimConfig
-from runtime.sim.create_emulator import CreateEmulator
+from runtime.sim.create_emulator import DEG_PER_MM, CreateEmulator
 from runtime.sim.gyro_emulator import GyroEmulator
 from runtime.sim.world import World
+from runtime.simscore import device_kernel as dk
+
+_KERNEL_TICKS = 16  # ticks per kernel call at most (its frame rows; a pump step has 1-3)
 
 
 class UnframedSerial:
@@ -127,7 +132,10 @@ class FastRobot:
         config: SimConfig | None = None,
         seed: int = 0,
         physics_dt: float | None = None,
+        compiled: bool = True,
     ) -> None:
+        """``compiled``: the common ticks through :mod:`runtime.simscore.device_kernel`
+        (False: every tick in the emulators' Python, the reference it is tested against)."""
         self.config = config or SimConfig()
         self.site = site
         self.markers = list(placement.markers) if placement is not None else []
@@ -150,6 +158,36 @@ class FastRobot:
         self._sub_us = max(1, int(round(1e6 / self.config.gyro.rate_hz)))
         self._now_us = 0
         self._gyro_opened = 0
+        self._s = np.zeros(dk.N_STATE)
+        self._k = self._kernel_constants()
+        self.compiled = compiled
+        self._frames = np.zeros((_KERNEL_TICKS, dk.N_FRAME))
+
+    def _kernel_constants(self) -> np.ndarray:
+        w, cfg, cc = self.world, self.config, self.create.config
+        k = np.zeros(dk.N_CONST)
+        k[dk.K_ACCEL] = cfg.wheels.accel_limit
+        k[dk.K_SLIP_SIGMA] = cfg.wheels.slip_sigma
+        k[dk.K_SLIP_L] = cfg.wheels.slip_corr_m
+        k[dk.K_LEFT] = w.bias.left_scale
+        k[dk.K_RIGHT] = w.bias.right_scale
+        k[dk.K_BASE] = w.bias.wheel_base_true
+        k[dk.K_SPIN] = cfg.wheels.wall_spin_fraction
+        k[dk.K_OX], k[dk.K_OY], k[dk.K_RES] = w._ox, w._oy, w._res
+        k[dk.K_ROWS], k[dk.K_COLS] = w._rows, w._cols
+        k[dk.K_SLACK] = w._slack
+        k[dk.K_TOUCH] = w._touch
+        k[dk.K_BUMP_REACH] = w.radius + cfg.bumper.contact_m
+        k[dk.K_DEG_PER_MM] = DEG_PER_MM
+        k[dk.K_IDLE_MA] = cc.idle_current_ma
+        k[dk.K_DRIVE_MA] = cc.drive_current_ma_per_m_s
+        k[dk.K_V_EMPTY] = cc.voltage_empty_mv
+        k[dk.K_V_FULL] = cc.voltage_full_mv
+        k[dk.K_CAPACITY] = cc.battery_capacity_mah
+        k[dk.K_PERIOD] = cc.stream_period_s
+        k[dk.K_KEEP_D] = cc.distance_keep_remainder
+        k[dk.K_KEEP_A] = cc.angle_keep_remainder
+        return k
 
     @property
     def now(self) -> float:
@@ -178,20 +216,89 @@ class FastRobot:
 
     def step(self, dt: float) -> None:
         remaining = int(round(dt * 1e6))
-        first = True
-        while remaining > 0:
-            h = min(self._tick_us, remaining)
-            if first:
-                self.poll_input()
-                first = False
-            t_us = self._now_us
-            out = self.create.tick(t_us / 1e6, h / 1e6)  # commands, physics, stream frame
-            if out:
-                self.create_serial.inbox += out
-            # the gyro at its own sampling grid, the yaw rate of this step
-            self.gyro.tick_span(t_us, h, self._sub_us, self.world.yaw_rate)
-            self._now_us += h
-            remaining -= h
+        if remaining <= 0:
+            return
+        self.poll_input()
+        tick = self._tick_us
+        n = -(-remaining // tick)
+        last = remaining - (n - 1) * tick
+        while n > 0:
+            # the common ticks compiled (runtime.simscore.device_kernel), the others in Python
+            m = min(n, _KERNEL_TICKS)
+            done = self._common_ticks(m, last if m == n else tick) if self._kernel_ready() else 0
+            n -= done
+            if done < m:
+                self._python_tick(last if n == 1 else tick)
+                n -= 1
+
+    def _python_tick(self, h: int) -> None:
+        """One tick with the emulators' Python: commands, physics, stream frame, gyro."""
+        t_us = self._now_us
+        out = self.create.tick(t_us / 1e6, h / 1e6)
+        if out:
+            self.create_serial.inbox += out
+        # the gyro at its own sampling grid, the yaw rate of this step
+        self.gyro.tick_span(t_us, h, self._sub_us, self.world.yaw_rate)
+        self._now_us += h
+
+    def _kernel_ready(self) -> bool:
+        """No command to parse, the wheels' command applied, the robot on its wheels, a
+        stream without the wall sensor: what the compiled tick assumes (it checks the floor)."""
+        c, w = self.create, self.world
+        if not self.compiled or c.inbuf or w.lifted or c.unframed is None:
+            return False
+        if not c.wheels_applied():
+            return False
+        k = self._k
+        streaming = c.streaming
+        if streaming:
+            _enc, ids, consume = c._encoder(c.stream_ids)
+            if 8 in ids or 27 in ids:
+                return False
+            k[dk.K_CONSUME_D] = 19 in consume
+            k[dk.K_CONSUME_A] = 20 in consume
+        k[dk.K_STREAMING] = streaming
+        return True
+
+    def _common_ticks(self, n: int, last: int) -> int:
+        """Up to ``n`` ticks through the compiled kernel; returns how many it made."""
+        c, w, g = self.create, self.world, self.gyro
+        ns = w._noise
+        sub = self._sub_us
+        rows = (n - 1) * -(-self._tick_us // sub) + -(-last // sub)
+        g._draws(3 * rows)
+        s = self._s
+        s[:] = (
+            w.x, w.y, w.theta, w.v_left, w.v_right, w.cmd_left, w.cmd_right, w._slip_l,
+            w._slip_r, w.odometer, w.speed, w.enc_left, w.enc_right, w.yaw_rate, c.now,
+            c.distance_acc, c.angle_acc, c._wait_dist, c._wait_angle, c.charge_mah,
+            c.current_ma, math.nan if c._next_stream is None else c._next_stream, ns.i,
+            w.blocked,
+        )  # fmt: skip
+        done, n_frames, n_rows = dk.common_ticks(
+            self._now_us, self._tick_us, n, last, sub, s, self._k, w.clearance_grid, ns.arr,
+            g._st, g._k, g._noise, g._out, self._frames,
+        )  # fmt: skip
+        if not done:
+            return 0
+        v = s.tolist()
+        w.x, w.y, w.theta, w.v_left, w.v_right = v[0:5]
+        w._slip_l, w._slip_r, w.odometer, w.speed, w.enc_left, w.enc_right, w.yaw_rate = v[7:14]
+        (c.now, c.distance_acc, c.angle_acc, c._wait_dist, c._wait_angle, c.charge_mah,
+         c.current_ma) = v[14:21]  # fmt: skip
+        c._next_stream = None if math.isnan(v[21]) else v[21]
+        ns.i = int(v[22])
+        w.blocked = bool(v[23])
+        w.bump_left = w.bump_right = False
+        if n_frames:
+            sink = c.unframed
+            for now, dist, ang, volt, cur, charge in self._frames[:n_frames].tolist():
+                sink.append(c.packet_values(0, int(dist), int(ang), int(volt), int(cur),
+                                            int(charge), now))  # fmt: skip
+        if n_rows:
+            g._emit(n_rows)
+        self._now_us += (done - 1) * self._tick_us + (last if done == n else self._tick_us)
+        return done
 
 
 __all__ = ["FastRobot", "UnframedLink", "UnframedSerial"]

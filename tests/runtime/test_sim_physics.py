@@ -160,6 +160,7 @@ def test_the_clearance_table_is_built_once_per_map_content():
     free = np.zeros((site.map.shape[0] + 2 * p, site.map.shape[1] + 2 * p), dtype=bool)
     free[p:-p, p:-p] = site.map.state == world_mod.FREE
     assert a._clear == (distance_transform_edt(free) * site.map.resolution).tolist()
+    assert a.clearance_grid.tolist() == a._clear and not a.clearance_grid.flags.writeable
 
     walled = box_site()
     walled.map.state[40, 10:30] = OCCUPIED  # a wall inside the box
