@@ -39,7 +39,7 @@ _SEQ, _SENT, _PHASE, _NOISE_I = range(8, 12)
 _NOT_RESET, _BOOTING, _BOOTED = 0.0, 1.0, 2.0
 _BANNER = -1  # an output row's seq when the row is the boot banner
 _NOISE_BLOCK = 4096  # standard normals drawn from the generator at a time
-_MAX_ROWS = 64  # output rows per call: a tick emits at most one row, a span one per sub-tick
+MAX_ROWS = 64  # output rows per call: a tick emits at most one row, a span one per sub-tick
 
 
 @njit(cache=True)
@@ -134,7 +134,7 @@ class GyroEmulator:
         self._st[_BIAS] = bias
         self._st[_WALK_DT] = -1.0
         self._k = self._constants()
-        self._out = np.zeros((_MAX_ROWS, 4), dtype=np.int64)
+        self._out = np.zeros((MAX_ROWS, 4), dtype=np.int64)
         self.line_filter = None  # fault injection hook: bytes -> bytes
         # Unframed delivery (the fast engine): a list that receives the banner and samples as
         # parsed objects (gl.Banner, gl.GyroSample) instead of the printed lines.  The sensor
@@ -210,9 +210,9 @@ class GyroEmulator:
         """:meth:`tick` over ``h_us`` microseconds from ``t_us`` in ticks of ``sub_us`` (the
         last one shorter), the yaw rate held: the fast engine's physics step in one call."""
         n_sub = -(-int(h_us) // int(sub_us))
-        if n_sub > _MAX_ROWS:  # more than one output array's worth: in pieces
+        if n_sub > MAX_ROWS:  # more than one output array's worth: in pieces
             out = b""
-            step = _MAX_ROWS * int(sub_us)
+            step = MAX_ROWS * int(sub_us)
             for off in range(0, int(h_us), step):
                 out += self.tick_span(t_us + off, min(step, h_us - off), sub_us, true_rate_rad_s)
             return out

@@ -17,6 +17,12 @@ reaches the drivers:
 Everything the runtime computes from them (odometry, the gyro's bias calibration and
 integration, the executor's motion control, the navigator) is the runtime's own code.
 
+The common physics ticks (open floor, no command to parse, no wall sensor in the stream) are
+made by :mod:`runtime.simscore.device_kernel` in one compiled call per pump step, with the
+arithmetic of the emulators' Python; every other tick is made by that Python
+(``compiled=False``: all of them, the reference ``tests/runtime/test_device_kernel.py``
+compares with, tick by tick).
+
 Physics steps at ``physics_dt`` (the full simulator: the 5 ms base tick; the Create streams
 at most one frame per step).  The gyro is still sampled at its own rate inside a longer physics
 step (one sub-tick per sample period, the true yaw rate held over the step), so its noise and
@@ -34,7 +40,7 @@ import numpy as np
 
 from runtime.sim.config import SimConfig
 from runtime.sim.create_emulator import DEG_PER_MM, CreateEmulator
-from runtime.sim.gyro_emulator import GyroEmulator
+from runtime.sim.gyro_emulator import MAX_ROWS, GyroEmulator
 from runtime.sim.world import World
 from runtime.simscore import device_kernel as dk
 
@@ -161,6 +167,10 @@ class FastRobot:
         self._s = np.zeros(dk.N_STATE)
         self._k = self._kernel_constants()
         self.compiled = compiled
+        # ticks per kernel call: its frame rows, and the gyro's output rows (a sample a period)
+        self._kernel_ticks = (
+            0 if not compiled else min(_KERNEL_TICKS, MAX_ROWS // -(-self._tick_us // self._sub_us))
+        )
         self._frames = np.zeros((_KERNEL_TICKS, dk.N_FRAME))
 
     def _kernel_constants(self) -> np.ndarray:
@@ -224,12 +234,14 @@ class FastRobot:
         last = remaining - (n - 1) * tick
         while n > 0:
             # the common ticks compiled (runtime.simscore.device_kernel), the others in Python
-            m = min(n, _KERNEL_TICKS)
-            done = self._common_ticks(m, last if m == n else tick) if self._kernel_ready() else 0
-            n -= done
-            if done < m:
-                self._python_tick(last if n == 1 else tick)
-                n -= 1
+            m = min(n, self._kernel_ticks)
+            if m and self._kernel_ready():
+                done = self._common_ticks(m, last if m == n else tick)
+                n -= done
+                if done == m:
+                    continue
+            self._python_tick(last if n == 1 else tick)  # one the kernel does not make
+            n -= 1
 
     def _python_tick(self, h: int) -> None:
         """One tick with the emulators' Python: commands, physics, stream frame, gyro."""
@@ -245,7 +257,7 @@ class FastRobot:
         """No command to parse, the wheels' command applied, the robot on its wheels, a
         stream without the wall sensor: what the compiled tick assumes (it checks the floor)."""
         c, w = self.create, self.world
-        if not self.compiled or c.inbuf or w.lifted or c.unframed is None:
+        if c.inbuf or w.lifted or c.unframed is None:
             return False
         if not c.wheels_applied():
             return False

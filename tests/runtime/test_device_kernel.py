@@ -80,20 +80,20 @@ def _script(seconds: float):
     yield seconds, ("end", None)
 
 
-def _pair(seed: int):
+def _pair(seed: int, physics_dt: float = 0.03):
     site = corridor_site(length_m=8.0, width_m=1.5)
     made = []
     for compiled in (True, False):
-        r = FastRobot(site, None, seed=seed, physics_dt=0.03, compiled=compiled)
+        r = FastRobot(site, None, seed=seed, physics_dt=physics_dt, compiled=compiled)
         r.create_serial.open()
         r.gyro_serial.open()
         made.append(r)
     return made
 
 
-@pytest.mark.parametrize("seed", [0, 7])
-def test_compiled_ticks_are_the_python_ticks_bit_for_bit(seed):
-    fast, ref = _pair(seed)
+@pytest.mark.parametrize(("seed", "physics_dt"), [(0, 0.03), (7, 0.03), (3, 0.2)])
+def test_compiled_ticks_are_the_python_ticks_bit_for_bit(seed, physics_dt):
+    fast, ref = _pair(seed, physics_dt)
     steps = random.Random(seed)
     kernel_ticks = []
     original = fast._common_ticks
@@ -110,7 +110,7 @@ def test_compiled_ticks_are_the_python_ticks_bit_for_bit(seed):
     for at, (kind, arg) in _script(180.0):
         while t < at:
             # the pump's steps: one to three ticks, now and then a part of one
-            dt = steps.choice([0.03, 0.06, 0.09, 0.03, 0.047])
+            dt = physics_dt * steps.choice([1, 2, 3, 1, 1.57])
             for r, out in ((fast, out_fast), (ref, out_ref)):
                 r.step(dt)
                 out.extend(r.create.unframed)
@@ -129,9 +129,10 @@ def test_compiled_ticks_are_the_python_ticks_bit_for_bit(seed):
     assert out_fast == out_ref
     n_ticks = fast._now_us // fast._tick_us
     made = sum(kernel_ticks)
-    assert made > 1000 and n_ticks - made > 1000  # both ways, many times over
+    assert made > n_ticks / 5 and n_ticks - made > n_ticks / 5  # both ways, many times over
     assert fast.world.bump_count == ref.world.bump_count > 0  # the wall was met
-    assert fast.world._noise.arr is not first_block  # past a block of the world's normals
+    if physics_dt == 0.03:  # 6000 ticks: past a block of the world's normals
+        assert fast.world._noise.arr is not first_block
     banners = [i for i in out_fast if not isinstance(i, (dict, tuple))]
     assert len(banners) == 2  # boot and reboot
 
@@ -154,3 +155,12 @@ def test_the_floor_division_is_cpythons():
             got = dk._py_floordiv(float(vx), wx)
             want = float(vx) // wx
             assert got == want and math.copysign(1.0, got) == math.copysign(1.0, want), (vx, wx)
+
+
+def test_a_tick_longer_than_the_gyros_output_rows_stays_in_python():
+    """The kernel writes the gyro's rows into its 64-row array: ticks of more than 64 gyro
+    periods never go through it (0.7 s at 100 Hz), and 0.2 s ticks go three at a time."""
+    site = corridor_site()
+    assert FastRobot(site, None, physics_dt=0.7)._kernel_ticks == 0
+    assert FastRobot(site, None, physics_dt=0.2)._kernel_ticks == 3
+    assert FastRobot(site, None, physics_dt=0.03, compiled=False)._kernel_ticks == 0
