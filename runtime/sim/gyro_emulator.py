@@ -123,6 +123,24 @@ def _span_kernel(t_us, h_us, sub_us, rate_rad_s, st, k, noise, out):
     return n
 
 
+@njit(cache=True)
+def _ticks_kernel(t_us, tick_us, n_ticks, last_us, sub_us, rates, st, k, noise, out):
+    """:func:`_span_kernel` over ``n_ticks`` physics ticks from ``t_us`` (``tick_us`` each, the
+    last ``last_us``), each at its own yaw rate ``rates[j]``."""
+    n = 0
+    for j in range(n_ticks):
+        h = last_us if j == n_ticks - 1 else tick_us
+        left = h
+        t = t_us
+        while left > 0:
+            s = min(sub_us, left)
+            n = _tick1(t / 1e6, s / 1e6, rates[j], st, k, noise, out, n)
+            t += s
+            left -= s
+        t_us += h
+    return n
+
+
 class GyroEmulator:
     def __init__(self, config: GyroConfig, rng: np.random.Generator):
         self.config = config
@@ -220,6 +238,23 @@ class GyroEmulator:
         n = _span_kernel(
             int(t_us), int(h_us), int(sub_us), true_rate_rad_s, self._st, self._k, self._noise,
             self._out,
+        )  # fmt: skip
+        return self._emit(n) if n else b""
+
+    def tick_spans(
+        self, t_us: int, tick_us: int, n_ticks: int, last_us: int, sub_us: int, rates: np.ndarray
+    ) -> bytes:
+        """:meth:`tick_span` of ``n_ticks`` physics ticks in one call (``tick_us`` each, the
+        last ``last_us``; the yaw rate of tick j is ``rates[j]``), for the fast engine's
+        compiled ticks.  At most :data:`MAX_ROWS` sample periods in all."""
+        per_tick = -(-int(tick_us) // int(sub_us))
+        n_sub = (n_ticks - 1) * per_tick + -(-int(last_us) // int(sub_us))
+        if n_sub > MAX_ROWS:
+            raise ValueError(f"{n_sub} gyro periods in one call, more than {MAX_ROWS}")
+        self._draws(3 * n_sub)
+        n = _ticks_kernel(
+            int(t_us), int(tick_us), int(n_ticks), int(last_us), int(sub_us), rates, self._st,
+            self._k, self._noise, self._out,
         )  # fmt: skip
         return self._emit(n) if n else b""
 

@@ -1,4 +1,4 @@
-"""The fast engine's common physics step, compiled: world, Create and gyro in one call.
+"""The fast engine's common physics ticks, compiled: the world and the Create in one call.
 
 A fast-engine run makes 12 000 physics ticks, and in each the world, the Create emulator and
 the gyro emulator ran their Python: about 40 % of a run (measured by replaying a run's device
@@ -8,7 +8,9 @@ are the same few lines: the robot on open floor, no command to parse, a stream f
 stops at the first tick that is not one of them (near a wall, a command arrived, a wheel
 command changed, ...); :class:`runtime.simscore.fast_robot.FastRobot` makes that tick and the
 rest with the emulators' Python, which stays the model (``robot-run`` runs it, and so does
-every tick this kernel refuses).
+every tick this kernel refuses).  The gyro's samples over the same ticks come from the gyro
+emulator's own compiled tick, in one call (``GyroEmulator.tick_spans``), at the yaw rates
+this kernel hands back.
 
 The arithmetic is the Python's, line for line and in its order (libm's ``sin``/``cos``/``sqrt``,
 CPython's float floor division, round half to even), so a run is bit for bit the one the
@@ -24,8 +26,6 @@ import math
 
 import numpy as np
 from numba import njit
-
-from runtime.sim.gyro_emulator import _tick1
 
 # state: world
 S_X, S_Y, S_THETA, S_VL, S_VR, S_CMD_L, S_CMD_R, S_SLIP_L, S_SLIP_R = range(9)
@@ -91,16 +91,18 @@ def _report(acc, consume, keep):
 
 
 @njit(cache=True)
-def common_ticks(t_us, tick_us, n_ticks, last_us, sub_us, s, k, clear, noise, g_st, g_k, g_noise,
-                 g_out, frames):  # fmt: skip
+def common_ticks(t_us, tick_us, n_ticks, last_us, s, k, clear, noise, frames, rates):
     """Make ``n_ticks`` ticks from ``t_us`` (``tick_us`` each, the last ``last_us``) while they
     are common ones.
 
-    Returns ``(done, n_frames, n_rows)``: the ticks made, the stream frames they produced (rows
-    of ``frames``) and the gyro's output rows (``g_out``).  State is committed tick by tick,
-    so a refused tick leaves the state as the previous one left it."""
+    Returns ``(done, n_frames)``: the ticks made and the stream frames they produced (rows of
+    ``frames``); ``rates[j]`` is tick j's true yaw rate, for the gyro
+    (:meth:`runtime.sim.gyro_emulator.GyroEmulator.tick_spans`, called after this).  State is
+    committed tick by tick, so a refused tick leaves the state as the previous one left it.
+
+    Only functions of this file are called: numba's cache checks a cached function's own
+    file, not the files of the compiled functions it calls."""
     n_frames = 0
-    n_rows = 0
     done = 0
     ni = int(s[S_NOISE_I])
     slip = k[K_SLIP_SIGMA] != 0.0
@@ -108,8 +110,6 @@ def common_ticks(t_us, tick_us, n_ticks, last_us, sub_us, s, k, clear, noise, g_
         h = last_us if j == n_ticks - 1 else tick_us
         now = t_us / 1e6
         dt = h / 1e6
-        if slip and ni + 2 > noise.shape[0]:
-            break  # the world's normals run out: its Python draws the next block
         # --- World.step, open floor
         a = k[K_ACCEL] * dt
         vl = s[S_VL] + max(-a, min(a, s[S_CMD_L] - s[S_VL]))
@@ -125,6 +125,8 @@ def common_ticks(t_us, tick_us, n_ticks, last_us, sub_us, s, k, clear, noise, g_
         moving = not (hub_l == 0.0 and hub_r == 0.0)
         if moving:
             if slip:
+                if ni + 2 > noise.shape[0]:
+                    break  # the world's normals run out: its Python draws the next block
                 sig = k[K_SLIP_SIGMA]
                 corr = k[K_SLIP_L]
                 al = abs(hub_l) / corr
@@ -213,18 +215,11 @@ def common_ticks(t_us, tick_us, n_ticks, last_us, sub_us, s, k, clear, noise, g_
             if nxt < t_end:
                 nxt = t_end + period
             s[S_NEXT] = nxt
-        # --- the gyro over the tick, at the tick's yaw rate (GyroEmulator.tick_span)
-        left = h
-        tg = t_us
-        while left > 0:
-            sub = min(sub_us, left)
-            n_rows = _tick1(tg / 1e6, sub / 1e6, yaw_rate, g_st, g_k, g_noise, g_out, n_rows)
-            tg += sub
-            left -= sub
+        rates[j] = yaw_rate
         t_us += h
         done += 1
     s[S_NOISE_I] = ni
-    return done, n_frames, n_rows
+    return done, n_frames
 
 
 __all__ = ["N_CONST", "N_FRAME", "N_STATE", "common_ticks"]

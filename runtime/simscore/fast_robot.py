@@ -141,8 +141,11 @@ class FastRobot:
         compiled: bool = True,
     ) -> None:
         """``compiled``: the common ticks through :mod:`runtime.simscore.device_kernel`
-        (False: every tick in the emulators' Python, the reference it is tested against)."""
-        self.config = config or SimConfig()
+        (False: every tick in the emulators' Python, the reference it is tested against).
+
+        The robot keeps a copy of ``config``, taken here: the compiled ticks read its
+        constants once, so a config changed afterwards must not reach the Python ticks only."""
+        self.config = (config or SimConfig()).model_copy(deep=True)
         self.site = site
         self.markers = list(placement.markers) if placement is not None else []
         # The same split as SimRobot: world, gyro, then the three fault streams (unused here).
@@ -172,6 +175,7 @@ class FastRobot:
             0 if not compiled else min(_KERNEL_TICKS, MAX_ROWS // -(-self._tick_us // self._sub_us))
         )
         self._frames = np.zeros((_KERNEL_TICKS, dk.N_FRAME))
+        self._rates = np.zeros(_KERNEL_TICKS)
 
     def _kernel_constants(self) -> np.ndarray:
         w, cfg, cc = self.world, self.config, self.create.config
@@ -274,11 +278,8 @@ class FastRobot:
 
     def _common_ticks(self, n: int, last: int) -> int:
         """Up to ``n`` ticks through the compiled kernel; returns how many it made."""
-        c, w, g = self.create, self.world, self.gyro
+        c, w = self.create, self.world
         ns = w._noise
-        sub = self._sub_us
-        rows = (n - 1) * -(-self._tick_us // sub) + -(-last // sub)
-        g._draws(3 * rows)
         s = self._s
         s[:] = (
             w.x, w.y, w.theta, w.v_left, w.v_right, w.cmd_left, w.cmd_right, w._slip_l,
@@ -287,9 +288,9 @@ class FastRobot:
             c.current_ma, math.nan if c._next_stream is None else c._next_stream, ns.i,
             w.blocked,
         )  # fmt: skip
-        done, n_frames, n_rows = dk.common_ticks(
-            self._now_us, self._tick_us, n, last, sub, s, self._k, w.clearance_grid, ns.arr,
-            g._st, g._k, g._noise, g._out, self._frames,
+        done, n_frames = dk.common_ticks(
+            self._now_us, self._tick_us, n, last, s, self._k, w.clearance_grid, ns.arr,
+            self._frames, self._rates,
         )  # fmt: skip
         if not done:
             return 0
@@ -307,9 +308,10 @@ class FastRobot:
             for now, dist, ang, volt, cur, charge in self._frames[:n_frames].tolist():
                 sink.append(c.packet_values(0, int(dist), int(ang), int(volt), int(cur),
                                             int(charge), now))  # fmt: skip
-        if n_rows:
-            g._emit(n_rows)
-        self._now_us += (done - 1) * self._tick_us + (last if done == n else self._tick_us)
+        end = last if done == n else self._tick_us
+        # the gyro over the same ticks, at their yaw rates (its state is its own)
+        self.gyro.tick_spans(self._now_us, self._tick_us, done, end, self._sub_us, self._rates)
+        self._now_us += (done - 1) * self._tick_us + end
         return done
 
 
