@@ -110,23 +110,10 @@ def _tick_kernel(now, dt, rate_rad_s, st, k, noise, out):
 
 
 @njit(cache=True)
-def _span_kernel(t_us, h_us, sub_us, rate_rad_s, st, k, noise, out):
-    """Ticks of ``sub_us`` (the last one shorter) over ``h_us`` from ``t_us``, at one yaw rate:
-    what the fast engine's physics step asks (one call instead of one per sample)."""
-    n = 0
-    left = h_us
-    while left > 0:
-        s = min(sub_us, left)
-        n = _tick1(t_us / 1e6, s / 1e6, rate_rad_s, st, k, noise, out, n)
-        t_us += s
-        left -= s
-    return n
-
-
-@njit(cache=True)
 def _ticks_kernel(t_us, tick_us, n_ticks, last_us, sub_us, rates, st, k, noise, out):
-    """:func:`_span_kernel` over ``n_ticks`` physics ticks from ``t_us`` (``tick_us`` each, the
-    last ``last_us``), each at its own yaw rate ``rates[j]``."""
+    """Sub-ticks of ``sub_us`` (the last of each tick shorter) over ``n_ticks`` physics ticks
+    from ``t_us`` (``tick_us`` each, the last ``last_us``), tick j at the yaw rate ``rates[j]``:
+    what the fast engine's physics ticks ask (one call instead of one per sample)."""
     n = 0
     for j in range(n_ticks):
         h = last_us if j == n_ticks - 1 else tick_us
@@ -234,12 +221,7 @@ class GyroEmulator:
             for off in range(0, int(h_us), step):
                 out += self.tick_span(t_us + off, min(step, h_us - off), sub_us, true_rate_rad_s)
             return out
-        self._draws(3 * n_sub)
-        n = _span_kernel(
-            int(t_us), int(h_us), int(sub_us), true_rate_rad_s, self._st, self._k, self._noise,
-            self._out,
-        )  # fmt: skip
-        return self._emit(n) if n else b""
+        return self.tick_spans(t_us, h_us, 1, h_us, sub_us, np.array([true_rate_rad_s]))
 
     def tick_spans(
         self, t_us: int, tick_us: int, n_ticks: int, last_us: int, sub_us: int, rates: np.ndarray

@@ -259,7 +259,8 @@ class FastRobot:
 
     def _kernel_ready(self) -> bool:
         """No command to parse, the wheels' command applied, the robot on its wheels, a
-        stream without the wall sensor: what the compiled tick assumes (it checks the floor)."""
+        stream without the wall sensor: what the compiled tick assumes (it checks the floor).
+        Sets the kernel's stream constants on the way (the stream can change between steps)."""
         c, w = self.create, self.world
         if c.inbuf or w.lifted or c.unframed is None:
             return False
