@@ -15,13 +15,14 @@ All areas here are in **cells** of the problem grid; :mod:`placement.problem` co
 
 from __future__ import annotations
 
-import numba as nb
 import numpy as np
+
+from plumbing.kernel_cache import njit
 
 NB_INT = np.int32
 
 
-@nb.njit(cache=True)
+@njit(cache=True)
 def build_signatures(indptr, cells, sel, n_cells, words):
     """Signature words ``(F, words)``: bit ``s`` = candidate ``sel[s]`` sees the cell."""
     sig = np.zeros((n_cells, words), np.uint64)
@@ -34,7 +35,7 @@ def build_signatures(indptr, cells, sel, n_cells, words):
     return sig
 
 
-@nb.njit(cache=True)
+@njit(cache=True)
 def set_slot(sig, indptr, cells, j, slot, on):
     """Set (``on``) or clear the bit of ``slot`` on the cells candidate ``j`` sees."""
     w = slot // 64
@@ -46,7 +47,7 @@ def set_slot(sig, indptr, cells, j, slot, on):
             sig[cells[t], w] &= ~bit
 
 
-@nb.njit(cache=True, inline="always")
+@njit(cache=True, inline="always")
 def _same(sig, a, b, mask):
     for w in range(sig.shape[1]):  # noqa: SIM110  (numba wants a plain loop)
         if (sig[a, w] & mask[w]) != (sig[b, w] & mask[w]):
@@ -54,7 +55,7 @@ def _same(sig, a, b, mask):
     return True
 
 
-@nb.njit(cache=True, inline="always")
+@njit(cache=True, inline="always")
 def _flood(sig, mask, nbr, labels, queue, seed, start, pid):
     """Label the patch of cell ``seed`` (cells with the same signature, 4-connected) ``pid``,
     breadth-first through ``queue[start:]``; returns the end of the queued cells (so the patch
@@ -74,7 +75,7 @@ def _flood(sig, mask, nbr, labels, queue, seed, start, pid):
     return top
 
 
-@nb.njit(cache=True)
+@njit(cache=True)
 def flood_waypoints(sig, mask, nbr, wp, cell_patch, stack):
     """Patches holding the waypoints (flood fill from each, identical masked signature).
 
@@ -101,7 +102,7 @@ def flood_waypoints(sig, mask, nbr, wp, cell_patch, stack):
     return areas[:n_p].copy(), wp_patch, top_all
 
 
-@nb.njit(cache=True)
+@njit(cache=True)
 def label_all(sig, mask, nbr):
     """Label every free cell by patch. Returns ``(labels (F,), areas (P,))``."""
     f = sig.shape[0]
@@ -118,7 +119,7 @@ def label_all(sig, mask, nbr):
     return labels, areas[:n_p].copy()
 
 
-@nb.njit(cache=True)
+@njit(cache=True)
 def add_eval(
     cell_patch,
     patch_area,
@@ -328,7 +329,7 @@ def add_eval(
     return total
 
 
-@nb.njit(cache=True, inline="always")
+@njit(cache=True, inline="always")
 def _find(parent, a):
     while parent[a] != a:
         parent[a] = parent[parent[a]]
@@ -336,7 +337,7 @@ def _find(parent, a):
     return a
 
 
-@nb.njit(cache=True, inline="always")
+@njit(cache=True, inline="always")
 def _union(parent, size, pending, a, b):
     """Merge roots a and b; returns the new root (sizes and pending counts add up)."""
     if size[a] < size[b]:
@@ -358,7 +359,7 @@ def slot_mask(words: int, slot: int) -> np.ndarray:
     return m
 
 
-@nb.njit(cache=True)
+@njit(cache=True)
 def add_eval_many(
     cell_patch,
     patch_area,
@@ -398,7 +399,7 @@ def add_eval_many(
     return res
 
 
-@nb.njit(cache=True)
+@njit(cache=True)
 def swap_eval(
     sig, nbr, wp, cell_patch, wp_area, wp_patch, vis_old, vis_new, slot, work, stamp_state, out_area
 ):
@@ -475,7 +476,7 @@ def swap_eval(
     return total
 
 
-@nb.njit(cache=True)
+@njit(cache=True)
 def swap_accept(cell_patch, patch_area, wp_patch, wp, nbr, work, stamp_state):
     """Commit the swap last evaluated by :func:`swap_eval` to the waypoint patches.
 
@@ -527,7 +528,7 @@ def swap_accept(cell_patch, patch_area, wp_patch, wp, nbr, work, stamp_state):
     return new_area
 
 
-@nb.njit(cache=True)
+@njit(cache=True)
 def patch_keys(cell_patch, n_patches):
     """A stable key per waypoint patch: its smallest compact cell index.
 
@@ -541,7 +542,7 @@ def patch_keys(cell_patch, n_patches):
     return keys
 
 
-@nb.njit(cache=True)
+@njit(cache=True)
 def touched_keys(cell_patch, keys, areas, vis_indptr, vis_cells, cands, scratch, stamp_state):
     """For each candidate, the (key, area) pairs of the waypoint patches its grid touches.
 

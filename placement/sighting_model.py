@@ -27,13 +27,13 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numba as nb
 import numpy as np
 
 from placement.detection_table import DetectionTable
 from placement.occupancy import FREE, OccupancyMap
 from placement.visibility import _los
 from plumbing.errors import InputError
+from plumbing.kernel_cache import njit
 
 # The robot's five cameras, model and horizontal field of view (runtime's default robot file;
 # tests/placement/test_sighting_model.py checks that they agree).
@@ -50,7 +50,7 @@ SNAPSHOTS = 2  # per stop: before and after the observation turn
 MAX_PAIRS = 4_000_000
 
 
-@nb.njit(cache=True)
+@njit(cache=True)
 def _pairs_in_reach(free, ox, oy, res, cand, stops, d_min, d_max, max_view, max_pairs):
     """(candidate, stop) index pairs within [d_min, d_max] m, within ``max_view`` rad of the
     marker's facing direction, and in line of sight; with their distance and view angle.

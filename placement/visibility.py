@@ -25,14 +25,14 @@ from __future__ import annotations
 
 import math
 
-import numba as nb
 import numpy as np
 
 from placement.occupancy import FREE, OccupancyMap
 from placement.site import MarkerModel
+from plumbing.kernel_cache import njit
 
 
-@nb.njit(cache=True, inline="always")
+@njit(cache=True, inline="always")
 def _wrap(a):
     while a > math.pi:
         a -= 2.0 * math.pi
@@ -41,7 +41,7 @@ def _wrap(a):
     return a
 
 
-@nb.njit(cache=True, inline="always")
+@njit(cache=True, inline="always")
 def _axis(c, x0, d):
     """One axis of the grid walk from ``x0`` (in cell ``c``) along ``d``: the segment fraction
     per cell step and the fraction at the first cell border (1e30 when ``d`` is 0)."""
@@ -51,7 +51,7 @@ def _axis(c, x0, d):
     return t_step, ((c + 1 - x0) if d > 0 else (x0 - c)) * t_step
 
 
-@nb.njit(cache=True)
+@njit(cache=True)
 def _los(free, x0, y0, x1, y1):
     """True when the segment (x0, y0)->(x1, y1) (cell units: col, row) crosses only free cells.
 
@@ -95,7 +95,7 @@ def _los(free, x0, y0, x1, y1):
     return True
 
 
-@nb.njit(cache=True)
+@njit(cache=True)
 def _sector_cells(free, mx, my, theta, alpha, rmin, rmax, out_r, out_c):
     """Fill out_r/out_c with the visible cells; ``mx, my, rmin, rmax`` in cell units."""
     rows, cols = free.shape
@@ -127,7 +127,7 @@ def _sector_cells(free, mx, my, theta, alpha, rmin, rmax, out_r, out_c):
     return n
 
 
-@nb.njit(cache=True)
+@njit(cache=True)
 def _batch(free, mxs, mys, thetas, alpha, rmin, rmax, cap):
     """All candidates at once: CSR (indptr, rows, cols)."""
     m = mxs.shape[0]
@@ -254,7 +254,7 @@ def visibility_batch(
     return _batch(free, *sector, _capacity(model, occ.resolution))
 
 
-@nb.njit(cache=True)
+@njit(cache=True)
 def _points_visible(free, mx, my, theta, alpha, rmin, rmax, px, py):
     n = px.shape[0]
     out = np.zeros(n, np.bool_)

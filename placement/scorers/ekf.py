@@ -88,7 +88,6 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-import numba as nb
 import numpy as np
 from scipy import ndimage as ndi
 
@@ -97,6 +96,7 @@ from placement.problem import PlacementProblem
 from placement.route_stops import RouteStops, route_stops
 from placement.sighting_model import SightingModel, default_sighting_model
 from placement.site import Site
+from plumbing.kernel_cache import njit
 
 STATISTICS = ("mean", "max", "waypoints", "fail")
 # which markers a stop reads: the robot's measured detection table (placement.sighting_model),
@@ -106,7 +106,7 @@ _STAT_CODE = {name: i for i, name in enumerate(STATISTICS)}
 
 
 # --- the 3×3 algebra, on symmetric matrices stored as (xx, xy, xθ, yy, yθ, θθ) ------------------
-@nb.njit(cache=True, inline="always")
+@njit(cache=True, inline="always")
 def _inv_sym(a, out):
     """out = a⁻¹ for a symmetric positive definite 3×3 in packed form; False if singular."""
     c00 = a[3] * a[5] - a[4] * a[4]
@@ -132,7 +132,7 @@ R_TURN_VAR, R_DIST, R_COS, R_SIN, R_NCOS, R_NSIN, R_CLEAR, R_WP = range(8)
 P_Q_LIN, P_Q_DRIFT, P_OBS_VAR, P_MAX_DIST, P_STAT = 6, 7, 8, 9, 10
 
 
-@nb.njit(cache=True)
+@njit(cache=True)
 def _propagate(info, route, params, sig_out):
     """Run the EKF along the stops with the per-stop information ``info`` (S, 6); return the
     statistic.  ``sig_out`` (S, 2) receives the prior and posterior position σ per stop."""
@@ -214,7 +214,7 @@ def _propagate(info, route, params, sig_out):
     return -math.expm1(log_ok)
 
 
-@nb.njit(cache=True, inline="always")
+@njit(cache=True, inline="always")
 def _add_rows(info, j, rows, sign):
     """info += sign · candidate j's rows; ``rows`` = (ptr, stop_of, vals)."""
     ptr, stops, vals = rows
@@ -223,7 +223,7 @@ def _add_rows(info, j, rows, sign):
             info[stops[e], k] += sign * vals[e, k]
 
 
-@nb.njit(cache=True)
+@njit(cache=True)
 def _add_many(info, js, rows, route, params, sig_out, out):
     """Score of ``info`` plus each candidate in ``js``: add its rows, propagate, take them off."""
     for t in range(js.shape[0]):
@@ -232,7 +232,7 @@ def _add_many(info, js, rows, route, params, sig_out, out):
         _add_rows(info, js[t], rows, -1.0)
 
 
-@nb.njit(cache=True)
+@njit(cache=True)
 def _swap_score(info, old, new, rows, route, params, sig_out):
     """Score with marker ``old`` moved to ``new``; ``info`` is left as it was."""
     _add_rows(info, old, rows, -1.0)
@@ -243,7 +243,7 @@ def _swap_score(info, old, new, rows, route, params, sig_out):
     return score
 
 
-@nb.njit(cache=True)
+@njit(cache=True)
 def _selection_info(n_stops, sel, rows):
     info = np.zeros((n_stops, 6))
     for t in range(sel.shape[0]):
@@ -251,7 +251,7 @@ def _selection_info(n_stops, sel, rows):
     return info
 
 
-@nb.njit(cache=True)
+@njit(cache=True)
 def _move(info, old, new, rows):
     _add_rows(info, old, rows, -1.0)
     _add_rows(info, new, rows, 1.0)

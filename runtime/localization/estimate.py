@@ -6,8 +6,9 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from numba import njit
 from numpy.typing import ArrayLike
+
+from plumbing.kernel_cache import njit
 
 
 @dataclass

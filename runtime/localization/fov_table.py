@@ -13,7 +13,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+
+from plumbing.kernel_cache import njit
 
 NB = 1024
 

@@ -104,13 +104,13 @@ import math
 import time
 
 import numpy as np
-from numba import njit
 from numpy.polynomial.hermite_e import hermegauss
 
 from placement.occupancy import OccupancyMap
 from placement.problem import resample_map
 from placement.site import Site
 from plumbing.errors import InputError
+from plumbing.kernel_cache import njit
 
 from . import motion
 from .config import FilterConfig

@@ -31,10 +31,10 @@ import time
 from pathlib import Path
 
 import numpy as np
-from numba import njit
 
 from placement.ecs import BUNDLED_DIR as ECS_DIR
 from plumbing.errors import InputError
+from plumbing.kernel_cache import njit
 
 from . import motion
 from .histogram import _nodes

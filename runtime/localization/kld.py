@@ -16,8 +16,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 from scipy.special import ndtri  # norm.ppf's own kernel; scipy.stats costs 1.1 s to import
+
+from plumbing.kernel_cache import njit
 
 
 def kld_bound(k: int, epsilon: float, delta: float) -> float:

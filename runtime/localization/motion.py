@@ -22,7 +22,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+
+from plumbing.kernel_cache import njit
 
 from .config import FilterConfig
 from .vector_math import SINCOS_MAX, sincos

@@ -25,7 +25,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+
+from plumbing.kernel_cache import njit
 
 from .fov_table import in_fov_f
 from .visibility import MarkerRasters, wrap

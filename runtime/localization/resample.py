@@ -11,7 +11,8 @@ cumulative sum of float weights ends slightly below 1; we stop at the last index
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from plumbing.kernel_cache import njit
 
 RESAMPLERS = ("low-variance", "multinomial", "stratified", "residual")
 

@@ -34,7 +34,8 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from numba import njit
+
+from plumbing.kernel_cache import njit
 
 MIN_EDGE_PX = 4.0
 EDGE_MARGIN_PX = 2.0

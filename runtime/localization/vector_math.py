@@ -23,8 +23,10 @@ from __future__ import annotations
 import math
 
 from llvmlite import ir
-from numba import njit, types
+from numba import types
 from numba.extending import intrinsic
+
+from plumbing.kernel_cache import njit
 
 
 @intrinsic

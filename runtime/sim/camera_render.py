@@ -40,9 +40,9 @@ from typing import NamedTuple
 
 import cv2
 import numpy as np
-from numba import njit
 
 from placement.occupancy import FREE
+from plumbing.kernel_cache import njit
 from runtime.camera_models import CameraModel
 from runtime.localization.marker_geometry import MAX_SNAP_M, SNAP_RAYS, tag_centres
 from runtime.sim import render_textures as tex

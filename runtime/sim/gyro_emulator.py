@@ -24,8 +24,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
+from plumbing.kernel_cache import njit
 from runtime.protocols import gyro_line as gl
 from runtime.sim.config import GyroConfig
 

@@ -31,10 +31,10 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 from scipy.ndimage import distance_transform_edt
 
 from placement.occupancy import FREE, OccupancyMap
+from plumbing.kernel_cache import njit
 from runtime.sim.config import SimConfig
 
 PAD_CELLS = 8  # solid border around the map so the disk can never leave it

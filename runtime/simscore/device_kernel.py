@@ -25,7 +25,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+
+from plumbing.kernel_cache import njit
 
 # state: world
 S_X, S_Y, S_THETA, S_VL, S_VR, S_CMD_L, S_CMD_R, S_SLIP_L, S_SLIP_R = range(9)

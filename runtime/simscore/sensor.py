@@ -16,15 +16,15 @@ from __future__ import annotations
 
 import math
 
-import numba as nb
 import numpy as np
 
 from placement.detection_table import DetectionTable
 from placement.occupancy import FREE
 from placement.visibility import _los
+from plumbing.kernel_cache import njit
 
 
-@nb.njit(cache=True)
+@njit(cache=True)
 def _interp(ds, angs, grid, d, a):
     if d < ds[0] or d > ds[-1] or a < angs[0] or a > angs[-1]:
         return 0.0
@@ -42,12 +42,12 @@ def _interp(ds, angs, grid, d, a):
     )
 
 
-@nb.njit(cache=True)
+@njit(cache=True)
 def _wrap(a):
     return math.atan2(math.sin(a), math.cos(a))
 
 
-@nb.njit(cache=True)
+@njit(cache=True)
 def _read_probability_per_camera(free, ox, oy, res, mk, cams, half, midx, ds, angs, prob):
     """P(read) per marker and camera, (M, C).  ``cams`` (C, 3): world x, y, yaw of each
     delivering camera; the line of sight is traced from the marker (its own cell untested) to

@@ -31,8 +31,9 @@ from pathlib import Path
 from typing import ClassVar
 
 import numpy as np
-from numba import njit
 from pydantic import Field
+
+from plumbing.kernel_cache import njit
 
 from ..marker_geometry import SNAP_RAYS, tag_centres
 from ..sighting import REFUSALS, Observation, _measure_kernel, camera_table, corner_arrays

@@ -23,8 +23,9 @@ import math
 from typing import ClassVar
 
 import numpy as np
-from numba import njit
 from pydantic import Field
+
+from plumbing.kernel_cache import njit
 
 from .base import ModelConfig
 from .bearing import _FIT, BearingConfig, BearingModel

@@ -23,7 +23,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+
+from plumbing.kernel_cache import njit
 
 from ..vector_math import exp_neg
 
