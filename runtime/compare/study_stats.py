@@ -141,6 +141,22 @@ def held_out_test(cand_rows: list[dict], uniform_rows: list[dict]) -> dict:
     }
 
 
+def speeds_by_group(costs: list[tuple]) -> dict:
+    """``costs``: ``(task, cost)`` pairs (a task has engine, site, placement, filter, seed).
+    -> :func:`speed` per site, over all sites, and over all sites per filter when there is
+    more than one filter (the filters differ in cost: the thesis filter's mode search is
+    shared by both engines, so it weighs more in the fast engine's run)."""
+    groups: dict[str, dict] = {}
+    filters = {t.filter for t, _ in costs}
+    for t, c in costs:
+        cell = (t.placement, t.filter, t.seed)
+        groups.setdefault(t.site, {})[(t.engine, cell)] = c
+        groups.setdefault("all sites", {})[(t.engine, (t.site, *cell))] = c
+        if len(filters) > 1:
+            groups.setdefault(f"all sites, {t.filter}", {})[(t.engine, (t.site, *cell))] = c
+    return {g: speed(c) for g, c in groups.items()}
+
+
 def speed(costs: dict) -> dict:
     """``costs[(engine, cell)] = {"wall_s", "cpu_s"}`` -> per engine medians over the cells
     both engines ran, and the ratios robot-run / fast."""
@@ -163,4 +179,4 @@ def speed(costs: dict) -> dict:
     return out
 
 
-__all__ = ["correlation_with_ci", "held_out_test", "outcome_matrix", "speed"]
+__all__ = ["correlation_with_ci", "held_out_test", "outcome_matrix", "speed", "speeds_by_group"]

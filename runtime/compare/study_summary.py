@@ -12,7 +12,7 @@ import sys
 from runtime.compare.stats import paired_ci, run_mean_error
 from runtime.compare.study_placements import route_length
 from runtime.compare.study_report import outcome_table
-from runtime.compare.study_stats import correlation_with_ci, held_out_test, speed
+from runtime.compare.study_stats import correlation_with_ci, held_out_test, speeds_by_group
 
 EKF_GOAL = 0.8
 SPEED_GOAL = 20.0
@@ -127,12 +127,7 @@ def summarize(
         "tests": tests,
     }
     # engines: speed over the cells both made, and agreement
-    costs_by_site: dict = {}
-    for t, c in rows_all.items():
-        cell = (t.placement, t.filter, t.seed)
-        costs_by_site.setdefault(t.site, {})[(t.engine, cell)] = c.cost
-        costs_by_site.setdefault("all sites", {})[(t.engine, (t.site, *cell))] = c.cost
-    speeds = {s: speed(c) for s, c in costs_by_site.items()}
+    speeds = speeds_by_group([(t, c.cost) for t, c in rows_all.items()])
     agreement = {}
     for f in d.filters:
         for s in d.sites:
@@ -330,7 +325,12 @@ def _goals(d, corr, tests, speeds, cm, primary, f0) -> list[dict]:
                 "status": "met" if r >= SPEED_GOAL else "missed",
                 "detail": f"median CPU per run {sp['robot-run']['median_cpu_s']:.1f} s vs "
                 f"{sp['fast']['median_cpu_s']:.1f} s: {r:.1f}x (wall "
-                f"{_num(sp['ratio_median_wall'])}x), over {sp['cells']} runs made by both",
+                f"{_num(sp['ratio_median_wall'])}x), over {sp['cells']} runs made by both"
+                + "".join(
+                    f"; {g.removeprefix('all sites, ')} {_num(v.get('ratio_median_cpu'))}x"
+                    for g, v in speeds.items()
+                    if g.startswith("all sites, ")
+                ),
             }
         )
     return out

@@ -240,6 +240,26 @@ class GyroEmulator:
         )  # fmt: skip
         return self._emit(n) if n else b""
 
+    def kernel_arrays(
+        self, tick_us: int, n_ticks: int, sub_us: int
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(state, constants, normals, output rows) for a compiled caller that runs this
+        emulator's tick kernel over up to ``n_ticks`` ticks of ``tick_us`` itself (the fast
+        engine's devices in one call, :mod:`runtime.simscore.device_kernel`); the normals
+        hold enough for all of them.  Its rows are then :meth:`emit`'s.  The refill may come
+        a call earlier than :meth:`tick_spans`' own, and the normals are drawn in the same
+        order either way (:meth:`_draws`)."""
+        n_sub = n_ticks * -(-int(tick_us) // int(sub_us))
+        if n_sub > MAX_ROWS:
+            raise ValueError(f"{n_sub} gyro periods in one call, more than {MAX_ROWS}")
+        self._draws(3 * n_sub)
+        return self._st, self._k, self._noise, self._out
+
+    def emit(self, n: int) -> bytes:
+        """The first ``n`` output rows of a compiled caller (:meth:`kernel_arrays`), as
+        :meth:`tick_spans` gives its own."""
+        return self._emit(n) if n else b""
+
     def _emit(self, n: int) -> bytes:
         """The kernel's output rows as parsed objects (unframed) or as the printed bytes."""
         rows = self._out[:n].tolist()

@@ -9,8 +9,8 @@ stops at the first tick that is not one of them (near a wall, a command arrived,
 command changed, ...); :class:`runtime.simscore.fast_robot.FastRobot` makes that tick and the
 rest with the emulators' Python, which stays the model (``robot-run`` runs it, and so does
 every tick this kernel refuses).  The gyro's samples over the same ticks come from the gyro
-emulator's own compiled tick, in one call (``GyroEmulator.tick_spans``), at the yaw rates
-this kernel hands back.
+emulator's own compiled tick, at the yaw rates this kernel hands back, in the same call
+(:func:`common_ticks_and_gyro`).
 
 The arithmetic is the Python's, line for line and in its order (libm's ``sin``/``cos``/``sqrt``,
 CPython's float floor division, round half to even), so a run is bit for bit the one the
@@ -27,6 +27,7 @@ import math
 import numpy as np
 
 from plumbing.kernel_cache import njit
+from runtime.sim.gyro_emulator import _ticks_kernel as _gyro_ticks
 
 # state: world
 S_X, S_Y, S_THETA, S_VL, S_VR, S_CMD_L, S_CMD_R, S_SLIP_L, S_SLIP_R = range(9)
@@ -98,11 +99,11 @@ def common_ticks(t_us, tick_us, n_ticks, last_us, s, k, clear, noise, frames, ra
 
     Returns ``(done, n_frames)``: the ticks made and the stream frames they produced (rows of
     ``frames``); ``rates[j]`` is tick j's true yaw rate, for the gyro
-    (:meth:`runtime.sim.gyro_emulator.GyroEmulator.tick_spans`, called after this).  State is
+    (:func:`common_ticks_and_gyro`).  State is
     committed tick by tick, so a refused tick leaves the state as the previous one left it.
 
-    Only functions of this file are called: numba's cache checks a cached function's own
-    file, not the files of the compiled functions it calls."""
+    Only functions of this file are called, so the kernel is the emulators' arithmetic
+    copied here and nothing else."""
     n_frames = 0
     done = 0
     ni = int(s[S_NOISE_I])
@@ -224,3 +225,26 @@ def common_ticks(t_us, tick_us, n_ticks, last_us, s, k, clear, noise, frames, ra
 
 
 __all__ = ["N_CONST", "N_FRAME", "N_STATE", "common_ticks"]
+
+
+@njit(cache=True)
+def common_ticks_and_gyro(
+    t_us, tick_us, n_ticks, last_us, s, k, clear, noise, frames, rates, sub_us, gst, gk,
+    gnoise, gout,
+):  # fmt: skip
+    """:func:`common_ticks`, then the gyro emulator's compiled tick over the ticks made, at
+    their yaw rates (:meth:`runtime.sim.gyro_emulator.GyroEmulator.tick_spans`' kernel, with
+    its state ``gst`` and output ``gout``): one call for a pump step's devices instead of two.
+    Returns ``(done, n_frames, n_gyro_rows)``.  The gyro's noise block must hold the normals
+    of ``n_ticks`` ticks (:meth:`GyroEmulator.kernel_arrays`).
+
+    The gyro kernel is another file's; :mod:`plumbing.kernel_cache` recompiles this one when
+    that file changes (numba's own cache would not)."""
+    done, n_frames = common_ticks(
+        t_us, tick_us, n_ticks, last_us, s, k, clear, noise, frames, rates
+    )
+    if done == 0:
+        return 0, 0, 0
+    end = last_us if done == n_ticks else tick_us
+    n = _gyro_ticks(t_us, tick_us, done, end, sub_us, rates, gst, gk, gnoise, gout)
+    return done, n_frames, n

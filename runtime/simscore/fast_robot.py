@@ -289,9 +289,11 @@ class FastRobot:
             c.current_ma, math.nan if c._next_stream is None else c._next_stream, ns.i,
             w.blocked,
         )  # fmt: skip
-        done, n_frames = dk.common_ticks(
+        g = self.gyro
+        gst, gk, gnoise, gout = g.kernel_arrays(self._tick_us, n, self._sub_us)
+        done, n_frames, n_gyro = dk.common_ticks_and_gyro(
             self._now_us, self._tick_us, n, last, s, self._k, w.clearance_grid, ns.arr,
-            self._frames, self._rates,
+            self._frames, self._rates, self._sub_us, gst, gk, gnoise, gout,
         )  # fmt: skip
         if not done:
             return 0
@@ -309,9 +311,9 @@ class FastRobot:
             for now, dist, ang, volt, cur, charge in self._frames[:n_frames].tolist():
                 sink.append(c.packet_values(0, int(dist), int(ang), int(volt), int(cur),
                                             int(charge), now))  # fmt: skip
+        # the gyro's samples over the same ticks, made in the same call at their yaw rates
+        g.emit(n_gyro)
         end = last if done == n else self._tick_us
-        # the gyro over the same ticks, at their yaw rates (its state is its own)
-        self.gyro.tick_spans(self._now_us, self._tick_us, done, end, self._sub_us, self._rates)
         self._now_us += (done - 1) * self._tick_us + end
         return done
 

@@ -1,0 +1,58 @@
+"""The experiment's speed section: per site, over all sites, and per filter."""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import pytest
+
+from runtime.compare.study_stats import speeds_by_group
+
+
+class _Task(NamedTuple):
+    engine: str
+    site: str
+    placement: str
+    filter: str
+    seed: int
+
+
+def _cost(cpu: float) -> dict:
+    return {"wall_s": cpu, "cpu_s": cpu}
+
+
+def _costs(filters: tuple[str, ...]) -> list[tuple]:
+    out = []
+    for site in ("ecs", "aces"):
+        for f in filters:
+            fast = 1.0 if f == "range-bearing" else 2.0
+            for seed in range(3):
+                out.append((_Task("robot-run", site, "uniform", f, seed), _cost(20.0 + seed)))
+                out.append((_Task("fast", site, "uniform", f, seed), _cost(fast + 0.1 * seed)))
+    # a fast run robot-run did not make: not a cell of the comparison
+    out.append((_Task("fast", "ecs", "uniform", filters[0], 99), _cost(50.0)))
+    return out
+
+
+def test_the_ratio_per_filter_is_over_both_sites() -> None:
+    sp = speeds_by_group(_costs(("range-bearing", "thesis")))
+    assert set(sp) == {
+        "ecs",
+        "aces",
+        "all sites",
+        "all sites, range-bearing",
+        "all sites, thesis",
+    }
+    rb, th = sp["all sites, range-bearing"], sp["all sites, thesis"]
+    assert rb["cells"] == th["cells"] == 6  # 2 sites x 3 seeds, the unpaired run left out
+    assert rb["ratio_median_cpu"] == pytest.approx(21.0 / 1.1)
+    assert th["ratio_median_cpu"] == pytest.approx(21.0 / 2.1)
+    assert sp["all sites"]["cells"] == 12
+    # the overall median lies between the filters' medians
+    assert th["ratio_median_cpu"] < sp["all sites"]["ratio_median_cpu"] < rb["ratio_median_cpu"]
+
+
+def test_one_filter_has_no_per_filter_rows() -> None:
+    sp = speeds_by_group(_costs(("range-bearing",)))
+    assert set(sp) == {"ecs", "aces", "all sites"}
+    assert sp["ecs"]["cells"] == 3
