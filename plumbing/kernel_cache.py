@@ -8,26 +8,26 @@ that would be silent: a ``git pull`` that changes only ``runtime/localization/ve
 would leave the cached motion kernel computing with the old ``sincos``.
 
 :func:`install` puts :class:`DependencyAwareLocator` ahead of numba's cache locators, for the
-files of the directories it watches (this repository's packages).  It is numba's own locator
-(the same cache directory and file names, ``NUMBA_CACHE_DIR`` respected), with a source stamp
-that also holds the content hash of every watched file whose compiled functions the kernel's
-module takes, directly or through those files in turn.  The dependencies are read from the
-module's globals when the kernel is decorated: its imports are done by then (they are at the
-top of the file), while the functions defined further down its own file are covered by its own
-stamp anyway.  A changed dependency makes numba treat the cache index as stale and compile
-again, as it does for an edit to the kernel's own file.
+files of this repository's packages.  It is numba's own locator (the same cache directory and
+file names, ``NUMBA_CACHE_DIR`` respected), with a source stamp that also holds the content
+hash of every file of ours the kernel's module imports, and of the files those import in turn
+where they are compiled modules themselves (:func:`dependency_files`).  The imports are read
+from the source, so constants (which numba freezes into the machine code), intrinsics and
+overloads count as well as compiled functions.  A changed dependency makes numba treat the
+cache index as stale and compile again, as it does for an edit to the kernel's own file.
 
-The locator list is numba's internal ``CacheImpl._locator_classes`` (``_CacheImpl`` before
-numba 0.64).  If a numba version lacks it, :func:`install` warns once and the cache behaves
-as numba's; ``tests/test_kernel_cache.py`` fails on such a version.  A user who sets
-``NUMBA_CACHE_LOCATOR_CLASSES`` chooses the locators, and this one is not among them.
+The locator list is numba's internal ``CacheImpl._locator_classes`` (``_CacheImpl`` in some
+older versions).  If a numba version lacks it, :func:`install` warns once and the cache
+behaves as numba's; ``tests/plumbing/test_kernel_cache.py`` fails on such a version.  A user
+who sets ``NUMBA_CACHE_LOCATOR_CLASSES`` chooses the locators, and this one is not among them.
 """
 
 from __future__ import annotations
 
+import ast
 import hashlib
+import importlib.util
 import os
-import sys
 import types
 import warnings
 from functools import cache
@@ -36,11 +36,12 @@ from typing import Any
 
 import numba
 import numba.core.caching as _caching
-from numba.core.dispatcher import Dispatcher
 
 # This repository's packages: the files whose kernels get the dependency-aware stamp.
+_REPO = Path(__file__).resolve().parent.parent
 _PACKAGES = ("codec", "placement", "plumbing", "runtime")
-_ROOTS: list[Path] = [Path(__file__).resolve().parent.parent / p for p in _PACKAGES]
+_EXTRA: list[Path] = []  # more import roots, each watched whole (watch())
+_SELF = str(Path(__file__).resolve())
 
 
 def _impl_class() -> Any:  # numba's cache implementation class (internal, untyped)
@@ -48,19 +49,21 @@ def _impl_class() -> Any:  # numba's cache implementation class (internal, untyp
 
 
 def watched(path: str | os.PathLike) -> bool:
-    """True for a source file under one of the watched directories."""
+    """True for a source file of this repository's packages or under a :func:`watch`-ed root."""
     try:
         p = Path(path).resolve()
     except OSError:
         return False
-    return any(p.is_relative_to(r) for r in _ROOTS)
+    return any(p.is_relative_to(_REPO / pkg) for pkg in _PACKAGES) or any(
+        p.is_relative_to(r) for r in _EXTRA
+    )
 
 
 def watch(root: str | os.PathLike) -> None:
-    """Also give the kernels under ``root`` the dependency-aware stamp (tests use it)."""
+    """Also watch the modules under the import root ``root`` (a ``sys.path`` entry; tests)."""
     r = Path(root).resolve()
-    if r not in _ROOTS:
-        _ROOTS.append(r)
+    if r not in _EXTRA:
+        _EXTRA.append(r)
 
 
 @cache
@@ -70,46 +73,80 @@ def _file_hash(path: str, mtime_ns: int, size: int) -> str:
         return hashlib.sha256(f.read()).hexdigest()
 
 
-def _source_file(obj: object) -> str | None:
-    if isinstance(obj, Dispatcher):
-        return obj.py_func.__code__.co_filename
-    if isinstance(obj, types.ModuleType):
-        return getattr(obj, "__file__", None)
+def _module_file(name: str) -> str | None:
+    """The watched source file of the module ``name``, if there is one."""
+    parts = name.split(".")
+    if not all(parts):
+        return None
+    for base in (_REPO, *_EXTRA):
+        for cand in (
+            base.joinpath(*parts[:-1], parts[-1] + ".py"),
+            base.joinpath(*parts, "__init__.py"),
+        ):
+            if cand.is_file() and watched(cand):
+                return str(cand.resolve())
     return None
 
 
-def _module_of(obj: object) -> types.ModuleType | None:
-    if isinstance(obj, types.ModuleType):
-        return obj
-    if isinstance(obj, Dispatcher):
-        return sys.modules.get(obj.py_func.__module__)
-    return None
+@cache
+def _imports(path: str, module: str, mtime_ns: int, size: int) -> tuple[tuple[str, ...], bool]:
+    """(the absolute names a source file imports, and the submodules it may import by
+    ``from pkg import name``; whether it imports numba or this module: a compiled module)."""
+    try:
+        tree = ast.parse(Path(path).read_bytes(), filename=path)
+    except (OSError, SyntaxError, ValueError):
+        return (), False
+    package = module if Path(path).name == "__init__.py" else module.rpartition(".")[0]
+    names: list[str] = []
+    for node in ast.walk(tree):  # every import, wherever it is in the file
+        if isinstance(node, ast.Import):
+            names += [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                try:
+                    base = importlib.util.resolve_name("." * node.level + base, package)
+                except (ImportError, ValueError):
+                    continue
+            names.append(base)
+            names += [f"{base}.{a.name}" for a in node.names if a.name != "*"]
+    compiled = any(
+        n == "numba" or n.startswith("numba.") or n.startswith("plumbing.kernel_cache")
+        for n in names
+    )
+    return tuple(dict.fromkeys(names)), compiled
 
 
-def dependency_files(module_globals: dict, own_file: str) -> list[str]:
-    """The watched files, other than ``own_file``, whose compiled functions a module with
-    these globals uses: those it imported, or whose module it imported, and theirs in turn."""
+def _imports_of(path: str, module: str) -> tuple[tuple[str, ...], bool]:
+    try:
+        st = os.stat(path)
+    except OSError:
+        return (), False
+    return _imports(path, module, st.st_mtime_ns, st.st_size)
+
+
+def dependency_files(own_file: str, module: str) -> list[str]:
+    """The watched files a kernel of ``module`` (source ``own_file``) may take compiled code
+    or constants from: every watched module its file imports, and, for those that are
+    compiled modules themselves (they import numba or this module), theirs in turn.
+
+    Read from the source (every import statement, wherever it is), not from the module's
+    globals: a constant (``from m import K``, ``m.K``) is frozen into the machine code as
+    surely as a function is, and an ``@intrinsic`` or ``@overload`` is no ``Dispatcher``."""
     own = os.path.realpath(own_file)
     found: dict[str, None] = {}
-    seen_modules: set[int] = set()
-    todo = [module_globals]
+    seen = {own, _SELF}
+    todo = [(own, module)]
     while todo:
-        g = todo.pop()
-        for value in list(g.values()):
-            path = _source_file(value)
-            if path is None or not watched(path):
+        path, mod = todo.pop()
+        for name in _imports_of(path, mod)[0]:
+            f = _module_file(name)
+            if f is None or f in seen:
                 continue
-            mod = _module_of(value)
-            if isinstance(value, types.ModuleType) and not any(
-                isinstance(v, Dispatcher) for v in vars(value).values()
-            ):
-                continue  # a module without compiled functions is not a kernel's dependency
-            real = os.path.realpath(path)
-            if real != own:
-                found[real] = None
-            if mod is not None and id(mod) not in seen_modules:
-                seen_modules.add(id(mod))
-                todo.append(vars(mod))
+            seen.add(f)
+            found[f] = None
+            if _imports_of(f, name)[1]:
+                todo.append((f, name))
     return sorted(found)
 
 
@@ -160,7 +197,7 @@ class DependencyAwareLocator:
                 continue
             inner = other.from_function(py_func, py_file)
             if inner is not None:
-                return cls(inner, dependency_files(py_func.__globals__, py_file))
+                return cls(inner, dependency_files(py_file, py_func.__module__))
         return None
 
 

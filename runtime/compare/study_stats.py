@@ -146,15 +146,18 @@ def speeds_by_group(costs: list[tuple]) -> dict:
     -> :func:`speed` per site, over all sites, and over all sites per filter when there is
     more than one filter (the filters differ in cost: the thesis filter's mode search is
     shared by both engines, so it weighs more in the fast engine's run)."""
-    groups: dict[str, dict] = {}
+    sites: dict[str, dict] = {}
+    every: dict[str, dict] = {}
+    per_filter: dict[str, dict] = {}
     filters = {t.filter for t, _ in costs}
     for t, c in costs:
         cell = (t.placement, t.filter, t.seed)
-        groups.setdefault(t.site, {})[(t.engine, cell)] = c
-        groups.setdefault("all sites", {})[(t.engine, (t.site, *cell))] = c
+        sites.setdefault(t.site, {})[(t.engine, cell)] = c
+        every.setdefault("all sites", {})[(t.engine, (t.site, *cell))] = c
         if len(filters) > 1:
-            groups.setdefault(f"all sites, {t.filter}", {})[(t.engine, (t.site, *cell))] = c
-    return {g: speed(c) for g, c in groups.items()}
+            per_filter.setdefault(f"all sites, {t.filter}", {})[(t.engine, (t.site, *cell))] = c
+    # the sites first, then the totals (the report lists them in this order)
+    return {g: speed(c) for g, c in (sites | every | per_filter).items()}
 
 
 def speed(costs: dict) -> dict:

@@ -329,7 +329,7 @@ def _goals(d, corr, tests, speeds, cm, primary, f0) -> list[dict]:
                 + "".join(
                     f"; {g.removeprefix('all sites, ')} {_num(v.get('ratio_median_cpu'))}x"
                     for g, v in speeds.items()
-                    if g.startswith("all sites, ")
+                    if g.startswith("all sites, ") and v.get("ratio_median_cpu") is not None
                 ),
             }
         )

@@ -224,9 +224,6 @@ def common_ticks(t_us, tick_us, n_ticks, last_us, s, k, clear, noise, frames, ra
     return done, n_frames
 
 
-__all__ = ["N_CONST", "N_FRAME", "N_STATE", "common_ticks"]
-
-
 @njit(cache=True)
 def common_ticks_and_gyro(
     t_us, tick_us, n_ticks, last_us, s, k, clear, noise, frames, rates, sub_us, gst, gk,
@@ -248,3 +245,6 @@ def common_ticks_and_gyro(
     end = last_us if done == n_ticks else tick_us
     n = _gyro_ticks(t_us, tick_us, done, end, sub_us, rates, gst, gk, gnoise, gout)
     return done, n_frames, n
+
+
+__all__ = ["N_CONST", "N_FRAME", "N_STATE", "common_ticks", "common_ticks_and_gyro"]

@@ -21,32 +21,30 @@ CALLER = """
 from numba import njit
 
 from kc_demo.callee import f
+from kc_demo import limits
 
 
 @njit(cache=True)
 def g():
-    return f() + 10
+    return f() + limits.OFFSET
 """
 
 RUN = """
 import sys
 import plumbing.kernel_cache as kc
-if sys.argv[1] == "watched":
-    kc.watch(sys.argv[2])
-sys.path.insert(0, sys.argv[2])
+kc.watch(sys.argv[1])
+sys.path.insert(0, sys.argv[1])
 from kc_demo.caller import g
 print(g())
 """
 
 
-def _callee(value: int) -> str:
-    return f"from numba import njit\n\n\n@njit(cache=True)\ndef f():\n    return {value}\n"
-
-
-def _run(mode: str, root: Path, cache: Path) -> int:
-    env = dict(os.environ, NUMBA_CACHE_DIR=str(cache), PYTHONPATH=str(REPO))
+def _run(root: Path, cache: Path) -> int:
+    env = dict(
+        os.environ, NUMBA_CACHE_DIR=str(cache), PYTHONPATH=str(REPO), PYTHONDONTWRITEBYTECODE="1"
+    )
     out = subprocess.run(
-        [sys.executable, "-c", RUN, mode, str(root)],
+        [sys.executable, "-c", RUN, str(root)],
         env=env,
         capture_output=True,
         text=True,
@@ -56,26 +54,36 @@ def _run(mode: str, root: Path, cache: Path) -> int:
     return int(out.stdout.split()[-1])
 
 
-@pytest.mark.parametrize("mode", ["watched", "plain"])
-def test_an_edited_callee_in_another_file_is_compiled_again(tmp_path: Path, mode: str) -> None:
+@pytest.mark.parametrize(
+    ("edited", "text", "expected"),
+    [
+        (
+            "callee.py",
+            "from numba import njit\n\n\n@njit(cache=True)\ndef f():\n    return 22\n",
+            32,
+        ),
+        # a constant: numba freezes it into the kernel's machine code (a module of no kernels)
+        ("limits.py", "OFFSET = 1000\n", 1001),
+    ],
+)
+def test_an_edit_in_another_file_compiles_the_kernel_again(
+    tmp_path: Path, edited: str, text: str, expected: int
+) -> None:
+    """numba's own cache keeps the kernel's first machine code here (11, then 11 again; the
+    module's reason to exist); with the watched root it is compiled again."""
     pkg = tmp_path / "src" / "kc_demo"
     pkg.mkdir(parents=True)
     (pkg / "__init__.py").write_text("")
     (pkg / "caller.py").write_text(textwrap.dedent(CALLER))
-    (pkg / "callee.py").write_text(_callee(1))
+    (pkg / "callee.py").write_text(
+        "from numba import njit\n\n\n@njit(cache=True)\ndef f():\n    return 1\n"
+    )
+    (pkg / "limits.py").write_text("OFFSET = 10\n")
     cache = tmp_path / "cache"
-    assert _run(mode, tmp_path / "src", cache) == 11
+    assert _run(tmp_path / "src", cache) == 11
     assert any(cache.rglob("caller.g-*.nbi"))  # the kernel was cached...
-    (pkg / "callee.py").write_text(_callee(2))  # ...then only its callee's file changes
-    got = _run(mode, tmp_path / "src", cache)
-    if mode == "watched":
-        assert got == 12
-    else:
-        # numba's own cache: the stale copy this module exists for (numba issue 1833).  If a
-        # numba version fixes it, this says so rather than failing.
-        assert got in (11, 12)
-        if got == 12:
-            pytest.skip("this numba notices edits to a kernel's callees by itself")
+    (pkg / edited).write_text(text)  # ...then only another file changes
+    assert _run(tmp_path / "src", cache) == expected
 
 
 def test_the_products_kernels_have_their_dependencies_in_their_stamp() -> None:
@@ -95,13 +103,17 @@ def test_the_products_kernels_have_their_dependencies_in_their_stamp() -> None:
         assert dep in [name for name, _ in deps]
 
 
-def test_dependency_files_follow_imports_transitively(tmp_path: Path) -> None:
+def test_dependency_files_follow_imports_transitively() -> None:
     from runtime.localization import histogram
+    from runtime.sim import gyro_emulator
 
-    names = {Path(f).name for f in dependency_files(vars(histogram), histogram.__file__)}
+    names = {Path(f).name for f in dependency_files(histogram.__file__, histogram.__name__)}
     # histogram imports motion's kernels, and motion takes vector_math's
     assert {"motion.py", "vector_math.py"} <= names
-    assert "histogram.py" not in names
+    assert "histogram.py" not in names and "kernel_cache.py" not in names
+    # the gyro kernel's constants (SEQ_MODULO, T_US_MODULO) come from a module of no kernels
+    gyro = dependency_files(gyro_emulator.__file__, gyro_emulator.__name__)
+    assert "gyro_line.py" in {Path(f).name for f in gyro}
 
 
 def test_every_cached_kernel_takes_njit_from_kernel_cache() -> None:
@@ -115,6 +127,8 @@ def test_every_cached_kernel_takes_njit_from_kernel_cache() -> None:
                 continue
             if not re.search(r"^from plumbing\.kernel_cache import .*\bnjit\b", text, re.M):
                 offenders.append(str(path.relative_to(REPO)))
-            if re.search(r"\bnb\.njit\b|\bnumba\.njit\b|^from numba import .*\bnjit\b", text, re.M):
+            if re.search(
+                r"\bnb\.n?jit\b|\bnumba\.n?jit\b|^from numba import .*\bn?jit\b", text, re.M
+            ):
                 offenders.append(str(path.relative_to(REPO)) + " (numba's njit)")
     assert offenders == []

@@ -36,19 +36,14 @@ def _costs(filters: tuple[str, ...]) -> list[tuple]:
 
 def test_the_ratio_per_filter_is_over_both_sites() -> None:
     sp = speeds_by_group(_costs(("range-bearing", "thesis")))
-    assert set(sp) == {
-        "ecs",
-        "aces",
-        "all sites",
-        "all sites, range-bearing",
-        "all sites, thesis",
-    }
+    # the sites first, then the totals: the report's order
+    assert list(sp) == ["ecs", "aces", "all sites", "all sites, range-bearing", "all sites, thesis"]
     rb, th = sp["all sites, range-bearing"], sp["all sites, thesis"]
     assert rb["cells"] == th["cells"] == 6  # 2 sites x 3 seeds, the unpaired run left out
     assert rb["ratio_median_cpu"] == pytest.approx(21.0 / 1.1)
     assert th["ratio_median_cpu"] == pytest.approx(21.0 / 2.1)
     assert sp["all sites"]["cells"] == 12
-    # the overall median lies between the filters' medians
+    # here the overall median lies between the filters' medians
     assert th["ratio_median_cpu"] < sp["all sites"]["ratio_median_cpu"] < rb["ratio_median_cpu"]
 
 
