@@ -201,17 +201,10 @@ class DependencyAwareLocator:
         return None
 
 
-_installed = False
-
-
 def install() -> bool:
     """Put :class:`DependencyAwareLocator` first among numba's cache locators (once); False,
     with a warning, on a numba whose cache has no locator list."""
-    global _installed
-    if _installed:
-        return True
-    impl = _impl_class()
-    classes = getattr(impl, "_locator_classes", None)
+    classes = getattr(_impl_class(), "_locator_classes", None)
     if not isinstance(classes, list):
         warnings.warn(
             f"numba {numba.__version__}: no cache locator list; compiled kernels may keep "
@@ -222,7 +215,6 @@ def install() -> bool:
         return False
     if DependencyAwareLocator not in classes:
         classes.insert(0, DependencyAwareLocator)
-    _installed = True
     return True
 
 

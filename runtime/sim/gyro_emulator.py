@@ -209,7 +209,7 @@ class GyroEmulator:
         """Advance ``dt`` ending at ``now + dt``; return the bytes printed meanwhile."""
         self._draws(3)
         n = _tick_kernel(now, dt, true_rate_rad_s, self._st, self._k, self._noise, self._out)
-        return self._emit(n) if n else b""
+        return self.emit(n)
 
     def tick_span(self, t_us: int, h_us: int, sub_us: int, true_rate_rad_s: float) -> bytes:
         """:meth:`tick` over ``h_us`` microseconds from ``t_us`` in ticks of ``sub_us`` (the
@@ -221,44 +221,34 @@ class GyroEmulator:
             for off in range(0, int(h_us), step):
                 out += self.tick_span(t_us + off, min(step, h_us - off), sub_us, true_rate_rad_s)
             return out
-        return self.tick_spans(t_us, h_us, 1, h_us, sub_us, np.array([true_rate_rad_s]))
-
-    def tick_spans(
-        self, t_us: int, tick_us: int, n_ticks: int, last_us: int, sub_us: int, rates: np.ndarray
-    ) -> bytes:
-        """:meth:`tick_span` of ``n_ticks`` physics ticks in one call (``tick_us`` each, the
-        last ``last_us``; the yaw rate of tick j is ``rates[j]``), for the fast engine's
-        compiled ticks.  At most :data:`MAX_ROWS` sample periods in all."""
-        per_tick = -(-int(tick_us) // int(sub_us))
-        n_sub = (n_ticks - 1) * per_tick + -(-int(last_us) // int(sub_us))
-        if n_sub > MAX_ROWS:
-            raise ValueError(f"{n_sub} gyro periods in one call, more than {MAX_ROWS}")
-        self._draws(3 * n_sub)
+        self._reserve(n_sub)
         n = _ticks_kernel(
-            int(t_us), int(tick_us), int(n_ticks), int(last_us), int(sub_us), rates, self._st,
-            self._k, self._noise, self._out,
+            int(t_us), int(h_us), 1, int(h_us), int(sub_us), np.array([true_rate_rad_s]),
+            self._st, self._k, self._noise, self._out,
         )  # fmt: skip
-        return self._emit(n) if n else b""
+        return self.emit(n)
 
     def kernel_arrays(
         self, tick_us: int, n_ticks: int, sub_us: int
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """(state, constants, normals, output rows) for a compiled caller that runs this
-        emulator's tick kernel over up to ``n_ticks`` ticks of ``tick_us`` itself (the fast
-        engine's devices in one call, :mod:`runtime.simscore.device_kernel`); the normals
-        hold enough for all of them.  Its rows are then :meth:`emit`'s.  The refill may come
-        a call earlier than :meth:`tick_spans`' own, and the normals are drawn in the same
-        order either way (:meth:`_draws`)."""
-        n_sub = n_ticks * -(-int(tick_us) // int(sub_us))
-        if n_sub > MAX_ROWS:
-            raise ValueError(f"{n_sub} gyro periods in one call, more than {MAX_ROWS}")
-        self._draws(3 * n_sub)
+        emulator's tick kernel (``_ticks_kernel``) over up to ``n_ticks`` ticks of ``tick_us``
+        itself: the fast engine's devices in one call (:mod:`runtime.simscore.device_kernel`).
+        The normals hold enough for all of them; the rows it writes are then :meth:`emit`'s.
+        Its refill may come a call earlier than the ticks' own would, and the normals are
+        drawn in the same order either way (:meth:`_draws`)."""
+        self._reserve(n_ticks * -(-int(tick_us) // int(sub_us)))
         return self._st, self._k, self._noise, self._out
 
     def emit(self, n: int) -> bytes:
-        """The first ``n`` output rows of a compiled caller (:meth:`kernel_arrays`), as
-        :meth:`tick_spans` gives its own."""
+        """The first ``n`` output rows, as parsed objects (unframed) or as the printed bytes."""
         return self._emit(n) if n else b""
+
+    def _reserve(self, n_sub: int) -> None:
+        """Room for ``n_sub`` sample periods in one call: the output rows, and the normals."""
+        if n_sub > MAX_ROWS:
+            raise ValueError(f"{n_sub} gyro periods in one call, more than {MAX_ROWS}")
+        self._draws(3 * n_sub)
 
     def _emit(self, n: int) -> bytes:
         """The kernel's output rows as parsed objects (unframed) or as the printed bytes."""

@@ -102,8 +102,8 @@ def common_ticks(t_us, tick_us, n_ticks, last_us, s, k, clear, noise, frames, ra
     (:func:`common_ticks_and_gyro`).  State is
     committed tick by tick, so a refused tick leaves the state as the previous one left it.
 
-    Only functions of this file are called, so the kernel is the emulators' arithmetic
-    copied here and nothing else."""
+    Only functions of this file are called: the world's and the Create's arithmetic, copied
+    here from their Python, and nothing else."""
     n_frames = 0
     done = 0
     ni = int(s[S_NOISE_I])
@@ -230,8 +230,8 @@ def common_ticks_and_gyro(
     gnoise, gout,
 ):  # fmt: skip
     """:func:`common_ticks`, then the gyro emulator's compiled tick over the ticks made, at
-    their yaw rates (:meth:`runtime.sim.gyro_emulator.GyroEmulator.tick_spans`' kernel, with
-    its state ``gst`` and output ``gout``): one call for a pump step's devices instead of two.
+    their yaw rates (``runtime.sim.gyro_emulator._ticks_kernel``, with its state ``gst`` and
+    output ``gout``): one call for a pump step's devices instead of two.
     Returns ``(done, n_frames, n_gyro_rows)``.  The gyro's noise block must hold the normals
     of ``n_ticks`` ticks (:meth:`GyroEmulator.kernel_arrays`).
 

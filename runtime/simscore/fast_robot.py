@@ -169,7 +169,6 @@ class FastRobot:
         self._gyro_opened = 0
         self._s = np.zeros(dk.N_STATE)
         self._k = self._kernel_constants()
-        self.compiled = compiled
         # ticks per kernel call: its frame rows, and the gyro's output rows (a sample a period)
         self._kernel_ticks = (
             0 if not compiled else min(_KERNEL_TICKS, MAX_ROWS // -(-self._tick_us // self._sub_us))
