@@ -161,4 +161,39 @@ def compare(fast: list[dict], robot: list[dict]) -> dict:
     }
 
 
-__all__ = ["ENGINES", "compare", "run_engine", "summarize"]
+def speed_figures(robot: list[dict], fast: list[dict]) -> dict:
+    """The engines' cost per run: medians of wall and CPU seconds, the ratios robot-run /
+    fast, and what the filter takes of a fast run.
+
+    Both engines run the same filter code (:class:`closed_loop._TimedFilter` times it in the
+    fast engine as ``filter_s``), so ``robot-run CPU / fast filter_s`` is the highest ratio a
+    fast engine that keeps this filter could reach if everything else in it cost nothing:
+    ``ratio_cpu_ceiling``.  The filter runs in the run's own thread, so its wall seconds are
+    its CPU seconds.  A run row without ``filter_s`` (robot-run's) counts only in the medians
+    of its engine.
+    """
+    med = {
+        name: {
+            "wall_s": statistics.median(r["wall_s"] for r in rows) if rows else math.nan,
+            "cpu_s": statistics.median(r["cpu_s"] for r in rows) if rows else math.nan,
+        }
+        for name, rows in (("robot-run", robot), ("fast", fast))
+    }
+    filt = [r["filter_s"] for r in fast if r.get("filter_s") is not None]
+    share = [r["filter_s"] / r["cpu_s"] for r in fast if r.get("filter_s") and r["cpu_s"] > 0]
+    f_med = statistics.median(filt) if filt else math.nan
+
+    def ratio(a: float, b: float) -> float:
+        return a / b if b > 0 else math.nan  # NaN stays NaN: no figure, not a fake one
+
+    return {
+        "robot-run": med["robot-run"],
+        "fast": {**med["fast"], "filter_s": f_med},
+        "ratio_wall": ratio(med["robot-run"]["wall_s"], med["fast"]["wall_s"]),
+        "ratio_cpu": ratio(med["robot-run"]["cpu_s"], med["fast"]["cpu_s"]),
+        "fast_filter_share": statistics.median(share) if share else math.nan,
+        "ratio_cpu_ceiling": ratio(med["robot-run"]["cpu_s"], f_med),
+    }
+
+
+__all__ = ["ENGINES", "compare", "run_engine", "speed_figures", "summarize"]

@@ -17,8 +17,11 @@ placements, in this process, and prints per placement and engine the runs comple
 waypoints reached, the mean waypoint error, the median wall time per run, the differences
 fast − robot-run with their standard errors, and the per-run ratios of the median wall and
 CPU times (goal: the fast engine ≥ 20× faster).  robot-run's CPU counts its threads (the
-renderer, the detector) and its ended child processes (the recorder).  The default seeds
-were never used to tune either engine.
+renderer, the detector) and its ended child processes (the recorder).  It also prints the
+filter's part of a fast run and the ratio that part caps: robot-run's CPU over the fast
+run's filter seconds, the most a fast engine running the same filter could reach
+(:func:`runtime.simscore.agreement.speed_figures`).  The default seeds were never used to
+tune either engine.
 """
 
 from __future__ import annotations
@@ -125,8 +128,7 @@ def engines_main(args) -> int:
 
     seeds = [int(v) for v in args.seeds.split(",") if v.strip()]
     out: dict = {"seeds": seeds, "filter": args.filter, "placements": {}, "goal_ratio": 20.0}
-    walls: dict[str, list[float]] = {e: [] for e in agreement.ENGINES}
-    cpus: dict[str, list[float]] = {e: [] for e in agreement.ENGINES}
+    every: dict[str, list[dict]] = {e: [] for e in agreement.ENGINES}
     for name in args.placements:
         pl = load_placement(name)
         rows = {}
@@ -135,22 +137,26 @@ def engines_main(args) -> int:
             rows[engine] = agreement.run_engine(
                 engine, pl, seeds, args.filter, route_limit=args.waypoints
             )
-            walls[engine] += [r["wall_s"] for r in rows[engine]]
-            cpus[engine] += [r["cpu_s"] for r in rows[engine]]
+            every[engine] += rows[engine]
         out["placements"][name] = {
             "engines": {e: agreement.summarize(r) for e, r in rows.items()},
             "fast_minus_robot_run": agreement.compare(rows["fast"], rows["robot-run"]),
             "runs": {e: [{k: r[k] for k in ("seed", "ok", "reached", "sim_s", "wall_s", "cpu_s")}
                          for r in rs] for e, rs in rows.items()},
         }  # fmt: skip
-    med = {e: statistics.median(w) for e, w in walls.items()}
-    cpu = {e: statistics.median(c) for e, c in cpus.items()}
+    sp = agreement.speed_figures(every["robot-run"], every["fast"])
+    med = {e: sp[e]["wall_s"] for e in agreement.ENGINES}
+    cpu = {e: sp[e]["cpu_s"] for e in agreement.ENGINES}
     out["wall_s_median"] = med
     out["cpu_s_median"] = cpu
-    out["speed_ratio"] = med["robot-run"] / med["fast"] if med["fast"] > 0 else math.nan
+    out["speed_ratio"] = sp["ratio_wall"]
     # CPU per run: what a run costs when the machine is busy with many (an experiment, an
     # optimizer's evaluations); robot-run's own threads run in parallel, so its wall is less
-    out["speed_ratio_cpu"] = cpu["robot-run"] / cpu["fast"] if cpu["fast"] > 0 else math.nan
+    out["speed_ratio_cpu"] = sp["ratio_cpu"]
+    # the filter's part of a fast run, and the ratio it caps (speed_figures)
+    out["fast_filter_s_median"] = sp["fast"]["filter_s"]
+    out["fast_filter_share"] = sp["fast_filter_share"]
+    out["speed_ratio_cpu_ceiling"] = sp["ratio_cpu_ceiling"]
     if args.json:
         print(json.dumps(out, indent=2))
         return 0
@@ -178,6 +184,12 @@ def engines_main(args) -> int:
     print(
         f"per-run CPU time: robot-run {cpu['robot-run']:.1f} s, fast {cpu['fast']:.2f} s: "
         f"{out['speed_ratio_cpu']:.1f}x"
+    )
+    print(
+        f"the filter in a fast run: {out['fast_filter_s_median']:.2f} s "
+        f"({100 * out['fast_filter_share']:.0f} % of its CPU); robot-run's CPU over it, the "
+        f"most a fast engine running this filter could reach: "
+        f"{out['speed_ratio_cpu_ceiling']:.1f}x"
     )
     return 0
 
