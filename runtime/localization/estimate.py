@@ -173,36 +173,156 @@ def _taper1(d2, r):
     return 0.5 * (1.0 + math.cos(math.pi * ((d - r) / (0.5 * r))))
 
 
+MODE_STEPS_CAPPED = 50  # the "capped" search's steps (the two-site experiment's setting)
+MODE_STEPS_CONVERGED = 500  # a bound on the "converged" search (observed: at most ~60)
+MODE_TOLERANCE_M = 1e-12  # a step shorter than this (|dx| + |dy|) ends the search
+# plain steps before the "converged" search extrapolates: a search that ends within them
+# gives the capped search's centre bit for bit (the default filter's end in 1-5 steps:
+# 5815 searches of 18 runs, 2026-12-25)
+MODE_PLAIN_STEPS = 8
+
+
+@njit(cache=True, inline="always")
+def _shift_sums(x, y, w, cx, cy, r):
+    """One mean-shift step's sums at (cx, cy): the kernel's weight, and its x and y moments."""
+    ws = 0.0
+    sx = 0.0
+    sy = 0.0
+    for i in range(x.shape[0]):
+        dx = x[i] - cx
+        dy = y[i] - cy
+        k = w[i] * _taper1(dx * dx + dy * dy, r)
+        if k == 0.0:
+            continue
+        ws += k
+        sx += k * x[i]
+        sy += k * y[i]
+    return ws, sx, sy
+
+
 @njit(cache=True)
-def _mean_shift(x, y, w, cx, cy, r, max_steps=50):
-    """Mean shift of the tapered flat kernel (:func:`_taper1`) from (cx, cy) to convergence.
+def _mean_shift(x, y, w, cx, cy, r, max_steps=MODE_STEPS_CAPPED):
+    """Mean shift of the tapered flat kernel (:func:`_taper1`) from (cx, cy), at most
+    ``max_steps`` steps: the ``capped`` search.
+
+    The cap is a slip of the first version, whose docstring said "to convergence": the kernel
+    converges linearly, and on a thesis filter's wide, flat clouds by 0.9 a step or slower, so
+    46 % to 76 % of that filter's estimates stop at the cap, and about 4 % of them more than
+    1 cm from the mode they mean (at most 0.33 m; measured on the clouds of two runs,
+    2026-12-25).  The default filter's clouds end in 1-5 steps.  Kept, and the default,
+    because the two-site experiment's runs were made with it; :func:`_mean_shift_converged`
+    is the search its docstring meant.
 
     One pass over the particles per step, with no temporaries: in numpy each step allocated
     five arrays of N, and the search cost more than the filter update it follows (measured:
     ~40 ms of a 5000-particle estimate under load).  Not ``fastmath``: replay reproduces it."""
     for _ in range(max_steps):
-        ws = 0.0
-        sx = 0.0
-        sy = 0.0
-        for i in range(x.shape[0]):
-            dx = x[i] - cx
-            dy = y[i] - cy
-            k = w[i] * _taper1(dx * dx + dy * dy, r)
-            if k == 0.0:
-                continue
-            ws += k
-            sx += k * x[i]
-            sy += k * y[i]
+        ws, sx, sy = _shift_sums(x, y, w, cx, cy, r)
         if ws <= 0.0:
             break
         nxt = sx / ws
         nyt = sy / ws
-        done = abs(nxt - cx) + abs(nyt - cy) < 1e-12
+        done = abs(nxt - cx) + abs(nyt - cy) < MODE_TOLERANCE_M
         cx = nxt
         cy = nyt
         if done:
             break
     return cx, cy
+
+
+@njit(cache=True)
+def _mean_shift_converged(
+    x, y, w, cx, cy, r, max_steps=MODE_STEPS_CONVERGED, plain_steps=MODE_PLAIN_STEPS
+):
+    """The mean shift of :func:`_mean_shift` run to its fixed point (a step shorter than
+    ``MODE_TOLERANCE_M``), with Anderson acceleration; returns (cx, cy, steps, converged).
+
+    The mean-shift map T is a fixed-point iteration that converges linearly, and slowly where
+    the cloud is flat.  After ``plain_steps`` plain steps each step extrapolates from the
+    last three residuals g = T(c) − c (Anderson, depth 2: in the plane, two differences of
+    residuals fix the local linear map), which reaches the fixed point in about 12 steps where
+    plain steps took 50-400.  Guards, so the search stays in the start's basin: a jump of
+    more than half the kernel radius, or against the plain step, is not taken (the plain
+    step is), and a residual that grew forgets the history.  The result is always a plain
+    step's image T(c), a weighted mean of particles, never an extrapolated point.  On the
+    725 clouds of two thesis-filter runs it ends within 2e-11 m of where 5000 plain steps
+    end, in 11-13 steps on average (at most 49), 2.7-3.1 times cheaper than the capped
+    search (measured 2026-12-25)."""
+    hx = np.zeros(3)
+    hy = np.zeros(3)
+    fx = np.zeros(3)
+    fy = np.zeros(3)
+    m = 0
+    prev_res = math.inf
+    tx = cx
+    ty = cy
+    for step in range(1, max_steps + 1):
+        ws, sx, sy = _shift_sums(x, y, w, cx, cy, r)
+        if ws <= 0.0:
+            return cx, cy, step, False
+        tx = sx / ws
+        ty = sy / ws
+        gx = tx - cx
+        gy = ty - cy
+        res = abs(gx) + abs(gy)
+        if res < MODE_TOLERANCE_M:
+            return tx, ty, step, True
+        if res > prev_res:
+            m = 0  # the last extrapolation made it worse: start the history again
+        prev_res = res
+        for j in range(2, 0, -1):
+            hx[j] = hx[j - 1]
+            hy[j] = hy[j - 1]
+            fx[j] = fx[j - 1]
+            fy[j] = fy[j - 1]
+        hx[0] = cx
+        hy[0] = cy
+        fx[0] = gx
+        fy[0] = gy
+        m = min(m + 1, 3)
+        nx = tx
+        ny = ty
+        if step >= plain_steps and m >= 2:
+            ok = False
+            ax = tx
+            ay = ty
+            a1x = fx[0] - fx[1]
+            a1y = fy[0] - fy[1]
+            if m == 3:
+                # min |g - G γ| over γ with G's columns the residuals' differences: square here
+                a2x = fx[1] - fx[2]
+                a2y = fy[1] - fy[2]
+                det = a1x * a2y - a2x * a1y
+                scale = (abs(a1x) + abs(a1y)) * (abs(a2x) + abs(a2y))
+                if scale > 0.0 and abs(det) > 1e-10 * scale:
+                    g1 = (gx * a2y - a2x * gy) / det
+                    g2 = (a1x * gy - gx * a1y) / det
+                    ax = tx - g1 * (hx[0] - hx[1] + a1x) - g2 * (hx[1] - hx[2] + a2x)
+                    ay = ty - g1 * (hy[0] - hy[1] + a1y) - g2 * (hy[1] - hy[2] + a2y)
+                    ok = True
+            if not ok:
+                den = a1x * a1x + a1y * a1y
+                if den > 0.0:
+                    g1 = (a1x * gx + a1y * gy) / den
+                    ax = tx - g1 * (hx[0] - hx[1] + a1x)
+                    ay = ty - g1 * (hy[0] - hy[1] + a1y)
+                    ok = True
+            # forward and short: an extrapolation against the plain step, or beyond half
+            # the kernel, can land in the next basin.  Of 300 random multimodal clouds
+            # (tests/runtime/test_mode_search.py), 13 searches ended at another mode than plain
+            # steps reach without these guards, 1 with the length's alone, 7 with the
+            # direction's alone, none with both.
+            jx = ax - cx
+            jy = ay - cy
+            if ok and abs(jx) + abs(jy) < 0.5 * r and jx * gx + jy * gy > 0.0:
+                nx = ax
+                ny = ay
+        cx = nx
+        cy = ny
+    return tx, ty, max_steps, False
+
+
+MODE_SEARCHES = ("capped", "converged")
 
 
 def dominant_mode(
@@ -211,6 +331,7 @@ def dominant_mode(
     radius: float = 0.5,
     cell: float = 0.25,
     sincos: tuple[np.ndarray, np.ndarray] | None = None,
+    search: str = "capped",
 ) -> tuple[np.ndarray, np.ndarray, float]:
     """(mean, cov, weight) of the heaviest cluster of a weighted particle cloud.
 
@@ -218,8 +339,11 @@ def dominant_mode(
     weighted centroid a mean shift with a flat kernel of ``radius`` (tapered to 0 at 1.5×,
     :func:`_taper1`) runs to convergence, and the mode is the particles under the kernel,
     weighted by it.  A cloud with one mode gives its mean; one split in two gives the heavier
-    part, not the empty middle.  Converging (rather than a fixed number of steps) makes the
-    result depend on the start bin only through which basin it lies in.
+    part, not the empty middle.
+
+    ``search``: ``"capped"`` stops after 50 steps (:func:`_mean_shift`, the two-site
+    experiment's); ``"converged"`` runs to the fixed point (:func:`_mean_shift_converged`), so
+    the result depends on the start bin only through which basin it lies in.
     """
     p = np.ascontiguousarray(poses, dtype=np.float64)
     ww = np.ascontiguousarray(w, dtype=np.float64)
@@ -231,7 +355,12 @@ def dominant_mode(
     ny = int((y1 - y0) / c) + 1
     r = max(radius, c)
     cx, cy = _heaviest_bin_centroid(x, y, ww, x0, y0, c, nx, ny)
-    cx, cy = _mean_shift(x, y, ww, cx, cy, r)
+    if search == "capped":
+        cx, cy = _mean_shift(x, y, ww, cx, cy, r)
+    elif search == "converged":
+        cx, cy, _steps, _ok = _mean_shift_converged(x, y, ww, cx, cy, r)
+    else:
+        raise ValueError(f"mode search must be one of {MODE_SEARCHES}, not {search!r}")
     kw = _kernel_weights(x, y, ww, cx, cy, float(r))
     ws = float(kw.sum())  # numpy's pairwise sum, as before: the mode's weight to the last bit
     if ws <= 0.0:
@@ -322,12 +451,15 @@ def make_estimate(
     mode_radius: float = 0.5,
     lost_mode_weight: float = 0.6,
     lost_spread_m: float = 1.0,
+    mode_search: str = "capped",
 ) -> Estimate:
     p = np.ascontiguousarray(poses, dtype=np.float64)
     ww = np.ascontiguousarray(w, dtype=np.float64)
     sincos = _sincos(p[:, 2])
     cloud_mean, cloud_cov = _stats(p, *sincos, ww)
-    mode_mean, mode_cov, mode_w = dominant_mode(p, ww, mode_radius, sincos=sincos)
+    mode_mean, mode_cov, mode_w = dominant_mode(
+        p, ww, mode_radius, sincos=sincos, search=mode_search
+    )
     mean, cov = (mode_mean, mode_cov) if use_mode else (cloud_mean, cloud_cov)
     spread = math.sqrt(max(0.0, float(cov[0, 0] + cov[1, 1])))
     mode_spread = math.sqrt(max(0.0, float(mode_cov[0, 0] + mode_cov[1, 1])))

@@ -553,7 +553,7 @@ class HistogramFilter:
         sup = _support(self.p)
         est = make_estimate(
             self.centres(sup)[0], self.p[sup], self._ess, self.timing, c.estimate == "mode",
-            c.mode_radius_m, c.lost_mode_weight, c.lost_spread_m,
+            c.mode_radius_m, c.lost_mode_weight, c.lost_spread_m, c.mode_search,
         )  # fmt: skip
         est.timing["estimate"] = (time.perf_counter() - t0) * 1e3
         return est

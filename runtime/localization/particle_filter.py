@@ -247,7 +247,7 @@ class ParticleFilter:
         c = self.cfg
         est = make_estimate(
             self.parts.copy(), self.w.copy(), self._ess, self.timing, c.estimate == "mode",
-            c.mode_radius_m, c.lost_mode_weight, c.lost_spread_m,
+            c.mode_radius_m, c.lost_mode_weight, c.lost_spread_m, c.mode_search,
         )  # fmt: skip
         est.timing["estimate"] = _ms(t0)
         return est
