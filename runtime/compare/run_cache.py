@@ -96,6 +96,9 @@ class Fingerprint(_Strict):
 class Cost(_Strict):
     wall_s: float = Field(ge=0.0, le=1e7)
     cpu_s: float = Field(ge=0.0, le=1e7)
+    # seconds in the filter (fast runs: the report's bound on the engines' ratio); entries
+    # written before it was recorded have none
+    filter_s: float | None = Field(None, ge=0.0, le=1e7)
 
 
 class Entry(BaseModel):
@@ -164,14 +167,25 @@ class RunCache:
         )
         return Cached(out, entry.cost.model_dump(), fp, stale)
 
-    def write(self, task: Task, row: dict, fingerprint: dict, wall_s: float, cpu_s: float) -> Path:
+    def write(
+        self,
+        task: Task,
+        row: dict,
+        fingerprint: dict,
+        wall_s: float,
+        cpu_s: float,
+        filter_s: float | None = None,
+    ) -> Path:
         keep = {k: row[k] for k in RunRow.model_fields if k in row}
+        cost = {"wall_s": round(float(wall_s), 3), "cpu_s": round(float(cpu_s), 3)}
+        if filter_s is not None:
+            cost["filter_s"] = round(float(filter_s), 4)
         entry = {
             "format": FORMAT,
             "key": task.key(),
             "fingerprint": fingerprint,
             "row": keep,
-            "cost": {"wall_s": round(float(wall_s), 3), "cpu_s": round(float(cpu_s), 3)},
+            "cost": cost,
         }
         text = json.dumps(entry, indent=1, allow_nan=False, default=_finite) + "\n"
         return atomic_write_text(self.path(task), text)

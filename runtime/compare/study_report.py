@@ -254,6 +254,12 @@ def build(rep: dict) -> str:
             f"{f['median_wall_s']:.1f} s wall, {f['median_cpu_s']:.1f} s CPU; ratio "
             f"{_f(sp['ratio_median_cpu'], '{:.1f}')}x CPU, "
             f"{_f(sp['ratio_median_wall'], '{:.1f}')}x wall"
+            + (
+                f"; the filter {f['median_filter_s']:.2f} s of a fast run, so no fast engine "
+                f"running it passes {_f(sp['ratio_cpu_ceiling'], '{:.1f}')}x"
+                if "median_filter_s" in f
+                else ""
+            )
         )
     for key, a in rep["agreement"].items():
         L.append(

@@ -200,7 +200,7 @@ def fast_chunk(
         c0, w0 = time.process_time(), time.perf_counter()
         (row,) = run_batch(site, markers, [t.seed], filter_name, options)
         cpu, wall = time.process_time() - c0, time.perf_counter() - w0
-        cache.write(t, row, fingerprint, wall, cpu)
+        cache.write(t, row, fingerprint, wall, cpu, row.get("filter_s"))
         out.append((t, row, wall, cpu))
     return out
 

@@ -161,8 +161,13 @@ def speeds_by_group(costs: list[tuple]) -> dict:
 
 
 def speed(costs: dict) -> dict:
-    """``costs[(engine, cell)] = {"wall_s", "cpu_s"}`` -> per engine medians over the cells
-    both engines ran, and the ratios robot-run / fast."""
+    """``costs[(engine, cell)] = {"wall_s", "cpu_s"[, "filter_s"]}`` -> per engine medians over
+    the cells both engines ran, and the ratios robot-run / fast.
+
+    When every fast cell has its filter seconds: their median (``fast.median_filter_s``) and
+    ``ratio_cpu_ceiling``, robot-run's median CPU over it.  Both engines run the same filter,
+    so no fast engine that keeps it can pass that ratio
+    (:func:`runtime.simscore.agreement.speed_figures`, the bench's figure)."""
     cells = {c for e, c in costs if e == "robot-run"} & {c for e, c in costs if e == "fast"}
     out: dict = {"cells": len(cells)}
     if not cells:
@@ -179,6 +184,12 @@ def speed(costs: dict) -> dict:
         r["median_wall_s"] / f["median_wall_s"] if f["median_wall_s"] else None
     )
     out["ratio_total_cpu"] = r["total_cpu_s"] / f["total_cpu_s"] if f["total_cpu_s"] else None
+    filt = [costs[("fast", c)].get("filter_s") for c in cells]
+    if all(v is not None for v in filt):  # a mix would be a median of part of the runs
+        f["median_filter_s"] = median(filt)
+        out["ratio_cpu_ceiling"] = (
+            r["median_cpu_s"] / f["median_filter_s"] if f["median_filter_s"] else None
+        )
     return out
 
 

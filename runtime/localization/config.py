@@ -144,12 +144,12 @@ class FilterConfig(BaseModel):
     # wall: docs/localization.md); "mean": the whole cloud's weighted mean
     estimate: Literal["mean", "mode"] = "mode"
     mode_radius_m: float = Field(0.5, gt=0.0, le=10.0)
-    # how the mode is found (estimate.dominant_mode): "capped", mean shift stopped after 50
-    # steps, which the two-site experiment's runs were made with; "converged", the same
-    # search run to its fixed point, Anderson-accelerated (~3x cheaper on the thesis filter's
-    # wide clouds, where the cap leaves ~4 % of its estimates >1 cm off the mode; the default
-    # filter's searches end before either differs, so its runs are the same with both)
-    mode_search: Literal["capped", "converged"] = "capped"
+    # how the mode is found (estimate.dominant_mode): "converged" (default), the mean shift
+    # run to its fixed point, Anderson-accelerated; "capped", stopped after 50 steps, as before
+    # 2026-12-25 (on the thesis filter's wide clouds the cap left ~4 % of the estimates >1 cm
+    # off the mode, and cost ~3x as much; the default filter's searches end before the two
+    # differ, so its runs are the same with both)
+    mode_search: Literal["capped", "converged"] = "converged"
     lost_mode_weight: float = Field(0.6, ge=0.0, le=1.0)  # "lost": the mode holds less
     lost_spread_m: float = Field(1.0, gt=0.0, le=100.0)  # "lost": the mode is wider (RMS, m)
 

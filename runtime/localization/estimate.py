@@ -173,7 +173,7 @@ def _taper1(d2, r):
     return 0.5 * (1.0 + math.cos(math.pi * ((d - r) / (0.5 * r))))
 
 
-MODE_STEPS_CAPPED = 50  # the "capped" search's steps (the two-site experiment's setting)
+MODE_STEPS_CAPPED = 50  # the "capped" search's steps (the search before 2026-12-25)
 MODE_STEPS_CONVERGED = 500  # a bound on the "converged" search (observed: at most ~60)
 MODE_TOLERANCE_M = 1e-12  # a step shorter than this (|dx| + |dy|) ends the search
 # plain steps before the "converged" search extrapolates: a search that ends within them
@@ -209,9 +209,9 @@ def _mean_shift(x, y, w, cx, cy, r, max_steps=MODE_STEPS_CAPPED):
     converges linearly, and on a thesis filter's wide, flat clouds by 0.9 a step or slower, so
     46 % to 76 % of that filter's estimates stop at the cap, and about 4 % of them more than
     1 cm from the mode they mean (at most 0.33 m; measured on the clouds of two runs,
-    2026-12-25).  The default filter's clouds end in 1-5 steps.  Kept, and the default,
-    because the two-site experiment's runs were made with it; :func:`_mean_shift_converged`
-    is the search its docstring meant.
+    2026-12-25).  The default filter's clouds end in 1-5 steps.  Kept as ``mode_search:
+    capped``, to make runs of the earlier code again; :func:`_mean_shift_converged`, the
+    default, is the search its docstring meant.
 
     One pass over the particles per step, with no temporaries: in numpy each step allocated
     five arrays of N, and the search cost more than the filter update it follows (measured:
@@ -331,7 +331,7 @@ def dominant_mode(
     radius: float = 0.5,
     cell: float = 0.25,
     sincos: tuple[np.ndarray, np.ndarray] | None = None,
-    search: str = "capped",
+    search: str = "converged",
 ) -> tuple[np.ndarray, np.ndarray, float]:
     """(mean, cov, weight) of the heaviest cluster of a weighted particle cloud.
 
@@ -341,9 +341,9 @@ def dominant_mode(
     weighted by it.  A cloud with one mode gives its mean; one split in two gives the heavier
     part, not the empty middle.
 
-    ``search``: ``"capped"`` stops after 50 steps (:func:`_mean_shift`, the two-site
-    experiment's); ``"converged"`` runs to the fixed point (:func:`_mean_shift_converged`), so
-    the result depends on the start bin only through which basin it lies in.
+    ``search``: ``"converged"`` runs to the fixed point (:func:`_mean_shift_converged`), so the
+    result depends on the start bin only through which basin it lies in; ``"capped"`` stops
+    after 50 steps (:func:`_mean_shift`, the search before 2026-12-25).
     """
     p = np.ascontiguousarray(poses, dtype=np.float64)
     ww = np.ascontiguousarray(w, dtype=np.float64)
@@ -451,7 +451,7 @@ def make_estimate(
     mode_radius: float = 0.5,
     lost_mode_weight: float = 0.6,
     lost_spread_m: float = 1.0,
-    mode_search: str = "capped",
+    mode_search: str = "converged",
 ) -> Estimate:
     p = np.ascontiguousarray(poses, dtype=np.float64)
     ww = np.ascontiguousarray(w, dtype=np.float64)

@@ -47,6 +47,10 @@ def test_run_cache_round_trip_stale_and_corrupt(tmp_path):
     assert path == tmp_path / "fast/ecs/range-bearing/uniform-abc123/s3.json"
     got = cache.read(task, fp)
     assert not got.stale and got.row["reached"] == 2 and got.cost["cpu_s"] == 1.2
+    assert got.cost["filter_s"] is None  # an entry without it (as before it was recorded)
+    cache.write(task, ROW, fp, wall_s=1.5, cpu_s=1.2, filter_s=0.61234)
+    assert cache.read(task, fp).cost["filter_s"] == 0.6123
+    cache.write(task, ROW, fp, wall_s=1.5, cpu_s=1.2)
     assert cache.read(task, dict(fp, code="c2")).stale  # other code: never mixed in
     assert cache.read(task, dict(fp, config="k2")).stale  # other settings
     assert not cache.read(task, dict(fp, commit="other")).stale  # a docs-only commit
@@ -229,9 +233,19 @@ def test_design_with_robot_run_caches_its_cost_and_compares_the_engines(tmp_path
     assert cached["row"]["reached"] == 2 and cached["key"]["filter"] == "range-bearing"
     assert cached["cost"]["cpu_s"] > 1.0 and cached["cost"]["wall_s"] > 1.0
     assert not list((out / "recordings").rglob("*.mcap"))  # read into the row, then removed
+    (fast_entry,) = (out / "runs" / "fast").rglob("s0.json")
+    fast_cost = json.loads(fast_entry.read_text())["cost"]
+    assert 0.0 < fast_cost["filter_s"] < fast_cost["cpu_s"]  # the filter's part is recorded
     rep = json.loads((out / "report.json").read_text())
     sp = rep["speed"]["ecs"]
     assert sp["cells"] == 1 and sp["ratio_median_cpu"] > 1.0  # the fast engine is faster
+    # the bound the shared filter sets: robot-run's CPU over the fast run's filter seconds
+    assert sp["fast"]["median_filter_s"] == fast_cost["filter_s"]
+    assert sp["ratio_cpu_ceiling"] == pytest.approx(
+        sp["robot-run"]["median_cpu_s"] / fast_cost["filter_s"]
+    )
+    assert sp["ratio_cpu_ceiling"] > sp["ratio_median_cpu"]
+    assert "no fast engine running it passes" in (out / "report.md").read_text()
     assert "fast engine" in rep["goals"][2]["goal"] and rep["goals"][2]["status"] in (
         "met",
         "missed",

@@ -118,9 +118,9 @@ def test_an_unknown_search_is_refused():
 
 
 def test_the_filter_config_takes_the_search_and_names_a_bad_one():
-    assert load_filter_config("thesis").mode_search == "capped"
-    cfg = load_filter_config({"base": "thesis", "mode_search": "converged"})
-    assert cfg.mode_search == "converged"
+    assert load_filter_config("thesis").mode_search == "converged"
+    cfg = load_filter_config({"base": "thesis", "mode_search": "capped"})
+    assert cfg.mode_search == "capped"
     with pytest.raises(InputError) as err:
         load_filter_config({"base": "thesis", "mode_search": "fast"})
     assert err.value.field == "mode_search"

@@ -51,3 +51,19 @@ def test_one_filter_has_no_per_filter_rows() -> None:
     sp = speeds_by_group(_costs(("range-bearing",)))
     assert set(sp) == {"ecs", "aces", "all sites"}
     assert sp["ecs"]["cells"] == 3
+
+
+def test_the_ceiling_needs_the_filter_seconds_of_every_fast_run() -> None:
+    costs = _costs(("range-bearing",))
+    with_filter = [
+        (t, dict(c, filter_s=0.25 + 0.01 * t.seed) if t.engine == "fast" else c) for t, c in costs
+    ]
+    ecs = speeds_by_group(with_filter)["ecs"]
+    assert ecs["fast"]["median_filter_s"] == pytest.approx(0.26)
+    assert ecs["ratio_cpu_ceiling"] == pytest.approx(21.0 / 0.26)
+    # one fast run of the comparison without it (a cache entry from before): no ceiling
+    first_fast = next(i for i, (t, _) in enumerate(with_filter) if t.engine == "fast")
+    t, c = with_filter[first_fast]
+    with_filter[first_fast] = (t, {k: v for k, v in c.items() if k != "filter_s"})
+    ecs = speeds_by_group(with_filter)["ecs"]
+    assert "ratio_cpu_ceiling" not in ecs and "median_filter_s" not in ecs["fast"]
