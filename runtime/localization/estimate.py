@@ -243,8 +243,10 @@ def _mean_shift_converged(
     residuals fix the local linear map), which reaches the fixed point in about 12 steps where
     plain steps took 50-400.  Guards, so the search stays in the start's basin: a jump of
     more than half the kernel radius, or against the plain step, is not taken (the plain
-    step is), and a residual that grew forgets the history.  The result is always a plain
-    step's image T(c), a weighted mean of particles, never an extrapolated point.  On the
+    step is), and a residual that grew forgets the history.  The result is a plain step's
+    image T(c), a weighted mean of particles; only if the kernel holds no particle at some
+    point is it that point (``dominant_mode`` then takes the whole cloud, as for the capped
+    search).  On the
     725 clouds of two thesis-filter runs it ends within 2e-11 m of where 5000 plain steps
     end, in 11-13 steps on average (at most 49), 2.7-3.1 times cheaper than the capped
     search (measured 2026-12-25)."""
