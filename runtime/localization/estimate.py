@@ -177,8 +177,9 @@ MODE_STEPS_CAPPED = 50  # the "capped" search's steps (the search before 2026-12
 MODE_STEPS_CONVERGED = 500  # a bound on the "converged" search (observed: at most ~60)
 MODE_TOLERANCE_M = 1e-12  # a step shorter than this (|dx| + |dy|) ends the search
 # plain steps before the "converged" search extrapolates: a search that ends within them
-# gives the capped search's centre bit for bit (the default filter's end in 1-5 steps:
-# 5815 searches of 18 runs, 2026-12-25)
+# gives the capped search's centre bit for bit (the default filter's end in 1-5 steps while
+# it sees markers: 5815 searches of 18 runs with placements, 2026-12-25; with no markers its
+# cloud grows wide and the searches take longer)
 MODE_PLAIN_STEPS = 8
 
 
@@ -209,9 +210,9 @@ def _mean_shift(x, y, w, cx, cy, r, max_steps=MODE_STEPS_CAPPED):
     converges linearly, and on a thesis filter's wide, flat clouds by 0.9 a step or slower, so
     46 % to 76 % of that filter's estimates stop at the cap, and about 4 % of them more than
     1 cm from the mode they mean (at most 0.33 m; measured on the clouds of two runs,
-    2026-12-25).  The default filter's clouds end in 1-5 steps.  Kept as ``mode_search:
-    capped``, to make runs of the earlier code again; :func:`_mean_shift_converged`, the
-    default, is the search its docstring meant.
+    2026-12-25).  The default filter's end in 1-5 steps while it sees markers.  Kept as
+    ``mode_search: capped``, to make runs of the earlier code again;
+    :func:`_mean_shift_converged`, the default, is the search its docstring meant.
 
     One pass over the particles per step, with no temporaries: in numpy each step allocated
     five arrays of N, and the search cost more than the filter update it follows (measured:
