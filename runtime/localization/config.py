@@ -148,7 +148,7 @@ class FilterConfig(BaseModel):
     # run to its fixed point, Anderson-accelerated; "capped", stopped after 50 steps, as before
     # 2026-12-25 (on the thesis filter's wide clouds the cap left ~4 % of the estimates >1 cm
     # off the mode, and cost ~3x as much; while the default filter sees markers its searches
-    # end before the two differ, so those runs are the same with both; with no markers at all
+    # end before the two differ, so those runs are the same with both; long without a marker
     # its cloud grows wide, and its runs change too)
     mode_search: Literal["capped", "converged"] = "converged"
     lost_mode_weight: float = Field(0.6, ge=0.0, le=1.0)  # "lost": the mode holds less
