@@ -253,7 +253,9 @@ def build(rep: dict) -> str:
             f"{r['median_wall_s']:.1f} s wall, {r['median_cpu_s']:.1f} s CPU per run; fast "
             f"{f['median_wall_s']:.1f} s wall, {f['median_cpu_s']:.1f} s CPU; ratio "
             f"{_f(sp['ratio_median_cpu'], '{:.1f}')}x CPU, "
-            f"{_f(sp['ratio_median_wall'], '{:.1f}')}x wall"
+            f"{_f(sp['ratio_median_wall'], '{:.1f}')}x wall; the median of each run's own "
+            f"ratio {_f(sp.get('ratio_paired_median_cpu'), '{:.1f}')}x, of the total CPU "
+            f"{_f(sp.get('ratio_total_cpu'), '{:.1f}')}x"
             + (
                 f"; the filter {f['median_filter_s']:.2f} s of a fast run, so no fast engine "
                 f"running it passes {_f(sp['ratio_cpu_ceiling'], '{:.1f}')}x"

@@ -162,7 +162,9 @@ def speeds_by_group(costs: list[tuple]) -> dict:
 
 def speed(costs: dict) -> dict:
     """``costs[(engine, cell)] = {"wall_s", "cpu_s"[, "filter_s"]}`` -> per engine medians over
-    the cells both engines ran, and the ratios robot-run / fast.
+    the cells both engines ran, and the ratios robot-run / fast: of the medians (CPU and
+    wall), of the totals, and the median over the cells of each cell's own CPU ratio
+    (``ratio_paired_median_cpu``).
 
     When every fast cell has its filter seconds: their median (``fast.median_filter_s``) and
     ``ratio_cpu_ceiling``, robot-run's median CPU over it.  Both engines run the same filter,
@@ -184,6 +186,15 @@ def speed(costs: dict) -> dict:
         r["median_wall_s"] / f["median_wall_s"] if f["median_wall_s"] else None
     )
     out["ratio_total_cpu"] = r["total_cpu_s"] / f["total_cpu_s"] if f["total_cpu_s"] else None
+    # The ratio of the medians is the goal's measure; the median of each cell's own ratio is
+    # beside it, because the medians of a mixed population (two filters, two sites) need not
+    # come from comparable runs, while a cell's two runs drove the same placement and seed.
+    paired = [
+        costs[("robot-run", c)]["cpu_s"] / costs[("fast", c)]["cpu_s"]
+        for c in cells
+        if costs[("fast", c)]["cpu_s"] > 0
+    ]
+    out["ratio_paired_median_cpu"] = median(paired) if paired else None
     filt = [costs[("fast", c)].get("filter_s") for c in cells]
     if all(v is not None for v in filt):  # a mix would be a median of part of the runs
         f["median_filter_s"] = median(filt)

@@ -325,7 +325,9 @@ def _goals(d, corr, tests, speeds, cm, primary, f0) -> list[dict]:
                 "status": "met" if r >= SPEED_GOAL else "missed",
                 "detail": f"median CPU per run {sp['robot-run']['median_cpu_s']:.1f} s vs "
                 f"{sp['fast']['median_cpu_s']:.1f} s: {r:.1f}x (wall "
-                f"{_num(sp['ratio_median_wall'])}x), over {sp['cells']} runs made by both"
+                f"{_num(sp['ratio_median_wall'])}x), over {sp['cells']} runs made by both; "
+                f"the median of each run's own ratio {_num(sp.get('ratio_paired_median_cpu'))}x, "
+                f"of the total CPU {_num(sp.get('ratio_total_cpu'))}x"
                 + "".join(
                     f"; {g.removeprefix('all sites, ')} {_num(v.get('ratio_median_cpu'))}x"
                     for g, v in speeds.items()

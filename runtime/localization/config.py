@@ -22,6 +22,7 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 from placement.occupancy import read_yaml
 from placement.validation import validate
 from plumbing.errors import InputError
+from runtime.localization.estimate import ModeSearch
 
 MAX_PARTICLES = 2_000_000
 
@@ -150,7 +151,7 @@ class FilterConfig(BaseModel):
     # off the mode, and cost ~3x as much; while the default filter sees markers its searches
     # end before the two differ, so those runs are the same with both; long without a marker
     # its cloud grows wide, and its runs change too)
-    mode_search: Literal["capped", "converged"] = "converged"
+    mode_search: ModeSearch = "converged"
     lost_mode_weight: float = Field(0.6, ge=0.0, le=1.0)  # "lost": the mode holds less
     lost_spread_m: float = Field(1.0, gt=0.0, le=100.0)  # "lost": the mode is wider (RMS, m)
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Literal, get_args
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -325,7 +326,9 @@ def _mean_shift_converged(
     return tx, ty, max_steps, False
 
 
-MODE_SEARCHES = ("capped", "converged")
+# the one list of searches: FilterConfig.mode_search takes its type from here
+ModeSearch = Literal["capped", "converged"]
+MODE_SEARCHES: tuple[str, ...] = get_args(ModeSearch)
 
 
 def dominant_mode(
@@ -334,7 +337,7 @@ def dominant_mode(
     radius: float = 0.5,
     cell: float = 0.25,
     sincos: tuple[np.ndarray, np.ndarray] | None = None,
-    search: str = "converged",
+    search: ModeSearch = "converged",
 ) -> tuple[np.ndarray, np.ndarray, float]:
     """(mean, cov, weight) of the heaviest cluster of a weighted particle cloud.
 
@@ -454,7 +457,7 @@ def make_estimate(
     mode_radius: float = 0.5,
     lost_mode_weight: float = 0.6,
     lost_spread_m: float = 1.0,
-    mode_search: str = "converged",
+    mode_search: ModeSearch = "converged",
 ) -> Estimate:
     p = np.ascontiguousarray(poses, dtype=np.float64)
     ww = np.ascontiguousarray(w, dtype=np.float64)

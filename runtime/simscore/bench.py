@@ -53,13 +53,30 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--filter", default="range-bearing", help="--engines: the filter of both")
     p.add_argument("--waypoints", type=int, default=None, help="--engines: first N waypoints")
     args = p.parse_args(argv)
-    if args.engines:
-        return engines_main(args)
+    from plumbing.errors import InputError
 
-    from placement.placement_file import load_placement
+    try:
+        if args.engines:
+            # every input is read before the first run, so a bad one costs no runs
+            from runtime.compare.seed_list import parse_seeds
+            from runtime.localization.config import load_filter_config
+
+            args.seeds = parse_seeds(args.seeds)
+            load_filter_config(args.filter)
+            return engines_main(args)
+        from placement.placement_file import load_placement
+
+        pl = load_placement(args.placement)
+    except InputError as err:  # a user's bad file or argument: one line, no traceback
+        print(str(err), file=sys.stderr)
+        return 2
+    return _scorer_main(args, pl)
+
+
+def _scorer_main(args, pl) -> int:
+    """The sim scorer's timing and noise (the default mode)."""
     from runtime.simscore import SimScorer
 
-    pl = load_placement(args.placement)
     scorer = SimScorer(runs=args.runs, workers=args.workers)
     try:
         t0 = time.perf_counter()
@@ -122,15 +139,16 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def engines_main(args) -> int:
-    """``--engines``: both engines on the same placements and seeds, figures and ratio."""
+    """``--engines``: both engines on the same placements and seeds, figures and ratio
+    (``args.seeds``: the parsed list)."""
     from placement.placement_file import load_placement
     from runtime.simscore import agreement
 
-    seeds = [int(v) for v in args.seeds.split(",") if v.strip()]
+    seeds = args.seeds  # parsed by main
+    placements = [(name, load_placement(name)) for name in args.placements]  # all, before a run
     out: dict = {"seeds": seeds, "filter": args.filter, "placements": {}, "goal_ratio": 20.0}
     every: dict[str, list[dict]] = {e: [] for e in agreement.ENGINES}
-    for name in args.placements:
-        pl = load_placement(name)
+    for name, pl in placements:
         rows = {}
         for engine in agreement.ENGINES:
             print(f"  {name}: {engine} x {len(seeds)} ...", file=sys.stderr, flush=True)

@@ -246,6 +246,9 @@ def test_design_with_robot_run_caches_its_cost_and_compares_the_engines(tmp_path
     )
     assert sp["ratio_cpu_ceiling"] > sp["ratio_median_cpu"]
     assert "no fast engine running it passes" in (out / "report.md").read_text()
+    # one cell: its own ratio is the ratio of the medians
+    assert sp["ratio_paired_median_cpu"] == pytest.approx(sp["ratio_median_cpu"])
+    assert "the median of each run's own ratio" in rep["goals"][2]["detail"]
     assert "fast engine" in rep["goals"][2]["goal"] and rep["goals"][2]["status"] in (
         "met",
         "missed",

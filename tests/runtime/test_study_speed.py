@@ -6,7 +6,7 @@ from typing import NamedTuple
 
 import pytest
 
-from runtime.compare.study_stats import speeds_by_group
+from runtime.compare.study_stats import speed, speeds_by_group
 
 
 class _Task(NamedTuple):
@@ -67,3 +67,20 @@ def test_the_ceiling_needs_the_filter_seconds_of_every_fast_run() -> None:
     with_filter[first_fast] = (t, {k: v for k, v in c.items() if k != "filter_s"})
     ecs = speeds_by_group(with_filter)["ecs"]
     assert "ratio_cpu_ceiling" not in ecs and "median_filter_s" not in ecs["fast"]
+
+
+def test_the_paired_ratio_is_each_runs_own_and_can_differ_from_the_ratio_of_medians() -> None:
+    # Three cells.  robot-run's median is 20 s and fast's 1 s, so the ratio of the medians is
+    # 20x; but the cells' own ratios are 10x, 15x and 100x (median 15x), and the totals 60/4.2.
+    costs = {
+        ("robot-run", "a"): _cost(10.0),
+        ("fast", "a"): _cost(1.0),
+        ("robot-run", "b"): _cost(20.0),
+        ("fast", "b"): _cost(20.0 / 15.0),
+        ("robot-run", "c"): _cost(30.0),
+        ("fast", "c"): _cost(0.3),
+    }
+    sp = speed(costs)
+    assert sp["ratio_median_cpu"] == pytest.approx(20.0)
+    assert sp["ratio_paired_median_cpu"] == pytest.approx(15.0)
+    assert sp["ratio_total_cpu"] == pytest.approx(60.0 / (1.0 + 20.0 / 15.0 + 0.3))
