@@ -40,6 +40,13 @@ MAX_ROUTE_BYTES = 1_000_000  # 10 000 rows of "x,y" are ~200 kB
 ROBOT_RADIUS_M = 0.17  # the Create's bumper radius (runtime FilterConfig.robot_radius)
 MAX_LEG_M = 5.0  # longer legs break the procedure's 4 m rule after the first metre
 SPLIT_LEG_M = 4.0  # the thesis route's longest legs (ECS: 2.3–4.0 m)
+# --route auto (auto_route): the clearance a leg keeps beyond the robot's radius where the map
+# has room, and the wall cost of its grid paths (1 + AUTO_WALL_COST at the radius, falling off
+# by e per AUTO_DECAY_M: nav2's inflation layer's default cost_scaling_factor is 10 per m).
+# Chosen on the bundled maps' auto routes (fast engine, seeds no benchmark uses).
+AUTO_MARGIN_M = 0.15
+AUTO_WALL_COST = 20.0
+AUTO_DECAY_M = 0.10
 
 
 @dataclass(frozen=True)
@@ -97,10 +104,21 @@ def read_route_csv(path: str | Path) -> Route:
     return Route(np.asarray(pts, dtype=np.float64), tuple(rows))
 
 
-def config_space(occ: OccupancyMap, radius_m: float) -> np.ndarray:
-    """Cells whose centre is at least ``radius_m`` from every non-free cell's centre."""
+def clearance_map(occ: OccupancyMap) -> np.ndarray:
+    """Per cell, metres from its centre to the nearest non-free cell's *square* (0 off the free
+    space): what the simulator's disk collides with (``runtime/sim/world.py``,
+    ``nearest_solid``).  A lower bound: the distance between cell centres less half a cell's
+    diagonal, so at most 0.35 of a cell short of the exact figure.  (Until 2026-12-25 the
+    check measured to the non-free cells' centres, which let a waypoint or a leg lie up to
+    half a cell inside the robot's radius.)"""
     free = occ.state == FREE
-    return free & (ndi.distance_transform_edt(free) * occ.resolution >= radius_m)
+    d = ndi.distance_transform_edt(free) * occ.resolution - occ.resolution / math.sqrt(2.0)
+    return np.where(free, np.maximum(d, 0.0), 0.0)
+
+
+def config_space(occ: OccupancyMap, radius_m: float) -> np.ndarray:
+    """Free cells whose centre is at least ``radius_m`` from every non-free cell's square."""
+    return clearance_map(occ) >= radius_m
 
 
 def _segment_blocked(occ: OccupancyMap, cspace: np.ndarray, a, b) -> tuple[float, float] | None:
@@ -201,20 +219,43 @@ def check_route(
             )
 
 
-def _pull_string(occ, cspace, pts: np.ndarray, max_leg_m: float) -> list[np.ndarray]:
-    """Vertices of a polyline through ``pts`` (a grid path, metres) whose straight pieces stay
-    in ``cspace`` and are at most ``max_leg_m`` long: from each vertex, the farthest reachable
-    path point."""
+def _segment_clearance(occ: OccupancyMap, clear: np.ndarray, a, b) -> float:
+    """The least of ``clear`` along segment a→b, sampled every half cell (0 off the map)."""
+    length = math.hypot(b[0] - a[0], b[1] - a[1])
+    n = max(2, int(math.ceil(length / (0.5 * occ.resolution))) + 1)
+    t = np.linspace(0.0, 1.0, n)
+    r, c = occ.world_to_cell(a[0] + (b[0] - a[0]) * t, a[1] + (b[1] - a[1]) * t)
+    ok = occ.in_bounds(r, c)
+    if not ok.all():
+        return 0.0
+    return float(clear[r, c].min())
+
+
+def _pull_string(
+    occ: OccupancyMap,
+    clear: np.ndarray,
+    pts: np.ndarray,
+    pts_clear: np.ndarray,
+    max_leg_m: float,
+    want_m: float,
+) -> list[np.ndarray]:
+    """Vertices of a polyline through ``pts`` (a grid path, metres, with each point's clearance
+    ``pts_clear``) whose straight pieces are at most ``max_leg_m`` long: from each vertex, the
+    farthest path point the straight piece reaches with ``want_m`` of clearance, or with as
+    much as the grid path itself has between them where it has less (a door).  So a shortcut
+    never passes closer to a wall than the path it replaces, nor than ``want_m`` where the
+    map leaves room."""
     out = [pts[0]]
     i = 0
     while i < len(pts) - 1:
         # path points are at least a cell apart: none beyond this many is within max_leg_m
         j_max = min(len(pts) - 1, i + int(max_leg_m / occ.resolution) + 1)
         best = i + 1
-        for j in range(j_max, i, -1):
+        for j in range(j_max, i + 1, -1):
             if float(np.hypot(*(pts[j] - pts[i]))) > max_leg_m:
                 continue
-            if _segment_blocked(occ, cspace, pts[i], pts[j]) is None:
+            need = min(want_m, float(pts_clear[i : j + 1].min()))
+            if _segment_clearance(occ, clear, pts[i], pts[j]) >= need:
                 best = j
                 break
         out.append(pts[best])
@@ -223,21 +264,37 @@ def _pull_string(occ, cspace, pts: np.ndarray, max_leg_m: float) -> list[np.ndar
 
 
 def auto_route(
-    occ: OccupancyMap, n: int = 15, radius_m: float = ROBOT_RADIUS_M, source: str = "auto"
+    occ: OccupancyMap,
+    n: int = 15,
+    radius_m: float = ROBOT_RADIUS_M,
+    source: str = "auto",
+    margin_m: float = AUTO_MARGIN_M,
 ) -> Route:
     """A drivable corridor route over the map's main free space: ``n`` corridor points spread
-    by farthest-point sampling (:func:`placement.routes.corridor_route`), joined by shortest
-    grid paths through the configuration space, pulled straight into legs of at most
-    :data:`SPLIT_LEG_M`.  Deterministic."""
+    by farthest-point sampling (:func:`placement.routes.corridor_route`), joined by
+    least-cost grid paths through the configuration space, pulled straight into legs of at
+    most :data:`SPLIT_LEG_M`.  Deterministic.
+
+    The robot drives these legs on its estimate, which is a few centimetres off, so a route at
+    the bare radius from a wall bumps.  Two things keep it off the walls, as a costmap's
+    inflation layer does for a planner (nav2's ``inflation_layer``): a cell's cost rises
+    toward walls (:data:`AUTO_WALL_COST`, falling off by e per :data:`AUTO_DECAY_M`), so the
+    grid paths keep to the middle of corridors; and a straight leg keeps ``margin_m`` of
+    clearance beyond the radius, or as much as the grid path has where a door leaves less.
+    (The first version took shortest paths, which hug the walls: its routes passed 1-4 cm
+    beyond the radius, and every fast run on them ended in bumps.)"""
     from skimage.graph import route_through_array
 
     from placement.routes import corridor_route
 
-    cspace = config_space(occ, radius_m)
+    clear = clearance_map(occ)
+    cspace = clear >= radius_m
     if not cspace.any():
         raise InputError(occ.source, "the map has no free space wide enough for the robot")
     anchors = corridor_route(occ, n)
-    cost = np.where(cspace, 1.0, 1e9)  # finite costs; a path through 1e9 cells is refused
+    # finite costs; a path through 1e9 cells is refused
+    inflation = AUTO_WALL_COST * np.exp(-(clear - radius_m) / AUTO_DECAY_M)
+    cost = np.where(cspace, 1.0 + inflation, 1e9)
     pts = [anchors[0]]
     for a, b in zip(anchors[:-1], anchors[1:]):
         ra, ca = occ.world_to_cell(a[0], a[1])
@@ -247,7 +304,10 @@ def auto_route(
             continue  # an anchor the robot cannot reach: skip it
         cells = np.asarray(path)
         x, y = occ.cell_to_world(cells[:, 0], cells[:, 1])
-        legs = _pull_string(occ, cspace, np.column_stack([x, y]), SPLIT_LEG_M)
+        pts_clear = clear[cells[:, 0], cells[:, 1]]
+        legs = _pull_string(
+            occ, clear, np.column_stack([x, y]), pts_clear, SPLIT_LEG_M, radius_m + margin_m
+        )
         pts.extend(legs[1:])
     xy = [pts[0]]
     for p in pts[1:]:  # drop repeats (a skipped anchor, a zero-length join)
@@ -276,12 +336,14 @@ def build_site(
 
 
 __all__ = [
+    "AUTO_MARGIN_M",
     "MAX_LEG_M",
     "ROBOT_RADIUS_M",
     "Route",
     "auto_route",
     "build_site",
     "check_route",
+    "clearance_map",
     "config_space",
     "read_route_csv",
     "split_long_legs",

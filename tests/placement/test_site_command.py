@@ -13,7 +13,16 @@ from placement.bundled_maps import bundled_map, bundled_route
 from placement.cli import main
 from placement.occupancy import OccupancyMap
 from placement.site import load_site
-from placement.site_builder import check_route, read_route_csv
+from placement.site_builder import (
+    AUTO_MARGIN_M,
+    ROBOT_RADIUS_M,
+    Route,
+    _segment_clearance,
+    check_route,
+    clearance_map,
+    config_space,
+    read_route_csv,
+)
 
 ACES_ROUTE = bundled_route("aces-u").read_text()  # 17 route points, 54.9 m
 
@@ -66,10 +75,29 @@ def test_auto_route_on_a_real_map_is_drivable(tmp_path, capsys):
     site = load_site(site_yaml)
     legs = np.hypot(*np.diff(site.waypoints, axis=0).T)
     assert len(site.waypoints) >= 6 and legs.max() <= 4.0 + 1e-9 and legs.min() > 0
-    from placement.site_builder import Route
-
     rows = tuple(f"wp {i}" for i in range(len(site.waypoints)))
     check_route(site.map, Route(site.waypoints, rows), "again")  # raises if not drivable
+    # and it keeps off the walls: every leg has the margin beyond the radius (intel's
+    # corridors leave room for it; the first version's legs came within 0.145 m)
+    clear = clearance_map(site.map)
+    legs_clear = [
+        _segment_clearance(site.map, clear, a, b)
+        for a, b in zip(site.waypoints[:-1], site.waypoints[1:])
+    ]
+    assert min(legs_clear) >= ROBOT_RADIUS_M + AUTO_MARGIN_M - 0.5 * site.map.resolution
+
+
+def test_clearance_is_to_the_walls_squares_not_their_centres():
+    # a wall in column 0 of 0.05 m cells; column 4's centre is 0.20 m from the wall cell's
+    # centre but 0.175 m from its square, which is what the robot's disk collides with
+    free = np.ones((20, 20), bool)
+    free[:, 0] = False
+    occ = OccupancyMap.from_free_mask(free, 0.05)
+    clear = clearance_map(occ)
+    assert clear[10, 0] == 0.0
+    assert 0.175 - 0.05 * 0.36 <= clear[10, 4] <= 0.175  # a lower bound, < 0.36 cell short
+    assert not config_space(occ, 0.18)[10, 4]  # by the centres it would be in (0.20 m)
+    assert config_space(occ, 0.18)[10, 5]
 
 
 # --- bad input ------------------------------------------------------------------------------

@@ -38,3 +38,27 @@ def test_robot_run_on_a_site_made_from_the_aces_map(tmp_path, capsys):
     assert s["ok"] and s["reached"] == 2, s["reason"]
     assert s["waypoints"][1]["true_distance_to_waypoint_m"] < 0.5
     assert s["counters"]["snapshots"] > 0
+
+
+@pytest.mark.parametrize("map_name", ["warehouse", "depot"])
+def test_the_fast_engine_completes_an_auto_route(tmp_path, capsys, map_name):
+    """``--route auto`` makes a route the robot can drive, not one that merely passes the
+    geometric check: the fast engine (robot-run's robot, the default filter) completes it
+    with no bump, on two seeds.  The first version's routes passed 1-4 cm beyond the radius
+    by its own measure (less, to the walls' squares), and every such run ended in 10 bumps
+    within the first few waypoints."""
+    from placement.placement_file import load_placement
+    from runtime.simscore.runs import markers_tuple, run_batch
+
+    site = tmp_path / f"{map_name}.yaml"
+    argv = ["site", str(bundled_map(map_name)), "--route", "auto", "--waypoints", "8"]
+    assert place_main([*argv, "-o", str(site)]) == 0
+    placement = tmp_path / "gh.yaml"
+    argv = ["optimize", str(site), "-a", "gh", "-k", "12", "--scorer", "ekf-measured-waypoints"]
+    assert place_main([*argv, "-o", str(placement), "-q"]) == 0
+    capsys.readouterr()
+    pl = load_placement(placement)
+    rows = run_batch(pl.site, markers_tuple(pl.markers), [910, 911], "range-bearing", {})
+    for r in rows:
+        assert r["ok"] and r["reached"] == r["n_waypoints"] == len(pl.site.waypoints), r["reason"]
+        assert r["bumps"] == 0, r["bumps"]
