@@ -71,3 +71,29 @@ def test_garbage_image_and_malformed_yaml_are_input_errors(tmp_path):
     (tmp_path / "x.yaml").write_text("image: [unclosed\n")
     with pytest.raises(InputError, match="malformed YAML"):
         OccupancyMap.load(tmp_path / "x.yaml")
+
+
+# the licence each bundled map is redistributed under (placement/data/maps/README.md)
+MAP_LICENCES = {
+    "intel": "CC-BY 1.0",
+    "aces": "CC-BY 1.0",
+    "csail": "CC-BY 1.0",
+    "depot": "Apache-2.0",
+    "warehouse": "Apache-2.0",
+}
+
+
+def test_every_bundled_map_has_its_source_and_licence_beside_it():
+    from placement.bundled_maps import MAPS_DIR, NAMES
+
+    assert set(NAMES) == set(MAP_LICENCES)
+    readme = (MAPS_DIR / "README.md").read_text()
+    rows = {line.split("|")[1].strip(): line for line in readme.splitlines() if ".pgm |" in line}
+    for name, licence in MAP_LICENCES.items():
+        row = rows[f"{name}.pgm"]
+        # the CC-BY rows after the first say "same as above": the first names the licence
+        assert licence in row or ("same as above" in row and licence in readme), name
+    # Apache-2.0 (section 4a) asks for the licence's text to go with the files
+    apache = (MAPS_DIR / "LICENSE-Apache-2.0.txt").read_text()
+    assert "Apache License" in apache and "END OF TERMS AND CONDITIONS" in apache
+    assert "LICENSE-Apache-2.0.txt" in readme
