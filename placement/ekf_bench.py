@@ -1,8 +1,10 @@
-"""Speed of the EKF scorer (:mod:`placement.scorers.ekf`) on the ECS site, ``robot-place bench
+"""Speed of the EKF scorers (:mod:`placement.scorers.ekf`) on the ECS site, ``robot-place bench
 --ekf``.
 
 On the bundled ECS site with 5 % candidate sampling (as its bundled placements) and a seeded
-random selection of k = 20 markers, it measures, in the same run:
+random selection of k = 20 markers, it measures, in the same run, for each scorer of
+:data:`SCORERS` (the sector form ``ekf``, and ``ekf-measured-waypoints``, the one the two-site
+experiment picked and optimizes with):
 
 * **full**: one evaluation from scratch (sum the selection's information per stop, propagate);
   the goal is ≤ 5 ms;
@@ -24,6 +26,7 @@ from collections.abc import Callable
 import numpy as np
 
 GOAL_MS = 5.0
+SCORERS = ("ekf", "ekf-measured-waypoints")
 
 
 def _median_ms(fn: Callable[[], object], repeats: int) -> float:
@@ -36,13 +39,19 @@ def _median_ms(fn: Callable[[], object], repeats: int) -> float:
 
 
 def run_ekf_bench(
-    k: int = 20, sample: float = 0.05, repeats: int = 400, seed: int = 0, progress=None
+    k: int = 20,
+    sample: float = 0.05,
+    repeats: int = 400,
+    seed: int = 0,
+    progress=None,
+    scorers: tuple[str, ...] = SCORERS,
 ) -> dict:
-    """Run the benchmark; returns a JSON-serializable dict (see the module docstring)."""
+    """Run the benchmark; returns a JSON-serializable dict (see the module docstring), with
+    one entry per scorer under ``scorers``."""
     from placement.candidates import candidate_poses
     from placement.ecs import BUNDLED_DIR
     from placement.problem import PlacementProblem
-    from placement.scorers.ekf import EkfEvaluator
+    from placement.scoring import get_scorer
     from placement.site import load_site
 
     say = progress or (lambda _msg: None)
@@ -50,8 +59,24 @@ def run_ekf_bench(
     say(f"ECS site: candidates at {sample:.0%}, visibility grids")
     poses = candidate_poses(site.map, sample)
     prob = PlacementProblem.from_site(site, candidates=poses)
+    out: dict = {
+        "site": site.name,
+        "candidates": prob.n_candidates,
+        "k": k,
+        "goal_full_ms": GOAL_MS,
+        "repeats": repeats,
+        "scorers": {},
+    }
+    for name in scorers:
+        say(f"{name}: full evaluation and one-marker swaps, {repeats} calls each")
+        out["scorers"][name] = _bench_one(get_scorer(name), prob, k, repeats, seed)
+    return out
+
+
+def _bench_one(scorer, prob, k: int, repeats: int, seed: int) -> dict:
+    """One scorer's figures on ``prob`` (the same selection and moves for every scorer)."""
     t0 = time.perf_counter()
-    ev = EkfEvaluator(prob)
+    ev = scorer.evaluator(prob)
     setup_ms = (time.perf_counter() - t0) * 1e3
     rng = np.random.default_rng(seed)
     n = prob.n_candidates
@@ -63,7 +88,6 @@ def run_ekf_bench(
     base = ev.make_base(sel[1:])
     ev.add_many(base, [0, 1])
 
-    say(f"full evaluation and one-marker swaps, {repeats} calls each")
     full_ms = _median_ms(lambda: ev.full(sel), repeats)
     others = [j for j in range(n) if j not in set(sel)]
     moves = [(int(rng.integers(k)), int(rng.choice(others))) for _ in range(repeats)]
@@ -94,10 +118,7 @@ def run_ekf_bench(
     batch = np.asarray(others, dtype=np.int64)
     add_ms = _median_ms(lambda: ev.add_many(base, batch), max(5, repeats // 40)) / len(batch)
     return {
-        "site": site.name,
-        "candidates": n,
         "stops": ev.t.stops.n,
-        "k": k,
         "info_rows": int(ev.t.ptr[-1]),
         "setup_ms": setup_ms,
         "full_ms": full_ms,
@@ -106,25 +127,24 @@ def run_ekf_bench(
         "ratio_recompute_over_swap": recompute_ms / swap_ms,
         "add_one_ms": add_ms,
         "swap_max_abs_diff": worst,
-        "goal_full_ms": GOAL_MS,
-        "repeats": repeats,
+        "meets_goal": full_ms <= GOAL_MS,
     }
 
 
 def format_ekf_bench(r: dict) -> str:
-    return "\n".join(
-        [
-            f"ekf scorer on {r['site']} (N={r['candidates']} candidates, {r['stops']} stops, "
-            f"k={r['k']}; tables {r['setup_ms']:.1f} ms once):",
-            f"  one full evaluation     {r['full_ms']:.4f} ms median "
-            f"(goal <= {r['goal_full_ms']} ms)",
-            f"  one swap, incremental   {r['swap_ms']:.4f} ms median",
-            f"  one swap, recomputed    {r['swap_recompute_ms']:.4f} ms median "
-            f"-> incremental {r['ratio_recompute_over_swap']:.1f}x faster "
-            f"(max |difference| {r['swap_max_abs_diff']:.2e} m)",
-            f"  base + one candidate    {r['add_one_ms']:.4f} ms (batched, GH/CD)",
+    lines = [f"EKF scorers on {r['site']} (N={r['candidates']} candidates, k={r['k']}):"]
+    for name, x in r["scorers"].items():
+        lines += [
+            f"{name} ({x['stops']} stops; tables {x['setup_ms']:.1f} ms once):",
+            f"  one full evaluation     {x['full_ms']:.4f} ms median "
+            f"(goal <= {r['goal_full_ms']} ms: {'met' if x['meets_goal'] else 'missed'})",
+            f"  one swap, incremental   {x['swap_ms']:.4f} ms median",
+            f"  one swap, recomputed    {x['swap_recompute_ms']:.4f} ms median "
+            f"-> incremental {x['ratio_recompute_over_swap']:.1f}x faster "
+            f"(max |difference| {x['swap_max_abs_diff']:.2e} m)",
+            f"  base + one candidate    {x['add_one_ms']:.4f} ms (batched, GH/CD)",
         ]
-    )
+    return "\n".join(lines)
 
 
-__all__ = ["format_ekf_bench", "run_ekf_bench"]
+__all__ = ["SCORERS", "format_ekf_bench", "run_ekf_bench"]
