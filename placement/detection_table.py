@@ -66,7 +66,10 @@ class DetectionTable:
         d = np.asarray(distance, np.float64)
         a = np.degrees(np.asarray(angle, np.float64))
         d, a = np.broadcast_arrays(d, a)
-        out = _bilinear(self.distances, self.angles_deg, p, d, a)
+        # a convex combination of values in [0, 1] can round 1 ulp past 1 (4 in 1000 random
+        # points did), and numpy's binomial refuses p > 1: robot-sim calibrate --validate
+        # failed on it
+        out = np.clip(_bilinear(self.distances, self.angles_deg, p, d, a), 0.0, 1.0)
         return out if out.ndim else float(out)
 
     def sample(self, rng: np.random.Generator, model_name: str, distance, angle) -> np.ndarray:

@@ -188,3 +188,30 @@ def test_rig_probability_needs_the_marker_in_a_field_of_view():
     # facing away from the robot: never read
     away = np.array([[2.0, 0.0, 0.0]])
     assert t.rig_probability(rig, (0.0, 0.0, 0.0), away)[0] == 0.0
+
+
+def test_interpolated_probabilities_stay_in_0_1():
+    # bilinear weights of four 1.0 corners can sum to 1 + 1 ulp; a probability must not
+    t = DetectionTable.load(DEFAULT_PATH)
+    rng = np.random.default_rng(0)
+    for name in t.models:
+        d = rng.uniform(t.distances[0], t.distances[-1], 20000)
+        a = np.radians(rng.uniform(t.angles_deg[0], t.angles_deg[-1], 20000))
+        p = t.probability(name, d, a)
+        assert p.min() >= 0.0 and p.max() <= 1.0, name
+
+
+def test_validate_fits_fresh_renders(capsys):
+    """``robot-sim calibrate --validate``: the figures docs/fast-engine.md quotes, on a small
+    sample (seed 7 drew a point where the table's interpolation rounded past 1, and the
+    validation ended in a traceback)."""
+    from runtime.cli.sim import main
+
+    assert main(["calibrate", "--validate", "20", "--frames", "5", "--seed", "7", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    pooled = out["pooled"]
+    assert pooled["points"] == 40 and out["frames"] == 5
+    # the table predicts fresh frames better than knowing only the overall read rate, and
+    # within what 5 Bernoulli frames per point alone scatter, plus a margin for 40 points
+    assert pooled["brier"] < pooled["brier_no_skill"]
+    assert pooled["mae"] <= pooled["mae_from_sampling_alone"] + 0.1
