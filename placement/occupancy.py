@@ -209,7 +209,7 @@ def _read_image_bounded(img_path: Path, yaml_path: Path) -> np.ndarray:
             raise ImageHeaderError(f"{head.format} is not a PGM, PNG, BMP or JPEG image")
     except ImageHeaderError as err:
         raise InputError(
-            yaml_path, f"map image {name} is not a readable image: {err}", "image"
+            yaml_path, f"map image {name}: {err}", "image"
         ) from None
     w, h = head.width, head.height
     if w <= 0 or h <= 0 or w * h > MAX_MAP_CELLS:
@@ -225,5 +225,5 @@ def _read_image_bounded(img_path: Path, yaml_path: Path) -> np.ndarray:
         return decode_gray(data, img_path, max_pixels=MAX_MAP_CELLS)
     except ImageHeaderError as err:
         raise InputError(
-            yaml_path, f"map image {name} is not a readable image: {err}", "image"
+            yaml_path, f"map image {name}: {err}", "image"
         ) from None

@@ -85,6 +85,8 @@ def read_route_csv(path: str | Path) -> Route:
             xy = []
             for name, c in zip(("x", "y"), cells):
                 try:
+                    if "_" in c:  # float() reads "1_0" as 10: a typo, not a coordinate
+                        raise ValueError
                     v = float(c)
                 except ValueError:
                     raise InputError(path, f"{name} is not a number: {c[:40]!r}", field) from None

@@ -62,6 +62,7 @@ def physics_speed(seconds: float = 20.0, repeats: int = 3, seed: int = 0) -> dic
             # Physics alone (the world's step at the base tick), for comparison.
             w = robot.world
             w.set_pose(*start)
+            # a gentle arc (wheel speeds 0.25 m/s ± 6.45 %): any curve exercises the physics
             w.set_wheel_command(0.25 * (1 - 0.129 / 2), 0.25 * (1 + 0.129 / 2))
             n = int(seconds / robot.config.tick_s)
             t0 = time.perf_counter()

@@ -197,6 +197,11 @@ def test_noise_figures_agree_with_the_runtime():
     assert n.start_sigma == tuple(fc.start_sigma)
     assert fc.motion_order == "turn-move"
     assert n.robot_radius_m == fc.robot_radius
+    # the same radius checks a site's routes (robot-place site) and is the simulated disk
+    from placement.site_builder import ROBOT_RADIUS_M
+    from runtime.sim.config import SimConfig
+
+    assert ROBOT_RADIUS_M == fc.robot_radius == SimConfig().robot_radius_m
     assert (n.observe_every_m, n.observe_turn_deg, n.max_distance_m) == (
         nav.observe_every_m,
         nav.observe_turn_deg,

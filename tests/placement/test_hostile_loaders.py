@@ -282,7 +282,7 @@ def _map_with(tmp: Path, image_name: str, data: bytes | None, extra: str = "") -
         ("t.png", _png(10, 10, b"")[:30], ["not a readable image"]),
         ("h.pgm", b"P5\n100000 100000\n255\n" + b"\0" * 64, ["100000 x 100000"]),
         ("a.pgm", b"P2\n# comment\n100000 100000\n255\n0 0\n", ["100000 x 100000"]),
-        ("t.pgm", b"P5\n100 100\n255\n" + b"\0" * 50, ["not a readable image"]),
+        ("t.pgm", b"P5\n100 100\n255\n" + b"\0" * 50, ["truncated image"]),
         ("e.pgm", b"", ["not a readable image"]),
         ("g.pgm", b"GIF89a" + b"\0" * 30, ["not a readable image"]),
     ],

@@ -135,6 +135,7 @@ def site_error(tmp_path, capsys, route_text, map_path=None, extra=()):
     [
         ("abc,1.5", "x is not a number: 'abc'"),
         ("2.0,", "y is not a number: ''"),
+        ("1_0,1.5", "x is not a number: '1_0'"),  # Python's float() would read 10
         ("nan,1.5", "x is not finite"),
         ("2.0,inf", "y is not finite"),
         ("1e999,1.5", "x is not finite"),
@@ -215,7 +216,9 @@ def test_unreadable_and_empty_maps(tmp_path, capsys):
     # an image that is not one
     m = corridor_map(tmp_path)
     (tmp_path / "map.pgm").write_bytes(b"P5 garbage")
-    assert "is not a readable image" in site_error(tmp_path, capsys, ok_route, m)
+    err = site_error(tmp_path, capsys, ok_route, m)
+    assert "map image map.pgm: not a readable image" in err
+    assert err.count("not a readable image") == 1  # said once, not twice
     # the image is missing
     (tmp_path / "map.pgm").unlink()
     assert "map image file not found" in site_error(tmp_path, capsys, ok_route, m)
