@@ -43,7 +43,7 @@ def run_ekf_bench(
     sample: float = 0.05,
     repeats: int = 400,
     seed: int = 0,
-    progress=None,
+    progress: Callable[[str], None] | None = None,
     scorers: tuple[str, ...] = SCORERS,
 ) -> dict:
     """Run the benchmark; returns a JSON-serializable dict (see the module docstring), with

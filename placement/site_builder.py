@@ -43,9 +43,10 @@ SPLIT_LEG_M = 4.0  # the thesis route's longest legs (ECS: 2.3–4.0 m)
 # --route auto (auto_route): the clearance a leg keeps beyond the robot's radius where the map
 # has room, and the wall cost of its grid paths (1 + AUTO_WALL_COST at the radius, falling off
 # by e per AUTO_DECAY_M: nav2's inflation layer's default cost_scaling_factor is 10 per m).
-# Set once, from nav2's defaults and the robot's few-centimetre estimate error, not tuned; on
-# the five bundled maps' auto routes the fast engine then completed 20 of 20 runs (seeds
-# 900..903, GH k = 20 on ekf-measured-waypoints; 0 of 20 with the first version's routes).
+# Set once, from nav2's defaults and the robot's few-centimetre estimate error, not tuned.
+# python -m runtime.simscore.auto_route_bench: on the five bundled maps' auto routes the fast
+# engine completes 20 of 20 runs (seeds 900..903), routes at the bare radius 17 of 20, and the
+# first version's (clearance to cell centres, legs within 0.145 m of a wall) 0 of 20.
 AUTO_MARGIN_M = 0.15
 AUTO_WALL_COST = 20.0
 AUTO_DECAY_M = 0.10
@@ -112,9 +113,9 @@ def clearance_map(occ: OccupancyMap) -> np.ndarray:
     """Per cell, metres from its centre to the nearest non-free cell's *square* (0 off the free
     space): what the simulator's disk collides with (``runtime/sim/world.py``,
     ``nearest_solid``).  A lower bound: the distance between cell centres less half a cell's
-    diagonal, so at most 0.35 of a cell short of the exact figure.  (Until 2026-12-25 the
-    check measured to the non-free cells' centres, which let a waypoint or a leg lie up to
-    half a cell inside the robot's radius.)"""
+    diagonal, at most (√2 − 1)/2 ≈ 0.21 of a cell short of the exact figure (along a flat
+    wall).  (Until 2026-12-25 the check measured to the non-free cells' centres, and took a
+    cell's figure for every point in it: a waypoint could lie 0.03 m inside the radius.)"""
     free = occ.state == FREE
     d = ndi.distance_transform_edt(free) * occ.resolution - occ.resolution / math.sqrt(2.0)
     return np.where(free, np.maximum(d, 0.0), 0.0)
@@ -125,18 +126,66 @@ def config_space(occ: OccupancyMap, radius_m: float) -> np.ndarray:
     return clearance_map(occ) >= radius_m
 
 
-def _segment_blocked(occ: OccupancyMap, cspace: np.ndarray, a, b) -> tuple[float, float] | None:
-    """The first point of segment a→b outside ``cspace`` (sampled every half cell), or None."""
+def clearance_at(occ: OccupancyMap, clear: np.ndarray, x, y) -> np.ndarray:
+    """A lower bound on the distance (m) from points (x, y) to every non-free cell's square:
+    their cell's :func:`clearance_map` figure less the point's distance from the cell's centre
+    (the triangle inequality); 0 off the map."""
+    x = np.atleast_1d(np.asarray(x, np.float64))
+    y = np.atleast_1d(np.asarray(y, np.float64))
+    r, c = occ.world_to_cell(x, y)
+    r, c = np.atleast_1d(r), np.atleast_1d(c)
+    ok = occ.in_bounds(r, c)
+    out = np.zeros(x.shape)
+    cx, cy = occ.cell_to_world(r[ok], c[ok])
+    out[ok] = clear[r[ok], c[ok]] - np.hypot(x[ok] - cx, y[ok] - cy)
+    return out
+
+
+def distance_to_walls(occ: OccupancyMap, x, y, within_m: float) -> np.ndarray:
+    """Exact distance (m) from each point (x, y) to the nearest non-free cell's square, as the
+    simulator's disk meets it (``runtime/sim/world.py``, ``nearest_solid``); ``within_m``
+    where none is that near.  Cells off the map count as walls; a point off the map gets 0.
+    The route check uses it (a few thousand points); the auto route's planner uses the
+    cheaper lower bound :func:`clearance_at`, so what it builds passes."""
+    x = np.atleast_1d(np.asarray(x, np.float64))
+    y = np.atleast_1d(np.asarray(y, np.float64))
+    r, c = occ.world_to_cell(x, y)
+    r, c = np.atleast_1d(r), np.atleast_1d(c)
+    solid = occ.state != FREE
+    rows, cols = solid.shape
+    half = 0.5 * occ.resolution
+    best = np.full(x.shape, float(within_m))
+    w = int(math.ceil(within_m / occ.resolution)) + 1
+    for dr in range(-w, w + 1):  # one vectorised pass per offset of the window
+        for dc in range(-w, w + 1):
+            rr, cc = r + dr, c + dc
+            inside = (rr >= 0) & (rr < rows) & (cc >= 0) & (cc < cols)
+            wall = np.ones(x.shape, bool)
+            wall[inside] = solid[rr[inside], cc[inside]]
+            if not wall.any():
+                continue
+            cx, cy = occ.cell_to_world(rr, cc)
+            d = np.hypot(
+                np.maximum(np.abs(x - cx) - half, 0.0), np.maximum(np.abs(y - cy) - half, 0.0)
+            )
+            best = np.where(wall, np.minimum(best, d), best)
+    best[~occ.in_bounds(r, c)] = 0.0
+    return best
+
+
+def _segment_points(occ: OccupancyMap, a, b) -> tuple[np.ndarray, np.ndarray]:
+    """Points of segment a→b, every half cell, both ends included."""
     length = math.hypot(b[0] - a[0], b[1] - a[1])
     n = max(2, int(math.ceil(length / (0.5 * occ.resolution))) + 1)
     t = np.linspace(0.0, 1.0, n)
-    x = a[0] + (b[0] - a[0]) * t
-    y = a[1] + (b[1] - a[1]) * t
-    r, c = occ.world_to_cell(x, y)
-    ok = occ.in_bounds(r, c)
-    inside = np.zeros(n, bool)
-    inside[ok] = cspace[r[ok], c[ok]]
-    bad = np.flatnonzero(~inside)
+    return a[0] + (b[0] - a[0]) * t, a[1] + (b[1] - a[1]) * t
+
+
+def _segment_blocked(occ: OccupancyMap, a, b, radius_m: float) -> tuple[float, float] | None:
+    """The first point of segment a→b (sampled every half cell) closer than ``radius_m`` to
+    a non-free cell's square (:func:`distance_to_walls`), or None."""
+    x, y = _segment_points(occ, a, b)
+    bad = np.flatnonzero(distance_to_walls(occ, x, y, radius_m) < radius_m)
     if bad.size == 0:
         return None
     return float(x[bad[0]]), float(y[bad[0]])
@@ -156,6 +205,24 @@ def split_long_legs(route: Route, max_leg_m: float = SPLIT_LEG_M) -> Route:
     return Route(np.asarray(out), tuple(rows))
 
 
+def _piece_of(occ: OccupancyMap, labels: np.ndarray, p, radius_m: float) -> int:
+    """The connected piece of the configuration space (``labels``, 0 = none) point ``p`` is
+    in: its cell's, or, for a point whose cell's centre is too near a wall though the point
+    is not, that of a neighbouring cell it reaches in a straight line with the radius."""
+    r, c = occ.world_to_cell(p[0], p[1])
+    if labels[r, c]:
+        return int(labels[r, c])
+    for dr in (-1, 0, 1):
+        for dc in (-1, 0, 1):
+            rr, cc = r + dr, c + dc
+            if not (occ.in_bounds(rr, cc) and labels[rr, cc]):
+                continue
+            centre = np.asarray(occ.cell_to_world(rr, cc))
+            if _segment_blocked(occ, np.asarray(p), centre, radius_m) is None:
+                return int(labels[rr, cc])
+    return 0
+
+
 def check_route(
     occ: OccupancyMap,
     route: Route,
@@ -167,7 +234,8 @@ def check_route(
     free = occ.state == FREE
     if not free.any():
         raise InputError(occ.source, "the map has no free space (an empty or all-unknown map)")
-    cspace = config_space(occ, radius_m)
+    clear = clearance_map(occ)
+    cspace = clear >= radius_m
     x0, y0 = occ.origin
     x1, y1 = x0 + occ.width_m, y0 + occ.height_m
     for i, (x, y) in enumerate(route.xy):  # first, so that cell indices cannot overflow
@@ -182,11 +250,12 @@ def check_route(
     r, c = np.atleast_1d(r), np.atleast_1d(c)
     # a point on the far edge can round onto the cell past it
     r, c = np.minimum(r, occ.shape[0] - 1), np.minimum(c, occ.shape[1] - 1)
+    wp_clear = distance_to_walls(occ, route.xy[:, 0], route.xy[:, 1], radius_m)
     for i, (x, y) in enumerate(route.xy):
         row = route.rows[i]
         if not free[r[i], c[i]]:
             raise InputError(source, f"waypoint ({x:g}, {y:g}) is not in free space", row)
-        if not cspace[r[i], c[i]]:
+        if wp_clear[i] < radius_m:
             raise InputError(
                 source,
                 f"waypoint ({x:g}, {y:g}) is closer than the robot's radius "
@@ -194,17 +263,18 @@ def check_route(
                 row,
             )
     labels, _ = ndi.label(cspace, structure=np.ones((3, 3), bool))
+    piece = [_piece_of(occ, labels, p, radius_m) for p in route.xy]
     for i in range(1, len(route.xy)):
         a, b = route.xy[i - 1], route.xy[i]
         leg = f"{route.rows[i - 1]} -> {route.rows[i]}"
-        if labels[r[i - 1], c[i - 1]] != labels[r[i], c[i]]:
+        hit = _segment_blocked(occ, a, b, radius_m)
+        if hit is not None and (piece[i - 1] == 0 or piece[i - 1] != piece[i]):
             raise InputError(
                 source,
                 f"waypoint ({b[0]:g}, {b[1]:g}) is unreachable from ({a[0]:g}, {a[1]:g}): no "
                 f"path through free space wide enough for the robot ({radius_m:g} m radius)",
                 route.rows[i],
             )
-        hit = _segment_blocked(occ, cspace, a, b)
         if hit is not None:
             raise InputError(
                 source,
@@ -224,15 +294,9 @@ def check_route(
 
 
 def _segment_clearance(occ: OccupancyMap, clear: np.ndarray, a, b) -> float:
-    """The least of ``clear`` along segment a→b, sampled every half cell (0 off the map)."""
-    length = math.hypot(b[0] - a[0], b[1] - a[1])
-    n = max(2, int(math.ceil(length / (0.5 * occ.resolution))) + 1)
-    t = np.linspace(0.0, 1.0, n)
-    r, c = occ.world_to_cell(a[0] + (b[0] - a[0]) * t, a[1] + (b[1] - a[1]) * t)
-    ok = occ.in_bounds(r, c)
-    if not ok.all():
-        return 0.0
-    return float(clear[r, c].min())
+    """The least :func:`clearance_at` along segment a→b, sampled every half cell."""
+    x, y = _segment_points(occ, a, b)
+    return float(clearance_at(occ, clear, x, y).min())
 
 
 def _pull_string(
@@ -246,13 +310,15 @@ def _pull_string(
     """Vertices of a polyline through ``pts`` (a grid path, metres, with each point's clearance
     ``pts_clear``) whose straight pieces are at most ``max_leg_m`` long: from each vertex, the
     farthest path point the straight piece reaches with ``want_m`` of clearance, or with as
-    much as the grid path itself has between them where it has less (a door).  So a shortcut
-    never passes closer to a wall than the path it replaces, nor than ``want_m`` where the
-    map leaves room."""
+    much as the grid path itself has somewhere between them where it has less (a door).  So
+    a shortcut never passes closer to a wall than the grid path comes between its ends; one
+    that spans a door may pass a corner in the open at the door's clearance, which is still
+    at least the radius."""
     out = [pts[0]]
     i = 0
     while i < len(pts) - 1:
-        # path points are at least a cell apart: none beyond this many is within max_leg_m
+        # path points are at least a cell apart, so none beyond this many can be within
+        # max_leg_m (a curving path's are nearer; those beyond are simply not tried)
         j_max = min(len(pts) - 1, i + int(max_leg_m / occ.resolution) + 1)
         best = i + 1
         for j in range(j_max, i + 1, -1):
@@ -273,6 +339,7 @@ def auto_route(
     radius_m: float = ROBOT_RADIUS_M,
     source: str = "auto",
     margin_m: float = AUTO_MARGIN_M,
+    wall_cost: float = AUTO_WALL_COST,
 ) -> Route:
     """A drivable corridor route over the map's main free space: ``n`` corridor points spread
     by farthest-point sampling (:func:`placement.routes.corridor_route`), joined by
@@ -285,6 +352,8 @@ def auto_route(
     toward walls (:data:`AUTO_WALL_COST`, falling off by e per :data:`AUTO_DECAY_M`), so the
     grid paths keep to the middle of corridors; and a straight leg keeps ``margin_m`` of
     clearance beyond the radius, or as much as the grid path has where a door leaves less.
+    ``margin_m = 0, wall_cost = 0`` gives routes at the bare radius (the auto-route
+    benchmark's baseline, ``python -m runtime.simscore.auto_route_bench``).
     (The first version took shortest paths, which hug the walls: its routes passed 1-4 cm
     beyond the radius, and every fast run on them ended in bumps.)"""
     from skimage.graph import route_through_array
@@ -292,20 +361,26 @@ def auto_route(
     from placement.routes import corridor_route
 
     clear = clearance_map(occ)
-    cspace = clear >= radius_m
-    if not cspace.any():
+    # planned through cells whose centre has half a cell's diagonal more than the radius: a
+    # leg between two such neighbours then keeps the radius at every point (clearance_at),
+    # so even the tightest door passes check_route
+    plan = clear >= radius_m + occ.resolution / math.sqrt(2.0)
+    if not plan.any():
         raise InputError(occ.source, "the map has no free space wide enough for the robot")
-    anchors = corridor_route(occ, n)
+    anchors = [a for a in corridor_route(occ, n) if plan[occ.world_to_cell(a[0], a[1])]]
+    if not anchors:
+        raise InputError(occ.source, "found no corridor wide enough for the robot")
     # finite costs; a path through 1e9 cells is refused
-    inflation = AUTO_WALL_COST * np.exp(-(clear - radius_m) / AUTO_DECAY_M)
-    cost = np.where(cspace, 1.0 + inflation, 1e9)
-    pts = [anchors[0]]
-    for a, b in zip(anchors[:-1], anchors[1:]):
-        ra, ca = occ.world_to_cell(a[0], a[1])
-        rb, cb = occ.world_to_cell(b[0], b[1])
-        path, total = route_through_array(cost, (ra, ca), (rb, cb), fully_connected=True)
+    inflation = wall_cost * np.exp(-(clear - radius_m) / AUTO_DECAY_M)
+    cost = np.where(plan, 1.0 + inflation, 1e9)
+    cur = anchors[0]
+    pts = [cur]
+    for b in anchors[1:]:
+        rc_a = occ.world_to_cell(cur[0], cur[1])
+        rc_b = occ.world_to_cell(b[0], b[1])
+        path, total = route_through_array(cost, rc_a, rc_b, fully_connected=True)
         if total >= 1e9:
-            continue  # an anchor the robot cannot reach: skip it
+            continue  # an anchor the robot cannot reach from the route so far: skip it
         cells = np.asarray(path)
         x, y = occ.cell_to_world(cells[:, 0], cells[:, 1])
         pts_clear = clear[cells[:, 0], cells[:, 1]]
@@ -313,6 +388,7 @@ def auto_route(
             occ, clear, np.column_stack([x, y]), pts_clear, SPLIT_LEG_M, radius_m + margin_m
         )
         pts.extend(legs[1:])
+        cur = b
     xy = [pts[0]]
     for p in pts[1:]:  # drop repeats (a skipped anchor, a zero-length join)
         if float(np.hypot(*(p - xy[-1]))) > 1e-9:
@@ -347,8 +423,10 @@ __all__ = [
     "auto_route",
     "build_site",
     "check_route",
+    "clearance_at",
     "clearance_map",
     "config_space",
+    "distance_to_walls",
     "read_route_csv",
     "split_long_legs",
 ]

@@ -178,7 +178,8 @@ def speed(costs: dict) -> dict:
         out[e] = {
             "median_wall_s": median(costs[(e, c)]["wall_s"] for c in cells),
             "median_cpu_s": median(costs[(e, c)]["cpu_s"] for c in cells),
-            "total_cpu_s": sum(costs[(e, c)]["cpu_s"] for c in cells),
+            # fsum: exact, so the total does not depend on the set's (hash-seeded) order
+            "total_cpu_s": math.fsum(costs[(e, c)]["cpu_s"] for c in cells),
         }
     f, r = out["fast"], out["robot-run"]
     out["ratio_median_cpu"] = r["median_cpu_s"] / f["median_cpu_s"] if f["median_cpu_s"] else None
@@ -189,7 +190,7 @@ def speed(costs: dict) -> dict:
     # The ratio of the medians is the goal's measure; the median of each cell's own ratio is
     # beside it, because the medians of a mixed population (two filters, two sites) need not
     # come from comparable runs, while a cell's two runs drove the same placement and seed.
-    paired = [
+    paired = [  # a fast run of 0 CPU seconds (never seen) has no ratio and is left out
         costs[("robot-run", c)]["cpu_s"] / costs[("fast", c)]["cpu_s"]
         for c in cells
         if costs[("fast", c)]["cpu_s"] > 0

@@ -49,7 +49,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--json", action="store_true")
     p.add_argument("--engines", action="store_true", help="compare robot-run and the fast engine")
     p.add_argument("--placements", nargs="+", default=["cd.yaml", "uniform.yaml"])
-    p.add_argument("--seeds", default="100,101", help="--engines: run seeds (comma list)")
+    p.add_argument("--seeds", default="100,101", help="--engines: run seeds (0,1,5 or 0-19)")
     p.add_argument("--filter", default="range-bearing", help="--engines: the filter of both")
     p.add_argument("--waypoints", type=int, default=None, help="--engines: first N waypoints")
     args = p.parse_args(argv)
@@ -66,6 +66,10 @@ def main(argv: list[str] | None = None) -> int:
             return engines_main(args)
         from placement.placement_file import load_placement
 
+        args.noise = _noise_list(args.noise)
+        for name, v, hi in (("--runs", args.runs, 1000), ("--repeat", args.repeat, 100)):
+            if not 1 <= v <= hi:
+                raise InputError("<arg>", f"must be in 1..{hi}, got {v}", name)
         pl = load_placement(args.placement)
     except InputError as err:  # a user's bad file or argument: one line, no traceback
         print(str(err), file=sys.stderr)
@@ -73,7 +77,22 @@ def main(argv: list[str] | None = None) -> int:
     return _scorer_main(args, pl)
 
 
-def _scorer_main(args, pl) -> int:
+def _noise_list(text: str) -> list[int]:
+    """``--noise``: the M values (1..1000) of the standard-error table, sorted."""
+    from plumbing.errors import InputError
+
+    try:
+        ms = sorted({int(v) for v in text.split(",") if v.strip()})
+    except ValueError:
+        ms = []
+    if not ms or not all(1 <= m <= 1000 for m in ms):
+        raise InputError(
+            "<arg>", f"wants M values in 1..1000 like 5,10,20, got {text!r}", "--noise"
+        )
+    return ms
+
+
+def _scorer_main(args: argparse.Namespace, pl) -> int:
     """The sim scorer's timing and noise (the default mode)."""
     from runtime.simscore import SimScorer
 
@@ -92,7 +111,7 @@ def _scorer_main(args, pl) -> int:
         run_wall = [x["wall_s"] for x in results]
         sim_s = [x["sim_s"] for x in results]
         # Standard error against M: from the run scores of a larger pool of seeds.
-        ms = sorted({int(v) for v in args.noise.split(",") if v.strip()})
+        ms = args.noise  # parsed by main
         pool_n = max(ms)
         pool, _ = scorer.evaluate_markers(pl.site, pl.markers, runs=pool_n, seed=0)
         from runtime.simscore.score import run_score
@@ -138,7 +157,7 @@ def _scorer_main(args, pl) -> int:
     return 0
 
 
-def engines_main(args) -> int:
+def engines_main(args: argparse.Namespace) -> int:
     """``--engines``: both engines on the same placements and seeds, figures and ratio
     (``args.seeds``: the parsed list)."""
     from placement.placement_file import load_placement

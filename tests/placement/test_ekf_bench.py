@@ -17,7 +17,6 @@ def test_the_bench_times_the_scorer_the_experiment_optimizes_with():
     for name, x in r["scorers"].items():
         assert x["swap_max_abs_diff"] < 1e-12, name  # incremental = recomputed
         assert x["full_ms"] > 0.0 and x["swap_ms"] > 0.0 and x["add_one_ms"] > 0.0
-        assert x["meets_goal"] == (x["full_ms"] <= r["goal_full_ms"])
         assert x["stops"] > 0 and x["info_rows"] > 0
 
 

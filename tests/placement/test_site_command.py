@@ -17,12 +17,14 @@ from placement.site_builder import (
     AUTO_MARGIN_M,
     ROBOT_RADIUS_M,
     Route,
-    _segment_clearance,
     check_route,
+    clearance_at,
     clearance_map,
     config_space,
+    distance_to_walls,
     read_route_csv,
 )
+from plumbing.errors import InputError
 
 ACES_ROUTE = bundled_route("aces-u").read_text()  # 17 route points, 54.9 m
 
@@ -79,12 +81,12 @@ def test_auto_route_on_a_real_map_is_drivable(tmp_path, capsys):
     check_route(site.map, Route(site.waypoints, rows), "again")  # raises if not drivable
     # and it keeps off the walls: every leg has the margin beyond the radius (intel's
     # corridors leave room for it; the first version's legs came within 0.145 m)
-    clear = clearance_map(site.map)
-    legs_clear = [
-        _segment_clearance(site.map, clear, a, b)
-        for a, b in zip(site.waypoints[:-1], site.waypoints[1:])
-    ]
-    assert min(legs_clear) >= ROBOT_RADIUS_M + AUTO_MARGIN_M - 0.5 * site.map.resolution
+    legs_clear = []
+    for a, b in zip(site.waypoints[:-1], site.waypoints[1:]):
+        t = np.linspace(0.0, 1.0, 200)[:, None]
+        p = a + (b - a) * t
+        legs_clear.append(distance_to_walls(site.map, p[:, 0], p[:, 1], 1.0).min())
+    assert min(legs_clear) >= ROBOT_RADIUS_M + AUTO_MARGIN_M
 
 
 def test_clearance_is_to_the_walls_squares_not_their_centres():
@@ -95,9 +97,33 @@ def test_clearance_is_to_the_walls_squares_not_their_centres():
     occ = OccupancyMap.from_free_mask(free, 0.05)
     clear = clearance_map(occ)
     assert clear[10, 0] == 0.0
-    assert 0.175 - 0.05 * 0.36 <= clear[10, 4] <= 0.175  # a lower bound, < 0.36 cell short
+    assert 0.175 - 0.05 * 0.21 <= clear[10, 4] <= 0.175  # a lower bound, < 0.21 cell short
     assert not config_space(occ, 0.18)[10, 4]  # by the centres it would be in (0.20 m)
     assert config_space(occ, 0.18)[10, 5]
+
+
+def test_a_point_is_checked_where_it_is_not_at_its_cells_centre():
+    # one wall cell, its square x, y in 0.50..0.55; cell (13, 13)'s centre (0.675, 0.675) is
+    # 0.177 m from the square's corner, but the cell's own corner toward it only 0.142 m
+    free = np.ones((30, 30), bool)
+    free[10, 10] = False
+    occ = OccupancyMap.from_free_mask(free, 0.05)
+    clear = clearance_map(occ)
+    far = (1.2, 1.2)
+    centre = Route(np.array([[0.675, 0.675], far]), ("row 1", "row 2"))
+    check_route(occ, centre, "r.csv", radius_m=0.17)  # the centre keeps the radius
+    corner = Route(np.array([[0.6501, 0.6501], far]), ("row 1", "row 2"))
+    assert clearance_at(occ, clear, 0.6501, 0.6501)[0] < 0.17 < clear[13, 13]
+    with pytest.raises(InputError, match="row 1: waypoint .* closer than the robot's radius"):
+        check_route(occ, corner, "r.csv", radius_m=0.17)
+    # the other way round: (0.40, 0.70) is 0.18 m from the square, though its cell's centre
+    # (0.425, 0.675) is only 0.146 m: the point is checked, not its cell
+    away = Route(np.array([[0.40, 0.70], [0.40, 1.20]]), ("row 1", "row 2"))
+    check_route(occ, away, "r.csv", radius_m=0.17)
+    # and a leg that grazes the wall square between two good waypoints is refused
+    leg = Route(np.array([[0.40, 0.70], [0.80, 0.70]]), ("row 1", "row 2"))
+    with pytest.raises(InputError, match="row 2: the straight leg"):
+        check_route(occ, leg, "r.csv", radius_m=0.17)
 
 
 # --- bad input ------------------------------------------------------------------------------

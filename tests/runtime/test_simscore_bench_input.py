@@ -42,3 +42,10 @@ def test_bad_seeds_and_placements(capsys, no_runs):
         capsys, ["--engines", "--seeds", "1", "--placements", "cd.yaml", "nope.yaml"], "nope.yaml"
     )
     _one_line_2(capsys, ["--placement", "nope.yaml"], "placement not found")
+
+
+def test_bad_scorer_bench_numbers(capsys):
+    _one_line_2(capsys, ["--noise", "x"], "--noise: wants M values")
+    _one_line_2(capsys, ["--noise", "0,5"], "--noise: wants M values")
+    _one_line_2(capsys, ["--runs", "0"], "--runs: must be in 1..1000")
+    _one_line_2(capsys, ["--repeat", "-1"], "--repeat: must be in 1..100")

@@ -71,7 +71,8 @@ def test_the_ceiling_needs_the_filter_seconds_of_every_fast_run() -> None:
 
 def test_the_paired_ratio_is_each_runs_own_and_can_differ_from_the_ratio_of_medians() -> None:
     # Three cells.  robot-run's median is 20 s and fast's 1 s, so the ratio of the medians is
-    # 20x; but the cells' own ratios are 10x, 15x and 100x (median 15x), and the totals 60/4.2.
+    # 20x; but the cells' own ratios are 10x, 15x and 100x (median 15x), and the totals
+    # 60 / 2.63.
     costs = {
         ("robot-run", "a"): _cost(10.0),
         ("fast", "a"): _cost(1.0),
