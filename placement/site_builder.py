@@ -210,6 +210,7 @@ def _piece_of(occ: OccupancyMap, labels: np.ndarray, p, radius_m: float) -> int:
     in: its cell's, or, for a point whose cell's centre is too near a wall though the point
     is not, that of a neighbouring cell it reaches in a straight line with the radius."""
     r, c = occ.world_to_cell(p[0], p[1])
+    r, c = min(max(r, 0), labels.shape[0] - 1), min(max(c, 0), labels.shape[1] - 1)
     if labels[r, c]:
         return int(labels[r, c])
     for dr in (-1, 0, 1):
@@ -354,8 +355,9 @@ def auto_route(
     clearance beyond the radius, or as much as the grid path has where a door leaves less.
     ``margin_m = 0, wall_cost = 0`` gives routes at the bare radius (the auto-route
     benchmark's baseline, ``python -m runtime.simscore.auto_route_bench``).
-    (The first version took shortest paths, which hug the walls: its routes passed 1-4 cm
-    beyond the radius, and every fast run on them ended in bumps.)"""
+    (The first version took shortest paths and measured clearance to the wall cells'
+    centres: its legs came within 0.145 m of a wall, inside the radius, and every fast run on
+    them ended in bumps.)"""
     from skimage.graph import route_through_array
 
     from placement.routes import corridor_route
