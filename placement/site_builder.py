@@ -235,8 +235,7 @@ def check_route(
     free = occ.state == FREE
     if not free.any():
         raise InputError(occ.source, "the map has no free space (an empty or all-unknown map)")
-    clear = clearance_map(occ)
-    cspace = clear >= radius_m
+    cspace = config_space(occ, radius_m)  # for the legs' reachability
     x0, y0 = occ.origin
     x1, y1 = x0 + occ.width_m, y0 + occ.height_m
     for i, (x, y) in enumerate(route.xy):  # first, so that cell indices cannot overflow
