@@ -106,7 +106,11 @@ def main(argv: list[str] | None = None) -> int:
     def say(msg: str) -> None:
         print(f"  {msg}", file=sys.stderr, flush=True)
 
-    res = {"seeds": seeds, "maps": {m: bench_map(m, seeds, say) for m in maps}}
+    try:
+        res = {"seeds": seeds, "maps": {m: bench_map(m, seeds, say) for m in maps}}
+    except InputError as err:  # a map whose route cannot be built: one line
+        print(str(err), file=sys.stderr)
+        return 2
     tot = {v: sum(res["maps"][m][v]["completed"] for m in maps) for v in VARIANTS}
     runs = {v: sum(res["maps"][m][v]["runs"] for m in maps) for v in VARIANTS}
     res["completed"] = tot
